@@ -1,0 +1,514 @@
+"""The wire models of syncpin's HTTP API (DESIGN.md §2, v1): the one definition of every request,
+response and event body. The service validates with them and generates ``openapi.yaml`` from them; the
+SDK builds requests and parses responses with them. Pydantic v2 only (no numpy).
+
+Conventions (DESIGN.md §2):
+
+- node ids are 0-based integers; a network is ``{num_nodes, edges: [[i, j, w?], ...]}`` or
+  ``{adjacency: [[...], ...]}``; W is its Laplacian, ``w_ii = -sum_j w_ij`` (paper, Sec. II);
+- every number is finite (NaN/inf are rejected on input and never sent on output); "no finite value" is
+  ``null`` and ``reasons[field]`` says why;
+- eigenvalues are listed in descending order (closest to 0 first);
+- requests are strict: unknown fields are rejected, strings are not numbers, booleans are not numbers.
+
+The structural caps here (``MAX_*``) only bound what the parser will look at; the service enforces its own,
+usually tighter, limits from its settings (nodes, edges, sweep points, horizon x sample rate) and answers
+422 naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, field_validator, model_validator
+
+__all__ = [
+    "API_VERSION",
+    "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
+    "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
+    "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus",
+    "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
+    "EVENT_MODELS", "TERMINAL_STATUSES", "parse_event",
+    "ModelParameter", "ModelInfo", "ModelsResponse",
+    "ValidationErrorItem", "ValidationErrorResponse", "ErrorResponse", "Health",
+]
+
+API_VERSION = "v1"
+
+# Parser-level caps (the service's settings are the operative, tighter limits).
+MAX_NODES = 1_000_000
+MAX_LIST = 5_000_000
+MAX_NAME = 64
+MAX_EXPRESSION = 4_000
+MAX_STATE = 32
+MAX_PARAMS = 64
+
+Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
+"""A finite JSON number (integers accepted, booleans and strings rejected)."""
+Positive = Annotated[float, Field(allow_inf_nan=False, strict=True, gt=0)]
+NonNegative = Annotated[float, Field(allow_inf_nan=False, strict=True, ge=0)]
+NodeId = Annotated[int, Field(strict=True, ge=0, lt=MAX_NODES)]
+Name = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_NAME, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
+Expression = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_EXPRESSION)]
+OptFinite = Union[float, None]
+"""Response-side: a finite float or null (the reason is in ``reasons``)."""
+
+
+class _Request(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class _Response(BaseModel):
+    model_config = ConfigDict(extra="ignore", from_attributes=True)
+
+
+# --------------------------------------------------------------------------------------------- inputs
+
+Edge = Annotated[list[Finite], Field(min_length=2, max_length=3)]
+"""``[i, j]`` (weight 1) or ``[i, j, w]`` with w > 0; undirected, each pair once."""
+
+
+class Network(_Request):
+    """One of ``{num_nodes, edges}`` or ``{adjacency}`` (DESIGN.md §2). W is the Laplacian (paper, Sec. II)."""
+
+    num_nodes: Annotated[int, Field(strict=True, ge=1, le=MAX_NODES)] | None = None
+    edges: Annotated[list[Edge], Field(max_length=MAX_LIST)] | None = None
+    adjacency: Annotated[list[Annotated[list[Finite], Field(max_length=MAX_NODES)]],
+                         Field(min_length=1, max_length=MAX_NODES)] | None = None
+
+    @field_validator("edges")
+    @classmethod
+    def _edges_integral(cls, edges: list[list[float]] | None) -> list[list[float]] | None:
+        if edges is None:
+            return edges
+        for k, edge in enumerate(edges):
+            i, j = edge[0], edge[1]
+            if i != int(i) or j != int(j) or i < 0 or j < 0:
+                raise ValueError(f"edge {k}: node ids must be non-negative integers, got {edge[:2]}")
+            if len(edge) == 3 and not edge[2] > 0:
+                raise ValueError(f"edge {k}: weight must be > 0, got {edge[2]}")
+        return edges
+
+    @model_validator(mode="after")
+    def _one_form(self) -> "Network":
+        by_edges = self.num_nodes is not None or self.edges is not None
+        if by_edges and self.adjacency is not None:
+            raise ValueError("give either {num_nodes, edges} or {adjacency}, not both")
+        if not by_edges and self.adjacency is None:
+            raise ValueError("give {num_nodes, edges} or {adjacency}")
+        if by_edges and (self.num_nodes is None or self.edges is None):
+            raise ValueError("{num_nodes, edges} needs both num_nodes and edges")
+        return self
+
+    def edge_list(self) -> list[tuple[int, int, float]]:
+        """Edges as ``(i, j, w)`` with integer node ids (weight 1 when omitted)."""
+        return [(int(e[0]), int(e[1]), float(e[2]) if len(e) == 3 else 1.0) for e in (self.edges or [])]
+
+
+class OrbitsPattern(_Request):
+    """Orbits of the full automorphism group of the weighted network."""
+
+    kind: Literal["orbits"] = "orbits"
+
+
+class SubgroupPattern(_Request):
+    """Orbits of the group generated by ``generators`` (image lists: ``g[i]`` is the image of node i)."""
+
+    kind: Literal["subgroup"]
+    generators: Annotated[list[Annotated[list[NodeId], Field(min_length=1, max_length=MAX_NODES)]],
+                          Field(min_length=1, max_length=1000)]
+
+
+class ClustersPattern(_Request):
+    """A given partition; it must be admissible (eq. 2: equal total input weight from each cluster)."""
+
+    kind: Literal["clusters"]
+    clusters: Annotated[list[Annotated[list[NodeId], Field(min_length=1, max_length=MAX_NODES)]],
+                        Field(min_length=1, max_length=MAX_NODES)]
+
+
+class EquitablePattern(_Request):
+    """The coarsest admissible (equitable) partition, by colour refinement."""
+
+    kind: Literal["equitable"]
+
+
+Pattern = Annotated[Union[OrbitsPattern, SubgroupPattern, ClustersPattern, EquitablePattern],
+                    Field(discriminator="kind")]
+
+
+class Model(_Request):
+    """A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state, params, rhs}``.
+
+    User right-hand sides are parsed by the engine's whitelisted grammar (never ``eval``). ``discrete``
+    marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x).
+    """
+
+    name: Name
+    params: Annotated[dict[Name, Finite], Field(max_length=MAX_PARAMS)] = Field(default_factory=dict)
+    state: Annotated[list[Name], Field(min_length=1, max_length=MAX_STATE)] | None = None
+    rhs: Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_STATE)] | None = None
+    discrete: StrictBool = False
+
+    @model_validator(mode="after")
+    def _custom_needs_state(self) -> "Model":
+        if self.name == "custom":
+            if self.state is None or self.rhs is None:
+                raise ValueError("a custom model needs 'state' and 'rhs'")
+        elif self.state is not None or self.rhs is not None or self.discrete:
+            raise ValueError("'state', 'rhs' and 'discrete' are only for name='custom'")
+        return self
+
+
+Coupling = Annotated[list[Annotated[list[Finite], Field(min_length=1, max_length=MAX_STATE)]],
+                     Field(min_length=1, max_length=MAX_STATE)]
+"""Γ with H(x) = Γx; ``Γ[i][j] = 1``: component j of the sender drives component i of the receiver."""
+
+Interval = Annotated[list[Union[Finite, None]], Field(min_length=2, max_length=2)]
+"""``[lo, hi]`` with ``hi = null`` for +∞."""
+
+
+class Stability(_Request):
+    """Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
+    (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq. 10)."""
+
+    sigma_c: Positive | None = None
+    intervals: Annotated[list[Interval], Field(min_length=1, max_length=1000)] | None = None
+    model: Model | None = None
+    coupling: Coupling | None = None
+
+    @field_validator("intervals")
+    @classmethod
+    def _intervals_ordered(cls, intervals: list[list[float | None]] | None) -> list[list[float | None]] | None:
+        for k, (lo, hi) in enumerate(intervals or []):
+            if lo is None:
+                raise ValueError(f"interval {k}: the lower end must be a number")
+            if hi is not None and not hi > lo:
+                raise ValueError(f"interval {k}: needs lo < hi, got [{lo}, {hi}]")
+        return intervals
+
+    @model_validator(mode="after")
+    def _one_form(self) -> "Stability":
+        forms = [self.sigma_c is not None, self.intervals is not None,
+                 self.model is not None or self.coupling is not None]
+        if sum(forms) != 1:
+            raise ValueError("give exactly one of {sigma_c}, {intervals}, {model, coupling}")
+        if forms[2] and (self.model is None or self.coupling is None):
+            raise ValueError("{model, coupling} needs both model and coupling")
+        return self
+
+
+class AnalysisRequest(_Request):
+    """Body of ``POST /v1/analyses``. Thresholds need ``stability`` and ``epsilon`` (else null)."""
+
+    network: Network
+    pattern: Pattern = Field(default_factory=OrbitsPattern)
+    stability: Stability | None = None
+    epsilon: Positive | None = None
+
+
+class MSFRequest(_Request):
+    """Body of ``POST /v1/msf``: the master stability function Λ(σ) of eq. (10) on a grid."""
+
+    model: Model
+    coupling: Coupling
+    sigma_range: Annotated[list[NonNegative], Field(min_length=2, max_length=2)] = Field(
+        default_factory=lambda: [0.0, 20.0])
+    num_points: Annotated[int, Field(strict=True, ge=2, le=100_000)] = 81
+    t_transient: NonNegative = 100.0
+    t_measure: Positive = 1000.0
+    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+
+    @field_validator("sigma_range")
+    @classmethod
+    def _range_ordered(cls, r: list[float]) -> list[float]:
+        if not r[1] > r[0]:
+            raise ValueError(f"needs lo < hi, got {r}")
+        return r
+
+
+class Control(_Request):
+    """Pinning control of eqs. (3)-(4): one controller per cluster, gain η."""
+
+    eta: NonNegative
+
+
+class Sweep(_Request):
+    """Sweep one parameter; each value is one time-averaged ``point`` event."""
+
+    parameter: Literal["eta", "epsilon"]
+    values: Annotated[list[NonNegative], Field(min_length=1, max_length=MAX_LIST)]
+
+
+class SimulationRequest(_Request):
+    """Body of ``POST /v1/simulations``: a verification run of the enlarged network (eqs. 3-4).
+
+    ``control: null`` runs the network uncontrolled. With ``sweep`` the run is repeated for each value of
+    ``eta`` or ``epsilon`` (the swept value overrides the one given). ``stability`` is optional and only
+    feeds ``predicted`` thresholds in the ``result`` event (eqs. 12, 13).
+    """
+
+    network: Network
+    pattern: Pattern = Field(default_factory=OrbitsPattern)
+    model: Model
+    coupling: Coupling
+    epsilon: NonNegative
+    control: Control | None = None
+    sweep: Sweep | None = None
+    stability: Stability | None = None
+    t_transient: NonNegative = 50.0
+    t_measure: Positive = 100.0
+    dt: Positive | None = None
+    sample_every: Positive | None = None
+    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    noise: NonNegative = 0.0
+    mismatch: NonNegative = 0.0
+
+
+# -------------------------------------------------------------------------------------------- outputs
+
+class Symmetry(_Response):
+    """Automorphism group of the weighted network."""
+
+    group_order: str = Field(description="exact |Aut|, as a decimal string")
+    log10_group_order: float
+    generators: list[list[list[int]]] = Field(description="each generator as a list of cycles (moved points only)")
+    orbits: list[list[int]]
+
+    @field_validator("group_order", mode="before")
+    @classmethod
+    def _order_str(cls, v: Any) -> str:
+        return str(v)
+
+
+class TransverseBlock(_Response):
+    """One block of the actual block structure of B = T'WT (errata 8): the clusters it couples."""
+
+    clusters: list[int]
+    eigenvalues: list[float]
+
+
+class BlockThreshold(_Response):
+    """Per-block control threshold η of eq. (29); null with a reason when there is no finite value."""
+
+    clusters: list[int]
+    eta: OptFinite = None
+
+
+class Analysis(_Response):
+    """Response of ``POST /v1/analyses`` (paper Secs. II-III, eqs. 2, 12, 13, 29)."""
+
+    num_nodes: int
+    num_edges: int
+    symmetry: Symmetry
+    pattern_kind: str | None = None
+    clusters: list[list[int]]
+    control_matrix: list[list[float]]
+    transverse_blocks: list[TransverseBlock]
+    synchronous_eigenvalues: list[float]
+    control_eigenvalues: list[float]
+    lambda_min: OptFinite = None
+    lambda_s2: OptFinite = None
+    structurally_stable: bool | None = None
+    epsilon_window: list[OptFinite] | None = Field(default=None, description="[eps_1, eps_2]; eps_2 null for +inf")
+    eta_induce: OptFinite = None
+    eta_control: OptFinite = None
+    eta_induce_intervals: list[list[OptFinite]] | None = None
+    eta_control_intervals: list[list[OptFinite]] | None = None
+    block_thresholds: list[BlockThreshold] = Field(default_factory=list)
+    coupling_residual: float = 0.0
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class MSFResult(_Response):
+    """Response of ``POST /v1/msf``: Λ(σ) (eq. 10) with its standard error, stable intervals, σ_c."""
+
+    sigma: list[float]
+    exponent: list[float]
+    stderr: list[float]
+    stable_intervals: list[list[OptFinite]]
+    sigma_c: OptFinite = None
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+TERMINAL_STATUSES: frozenset[str] = frozenset({"succeeded", "failed", "cancelled"})
+
+
+class Links(_Response):
+    self: str
+    events: str
+
+
+class SimulationCreated(_Response):
+    """``202`` answer of ``POST /v1/simulations``."""
+
+    id: str
+    status: JobStatus
+    links: Links
+
+
+class JobError(_Response):
+    """Why a job failed. ``dead_letter`` is true when it was given up after ``attempts`` tries."""
+
+    message: str
+    attempts: int = 0
+    dead_letter: bool = False
+
+
+class Thresholds(_Response):
+    """Thresholds of a sweep: measured from the simulation or predicted by eqs. (12), (13).
+
+    For an eta sweep: ``eta_induce`` (the lowest η from which every cluster stays synchronized) and
+    ``eta_control`` (from which the controllers' pattern is followed); ``cluster_eta`` per cluster.
+    For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.
+    """
+
+    eta_induce: OptFinite = None
+    eta_control: OptFinite = None
+    epsilon_window: list[OptFinite] | None = None
+    cluster_eta: list[OptFinite] | None = None
+    cluster_epsilon: list[OptFinite] | None = None
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class SimulationResult(_Response):
+    """Payload of the ``result`` event and of ``result`` in the job status."""
+
+    kind: Literal["simulation", "sweep"]
+    parameter: Literal["eta", "epsilon"] | None = None
+    measured: Thresholds | None = None
+    predicted: Thresholds | None = None
+    final_cluster_errors: list[OptFinite] | None = None
+    final_controller_errors: list[OptFinite] | None = None
+    final_network_error: OptFinite = None
+    num_samples: int | None = None
+    num_points: int | None = None
+
+
+class SimulationStatus(_Response):
+    """``GET /v1/simulations/{id}``."""
+
+    id: str
+    status: JobStatus
+    progress: float = Field(ge=0, le=1)
+    result: SimulationResult | None = None
+    error: JobError | None = None
+    created_at: float | None = None
+    updated_at: float | None = None
+    links: Links | None = None
+
+
+# ---------------------------------------------------------------------------------------------- events
+
+class SampleEvent(_Response):
+    """``sample``: the errors at time t of a single run (cluster error δx̂_l, controller error δx̃_l,
+    network error δx̂_net, on the first state component)."""
+
+    t: float
+    cluster_errors: list[OptFinite]
+    controller_errors: list[OptFinite]
+    network_error: OptFinite = None
+
+
+class PointEvent(_Response):
+    """``point``: one sweep value, errors time-averaged over the measuring window."""
+
+    value: float
+    cluster_errors: list[OptFinite]
+    controller_errors: list[OptFinite]
+    network_error: OptFinite = None
+
+
+class ProgressEvent(_Response):
+    fraction: float = Field(ge=0, le=1)
+
+
+class ResultEvent(SimulationResult):
+    """``result``: measured (and, given a stability, predicted) thresholds."""
+
+
+class ErrorEvent(_Response):
+    message: str
+
+
+class EndEvent(_Response):
+    """``end``: the last event of every stream."""
+
+    status: JobStatus
+
+
+EVENT_MODELS: dict[str, type[BaseModel]] = {
+    "sample": SampleEvent,
+    "point": PointEvent,
+    "progress": ProgressEvent,
+    "result": ResultEvent,
+    "error": ErrorEvent,
+    "end": EndEvent,
+}
+
+
+def parse_event(event: str, data: str | bytes | dict) -> BaseModel:
+    """Parse one SSE event (its ``event:`` name and ``data:`` JSON) into its wire model."""
+    model = EVENT_MODELS.get(event)
+    if model is None:
+        raise ValueError(f"unknown event type {event!r}")
+    if isinstance(data, dict):
+        return model.model_validate(data)
+    return model.model_validate_json(data)
+
+
+# -------------------------------------------------------------------------------------------- catalogue
+
+class ModelParameter(_Response):
+    name: str
+    default: float
+
+
+class ModelInfo(_Response):
+    """A built-in node model of ``GET /v1/models``."""
+
+    name: str
+    state: list[str]
+    params: list[ModelParameter]
+    discrete: bool = False
+    description: str = ""
+
+
+class ModelsResponse(_Response):
+    models: list[ModelInfo]
+
+
+class ValidationErrorItem(_Response):
+    """One reason a request was rejected; ``loc`` is the path of the offending field."""
+
+    loc: list[Union[str, int]]
+    msg: str
+    type: str = "value_error"
+
+
+class ValidationErrorResponse(_Response):
+    """422: every item names the field (``loc``) and the reason (``msg``); large inputs are not echoed."""
+
+    detail: list[ValidationErrorItem]
+
+
+class ErrorResponse(_Response):
+    """4xx/5xx other than 422."""
+
+    detail: str
+
+
+class Health(_Response):
+    status: str
+    checks: dict[str, str] = Field(default_factory=dict)
+
+
+def finite_or_none(x: Any) -> float | None:
+    """A float for the wire: finite, or None (non-finite numbers are never sent)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
