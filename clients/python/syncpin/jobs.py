@@ -1,0 +1,325 @@
+"""Simulation jobs: :class:`Job` (sync) and :class:`AsyncJob`.
+
+A job is a verification run of the enlarged network (paper eqs. 3-4) queued on the service. Its events
+arrive over Server-Sent Events: ``sample`` (single run), ``point`` (one sweep value), ``progress``,
+``result`` (measured vs predicted thresholds, eqs. 12-13), ``error`` and finally ``end``.
+
+:meth:`Job.events` survives dropped connections: it remembers the id of the last event it yielded and
+reconnects with ``Last-Event-ID``, so the service resumes right after it; an id already yielded is never
+yielded again, and the iterator stops after ``end``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, AsyncIterator, Iterator, Union
+
+import httpx
+import httpx_sse
+import pydantic
+
+from . import errors, wire
+from ._transport import RETRY_STATUSES, raise_for_status, translate
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .client import AsyncClient, Client
+
+EventData = Union[wire.SampleEvent, wire.PointEvent, wire.ProgressEvent, wire.ResultEvent, wire.ErrorEvent,
+                  wire.EndEvent]
+
+
+@dataclass(frozen=True)
+class Event:
+    """One server-sent event: ``type`` is the SSE event name, ``data`` its typed payload."""
+
+    type: str
+    data: EventData
+    id: str | None = None
+
+    @property
+    def is_end(self) -> bool:
+        return self.type == "end"
+
+
+@dataclass
+class StreamStats:
+    """What happened on the wire while streaming (for diagnostics and tests)."""
+
+    connections: int = 0
+    reconnects: int = 0
+    duplicates_dropped: int = 0
+    last_event_id: str | None = None
+    resumed_from: list[str | None] = field(default_factory=list)
+
+
+def _to_event(sse: httpx_sse.ServerSentEvent, job_id: str) -> Event | None:
+    name = sse.event or "message"
+    if name not in wire.EVENT_MODELS:
+        return None  # unknown event types are skipped so an older SDK survives a newer service
+    try:
+        data = wire.parse_event(name, sse.data)
+    except (pydantic.ValidationError, ValueError) as exc:
+        raise errors.SyncpinError(f"simulation {job_id}: malformed {name!r} event {sse.id}: {exc}") from exc
+    return Event(type=name, data=data, id=sse.id or None)
+
+
+def _status_error(status: wire.SimulationStatus) -> errors.JobError:
+    message = status.error.message if status.error else None
+    if status.status == "cancelled":
+        return errors.JobCancelled(status.id, status.status, message or "cancelled")
+    return errors.JobFailed(status.id, status.status, message)
+
+
+class _JobBase:
+    #: consecutive failed (re)connections before events() gives up
+    max_reconnects: int = 8
+    #: read timeout of the event stream: the service sends keep-alives well within it
+    stream_read_timeout: float = 60.0
+
+    def __init__(self, id: str, links: wire.Links | None = None) -> None:
+        self.id = id
+        self.links = links
+        self.stream_stats = StreamStats()
+        self._seen: set[str] = set()
+        self._last_id: str | None = None
+        self._ended = False
+
+    @property
+    def _path(self) -> str:
+        return f"/v1/simulations/{self.id}"
+
+    @property
+    def _events_path(self) -> str:
+        if self.links is not None and self.links.events.startswith("/"):
+            return self.links.events
+        return f"{self._path}/events"
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.id}>"
+
+    def _accept(self, event: Event) -> bool:
+        """Whether to yield ``event``; records its id so a replay after reconnecting is dropped."""
+        if event.id is not None:
+            if event.id in self._seen:
+                self.stream_stats.duplicates_dropped += 1
+                return False
+            self._seen.add(event.id)
+            self._last_id = event.id
+            self.stream_stats.last_event_id = event.id
+        return True
+
+    def _headers(self) -> dict[str, str]:
+        headers = {"accept": "text/event-stream", "cache-control": "no-cache"}
+        if self._last_id is not None:
+            headers["last-event-id"] = self._last_id
+        return headers
+
+
+class Job(_JobBase):
+    """A simulation on the service (sync). Get one from :meth:`Client.simulate` or :meth:`Client.job`."""
+
+    def __init__(self, client: "Client", id: str, links: wire.Links | None = None) -> None:
+        super().__init__(id, links)
+        self._client = client
+
+    def status(self) -> wire.SimulationStatus:
+        """``GET /v1/simulations/{id}``: status, progress, and the result or error once terminal."""
+        return wire.SimulationStatus.model_validate(self._client._transport.request("GET", self._path))
+
+    def cancel(self) -> wire.SimulationStatus:
+        """``DELETE /v1/simulations/{id}`` (idempotent): stop the simulation."""
+        body = self._client._transport.request("DELETE", self._path)
+        if isinstance(body, dict) and "status" in body and "id" in body:
+            return wire.SimulationStatus.model_validate(body)
+        return self.status()
+
+    def wait(self, timeout: float | None = None, poll_interval: float = 0.05, max_interval: float = 1.0
+             ) -> wire.SimulationStatus:
+        """Poll until the job is succeeded, failed or cancelled; returns the final status.
+
+        Raises :class:`syncpin.Timeout` after ``timeout`` seconds (the job keeps running).
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        interval = poll_interval
+        while True:
+            st = self.status()
+            if st.status in wire.TERMINAL_STATUSES:
+                return st
+            if deadline is not None and time.monotonic() >= deadline:
+                raise errors.Timeout(f"simulation {self.id} still {st.status} after {timeout} s")
+            sleep = interval if deadline is None else min(interval, max(0.0, deadline - time.monotonic()))
+            time.sleep(sleep)
+            interval = min(interval * 1.5, max_interval)
+
+    def result(self, timeout: float | None = None) -> wire.SimulationResult:
+        """Wait, then the typed result; :class:`JobFailed` / :class:`JobCancelled` if there is none."""
+        st = self.wait(timeout)
+        if st.status == "succeeded" and st.result is not None:
+            return st.result
+        if st.status == "succeeded":
+            raise errors.JobFailed(self.id, st.status, "succeeded without a result")
+        raise _status_error(st)
+
+    def events(self, timeout: float | None = None) -> Iterator[Event]:
+        """Iterate the job's events until ``end``, reconnecting with ``Last-Event-ID`` when dropped.
+
+        Calling it again after a partial iteration continues after the last event yielded. ``timeout``
+        bounds the whole iteration (:class:`syncpin.Timeout`).
+        """
+        transport = self._client._transport
+        policy = transport.retry
+        deadline = None if timeout is None else time.monotonic() + timeout
+        failures = 0
+        while not self._ended:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise errors.Timeout(f"events of simulation {self.id}: no end after {timeout} s")
+            read_timeout = self.stream_read_timeout
+            if deadline is not None:
+                read_timeout = max(0.1, min(read_timeout, deadline - time.monotonic()))
+            retry_after: float | None = None
+            self.stream_stats.connections += 1
+            self.stream_stats.resumed_from.append(self._last_id)
+            got_any = False
+            try:
+                with httpx_sse.connect_sse(
+                    transport.http, "GET", self._events_path, headers=self._headers(),
+                    timeout=httpx.Timeout(read_timeout, connect=transport.timeout.connect),
+                ) as source:
+                    response = source.response
+                    if response.status_code in RETRY_STATUSES:
+                        retry_after = errors.parse_retry_after(response.headers.get("retry-after"))
+                        raise _Retry()
+                    if response.status_code >= 400:
+                        response.read()
+                        raise_for_status(response)
+                    for sse in source.iter_sse():
+                        if sse.retry is not None:
+                            retry_after = sse.retry / 1000.0
+                        event = _to_event(sse, self.id)
+                        if event is None or not self._accept(event):
+                            continue
+                        got_any = True
+                        failures = 0
+                        if event.is_end:
+                            self._ended = True
+                        yield event
+                        if self._ended:
+                            return
+            except (_Retry, httpx.TransportError, httpx_sse.SSEError) as exc:
+                if isinstance(exc, httpx.TransportError) and not isinstance(
+                        exc, (httpx.NetworkError, httpx.TimeoutException, httpx.RemoteProtocolError)):
+                    raise translate(exc, transport.base_url + self._events_path) from exc
+                last_exc: Exception | None = exc
+            else:
+                last_exc = None  # the stream closed cleanly before ``end``: resume
+            if not got_any:
+                failures += 1
+            if failures > self.max_reconnects:
+                if last_exc is not None and not isinstance(last_exc, _Retry):
+                    raise translate(last_exc, transport.base_url + self._events_path) from last_exc
+                raise errors.ServiceUnavailable(503, f"events of simulation {self.id}: gave up after "
+                                                     f"{failures} attempts")
+            self.stream_stats.reconnects += 1
+            time.sleep(policy.delay(max(0, failures - 1), retry_after) if failures else 0.0)
+
+
+class AsyncJob(_JobBase):
+    """A simulation on the service (async); same methods as :class:`Job`, awaitable."""
+
+    def __init__(self, client: "AsyncClient", id: str, links: wire.Links | None = None) -> None:
+        super().__init__(id, links)
+        self._client = client
+
+    async def status(self) -> wire.SimulationStatus:
+        return wire.SimulationStatus.model_validate(await self._client._transport.request("GET", self._path))
+
+    async def cancel(self) -> wire.SimulationStatus:
+        body = await self._client._transport.request("DELETE", self._path)
+        if isinstance(body, dict) and "status" in body and "id" in body:
+            return wire.SimulationStatus.model_validate(body)
+        return await self.status()
+
+    async def wait(self, timeout: float | None = None, poll_interval: float = 0.05, max_interval: float = 1.0
+                   ) -> wire.SimulationStatus:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        interval = poll_interval
+        while True:
+            st = await self.status()
+            if st.status in wire.TERMINAL_STATUSES:
+                return st
+            if deadline is not None and time.monotonic() >= deadline:
+                raise errors.Timeout(f"simulation {self.id} still {st.status} after {timeout} s")
+            sleep = interval if deadline is None else min(interval, max(0.0, deadline - time.monotonic()))
+            await asyncio.sleep(sleep)
+            interval = min(interval * 1.5, max_interval)
+
+    async def result(self, timeout: float | None = None) -> wire.SimulationResult:
+        st = await self.wait(timeout)
+        if st.status == "succeeded" and st.result is not None:
+            return st.result
+        if st.status == "succeeded":
+            raise errors.JobFailed(self.id, st.status, "succeeded without a result")
+        raise _status_error(st)
+
+    async def events(self, timeout: float | None = None) -> AsyncIterator[Event]:
+        transport = self._client._transport
+        policy = transport.retry
+        deadline = None if timeout is None else time.monotonic() + timeout
+        failures = 0
+        while not self._ended:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise errors.Timeout(f"events of simulation {self.id}: no end after {timeout} s")
+            read_timeout = self.stream_read_timeout
+            if deadline is not None:
+                read_timeout = max(0.1, min(read_timeout, deadline - time.monotonic()))
+            retry_after: float | None = None
+            self.stream_stats.connections += 1
+            self.stream_stats.resumed_from.append(self._last_id)
+            got_any = False
+            try:
+                async with httpx_sse.aconnect_sse(
+                    transport.http, "GET", self._events_path, headers=self._headers(),
+                    timeout=httpx.Timeout(read_timeout, connect=transport.timeout.connect),
+                ) as source:
+                    response = source.response
+                    if response.status_code in RETRY_STATUSES:
+                        retry_after = errors.parse_retry_after(response.headers.get("retry-after"))
+                        raise _Retry()
+                    if response.status_code >= 400:
+                        await response.aread()
+                        raise_for_status(response)
+                    async for sse in source.aiter_sse():
+                        if sse.retry is not None:
+                            retry_after = sse.retry / 1000.0
+                        event = _to_event(sse, self.id)
+                        if event is None or not self._accept(event):
+                            continue
+                        got_any = True
+                        failures = 0
+                        if event.is_end:
+                            self._ended = True
+                        yield event
+                        if self._ended:
+                            return
+            except (_Retry, httpx.TransportError, httpx_sse.SSEError) as exc:
+                if isinstance(exc, httpx.TransportError) and not isinstance(
+                        exc, (httpx.NetworkError, httpx.TimeoutException, httpx.RemoteProtocolError)):
+                    raise translate(exc, transport.base_url + self._events_path) from exc
+                last_exc: Exception | None = exc
+            else:
+                last_exc = None
+            if not got_any:
+                failures += 1
+            if failures > self.max_reconnects:
+                if last_exc is not None and not isinstance(last_exc, _Retry):
+                    raise translate(last_exc, transport.base_url + self._events_path) from last_exc
+                raise errors.ServiceUnavailable(503, f"events of simulation {self.id}: gave up after "
+                                                     f"{failures} attempts")
+            self.stream_stats.reconnects += 1
+            await asyncio.sleep(policy.delay(max(0, failures - 1), retry_after) if failures else 0.0)
+
+
+class _Retry(Exception):
+    """Internal: the stream answered 429/503; reconnect after the advised delay."""
