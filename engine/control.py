@@ -1,0 +1,38 @@
+"""The control network of a pattern (paper eq. 2 with DESIGN.md erratum 5)."""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from engine.network import Network
+from engine.patterns import Pattern
+
+__all__ = ["control_matrix", "cluster_indicator"]
+
+
+def cluster_indicator(pattern: Pattern) -> sp.csr_matrix:
+    """The N x M 0/1 matrix ``U`` with ``u_il = 1`` iff node ``i`` is in cluster ``l`` (eq. 11)."""
+    n = pattern.membership.size
+    return sp.csr_matrix((np.ones(n), (np.arange(n), pattern.membership)),
+                         shape=(n, pattern.num_clusters))
+
+
+def control_matrix(network: Network, pattern: Pattern, *, sparse: bool = False):
+    """Coupling matrix C of the control network, one controller per cluster.
+
+    ``c_lm = sum_{i in V_l} sum_{j in V_m} w_ij / n_l`` for ``l != m`` (eq. 2): the average weight a node of
+    cluster ``l`` receives from cluster ``m``; links are directed (``c_lm != c_ml`` in general). The diagonal
+    is ``c_ll = -sum_{m != l} c_lm`` (erratum 5), so intra-cluster links drop out and C is a Laplacian.
+    Controller ``l`` pins every node of ``V_l`` (eq. 4); C is similar to the synchronous block D of W
+    (``D = N^(1/2) C N^(-1/2)``, ``N = diag(n_l)``), so its spectrum is real and equals D's.
+
+    Returns a dense float64[M, M] array, or a CSR matrix with ``sparse=True`` (for M in the thousands).
+    """
+    u = cluster_indicator(pattern)
+    between = (u.T @ network.adjacency @ u).tocsr()
+    between.setdiag(0.0)
+    between.eliminate_zeros()
+    c = sp.diags(1.0 / pattern.sizes) @ between
+    c = (c - sp.diags(np.asarray(c.sum(axis=1)).ravel())).tocsr()
+    c.sort_indices()
+    return c if sparse else c.toarray()
