@@ -1,0 +1,252 @@
+"""Master stability function (paper eq. 10) and the critical coupling sigma_c.
+
+Lambda(sigma) is the largest Lyapunov exponent of dy' = [DF(s) - sigma*Gamma] dy along a trajectory s(t)
+of one uncoupled node. All sigma values of the grid share one base trajectory: the compiled kernel
+advances s(t) once per RK4 step (stages and Jacobians shared) and every tangent vector with it, each
+renormalised every few steps (Benettin's method). For a map (``model.discrete``) the variational equation
+is dy_{n+1} = (I - sigma*Gamma) DF(s_n) dy_n (coupling acts on the mapped states, see ``engine.models``).
+
+The standard error of each point comes from splitting the measuring time into batches. Sign changes of
+Lambda on the grid are refined by a second pass over the same base trajectory (same seed) with points
+inside each bracket; a crossing is then located by linear interpolation and its uncertainty combines the
+final bracket width with the statistical error of Lambda divided by the slope.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine import kernels
+from engine.errors import InvalidInput
+from engine.models import NodeModel
+
+__all__ = ["MSFResult", "master_stability", "ModelDiverged", "lyapunov_curve", "coupling_matrix"]
+
+_REFINE_POINTS = 16  # interior points per bracketed sign change in the refinement pass
+_RENORM_EVERY = 10  # steps between renormalisations of the tangent vectors
+_MAX_LANE_STEPS = 4e9  # refuse requests that would run for minutes (sigma points x steps)
+_CACHE: "OrderedDict[tuple, MSFResult]" = OrderedDict()
+_CACHE_SIZE = 64
+
+
+class ModelDiverged(InvalidInput):
+    """The node model's trajectory (or a tangent vector) became non-finite: reported, never a crash."""
+
+
+@dataclass(frozen=True)
+class MSFResult:
+    """Lambda(sigma) on a grid (eq. 10), the stable intervals and sigma_c.
+
+    stable_intervals: maximal runs with Lambda < 0, ends refined; ``hi=None`` when the run reaches the
+    end of the grid (read as +infinity, DESIGN.md §2). sigma_c: the lower end of that last, unbounded
+    interval (Lambda < 0 for sigma > sigma_c), else None. Uncertainties are one-sided half widths.
+    """
+
+    sigma: np.ndarray
+    exponent: np.ndarray
+    stderr: np.ndarray
+    stable_intervals: tuple
+    sigma_c: float | None
+    sigma_c_uncertainty: float | None
+    interval_uncertainties: tuple  # (lo_unc | None, hi_unc | None) per interval
+    dt: float
+    settings: dict
+
+
+def coupling_matrix(coupling, dim: int, field: str = "coupling") -> np.ndarray:
+    """Validate Gamma (H(x) = Gamma x; Gamma[i][j] = 1: component j of the sender drives component i)."""
+    try:
+        g = np.asarray(coupling, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInput(field, "must be a square matrix of numbers") from None
+    if g.shape != (dim, dim):
+        raise InvalidInput(field, f"must be {dim}x{dim} for a model with {dim} state variables, got shape {g.shape}")
+    if not np.all(np.isfinite(g)):
+        raise InvalidInput(field, "entries must be finite")
+    if not np.any(g):
+        raise InvalidInput(field, "is all zeros: the nodes would not be coupled")
+    return g
+
+
+def _check_pos(v, field, allow_zero=False):
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+        raise InvalidInput(field, "must be a finite number")
+    if v < 0 or (v == 0 and not allow_zero):
+        raise InvalidInput(field, "must be positive" if not allow_zero else "must be >= 0")
+    return float(v)
+
+
+def _initial_state(model: NodeModel, rng) -> np.ndarray:
+    box = np.array(model.initial, dtype=np.float64)
+    return rng.uniform(box[:, 0], box[:, 1])
+
+
+def lyapunov_curve(model: NodeModel, gamma: np.ndarray, sigmas: np.ndarray, *, t_transient: float,
+                   t_measure: float, seed: int = 0, dt: float | None = None, num_batches: int = 10):
+    """Lambda(sigma) and its batch standard error for each sigma (one pass, shared base trajectory).
+
+    Returns (mean[L], stderr[L], batches[num_batches, L]). Raises ModelDiverged if the base trajectory
+    or a tangent vector becomes non-finite.
+    """
+    mod = kernels.load(model, gamma)
+    dt = 1.0 if model.discrete else float(dt or model.dt)
+    rng = np.random.default_rng(seed)
+    s = _initial_state(model, rng)
+    P = np.array(model.param_values, dtype=np.float64)
+    sig = np.ascontiguousarray(sigmas, dtype=np.float64)
+    nl = sig.size
+    # the same initial tangent vector in every lane: Lambda(sigma) then does not depend on the grid
+    v0 = rng.standard_normal(model.dim)
+    v0 /= np.linalg.norm(v0)
+    V = np.ascontiguousarray(np.repeat(v0[:, None], nl, axis=1))
+    logacc = np.zeros(nl)
+    n_tr = int(round(t_transient / dt))
+    n_batch = max(1, int(round(t_measure / dt / num_batches)))
+
+    def run(n):
+        if n <= 0:
+            return
+        status = mod.msf_run(s, P, sig, V, logacc, dt, n, _RENORM_EVERY)
+        if status == 1:
+            raise ModelDiverged("model", f"the trajectory of {model.name} diverged (non-finite state); "
+                                         "check the parameters and the initial box")
+        if status == 2:
+            raise ModelDiverged("model", f"a tangent vector of {model.name} overflowed: Lambda is too large "
+                                         "to measure at these sigma values")
+
+    run(n_tr)
+    batches = np.empty((num_batches, nl))
+    for b in range(num_batches):
+        logacc[:] = 0.0
+        run(n_batch)
+        batches[b] = logacc / (n_batch * dt)
+    mean = batches.mean(axis=0)
+    stderr = batches.std(axis=0, ddof=1) / math.sqrt(num_batches) if num_batches > 1 else np.zeros(nl)
+    return mean, stderr, batches
+
+
+def master_stability(model: NodeModel, coupling, sigma_range=(0.0, 20.0), num_points: int = 81,
+                     t_transient: float = 100.0, t_measure: float = 1000.0, seed: int = 0, *,
+                     dt: float | None = None, num_batches: int = 10, refine: bool = True) -> MSFResult:
+    """The master stability function Lambda(sigma) of eq. (10), its stable intervals and sigma_c.
+
+    ``coupling`` is Gamma (H(x) = Gamma x). Times are in the model's time units (iterations for a map).
+    Results are cached by (model structure and parameters, Gamma, all settings).
+    Raises InvalidInput for bad settings and ModelDiverged (an InvalidInput on ``model``) when the
+    model's trajectory becomes non-finite.
+    """
+    if not isinstance(model, NodeModel):
+        raise InvalidInput("model", "must be a NodeModel (engine.models.get_model / custom_model)")
+    gamma = coupling_matrix(coupling, model.dim)
+    try:
+        lo, hi = (float(v) for v in sigma_range)
+    except (TypeError, ValueError):
+        raise InvalidInput("sigma_range", "must be two numbers [lo, hi]") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+        raise InvalidInput("sigma_range", "must be two finite numbers with lo < hi")
+    if isinstance(num_points, bool) or not isinstance(num_points, (int, np.integer)) or not 2 <= num_points <= 2001:
+        raise InvalidInput("num_points", "must be an integer between 2 and 2001")
+    t_transient = _check_pos(t_transient, "t_transient", allow_zero=True)
+    t_measure = _check_pos(t_measure, "t_measure")
+    if dt is not None:
+        dt = _check_pos(dt, "dt")
+        if dt > 0.1:
+            raise InvalidInput("dt", "must be at most 0.1 for RK4 on a chaotic flow")
+    if not isinstance(num_batches, int) or not 2 <= num_batches <= 100:
+        raise InvalidInput("num_batches", "must be an integer between 2 and 100")
+    step = 1.0 if model.discrete else (dt or model.dt)
+    if t_measure / step < num_batches:
+        raise InvalidInput("t_measure", f"too short: needs at least {num_batches} steps")
+    if (t_transient + t_measure) / step * (num_points + _REFINE_POINTS * 4) > _MAX_LANE_STEPS:
+        raise InvalidInput("t_measure", "too long for this many sigma points (limit ~4e9 point-steps)")
+
+    key = (model.key, gamma.tobytes(), lo, hi, int(num_points), t_transient, t_measure, int(seed), dt,
+           num_batches, refine)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+
+    sigma = np.linspace(lo, hi, int(num_points))
+    opts = dict(t_transient=t_transient, t_measure=t_measure, seed=seed, dt=dt, num_batches=num_batches)
+    mean, se, _ = lyapunov_curve(model, gamma, sigma, **opts)
+
+    # sign changes of Lambda on the grid: refine each bracket in one more pass
+    neg = mean < 0
+    brackets = [k for k in range(len(sigma) - 1) if neg[k] != neg[k + 1]]
+    crossings = {}
+    if brackets:
+        if refine:
+            extra = np.concatenate([np.linspace(sigma[k], sigma[k + 1], _REFINE_POINTS + 2)[1:-1] for k in brackets])
+            emean, ese, _ = lyapunov_curve(model, gamma, extra, **opts)
+        for bi, k in enumerate(brackets):
+            if refine:
+                xs = np.concatenate([[sigma[k]], extra[bi * _REFINE_POINTS:(bi + 1) * _REFINE_POINTS], [sigma[k + 1]]])
+                ys = np.concatenate([[mean[k]], emean[bi * _REFINE_POINTS:(bi + 1) * _REFINE_POINTS], [mean[k + 1]]])
+                es = np.concatenate([[se[k]], ese[bi * _REFINE_POINTS:(bi + 1) * _REFINE_POINTS], [se[k + 1]]])
+            else:
+                xs, ys, es = sigma[k:k + 2], mean[k:k + 2], se[k:k + 2]
+            crossings[k] = _locate(xs, ys, es, going_negative=not neg[k])
+
+    intervals, uncs = [], []
+    k = 0
+    n = len(sigma)
+    while k < n:
+        if not neg[k]:
+            k += 1
+            continue
+        start = k
+        while k < n and neg[k]:
+            k += 1
+        if start == 0:
+            a, ua = float(sigma[0]), None
+        else:
+            a, ua = crossings[start - 1]
+        if k == n:
+            b, ub = None, None
+        else:
+            b, ub = crossings[k - 1]
+        intervals.append((a, b))
+        uncs.append((ua, ub))
+    sigma_c = sigma_c_unc = None
+    if intervals and intervals[-1][1] is None:
+        sigma_c, sigma_c_unc = intervals[-1][0], uncs[-1][0]
+    res = MSFResult(
+        sigma=sigma, exponent=mean, stderr=se, stable_intervals=tuple(intervals), sigma_c=sigma_c,
+        sigma_c_uncertainty=sigma_c_unc, interval_uncertainties=tuple(uncs),
+        dt=1.0 if model.discrete else float(dt or model.dt),
+        settings=dict(sigma_range=(lo, hi), num_points=int(num_points), **opts),
+    )
+    for arr in (res.sigma, res.exponent, res.stderr):
+        arr.setflags(write=False)
+    _CACHE[key] = res
+    if len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return res
+
+
+def _locate(xs, ys, es, going_negative: bool):
+    """Zero of Lambda within a refined bracket: (sigma*, uncertainty)."""
+    neg = ys < 0
+    # the crossing nearest the bracket's side that matches the grid's sign change
+    idx = [i for i in range(len(xs) - 1) if neg[i] != neg[i + 1] and neg[i + 1] == going_negative]
+    if not idx:  # noise in the refined pass: fall back to the whole bracket
+        idx = [0]
+        i0, i1 = 0, len(xs) - 1
+    else:
+        i0 = idx[0]
+        i1 = i0 + 1
+    x0, x1, y0, y1 = xs[i0], xs[i1], ys[i0], ys[i1]
+    z = x0 + (x1 - x0) * (y0 / (y0 - y1)) if y0 != y1 else 0.5 * (x0 + x1)
+    slope = abs((y1 - y0) / (x1 - x0)) if x1 != x0 else 0.0
+    e = max(es[i0], es[i1])
+    stat = 2.0 * e / slope if slope > 0 else (x1 - x0)
+    # several sign changes inside one bracket = Lambda within noise of 0: widen to cover them all
+    allc = [i for i in range(len(xs) - 1) if neg[i] != neg[i + 1]]
+    spread = (xs[allc[-1] + 1] - xs[allc[0]]) / 2 if len(allc) > 1 else 0.0
+    unc = max(0.5 * (x1 - x0), min(stat, xs[-1] - xs[0]), spread)
+    return float(z), float(unc)
