@@ -1,0 +1,32 @@
+"""syncpin engine: controlling synchronous patterns in networks of coupled oscillators.
+
+Pure computation over numpy/scipy arrays (no I/O). The method of Lin, Fan, Wang, Ying & Wang,
+"Controlling synchronous patterns in complex networks":
+
+>>> import engine
+>>> net = engine.network_from_edges(6, [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0],
+...                                     [0, 3, 0.8], [1, 5], [2, 4]])
+>>> engine.analyze(net, stability=engine.Stability.threshold(8.3), epsilon=1.0).eta_control
+8.3
+
+Modules: ``network`` (input, validation, Laplacian), ``symmetry`` (automorphisms), ``patterns`` (clusters),
+``control`` (control network, eq. 2), ``modes`` (B, D and their blocks), ``thresholds`` (eqs. 12, 13, 29),
+``analysis`` (all of it in one call), ``models``, ``expressions``, ``kernels``, ``msf`` and ``simulate``
+(node dynamics, master stability function, verification simulations).
+"""
+from engine.analysis import Analysis, BlockThreshold, analyze
+from engine.control import control_matrix
+from engine.errors import InvalidInput
+from engine.modes import Modes, TransverseBlock, mode_spectra
+from engine.network import Network, network_from_adjacency, network_from_edges, read_edge_list
+from engine.patterns import (Pattern, check_admissible, equitable_pattern, given_pattern, orbit_pattern,
+                             subgroup_pattern)
+from engine.symmetry import Symmetry, automorphisms
+from engine.thresholds import Stability
+
+__all__ = [
+    "Analysis", "BlockThreshold", "InvalidInput", "Modes", "Network", "Pattern", "Stability", "Symmetry",
+    "TransverseBlock", "analyze", "automorphisms", "check_admissible", "control_matrix", "equitable_pattern",
+    "given_pattern", "mode_spectra", "network_from_adjacency", "network_from_edges", "orbit_pattern",
+    "read_edge_list", "subgroup_pattern",
+]

@@ -1,0 +1,237 @@
+"""Mode decomposition of a pattern: synchronous block D, transverse block B and its real block structure.
+
+With S the N x M matrix of normalised cluster indicators (``S[i, l] = 1/sqrt(n_l)`` for ``i`` in ``V_l``)
+and T an orthonormal basis of the complement (built cluster by cluster, so that every transverse mode lives
+on one cluster), the coupling matrix becomes ``G = [[B, 0], [0, D]]`` with ``B = T' W T`` and
+``D = S' W S`` (eqs. 7-8). The paper asserts (Sec. III, eq. 28) that B splits into one block per cluster;
+it need not (DESIGN.md erratum 8): the transverse modes of clusters ``l`` and ``m`` are coupled exactly when
+the link block ``W[V_l, V_m]`` is neither empty nor uniform. (``T_l' W_lm T_m = 0`` iff ``W_lm`` annihilates
+every vector orthogonal to the all-ones vector, i.e. iff ``W_lm`` is a multiple of the all-ones matrix.)
+Clusters coupled that way are *intertwined* and share one transverse block.
+
+The spectrum of a block is computed from the principal submatrix of W on its nodes: its eigenvalues are the
+block's transverse eigenvalues plus those of its small synchronous part ``S_b' W_bb S_b``, which are removed.
+The submatrix is split into its connected components first, so the cost follows the size of the blocks,
+not N^3.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
+
+from engine.control import cluster_indicator
+from engine.network import Network
+from engine.patterns import Pattern
+
+__all__ = ["TransverseBlock", "Modes", "synchronous_basis", "transverse_basis", "synchronous_matrix",
+           "transverse_matrix", "transverse_blocks", "mode_spectra", "FULL_SPECTRUM_LIMIT"]
+
+#: Above this many clusters only the synchronous eigenvalues closest to 0 (and the most negative one) are
+#: computed, by shift-invert Lanczos; below it the whole spectrum of D (dense, O(M^3)).
+FULL_SPECTRUM_LIMIT = 1500
+
+
+@dataclass(frozen=True, eq=False)
+class TransverseBlock:
+    """One block of B: a set of (intertwined) clusters and the eigenvalues of their transverse modes.
+
+    ``eigenvalues`` are descending (closest to 0 first): ``eigenvalues[0]`` is ``lambda^t_{l,1}`` of eq. (29).
+    """
+
+    clusters: tuple
+    eigenvalues: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Modes:
+    """Spectra of the synchronous and transverse spaces of a pattern.
+
+    Attributes
+    ----------
+    transverse_blocks : tuple of TransverseBlock
+        One per connected set of intertwined non-trivial clusters (a single cluster when it decouples).
+    synchronous_matrix : scipy.sparse.csr_matrix
+        ``D = S' W S`` (M x M, symmetric), eq. (8).
+    synchronous_eigenvalues : float64 array
+        Eigenvalues of D, descending (0 first). All M of them when ``synchronous_complete``.
+    synchronous_complete : bool
+        False when M > FULL_SPECTRUM_LIMIT: then the eigenvalues closest to 0 and the most negative one.
+    coupling_residual : float
+        ``max |W S - S D|``: the size of the B-D coupling, zero (to rounding) for an admissible pattern.
+    """
+
+    transverse_blocks: tuple
+    synchronous_matrix: sp.csr_matrix
+    synchronous_eigenvalues: np.ndarray
+    synchronous_complete: bool
+    coupling_residual: float
+
+    @property
+    def transverse_eigenvalues(self) -> np.ndarray:
+        """All eigenvalues of B, descending."""
+        if not self.transverse_blocks:
+            return np.zeros(0)
+        return np.sort(np.concatenate([b.eigenvalues for b in self.transverse_blocks]))[::-1]
+
+
+def synchronous_basis(pattern: Pattern) -> sp.csr_matrix:
+    """S: the N x M matrix of normalised cluster indicators (an orthonormal basis of the synchronous space)."""
+    return (cluster_indicator(pattern) @ sp.diags(1.0 / np.sqrt(pattern.sizes))).tocsr()
+
+
+def transverse_basis(pattern: Pattern) -> sp.csr_matrix:
+    """T: an orthonormal basis (N x (N - M)) of the transverse space, built cluster by cluster.
+
+    Within a cluster of size n the columns are Helmert contrasts (k-th: ``(1, .., 1, -k, 0, ..)/sqrt(k(k+1))``),
+    so each column lives on one cluster. Dense within clusters: meant for small networks, tests and display.
+    """
+    n = pattern.membership.size
+    rows, cols, vals = [], [], []
+    col = 0
+    for members in pattern.clusters:
+        for k in range(1, members.size):
+            norm = np.sqrt(k * (k + 1.0))
+            rows.extend(members[: k + 1].tolist())
+            cols.extend([col] * (k + 1))
+            vals.extend([1.0 / norm] * k + [-k / norm])
+            col += 1
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, col))
+
+
+def synchronous_matrix(network: Network, pattern: Pattern) -> sp.csr_matrix:
+    """D = S' W S (eq. 8): the coupling among the clusters' synchronous manifolds."""
+    s = synchronous_basis(pattern)
+    d = (s.T @ network.laplacian @ s).tocsr()
+    d = ((d + d.T) * 0.5).tocsr()  # exact symmetry against rounding
+    d.sort_indices()
+    return d
+
+
+def transverse_matrix(network: Network, pattern: Pattern) -> np.ndarray:
+    """B = T' W T (eq. 8) in the Helmert basis of ``transverse_basis``; dense, for small networks."""
+    t = transverse_basis(pattern)
+    return (t.T @ network.laplacian @ t).toarray()
+
+
+def _intertwined(network: Network, pattern: Pattern) -> np.ndarray:
+    """Labels grouping the non-trivial clusters whose transverse modes are coupled (erratum 8)."""
+    m = pattern.num_clusters
+    sizes = pattern.sizes
+    cs, ct = pattern.membership[network.sources], pattern.membership[network.targets]
+    between = (cs != ct) & (sizes[cs] > 1) & (sizes[ct] > 1)
+    lo, hi = np.minimum(cs, ct)[between], np.maximum(cs, ct)[between]
+    w = network.weights[between]
+    key = lo * m + hi
+    uniq, inv, count = np.unique(key, return_inverse=True, return_counts=True)
+    wmin = np.full(uniq.size, np.inf)
+    wmax = np.full(uniq.size, -np.inf)
+    np.minimum.at(wmin, inv, w)
+    np.maximum.at(wmax, inv, w)
+    pl, pm = np.divmod(uniq, m)
+    uniform = (count == sizes[pl] * sizes[pm]) & (wmin == wmax)
+    coupled = ~uniform
+    graph = sp.coo_matrix((np.ones(int(coupled.sum())), (pl[coupled], pm[coupled])), shape=(m, m))
+    _, labels = connected_components(graph, directed=False)
+    return labels
+
+
+def _principal_spectrum(w: sp.csr_matrix) -> np.ndarray:
+    """Eigenvalues of a symmetric sparse matrix, component by component of its off-diagonal pattern."""
+    n = w.shape[0]
+    off = w.copy()
+    off.setdiag(0.0)
+    off.eliminate_zeros()
+    count, labels = connected_components(off, directed=False)
+    diag = w.diagonal()
+    sizes = np.bincount(labels, minlength=count)
+    out = [diag[sizes[labels] == 1]]
+    order = np.argsort(labels, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    by_size: dict[int, list[np.ndarray]] = {}
+    for c in np.flatnonzero(sizes > 1):
+        by_size.setdefault(int(sizes[c]), []).append(order[starts[c]:starts[c + 1]])
+    for size, comps in by_size.items():
+        idx = np.stack(comps)  # (k, size): batched dense eigvalsh of equal-size components
+        if size <= 64:
+            dense = w[idx.ravel()][:, idx.ravel()].toarray()
+            blocks = np.stack([dense[i * size:(i + 1) * size, i * size:(i + 1) * size]
+                               for i in range(len(comps))])
+            out.append(np.linalg.eigvalsh(blocks).ravel())
+        else:
+            for comp in comps:
+                out.append(la.eigvalsh(w[comp][:, comp].toarray()))
+    return np.concatenate(out) if out else np.zeros(n)
+
+
+def _remove_multiset(values: np.ndarray, remove: np.ndarray, tol: float) -> np.ndarray:
+    """``values`` with one nearest copy of each of ``remove`` taken out (both real)."""
+    values = np.sort(values)
+    keep = np.ones(values.size, dtype=bool)
+    for r in np.sort(remove):
+        pos = np.searchsorted(values, r)
+        best, gap = -1, np.inf
+        lo = pos - 1
+        while lo >= 0 and not keep[lo]:
+            lo -= 1
+        hi = pos
+        while hi < values.size and not keep[hi]:
+            hi += 1
+        for k in (lo, hi):
+            if 0 <= k < values.size and keep[k] and abs(values[k] - r) < gap:
+                best, gap = k, abs(values[k] - r)
+        if best < 0 or gap > tol:
+            raise ArithmeticError(f"synchronous eigenvalue {r} not found in the block spectrum (gap {gap})")
+        keep[best] = False
+    return values[keep]
+
+
+def transverse_blocks(network: Network, pattern: Pattern) -> tuple:
+    """The blocks of B and their spectra (eqs. 9-10, 28, with erratum 8's intertwined clusters)."""
+    labels = _intertwined(network, pattern)
+    nontrivial = pattern.nontrivial
+    w = network.laplacian
+    scale = max(1.0, float(network.degrees.max()))
+    blocks = []
+    for lab in np.unique(labels[nontrivial]):
+        members = [int(l) for l in nontrivial if labels[l] == lab]
+        nodes = np.concatenate([pattern.clusters[l] for l in members])
+        sub = w[nodes][:, nodes].tocsr()
+        local = Pattern(tuple(np.arange(k, k + pattern.clusters[l].size) for l, k in
+                              zip(members, np.cumsum([0] + [pattern.clusters[l].size for l in members])[:-1])),
+                        np.repeat(np.arange(len(members)), [pattern.clusters[l].size for l in members]),
+                        "block")
+        s = synchronous_basis(local)
+        q = (s.T @ sub @ s).toarray()
+        sync = np.linalg.eigvalsh((q + q.T) / 2)
+        eig = _remove_multiset(_principal_spectrum(sub), sync, tol=1e-7 * scale)
+        blocks.append(TransverseBlock(tuple(members), np.sort(eig)[::-1]))
+    blocks.sort(key=lambda b: b.clusters[0])
+    return tuple(blocks)
+
+
+def _synchronous_spectrum(d: sp.csr_matrix) -> tuple[np.ndarray, bool]:
+    m = d.shape[0]
+    if m <= FULL_SPECTRUM_LIMIT:
+        return np.sort(np.linalg.eigvalsh(d.toarray()))[::-1], True
+    k = min(20, m - 2)
+    scale = float(abs(d.diagonal()).max())
+    near = spla.eigsh(d.tocsc(), k=k, sigma=1e-3 * scale, which="LM", return_eigenvectors=False)
+    low = spla.eigsh(d, k=1, which="SA", return_eigenvectors=False)
+    return np.sort(np.concatenate([near, low]))[::-1], False
+
+
+def mode_spectra(network: Network, pattern: Pattern) -> Modes:
+    """Everything Sec. III needs about a pattern: B's blocks and spectra, D and its spectrum, the residual."""
+    d = synchronous_matrix(network, pattern)
+    s = synchronous_basis(pattern)
+    residual = network.laplacian @ s - s @ d
+    coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0
+    eig, complete = _synchronous_spectrum(d)
+    scale = max(1.0, float(network.degrees.max()))
+    eig = np.where(np.abs(eig) < 1e-12 * scale, 0.0, eig)
+    return Modes(transverse_blocks(network, pattern), d, eig, complete, coupling_residual)
