@@ -1,0 +1,453 @@
+"""``syncpin``: the command line of the SDK.
+
+    syncpin analyze NETWORK [--pattern P] [--sigma-c X | --intervals LO:HI,...] [--epsilon E]
+    syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] ...
+    syncpin msf --model lorenz --coupling x->y [--from 0 --to 20 --num 41]
+    syncpin models
+
+NETWORK is an edge-list file (``i j [w]`` per line, 0-based ids, ``#`` comments, as in the shared network
+files) or a JSON file holding a wire network. The service is ``--url``, else ``$SYNCPIN_URL``, else
+http://127.0.0.1:8000. Patterns: ``orbits`` (default), ``equitable``, clusters as ``"0|1,5|2,4|3"`` or JSON
+``[[0],[1,5],[2,4],[3]]``, or a JSON pattern object. ``--one-based`` reads and prints node ids from 1 as the
+paper does. Exit status: 0 success, 1 job failed/cancelled, 2 invalid input, 3 service unreachable or error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any, Sequence, TextIO
+
+from . import __version__, errors, wire
+from ._network import read_network
+from ._requests import linspace
+from ._transport import default_url
+from .client import Client
+
+EXIT_OK, EXIT_JOB, EXIT_INPUT, EXIT_SERVICE = 0, 1, 2, 3
+
+
+# ------------------------------------------------------------------------------------------ formatting
+
+def _num(x: float | None, digits: int = 4) -> str:
+    if x is None:
+        return "—"
+    if x == 0:
+        return "0"
+    if abs(x) >= 1e5 or abs(x) < 1e-3:
+        return f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}" if abs(x) >= 1000 else f"{x:.{digits - 1}f}".rstrip("0").rstrip(".") or "0"
+
+
+def _nodes(nodes: Sequence[int], base: int) -> str:
+    return "{" + ", ".join(str(i + base) for i in nodes) + "}"
+
+
+def _cluster_names(ids: Sequence[int]) -> str:
+    return ", ".join(f"V{k + 1}" for k in ids)
+
+
+def _matrix(rows: Sequence[Sequence[float]], indent: str = "    ") -> str:
+    cells = [[_num(v) for v in row] for row in rows]
+    width = max((len(c) for row in cells for c in row), default=1)
+    return "\n".join(indent + "  ".join(c.rjust(width) for c in row) for row in cells)
+
+
+def _interval(iv: Sequence[float | None] | None) -> str:
+    if not iv:
+        return "—"
+    lo, hi = iv[0], iv[1] if len(iv) > 1 else None
+    return f"({_num(lo)}, {'+inf' if hi is None else _num(hi)})"
+
+
+def format_analysis(a: wire.Analysis, base: int = 0) -> str:
+    """A human report of an analysis, in the paper's terms (Secs. II-III)."""
+    out = []
+    sym = a.symmetry
+    out.append(f"network: {a.num_nodes} nodes, {a.num_edges} links")
+    out.append(f"symmetry: |Aut| = {sym.group_order} (log10 {sym.log10_group_order:.3f}), "
+               f"{len(sym.generators)} generator(s), {len(sym.orbits)} orbit(s)")
+    kind = f" ({a.pattern_kind})" if a.pattern_kind else ""
+    out.append(f"pattern{kind}: {len(a.clusters)} clusters")
+    for k, cl in enumerate(a.clusters):
+        out.append(f"    V{k + 1} = {_nodes(cl, base)}" + ("   (trivial)" if len(cl) == 1 else ""))
+    out.append("control matrix C (eq. 2):")
+    out.append(_matrix(a.control_matrix))
+    out.append("transverse blocks of B (eigenvalues, descending):")
+    if not a.transverse_blocks:
+        out.append("    none (every cluster is a single node)")
+    for b in a.transverse_blocks:
+        out.append(f"    {_cluster_names(b.clusters)}: " + ", ".join(_num(v) for v in b.eigenvalues))
+    out.append("synchronous eigenvalues (D): " + ", ".join(_num(v) for v in a.synchronous_eigenvalues))
+    out.append("control eigenvalues (C):     " + ", ".join(_num(v) for v in a.control_eigenvalues))
+    stable = {True: "yes", False: "no", None: "—"}[a.structurally_stable]
+    out.append(f"lambda_min = {_num(a.lambda_min)}   |lambda_s2| = {_num(a.lambda_s2)}   "
+               f"structurally stable: {stable}")
+    out.append(f"epsilon window without control: {_interval(a.epsilon_window)}")
+    out.append(f"eta_induce (eq. 12) = {_num(a.eta_induce)}   eta_control (eq. 13) = {_num(a.eta_control)}")
+    if a.eta_induce_intervals:
+        out.append("eta_induce intervals: " + ", ".join(_interval(iv) for iv in a.eta_induce_intervals))
+    if a.eta_control_intervals:
+        out.append("eta_control intervals: " + ", ".join(_interval(iv) for iv in a.eta_control_intervals))
+    if a.block_thresholds:
+        out.append("per-block eta (eq. 29): " + "   ".join(
+            f"{_cluster_names(b.clusters)}: {_num(b.eta)}" for b in a.block_thresholds))
+    for key, why in sorted(a.reasons.items()):
+        out.append(f"    {key}: {why}")
+    return "\n".join(out)
+
+
+def format_points(points: Sequence[wire.PointEvent], parameter: str, clusters: Sequence[Sequence[int]]) -> str:
+    """The sweep as a table: the cluster errors δx̂_l, controller errors δx̃_l and δx̂_net per value."""
+    m = max((len(p.cluster_errors) for p in points), default=0)
+    c = max((len(p.controller_errors) for p in points), default=0)
+    head = [parameter] + [f"dx^V{k + 1}" for k in range(m)] + [f"dx~V{k + 1}" for k in range(c)] + ["dx^net"]
+    rows = [[_num(p.value)] + [_num(v, 3) for v in p.cluster_errors] + [_num(v, 3) for v in p.controller_errors]
+            + [_num(p.network_error, 3)] for p in points]
+    widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(head)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
+    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths)) for r in rows]
+    return "\n".join(lines)
+
+
+def format_comparison(result: wire.SimulationResult, analysis: wire.Analysis | None, parameter: str) -> str:
+    """Predicted (eqs. 12, 13, 29) against measured thresholds."""
+    measured = result.measured or wire.Thresholds()
+    predicted = result.predicted or wire.Thresholds()
+    rows: list[tuple[str, float | None, float | None]] = []
+    if parameter == "eta":
+        p_ind = predicted.eta_induce if predicted.eta_induce is not None else (analysis.eta_induce if analysis else None)
+        p_ctl = predicted.eta_control if predicted.eta_control is not None else (analysis.eta_control if analysis else None)
+        rows.append(("eta_induce (eq. 12)", p_ind, measured.eta_induce))
+        rows.append(("eta_control (eq. 13)", p_ctl, measured.eta_control))
+        per_pred: dict[int, float | None] = {}
+        if predicted.cluster_eta:
+            per_pred = dict(enumerate(predicted.cluster_eta))
+        elif analysis is not None:
+            for b in analysis.block_thresholds:
+                if len(b.clusters) == 1:
+                    per_pred[b.clusters[0]] = b.eta
+        for k, v in enumerate(measured.cluster_eta or []):
+            rows.append((f"cluster V{k + 1} locks (eq. 29)", per_pred.get(k), v))
+    else:
+        pw = predicted.epsilon_window or (analysis.epsilon_window if analysis else None) or [None, None]
+        mw = measured.epsilon_window or [None, None]
+        rows.append(("epsilon_1 (pattern appears)", pw[0], mw[0]))
+        rows.append(("epsilon_2 (global sync)", pw[1] if len(pw) > 1 else None, mw[1] if len(mw) > 1 else None))
+        for k, v in enumerate(measured.cluster_epsilon or []):
+            pc = (predicted.cluster_epsilon or [])
+            rows.append((f"cluster V{k + 1} locks", pc[k] if k < len(pc) else None, v))
+    width = max(len(r[0]) for r in rows)
+    lines = [f"{'threshold'.ljust(width)}  {'predicted':>10}  {'measured':>10}"]
+    for name, p, mv in rows:
+        lines.append(f"{name.ljust(width)}  {_num(p):>10}  {_num(mv):>10}")
+    for key, why in sorted({**predicted.reasons, **measured.reasons}.items()):
+        lines.append(f"  {key}: {why}")
+    return "\n".join(lines)
+
+
+class ProgressBar:
+    """A progress bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise."""
+
+    def __init__(self, stream: TextIO, total: int, label: str, enabled: bool = True) -> None:
+        self.stream, self.total, self.label, self.enabled = stream, max(1, total), label, enabled
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.start = time.monotonic()
+        self.last_decile = -1
+        self.fraction = 0.0
+        self.done = 0
+        self.note = ""
+
+    def update(self, fraction: float | None = None, done: int | None = None, note: str = "") -> None:
+        if fraction is not None:
+            self.fraction = max(self.fraction, min(1.0, fraction))
+        if done is not None:
+            self.done = done
+            self.fraction = max(self.fraction, done / self.total)
+        if note:
+            self.note = note
+        self._draw()
+
+    def _draw(self, final: bool = False) -> None:
+        if not self.enabled:
+            return
+        width = 30
+        filled = int(round(self.fraction * width))
+        bar = "#" * filled + "-" * (width - filled)
+        line = (f"{self.label} [{bar}] {self.fraction * 100:3.0f}%  {self.done}/{self.total} points"
+                f"  {self.note}  {time.monotonic() - self.start:.1f}s")
+        if self.tty:
+            self.stream.write("\r" + line.ljust(100))
+            if final:
+                self.stream.write("\n")
+        else:
+            decile = int(self.fraction * 10)
+            if decile != self.last_decile or final:
+                self.last_decile = decile
+                self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled and (self.tty or self.last_decile < 10):
+            self._draw(final=True)
+
+
+# ---------------------------------------------------------------------------------------------- inputs
+
+def parse_pattern(text: str | None, generators: str | None = None, base: int = 0) -> Any:
+    """``orbits``, ``equitable``, ``"0|1,5|2,4|3"``, JSON clusters or a JSON pattern -> wire pattern."""
+    if generators:
+        gens = json.loads(generators)
+        return {"kind": "subgroup", "generators": [[int(i) - base for i in g] for g in gens]}
+    if text is None:
+        return None
+    t = text.strip()
+    if t.lower() in ("orbits", "equitable"):
+        return {"kind": t.lower()}
+    if t.startswith("{"):
+        return json.loads(t)
+    if t.startswith("["):
+        clusters = json.loads(t)
+    else:
+        clusters = [[int(x) for x in part.replace(" ", ",").split(",") if x.strip()]
+                    for part in t.replace(";", "|").split("|")]
+    if any(not isinstance(c, list) or not c for c in clusters):
+        raise errors.InvalidInput("pattern.clusters", f"cannot read clusters from {text!r}")
+    return {"kind": "clusters", "clusters": [[int(i) - base for i in c] for c in clusters]}
+
+
+def parse_stability(sigma_c: float | None, intervals: str | None) -> Any:
+    if sigma_c is not None and intervals:
+        raise errors.InvalidInput("stability", "give --sigma-c or --intervals, not both")
+    if sigma_c is not None:
+        return {"sigma_c": sigma_c}
+    if intervals:
+        out = []
+        for part in intervals.split(","):
+            lo, _, hi = part.partition(":")
+            out.append([float(lo), None if hi.strip().lower() in ("", "inf", "+inf", "none") else float(hi)])
+        return {"intervals": out}
+    return None
+
+
+def parse_model(name: str, params: Sequence[str] | None) -> dict[str, Any]:
+    if name.strip().startswith("{"):
+        return json.loads(name)
+    out: dict[str, Any] = {"name": name}
+    if params:
+        values = {}
+        for item in params:
+            key, sep, value = item.partition("=")
+            if not sep:
+                raise errors.InvalidInput("model.params", f"expected name=value, got {item!r}")
+            values[key.strip()] = float(value)
+        out["params"] = values
+    return out
+
+
+def parse_coupling_arg(text: str) -> Any:
+    t = text.strip()
+    return json.loads(t) if t.startswith("[") else t
+
+
+# -------------------------------------------------------------------------------------------- commands
+
+def cmd_models(api: Client, args: argparse.Namespace, out: TextIO) -> int:
+    models = api.models()
+    if args.json:
+        json.dump([m.model_dump(mode="json") for m in models], out, indent=2)
+        out.write("\n")
+        return EXIT_OK
+    for m in models:
+        params = ", ".join(f"{p.name}={_num(p.default)}" for p in m.params)
+        kind = "map" if m.discrete else "flow"
+        out.write(f"{m.name:16s} {kind:4s} state ({', '.join(m.state)})  {params}\n")
+    return EXIT_OK
+
+
+def _analysis_args(args: argparse.Namespace) -> dict[str, Any]:
+    base = 1 if args.one_based else 0
+    return dict(
+        network=read_network(args.network),
+        pattern=parse_pattern(args.pattern, args.generators, base),
+        stability=parse_stability(args.sigma_c, args.intervals),
+        epsilon=args.epsilon,
+    )
+
+
+def cmd_analyze(api: Client, args: argparse.Namespace, out: TextIO) -> int:
+    a = api.analyze(**_analysis_args(args))
+    if args.json:
+        out.write(a.model_dump_json(indent=2) + "\n")
+    else:
+        out.write(format_analysis(a, base=1 if args.one_based else 0) + "\n")
+    return EXIT_OK
+
+
+def cmd_msf(api: Client, args: argparse.Namespace, out: TextIO) -> int:
+    r = api.msf(parse_model(args.model, args.param), parse_coupling_arg(args.coupling),
+                sigma_range=[args.sigma_from, args.sigma_to], num_points=args.num,
+                t_transient=args.t_transient, t_measure=args.t_measure)
+    if args.json:
+        out.write(r.model_dump_json(indent=2) + "\n")
+        return EXIT_OK
+    out.write(f"{'sigma':>8}  {'Lambda':>10}  {'stderr':>8}\n")
+    for s, e, se in zip(r.sigma, r.exponent, r.stderr):
+        out.write(f"{_num(s):>8}  {e:>10.4f}  {se:>8.4f}\n")
+    out.write(f"sigma_c = {_num(r.sigma_c)}   stable intervals: "
+              + (", ".join(_interval(iv) for iv in r.stable_intervals) or "none") + "\n")
+    for key, why in sorted(r.reasons.items()):
+        out.write(f"    {key}: {why}\n")
+    return EXIT_OK
+
+
+def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    inputs = _analysis_args(args)
+    if args.epsilon is None:
+        if args.sweep == "eta":
+            raise errors.InvalidInput("epsilon", "an eta sweep needs --epsilon (the coupling strength)")
+        inputs["epsilon"] = 1.0  # overridden by the swept value; fixes the analysis' thresholds only
+    values = linspace(args.sweep_from, args.sweep_to, args.num)
+    analysis = api.analyze(**inputs)
+    if not args.json:
+        out.write(format_analysis(analysis, base=1 if args.one_based else 0) + "\n\n")
+        out.flush()
+    job = api.simulate(
+        network=inputs["network"], pattern=inputs["pattern"], stability=inputs["stability"],
+        model=parse_model(args.model, args.param), coupling=parse_coupling_arg(args.coupling),
+        epsilon=inputs["epsilon"], control={"eta": 0.0} if args.sweep == "eta" else None,
+        sweep={"parameter": args.sweep, "values": values}, t_transient=args.t_transient,
+        t_measure=args.t_measure, dt=args.dt, seed=args.seed)
+    bar = ProgressBar(err, len(values), f"verify {job.id[:12]}", enabled=not args.no_progress)
+    points: list[wire.PointEvent] = []
+    result: wire.SimulationResult | None = None
+    final = "failed"
+    message = None
+    try:
+        for ev in job.events(timeout=args.wait):
+            if ev.type == "point":
+                points.append(ev.data)
+                bar.update(done=len(points), note=f"{args.sweep}={_num(ev.data.value)}")
+            elif ev.type == "progress":
+                bar.update(fraction=ev.data.fraction)
+            elif ev.type == "result":
+                result = ev.data
+            elif ev.type == "error":
+                message = ev.data.message
+            elif ev.type == "end":
+                final = ev.data.status
+    except KeyboardInterrupt:
+        job.cancel()
+        bar.close()
+        err.write(f"syncpin: cancelled simulation {job.id}\n")
+        return EXIT_JOB
+    bar.close()
+    if result is None and final == "succeeded":
+        result = job.result()
+    if args.json:
+        json.dump({"analysis": analysis.model_dump(mode="json"), "job": job.id, "status": final,
+                   "points": [p.model_dump(mode="json") for p in points],
+                   "result": result.model_dump(mode="json") if result else None}, out, indent=2)
+        out.write("\n")
+    else:
+        out.write(f"simulation {job.id}: {final}\n")
+        if points:
+            out.write(format_points(points, args.sweep, analysis.clusters) + "\n\n")
+        if result is not None:
+            out.write("predicted vs measured:\n" + format_comparison(result, analysis, args.sweep) + "\n")
+    if final != "succeeded":
+        err.write(f"syncpin: simulation {job.id} {final}" + (f": {message}" if message else "") + "\n")
+        return EXIT_JOB
+    return EXIT_OK
+
+
+# ------------------------------------------------------------------------------------------------ main
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="syncpin", description="Analyse, control and verify synchronous "
+                                "patterns of networks with the syncpin service (Lin et al.).")
+    p.add_argument("--version", action="version", version=f"syncpin {__version__}")
+    p.add_argument("--url", default=None, help="service URL (default: $SYNCPIN_URL or http://127.0.0.1:8000)")
+    p.add_argument("--timeout", type=float, default=300.0, help="seconds per request (default 300)")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def network_args(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("network", help="edge-list file ('i j [w]', 0-based, # comments) or JSON network")
+        sp.add_argument("--pattern", help="orbits (default) | equitable | '0|1,5|2,4|3' | JSON clusters/pattern")
+        sp.add_argument("--generators", help="JSON list of permutations (image lists): subgroup pattern")
+        sp.add_argument("--sigma-c", type=float, help="MSF threshold: Lambda(sigma) < 0 for sigma > sigma_c")
+        sp.add_argument("--intervals", help="bounded MSF stable regions, e.g. '0.19:4.61' or '2:inf'")
+        sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")
+        sp.add_argument("--one-based", action="store_true", help="node ids in --pattern and output from 1")
+        sp.add_argument("--json", action="store_true", help="print JSON instead of a report")
+
+    sp = sub.add_parser("models", help="list the built-in node models")
+    sp.add_argument("--json", action="store_true")
+
+    sp = sub.add_parser("analyze", help="symmetry, clusters, control network and thresholds of a network")
+    network_args(sp)
+
+    sp = sub.add_parser("msf", help="master stability function of a node model (eq. 10)")
+    sp.add_argument("--model", default="lorenz")
+    sp.add_argument("--param", action="append", help="model parameter name=value (repeatable)")
+    sp.add_argument("--coupling", default="x->y", help="'x->y' (x drives y) or a JSON matrix Gamma")
+    sp.add_argument("--from", dest="sigma_from", type=float, default=0.0)
+    sp.add_argument("--to", dest="sigma_to", type=float, default=20.0)
+    sp.add_argument("--num", type=int, default=41)
+    sp.add_argument("--t-transient", type=float)
+    sp.add_argument("--t-measure", type=float)
+    sp.add_argument("--json", action="store_true")
+
+    sp = sub.add_parser("verify", help="simulate a sweep and compare measured with predicted thresholds")
+    network_args(sp)
+    sp.add_argument("--sweep", choices=["eta", "epsilon"], default="eta")
+    sp.add_argument("--from", dest="sweep_from", type=float, required=True)
+    sp.add_argument("--to", dest="sweep_to", type=float, required=True)
+    sp.add_argument("--num", type=int, required=True, help="number of sweep values (inclusive grid)")
+    sp.add_argument("--model", default="lorenz", help="built-in model name or a JSON model")
+    sp.add_argument("--param", action="append", help="model parameter name=value (repeatable)")
+    sp.add_argument("--coupling", default="x->y", help="'x->y' (x drives y) or a JSON matrix Gamma")
+    sp.add_argument("--t-transient", type=float)
+    sp.add_argument("--t-measure", type=float)
+    sp.add_argument("--dt", type=float)
+    sp.add_argument("--seed", type=int)
+    sp.add_argument("--wait", type=float, default=None, help="give up streaming after this many seconds")
+    sp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    return p
+
+
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
+    out = out or sys.stdout
+    err = err or sys.stderr
+    args = build_parser().parse_args(argv)
+    url = args.url or default_url()
+    try:
+        with Client(url, timeout=args.timeout) as api:
+            if args.command == "models":
+                return cmd_models(api, args, out)
+            if args.command == "analyze":
+                return cmd_analyze(api, args, out)
+            if args.command == "msf":
+                return cmd_msf(api, args, out)
+            if args.command == "verify":
+                return cmd_verify(api, args, out, err)
+    except errors.FieldError as exc:
+        where = f" [{exc.field}]" if getattr(exc, "field", None) else ""
+        err.write(f"syncpin: invalid input{where}: {exc.message}\n")
+        return EXIT_INPUT
+    except (json.JSONDecodeError, ValueError) as exc:
+        err.write(f"syncpin: invalid input: {exc}\n")
+        return EXIT_INPUT
+    except errors.JobError as exc:
+        err.write(f"syncpin: {exc}\n")
+        return EXIT_JOB
+    except errors.SyncpinError as exc:
+        err.write(f"syncpin: {exc}\n")
+        return EXIT_SERVICE
+    return EXIT_INPUT
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
