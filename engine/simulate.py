@@ -1,0 +1,460 @@
+"""Simulation of the enlarged network, eqs. (3)-(4) with DESIGN.md errata 3-4, and sweeps over eta or epsilon.
+
+State: N network nodes followed by M controllers (one per cluster). For a flow,
+
+    controller l:  x_l' = F(x_l) + eps * sum_m c_lm Gamma x_m                         (eq. 3, erratum 4)
+    node i in V_l: x_i  = F(x_i) + eps * sum_j w_ij Gamma x_j + eta*eps*Gamma (x_l' - x_i)   (eq. 4, erratum 3)
+
+with W the Laplacian of the network and C the control matrix (eq. 2, Laplacian diagonal). ``eta=None``
+drops the controllers (the plain network of eq. 1). For a map the same coupling acts on the mapped
+states: x_i <- F(x_i) + eps*Gamma*(sum_j w_ij F(x_j) + eta (F(x_l') - F(x_i))) (see ``engine.models``).
+
+Integration: fixed-step RK4. Step rule: dt = min(model.dt, 2 / (eps_max * (2 d_max + eta_max) * ||Gamma||_2)),
+where d_max is the largest |diagonal| of W and C. By Gershgorin the coupling part eps (W - eta I) (x) Gamma
+has its spectrum within radius eps (2 d_max + eta) ||Gamma||, and 2 is inside RK4's stability interval on
+the negative real axis (2.78) with a margin; model.dt bounds the node's own dynamics. Additive noise
+(Euler-Maruyama, amplitude ``noise`` per sqrt(time unit)) and per-node parameter mismatch
+(p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C.
+
+Observables (DESIGN.md §2, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
+trivial clusters), controller errors d~x_l = sum_{i in V_l} <|x_i - x_l'|> / n_l, network error
+d^x_net = sum_i <|x_i - xbar|> / N, on state component ``observable`` (default 0: x), time-averaged over
+``t_measure`` after ``t_transient``.
+
+Sweeps batch several sweep values as SIMD lanes of one kernel call (one shared set of initial conditions
+and noise draws per lane group), and run lane groups in parallel threads (the kernels release the GIL).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from engine import kernels
+from engine.control import control_matrix
+from engine.errors import InvalidInput
+from engine.models import NodeModel
+from engine.msf import ModelDiverged, coupling_matrix
+from engine.network import Network
+from engine.patterns import Pattern
+
+__all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "MeasuredThresholds",
+           "measured_thresholds", "Cancelled", "step_size"]
+
+_POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
+_MAX_STEPS = 20_000_000
+_MAX_WORK = 2e12  # units * components * lanes * steps
+
+
+class Cancelled(Exception):
+    """Raised by simulate/sweep when ``should_stop()`` returned True."""
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One run of eqs. (3)-(4): time-averaged errors and (optionally) sampled time series."""
+
+    cluster_errors: np.ndarray  # float64[M]
+    controller_errors: np.ndarray  # float64[M], or empty without controllers
+    network_error: float
+    times: np.ndarray  # float64[S] sample times (from t = 0, transient included)
+    cluster_errors_t: np.ndarray  # float64[S, M]
+    controller_errors_t: np.ndarray  # float64[S, M] or [S, 0]
+    network_error_t: np.ndarray  # float64[S]
+    dt: float
+    epsilon: float
+    eta: float | None
+    final_state: np.ndarray  # float64[N + M, dim]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Time-averaged errors for each sweep value (rows in the order of ``values``)."""
+
+    parameter: str  # "eta" or "epsilon"
+    values: np.ndarray  # float64[P]
+    cluster_errors: np.ndarray  # float64[P, M]
+    controller_errors: np.ndarray  # float64[P, M] or [P, 0]
+    network_error: np.ndarray  # float64[P]
+    nontrivial: np.ndarray  # int64 indices of clusters with more than one node
+    epsilon: float | None  # fixed epsilon of an eta sweep
+    eta: float | None  # fixed eta of an epsilon sweep (None: no controllers)
+    dt: float
+
+
+@dataclass(frozen=True)
+class MeasuredThresholds:
+    """Thresholds read off a sweep (compare eqs. 12, 13, 29 and the epsilon window of Sec. III).
+
+    eta sweep: eta_induce = smallest value from which every non-trivial cluster error stays below the
+    tolerance; eta_control = same for every controller error. epsilon sweep: epsilon_window = (smallest
+    value from which all non-trivial cluster errors stay below, smallest from which the network error
+    does). cluster_lock[l]: smallest value from which cluster l's error stays below (None: never; 0 for a
+    trivial cluster is reported as None).
+    """
+
+    parameter: str
+    tolerance: float
+    eta_induce: float | None = None
+    eta_control: float | None = None
+    epsilon_window: tuple | None = None
+    cluster_lock: tuple = ()
+
+
+# --- set-up -----------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Setup:
+    mod: object
+    model: NodeModel
+    n_nodes: int
+    n_ctrl: int
+    indptr: np.ndarray
+    indices: np.ndarray
+    data: np.ndarray
+    pin: np.ndarray
+    cl_ptr: np.ndarray
+    cl_idx: np.ndarray
+    d_max: float
+    gamma_norm: float
+    num_clusters: int
+    nontrivial: np.ndarray
+
+
+def _setup(network, pattern, model, coupling, controlled: bool) -> _Setup:
+    if not isinstance(network, Network):
+        raise InvalidInput("network", "must be an engine.network.Network")
+    if not isinstance(pattern, Pattern):
+        raise InvalidInput("pattern", "must be an engine.patterns.Pattern")
+    if pattern.membership.size != network.num_nodes:
+        raise InvalidInput("pattern", f"covers {pattern.membership.size} nodes, the network has {network.num_nodes}")
+    if not isinstance(model, NodeModel):
+        raise InvalidInput("model", "must be a NodeModel (engine.models.get_model / custom_model)")
+    gamma = coupling_matrix(coupling, model.dim)
+    n = network.num_nodes
+    W = network.laplacian.tocsr()
+    M = pattern.num_clusters
+    if controlled:
+        C = sp.csr_matrix(control_matrix(network, pattern, sparse=True))
+        A = sp.block_diag([W, C], format="csr")
+        pin = np.concatenate([n + pattern.membership, np.arange(n, n + M)]).astype(np.int64)
+        d_max = max(float(np.max(np.abs(W.diagonal()))), float(np.max(np.abs(C.diagonal()))) if M else 0.0)
+        n_ctrl = M
+    else:
+        A = W
+        pin = np.arange(n, dtype=np.int64)
+        d_max = float(np.max(np.abs(W.diagonal())))
+        n_ctrl = 0
+    A.sort_indices()
+    sizes = pattern.sizes
+    cl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    cl_idx = np.concatenate(pattern.clusters).astype(np.int64)
+    return _Setup(
+        mod=kernels.load(model, gamma), model=model, n_nodes=n, n_ctrl=n_ctrl,
+        indptr=A.indptr.astype(np.int64), indices=A.indices.astype(np.int64), data=A.data.astype(np.float64),
+        pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=d_max, gamma_norm=float(np.linalg.norm(gamma, 2)),
+        num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
+    )
+
+
+def step_size(model: NodeModel, d_max: float, gamma_norm: float, epsilon: float, eta: float) -> float:
+    """The RK4 step rule stated in the module docstring (1 for a map)."""
+    if model.discrete:
+        return 1.0
+    stiff = abs(epsilon) * (2.0 * d_max + abs(eta)) * gamma_norm
+    return float(min(model.dt, 2.0 / stiff)) if stiff > 0 else float(model.dt)
+
+
+def _num(v, fieldname, *, lo=None, allow_none=False, strict=False):
+    if v is None and allow_none:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+        raise InvalidInput(fieldname, "must be a finite number")
+    v = float(v)
+    if lo is not None and (v < lo or (strict and v == lo)):
+        raise InvalidInput(fieldname, f"must be {'>' if strict else '>='} {lo:g}")
+    return v
+
+
+def _common(t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model):
+    t_transient = _num(t_transient, "t_transient", lo=0.0)
+    t_measure = _num(t_measure, "t_measure", lo=0.0, strict=True)
+    dt = _num(dt, "dt", lo=0.0, strict=True, allow_none=True)
+    if dt is not None:
+        if model.discrete and dt != 1.0:
+            raise InvalidInput("dt", "a map advances one iteration per step: dt must be 1 or omitted")
+        if not model.discrete and dt > 0.1:
+            raise InvalidInput("dt", "must be at most 0.1 for RK4 on a chaotic flow")
+    sample_every = _num(sample_every, "sample_every", lo=0.0, strict=True, allow_none=True)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidInput("seed", "must be a non-negative integer")
+    noise = _num(noise, "noise", lo=0.0)
+    mismatch = _num(mismatch, "mismatch", lo=0.0)
+    if mismatch >= 1.0:
+        raise InvalidInput("mismatch", "must be below 1 (relative spread of the parameters)")
+    if isinstance(observable, bool) or not isinstance(observable, (int, np.integer)) or not 0 <= observable < model.dim:
+        raise InvalidInput("observable", f"must be a state index in 0..{model.dim - 1}")
+    return t_transient, t_measure, dt, sample_every, int(seed), noise, mismatch, int(observable)
+
+
+def _check_stop(should_stop, cancel_event):
+    if cancel_event is not None and cancel_event.is_set():
+        raise Cancelled()
+    if should_stop is not None and should_stop():
+        if cancel_event is not None:
+            cancel_event.set()
+        raise Cancelled()
+
+
+# --- the lane runner --------------------------------------------------------------------------------
+
+
+def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure, dt, sample_every, seed,
+         noise, mismatch, observable, on_sample=None, should_stop=None, cancel_event=None):
+    """Integrate L lanes; return (time-averaged ERR[2M+1, L], samples, dt, final X)."""
+    model = su.model
+    d = model.dim
+    nl = eps.size
+    n = su.n_nodes + su.n_ctrl
+    if dt is None:
+        dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(np.abs(eps))),
+                       float(np.max(np.abs(eta))) if su.n_ctrl else 0.0)
+    n_tr = int(round(t_transient / dt))
+    n_me = max(1, int(round(t_measure / dt)))
+    if n_tr + n_me > _MAX_STEPS:
+        raise InvalidInput("t_measure", f"needs {n_tr + n_me} steps of dt={dt:g}; the limit is {_MAX_STEPS}")
+    if float(n) * d * nl * (n_tr + n_me) > _MAX_WORK:
+        raise InvalidInput("t_measure", "the run is too large (nodes x lanes x steps)")
+    rng = np.random.default_rng(seed)
+    box = np.array(model.initial, dtype=np.float64)
+    x0 = rng.uniform(box[:, 0], box[:, 1], size=(n, d))
+    X = np.ascontiguousarray(np.repeat(x0[:, :, None], nl, axis=2))
+    P = np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0)
+    if mismatch > 0 and P.shape[1]:
+        u = rng.uniform(-1.0, 1.0, size=(su.n_nodes, P.shape[1]))
+        P[: su.n_nodes] *= 1.0 + mismatch * u
+    P = np.ascontiguousarray(P)
+    kernels.seed_rng(seed + 7919)
+    K = [np.empty_like(X) for _ in range(5)]
+    nq = max(1, d)
+    ACC = np.empty((nq, nl))
+    SCR = np.empty(nl)
+    M = su.num_clusters
+    ERR = np.zeros((2 * M + 1, nl))
+    ERR_now = np.zeros((2 * M + 1, nl))
+    count = np.zeros(1, dtype=np.int64)
+    zero_count = np.zeros(1, dtype=np.int64)
+    obs = observable
+    measure_every = 1 if model.discrete else max(1, int(round(0.05 / dt)))
+    spp = None if sample_every is None else max(1, int(round(sample_every / dt)))
+    samples_t, samples = [], []
+
+    def sample(step):
+        ERR_now[:] = 0.0
+        kernels.accumulate_errors(X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR_now, SCR)
+        e = ERR_now[:, 0].copy()
+        samples_t.append(step * dt)
+        samples.append(e)
+        if on_sample is not None:
+            ce = e[:M]
+            ke = e[M:2 * M] if su.n_ctrl else np.zeros(0)
+            on_sample(step * dt, ce, ke, float(e[2 * M]))
+
+    total = n_tr + n_me
+    step = 0
+    chunk = 8
+    if spp is not None:
+        sample(0)
+    while step < total:
+        _check_stop(should_stop, cancel_event)
+        limit = n_tr if step < n_tr else total
+        k = min(chunk, limit - step)
+        if spp is not None:
+            k = min(k, spp - step % spp)
+        measuring = step >= n_tr
+        t0 = time.perf_counter()
+        status = su.mod.net_run(
+            X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, k, noise,
+            measure_every if measuring else 0, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl,
+            ERR if measuring else ERR_now, count if measuring else zero_count, K[0], K[1], K[2], K[3], K[4],
+            ACC, SCR,
+        )
+        wall = time.perf_counter() - t0
+        step += k
+        if status != 0:
+            raise ModelDiverged(
+                "model", f"the simulation diverged (non-finite state) near t={step * dt:.4g}; "
+                         f"the node model, the coupling strength or dt={dt:.4g} make it unstable")
+        if spp is not None and step % spp == 0:
+            sample(step)
+        # grow/shrink the chunk so that one kernel call takes about _POLL_WALL seconds
+        if wall < _POLL_WALL / 4:
+            chunk = min(chunk * 2, 1 << 22)
+        elif wall > _POLL_WALL:
+            chunk = max(1, chunk // 2)
+    if count[0] == 0:  # measuring shorter than one measuring interval: use the final state
+        kernels.accumulate_errors(X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR, SCR)
+        count[0] = 1
+    avg = ERR / count[0]
+    return avg, (np.array(samples_t), np.array(samples).reshape(-1, 2 * M + 1)), dt, X
+
+
+# --- public API -------------------------------------------------------------------------------------
+
+
+def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float,
+             eta: float | None, *, t_transient: float = 100.0, t_measure: float = 500.0, dt: float | None = None,
+             sample_every: float | None = None, seed: int = 0, noise: float = 0.0, mismatch: float = 0.0,
+             observable: int = 0, on_sample=None, should_stop=None) -> SimulationResult:
+    """Integrate the enlarged network of eqs. (3)-(4) (errata 3-4) once; ``eta=None``: plain eq. (1).
+
+    ``on_sample(t, cluster_errors, controller_errors, network_error)`` receives instantaneous errors every
+    ``sample_every`` time units (from t = 0). ``should_stop()`` is polled at least every ~0.1 s of wall
+    time; when it returns True, :class:`Cancelled` is raised. Non-finite states raise ModelDiverged.
+    """
+    t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable = _common(
+        t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
+    epsilon = _num(epsilon, "epsilon", lo=0.0)
+    eta = _num(eta, "eta", lo=0.0, allow_none=True)
+    su = _setup(network, pattern, model, coupling, controlled=eta is not None)
+    avg, (st, sv), dt_used, X = _run(
+        su, np.array([epsilon]), np.array([eta or 0.0]), t_transient=t_transient, t_measure=t_measure, dt=dt,
+        sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch, observable=observable,
+        on_sample=on_sample, should_stop=should_stop)
+    M = su.num_clusters
+    e = avg[:, 0]
+    ctrl = e[M:2 * M].copy() if su.n_ctrl else np.zeros(0)
+    return SimulationResult(
+        cluster_errors=e[:M].copy(), controller_errors=ctrl, network_error=float(e[2 * M]),
+        times=st, cluster_errors_t=sv[:, :M], controller_errors_t=sv[:, M:2 * M] if su.n_ctrl else np.zeros((len(st), 0)),
+        network_error_t=sv[:, 2 * M], dt=dt_used, epsilon=epsilon, eta=eta, final_state=X[:, :, 0].copy(),
+    )
+
+
+def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, parameter: str, values,
+          epsilon: float | None = None, eta: float | None = None, t_transient: float = 100.0,
+          t_measure: float = 500.0, dt: float | None = None, seed: int = 0, noise: float = 0.0,
+          mismatch: float = 0.0, observable: int = 0, on_point=None, should_stop=None,
+          workers: int | None = None, lanes: int | None = None) -> SweepResult:
+    """Time-averaged errors of eqs. (3)-(4) for each value of ``parameter`` ("eta" or "epsilon").
+
+    An eta sweep needs ``epsilon``; an epsilon sweep takes ``eta=None`` (plain network, eq. 1) or a fixed
+    eta. Values are grouped into lanes of one kernel call (same initial conditions for every value) and the
+    groups run on ``workers`` threads (default: all cores). ``on_point(value, cluster_errors,
+    controller_errors, network_error)`` is called from the calling thread as each value finishes;
+    ``should_stop()`` is polled at least every ~0.1 s; on True, :class:`Cancelled` is raised.
+    """
+    if parameter not in ("eta", "epsilon"):
+        raise InvalidInput("sweep.parameter", "must be 'eta' or 'epsilon'")
+    try:
+        vals = np.asarray(values, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise InvalidInput("sweep.values", "must be a list of numbers") from None
+    if vals.size == 0 or vals.size > 10000:
+        raise InvalidInput("sweep.values", "must hold between 1 and 10000 values")
+    if not np.all(np.isfinite(vals)) or np.any(vals < 0):
+        raise InvalidInput("sweep.values", "must be finite and >= 0")
+    t_transient, t_measure, dt, _, seed, noise, mismatch, observable = _common(
+        t_transient, t_measure, dt, None, seed, noise, mismatch, observable, model)
+    if parameter == "eta":
+        if epsilon is None:
+            raise InvalidInput("epsilon", "an eta sweep needs a fixed epsilon")
+        epsilon = _num(epsilon, "epsilon", lo=0.0)
+        eps_all, eta_all, controlled = np.full(vals.size, epsilon), vals, True
+    else:
+        eta = _num(eta, "eta", lo=0.0, allow_none=True)
+        eps_all, eta_all, controlled = vals, np.full(vals.size, eta or 0.0), eta is not None
+    su = _setup(network, pattern, model, coupling, controlled=controlled)
+    if dt is None:  # one step for the whole sweep, so that the values differ by the parameter alone
+        dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(eps_all)),
+                       float(np.max(eta_all)) if controlled else 0.0)
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise InvalidInput("workers", "must be >= 1")
+    P = vals.size
+    if lanes is None:
+        lanes = min(16, max(1, math.ceil(P / workers)))
+    groups = [np.arange(s, min(P, s + lanes)) for s in range(0, P, lanes)]
+    M = su.num_clusters
+    out = np.zeros((P, 2 * M + 1))
+    cancel = threading.Event()
+    opts = dict(t_transient=t_transient, t_measure=t_measure, dt=dt, sample_every=None, seed=seed, noise=noise,
+                mismatch=mismatch, observable=observable, should_stop=None, cancel_event=cancel)
+
+    def job(idx):
+        avg, _, _, _ = _run(su, np.ascontiguousarray(eps_all[idx]), np.ascontiguousarray(eta_all[idx]), **opts)
+        return idx, avg
+
+    def deliver(idx, avg):
+        out[idx] = avg.T
+        if on_point is not None:
+            for q, p in enumerate(idx):
+                e = avg[:, q]
+                on_point(float(vals[p]), e[:M].copy(), e[M:2 * M].copy() if su.n_ctrl else np.zeros(0),
+                         float(e[2 * M]))
+
+    if workers == 1 or len(groups) == 1:
+        opts["should_stop"] = should_stop
+        for idx in groups:
+            deliver(*job(idx))
+    else:
+        with ThreadPoolExecutor(max_workers=min(workers, len(groups))) as pool:
+            pending = {pool.submit(job, idx) for idx in groups}
+            try:
+                while pending:
+                    done, pending = wait(pending, timeout=0.05, return_when=FIRST_COMPLETED)
+                    for f in done:
+                        deliver(*f.result())
+                    if should_stop is not None and should_stop():
+                        cancel.set()
+                        raise Cancelled()
+            except BaseException:
+                cancel.set()
+                for f in pending:
+                    f.cancel()
+                raise
+    return SweepResult(
+        parameter=parameter, values=vals, cluster_errors=out[:, :M], controller_errors=out[:, M:2 * M] if su.n_ctrl
+        else np.zeros((P, 0)), network_error=out[:, 2 * M], nontrivial=su.nontrivial,
+        epsilon=epsilon if parameter == "eta" else None, eta=eta if parameter == "epsilon" else None, dt=dt,
+    )
+
+
+def _stays_below(values: np.ndarray, err: np.ndarray, tol: float):
+    """Smallest sweep value from which err stays below tol for every larger value (None: never)."""
+    order = np.argsort(values, kind="stable")
+    v, e = values[order], err[order]
+    ok = e < tol
+    if not ok[-1]:
+        return None
+    k = len(ok) - 1
+    while k > 0 and ok[k - 1]:
+        k -= 1
+    return float(v[k])
+
+
+def measured_thresholds(result: SweepResult, tolerance: float = 0.05) -> MeasuredThresholds:
+    """Thresholds read off a sweep (see :class:`MeasuredThresholds`); ``tolerance`` is in units of the
+    observed state component (errors below it count as synchronized)."""
+    tol = _num(tolerance, "tolerance", lo=0.0, strict=True)
+    vals = result.values
+    nt = result.nontrivial
+    locks = []
+    for l in range(result.cluster_errors.shape[1]):
+        locks.append(_stays_below(vals, result.cluster_errors[:, l], tol) if l in set(nt.tolist()) else None)
+    all_clusters = (result.cluster_errors[:, nt].max(axis=1) if nt.size else np.zeros(vals.size))
+    induce = _stays_below(vals, all_clusters, tol)
+    if result.parameter == "eta":
+        control = (_stays_below(vals, result.controller_errors.max(axis=1), tol)
+                   if result.controller_errors.shape[1] else None)
+        return MeasuredThresholds("eta", tol, eta_induce=induce, eta_control=control, cluster_lock=tuple(locks))
+    glob = _stays_below(vals, result.network_error, tol)
+    return MeasuredThresholds("epsilon", tol, epsilon_window=(induce, glob), cluster_lock=tuple(locks))
