@@ -308,6 +308,8 @@ class Analysis(_Response):
     control_matrix: list[list[float]]
     transverse_blocks: list[TransverseBlock]
     synchronous_eigenvalues: list[float]
+    synchronous_eigenvalues_complete: bool | None = Field(
+        default=None, description="false when only the part of D's spectrum nearest 0 was computed")
     control_eigenvalues: list[float]
     lambda_min: OptFinite = None
     lambda_s2: OptFinite = None
@@ -330,6 +332,9 @@ class MSFResult(_Response):
     stderr: list[float]
     stable_intervals: list[list[OptFinite]]
     sigma_c: OptFinite = None
+    sigma_c_uncertainty: OptFinite = None
+    interval_uncertainties: list[list[OptFinite]] | None = None
+    dt: OptFinite = None
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
@@ -417,6 +422,7 @@ class PointEvent(_Response):
     """``point``: one sweep value, errors time-averaged over the measuring window."""
 
     value: float
+    index: int | None = Field(default=None, description="position of the value in the sweep")
     cluster_errors: list[OptFinite]
     controller_errors: list[OptFinite]
     network_error: OptFinite = None
@@ -473,6 +479,7 @@ class ModelInfo(_Response):
     name: str
     state: list[str]
     params: list[ModelParameter]
+    rhs: dict[str, str] = Field(default_factory=dict, description="right-hand sides in the model grammar")
     discrete: bool = False
     description: str = ""
 

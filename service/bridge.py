@@ -1,0 +1,194 @@
+"""Translation between the wire models (``syncpin.wire``) and the engine. No physics here: the engine
+computes; this module only builds its inputs from request bodies and turns its results into JSON.
+
+Everything here runs in a pool process or a worker, never on the API's event loop.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from syncpin import wire
+
+
+def jsonable(obj: Any) -> Any:
+    """numpy arrays/scalars, tuples and frozen dataclasses -> JSON types; non-finite floats -> None
+    (DESIGN.md §2: numbers in responses are always finite)."""
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, int):
+        return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if hasattr(obj, "toarray"):  # scipy sparse
+        return jsonable(obj.toarray())
+    tolist = getattr(obj, "tolist", None)
+    if tolist is not None:  # numpy array or scalar
+        return jsonable(tolist())
+    if isinstance(obj, (list, tuple, set, frozenset)):
+        return [jsonable(v) for v in obj]
+    if hasattr(obj, "__float__"):
+        return jsonable(float(obj))
+    return str(obj)
+
+
+# ---------------------------------------------------------------------------------------- engine inputs
+
+def build_network(net: wire.Network, field: str = "network"):
+    from engine.network import network_from_adjacency, network_from_edges
+
+    if net.adjacency is not None:
+        return network_from_adjacency(net.adjacency, field=field)
+    return network_from_edges(net.num_nodes, net.edge_list(), field=field)
+
+
+def build_pattern(network, pattern, field: str = "pattern"):
+    from engine import patterns
+
+    if pattern is None or pattern.kind == "orbits":
+        return patterns.orbit_pattern(network)
+    if pattern.kind == "equitable":
+        return patterns.equitable_pattern(network)
+    if pattern.kind == "subgroup":
+        return _with_field(patterns.subgroup_pattern, field, network, pattern.generators)
+    return _with_field(patterns.given_pattern, field, network, pattern.clusters)
+
+
+def _with_field(fn, field, *args):
+    """Call an engine function with ``field=`` when it takes one (errors then name the request path)."""
+    try:
+        return fn(*args, field=field)
+    except TypeError as exc:
+        if "field" not in str(exc):
+            raise
+        return fn(*args)
+
+
+def build_model(model: wire.Model, field: str = "model"):
+    from engine import models
+
+    if model.name == "custom":
+        return _with_field(models.custom_model, field, list(model.state), dict(model.params), dict(model.rhs),
+                           model.discrete)
+    return _with_field(models.get_model, field, model.name, dict(model.params))
+
+
+def coupling_matrix(coupling: list[list[float]]):
+    import numpy as np
+
+    return np.asarray(coupling, dtype=float)
+
+
+def build_stability(stability: wire.Stability | None, field: str = "stability"):
+    from engine.thresholds import Stability
+
+    if stability is None:
+        return None
+    if stability.sigma_c is not None:
+        return Stability.threshold(stability.sigma_c)
+    if stability.intervals is not None:
+        return Stability.bounded([(lo, hi) for lo, hi in stability.intervals])
+    result = run_msf_engine(stability.model, stability.coupling, field=f"{field}.model")
+    return stability_from_msf(result)
+
+
+def stability_from_msf(result):
+    """Λ(σ) < 0 above σ_c -> a threshold; bounded stable regions -> intervals (eq. 10)."""
+    from engine.errors import InvalidInput
+    from engine.thresholds import Stability
+
+    intervals = [tuple(iv) for iv in (result.stable_intervals or ())]
+    if result.sigma_c is not None and (not intervals or intervals[-1][1] is None):
+        return Stability.threshold(float(result.sigma_c))
+    if intervals:
+        return Stability.bounded([(float(lo), None if hi is None else float(hi)) for lo, hi in intervals])
+    raise InvalidInput("stability.model", "the master stability function is positive on the whole sigma "
+                                          "range: no coupling strength synchronizes this model")
+
+
+def run_msf_engine(model: wire.Model, coupling, *, sigma_range=(0.0, 20.0), num_points=81, t_transient=100.0,
+                   t_measure=1000.0, seed=0, field: str = "model"):
+    from engine.msf import master_stability
+
+    node_model = build_model(model, field=field)
+    return master_stability(node_model, coupling_matrix(coupling), sigma_range=tuple(sigma_range),
+                            num_points=num_points, t_transient=t_transient, t_measure=t_measure, seed=seed)
+
+
+# ------------------------------------------------------------------------------------------ entry points
+
+def analysis(body: dict) -> dict:
+    """``POST /v1/analyses``: paper Secs. II-III through ``engine.analysis.analyze``."""
+    from engine.analysis import analyze
+
+    req = wire.AnalysisRequest.model_validate(body)
+    network = build_network(req.network)
+    pattern = build_pattern(network, req.pattern)
+    stability = build_stability(req.stability)
+    result = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon)
+    return analysis_json(result)
+
+
+def analysis_json(result) -> dict:
+    """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large."""
+    data = {}
+    for name in wire.Analysis.model_fields:
+        if name in ("symmetry", "pattern_kind"):
+            continue
+        if hasattr(result, name):
+            data[name] = jsonable(getattr(result, name))
+    sym = result.symmetry
+    data["symmetry"] = {"group_order": str(sym.group_order), "log10_group_order": jsonable(sym.log10_group_order),
+                        "generators": jsonable(sym.generators), "orbits": jsonable(sym.orbits)}
+    data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
+    return wire.Analysis.model_validate(data).model_dump(mode="json")
+
+
+def msf(body: dict) -> dict:
+    """``POST /v1/msf``: the master stability function of eq. (10)."""
+    req = wire.MSFRequest.model_validate(body)
+    result = run_msf_engine(req.model, req.coupling, sigma_range=req.sigma_range, num_points=req.num_points,
+                            t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed)
+    data = jsonable(result)
+    return wire.MSFResult.model_validate(data).model_dump(mode="json")
+
+
+def models_catalogue() -> dict:
+    """``GET /v1/models``: the engine's built-in models with their parameter defaults."""
+    from engine.models import builtin_models
+
+    out = []
+    for m in builtin_models():
+        out.append({
+            "name": m["name"],
+            "state": list(m["state"]),
+            "params": [{"name": k, "default": float(v)} for k, v in dict(m["params"]).items()],
+            "rhs": dict(m.get("rhs") or {}),
+            "discrete": bool(m.get("discrete", False)),
+            "description": str(m.get("description") or ""),
+        })
+    return wire.ModelsResponse.model_validate({"models": out}).model_dump(mode="json")
+
+
+def plan(body: dict) -> dict:
+    """Validate a simulation request in the engine before it is queued (so bad input is a 422 now, not a
+    failed job later): network, pattern, model and Γ's shape."""
+    from engine.msf import coupling_matrix as engine_coupling
+
+    req = wire.SimulationRequest.model_validate(body)
+    network = build_network(req.network)
+    pattern = build_pattern(network, req.pattern)
+    model = build_model(req.model)
+    engine_coupling(req.coupling, model.dim)
+    if req.stability is not None and req.stability.model is not None:
+        sm = build_model(req.stability.model, field="stability.model")
+        engine_coupling(req.stability.coupling, sm.dim, field="stability.coupling")
+    return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters)}
+
+
+FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "models": lambda body: models_catalogue()}

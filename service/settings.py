@@ -1,0 +1,61 @@
+"""Service settings, read from the environment (DESIGN.md §2 "Settings").
+
+Every limit on request sizes lives here, so that an operator can tighten or relax them without a code
+change; the wire models only carry parser-level caps.
+"""
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="", extra="ignore", case_sensitive=False)
+
+    host: str = "127.0.0.1"
+    port: int = Field(8000, ge=0, le=65535)
+    data_dir: Path = Path(".syncpin-data")
+    redis_url: str | None = None
+    workers: int | None = Field(None, ge=0, le=256, description="local worker processes; None: cores if embedded, 0 with REDIS_URL")
+    key_prefix: str = "syncpin"
+
+    # Process pool for analyses and MSFs (never on the event loop).
+    pool_workers: int = Field(max(1, os.cpu_count() or 1), ge=1, le=256)
+    pool_queue: int = Field(8, ge=0, description="requests allowed to wait for a pool process before 503")
+    analysis_timeout: float = Field(30.0, gt=0)
+    msf_timeout: float = Field(120.0, gt=0)
+    retry_after: int = Field(2, ge=1)
+
+    # Input limits.
+    max_body_bytes: int = Field(16 * 1024 * 1024, ge=1024)
+    max_nodes: int = Field(20_000, ge=1)
+    max_edges: int = Field(500_000, ge=0)
+    max_sim_nodes: int = Field(2_000, ge=1)
+    max_sweep_points: int = Field(1_000, ge=1)
+    max_samples: int = Field(200_000, ge=1, description="t_measure / sample_every of one run")
+    max_steps: int = Field(50_000_000, ge=1, description="(t_transient + t_measure) / dt of one run")
+    max_sim_node_steps: float = Field(2e9, gt=0, description="nodes x steps x sweep points of one job")
+    max_msf_points: int = Field(2_000, ge=2)
+    max_msf_time: float = Field(1e5, gt=0, description="num_points x (t_transient + t_measure)")
+    default_dt: float = Field(0.01, gt=0, description="dt assumed for limits when a request gives none")
+    max_expression_chars: int = Field(2_000, ge=1)
+
+    # Queue and workers.
+    job_ttl: int = Field(7 * 24 * 3600, ge=60, description="seconds a job and its events are kept")
+    claim_timeout: float = Field(15.0, gt=0, description="a task idle this long is reclaimed (XAUTOCLAIM)")
+    heartbeat_interval: float = Field(1.0, gt=0)
+    cancel_poll: float = Field(0.2, gt=0, description="how often a running task checks for cancellation")
+    max_attempts: int = Field(3, ge=1, description="starts of a task before the job is dead-lettered")
+    sweep_chunk: int = Field(4, ge=1, description="sweep values per task")
+    sample_flush: float = Field(0.1, gt=0, description="seconds between batched event writes")
+    sse_ping: float = Field(10.0, gt=0)
+    sse_block_ms: int = Field(1000, ge=10)
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    return Settings()
