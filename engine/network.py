@@ -91,6 +91,24 @@ def _require_connected(adjacency: sp.csr_matrix, field: str) -> None:
                               f"{'; '.join(parts)}{more}; every node needs a path to every other")
 
 
+def _edge_array(edges: Any, field: str) -> np.ndarray:
+    """Rows ``[i, j]`` and ``[i, j, w]`` may be mixed; a missing weight is 1."""
+    try:
+        return np.asarray(edges, dtype=np.float64)
+    except (TypeError, ValueError):
+        pass
+    rows = []
+    try:
+        for k, row in enumerate(edges):
+            r = [float(x) for x in row]
+            if len(r) not in (2, 3):
+                raise InvalidInput(f"{field}[{k}]", "an edge is [i, j] or [i, j, weight]")
+            rows.append(r if len(r) == 3 else r + [1.0])
+    except (TypeError, ValueError):
+        raise InvalidInput(field, "must be a list of [i, j] or [i, j, weight] rows of numbers")
+    return np.asarray(rows, dtype=np.float64)
+
+
 def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
                        require_connected: bool = True) -> Network:
     """Build a network from an edge list.
@@ -118,10 +136,7 @@ def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
     num_nodes = int(num_nodes)
     if num_nodes < 2:
         raise InvalidInput(f"{field}.num_nodes", f"a network needs at least 2 nodes, got {num_nodes}")
-    try:
-        arr = np.asarray(edges, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInput(f"{field}.edges", "must be a list of [i, j] or [i, j, weight] rows of numbers")
+    arr = _edge_array(edges, f"{field}.edges")
     if arr.size == 0:
         raise InvalidInput(f"{field}.edges", "the network has no edges")
     if arr.ndim != 2 or arr.shape[1] not in (2, 3):

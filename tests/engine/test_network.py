@@ -1,0 +1,99 @@
+"""Network input and validation (DESIGN.md §2 "Network"): every refusal names the field and the reason."""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from engine.errors import InvalidInput
+from engine.examples import six_node_network
+from engine.network import network_from_adjacency, network_from_edges, read_edge_list
+
+
+def test_laplacian_of_the_six_node_network_is_eq_17_with_erratum_1():
+    # Eq. (17) with entry (2,3) = +1 (erratum 1): the diagonal -3 of node 2 requires it.
+    expected = np.array([
+        [-2.8, 1, 0, 0.8, 0, 1],
+        [1, -3, 1, 0, 0, 1],
+        [0, 1, -3, 1, 1, 0],
+        [0.8, 0, 1, -2.8, 1, 0],
+        [0, 0, 1, 1, -3, 1],
+        [1, 1, 0, 0, 1, -3],
+    ])
+    w = six_node_network().laplacian.toarray()
+    np.testing.assert_allclose(w, expected, atol=1e-15)
+    np.testing.assert_allclose(w.sum(axis=1), 0, atol=1e-15)
+
+
+def test_adjacency_and_edges_give_the_same_network():
+    net = six_node_network()
+    again = network_from_adjacency(net.adjacency.toarray())
+    assert again.num_edges == net.num_edges == 9
+    np.testing.assert_array_equal(again.laplacian.toarray(), net.laplacian.toarray())
+    sparse_again = network_from_adjacency(sp.csr_matrix(net.adjacency))
+    np.testing.assert_array_equal(sparse_again.laplacian.toarray(), net.laplacian.toarray())
+
+
+def test_mixed_rows_default_weight_is_one():
+    net = network_from_edges(3, [[0, 1], [1, 2, 2.5]])
+    assert net.laplacian[0, 1] == 1.0 and net.laplacian[1, 2] == 2.5 and net.laplacian[1, 1] == -3.5
+
+
+@pytest.mark.parametrize("num_nodes, edges, field, words", [
+    (3, [[0, 3]], "network.edges[0]", "out of range"),
+    (3, [[0, -1]], "network.edges[0]", "out of range"),
+    (3, [[0, 1], [1, 1]], "network.edges[1]", "self-loop"),
+    (3, [[0, 1], [1, 2], [1, 0]], "network.edges[2]", "duplicate of edges[0]"),
+    (3, [[0, 1, 0.0], [1, 2]], "network.edges[0]", "weight must be finite and > 0"),
+    (3, [[0, 1, -2.0], [1, 2]], "network.edges[0]", "weight"),
+    (3, [[0, 1, float("nan")], [1, 2]], "network.edges[0]", "weight"),
+    (3, [[0, 1, float("inf")], [1, 2]], "network.edges[0]", "weight"),
+    (3, [[0, 1.5]], "network.edges[0]", "integers"),
+    (3, [], "network.edges", "no edges"),
+    (1, [[0, 0]], "network.num_nodes", "at least 2"),
+    (4, [[0, 1], [2, 3]], "network", "disconnected: 2 components"),
+])
+def test_bad_edge_lists_are_refused_with_the_field(num_nodes, edges, field, words):
+    with pytest.raises(InvalidInput) as err:
+        network_from_edges(num_nodes, edges)
+    assert err.value.field == field
+    assert words in err.value.reason
+
+
+def test_disconnected_network_names_its_components():
+    with pytest.raises(InvalidInput) as err:
+        network_from_edges(5, [[0, 1], [1, 2], [3, 4]])
+    assert "{0, 1, 2} (3 nodes)" in err.value.reason and "{3, 4} (2 nodes)" in err.value.reason
+
+
+@pytest.mark.parametrize("matrix, field, words", [
+    ([[0, 1, 0], [1, 0, 1]], "network.adjacency", "square"),
+    ([[0, 1], [2, 0]], "network.adjacency[0][1]", "asymmetric"),
+    ([[0, 1, 0], [1, 0, 1], [0, 0, 0]], "network.adjacency[1][2]", "asymmetric"),
+    ([[1, 1], [1, 0]], "network.adjacency[0][0]", "diagonal must be zero"),
+    ([[0, -1], [-1, 0]], "network.adjacency[0][1]", "non-negative"),
+    ([[0, float("nan")], [1, 0]], "network.adjacency[0][1]", "finite"),
+    ([[0, 0], [0, 0]], "network.adjacency", "no edges"),
+])
+def test_bad_adjacency_is_refused_with_the_entry(matrix, field, words):
+    with pytest.raises(InvalidInput) as err:
+        network_from_adjacency(matrix)
+    assert err.value.field == field
+    assert words in err.value.reason
+
+
+def test_large_sparse_input_stays_sparse():
+    # 200 000 nodes on a ring: a dense W would need 320 GB; the Laplacian must stay sparse.
+    n = 200_000
+    edges = np.stack([np.arange(n), (np.arange(n) + 1) % n], axis=1)
+    net = network_from_edges(n, edges)
+    assert sp.issparse(net.laplacian) and net.laplacian.nnz == 3 * n
+
+
+def test_read_edge_list_uses_the_header_node_count(tmp_path):
+    f = tmp_path / "g.edges"
+    f.write_text("# name=t n=4 m=3 weighted=1\n0 1 2.0\n1 2 1\n2 3 1\n")
+    net = read_edge_list(f)
+    assert net.num_nodes == 4 and net.laplacian[0, 0] == -2.0
+    f.write_text("# name=t n=5 m=3\n0 1\n1 2\n2 3\n")
+    with pytest.raises(InvalidInput, match="disconnected"):
+        read_edge_list(f)
+    assert read_edge_list(f, require_connected=False).num_nodes == 5

@@ -1,0 +1,100 @@
+"""Automorphisms of weighted networks (Sec. II): exact orders, weights respected, generators valid."""
+import math
+import sys
+from itertools import permutations
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from engine.examples import nepal_network, six_node_network
+from engine.network import network_from_edges
+from engine.symmetry import automorphisms, permutation_from_cycles, twin_classes
+
+
+def _is_automorphism(net, perm):
+    edges = set(zip(net.sources.tolist(), net.targets.tolist(), net.weights.tolist()))
+    ps, pt = perm[net.sources], perm[net.targets]
+    return set(zip(np.minimum(ps, pt).tolist(), np.maximum(ps, pt).tolist(), net.weights.tolist())) == edges
+
+
+def _brute_force_order(net):
+    """Count weight-preserving automorphisms by checking every permutation (n <= 8)."""
+    return sum(_is_automorphism(net, np.array(p)) for p in permutations(range(net.num_nodes)))
+
+
+def test_weight_of_the_one_four_link_breaks_the_symmetry():
+    # Fig. 3(a): with w_14 = 0.8 the group is {e, S1, S2, S3} (order 4) with orbits {1,4}, {2,3,5,6};
+    # ignoring the weight the graph (a triangular prism) has 12 automorphisms.
+    sym = automorphisms(six_node_network())
+    assert sym.group_order == 4
+    assert sym.orbits == ((0, 3), (1, 2, 4, 5))
+    unweighted = network_from_edges(6, [[k, (k + 1) % 6] for k in range(6)] + [[0, 3], [1, 5], [2, 4]])
+    assert automorphisms(unweighted).group_order == 12
+
+
+def test_weighted_degree_colouring_is_not_enough():
+    # Alternating weights on a 4-cycle: 4 automorphisms, not the 8 of the plain 4-cycle.
+    net = network_from_edges(4, [[0, 1, 1.0], [1, 2, 2.0], [2, 3, 1.0], [0, 3, 2.0]])
+    assert automorphisms(net).group_order == 4 == _brute_force_order(net)
+
+
+def test_nepal_group_order():
+    # Sec. IV.B: "totally 86400" symmetries; orbits V1..V5.
+    sym = automorphisms(nepal_network())
+    assert sym.group_order == 86400
+    assert sym.orbits == (tuple(range(5)), (5, 6, 7), tuple(range(8, 13)), (13,), (14,))
+    assert abs(sym.log10_group_order - math.log10(86400)) < 1e-12
+
+
+def test_generators_are_sparse_cycles_and_automorphisms():
+    net = nepal_network()
+    sym = automorphisms(net)
+    for gen in sym.generators:
+        moved = [v for cyc in gen for v in cyc]
+        assert len(moved) == len(set(moved)) and all(len(c) >= 2 for c in gen)
+        assert _is_automorphism(net, permutation_from_cycles(gen, net.num_nodes))
+
+
+def test_huge_exact_group_order():
+    # A star with 3000 leaves: |Aut| = 3000!, an integer of 9131 digits, exact.
+    n = 3001
+    net = network_from_edges(n, [[0, k] for k in range(1, n)])
+    sym = automorphisms(net)
+    assert sym.group_order == math.factorial(3000)
+    old = sys.get_int_max_str_digits()
+    sys.set_int_max_str_digits(0)
+    try:
+        assert len(str(sym.group_order)) == 9131
+    finally:
+        sys.set_int_max_str_digits(old)
+    assert sym.orbits == ((0,), tuple(range(1, n)))
+
+
+def test_true_twins_in_a_weighted_clique():
+    # K4 with one heavier link (0,1): 0 and 1 are adjacent twins, 2 and 3 too -> 2! * 2! * 2 (swap pairs)?
+    # Swapping the pairs would map the 2.0 link onto (2,3) of weight 1: not allowed -> order 4.
+    net = network_from_edges(4, [[0, 1, 2.0], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
+    assert automorphisms(net).group_order == 4 == _brute_force_order(net)
+    labels, kind = twin_classes(net.adjacency)
+    assert labels.tolist() == [0, 0, 2, 2] and kind == {0: "true", 2: "true"}
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_order_matches_brute_force_on_small_random_weighted_graphs(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 8))
+    g = nx.gnp_random_graph(n, 0.6, seed=seed)
+    if not nx.is_connected(g):
+        g = nx.complete_graph(n)
+    edges = [[u, v, float(rng.choice([1.0, 2.0]))] for u, v in g.edges()]
+    net = network_from_edges(n, edges)
+    assert automorphisms(net).group_order == _brute_force_order(net)
+
+
+def test_order_matches_networkx_on_a_real_network():
+    # Zachary's karate club (networkx's copy): |Aut| = 480 counted by networkx's VF2 matcher.
+    g = nx.karate_club_graph()
+    net = network_from_edges(g.number_of_nodes(), list(g.edges()))
+    count = sum(1 for _ in nx.algorithms.isomorphism.GraphMatcher(g, g).isomorphisms_iter())
+    assert automorphisms(net).group_order == count
