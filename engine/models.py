@@ -197,11 +197,11 @@ _BUILTINS: dict[str, dict] = {
     ),
     "rossler": dict(
         state=["x", "y", "z"],
-        params={"a": 0.2, "b": 0.2, "c": 7.0},
+        params={"a": 0.2, "b": 0.2, "c": 9.0},
         rhs={"x": "-y - z", "y": "x + a*y", "z": "b + z*(x - c)"},
         initial={"x": (-5.0, 5.0), "y": (-5.0, 5.0), "z": (0.0, 1.0)},
         dt=0.02,
-        description="Rossler oscillator (a=b=0.2, c=7 as in Pecora-Carroll's MSF example)",
+        description="Rossler oscillator (a=b=0.2, c=9: Barahona-Pecora's MSF example, x->x stable in (0.19, 4.61))",
     ),
     "hindmarsh_rose": dict(
         state=["x", "y", "z"],

@@ -381,7 +381,9 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
         raise InvalidInput("workers", "must be >= 1")
     P = vals.size
     if lanes is None:
-        lanes = min(16, max(1, math.ceil(P / workers)))
+        # fewer, wider groups vectorise better (8 doubles per AVX-512 register); more groups stream
+        # results sooner. One group per worker, at most 32 lanes wide, is the measured compromise.
+        lanes = min(32, max(1, math.ceil(P / workers)))
     groups = [np.arange(s, min(P, s + lanes)) for s in range(0, P, lanes)]
     M = su.num_clusters
     out = np.zeros((P, 2 * M + 1))
