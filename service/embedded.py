@@ -27,17 +27,37 @@ class EmbeddedRedis:
         self.pid = self._server.pid
         (self.data_dir / "redis.url").write_text(self.url + "\n")
 
-    def close(self) -> None:
+    def close(self, timeout: float = 10.0) -> None:
+        """Save and stop the server, and wait until its process is gone."""
+        import signal
+        import time
+
+        import psutil
+
         server, self._server = self._server, None
         if server is None:
             return
-        try:
-            server.shutdown(save=True, now=True, force=True)
-        except Exception:
+        try:  # SIGTERM: redis-server saves (RDB and AOF fsync) and exits
+            os.kill(self.pid, signal.SIGTERM)
+        except (ProcessLookupError, PermissionError):
             pass
+        deadline = time.monotonic() + timeout
+        while psutil.pid_exists(self.pid) and time.monotonic() < deadline:
+            try:
+                if psutil.Process(self.pid).status() == psutil.STATUS_ZOMBIE:
+                    break
+            except psutil.NoSuchProcess:
+                break
+            time.sleep(0.05)
+        if psutil.pid_exists(self.pid):
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
         try:
-            server._cleanup()
-        except Exception:
+            server.running = False
+            server.connection_pool.disconnect()
+        except Exception:  # noqa: BLE001
             pass
 
     def __enter__(self) -> "EmbeddedRedis":
