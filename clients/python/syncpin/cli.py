@@ -354,6 +354,8 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
     else:
         out.write(f"simulation {job.id}: {final}\n")
         if points:
+            # Values may finish out of order (several workers); the table follows the sweep.
+            points.sort(key=lambda p: (p.index if p.index is not None else 0, p.value))
             out.write(format_points(points, args.sweep, analysis.clusters) + "\n\n")
         if result is not None:
             out.write("predicted vs measured:\n" + format_comparison(result, analysis, args.sweep) + "\n")
