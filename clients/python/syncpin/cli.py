@@ -126,10 +126,13 @@ def format_comparison(result: wire.SimulationResult, analysis: wire.Analysis | N
         if predicted.cluster_eta:
             per_pred = dict(enumerate(predicted.cluster_eta))
         elif analysis is not None:
+            # Eq. (29) per transverse block; the clusters of one (intertwined) block lock together.
             for b in analysis.block_thresholds:
-                if len(b.clusters) == 1:
-                    per_pred[b.clusters[0]] = b.eta
+                for k in b.clusters:
+                    per_pred[k] = b.eta
         for k, v in enumerate(measured.cluster_eta or []):
+            if v is None and per_pred.get(k) is None:
+                continue  # a single-node cluster has nothing to synchronize
             rows.append((f"cluster V{k + 1} locks (eq. 29)", per_pred.get(k), v))
     else:
         pw = predicted.epsilon_window or (analysis.epsilon_window if analysis else None) or [None, None]
@@ -138,6 +141,8 @@ def format_comparison(result: wire.SimulationResult, analysis: wire.Analysis | N
         rows.append(("epsilon_2 (global sync)", pw[1] if len(pw) > 1 else None, mw[1] if len(mw) > 1 else None))
         for k, v in enumerate(measured.cluster_epsilon or []):
             pc = (predicted.cluster_epsilon or [])
+            if v is None and (k >= len(pc) or pc[k] is None):
+                continue
             rows.append((f"cluster V{k + 1} locks", pc[k] if k < len(pc) else None, v))
     width = max(len(r[0]) for r in rows)
     lines = [f"{'threshold'.ljust(width)}  {'predicted':>10}  {'measured':>10}"]
