@@ -22,18 +22,18 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 
 from engine.control import cluster_indicator
 from engine.network import Network
 from engine.patterns import Pattern
 
 __all__ = ["TransverseBlock", "Modes", "synchronous_basis", "transverse_basis", "synchronous_matrix",
-           "transverse_matrix", "transverse_blocks", "mode_spectra", "FULL_SPECTRUM_LIMIT"]
+           "transverse_matrix", "transverse_blocks", "mode_spectra", "FULL_SPECTRUM_LIMIT", "DENSE_BLOCK_LIMIT"]
 
 #: Above this many clusters only the synchronous eigenvalues closest to 0 (and the most negative one) are
 #: computed, by shift-invert Lanczos; below it the whole spectrum of D (dense, O(M^3)).
-FULL_SPECTRUM_LIMIT = 1500
+FULL_SPECTRUM_LIMIT = 1000
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,37 +190,132 @@ def _remove_multiset(values: np.ndarray, remove: np.ndarray, tol: float) -> np.n
     return values[keep]
 
 
+#: Blocks up to this many nodes are projected densely onto their Helmert transverse basis; larger ones
+#: go through the component-wise spectrum of their principal submatrix (see module docstring).
+DENSE_BLOCK_LIMIT = 2000
+
+
+def _helmert(sizes: tuple) -> np.ndarray:
+    """Dense transverse basis of consecutive clusters of the given sizes (columns: Helmert contrasts)."""
+    total = sum(sizes)
+    cols = []
+    start = 0
+    for n in sizes:
+        for k in range(1, n):
+            v = np.zeros(total)
+            v[start:start + k] = 1.0
+            v[start + k] = -k
+            cols.append(v / np.sqrt(k * (k + 1.0)))
+        start += n
+    return np.stack(cols, axis=1)
+
+
 def transverse_blocks(network: Network, pattern: Pattern) -> tuple:
-    """The blocks of B and their spectra (eqs. 9-10, 28, with erratum 8's intertwined clusters)."""
+    """The blocks of B and their spectra (eqs. 9-10, 28, with erratum 8's intertwined clusters).
+
+    Blocks with the same cluster sizes are stacked and diagonalised in one batched call, so hundreds of
+    small blocks (real networks) cost little more than one.
+    """
     labels = _intertwined(network, pattern)
     nontrivial = pattern.nontrivial
-    w = network.laplacian
-    scale = max(1.0, float(network.degrees.max()))
-    blocks = []
-    for lab in np.unique(labels[nontrivial]):
-        members = [int(l) for l in nontrivial if labels[l] == lab]
-        nodes = np.concatenate([pattern.clusters[l] for l in members])
-        sub = w[nodes][:, nodes].tocsr()
-        local = Pattern(tuple(np.arange(k, k + pattern.clusters[l].size) for l, k in
-                              zip(members, np.cumsum([0] + [pattern.clusters[l].size for l in members])[:-1])),
-                        np.repeat(np.arange(len(members)), [pattern.clusters[l].size for l in members]),
-                        "block")
-        s = synchronous_basis(local)
-        q = (s.T @ sub @ s).toarray()
-        sync = np.linalg.eigvalsh((q + q.T) / 2)
-        eig = _remove_multiset(_principal_spectrum(sub), sync, tol=1e-7 * scale)
-        blocks.append(TransverseBlock(tuple(members), np.sort(eig)[::-1]))
+    if nontrivial.size == 0:
+        return ()
+    n = network.num_nodes
+    block_of_cluster = np.full(pattern.num_clusters, -1)
+    uniq, compact = np.unique(labels[nontrivial], return_inverse=True)
+    block_of_cluster[nontrivial] = compact.ravel()
+    node_block = block_of_cluster[pattern.membership]
+    # Nodes of each block laid out contiguously, cluster by cluster.
+    inside = np.flatnonzero(node_block >= 0)
+    order = inside[np.lexsort((inside, pattern.membership[inside], node_block[inside]))]
+    counts = np.bincount(node_block[order], minlength=uniq.size)
+    offsets = np.concatenate([[0], np.cumsum(counts)])
+    local = np.full(n, -1)
+    local[order] = np.arange(order.size) - offsets[node_block[order]]
+    clusters_of_block = [[] for _ in range(uniq.size)]
+    for l in nontrivial.tolist():
+        clusters_of_block[block_of_cluster[l]].append(l)
+
+    src, dst, w = network.sources, network.targets, network.weights
+    same = (node_block[src] >= 0) & (node_block[src] == node_block[dst])
+    eb, ei, ej, ew = node_block[src[same]], local[src[same]], local[dst[same]], w[same]
+    diag = network.laplacian.diagonal()
+
+    spectra: dict[int, np.ndarray] = {}
+    by_shape: dict[tuple, list[int]] = {}
+    for b in range(uniq.size):
+        shape = tuple(int(pattern.clusters[l].size) for l in clusters_of_block[b])
+        if counts[b] <= DENSE_BLOCK_LIMIT:
+            by_shape.setdefault(shape, []).append(b)
+        else:
+            spectra[b] = _large_block_spectrum(network, pattern, clusters_of_block[b])
+    edge_order = np.argsort(eb, kind="stable")
+    eb, ei, ej, ew = eb[edge_order], ei[edge_order], ej[edge_order], ew[edge_order]
+    estart = np.searchsorted(eb, np.arange(uniq.size + 1))
+    for shape, members in by_shape.items():
+        size = sum(shape)
+        t = _helmert(shape)
+        stack = np.zeros((len(members), size, size))
+        for k, b in enumerate(members):
+            lo, hi = estart[b], estart[b + 1]
+            stack[k, ei[lo:hi], ej[lo:hi]] = ew[lo:hi]
+            stack[k, ej[lo:hi], ei[lo:hi]] = ew[lo:hi]
+            stack[k, np.arange(size), np.arange(size)] = diag[order[offsets[b]:offsets[b + 1]]]
+        projected = np.einsum("ia,kij,jb->kab", t, stack, t, optimize=True)
+        eig = np.linalg.eigvalsh(projected)
+        for k, b in enumerate(members):
+            spectra[b] = eig[k]
+    blocks = [TransverseBlock(tuple(clusters_of_block[b]), np.sort(spectra[b])[::-1]) for b in range(uniq.size)]
     blocks.sort(key=lambda b: b.clusters[0])
     return tuple(blocks)
 
 
-def _synchronous_spectrum(d: sp.csr_matrix) -> tuple[np.ndarray, bool]:
+def _large_block_spectrum(network: Network, pattern: Pattern, members: list) -> np.ndarray:
+    """Transverse eigenvalues of a block too large for a dense projection: component-wise spectrum of the
+    principal submatrix minus the eigenvalues of its synchronous part."""
+    nodes = np.concatenate([pattern.clusters[l] for l in members])
+    sub = network.laplacian[nodes][:, nodes].tocsr()
+    sizes = [pattern.clusters[l].size for l in members]
+    local = Pattern(tuple(np.arange(k, k + s) for k, s in zip(np.cumsum([0] + sizes)[:-1], sizes)),
+                    np.repeat(np.arange(len(members)), sizes), "block")
+    s = synchronous_basis(local)
+    q = (s.T @ sub @ s).toarray()
+    sync = np.linalg.eigvalsh((q + q.T) / 2)
+    scale = max(1.0, float(network.degrees.max()))
+    return _remove_multiset(_principal_spectrum(sub), sync, tol=1e-7 * scale)
+
+
+def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Spectrum of D: all of it for small M; else the eigenvalues nearest 0 and the most negative one.
+
+    Near 0, shift-invert Lanczos is fast when the sparse factorisation stays small (tree-like quotients,
+    e.g. power grids); its fill is estimated from the reverse Cuthill-McKee bandwidth. Otherwise Lanczos on
+    D with the known null vector ``N^(1/2) 1`` deflated, which converges fast on expander-like quotients.
+    """
     m = d.shape[0]
     if m <= FULL_SPECTRUM_LIMIT:
         return np.sort(np.linalg.eigvalsh(d.toarray()))[::-1], True
-    k = min(20, m - 2)
+    k = 6
     scale = float(abs(d.diagonal()).max())
-    near = spla.eigsh(d.tocsc(), k=k, sigma=1e-3 * scale, which="LM", return_eigenvectors=False)
+    perm = reverse_cuthill_mckee(d, symmetric_mode=True)
+    position = np.empty(m, dtype=np.int64)
+    position[perm] = np.arange(m)
+    coo = d.tocoo()
+    bandwidth = int(np.abs(position[coo.row] - position[coo.col]).max())
+    if m * bandwidth <= 2e7:
+        near = spla.eigsh(d.tocsc(), k=k, sigma=1e-3 * scale, which="LM", return_eigenvectors=False)
+    else:
+        z = null_vector / np.linalg.norm(null_vector)
+
+        def deflated(x):  # D on the complement of z; z itself is sent far below the spectrum
+            px = x - z * (z @ x)
+            y = d @ px
+            return y - z * (z @ y) - 4.0 * scale * z * (z @ x)
+
+        op = spla.LinearOperator(d.shape, matvec=deflated, dtype=np.float64)
+        v0 = np.ones(m) - z * z.sum()
+        near = spla.eigsh(op, k=k - 1, which="LA", ncv=40, tol=1e-10, v0=v0, return_eigenvectors=False)
+        near = np.concatenate([[0.0], near])
     low = spla.eigsh(d, k=1, which="SA", return_eigenvectors=False)
     return np.sort(np.concatenate([near, low]))[::-1], False
 
@@ -231,7 +326,7 @@ def mode_spectra(network: Network, pattern: Pattern) -> Modes:
     s = synchronous_basis(pattern)
     residual = network.laplacian @ s - s @ d
     coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0
-    eig, complete = _synchronous_spectrum(d)
+    eig, complete = _synchronous_spectrum(d, np.sqrt(pattern.sizes.astype(np.float64)))
     scale = max(1.0, float(network.degrees.max()))
     eig = np.where(np.abs(eig) < 1e-12 * scale, 0.0, eig)
     return Modes(transverse_blocks(network, pattern), d, eig, complete, coupling_residual)
