@@ -1,0 +1,227 @@
+"""Reproduce the numerical results of Lin et al. (Figs. 3b, 3d, 3f, 4b, 4d) with full horizons.
+
+    .venv/bin/python bench/reproduce_paper.py           # ~1 min on 2 cores
+    .venv/bin/python bench/reproduce_paper.py --quick   # coarser grids, shorter measuring time
+
+Writes docs/fig3b.png, docs/fig3d.png, docs/fig3f.png, docs/fig4b.png, docs/fig4d.png, docs/msf_lorenz.png
+and docs/reproduction.md (predicted vs measured thresholds). Predictions come from engine.analysis
+(eqs. 12, 13, 29 and the epsilon window of Sec. III) with the paper's sigma_c = 8.3 and with the sigma_c
+computed here by engine.msf; measurements from engine.simulate sweeps (seed 0, transient 100, measure 500,
+tolerance 0.05 on the x-component errors).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path.insert(0, ROOT)
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from engine.analysis import analyze  # noqa: E402
+from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, six_node_network  # noqa: E402
+from engine.models import get_model  # noqa: E402
+from engine.msf import master_stability  # noqa: E402
+from engine.patterns import given_pattern  # noqa: E402
+from engine.simulate import measured_thresholds, sweep  # noqa: E402
+from engine.thresholds import Stability  # noqa: E402
+
+DOCS = os.path.join(ROOT, "docs")
+X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
+LORENZ = get_model("lorenz")
+TOL = 0.05
+
+
+def _fmt(v, nd=2):
+    if v is None:
+        return "–"
+    if isinstance(v, tuple):
+        return "(" + ", ".join(_fmt(x, nd) for x in v) + ")"
+    return f"{v:.{nd}f}"
+
+
+def plot_eta(res, pred, title, path, labels):
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    # solid: cluster errors of the non-trivial clusters; dashed, same colour: controller errors
+    for l in res.nontrivial:
+        ax.plot(res.values, res.cluster_errors[:, l], "-o", ms=3, color=colors[l % 10], label=f"δx̂ {labels[l]}")
+    for l in range(res.controller_errors.shape[1]):
+        ax.plot(res.values, res.controller_errors[:, l], "--", color=colors[l % 10], lw=1,
+                label=f"δx̃ {labels[l]}")
+    for name, v, ls in pred:
+        if v is not None:
+            ax.axvline(v, color="k", ls=ls, lw=1)
+            ax.text(v, ax.get_ylim()[1] * 0.97, f" {name}={v:.1f}", rotation=90, va="top", fontsize=7)
+    ax.set_xlabel("η")
+    ax.set_ylabel("time-averaged error of x")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_eps(res, pred, title, path, labels):
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for l in res.nontrivial:
+        ax.plot(res.values, res.cluster_errors[:, l], "-o", ms=3, label=f"δx̂ {labels[l]}")
+    ax.plot(res.values, res.network_error, "k-", lw=1.5, label="δx̂ net")
+    for name, v in pred:
+        if v is not None:
+            ax.axvline(v, color="k", ls=":", lw=1)
+            ax.text(v, ax.get_ylim()[1] * 0.97, f" {name}={v:.2f}", rotation=90, va="top", fontsize=7)
+    ax.set_xlabel("ε")
+    ax.set_ylabel("time-averaged error of x")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    t_meas = 200.0 if args.quick else 500.0
+    step6 = 0.25 if args.quick else 0.1
+    opts = dict(t_transient=100.0, t_measure=t_meas, seed=0)
+    t_start = time.perf_counter()
+
+    msf = master_stability(LORENZ, X_TO_Y)
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    ax.errorbar(msf.sigma, msf.exponent, yerr=2 * msf.stderr, fmt="-", lw=1, capsize=1)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.axvline(msf.sigma_c, color="r", ls="--", lw=1, label=f"σ_c = {msf.sigma_c:.2f} ± {msf.sigma_c_uncertainty:.2f}")
+    ax.axvline(8.3, color="gray", ls=":", lw=1, label="paper: 8.3")
+    ax.set_xlabel("σ")
+    ax.set_ylabel("Λ(σ)")
+    ax.set_title("MSF of Lorenz (10, 35, 8/3), x→y coupling (eq. 10)", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(DOCS, "msf_lorenz.png"), dpi=120)
+    plt.close(fig)
+
+    rows = []  # (case, quantity, paper_numeric, predicted_8.3, predicted_ours, measured)
+    six = six_node_network()
+    lab6 = lambda pat: ["{" + ",".join(str(i + 1) for i in c) + "}" for c in pat.clusters]
+
+    # Fig. 3(b): epsilon sweep without control, S1 clusters
+    s1 = given_pattern(six, SIX_NODE_PATTERNS["S1"])
+    a83 = analyze(six, s1, Stability.threshold(8.3), 1.0)
+    aus = analyze(six, s1, Stability.threshold(msf.sigma_c), 1.0)
+    r = sweep(six, s1, LORENZ, X_TO_Y, parameter="epsilon", values=np.arange(1.0, 6.0 + 1e-9, step6), **opts)
+    m = measured_thresholds(r, TOL)
+    plot_eps(r, [("ε1", aus.epsilon_window[0]), ("ε2", aus.epsilon_window[1])],
+             "Fig. 3(b)-style: 6-node network, no control, S1 clusters", os.path.join(DOCS, "fig3b.png"), lab6(s1))
+    rows.append(("6-node, no control (Fig. 3b)", "ε window", "(2.6, 4.5)", _fmt(a83.epsilon_window), _fmt(aus.epsilon_window),
+                 _fmt(m.epsilon_window)))
+
+    # Figs. 3(d), 3(f): eta sweeps at eps = 1
+    for key, fig_name, paper in (("S1", "fig3d", ("5.0", "8.6")), ("S3", "fig3f", ("5.7", "8.6"))):
+        pat = given_pattern(six, SIX_NODE_PATTERNS[key])
+        a83 = analyze(six, pat, Stability.threshold(8.3), 1.0)
+        aus = analyze(six, pat, Stability.threshold(msf.sigma_c), 1.0)
+        r = sweep(six, pat, LORENZ, X_TO_Y, parameter="eta", values=np.arange(0.0, 12.0 + 1e-9, step6), epsilon=1.0, **opts)
+        m = measured_thresholds(r, TOL)
+        plot_eta(r, [("η1", aus.eta_induce, ":"), ("η2", aus.eta_control, "--")],
+                 f"Fig. 3({fig_name[-1]})-style: 6-node network, {key}, ε = 1 (lines: eqs. 12-13, σ_c = {msf.sigma_c:.2f})",
+                 os.path.join(DOCS, f"{fig_name}.png"), lab6(pat))
+        rows.append((f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})", "η_induce (eq. 12)", paper[0], _fmt(a83.eta_induce),
+                     _fmt(aus.eta_induce), _fmt(m.eta_induce)))
+        rows.append((f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})", "η_control (eq. 13)", paper[1], _fmt(a83.eta_control),
+                     _fmt(aus.eta_control), _fmt(m.eta_control)))
+
+    # Fig. 4(b): Nepal epsilon sweep without control
+    nep = nepal_network()
+    npat = given_pattern(nep, NEPAL_CLUSTERS)
+    labn = [f"V{l + 1}" for l in range(npat.num_clusters)]
+    a83 = analyze(nep, npat, Stability.threshold(8.3), 0.3)
+    aus = analyze(nep, npat, Stability.threshold(msf.sigma_c), 0.3)
+    vals = np.concatenate([np.arange(0.1, 2.0, 0.05 if not args.quick else 0.1), np.arange(2.0, 10.0 + 1e-9, 0.25)])
+    r = sweep(nep, npat, LORENZ, X_TO_Y, parameter="epsilon", values=vals, **opts)
+    m = measured_thresholds(r, TOL)
+    # per-cluster locking without control: eps |lambda_l,1| = sigma_c (Sec. IV.B, eq. 29 with eta = 0)
+    lock_pred = {b.clusters: (msf.sigma_c / min(abs(e) for e in blk.eigenvalues))
+                 for b, blk in zip(aus.block_thresholds, aus.transverse_blocks)}
+    lock_83 = {b.clusters: (8.3 / min(abs(e) for e in blk.eigenvalues))
+               for b, blk in zip(a83.block_thresholds, a83.transverse_blocks)}
+    plot_eps(r, [("ε(V1)", lock_pred.get((0,))), ("ε(V2)", lock_pred.get((1,))), ("ε(V3)", lock_pred.get((2,))),
+                 ("ε_global", aus.epsilon_window[1] if aus.epsilon_window else None)],
+             "Fig. 4(b)-style: Nepal power grid, no control", os.path.join(DOCS, "fig4b.png"), labn)
+    for l, paper in ((1, "0.4"), (2, "0.8"), (0, "1.1")):
+        rows.append(("Nepal, no control (Fig. 4b)", f"ε at which V{l + 1} locks", paper, _fmt(lock_83.get((l,))),
+                     _fmt(lock_pred.get((l,))), _fmt(m.cluster_lock[l])))
+    rows.append(("Nepal, no control (Fig. 4b)", "ε of global synchrony", "8.9",
+                 _fmt(a83.epsilon_window[1] if a83.epsilon_window else None),
+                 _fmt(aus.epsilon_window[1] if aus.epsilon_window else None), _fmt(m.epsilon_window[1])))
+
+    # Fig. 4(d): Nepal eta sweep at eps = 0.3
+    r = sweep(nep, npat, LORENZ, X_TO_Y, parameter="eta", values=np.arange(0.0, 40.0 + 1e-9, 0.5 if not args.quick else 1.0),
+              epsilon=0.3, **opts)
+    m = measured_thresholds(r, TOL)
+    bt = {b.clusters: b.eta for b in aus.block_thresholds}
+    bt83 = {b.clusters: b.eta for b in a83.block_thresholds}
+    plot_eta(r, [("η(V2)", bt.get((1,)), ":"), ("η(V3)", bt.get((2,)), ":"), ("η_induce", aus.eta_induce, "-."),
+                 ("η_control", aus.eta_control, "--")],
+             f"Fig. 4(d)-style: Nepal, ε = 0.3 (lines: eqs. 12, 13, 29, σ_c = {msf.sigma_c:.2f})",
+             os.path.join(DOCS, "fig4d.png"), labn)
+    for l, paper in ((1, "13 (eq. 29: 14)"), (2, "15 (eq. 29: 19)"), (0, "16")):
+        rows.append(("Nepal, ε = 0.3 (Fig. 4d)", f"η at which V{l + 1} locks (eq. 29)", paper, _fmt(bt83.get((l,))),
+                     _fmt(bt.get((l,))), _fmt(m.cluster_lock[l])))
+    rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_induce (eq. 12)", "16 (eq. 12: 20)", _fmt(a83.eta_induce),
+                 _fmt(aus.eta_induce), _fmt(m.eta_induce)))
+    rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_control (eq. 13)", "29 (eq. 13: 28)", _fmt(a83.eta_control),
+                 _fmt(aus.eta_control), _fmt(m.eta_control)))
+
+    # HR experiment (Sec. IV.C): analysis only, sigma_c = 9.5 given (DESIGN.md erratum 11)
+    s3 = given_pattern(six, SIX_NODE_PATTERNS["S3"])
+    hr = analyze(six, s3, Stability.threshold(9.5), 1.53)
+    rows.append(("HR circuits, S3, ε = 1.53 (Sec. IV.C)", "η_induce / η_control", "4.4 / 6.2",
+                 f"{_fmt(hr.eta_induce)} / {_fmt(hr.eta_control)} (σ_c = 9.5)", "–", "– (circuit experiment)"))
+
+    elapsed = time.perf_counter() - t_start
+    lines = [
+        "# Reproduction of the paper's numerical results",
+        "",
+        "Written by `bench/reproduce_paper.py` (" + ("--quick" if args.quick else "full run") +
+        f", {elapsed:.0f} s on this machine). Lorenz (10, 35, 8/3), x→y coupling, RK4, seed 0, transient 100, "
+        f"measure {t_meas:g}; a threshold is the smallest sweep value from which the errors stay below {TOL} "
+        "(x component). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
+        "here by engine.msf.",
+        "",
+        f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "
+        "units; paper 8.3, DESIGN.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
+        "",
+        f"| case | quantity | paper (numerical) | predicted, σ_c = 8.3 | predicted, σ_c = {msf.sigma_c:.2f} | measured here |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [f"| {a} | {b} | {c} | {d} | {e} | {f} |" for a, b, c, d, e, f in rows]
+    lines += [
+        "",
+        "Notes. The eq. (29) per-cluster thresholds and the eq. (12) η_induce are sufficient conditions from the "
+        "MSF of an uncoupled node; clusters lock earlier in the simulation (as in the paper) because the "
+        "synchronous trajectory of a driven cluster is not that of an isolated Lorenz oscillator. The "
+        "6-node S3 pattern is structurally unstable (no ε window). The Nepal network error never reaches 0 "
+        "before global synchrony because the trivial clusters V4, V5 differ from the others.",
+        "",
+        "![Fig. 3b](fig3b.png) ![Fig. 3d](fig3d.png) ![Fig. 3f](fig3f.png) ![Fig. 4b](fig4b.png) ![Fig. 4d](fig4d.png)",
+        "",
+    ]
+    with open(os.path.join(DOCS, "reproduction.md"), "w") as fh:
+        fh.write("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
