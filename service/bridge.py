@@ -54,28 +54,18 @@ def build_pattern(network, pattern, field: str = "pattern"):
         return patterns.orbit_pattern(network)
     if pattern.kind == "equitable":
         return patterns.equitable_pattern(network)
+    # The engine's default field paths ("pattern.generators", "pattern.clusters") are the request's.
     if pattern.kind == "subgroup":
-        return _with_field(patterns.subgroup_pattern, field, network, pattern.generators)
-    return _with_field(patterns.given_pattern, field, network, pattern.clusters)
-
-
-def _with_field(fn, field, *args):
-    """Call an engine function with ``field=`` when it takes one (errors then name the request path)."""
-    try:
-        return fn(*args, field=field)
-    except TypeError as exc:
-        if "field" not in str(exc):
-            raise
-        return fn(*args)
+        return patterns.subgroup_pattern(network, pattern.generators)
+    return patterns.given_pattern(network, pattern.clusters)
 
 
 def build_model(model: wire.Model, field: str = "model"):
     from engine import models
 
     if model.name == "custom":
-        return _with_field(models.custom_model, field, list(model.state), dict(model.params), dict(model.rhs),
-                           model.discrete)
-    return _with_field(models.get_model, field, model.name, dict(model.params))
+        return models.custom_model(list(model.state), dict(model.params), dict(model.rhs), model.discrete)
+    return models.get_model(model.name, dict(model.params))
 
 
 def coupling_matrix(coupling: list[list[float]]):
@@ -93,7 +83,12 @@ def build_stability(stability: wire.Stability | None, field: str = "stability"):
         return Stability.threshold(stability.sigma_c)
     if stability.intervals is not None:
         return Stability.bounded([(lo, hi) for lo, hi in stability.intervals])
-    result = run_msf_engine(stability.model, stability.coupling, field=f"{field}.model")
+    from engine.errors import InvalidInput
+
+    try:
+        result = run_msf_engine(stability.model, stability.coupling)
+    except InvalidInput as exc:  # the engine names fields of an MSF request: re-root them under stability
+        raise InvalidInput(f"{field}.{exc.field}", exc.reason) from None
     return stability_from_msf(result)
 
 
@@ -186,7 +181,12 @@ def plan(body: dict) -> dict:
     model = build_model(req.model)
     engine_coupling(req.coupling, model.dim)
     if req.stability is not None and req.stability.model is not None:
-        sm = build_model(req.stability.model, field="stability.model")
+        from engine.errors import InvalidInput
+
+        try:
+            sm = build_model(req.stability.model)
+        except InvalidInput as exc:
+            raise InvalidInput(f"stability.{exc.field}", exc.reason) from None
         engine_coupling(req.stability.coupling, sm.dim, field="stability.coupling")
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters)}
 

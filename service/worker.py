@@ -236,8 +236,13 @@ class Worker:
             self.current = cur
         try:
             self.r.xclaim(k.tasks, queue.GROUP, self.name, min_idle_time=0, message_ids=[entry_id], justid=True)
+            self.r.hset(k.job(job_id), f"task_worker:{task}", self.name)
             jobs.run_task(self, cur, h, fields)
         except Stop:
+            # When the simulation actually stopped, for operators and for the cancellation test (< 1 s).
+            if cur.reason != "expired":
+                self.r.hset(k.job(job_id), mapping={f"stopped_at:{task}": repr(time.time()),
+                                                    f"stop_reason:{task}": cur.reason})
             if cur.lost:
                 return  # another worker owns the task now
             if cur.reason == "shutdown" and not self._ended(job_id):
@@ -289,4 +294,7 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # Run the canonical module, not this __main__ copy, so that jobs.py and the worker share one Stop class.
+    from service.worker import main as _main
+
+    _main()

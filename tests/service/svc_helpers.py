@@ -1,0 +1,65 @@
+"""A minimal text/event-stream reader for the tests (independent of the SDK under test elsewhere)."""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+
+import httpx
+
+
+@dataclass
+class Event:
+    id: str
+    event: str
+    data: dict
+
+
+def read_events(base_url: str, job_id: str, last_event_id: str | None = None, limit: int | None = None,
+                timeout: float = 120.0) -> list[Event]:
+    """Read the job's events until ``end`` (or ``limit`` events), then disconnect."""
+    headers = {"Last-Event-ID": last_event_id} if last_event_id else {}
+    out: list[Event] = []
+    deadline = time.monotonic() + timeout
+    with httpx.Client(base_url=base_url, timeout=httpx.Timeout(30.0, read=30.0)) as c:
+        with c.stream("GET", f"/v1/simulations/{job_id}/events", headers=headers) as r:
+            assert r.status_code == 200, r.read()
+            assert r.headers["content-type"].startswith("text/event-stream")
+            cur: dict = {}
+            for line in r.iter_lines():
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"stream of {job_id} did not end in {timeout} s ({len(out)} events)")
+                if line == "":
+                    if "data" in cur:
+                        out.append(Event(cur.get("id", ""), cur.get("event", "message"), json.loads(cur["data"])))
+                        if out[-1].event == "end" or (limit is not None and len(out) >= limit):
+                            return out
+                    cur = {}
+                    continue
+                if line.startswith(":"):
+                    continue
+                key, _, value = line.partition(":")
+                cur[key] = value[1:] if value.startswith(" ") else value
+    return out
+
+
+def submit(base_url: str, body: dict) -> str:
+    r = httpx.post(base_url + "/v1/simulations", json=body, timeout=60)
+    assert r.status_code == 202, r.text
+    return r.json()["id"]
+
+
+def status(base_url: str, job_id: str) -> dict:
+    r = httpx.get(f"{base_url}/v1/simulations/{job_id}", timeout=30)
+    assert r.status_code == 200, r.text
+    return r.json()
+
+
+def wait_for(pred, timeout: float = 60.0, interval: float = 0.05):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = pred()
+        if v:
+            return v
+        time.sleep(interval)
+    raise TimeoutError("condition not met in time")
