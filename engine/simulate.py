@@ -46,7 +46,7 @@ from engine.network import Network
 from engine.patterns import Pattern
 
 __all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "MeasuredThresholds",
-           "measured_thresholds", "Cancelled", "step_size"]
+           "measured_thresholds", "threshold_report", "Cancelled", "step_size"]
 
 _POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
 _MAX_STEPS = 20_000_000
@@ -460,3 +460,30 @@ def measured_thresholds(result: SweepResult, tolerance: float = 0.05) -> Measure
         return MeasuredThresholds("eta", tol, eta_induce=induce, eta_control=control, cluster_lock=tuple(locks))
     glob = _stays_below(vals, result.network_error, tol)
     return MeasuredThresholds("epsilon", tol, epsilon_window=(induce, glob), cluster_lock=tuple(locks))
+
+
+def threshold_report(result: SweepResult, analysis=None, tolerance: float = 0.05) -> dict:
+    """Measured thresholds beside the analysis' predictions, as plain JSON-ready values.
+
+    ``analysis`` is an ``engine.analysis.Analysis`` of the same network, pattern, stability and epsilon
+    (or None). eta sweep: ``{"measured": {eta_induce, eta_control, cluster_lock}, "predicted": {eta_induce
+    (eq. 12), eta_control (eq. 13), block_thresholds (eq. 29)}}``; epsilon sweep: ``epsilon_window`` and
+    ``cluster_lock`` measured, ``epsilon_window`` (Sec. III) predicted.
+    """
+    m = measured_thresholds(result, tolerance)
+    locks = [None if v is None else float(v) for v in m.cluster_lock]
+    if result.parameter == "eta":
+        measured = {"eta_induce": m.eta_induce, "eta_control": m.eta_control, "cluster_lock": locks}
+    else:
+        measured = {"epsilon_window": list(m.epsilon_window), "cluster_lock": locks}
+    predicted = None
+    if analysis is not None:
+        if result.parameter == "eta":
+            predicted = {
+                "eta_induce": analysis.eta_induce, "eta_control": analysis.eta_control,
+                "block_thresholds": [{"clusters": list(b.clusters), "eta": b.eta} for b in analysis.block_thresholds],
+            }
+        else:
+            w = analysis.epsilon_window
+            predicted = {"epsilon_window": None if w is None else list(w)}
+    return {"tolerance": m.tolerance, "measured": measured, "predicted": predicted}
