@@ -92,7 +92,7 @@ def test_simulation_wait_result_and_events(client):
 
 def test_cancel_is_idempotent_and_result_raises(client):
     job = client.simulate(network=SIX, pattern=S1, model="lorenz", coupling="x->y", epsilon=1.0,
-                          control=10.0, t_transient=0.0, t_measure=5000.0)
+                          control=10.0, t_transient=0.0, t_measure=100000.0)
     first = job.cancel()
     assert first.status in ("queued", "running", "cancelled")
     assert job.cancel().status in ("cancelled", "running")
@@ -106,7 +106,7 @@ def test_cancel_is_idempotent_and_result_raises(client):
 
 def test_wait_times_out_with_syncpin_timeout(client):
     job = client.simulate(network=SIX, pattern=S1, model="lorenz", coupling="x->y", epsilon=1.0,
-                          control=10.0, t_transient=0.0, t_measure=5000.0)
+                          control=10.0, t_transient=0.0, t_measure=100000.0)
     try:
         with pytest.raises(syncpin.Timeout) as exc:
             job.wait(timeout=0.3)

@@ -82,3 +82,43 @@ def test_events_resume_with_last_event_id_after_dropped_connections(live_service
     for value in sent[1:]:
         assert value is None or value in ids
     assert any(v is not None for v in sent[1:])
+
+
+def test_async_job_resumes_too_and_async_client_retries(live_service, client):
+    import asyncio
+
+    job = client.simulate(network=SIX, pattern=S1, model="lorenz", coupling="x->y", epsilon=1.0,
+                          sweep={"parameter": "eta", "values": [0.0, 3.0, 6.0, 9.0, 12.0]}, control=0.0,
+                          t_transient=1.0, t_measure=2.0, seed=6)
+    reference = [(e.id, e.type) for e in job.events(timeout=180)]
+
+    async def consume(url):
+        async with syncpin.AsyncClient(url) as api:
+            models = await api.models()  # first answered 503 by the proxy, then retried
+            j = api.job(job.id)
+            got = [(e.id, e.type) async for e in j.events(timeout=60)]
+            return models, got, j.stream_stats
+
+    faults = Faults(busy=1, retry_after="0", busy_paths=("/v1/models",), cuts=2, cut_after=700)
+    with FaultProxy(live_service, faults) as proxy:
+        models, got, stats = asyncio.run(consume(proxy.url))
+    assert any(m.name == "lorenz" for m in models)
+    assert got == reference
+    assert stats.reconnects >= 2 and stats.duplicates_dropped == 0
+
+
+def test_the_stream_of_a_quiet_job_is_not_given_up(live_service, client):
+    """A stream that stays open without events (keep-alives only) and then times out on the client's
+    read timeout is resumed, not counted as a failed connection."""
+    job = client.simulate(network=SIX, pattern=S1, model="lorenz", coupling="x->y", epsilon=1.0,
+                          control=10.0, t_transient=0.0, t_measure=100000.0, sample_every=50000.0)
+    job.stream_read_timeout = 1.2
+    job.max_reconnects = 1
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(syncpin.Timeout):
+            for _ in job.events(timeout=4.0):
+                pass
+    finally:
+        job.cancel()
+    assert time.monotonic() - t0 >= 3.5  # ran to the overall timeout, not an early give-up

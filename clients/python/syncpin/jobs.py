@@ -110,6 +110,27 @@ class _JobBase:
             self.stream_stats.last_event_id = event.id
         return True
 
+    def _next_attempt(self, failures: int, got_any: bool, connected: bool, lasted: float,
+                      exc: Exception | None, retry_after: float | None, url: str) -> tuple[int, float]:
+        """After a stream ended without ``end``: the new failure count and the delay before reconnecting.
+
+        A connection that delivered events, or stayed open a while (keep-alives only: a quiet job), is no
+        failure; a refused, failed or instantly closed one is, and too many in a row raise.
+        """
+        if got_any or (connected and lasted >= 1.0):
+            failures = 0
+        else:
+            failures += 1
+        if failures > self.max_reconnects:
+            if exc is not None and not isinstance(exc, _Retry):
+                raise translate(exc, url) from exc
+            raise errors.ServiceUnavailable(503, f"events of simulation {self.id}: gave up after {failures} "
+                                                 "attempts to (re)connect")
+        self.stream_stats.reconnects += 1
+        policy = self._client._transport.retry
+        delay = 0.0 if failures == 0 else policy.delay(failures - 1, retry_after)
+        return failures, delay
+
     def _headers(self) -> dict[str, str]:
         headers = {"accept": "text/event-stream", "cache-control": "no-cache"}
         if self._last_id is not None:
@@ -169,7 +190,7 @@ class Job(_JobBase):
         bounds the whole iteration (:class:`syncpin.Timeout`).
         """
         transport = self._client._transport
-        policy = transport.retry
+        url = transport.base_url + self._events_path
         deadline = None if timeout is None else time.monotonic() + timeout
         failures = 0
         while not self._ended:
@@ -181,7 +202,9 @@ class Job(_JobBase):
             retry_after: float | None = None
             self.stream_stats.connections += 1
             self.stream_stats.resumed_from.append(self._last_id)
-            got_any = False
+            got_any = connected = False
+            opened = time.monotonic()
+            last_exc: Exception | None = None
             try:
                 with httpx_sse.connect_sse(
                     transport.http, "GET", self._events_path, headers=self._headers(),
@@ -194,6 +217,7 @@ class Job(_JobBase):
                     if response.status_code >= 400:
                         response.read()
                         raise_for_status(response)
+                    connected = True
                     for sse in source.iter_sse():
                         if sse.retry is not None:
                             retry_after = sse.retry / 1000.0
@@ -201,7 +225,6 @@ class Job(_JobBase):
                         if event is None or not self._accept(event):
                             continue
                         got_any = True
-                        failures = 0
                         if event.is_end:
                             self._ended = True
                         yield event
@@ -210,19 +233,13 @@ class Job(_JobBase):
             except (_Retry, httpx.TransportError, httpx_sse.SSEError) as exc:
                 if isinstance(exc, httpx.TransportError) and not isinstance(
                         exc, (httpx.NetworkError, httpx.TimeoutException, httpx.RemoteProtocolError)):
-                    raise translate(exc, transport.base_url + self._events_path) from exc
-                last_exc: Exception | None = exc
-            else:
-                last_exc = None  # the stream closed cleanly before ``end``: resume
-            if not got_any:
-                failures += 1
-            if failures > self.max_reconnects:
-                if last_exc is not None and not isinstance(last_exc, _Retry):
-                    raise translate(last_exc, transport.base_url + self._events_path) from last_exc
-                raise errors.ServiceUnavailable(503, f"events of simulation {self.id}: gave up after "
-                                                     f"{failures} attempts")
-            self.stream_stats.reconnects += 1
-            time.sleep(policy.delay(max(0, failures - 1), retry_after) if failures else 0.0)
+                    raise translate(exc, url) from exc
+                last_exc = exc
+            # The stream broke, or closed cleanly, before ``end``: resume after the last event yielded.
+            failures, delay = self._next_attempt(failures, got_any, connected, time.monotonic() - opened,
+                                                 last_exc, retry_after, url)
+            if delay:
+                time.sleep(delay)
 
 
 class AsyncJob(_JobBase):
@@ -264,8 +281,9 @@ class AsyncJob(_JobBase):
         raise _status_error(st)
 
     async def events(self, timeout: float | None = None) -> AsyncIterator[Event]:
+        """Like :meth:`Job.events`: typed events until ``end``, resuming with ``Last-Event-ID``."""
         transport = self._client._transport
-        policy = transport.retry
+        url = transport.base_url + self._events_path
         deadline = None if timeout is None else time.monotonic() + timeout
         failures = 0
         while not self._ended:
@@ -277,7 +295,9 @@ class AsyncJob(_JobBase):
             retry_after: float | None = None
             self.stream_stats.connections += 1
             self.stream_stats.resumed_from.append(self._last_id)
-            got_any = False
+            got_any = connected = False
+            opened = time.monotonic()
+            last_exc: Exception | None = None
             try:
                 async with httpx_sse.aconnect_sse(
                     transport.http, "GET", self._events_path, headers=self._headers(),
@@ -290,6 +310,7 @@ class AsyncJob(_JobBase):
                     if response.status_code >= 400:
                         await response.aread()
                         raise_for_status(response)
+                    connected = True
                     async for sse in source.aiter_sse():
                         if sse.retry is not None:
                             retry_after = sse.retry / 1000.0
@@ -297,7 +318,6 @@ class AsyncJob(_JobBase):
                         if event is None or not self._accept(event):
                             continue
                         got_any = True
-                        failures = 0
                         if event.is_end:
                             self._ended = True
                         yield event
@@ -306,19 +326,13 @@ class AsyncJob(_JobBase):
             except (_Retry, httpx.TransportError, httpx_sse.SSEError) as exc:
                 if isinstance(exc, httpx.TransportError) and not isinstance(
                         exc, (httpx.NetworkError, httpx.TimeoutException, httpx.RemoteProtocolError)):
-                    raise translate(exc, transport.base_url + self._events_path) from exc
-                last_exc: Exception | None = exc
-            else:
-                last_exc = None
-            if not got_any:
-                failures += 1
-            if failures > self.max_reconnects:
-                if last_exc is not None and not isinstance(last_exc, _Retry):
-                    raise translate(last_exc, transport.base_url + self._events_path) from last_exc
-                raise errors.ServiceUnavailable(503, f"events of simulation {self.id}: gave up after "
-                                                     f"{failures} attempts")
-            self.stream_stats.reconnects += 1
-            await asyncio.sleep(policy.delay(max(0, failures - 1), retry_after) if failures else 0.0)
+                    raise translate(exc, url) from exc
+                last_exc = exc
+            # The stream broke, or closed cleanly, before ``end``: resume after the last event yielded.
+            failures, delay = self._next_attempt(failures, got_any, connected, time.monotonic() - opened,
+                                                 last_exc, retry_after, url)
+            if delay:
+                await asyncio.sleep(delay)
 
 
 class _Retry(Exception):
