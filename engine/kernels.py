@@ -131,7 +131,7 @@ def generate_source(model, gamma: np.ndarray) -> str:
         return _lin([(repr(g[a][b]), f"{vn}{b}") for b in range(d) if g[a][b] != 0.0])
 
     # ---- F(x) at one point (tests / reference)
-    w("@njit(cache=True)")
+    w("@njit(cache=True, error_model=\"numpy\")")
     w("def rhs(x, P):")
     L.extend(params_load("    ", lambda k: f"P[{k}]"))
     L.extend(point("    ", [f"x[{a}]" for a in range(d)]))
@@ -143,7 +143,7 @@ def generate_source(model, gamma: np.ndarray) -> str:
     w("")
 
     # ---- MSF kernel
-    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r})")
+    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r}, error_model=\"numpy\")")
     w("def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):")
     w("    # Integrates the base trajectory s and L tangent vectors V[:, k] of eq. (10) with sigma = sig[k].")
     w("    # Returns 0, or 1 if the base trajectory became non-finite, or 2 if a tangent vector did.")
@@ -251,7 +251,7 @@ def generate_source(model, gamma: np.ndarray) -> str:
             out.append(f"{ind}c{a} = e * ({gv('u', a)})")
         return out
 
-    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r})")
+    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r}, error_model=\"numpy\")")
     if not model.discrete:
         w("def net_deriv(X, OUT, P, eps, eta, indptr, indices, data, pin, ACC):")
         w("    # eqs. (3)-(4) with errata 3-4: F(x_i) + eps Gamma (sum_j A_ij x_j + eta (x_pin(i) - x_i))")
@@ -288,7 +288,7 @@ def generate_source(model, gamma: np.ndarray) -> str:
         w("")
 
     # ---- driver: n_steps of RK4 (or map iterations), noise, error accumulation
-    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r})")
+    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r}, error_model=\"numpy\")")
     w("def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, measure_every,")
     w("            obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, count, K1, K2, K3, K4, T, ACC, SCR):")
     w("    # Returns 0, or 1 if the state became non-finite (the step where it was detected is lost).")

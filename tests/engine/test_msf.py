@@ -108,8 +108,10 @@ def test_bad_settings_name_the_field(kwargs, fieldname):
     assert err.value.field == fieldname
 
 
-def test_a_diverging_user_model_is_reported_not_crashed():
-    blowup = custom_model(["x"], {}, {"x": "x**2 + 1"})
+@pytest.mark.parametrize("rhs", ["x**2 + 1", "1 / (x - x)", "sqrt(x - 10)", "log(0*x)"])
+def test_a_diverging_user_model_is_reported_not_crashed(rhs):
+    # blow-up, division by zero, domain errors: all end as non-finite states, reported as ModelDiverged
+    blowup = custom_model(["x"], {}, {"x": rhs})
     with pytest.raises(ModelDiverged) as err:
         master_stability(blowup, [[1.0]], num_points=5, t_transient=10, t_measure=10)
     assert err.value.field == "model" and "diverged" in err.value.reason
