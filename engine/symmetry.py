@@ -32,7 +32,7 @@ from scipy.sparse.csgraph import connected_components
 
 from engine.network import Network
 
-__all__ = ["Symmetry", "automorphisms", "orbits_of", "permutation_from_cycles", "twin_classes"]
+__all__ = ["Symmetry", "automorphisms", "decimal_string", "orbits_of", "permutation_from_cycles", "twin_classes"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,6 +58,21 @@ class Symmetry:
     @property
     def log10_group_order(self) -> float:
         return math.log10(self.group_order)
+
+    @property
+    def group_order_decimal(self) -> str:
+        """The exact order in decimal, however many digits (Python's ``str(int)`` stops at 4300)."""
+        return decimal_string(self.group_order)
+
+
+def decimal_string(value: int) -> str:
+    """Decimal digits of a non-negative int of any size, without lifting the interpreter-wide
+    int-to-str limit: split by powers of ten until the pieces are short enough for ``str``."""
+    if value < 10**1000:
+        return str(value)
+    digits = int(value.bit_length() * 0.30103) // 2 + 1
+    high, low = divmod(value, 10**digits)
+    return decimal_string(high) + decimal_string(low).rjust(digits, "0")
 
 
 def permutation_from_cycles(cycles, num_nodes: int) -> np.ndarray:

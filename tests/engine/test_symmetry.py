@@ -9,7 +9,7 @@ import pytest
 
 from engine.examples import nepal_network, six_node_network
 from engine.network import network_from_edges
-from engine.symmetry import automorphisms, permutation_from_cycles, twin_classes
+from engine.symmetry import automorphisms, decimal_string, permutation_from_cycles, twin_classes
 
 
 def _is_automorphism(net, perm):
@@ -62,12 +62,10 @@ def test_huge_exact_group_order():
     net = network_from_edges(n, [[0, k] for k in range(1, n)])
     sym = automorphisms(net)
     assert sym.group_order == math.factorial(3000)
-    old = sys.get_int_max_str_digits()
-    sys.set_int_max_str_digits(0)
-    try:
-        assert len(str(sym.group_order)) == 9131
-    finally:
-        sys.set_int_max_str_digits(old)
+    text = sym.group_order_decimal  # without touching the interpreter's int-to-str limit
+    assert len(text) == 9131 and sys.get_int_max_str_digits() in (0, 4300)
+    assert int(text[:50]) == math.factorial(3000) // 10 ** (9131 - 50)
+    assert decimal_string(10**5000) == "1" + "0" * 5000
     assert sym.orbits == ((0,), tuple(range(1, n)))
 
 
