@@ -892,9 +892,10 @@ components:
           type: string
           const: orbits
           title: Kind
-          default: orbits
       additionalProperties: false
       type: object
+      required:
+      - kind
       title: OrbitsPattern
       description: Orbits of the full automorphism group of the weighted network.
     SimulationCreated:

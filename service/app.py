@@ -18,6 +18,8 @@ from fastapi.responses import JSONResponse, PlainTextResponse, Response
 from prometheus_client import CONTENT_TYPE_LATEST, CollectorRegistry, Gauge, Histogram, generate_latest
 from redis.exceptions import RedisError
 from sse_starlette.sse import EventSourceResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 from syncpin import wire
 
 from service import limits, queue
@@ -196,6 +198,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 msg = "the body is not valid JSON"
             items.append(_err(loc, msg, e.get("type", "value_error")))
         return _422(items)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException):
+        if exc.status_code == 400:  # a body FastAPI could not even decode: same shape as any bad input
+            return _422([_err(["body"], "the body is not valid JSON (UTF-8)", "json_invalid")])
+        headers = dict(exc.headers or {})
+        if exc.status_code == 405:  # Allow must list the methods of every route on this path
+            methods = set()
+            for route in app.router.routes:
+                match, _ = route.matches({**request.scope, "method": "GET"})
+                if match != Match.NONE and getattr(route, "methods", None):
+                    methods |= set(route.methods)
+            if methods:
+                headers["Allow"] = ", ".join(sorted(methods))
+        return JSONResponse(status_code=exc.status_code, content={"detail": exc.detail}, headers=headers)
 
     @app.exception_handler(limits.LimitExceeded)
     async def _limit(request: Request, exc: limits.LimitExceeded):

@@ -68,9 +68,14 @@ def build_model(model: wire.Model, field: str = "model"):
     return models.get_model(model.name, dict(model.params))
 
 
-def coupling_matrix(coupling: list[list[float]]):
+def coupling_matrix(coupling: list[list[float]], field: str = "coupling"):
     import numpy as np
+    from engine.errors import InvalidInput
 
+    n = len(coupling)
+    for i, row in enumerate(coupling):
+        if len(row) != n:
+            raise InvalidInput(f"{field}[{i}]", f"has {len(row)} entries: Gamma must be square ({n}x{n})")
     return np.asarray(coupling, dtype=float)
 
 
@@ -179,7 +184,7 @@ def plan(body: dict) -> dict:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
-    engine_coupling(req.coupling, model.dim)
+    engine_coupling(coupling_matrix(req.coupling), model.dim)
     if req.stability is not None and req.stability.model is not None:
         from engine.errors import InvalidInput
 
@@ -187,7 +192,15 @@ def plan(body: dict) -> dict:
             sm = build_model(req.stability.model)
         except InvalidInput as exc:
             raise InvalidInput(f"stability.{exc.field}", exc.reason) from None
-        engine_coupling(req.stability.coupling, sm.dim, field="stability.coupling")
+        engine_coupling(coupling_matrix(req.stability.coupling, "stability.coupling"), sm.dim,
+                        field="stability.coupling")
+    try:  # the engine's own checks of the run settings (dt for the model, mismatch < 1, ...)
+        from engine.simulate import _common
+    except ImportError:  # pragma: no cover - the engine renamed it; the worker still validates at run time
+        _common = None
+    if _common is not None:
+        _common(req.t_transient, req.t_measure, req.dt, req.sample_every, req.seed, req.noise, req.mismatch, 0,
+                model)
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters)}
 
 

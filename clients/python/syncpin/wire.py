@@ -110,7 +110,7 @@ class Network(_Request):
 class OrbitsPattern(_Request):
     """Orbits of the full automorphism group of the weighted network."""
 
-    kind: Literal["orbits"] = "orbits"
+    kind: Literal["orbits"]
 
 
 class SubgroupPattern(_Request):
@@ -204,7 +204,7 @@ class AnalysisRequest(_Request):
     """Body of ``POST /v1/analyses``. Thresholds need ``stability`` and ``epsilon`` (else null)."""
 
     network: Network
-    pattern: Pattern = Field(default_factory=OrbitsPattern)
+    pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     stability: Stability | None = None
     epsilon: Positive | None = None
 
@@ -251,7 +251,7 @@ class SimulationRequest(_Request):
     """
 
     network: Network
-    pattern: Pattern = Field(default_factory=OrbitsPattern)
+    pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     model: Model
     coupling: Coupling
     epsilon: NonNegative
