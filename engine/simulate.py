@@ -218,7 +218,7 @@ def _check_stop(should_stop, cancel_event):
 
 
 def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure, dt, sample_every, seed,
-         noise, mismatch, observable, on_sample=None, should_stop=None, cancel_event=None):
+         noise, mismatch, observable, on_sample=None, should_stop=None, cancel_event=None, on_progress=None):
     """Integrate L lanes; return (time-averaged ERR[2M+1, L], samples, dt, final X)."""
     model = su.model
     d = model.dim
@@ -289,6 +289,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         )
         wall = time.perf_counter() - t0
         step += k
+        if on_progress is not None:
+            on_progress(step / total)
         if status != 0:
             raise ModelDiverged(
                 "model", f"the simulation diverged (non-finite state) near t={step * dt:.4g}; "
@@ -313,12 +315,13 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
 def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float,
              eta: float | None, *, t_transient: float = 100.0, t_measure: float = 500.0, dt: float | None = None,
              sample_every: float | None = None, seed: int = 0, noise: float = 0.0, mismatch: float = 0.0,
-             observable: int = 0, on_sample=None, should_stop=None) -> SimulationResult:
+             observable: int = 0, on_sample=None, should_stop=None, on_progress=None) -> SimulationResult:
     """Integrate the enlarged network of eqs. (3)-(4) (errata 3-4) once; ``eta=None``: plain eq. (1).
 
     ``on_sample(t, cluster_errors, controller_errors, network_error)`` receives instantaneous errors every
     ``sample_every`` time units (from t = 0). ``should_stop()`` is polled at least every ~0.1 s of wall
-    time; when it returns True, :class:`Cancelled` is raised. Non-finite states raise ModelDiverged.
+    time; when it returns True, :class:`Cancelled` is raised. ``on_progress(fraction)`` follows each
+    kernel call (about every 0.05 s). Non-finite states raise ModelDiverged.
     """
     t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
@@ -328,7 +331,7 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
     avg, (st, sv), dt_used, X = _run(
         su, np.array([epsilon]), np.array([eta or 0.0]), t_transient=t_transient, t_measure=t_measure, dt=dt,
         sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch, observable=observable,
-        on_sample=on_sample, should_stop=should_stop)
+        on_sample=on_sample, should_stop=should_stop, on_progress=on_progress)
     M = su.num_clusters
     e = avg[:, 0]
     ctrl = e[M:2 * M].copy() if su.n_ctrl else np.zeros(0)
@@ -343,7 +346,7 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
           epsilon: float | None = None, eta: float | None = None, t_transient: float = 100.0,
           t_measure: float = 500.0, dt: float | None = None, seed: int = 0, noise: float = 0.0,
           mismatch: float = 0.0, observable: int = 0, on_point=None, should_stop=None,
-          workers: int | None = None, lanes: int | None = None) -> SweepResult:
+          workers: int | None = None, lanes: int | None = None, on_progress=None) -> SweepResult:
     """Time-averaged errors of eqs. (3)-(4) for each value of ``parameter`` ("eta" or "epsilon").
 
     An eta sweep needs ``epsilon``; an epsilon sweep takes ``eta=None`` (plain network, eq. 1) or a fixed
@@ -351,6 +354,9 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     groups run on ``workers`` threads (default: all cores). ``on_point(value, cluster_errors,
     controller_errors, network_error)`` is called from the calling thread as each value finishes;
     ``should_stop()`` is polled at least every ~0.1 s; on True, :class:`Cancelled` is raised.
+    ``on_progress(fraction)`` is called from the calling thread, at most every 0.05 s. ``lanes`` (values per
+    kernel call) defaults to one group per worker, or to groups of 8 when the sweep is long enough that
+    points should stream in before the end.
     """
     if parameter not in ("eta", "epsilon"):
         raise InvalidInput("sweep.parameter", "must be 'eta' or 'epsilon'")
@@ -376,14 +382,20 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     if dt is None:  # one step for the whole sweep, so that the values differ by the parameter alone
         dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(eps_all)),
                        float(np.max(eta_all)) if controlled else 0.0)
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise InvalidInput("workers", "must be >= 1")
     P = vals.size
     if lanes is None:
         # fewer, wider groups vectorise better (8 doubles per AVX-512 register); more groups stream
         # results sooner. One group per worker, at most 32 lanes wide, is the measured compromise.
         lanes = min(32, max(1, math.ceil(P / workers)))
+        # estimated wall time at ~20 ns per unit x lane x step: stream in groups of 8 when it is long
+        steps = (t_transient + t_measure) / dt
+        if (su.n_nodes + su.n_ctrl) * P * steps * 2e-8 / workers > 5.0:
+            lanes = min(lanes, 8)
+    if isinstance(lanes, bool) or not isinstance(lanes, (int, np.integer)) or lanes < 1:
+        raise InvalidInput("lanes", "must be a positive integer")
     groups = [np.arange(s, min(P, s + lanes)) for s in range(0, P, lanes)]
     M = su.num_clusters
     out = np.zeros((P, 2 * M + 1))
@@ -391,9 +403,25 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     opts = dict(t_transient=t_transient, t_measure=t_measure, dt=dt, sample_every=None, seed=seed, noise=noise,
                 mismatch=mismatch, observable=observable, should_stop=None, cancel_event=cancel)
 
-    def job(idx):
-        avg, _, _, _ = _run(su, np.ascontiguousarray(eps_all[idx]), np.ascontiguousarray(eta_all[idx]), **opts)
+    frac = [0.0] * len(groups)
+    last = [0.0, -1.0]  # time and value of the last on_progress call
+
+    def job(gi, idx):
+        def prog(f):
+            frac[gi] = f
+        avg, _, _, _ = _run(su, np.ascontiguousarray(eps_all[idx]), np.ascontiguousarray(eta_all[idx]),
+                            on_progress=prog, **opts)
+        frac[gi] = 1.0
         return idx, avg
+
+    def progress(force=False):
+        if on_progress is None:
+            return
+        now = time.perf_counter()
+        f = sum(frac) / len(frac)
+        if f != last[1] and (force or now - last[0] >= 0.05):
+            last[0], last[1] = now, f
+            on_progress(f)
 
     def deliver(idx, avg):
         out[idx] = avg.T
@@ -405,16 +433,18 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
 
     if workers == 1 or len(groups) == 1:
         opts["should_stop"] = should_stop
-        for idx in groups:
-            deliver(*job(idx))
+        for gi, idx in enumerate(groups):
+            deliver(*job(gi, idx))
+            progress(force=True)
     else:
         with ThreadPoolExecutor(max_workers=min(workers, len(groups))) as pool:
-            pending = {pool.submit(job, idx) for idx in groups}
+            pending = {pool.submit(job, gi, idx) for gi, idx in enumerate(groups)}
             try:
                 while pending:
                     done, pending = wait(pending, timeout=0.05, return_when=FIRST_COMPLETED)
                     for f in done:
                         deliver(*f.result())
+                    progress(force=not pending)
                     if should_stop is not None and should_stop():
                         cancel.set()
                         raise Cancelled()

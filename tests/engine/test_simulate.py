@@ -240,3 +240,17 @@ def test_threshold_report_puts_measured_beside_predicted(six):
     assert rep["predicted"]["eta_control"] == pytest.approx(8.3)
     assert rep["measured"]["eta_control"] == measured_thresholds(s).eta_control
     assert rep["measured"]["cluster_lock"][0] is None
+
+
+def test_progress_is_reported_and_ends_at_one(six):
+    pat = given_pattern(six, SIX_NODE_PATTERNS["S1"])
+    seen = []
+    simulate(six, pat, LORENZ, X_TO_Y, 1.0, 5.0, t_transient=20, t_measure=20, on_progress=seen.append)
+    assert seen[-1] == 1.0 and all(a <= b for a, b in zip(seen, seen[1:]))
+    seen.clear()
+    sweep(six, pat, LORENZ, X_TO_Y, parameter="eta", values=np.linspace(0, 10, 6), epsilon=1.0, t_transient=20,
+          t_measure=20, workers=2, lanes=2, on_progress=seen.append)
+    assert seen and seen[-1] == 1.0 and all(0 <= f <= 1 for f in seen)
+    with pytest.raises(InvalidInput) as err:
+        sweep(six, pat, LORENZ, X_TO_Y, parameter="eta", values=[1.0], epsilon=1.0, workers="two")
+    assert err.value.field == "workers"
