@@ -209,11 +209,13 @@ def main():
     lines += [f"| {a} | {b} | {c} | {d} | {e} | {f} |" for a, b, c, d, e, f in rows]
     lines += [
         "",
-        "Notes. The eq. (29) per-cluster thresholds and the eq. (12) η_induce are sufficient conditions from the "
-        "MSF of an uncoupled node; clusters lock earlier in the simulation (as in the paper) because the "
-        "synchronous trajectory of a driven cluster is not that of an isolated Lorenz oscillator. The "
-        "6-node S3 pattern is structurally unstable (no ε window). The Nepal network error never reaches 0 "
-        "before global synchrony because the trivial clusters V4, V5 differ from the others.",
+        "Notes. Predictions linearise about the synchronous state with the MSF of an isolated node (eq. 10); "
+        "in the network a cluster's trajectory is driven by the others, so the agreement is approximate, as in "
+        "the paper (Fig. 4d: 13, 15, 16 measured vs. 14, 19, 20 predicted). Near a threshold the transverse "
+        "modes decay slowly, so with a finite transient the measured values sit slightly above the linear "
+        "ones (η_control 8.8 vs. 8.2 here; 8.6 vs. 8.3 in the paper). The 6-node S3 pattern is structurally "
+        "unstable (no ε window). The Nepal network error stays above 0 until global synchrony because the "
+        "trivial clusters V4, V5 follow their own trajectories.",
         "",
         "![Fig. 3b](fig3b.png) ![Fig. 3d](fig3d.png) ![Fig. 3f](fig3f.png) ![Fig. 4b](fig4b.png) ![Fig. 4d](fig4d.png)",
         "",
