@@ -141,6 +141,8 @@ def main():
                      _fmt(aus.eta_induce), _fmt(m.eta_induce)))
         rows.append((f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})", "η_control (eq. 13)", paper[1], _fmt(a83.eta_control),
                      _fmt(aus.eta_control), _fmt(m.eta_control)))
+        if key == "S1":
+            s1_control = (m.eta_control, aus.eta_control)
 
     # Fig. 4(b): Nepal epsilon sweep without control
     nep = nepal_network()
@@ -213,7 +215,8 @@ def main():
         "in the network a cluster's trajectory is driven by the others, so the agreement is approximate, as in "
         "the paper (Fig. 4d: 13, 15, 16 measured vs. 14, 19, 20 predicted). Near a threshold the transverse "
         "modes decay slowly, so with a finite transient the measured values sit slightly above the linear "
-        "ones (η_control 8.8 vs. 8.2 here; 8.6 vs. 8.3 in the paper). The 6-node S3 pattern is structurally "
+        f"ones (6-node S1 η_control {_fmt(s1_control[0], 1)} vs. {_fmt(s1_control[1], 1)} here; 8.6 vs. 8.3 in "
+        "the paper). The 6-node S3 pattern is structurally "
         "unstable (no ε window). The Nepal network error stays above 0 until global synchrony because the "
         "trivial clusters V4, V5 follow their own trajectories.",
         "",
