@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -55,6 +55,7 @@ class MSFResult:
     interval_uncertainties: tuple  # (lo_unc | None, hi_unc | None) per interval
     dt: float
     settings: dict
+    reasons: dict = field(default_factory=dict)  # why sigma_c (or an uncertainty) is None or only a bound
 
 
 def coupling_matrix(coupling, dim: int, field: str = "coupling") -> np.ndarray:
@@ -213,11 +214,19 @@ def master_stability(model: NodeModel, coupling, sigma_range=(0.0, 20.0), num_po
         intervals.append((a, b))
         uncs.append((ua, ub))
     sigma_c = sigma_c_unc = None
+    reasons = {}
     if intervals and intervals[-1][1] is None:
         sigma_c, sigma_c_unc = intervals[-1][0], uncs[-1][0]
+        if sigma_c_unc is None:
+            reasons["sigma_c"] = (f"Lambda < 0 already at the lower end of sigma_range: the true sigma_c is at most "
+                                  f"{sigma_c:g}; widen sigma_range to locate it")
+    elif intervals:
+        reasons["sigma_c"] = "Lambda < 0 only on bounded intervals of sigma_range (see stable_intervals)"
+    else:
+        reasons["sigma_c"] = "Lambda >= 0 on the whole sigma_range: no stable interval found"
     res = MSFResult(
         sigma=sigma, exponent=mean, stderr=se, stable_intervals=tuple(intervals), sigma_c=sigma_c,
-        sigma_c_uncertainty=sigma_c_unc, interval_uncertainties=tuple(uncs),
+        sigma_c_uncertainty=sigma_c_unc, interval_uncertainties=tuple(uncs), reasons=reasons,
         dt=1.0 if model.discrete else float(dt or model.dt),
         settings=dict(sigma_range=(lo, hi), num_points=int(num_points), **opts),
     )

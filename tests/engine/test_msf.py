@@ -36,7 +36,8 @@ def test_linear_oscillator_has_the_closed_form_exponent():
     # near sigma = 2 (a double eigenvalue) the finite-time estimate converges like log(t)/t
     far = np.abs(s - 2) > 0.3
     np.testing.assert_allclose(r.exponent[far], exact[far], atol=0.02)
-    assert r.sigma_c == pytest.approx(0.2)  # stable from the start of the range on
+    assert r.sigma_c == pytest.approx(0.2)  # stable from the start of the range on: only a bound
+    assert r.sigma_c_uncertainty is None and "at most" in r.reasons["sigma_c"]
 
 
 def test_logistic_map_closed_form_and_bounded_interval():
@@ -49,7 +50,7 @@ def test_logistic_map_closed_form_and_bounded_interval():
     np.testing.assert_allclose(r.exponent[away], math.log(2) + np.log(np.abs(1 - s[away])), atol=0.01)
     assert r.exponent[~away][0] < -10  # sigma = 1 collapses the tangent vector: clamped, finite
     assert np.all(np.isfinite(r.exponent))
-    assert len(r.stable_intervals) == 1 and r.sigma_c is None
+    assert len(r.stable_intervals) == 1 and r.sigma_c is None and "bounded" in r.reasons["sigma_c"]
     lo, hi = r.stable_intervals[0]
     assert lo == pytest.approx(0.5, abs=0.01) and hi == pytest.approx(1.5, abs=0.01)
 
