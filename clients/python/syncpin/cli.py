@@ -62,26 +62,56 @@ def _interval(iv: Sequence[float | None] | None) -> str:
     return f"({_num(lo)}, {'+inf' if hi is None else _num(hi)})"
 
 
-def format_analysis(a: wire.Analysis, base: int = 0) -> str:
-    """A human report of an analysis, in the paper's terms (Secs. II-III)."""
+def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
+    """A human report of an analysis, in the paper's terms (Secs. II-III).
+
+    Large results are summarised (single-node clusters counted, C printed only up to 12 clusters)
+    unless ``full``.
+    """
     out = []
     sym = a.symmetry
     out.append(f"network: {a.num_nodes} nodes, {a.num_edges} links")
     out.append(f"symmetry: |Aut| = {sym.group_order} (log10 {sym.log10_group_order:.3f}), "
                f"{len(sym.generators)} generator(s), {len(sym.orbits)} orbit(s)")
     kind = f" ({a.pattern_kind})" if a.pattern_kind else ""
-    out.append(f"pattern{kind}: {len(a.clusters)} clusters")
+    trivial = sum(1 for cl in a.clusters if len(cl) == 1)
+    out.append(f"pattern{kind}: {len(a.clusters)} clusters, {len(a.clusters) - trivial} non-trivial")
+    shown = 0
     for k, cl in enumerate(a.clusters):
+        if len(cl) == 1 and not full and len(a.clusters) > 12:
+            continue
+        if shown >= 40 and not full:
+            out.append(f"    ... ({len(a.clusters) - trivial - shown} more non-trivial; --full lists all)")
+            break
+        shown += 1
         out.append(f"    V{k + 1} = {_nodes(cl, base)}" + ("   (trivial)" if len(cl) == 1 else ""))
-    out.append("control matrix C (eq. 2):")
-    out.append(_matrix(a.control_matrix))
+    if trivial and not full and len(a.clusters) > 12:
+        out.append(f"    and {trivial} single-node (trivial) clusters")
+    m = len(a.control_matrix)
+    if m <= 12 or full:
+        out.append("control matrix C (eq. 2):")
+        out.append(_matrix(a.control_matrix))
+    else:
+        links = sum(1 for i, row in enumerate(a.control_matrix) for j, v in enumerate(row) if i != j and v)
+        out.append(f"control matrix C (eq. 2): {m} x {m}, {links} directed links (--full or --json to print it)")
     out.append("transverse blocks of B (eigenvalues, descending):")
     if not a.transverse_blocks:
         out.append("    none (every cluster is a single node)")
-    for b in a.transverse_blocks:
-        out.append(f"    {_cluster_names(b.clusters)}: " + ", ".join(_num(v) for v in b.eigenvalues))
-    out.append("synchronous eigenvalues (D): " + ", ".join(_num(v) for v in a.synchronous_eigenvalues))
-    out.append("control eigenvalues (C):     " + ", ".join(_num(v) for v in a.control_eigenvalues))
+    for k, b in enumerate(a.transverse_blocks):
+        if k >= 40 and not full:
+            out.append(f"    ... ({len(a.transverse_blocks) - k} more blocks)")
+            break
+        vals = b.eigenvalues if full or len(b.eigenvalues) <= 12 else b.eigenvalues[:12]
+        more = "" if len(vals) == len(b.eigenvalues) else f", ... ({len(b.eigenvalues)} in all)"
+        out.append(f"    {_cluster_names(b.clusters)}: " + ", ".join(_num(v) for v in vals) + more)
+
+    def spectrum(values: Sequence[float]) -> str:
+        if full or len(values) <= 12:
+            return ", ".join(_num(v) for v in values)
+        return ", ".join(_num(v) for v in values[:12]) + f", ... ({len(values)} in all)"
+
+    out.append("synchronous eigenvalues (D): " + spectrum(a.synchronous_eigenvalues))
+    out.append("control eigenvalues (C):     " + spectrum(a.control_eigenvalues))
     stable = {True: "yes", False: "no", None: "—"}[a.structurally_stable]
     out.append(f"lambda_min = {_num(a.lambda_min)}   |lambda_s2| = {_num(a.lambda_s2)}   "
                f"structurally stable: {stable}")
@@ -92,8 +122,10 @@ def format_analysis(a: wire.Analysis, base: int = 0) -> str:
     if a.eta_control_intervals:
         out.append("eta_control intervals: " + ", ".join(_interval(iv) for iv in a.eta_control_intervals))
     if a.block_thresholds:
+        blocks = a.block_thresholds if full else a.block_thresholds[:20]
         out.append("per-block eta (eq. 29): " + "   ".join(
-            f"{_cluster_names(b.clusters)}: {_num(b.eta)}" for b in a.block_thresholds))
+            f"{_cluster_names(b.clusters)}: {_num(b.eta)}" for b in blocks)
+            + ("" if len(blocks) == len(a.block_thresholds) else f"   ... ({len(a.block_thresholds)} blocks)"))
     for key, why in sorted(a.reasons.items()):
         out.append(f"    {key}: {why}")
     return "\n".join(out)
@@ -287,7 +319,7 @@ def cmd_analyze(api: Client, args: argparse.Namespace, out: TextIO) -> int:
     if args.json:
         out.write(a.model_dump_json(indent=2) + "\n")
     else:
-        out.write(format_analysis(a, base=1 if args.one_based else 0) + "\n")
+        out.write(format_analysis(a, base=1 if args.one_based else 0, full=args.full) + "\n")
     return EXIT_OK
 
 
@@ -317,7 +349,7 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
     values = linspace(args.sweep_from, args.sweep_to, args.num)
     analysis = api.analyze(**inputs)
     if not args.json:
-        out.write(format_analysis(analysis, base=1 if args.one_based else 0) + "\n\n")
+        out.write(format_analysis(analysis, base=1 if args.one_based else 0, full=args.full) + "\n\n")
         out.flush()
     job = api.simulate(
         network=inputs["network"], pattern=inputs["pattern"], stability=inputs["stability"],
@@ -389,6 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")
         sp.add_argument("--one-based", action="store_true", help="node ids in --pattern and output from 1")
         sp.add_argument("--json", action="store_true", help="print JSON instead of a report")
+        sp.add_argument("--full", action="store_true", help="print every cluster, C and spectrum in full")
 
     sp = sub.add_parser("models", help="list the built-in node models")
     sp.add_argument("--json", action="store_true")
