@@ -23,10 +23,12 @@ def test_network_size_and_group_order(analysis):
 
 
 def test_orbits_are_v1_to_v5(analysis):
+    """Sec. IV.B / Fig. 4(a): the orbits are V1 = {1..5}, V2 = {6,7,8}, V3 = {9..13}, V4 = {14}, V5 = {15}."""
     assert paper_ids(analysis.clusters) == NEPAL_PAPER
 
 
 def test_control_matrix_eq26(analysis):
+    """Eq. (26): the control network of Fig. 4(c), c_lm of eq. (2) with the Laplacian diagonal (errata 5)."""
     expected = [[-3, 3, 0, 0, 0], [5, -11, 5, 1, 0], [0, 3, -4, 1, 0], [0, 3, 5, -9, 1], [0, 0, 0, 1, -1]]
     for row, want in zip(analysis.control_matrix, expected):
         assert row == pytest.approx(want, abs=1e-9)

@@ -26,6 +26,7 @@ def test_symmetry_group_of_fig3a(api, six_node):
 
 
 def test_s1_control_matrix_eq14(api, six_node):
+    """Eq. (14): the control network of Fig. 3(c) for S1."""
     a = api.analyze(network=six_node, pattern=wire_clusters(S1_PAPER), stability=LORENZ_SIGMA_C, epsilon=1.0)
     assert paper_ids(a.clusters) == S1_PAPER
     expected = [[-2.8, 2, 0, 0.8], [1, -2, 1, 0], [0, 1, -2, 1], [0.8, 0, 2, -2.8]]  # eq. (14)
@@ -40,6 +41,7 @@ def test_s1_as_subgroup_orbits_gives_the_same_clusters(api, six_node):
 
 
 def test_s1_spectra_and_thresholds(api, six_node):
+    """Eqs. (18)-(19) and (12)-(13) for S1 at eps = 1, sigma_c = 8.3 (Sec. IV.A)."""
     a = api.analyze(network=six_node, pattern=wire_clusters(S1_PAPER), stability=LORENZ_SIGMA_C, epsilon=1.0)
     assert _transverse(a) == pytest.approx([-3, -5], abs=0.01)                        # B, eq. (18)
     assert a.synchronous_eigenvalues == pytest.approx([0, -1.85, -3, -4.75], abs=0.01)  # D, eq. (19)
@@ -58,6 +60,7 @@ def test_s1_spectra_and_thresholds(api, six_node):
 
 
 def test_s3_control_matrix_eq20(api, six_node):
+    """Eq. (20): the control network of Fig. 3(e) for S3."""
     a = api.analyze(network=six_node, pattern=wire_clusters(S3_PAPER), stability=LORENZ_SIGMA_C, epsilon=1.0)
     assert paper_ids(a.clusters) == S3_PAPER
     expected = [[-2, 1, 1], [1, -3, 2], [1, 2, -3]]  # eq. (20)
@@ -66,6 +69,7 @@ def test_s3_control_matrix_eq20(api, six_node):
 
 
 def test_s3_spectra_intertwined_block_and_thresholds(api, six_node):
+    """Eqs. (22)-(23) and (12)-(13) for S3 at eps = 1, sigma_c = 8.3 (Sec. IV.A), S3 as a subgroup."""
     a = api.analyze(network=six_node, pattern={"kind": "subgroup", "generators": [[3, 4, 5, 0, 1, 2]]},
                     stability=LORENZ_SIGMA_C, epsilon=1.0)
     assert paper_ids(a.clusters) == S3_PAPER

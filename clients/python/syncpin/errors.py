@@ -174,7 +174,7 @@ def _field_path(loc: Any) -> str | None:
     if not isinstance(loc, (list, tuple)) or not loc:
         return None
     parts = [str(p) for p in loc]
-    if parts and parts[0] in ("body", "query", "path"):
+    if parts and parts[0] in ("body", "query", "path") and len(parts) > 1:
         parts = parts[1:]
     return ".".join(parts) or None
 
