@@ -328,13 +328,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         """Symmetry, clusters, control network (eq. 2), transverse blocks, and the thresholds of eqs. (12),
         (13) and (29) for the given pattern."""
         limits.check_analysis(body, settings)
-        return await state["pool"].run("analysis", body.model_dump(mode="json"), settings.analysis_timeout)
+        out = await state["pool"].run("analysis", body.model_dump_json(), settings.analysis_timeout)
+        return Response(out, media_type="application/json")  # validated against wire.Analysis in the pool
 
     @app.post("/v1/msf", response_model=wire.MSFResult, tags=["analysis"], responses={**responses_common, **busy})
     async def create_msf(body: wire.MSFRequest):
         """The master stability function Λ(σ) of eq. (10), its stable intervals and σ_c."""
         limits.check_msf(body, settings)
-        return await state["pool"].run("msf", body.model_dump(mode="json"), settings.msf_timeout)
+        out = await state["pool"].run("msf", body.model_dump_json(), settings.msf_timeout)
+        return Response(out, media_type="application/json")
 
     @app.post("/v1/simulations", status_code=202, response_model=wire.SimulationCreated, tags=["simulations"],
               responses={**responses_common, **busy})
@@ -343,7 +345,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         that several workers share. Follow it at ``links.events``."""
         limits.check_simulation(body, settings)
         payload = body.model_dump(mode="json")
-        plan = await state["pool"].run("plan", payload, settings.analysis_timeout)
+        plan = await state["pool"].run("plan", body.model_dump_json(), settings.analysis_timeout)
         job_id = uuid.uuid4().hex
         r = redis()
         now = repr(time.time())

@@ -126,15 +126,22 @@ def analysis(body: dict) -> dict:
     """``POST /v1/analyses``: paper Secs. II-III through ``engine.analysis.analyze``."""
     from engine.analysis import analyze
 
-    req = wire.AnalysisRequest.model_validate(body)
+    req = _parse(wire.AnalysisRequest, body)
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     stability = build_stability(req.stability)
     result = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon)
-    return analysis_json(result)
+    return analysis_json(result, as_bytes=True)
 
 
-def analysis_json(result) -> dict:
+def _parse(model, body):
+    """Bodies come as JSON text from the API (parsed by pydantic's Rust core) or as dicts."""
+    if isinstance(body, (bytes, str)):
+        return model.model_validate_json(body)
+    return model.model_validate(body)
+
+
+def analysis_json(result, as_bytes: bool = False):
     """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large."""
     data = {}
     for name in wire.Analysis.model_fields:
@@ -146,16 +153,17 @@ def analysis_json(result) -> dict:
     data["symmetry"] = {"group_order": str(sym.group_order), "log10_group_order": jsonable(sym.log10_group_order),
                         "generators": jsonable(sym.generators), "orbits": jsonable(sym.orbits)}
     data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
-    return wire.Analysis.model_validate(data).model_dump(mode="json")
+    out = wire.Analysis.model_validate(data)
+    return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
 
 
 def msf(body: dict) -> dict:
     """``POST /v1/msf``: the master stability function of eq. (10)."""
-    req = wire.MSFRequest.model_validate(body)
+    req = _parse(wire.MSFRequest, body)
     result = run_msf_engine(req.model, req.coupling, sigma_range=req.sigma_range, num_points=req.num_points,
                             t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed)
     data = jsonable(result)
-    return wire.MSFResult.model_validate(data).model_dump(mode="json")
+    return wire.MSFResult.model_validate(data).model_dump_json().encode()
 
 
 def models_catalogue() -> dict:
@@ -180,7 +188,7 @@ def plan(body: dict) -> dict:
     failed job later): network, pattern, model and Γ's shape."""
     from engine.msf import coupling_matrix as engine_coupling
 
-    req = wire.SimulationRequest.model_validate(body)
+    req = _parse(wire.SimulationRequest, body)
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)

@@ -1,0 +1,220 @@
+"""Service benchmarks (prints tables; nothing is asserted).
+
+1. ``POST /v1/analyses`` for the Nepal network (Sec. IV.B, 15 nodes, 62 links) under 64 concurrent clients:
+   p50/p99 latency and throughput, against the baseline of ``engine.analysis.analyze`` called directly in
+   this process (one core, serial), measured in the same run.
+2. End-to-end overhead of a queued simulation (POST -> worker -> events in Redis -> SSE -> ``end``) against
+   calling ``engine.simulate.simulate`` directly with the same arguments, for a job of about 10 s
+   (target: under 5 %).
+
+Usage: ``.venv/bin/python bench/bench_service.py [--requests 640] [--job-seconds 10] [--skip-sim]``.
+Starts its own ``python -m service`` (embedded Redis in a temp dir) on a free port.
+"""
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+XY = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
+
+
+def nepal_body() -> dict:
+    from engine.examples import NEPAL_CLUSTERS, nepal_network
+
+    net = nepal_network()
+    edges = [[int(a), int(b)] for a, b in zip(net.sources, net.targets)]
+    return {"network": {"num_nodes": net.num_nodes, "edges": edges},
+            "pattern": {"kind": "clusters", "clusters": NEPAL_CLUSTERS},
+            "stability": {"sigma_c": 8.3}, "epsilon": 0.3}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Service:
+    def __init__(self, workers: int, data_dir: str, **env):
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        e = {k: v for k, v in os.environ.items() if k != "REDIS_URL"}
+        e.update({"PORT": str(self.port), "HOST": "127.0.0.1", "DATA_DIR": data_dir, "WORKERS": str(workers),
+                  "LOG_LEVEL": "WARNING"}, **{k: str(v) for k, v in env.items()})
+        self.proc = subprocess.Popen([sys.executable, "-m", "service"], cwd=ROOT, env=e, start_new_session=True)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(self.url + "/readyz", timeout=2).status_code == 200:
+                    return
+            except httpx.HTTPError:
+                pass
+            time.sleep(0.2)
+        raise RuntimeError("service did not start")
+
+    def stop(self):
+        self.proc.send_signal(signal.SIGTERM)
+        try:
+            self.proc.wait(20)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+
+
+def pct(xs, q):
+    xs = sorted(xs)
+    k = min(len(xs) - 1, max(0, int(round(q / 100 * (len(xs) - 1)))))
+    return xs[k]
+
+
+async def load(url: str, body: dict, total: int, concurrency: int):
+    lat, statuses = [], {}
+    queue: asyncio.Queue = asyncio.Queue()
+    for _ in range(total):
+        queue.put_nowait(None)
+
+    async def client():
+        async with httpx.AsyncClient(base_url=url, timeout=120) as c:
+            while True:
+                try:
+                    queue.get_nowait()
+                except asyncio.QueueEmpty:
+                    return
+                t0 = time.perf_counter()
+                r = await c.post("/v1/analyses", json=body)
+                lat.append(time.perf_counter() - t0)
+                statuses[r.status_code] = statuses.get(r.status_code, 0) + 1
+
+    t0 = time.perf_counter()
+    await asyncio.gather(*[client() for _ in range(concurrency)])
+    return lat, statuses, time.perf_counter() - t0
+
+
+def bench_analyses(total: int, concurrency: int, tmp: str) -> list[tuple]:
+    from engine.analysis import analyze
+
+    from service import bridge
+    from syncpin import wire
+
+    body = nepal_body()
+    req = wire.AnalysisRequest.model_validate(body)
+    direct = []
+    for _ in range(30):
+        t0 = time.perf_counter()
+        net = bridge.build_network(req.network)
+        analyze(net, pattern=bridge.build_pattern(net, req.pattern), stability=bridge.build_stability(req.stability),
+                epsilon=req.epsilon)
+        direct.append(time.perf_counter() - t0)
+    direct_ms = statistics.median(direct[5:]) * 1e3
+    rows = []
+    cores = os.cpu_count() or 1
+    svc = Service(0, os.path.join(tmp, "analyses"), POOL_WORKERS=cores, POOL_QUEUE=256)
+    try:
+        asyncio.run(load(svc.url, body, 64, 8))  # warm-up
+        lat, statuses, wall = asyncio.run(load(svc.url, body, total, concurrency))
+    finally:
+        svc.stop()
+    ok = statuses.get(200, 0)
+    rows.append(("engine analyze() direct, serial", f"{direct_ms:.2f}", "-", "-", f"{1e3 / direct_ms:.0f}", "-"))
+    rows.append((f"POST /v1/analyses, {concurrency} clients, pool={cores}", f"{pct(lat, 50) * 1e3:.1f}",
+                 f"{pct(lat, 99) * 1e3:.1f}", f"{ok}/{total}", f"{ok / wall:.0f}",
+                 f"{(ok / wall) / (1e3 / direct_ms):.2f}"))
+    return rows, statuses
+
+
+def direct_simulation(t_measure: float, sample_every: float) -> float:
+    import numpy as np
+    from engine.examples import NEPAL_CLUSTERS, nepal_network
+    from engine.models import get_model
+    from engine.patterns import given_pattern
+    from engine.simulate import simulate
+
+    t0 = time.perf_counter()
+    net = nepal_network()
+    simulate(net, given_pattern(net, NEPAL_CLUSTERS), get_model("lorenz"), np.asarray(XY, float), 0.3, 30.0,
+             t_transient=0, t_measure=t_measure, sample_every=sample_every, seed=1)
+    return time.perf_counter() - t0
+
+
+def bench_simulation(job_seconds: float, tmp: str) -> list[tuple]:
+    # Calibrate t_measure so that the direct call takes about job_seconds.
+    probe = 200.0
+    direct_simulation(probe, probe / 500)  # compile / load the cached kernel
+    rate = probe / direct_simulation(probe, probe / 500)
+    t_measure = float(round(rate * job_seconds, -1))
+    sample_every = t_measure / 500
+    direct = [direct_simulation(t_measure, sample_every) for _ in range(2)]
+    body = nepal_body()
+    sim = {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
+           "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": t_measure,
+           "sample_every": sample_every, "seed": 1}
+    svc = Service(1, os.path.join(tmp, "sim"), POOL_WORKERS=1)
+    queued = []
+    try:
+        for _ in range(2):
+            t0 = time.perf_counter()
+            r = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60)
+            job = r.json()["id"]
+            n = 0
+            with httpx.stream("GET", f"{svc.url}/v1/simulations/{job}/events", timeout=120) as s:
+                for line in s.iter_lines():
+                    if line.startswith("event: "):
+                        n += 1
+                        if line == "event: end":
+                            break
+            queued.append(time.perf_counter() - t0)
+    finally:
+        svc.stop()
+    d, q = min(direct), min(queued)
+    return [("engine simulate() direct", f"{t_measure:g}", f"{d:.2f}", "-"),
+            (f"queued: POST -> worker -> SSE end ({n} events)", f"{t_measure:g}", f"{q:.2f}",
+             f"{(q - d) / d * 100:+.1f} %")]
+
+
+def table(header, rows):
+    widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
+    print(line)
+    print("-" * len(line))
+    for r in rows:
+        print("  ".join(str(x).ljust(w) for x, w in zip(r, widths)))
+    print()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--requests", type=int, default=640)
+    ap.add_argument("--concurrency", type=int, default=64)
+    ap.add_argument("--job-seconds", type=float, default=10.0)
+    ap.add_argument("--skip-sim", action="store_true")
+    ap.add_argument("--skip-analyses", action="store_true")
+    args = ap.parse_args()
+    print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}\n")
+    with tempfile.TemporaryDirectory(prefix="syncpin-bench-") as tmp:
+        if not args.skip_analyses:
+            rows, statuses = bench_analyses(args.requests, args.concurrency, tmp)
+            print("POST /v1/analyses, Nepal network (15 nodes, 62 links), S = V1..V5, sigma_c = 8.3, eps = 0.3")
+            table(["path", "p50 ms", "p99 ms", "ok", "req/s", "ratio vs direct"], rows)
+            print("statuses:", json.dumps(statuses), "\n")
+        if not args.skip_sim:
+            rows = bench_simulation(args.job_seconds, tmp)
+            print(f"Queued simulation vs direct engine call (Nepal, Lorenz, eta = 30, 500 samples, ~{args.job_seconds:g} s job)")
+            table(["path", "t_measure", "wall s", "overhead"], rows)
+
+
+if __name__ == "__main__":
+    main()

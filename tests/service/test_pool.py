@@ -1,0 +1,49 @@
+"""The engine pool: CPU work off the event loop, bounded, with a time limit (real uvicorn, real processes)."""
+from __future__ import annotations
+
+import threading
+import time
+
+import httpx
+
+LONG_MSF = {"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "num_points": 60,
+            "t_transient": 100, "t_measure": 1600, "seed": 11}
+SMALL = {"network": {"num_nodes": 3, "edges": [[0, 1], [1, 2]]}}
+
+
+def test_saturated_pool_answers_503_with_retry_after_and_loop_stays_responsive(service_factory, redis_url):
+    svc = service_factory(redis_url=redis_url, pool_workers=1, pool_queue=0, msf_timeout=60, max_msf_time=1e6,
+                          key_prefix="pool1")
+    box = {}
+
+    def long_call():
+        box["r"] = httpx.post(svc.url + "/v1/msf", json=LONG_MSF, timeout=120)
+
+    t = threading.Thread(target=long_call)
+    t.start()
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:  # wait until the MSF holds the only engine process
+        if "pool_busy 1.0" in httpx.get(svc.url + "/metrics").text:
+            break
+        time.sleep(0.05)
+    t0 = time.monotonic()
+    r = httpx.post(svc.url + "/v1/analyses", json=SMALL, timeout=30)
+    assert r.status_code == 503 and int(r.headers["Retry-After"]) >= 1
+    assert time.monotonic() - t0 < 1.0, "a saturated pool must refuse at once"
+    t0 = time.monotonic()
+    assert httpx.get(svc.url + "/healthz").status_code == 200
+    assert time.monotonic() - t0 < 0.5, "the event loop is blocked by CPU work"
+    t.join(120)
+    assert box["r"].status_code == 200, box["r"].text
+    assert httpx.post(svc.url + "/v1/analyses", json=SMALL, timeout=30).status_code == 200
+
+
+def test_time_limit_kills_the_computation_and_the_pool_recovers(service_factory, redis_url):
+    svc = service_factory(redis_url=redis_url, pool_workers=1, msf_timeout=1, max_msf_time=1e6, key_prefix="pool2")
+    t0 = time.monotonic()
+    r = httpx.post(svc.url + "/v1/msf", json=LONG_MSF, timeout=60)
+    assert r.status_code == 503 and "time limit" in r.json()["detail"] and "Retry-After" in r.headers
+    assert time.monotonic() - t0 < 5
+    r = httpx.post(svc.url + "/v1/analyses", json=SMALL, timeout=60)  # a fresh engine process answers
+    assert r.status_code == 200, r.text
+    assert httpx.get(svc.url + "/readyz").status_code == 200
