@@ -155,6 +155,13 @@ class Worker:
         info = {"heartbeat": time.time(), "pid": os.getpid(), "host": socket.gethostname(),
                 "job": cur.job_id if cur else "", "task": cur.task if cur else None, "stopped": final}
         self.r.hset(self.keys.workers, self.name, json.dumps(info))
+        path = os.environ.get("HEARTBEAT_FILE")
+        if path:  # for the container HEALTHCHECK (service.healthcheck)
+            try:
+                with open(path, "a"):
+                    os.utime(path)
+            except OSError:
+                pass
 
     def _heartbeat_loop(self) -> None:
         last_beat = 0.0
