@@ -432,9 +432,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                     return
                 got = await r.xread({keys.events(job_id): last}, count=500, block=settings.sse_block_ms)
                 if not got:
-                    if not await r.exists(keys.job(job_id)):
-                        return
-                    continue
+                    ended, = await r.hmget(keys.job(job_id), ["ended"])
+                    if ended is None and not await r.exists(keys.job(job_id)):
+                        return  # expired
+                    if ended == b"1":
+                        # 'end' and ended=1 are written in one step: read once more, in case it landed
+                        # between the blocking read and the check; if nothing is left, the client has it all.
+                        got = await r.xread({keys.events(job_id): last}, count=500)
+                        if not got:
+                            return
+                    else:
+                        continue
                 for _key, entries in got:
                     for entry_id, fields in entries:
                         last = queue.decode(entry_id)

@@ -86,6 +86,10 @@ def test_reconnect_with_last_event_id_gets_exactly_the_rest(api, worker_factory,
     assert [e.id for e in first + rest] == [e.id for e in full]
     assert [(e.event, e.data) for e in first + rest] == [(e.event, e.data) for e in full]
     assert_complete_single_run(full, 401)
+    # Reconnecting after the end gets nothing more, and the server closes the stream at once.
+    t0 = time.monotonic()
+    assert read_events(api.url, job, last_event_id=full[-1].id) == []
+    assert time.monotonic() - t0 < 5
     # Malformed Last-Event-ID: named, not a 500.
     r = httpx.get(f"{api.url}/v1/simulations/{job}/events", headers={"Last-Event-ID": "garbage"})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["header", "Last-Event-ID"]
