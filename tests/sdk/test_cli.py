@@ -118,3 +118,25 @@ def test_models_lists_lorenz(live_service):
     out = run("models", url=live_service)
     assert out.returncode == 0, out.stderr
     assert any(l.startswith("lorenz") and "rho=35" in l for l in out.stdout.splitlines())
+
+
+def test_verify_json_epsilon_sweep(live_service, six_file):
+    """An uncontrolled epsilon sweep (Fig. 3(b)) as JSON: points for every value, the measured window."""
+    out = run("verify", six_file, "--pattern", "0|1,5|2,4|3", "--sigma-c", "8.3", "--sweep", "epsilon",
+              "--from", "1", "--to", "6", "--num", "11", "--t-transient", "50", "--t-measure", "50", "--seed", "1",
+              "--json", url=live_service)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["status"] == "succeeded" and len(data["points"]) == 11
+    assert data["result"]["parameter"] == "epsilon"
+    lo, hi = data["result"]["measured"]["epsilon_window"]
+    assert lo == pytest.approx(2.6, abs=0.6) and hi == pytest.approx(4.5, abs=0.6)  # Fig. 3(b), grid 0.5
+
+
+def test_msf_command(live_service):
+    out = run("msf", "--model", "lorenz", "--coupling", "x->y", "--from", "0", "--to", "16", "--num", "17",
+              url=live_service)
+    assert out.returncode == 0, out.stderr
+    line = next(l for l in out.stdout.splitlines() if l.startswith("sigma_c"))
+    # Errata 10: a careful computation gives sigma_c of about 8.1-8.2 (the paper quotes 8.3); grid step 1.
+    assert float(line.split()[2]) == pytest.approx(8.2, abs=0.5)

@@ -160,3 +160,20 @@ def test_async_client_same_flow(live_service):
     assert a.eta_induce == pytest.approx(5.3, abs=0.01) and a.eta_control == pytest.approx(8.3, abs=1e-9)
     assert kinds[-1] == "end" and "sample" in kinds
     assert res.kind == "simulation"
+
+
+def test_numpy_and_networkx_networks_analyse_like_the_edge_list(client):
+    np = pytest.importorskip("numpy")
+    nx = pytest.importorskip("networkx")
+    adjacency = np.zeros((6, 6))
+    for i, j, *w in SIX["edges"]:
+        adjacency[i, j] = adjacency[j, i] = w[0] if w else 1.0
+    graph = nx.Graph()
+    for i, j, *w in SIX["edges"]:
+        graph.add_edge(i, j, weight=w[0] if w else 1.0)
+    pattern = np.array([[0, 3], [1, 4], [2, 5]])
+    ref = client.analyze(network=SIX, pattern=pattern.tolist(), stability=8.3, epsilon=np.float64(1.0))
+    for net in (adjacency, graph):
+        a = client.analyze(network=net, pattern=pattern, stability=np.float64(8.3), epsilon=1.0)
+        assert a.clusters == ref.clusters and a.control_matrix == ref.control_matrix
+        assert a.eta_induce == ref.eta_induce and a.symmetry.group_order == ref.symmetry.group_order

@@ -87,8 +87,10 @@ def _pypi_reachable() -> bool:
 
 def test_pip_install_in_a_fresh_venv_pulls_no_numpy(tmp_path):
     """`pip install ./clients/python` into an empty venv: the resolved set holds no heavy package."""
-    if os.environ.get("SYNCPIN_SKIP_FRESH_VENV") or not _pypi_reachable():
-        pytest.skip("needs the package index (set SYNCPIN_SKIP_FRESH_VENV to skip on purpose)")
+    if os.environ.get("SYNCPIN_SKIP_FRESH_VENV"):
+        pytest.skip("SYNCPIN_SKIP_FRESH_VENV is set")
+    if not _pypi_reachable():
+        pytest.skip("the package index (pypi.org) is unreachable")
     env_dir = tmp_path / "fresh"
     venv.EnvBuilder(with_pip=True, clear=True).create(env_dir)
     py = env_dir / "bin" / "python"

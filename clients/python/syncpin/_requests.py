@@ -56,6 +56,8 @@ def pattern_body(pattern: Any) -> dict[str, Any] | None:
         return pattern.model_dump(mode="json")
     if isinstance(pattern, Mapping):
         return jsonable(pattern)
+    if hasattr(pattern, "tolist"):  # a numpy array of clusters (equal sizes)
+        pattern = pattern.tolist()
     if isinstance(pattern, (list, tuple)):
         return {"kind": "clusters", "clusters": jsonable(list(pattern))}
     raise InvalidInput("pattern", f"cannot build a pattern from {type(pattern).__name__}")
