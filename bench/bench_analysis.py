@@ -1,0 +1,633 @@
+"""Benchmark of the analysis (symmetry + modes + thresholds) against automorphism-search baselines.
+
+    .venv/bin/python bench/bench_analysis.py            # full run (several minutes)
+    .venv/bin/python bench/bench_analysis.py --quick    # a small subset, to try it
+
+Part 1, symmetry, on every network of ``../shared/networks/`` (read with ``require_connected=False``):
+``engine.symmetry.automorphisms`` against raw pybliss, pynauty, igraph and networkx on the same input, all
+in this run. Every baseline gets the same weight encoding as ours gives bliss (links of the most common
+weight stay plain edges, every other link is subdivided by a vertex coloured by its weight class), but on
+the whole graph, without our twin reduction; building the tool's graph from the edge arrays is timed.
+igraph's time is ``count_automorphisms`` + ``automorphism_group`` (two bliss runs: the order and the
+generators, which is what one call of ours returns). networkx enumerates every automorphism with
+``GraphMatcher(g, g, edge_match=weight equality)``, so it runs only where |Aut| <= 10^6. Colour refinement
+(``engine.patterns.equitable_pattern``) is the lower bound. Baselines run in subprocesses with timeouts.
+Every finished tool is checked against ours: the exact group order (pynauty gives mantissa x 10^exp:
+log10 compared to 1e-9) and the orbits; a mismatch is printed loudly and the exit status is 1.
+
+Part 2, analysis: ``analyze(net, None, Stability.threshold(8.3), 1.0)`` on the largest connected
+component of each network (each in a subprocess with a timeout), the Nepal grid (median of many repeats)
+and the US grid end to end (read the file + analyse, first call in a fresh process).
+
+Part 3, synthetic networks from ``bench/synthetic.py`` at N = 10^3, 10^4, 10^5: symmetry (ours, pybliss,
+pynauty up to 10^4), full analysis and its peak memory (``ru_maxrss`` of a fresh process).
+
+Timing: each measurement repeats while it has used less than ``--budget`` seconds, at most 5 times, and
+reports the fastest run (the median for Nepal). Times exclude interpreter start-up and file reading
+(except the end-to-end row).
+"""
+from __future__ import annotations
+
+import time
+
+_T_START = time.perf_counter()  # for the end-to-end row: engine import time from process start
+
+import argparse
+import datetime as _dt
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+BENCH = Path(__file__).resolve().parent
+ROOT = BENCH.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(BENCH))
+
+from engine.network import Network, network_from_edges, read_edge_list  # noqa: E402
+
+NETWORKS = (ROOT / ".." / "shared" / "networks").resolve()
+QUICK_NETWORKS = ("karate.edges", "karate_w.edges", "lesmis_w.edges", "dolphins.edges", "uspowergrid.edges")
+NX_MAX_ORDER = 10**6
+SIGMA_C = 8.3
+EPSILON = 1.0
+
+
+# ----------------------------------------------------------------------------------------------------
+# Inputs
+# ----------------------------------------------------------------------------------------------------
+
+def largest_component(net: Network) -> Network:
+    """The largest connected component, relabelled 0..n-1 in the original order."""
+    _, labels = connected_components(net.adjacency, directed=False)
+    keep = labels == np.argmax(np.bincount(labels))
+    if keep.all():
+        return net
+    index = np.full(net.num_nodes, -1)
+    index[keep] = np.arange(int(keep.sum()))
+    e = keep[net.sources] & keep[net.targets]
+    edges = np.column_stack([index[net.sources[e]], index[net.targets[e]], net.weights[e]])
+    return network_from_edges(int(keep.sum()), edges)
+
+
+def load(source: str) -> Network:
+    """``file:<path>``, ``lcc:<path>``, ``synthetic:<N>:<seed>`` or ``nepal``."""
+    kind, _, rest = source.partition(":")
+    if kind == "file":
+        return read_edge_list(rest, require_connected=False)
+    if kind == "lcc":
+        return largest_component(read_edge_list(rest, require_connected=False))
+    if kind == "synthetic":
+        from synthetic import planted_network
+        n, seed = rest.split(":")
+        return planted_network(int(n), int(seed)).network
+    if kind == "nepal":
+        from engine.examples import nepal_network
+        return nepal_network()
+    raise ValueError(f"unknown source {source!r}")
+
+
+def header_of(path: Path) -> dict:
+    with path.open() as fh:
+        line = fh.readline()
+    out = {}
+    if line.startswith("#"):
+        body = line[1:].strip()
+        head, _, source = body.partition("source=")
+        out = dict(tok.split("=", 1) for tok in head.split() if "=" in tok)
+        out["source"] = source.strip()
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------
+# The shared weight encoding and the tools
+# ----------------------------------------------------------------------------------------------------
+
+def encode(net: Network):
+    """Vertex-coloured simple graph with the automorphisms of the weighted network.
+
+    Links of the most common weight are plain edges; every other link (i, j) becomes i - s - j with a
+    subdivision vertex s coloured 1 + (its weight class). Node colour 0. Returns (num_vertices,
+    edges int64[k, 2], colours int64[num_vertices], num_colours).
+    """
+    n = net.num_nodes
+    _, wclass = np.unique(net.weights, return_inverse=True)
+    wclass = wclass.ravel()
+    plain = int(np.bincount(wclass).argmax()) if wclass.size else 0
+    sub = np.flatnonzero(wclass != plain)
+    keep = wclass == plain
+    sv = n + np.arange(sub.size)
+    edges = np.concatenate([
+        np.column_stack([net.sources[keep], net.targets[keep]]),
+        np.column_stack([net.sources[sub], sv]),
+        np.column_stack([sv, net.targets[sub]]),
+    ]).astype(np.int64)
+    others = np.unique(wclass[sub])
+    colour_of_class = np.zeros(max(int(wclass.max()) + 1 if wclass.size else 1, 1), dtype=np.int64)
+    colour_of_class[others] = 1 + np.arange(others.size)
+    colours = np.concatenate([np.zeros(n, dtype=np.int64), colour_of_class[wclass[sub]]])
+    return n + sub.size, edges, colours, 1 + others.size
+
+
+def labels_from_perms(perms, n: int) -> np.ndarray:
+    """Orbit labels (smallest member of each orbit) of the group generated by image arrays on 0..n-1."""
+    if not perms:
+        return np.arange(n)
+    src = np.concatenate([np.arange(n)] * len(perms))
+    dst = np.concatenate([np.asarray(p[:n], dtype=np.int64) for p in perms])
+    g = sp.coo_matrix((np.ones(src.size), (src, dst)), shape=(n, n))
+    _, comp = connected_components(g, directed=False)
+    first = np.full(comp.max() + 1, n)
+    np.minimum.at(first, comp, np.arange(n))
+    return first[comp]
+
+
+def canonical(labels) -> np.ndarray:
+    """Any orbit labelling -> the smallest member of each orbit."""
+    labels = np.asarray(labels)
+    _, comp = np.unique(labels, return_inverse=True)
+    comp = comp.ravel()
+    first = np.full(comp.max() + 1, labels.size)
+    np.minimum.at(first, comp, np.arange(labels.size))
+    return first[comp]
+
+
+def tool_ours(net: Network):
+    from engine.symmetry import automorphisms
+    s = automorphisms(net)
+    labels = np.empty(net.num_nodes, dtype=np.int64)
+    for orb in s.orbits:
+        labels[list(orb)] = orb[0]
+    return {"order": s.group_order, "labels": labels}
+
+
+def tool_cr(net: Network):
+    from engine.patterns import equitable_pattern
+    p = equitable_pattern(net)
+    return {"cells": p.num_clusters}
+
+
+def tool_pybliss(net: Network):
+    import pybliss
+    nv, edges, colours, _ = encode(net)
+    g = pybliss.Graph(nv)
+    for v in np.flatnonzero(colours).tolist():
+        g.change_color(v, int(colours[v]))
+    for a, b in edges.tolist():
+        g.add_edge(a, b)
+    gens = []
+    stats = pybliss.Stats()
+    g.find_automorphisms(stats, lambda _n, aut: gens.append(np.array(aut[:net.num_nodes], dtype=np.int64)))
+    return {"order": int(stats.group_size), "labels": labels_from_perms(gens, net.num_nodes)}
+
+
+def tool_pynauty(net: Network):
+    import pynauty
+    nv, edges, colours, ncol = encode(net)
+    adjacency: dict[int, list[int]] = {}
+    for a, b in edges.tolist():
+        adjacency.setdefault(a, []).append(b)
+    cells = [set(np.flatnonzero(colours == c).tolist()) for c in range(ncol)]
+    g = pynauty.Graph(nv, directed=False, adjacency_dict=adjacency, vertex_coloring=cells)
+    _gens, mantissa, exponent, orbits, _count = pynauty.autgrp(g)
+    return {"log10": math.log10(mantissa) + exponent,
+            "labels": canonical(np.asarray(orbits[:net.num_nodes]))}
+
+
+def tool_igraph(net: Network):
+    import igraph
+    nv, edges, colours, _ = encode(net)
+    g = igraph.Graph(n=nv, edges=edges)
+    colour = colours.tolist()
+    order = g.count_automorphisms(color=colour)
+    gens = g.automorphism_group(color=colour)
+    return {"order": order, "labels": labels_from_perms(gens, net.num_nodes)}
+
+
+def tool_networkx(net: Network):
+    import networkx as nx
+    from networkx.algorithms.isomorphism import GraphMatcher
+    g = nx.Graph()
+    g.add_nodes_from(range(net.num_nodes))
+    g.add_weighted_edges_from(zip(net.sources.tolist(), net.targets.tolist(), net.weights.tolist()))
+    gm = GraphMatcher(g, g, edge_match=lambda a, b: a["weight"] == b["weight"])
+    count = 0
+    src, dst = [], []
+    for mapping in gm.isomorphisms_iter():
+        count += 1
+        for k, v in mapping.items():
+            if k != v:
+                src.append(k)
+                dst.append(v)
+    n = net.num_nodes
+    gph = sp.coo_matrix((np.ones(len(src)), (src, dst)), shape=(n, n))
+    _, comp = connected_components(gph, directed=False)
+    return {"order": count, "labels": canonical(comp)}
+
+
+def tool_analysis(net: Network):
+    from engine.analysis import analyze
+    from engine.thresholds import Stability
+    a = analyze(net, None, Stability.threshold(SIGMA_C), EPSILON)
+    return {"clusters": len(a.clusters), "eta_induce": a.eta_induce, "eta_control": a.eta_control,
+            "log10": a.symmetry.log10_group_order}
+
+
+TOOLS = {"ours": tool_ours, "cr": tool_cr, "pybliss": tool_pybliss, "pynauty": tool_pynauty,
+         "igraph": tool_igraph, "networkx": tool_networkx, "analysis": tool_analysis}
+
+
+def timed(fn, net, budget: float, max_repeats: int):
+    """Run fn(net) until ``budget`` seconds are used or ``max_repeats`` runs are done; all run times."""
+    times = []
+    result = None
+    spent = 0.0
+    while len(times) < max_repeats and (not times or spent < budget):
+        t0 = time.perf_counter()
+        result = fn(net)
+        dt = time.perf_counter() - t0
+        times.append(dt)
+        spent += dt
+    return times, result
+
+
+def worker(tool: str, source: str, budget: float, max_repeats: int) -> dict:
+    net = load(source)
+    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    times, result = timed(TOOLS[tool], net, budget, max_repeats)
+    out = {"times": times, "n": net.num_nodes, "e": net.num_edges,
+           "rss_before_kib": rss_before,
+           "rss_peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}
+    for key, value in (result or {}).items():
+        if key == "order":
+            out["order"] = str(value)  # exact, any size
+        elif key == "labels":
+            out["labels"] = np.asarray(value).tolist()
+        else:
+            out[key] = value
+    if tool == "analysis":  # where the time goes: the symmetry search alone on the same input
+        stimes, _ = timed(tool_ours, net, budget, max_repeats)
+        out["symmetry_times"] = stimes
+    return out
+
+
+def end_to_end(path: str) -> dict:
+    """First analysis in a fresh process, file reading included (imports timed separately)."""
+    from engine.analysis import analyze
+    from engine.thresholds import Stability
+    t0 = _T_START
+    t1 = time.perf_counter()
+    net = read_edge_list(path)
+    a = analyze(net, None, Stability.threshold(SIGMA_C), EPSILON)
+    t2 = time.perf_counter()
+    return {"import": t1 - t0, "e2e": t2 - t1, "clusters": len(a.clusters)}
+
+
+def run_worker(tool: str, source: str, timeout: float, budget: float, max_repeats: int = 5) -> dict:
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", tool, "--source", source,
+           "--budget", str(budget), "--max-repeats", str(max_repeats)]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
+                              env={**os.environ, "PYTHONHASHSEED": "0"})
+    except subprocess.TimeoutExpired:
+        return {"timeout": timeout}
+    if proc.returncode != 0:
+        tail = (proc.stderr.strip().splitlines() or ["(no output)"])[-1]
+        return {"error": f"exit {proc.returncode}: {tail}"}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+# ----------------------------------------------------------------------------------------------------
+# Reporting
+# ----------------------------------------------------------------------------------------------------
+
+def fmt_t(t: float | None) -> str:
+    if t is None:
+        return "-"
+    if t < 1e-3:
+        return f"{t * 1e6:.0f} us"
+    if t < 1.0:
+        return f"{t * 1e3:.1f} ms"
+    return f"{t:.2f} s"
+
+
+def cell(res: dict | None, stat=min) -> str:
+    if res is None:
+        return "-"
+    if "skip" in res:
+        return res["skip"]
+    if "timeout" in res:
+        return f"> {res['timeout']:g} s"
+    if "error" in res:
+        return "error"
+    return fmt_t(stat(res["times"]))
+
+
+def ratio(base: dict | None, ours: float, stat=min) -> str:
+    if base is None or "skip" in base or "error" in base:
+        return "-"
+    if "timeout" in base:
+        return f"> {base['timeout'] / ours:.1f}x"
+    return f"{stat(base['times']) / ours:.1f}x"
+
+
+def table(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def check_agreement(name: str, tool: str, res: dict, ours: dict, mismatches: list[str]) -> str:
+    """'ok', or the mismatch (also appended to ``mismatches``)."""
+    if res is None or "times" not in res:
+        return ""
+    problems = []
+    our_order = int(ours["order"])
+    if "order" in res:
+        if int(res["order"]) != our_order:
+            problems.append(f"order {tool} = {res['order'][:40]} (log10 {math.log10(int(res['order'])):.9f}) "
+                            f"vs ours {str(our_order)[:40]} (log10 {math.log10(our_order):.9f})")
+    elif "log10" in res:
+        if abs(res["log10"] - math.log10(our_order)) > 1e-9:
+            problems.append(f"log10 order {tool} = {res['log10']:.12f} vs ours {math.log10(our_order):.12f}")
+    if "labels" in res:
+        theirs = np.asarray(res["labels"])
+        mine = np.asarray(ours["labels"])
+        if not np.array_equal(theirs, mine):
+            bad = np.flatnonzero(theirs != mine)
+            v = int(bad[0])
+            problems.append(f"orbits differ at {bad.size} nodes, e.g. node {v}: {tool} puts it with "
+                            f"{int(theirs[v])}, ours with {int(mine[v])} "
+                            f"({np.unique(theirs).size} vs {np.unique(mine).size} orbits)")
+    if problems:
+        msg = f"MISMATCH {name} / {tool}: " + "; ".join(problems)
+        mismatches.append(msg)
+        print("!" * 100 + "\n" + msg + "\n" + "!" * 100, file=sys.stderr, flush=True)
+        return "MISMATCH"
+    return "ok"
+
+
+def machine() -> str:
+    cpu = "?"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import igraph
+    import networkx
+    import pybliss  # noqa: F401
+    import pynauty
+    from importlib.metadata import version
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}, "
+            f"pybliss {version('pybliss')}, pynauty {pynauty.__version__}, igraph {igraph.__version__}, "
+            f"networkx {networkx.__version__}")
+
+
+def load_avg() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+# ----------------------------------------------------------------------------------------------------
+# The parts
+# ----------------------------------------------------------------------------------------------------
+
+def part_symmetry(files: list[Path], args, mismatches: list[str], verdicts: list[str]):
+    from engine.symmetry import automorphisms  # noqa: F401  (import cost outside the timings)
+    rows, src_rows = [], []
+    slower = []
+    for path in files:
+        name = path.stem
+        info = header_of(path)
+        net = read_edge_list(path, require_connected=False)
+        times, ours = timed(tool_ours, net, args.budget, 5)
+        t_ours = min(times)
+        cr_times, cr = timed(tool_cr, net, args.budget, 5)
+        source = f"file:{path}"
+        res = {"pybliss": run_worker("pybliss", source, args.timeout_bliss, args.budget),
+               "pynauty": run_worker("pynauty", source, args.timeout, args.budget),
+               "igraph": run_worker("igraph", source, args.timeout, args.budget)}
+        if ours["order"] <= NX_MAX_ORDER:
+            res["networkx"] = run_worker("networkx", source, args.timeout_nx, args.budget)
+        else:
+            res["networkx"] = {"skip": "skip"}
+        ours_json = {"order": str(ours["order"]), "labels": ours["labels"].tolist()}
+        agree = [check_agreement(name, t, r, ours_json, mismatches) for t, r in res.items()]
+        agree = [a for a in agree if a]
+        verdict = "MISMATCH" if "MISMATCH" in agree else f"ok ({len(agree)})"
+        log10 = math.log10(ours["order"])
+        orbits = int(np.unique(ours["labels"]).size)
+        b = res["pybliss"]
+        if "times" in b and min(b["times"]) < t_ours:
+            slower.append(f"{name} (ours {fmt_t(t_ours)}, pybliss {fmt_t(min(b['times']))})")
+        elif "times" not in b:
+            slower.append(f"{name} (pybliss {cell(b)})")
+        rows.append([name, str(net.num_nodes), str(net.num_edges), info.get("weighted", "?"), f"{log10:.2f}",
+                     str(orbits), str(cr["cells"]), fmt_t(min(cr_times)), fmt_t(t_ours), cell(res["pybliss"]),
+                     cell(res["pynauty"]), cell(res["igraph"]), cell(res["networkx"]),
+                     ratio(res["pybliss"], t_ours), ratio(res["pynauty"], t_ours), ratio(res["igraph"], t_ours),
+                     verdict])
+        src_rows.append([name, info.get("source", "?")])
+        print(f"  {name}: ours {fmt_t(t_ours)}, pybliss {cell(res['pybliss'])}, pynauty {cell(res['pynauty'])},"
+              f" igraph {cell(res['igraph'])}, networkx {cell(res['networkx'])} [{verdict}]", file=sys.stderr,
+              flush=True)
+    head = ["network", "N", "E", "w", "log10 \\|Aut\\|", "orbits", "CR cells", "colour refinement", "ours",
+            "pybliss", "pynauty", "igraph", "networkx", "pybliss/ours", "pynauty/ours", "igraph/ours",
+            "tools agree"]
+    print("\n## Part 1: automorphism group (symmetry detection) on ../shared/networks\n")
+    print(table(head, rows))
+    print("\nnetworkx 'skip': |Aut| > 10^6 automorphisms to enumerate one by one. "
+          "'tools agree': finished tools whose order and orbits equal ours.")
+    print("\nSources:\n")
+    print(table(["network", "source"], src_rows))
+    if slower:
+        verdicts.append(f"symmetry at least as fast as pybliss on every network: NOT MET on {len(slower)} of "
+                        f"{len(files)}: " + "; ".join(slower))
+    else:
+        verdicts.append(f"symmetry at least as fast as pybliss on every network: met ({len(files)} of "
+                        f"{len(files)})")
+
+
+def part_analysis(files: list[Path], args, verdicts: list[str]):
+    rows = []
+    for path in files:
+        name = path.stem
+        a = run_worker("analysis", f"lcc:{path}", args.timeout_analysis, args.budget)
+        b = run_worker("pybliss", f"lcc:{path}", args.timeout_bliss, args.budget)
+        if "times" in a:
+            t = min(a["times"])
+            rows.append([name, str(a["n"]), str(a["e"]), f"{a['log10']:.2f}", str(a["clusters"]),
+                         fmt_t(min(a["symmetry_times"])), fmt_t(t), cell(b), ratio(b, t),
+                         f"{a['rss_peak_kib'] / 1024:.0f}"])
+        else:
+            rows.append([name, "-", "-", "-", "-", "-", cell(a), cell(b), "-", "-"])
+        print(f"  analysis {name}: {rows[-1][6]}", file=sys.stderr, flush=True)
+
+    reps = args.nepal_repeats
+    nep = run_worker("analysis", "nepal", 120, budget=1e9, max_repeats=reps)
+    nep_b = run_worker("pybliss", "nepal", 120, budget=1e9, max_repeats=reps)
+    t_nep = float(np.median(nep["times"]))
+    rows.append(["nepal (median of %d)" % reps, str(nep["n"]), str(nep["e"]), f"{nep['log10']:.2f}",
+                 str(nep["clusters"]), fmt_t(float(np.median(nep["symmetry_times"]))), fmt_t(t_nep),
+                 cell(nep_b, np.median), ratio(nep_b, t_nep, np.median), f"{nep['rss_peak_kib'] / 1024:.0f}"])
+    head = ["network (largest component)", "N", "E", "log10 \\|Aut\\|", "clusters M", "ours: symmetry",
+            "ours: whole analysis", "pybliss (symmetry only)", "pybliss/analysis", "peak RSS MiB"]
+    print("\n## Part 2: whole analysis (symmetry + control network + modes + thresholds)\n")
+    print(f"`analyze(net, None, Stability.threshold({SIGMA_C}), {EPSILON})`, fastest of up to 5 runs "
+          "(Nepal: median); pybliss on the same component in the same run.\n")
+    print(table(head, rows))
+    verdicts.append(f"whole Nepal analysis under 5 ms: {'met' if t_nep < 5e-3 else 'NOT MET'} "
+                    f"(median {fmt_t(t_nep)} over {reps} runs; pybliss alone {cell(nep_b, np.median)})")
+
+    grid = NETWORKS / "uspowergrid.edges"
+    if grid.exists():
+        e2e = []
+        for _ in range(3):
+            try:
+                proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--end-to-end", str(grid)],
+                                      capture_output=True, text=True, timeout=args.timeout_analysis)
+                e2e.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+            except (subprocess.TimeoutExpired, IndexError, json.JSONDecodeError):
+                pass
+        if e2e:
+            best = min(r["e2e"] for r in e2e)
+            imp = min(r["import"] for r in e2e)
+            warm = next((r for r in rows if r[0] == "uspowergrid"), None)
+            warm_s = warm[6] if warm else "-"
+            bl = next((r for r in rows if r[0] == "uspowergrid"), None)
+            print(f"\nUS grid end to end (fresh process: read the file + first analyze(), best of {len(e2e)} "
+                  f"processes): {fmt_t(best)} (numpy/scipy/engine imports, {fmt_t(imp)}, not included); warm analyze() "
+                  f"{warm_s}; pybliss symmetry alone {bl[7] if bl else '-'}.")
+            verdicts.append(f"US grid analysis under 0.5 s end to end: {'met' if best < 0.5 else 'NOT MET'} "
+                            f"(read + analyse {fmt_t(best)}, warm analyse {warm_s}, "
+                            f"pybliss symmetry alone {bl[7] if bl else '-'})")
+        else:
+            verdicts.append("US grid analysis under 0.5 s end to end: NOT MET (did not finish)")
+
+
+def part_synthetic(sizes: list[int], args, mismatches: list[str], verdicts: list[str]):
+    from synthetic import planted_network
+    rows = []
+    for n in sizes:
+        seed = 1
+        p = planted_network(n, seed)
+        net = p.network
+        source = f"synthetic:{n}:{seed}"
+        times, ours = timed(tool_ours, net, args.budget, 5)
+        t = min(times)
+        b = run_worker("pybliss", source, args.timeout_bliss, args.budget)
+        nau = run_worker("pynauty", source, args.timeout, args.budget) if n <= 10**4 else {"skip": "not run"}
+        ours_json = {"order": str(ours["order"]), "labels": ours["labels"].tolist()}
+        agree = [check_agreement(f"synthetic N={n}", tool, r, ours_json, mismatches)
+                 for tool, r in (("pybliss", b), ("pynauty", nau))]
+        ok = "MISMATCH" if "MISMATCH" in agree else "ok"
+        planted_ok = ours["order"] % p.planted_order == 0
+        if not planted_ok:
+            mismatches.append(f"MISMATCH synthetic N={n}: planted order 10^{math.log10(p.planted_order):.2f} "
+                              f"does not divide ours 10^{math.log10(ours['order']):.2f}")
+            ok = "MISMATCH"
+        an = run_worker("analysis", source, args.timeout_analysis, args.budget, max_repeats=3)
+        if "times" in an:
+            t_an = min(an["times"])
+            an_cells = [fmt_t(t_an), f"{an['rss_peak_kib'] / 1024:.0f}", f"{an['rss_before_kib'] / 1024:.0f}",
+                        ratio(b, t_an)]
+        else:
+            t_an = None
+            an_cells = [cell(an), "-", "-", "-"]
+        rows.append([f"{n:,}", str(net.num_edges), " ".join(f"{k} {v}" for k, v in p.motifs.items()),
+                     f"{math.log10(ours['order']):.1f}", f"{math.log10(p.planted_order):.1f}",
+                     str(int(np.unique(ours["labels"]).size)), fmt_t(t), cell(b), cell(nau),
+                     ratio(b, t), ratio(nau, t), ok] + an_cells)
+        print(f"  synthetic {n}: ours {fmt_t(t)}, pybliss {cell(b)}, analysis {an_cells[0]}", file=sys.stderr,
+              flush=True)
+        if n == 10**5:
+            rss_gib = an.get("rss_peak_kib", float("nan")) / 2**20
+            met = t_an is not None and t_an < 30 and rss_gib < 4
+            verdicts.append(f"10^5-node sparse network with symmetries under 30 s and 4 GiB: "
+                            f"{'met' if met else 'NOT MET'} (analysis {an_cells[0]}, peak RSS {rss_gib:.2f} GiB; "
+                            f"symmetry alone: ours {fmt_t(t)}, pybliss {cell(b)})")
+    head = ["N", "E", "motifs", "log10 \\|Aut\\|", "log10 planted", "orbits", "ours: symmetry", "pybliss",
+            "pynauty", "pybliss/ours", "pynauty/ours", "agree", "ours: whole analysis", "peak RSS MiB",
+            "RSS before analysis MiB", "pybliss/analysis"]
+    print("\n## Part 3: synthetic sparse networks with planted symmetries (bench/synthetic.py, seed 1)\n")
+    print("Barabasi-Albert backbone (m = 2, 60% of the nodes) with planted leaves, twins, duplicated subtrees "
+          "and swapped parallel paths; 'log10 planted' is the order of the planted subgroup (it divides |Aut|). "
+          "Peak RSS: `ru_maxrss` of a fresh process that builds the network and analyses it.\n")
+    print(table(head, rows))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="a small subset: 5 networks, N = 10^3 only")
+    ap.add_argument("--budget", type=float, default=2.0, help="seconds of repeats per measurement")
+    ap.add_argument("--timeout", type=float, default=60.0, help="pynauty / igraph timeout (s)")
+    ap.add_argument("--timeout-nx", type=float, default=20.0, help="networkx timeout (s)")
+    ap.add_argument("--timeout-bliss", type=float, default=120.0, help="raw pybliss timeout (s)")
+    ap.add_argument("--timeout-analysis", type=float, default=300.0, help="analysis timeout (s)")
+    ap.add_argument("--nepal-repeats", type=int, default=300)
+    ap.add_argument("--sizes", type=str, default=None, help="synthetic sizes, e.g. 1000,10000,100000")
+    ap.add_argument("--only", type=str, default=None, help="comma-separated file stems (default: all)")
+    ap.add_argument("--parts", type=str, default="1,2,3")
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--source", help=argparse.SUPPRESS)
+    ap.add_argument("--max-repeats", type=int, default=5, help=argparse.SUPPRESS)
+    ap.add_argument("--end-to-end", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+
+    if args.worker:
+        print(json.dumps(worker(args.worker, args.source, args.budget, args.max_repeats)))
+        return 0
+    if args.end_to_end:
+        print(json.dumps(end_to_end(args.end_to_end)))
+        return 0
+
+    files = sorted(NETWORKS.glob("*.edges"))
+    if args.quick:
+        files = [f for f in files if f.name in QUICK_NETWORKS]
+        args.nepal_repeats = min(args.nepal_repeats, 50)
+        args.timeout, args.timeout_nx = min(args.timeout, 20.0), min(args.timeout_nx, 10.0)
+    if args.only:
+        wanted = set(args.only.split(","))
+        files = [f for f in files if f.stem in wanted]
+    sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else ([1000] if args.quick else
+                                                                         [1000, 10000, 100000])
+    parts = set(args.parts.split(","))
+    started = time.time()
+    load_start = load_avg()
+    print(f"# bench_analysis: {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC\n")
+    print(f"command: `{' '.join([Path(sys.executable).name] + sys.argv)}`  ")
+    print(f"machine: {machine()}  ")
+    print(f"load average at start (1/5/15 min): {load_start}")
+    mismatches: list[str] = []
+    verdicts: list[str] = []
+    if "1" in parts:
+        part_symmetry(files, args, mismatches, verdicts)
+    if "2" in parts:
+        part_analysis(files, args, verdicts)
+    if "3" in parts:
+        part_synthetic(sizes, args, mismatches, verdicts)
+    print("\n## Verdicts\n")
+    for v in verdicts:
+        print(f"- {v}")
+    if mismatches:
+        print(f"- CORRECTNESS: {len(mismatches)} MISMATCH(ES) between tools:")
+        for m in mismatches:
+            print(f"  - {m}")
+    else:
+        print("- correctness: every tool that finished agrees with ours on the group order and the orbits")
+    print(f"\nload average at end: {load_avg()}; wall time {time.time() - started:.0f} s")
+    return 1 if mismatches else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
