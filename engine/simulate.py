@@ -243,7 +243,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         P[: su.n_nodes] *= 1.0 + mismatch * u
     P = np.ascontiguousarray(P)
     kernels.seed_rng(seed + 7919)
-    K = [np.empty_like(X) for _ in range(5)]
+    K = [np.empty_like(X) for _ in range(3)]
+    K = [K[0], K[1], K[1][:0], K[1][:0], K[2]]  # K3, K4: unused by the low-storage RK4 (kernels.py)
     nq = max(1, d)
     ACC = np.empty((nq, nl))
     SCR = np.empty(nl)
