@@ -3,7 +3,7 @@
 State: N network nodes followed by M controllers (one per cluster). For a flow,
 
     controller l:  x_l' = F(x_l) + eps * sum_m c_lm Gamma x_m                         (eq. 3, erratum 4)
-    node i in V_l: x_i  = F(x_i) + eps * sum_j w_ij Gamma x_j + eta*eps*Gamma (x_l' - x_i)   (eq. 4, erratum 3)
+    node i in V_l: x_i' = F(x_i) + eps * sum_j w_ij Gamma x_j + eta*eps*Gamma (x_l' - x_i)   (eq. 4, erratum 3)
 
 with W the Laplacian of the network and C the control matrix (eq. 2, Laplacian diagonal). ``eta=None``
 drops the controllers (the plain network of eq. 1). For a map the same coupling acts on the mapped
@@ -13,7 +13,8 @@ Integration: fixed-step RK4. Step rule: dt = min(model.dt, 2 / (eps_max * (2 d_m
 where d_max is the largest |diagonal| of W and C. By Gershgorin the coupling part eps (W - eta I) (x) Gamma
 has its spectrum within radius eps (2 d_max + eta) ||Gamma||, and 2 is inside RK4's stability interval on
 the negative real axis (2.78) with a margin; model.dt bounds the node's own dynamics. Additive noise
-(Euler-Maruyama, amplitude ``noise`` per sqrt(time unit)) and per-node parameter mismatch
+(Euler-Maruyama, amplitude ``noise`` per sqrt(time unit), on every component of every node and
+controller, one draw shared by all lanes of a sweep) and per-node parameter mismatch
 (p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C.
 
 Observables (DESIGN.md §2, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
@@ -51,6 +52,7 @@ __all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "MeasuredThre
 _POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
 _MAX_STEPS = 20_000_000
 _MAX_WORK = 2e12  # units * components * lanes * steps
+_MAX_SAMPLES = 200_000
 
 
 class Cancelled(Exception):
@@ -256,6 +258,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
     obs = observable
     measure_every = 1 if model.discrete else max(1, int(round(0.05 / dt)))
     spp = None if sample_every is None else max(1, int(round(sample_every / dt)))
+    if spp is not None and (n_tr + n_me) / spp > _MAX_SAMPLES:
+        raise InvalidInput("sample_every", f"would record more than {_MAX_SAMPLES} samples; sample less often")
     samples_t, samples = [], []
 
     def sample(step):

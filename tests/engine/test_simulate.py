@@ -254,3 +254,10 @@ def test_progress_is_reported_and_ends_at_one(six):
     with pytest.raises(InvalidInput) as err:
         sweep(six, pat, LORENZ, X_TO_Y, parameter="eta", values=[1.0], epsilon=1.0, workers="two")
     assert err.value.field == "workers"
+
+
+def test_too_many_samples_is_refused(six):
+    pat = given_pattern(six, SIX_NODE_PATTERNS["S1"])
+    with pytest.raises(InvalidInput) as err:
+        simulate(six, pat, LORENZ, X_TO_Y, 1.0, 1.0, t_transient=0, t_measure=5000, sample_every=0.01)
+    assert err.value.field == "sample_every"
