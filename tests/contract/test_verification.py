@@ -115,3 +115,19 @@ def test_nepal_epsilon_sweep_without_control_fig4b(api, nepal):
     assert m.epsilon_window[1] == pytest.approx(8.9, abs=0.3)
     # Sec. III: the window predicted from the spectra, (sigma_c/lambda_min, sigma_c/|lambda_s2|).
     assert result.predicted.epsilon_window[0] == pytest.approx(8.3 / 8, rel=1e-6)
+
+
+def test_six_node_epsilon_sweep_without_control_fig3b(api, six_node):
+    """Fig. 3(b): without control only the S1 pattern appears, for eps in (2.6, 4.5); the window from the
+    spectra (Sec. III) is (8.3/3, 8.3/1.854) = (2.77, 4.48). Grid 0.1. The lower edge is intermittent:
+    with t_transient = t_measure = 200 and seeds 1-3 the pattern is measured from eps = 2.3-2.4 (2.6-2.7
+    with horizons of 50), the upper edge at 4.5 (measured 2026-12-13). Tolerance 0.4 on the lower edge,
+    0.3 on the upper."""
+    job = api.simulate(network=six_node, pattern=wire_clusters(S1_PAPER), model=LORENZ, coupling=X_TO_Y,
+                       epsilon=1.0, stability=8.3, sweep=("epsilon", syncpin.linspace(1.0, 6.0, 51)), **HORIZON)
+    result = job.result(timeout=180)
+    lo, hi = result.measured.epsilon_window
+    assert lo == pytest.approx(2.6, abs=0.4) and hi == pytest.approx(4.5, abs=0.3)
+    assert result.measured.cluster_epsilon[1] == result.measured.cluster_epsilon[2] == lo  # {2,6}, {3,5} together
+    plo, phi = result.predicted.epsilon_window
+    assert plo == pytest.approx(8.3 / 3, rel=1e-6) and phi == pytest.approx(4.48, abs=0.01)
