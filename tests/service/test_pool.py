@@ -6,14 +6,16 @@ import time
 
 import httpx
 
-LONG_MSF = {"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "num_points": 60,
-            "t_transient": 100, "t_measure": 1600, "seed": 11}
+# About 4 s of one core (2000 grid points x 3400 time units of tangent-space integration, eq. 10).
+LONG_MSF = {"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "num_points": 2000,
+            "t_transient": 100, "t_measure": 3300, "seed": 11}
+BIG = {"max_msf_time": 1e8, "max_msf_points": 2001}
 SMALL = {"network": {"num_nodes": 3, "edges": [[0, 1], [1, 2]]}}
 
 
 def test_saturated_pool_answers_503_with_retry_after_and_loop_stays_responsive(service_factory, redis_url):
-    svc = service_factory(redis_url=redis_url, pool_workers=1, pool_queue=0, msf_timeout=60, max_msf_time=1e6,
-                          key_prefix="pool1")
+    svc = service_factory(redis_url=redis_url, pool_workers=1, pool_queue=0, msf_timeout=120, key_prefix="pool1",
+                          **BIG)
     box = {}
 
     def long_call():
@@ -22,9 +24,8 @@ def test_saturated_pool_answers_503_with_retry_after_and_loop_stays_responsive(s
     t = threading.Thread(target=long_call)
     t.start()
     deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:  # wait until the MSF holds the only engine process
-        if "pool_busy 1.0" in httpx.get(svc.url + "/metrics").text:
-            break
+    while "syncpin_pool_busy 1.0" not in httpx.get(svc.url + "/metrics").text:  # the MSF holds the only process
+        assert time.monotonic() < deadline, "the MSF never started"
         time.sleep(0.05)
     t0 = time.monotonic()
     r = httpx.post(svc.url + "/v1/analyses", json=SMALL, timeout=30)
@@ -39,7 +40,7 @@ def test_saturated_pool_answers_503_with_retry_after_and_loop_stays_responsive(s
 
 
 def test_time_limit_kills_the_computation_and_the_pool_recovers(service_factory, redis_url):
-    svc = service_factory(redis_url=redis_url, pool_workers=1, msf_timeout=1, max_msf_time=1e6, key_prefix="pool2")
+    svc = service_factory(redis_url=redis_url, pool_workers=1, msf_timeout=1, key_prefix="pool2", **BIG)
     t0 = time.monotonic()
     r = httpx.post(svc.url + "/v1/msf", json=LONG_MSF, timeout=60)
     assert r.status_code == 503 and "time limit" in r.json()["detail"] and "Retry-After" in r.headers
