@@ -412,6 +412,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, default=300.0, help="seconds per request (default 300)")
     sub = p.add_subparsers(dest="command", required=True)
 
+    def service_args(sp: argparse.ArgumentParser) -> None:
+        # Also accepted after the command (`syncpin analyze net.edges --url ...`).
+        sp.add_argument("--url", default=argparse.SUPPRESS, help="service URL")
+        sp.add_argument("--timeout", type=float, default=argparse.SUPPRESS, help="seconds per request")
+
     def network_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("network", help="edge-list file ('i j [w]', 0-based, # comments) or JSON network")
         sp.add_argument("--pattern", help="orbits (default) | equitable | '0|1,5|2,4|3' | JSON clusters/pattern")
@@ -425,9 +430,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("models", help="list the built-in node models")
     sp.add_argument("--json", action="store_true")
+    service_args(sp)
 
     sp = sub.add_parser("analyze", help="symmetry, clusters, control network and thresholds of a network")
     network_args(sp)
+    service_args(sp)
 
     sp = sub.add_parser("msf", help="master stability function of a node model (eq. 10)")
     sp.add_argument("--model", default="lorenz")
@@ -439,6 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--t-transient", type=float)
     sp.add_argument("--t-measure", type=float)
     sp.add_argument("--json", action="store_true")
+    service_args(sp)
 
     sp = sub.add_parser("verify", help="simulate a sweep and compare measured with predicted thresholds")
     network_args(sp)
@@ -455,6 +463,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--seed", type=int)
     sp.add_argument("--wait", type=float, default=None, help="give up streaming after this many seconds")
     sp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    service_args(sp)
     return p
 
 
@@ -473,6 +482,15 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
                 return cmd_msf(api, args, out)
             if args.command == "verify":
                 return cmd_verify(api, args, out, err)
+    except BrokenPipeError:
+        # The reader went away (`syncpin ... | head`): not an error of ours; silence the flush at exit.
+        try:
+            import os
+
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return EXIT_OK
     except errors.FieldError as exc:
         where = f" [{exc.field}]" if getattr(exc, "field", None) else ""
         err.write(f"syncpin: invalid input{where}: {exc.message}\n")
