@@ -50,3 +50,4 @@ def test_backoff_policy_doubles_and_caps():
     for attempt, base in [(0, 0.5), (1, 1.0), (2, 2.0), (5, 2.0)]:
         assert 0.75 * base <= p.delay(attempt) <= 1.25 * base
     assert p.delay(0, retry_after=4) == 4 and p.delay(0, retry_after=100) == 10
+

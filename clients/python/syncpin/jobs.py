@@ -54,6 +54,14 @@ class StreamStats:
     resumed_from: list[str | None] = field(default_factory=list)
 
 
+def _stream_key(event_id: str) -> tuple[int, int] | None:
+    """``"1700000000000-3"`` -> (1700000000000, 3); None for ids of another form."""
+    ms, sep, seq = event_id.partition("-")
+    if sep and ms.isdigit() and seq.isdigit():
+        return int(ms), int(seq)
+    return None
+
+
 def _to_event(sse: httpx_sse.ServerSentEvent, job_id: str) -> Event | None:
     name = sse.event or "message"
     if name not in wire.EVENT_MODELS:
@@ -83,6 +91,7 @@ class _JobBase:
         self.links = links
         self.stream_stats = StreamStats()
         self._seen: set[str] = set()
+        self._last_key: tuple[int, int] | None = None
         self._last_id: str | None = None
         self._ended = False
 
@@ -100,14 +109,28 @@ class _JobBase:
         return f"<{type(self).__name__} {self.id}>"
 
     def _accept(self, event: Event) -> bool:
-        """Whether to yield ``event``; records its id so a replay after reconnecting is dropped."""
-        if event.id is not None:
-            if event.id in self._seen:
-                self.stream_stats.duplicates_dropped += 1
-                return False
+        """Whether to yield ``event``; records its id so a replay after reconnecting is dropped.
+
+        The service's ids are Redis stream ids (``<ms>-<seq>``), increasing along the stream: an id not
+        after the last one yielded is a replay, with O(1) memory however long the stream. Ids of any
+        other form are remembered in a set.
+        """
+        if event.id is None:
+            return True
+        key = _stream_key(event.id)
+        if key is not None and self._last_key is not None and key <= self._last_key:
+            duplicate = True
+        else:
+            duplicate = key is None and event.id in self._seen
+        if duplicate:
+            self.stream_stats.duplicates_dropped += 1
+            return False
+        if key is None:
             self._seen.add(event.id)
-            self._last_id = event.id
-            self.stream_stats.last_event_id = event.id
+        else:
+            self._last_key = key
+        self._last_id = event.id
+        self.stream_stats.last_event_id = event.id
         return True
 
     def _next_attempt(self, failures: int, got_any: bool, connected: bool, lasted: float,
