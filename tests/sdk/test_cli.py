@@ -88,7 +88,7 @@ def test_unreachable_service_exits_3():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    out = run("models", url=f"http://127.0.0.1:{port}", timeout=60)
+    out = run("models", "--retries", "0", url=f"http://127.0.0.1:{port}", timeout=60)
     assert out.returncode == 3 and "cannot connect" in out.stderr
 
 

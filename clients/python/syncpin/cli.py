@@ -23,7 +23,7 @@ from typing import Any, Sequence, TextIO
 from . import __version__, errors, wire
 from ._network import read_network
 from ._requests import linspace
-from ._transport import default_url
+from ._transport import RetryPolicy, default_url
 from .client import Client
 
 EXIT_OK, EXIT_JOB, EXIT_INPUT, EXIT_SERVICE = 0, 1, 2, 3
@@ -410,12 +410,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"syncpin {__version__}")
     p.add_argument("--url", default=None, help="service URL (default: $SYNCPIN_URL or http://127.0.0.1:8000)")
     p.add_argument("--timeout", type=float, default=300.0, help="seconds per request (default 300)")
+    p.add_argument("--retries", type=int, default=4, help="retries on 429/503 and connection failures (default 4)")
     sub = p.add_subparsers(dest="command", required=True)
 
     def service_args(sp: argparse.ArgumentParser) -> None:
         # Also accepted after the command (`syncpin analyze net.edges --url ...`).
         sp.add_argument("--url", default=argparse.SUPPRESS, help="service URL")
         sp.add_argument("--timeout", type=float, default=argparse.SUPPRESS, help="seconds per request")
+        sp.add_argument("--retries", type=int, default=argparse.SUPPRESS, help="retries on 429/503/connection failures")
 
     def network_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("network", help="edge-list file ('i j [w]', 0-based, # comments) or JSON network")
@@ -473,7 +475,7 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     args = build_parser().parse_args(argv)
     url = args.url or default_url()
     try:
-        with Client(url, timeout=args.timeout) as api:
+        with Client(url, timeout=args.timeout, retry=RetryPolicy(max_retries=max(0, args.retries))) as api:
             if args.command == "models":
                 return cmd_models(api, args, out)
             if args.command == "analyze":
