@@ -177,3 +177,17 @@ def test_numpy_and_networkx_networks_analyse_like_the_edge_list(client):
         a = client.analyze(network=net, pattern=pattern, stability=np.float64(8.3), epsilon=1.0)
         assert a.clusters == ref.clusters and a.control_matrix == ref.control_matrix
         assert a.eta_induce == ref.eta_induce and a.symmetry.group_order == ref.symmetry.group_order
+
+
+def test_a_diverging_model_fails_the_job_with_the_services_reason(client):
+    """x' = x^2 + 1 blows up in finite time: the job fails, error then end(failed) are streamed, and
+    result() raises JobFailed carrying the service's message."""
+    job = client.simulate(network=[(0, 1), (1, 2)], model={"name": "custom", "state": ["x"], "params": {},
+                                                            "rhs": {"x": "x*x + 1"}},
+                          coupling=[[1]], epsilon=1.0, t_transient=0.0, t_measure=10.0)
+    events = list(job.events(timeout=120))
+    assert [e.type for e in events][-2:] == ["error", "end"] and events[-1].data.status == "failed"
+    with pytest.raises(syncpin.JobFailed) as exc:
+        job.result(timeout=30)
+    assert exc.value.status == "failed" and "diverged" in exc.value.message
+    assert exc.value.message == events[-2].data.message
