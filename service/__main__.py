@@ -7,6 +7,8 @@ that die are restarted; on SIGTERM/SIGINT everything stops in order (API, worker
 """
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import logging
 import os
 import signal
@@ -33,7 +35,7 @@ class LocalWorkers:
         self._thread = threading.Thread(target=self._supervise, name="workers", daemon=True)
 
     def _spawn(self) -> subprocess.Popen:
-        return subprocess.Popen([sys.executable, "-m", "service.worker"], env=self.env)
+        return subprocess.Popen([sys.executable, "-m", "service.worker"], env=self.env, preexec_fn=_die_with_parent)
 
     def start(self) -> None:
         self.procs = [self._spawn() for _ in range(self.count)]
@@ -60,8 +62,25 @@ class LocalWorkers:
                 p.wait()
 
 
+def _die_with_parent() -> None:
+    """Linux: a local worker gets SIGTERM when this process dies, even by kill -9 (no orphans)."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except Exception:  # noqa: BLE001 - not Linux: the supervisor's own shutdown still stops them
+        pass
+
+
+class _Server(uvicorn.Server):
+    """uvicorn re-raises a captured SIGTERM/SIGINT after it stops, which would kill this process before
+    it stops the workers and the embedded Redis; here the signals only ask the server to exit."""
+
+    @contextlib.contextmanager
+    def capture_signals(self):
+        yield
+
+
 def main() -> None:
-    logging.basicConfig(level=os.environ.get("LOG_LEVEL", "INFO"),
+    logging.basicConfig(level=os.environ.get("LOG_LEVEL", "INFO").upper(),
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     settings = Settings()
     url, embedded = resolve_redis_url(settings.redis_url, settings.data_dir)
@@ -72,9 +91,19 @@ def main() -> None:
     workers.start()
     log.info("%d local workers", count)
     app = create_app(settings.model_copy(update={"redis_url": url}))
+    config = uvicorn.Config(app, host=settings.host, port=settings.port,
+                            log_level=os.environ.get("LOG_LEVEL", "info").lower(), timeout_graceful_shutdown=5)
+    server = _Server(config)
+
+    def on_signal(signum, frame):
+        if server.should_exit:  # a second Ctrl-C: do not wait for open connections
+            server.force_exit = True
+        server.should_exit = True
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
     try:
-        uvicorn.run(app, host=settings.host, port=settings.port, log_level=os.environ.get("LOG_LEVEL", "info").lower(),
-                    timeout_graceful_shutdown=5)
+        server.run()
     finally:
         workers.stop()
         if embedded is not None:

@@ -26,6 +26,7 @@ class EmbeddedRedis:
         self.url = f"unix://{self.socket_file}"
         self.pid = self._server.pid
         (self.data_dir / "redis.url").write_text(self.url + "\n")
+        (self.data_dir / "redis.pid").write_text(f"{self.pid}\n")  # to clean up after a kill -9 of the service
 
     def close(self, timeout: float = 10.0) -> None:
         """Save and stop the server, and wait until its process is gone."""

@@ -100,6 +100,7 @@ class ServiceProcess:
     def stop(self) -> None:
         stop_process(self.proc)
         self.log.close()
+        self._reap_embedded_redis()
 
     def kill(self) -> None:
         """kill -9 the whole group (API and its local workers); the embedded Redis is daemonized."""
@@ -108,6 +109,23 @@ class ServiceProcess:
         except ProcessLookupError:
             pass
         self.proc.wait()
+        self._reap_embedded_redis()
+
+    def _reap_embedded_redis(self) -> None:
+        """The embedded redis-server is a daemon: stop it if the service could not (it was killed)."""
+        import psutil
+
+        try:
+            pid = int((self.data_dir / "redis.pid").read_text())
+            p = psutil.Process(pid)
+            if "redis-server" in p.name():
+                p.terminate()
+                try:
+                    p.wait(10)
+                except psutil.TimeoutExpired:  # it refuses to exit when its final save fails
+                    p.kill()
+        except (OSError, ValueError, psutil.Error):
+            pass
 
 
 class WorkerProcess:

@@ -97,8 +97,8 @@ def test_reconnect_with_last_event_id_gets_exactly_the_rest(api, worker_factory,
 
 def test_kill9_worker_mid_job_finishes_on_another_with_complete_stream(api, worker_factory, redis_url, prefix):
     w1 = worker_factory(redis_url, key_prefix=prefix)
-    job = submit(api.url, run_body(30000.0, samples=400))
-    wait_for(lambda: status(api.url, job)["progress"] >= 0.15, timeout=90)
+    job = submit(api.url, run_body(16000.0, samples=400))
+    wait_for(lambda: status(api.url, job)["progress"] >= 0.1, timeout=90)
     first_worker = job_hash(redis_url, prefix, job)["worker"]
     assert str(w1.pid) in first_worker
     w1.kill9()
