@@ -115,3 +115,33 @@ def test_simplification_drops_zero_terms_in_jacobians():
     tree = ex.parse("a*(y - x)", NAMES)
     assert ex.diff(tree, "z").op == "num" and ex.diff(tree, "z").args[0] == 0.0
     assert ex.to_text(ex.diff(tree, "y")) == "a"
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_leaf = st.one_of(st.sampled_from(["x", "y", "a"]), st.floats(0.1, 3.0).map(lambda v: f"{v:.3f}"))
+
+
+def _expr(children):
+    return st.one_of(
+        st.tuples(children, st.sampled_from(["+", "-", "*"]), children).map(lambda t: f"({t[0]} {t[1]} {t[2]})"),
+        st.tuples(children, children).map(lambda t: f"({t[0]} / (2 + {t[1]}**2))"),
+        st.tuples(st.sampled_from(["sin", "cos", "tanh", "atan"]), children).map(lambda t: f"{t[0]}({t[1]})"),
+        children.map(lambda c: f"exp(-({c})**2)"),
+        st.tuples(children, st.integers(2, 4)).map(lambda t: f"({t[0]})**{t[1]}"),
+    )
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.recursive(_leaf, _expr, max_leaves=8), st.floats(-1.5, 1.5), st.floats(-1.5, 1.5))
+def test_random_expressions_differentiate_correctly(text, x, y):
+    tree = ex.parse(text, NAMES)
+    env = {"x": x, "y": y, "z": 0.3, "a": 0.7, "b": 1.1}
+    for var in ("x", "y"):
+        h = 1e-6
+        up, dn = dict(env), dict(env)
+        up[var] += h
+        dn[var] -= h
+        fd = (ex.evaluate(tree, up) - ex.evaluate(tree, dn)) / (2 * h)
+        d = ex.evaluate(ex.diff(tree, var), env)
+        assert d == pytest.approx(fd, rel=1e-4, abs=1e-4 * (1 + abs(ex.evaluate(tree, env))))
