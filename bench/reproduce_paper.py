@@ -7,7 +7,7 @@ Writes docs/fig3b.png, docs/fig3d.png, docs/fig3f.png, docs/fig4b.png, docs/fig4
 and docs/reproduction.md (predicted vs measured thresholds). Predictions come from engine.analysis
 (eqs. 12, 13, 29 and the epsilon window of Sec. III) with the paper's sigma_c = 8.3 and with the sigma_c
 computed here by engine.msf; measurements from engine.simulate sweeps (seed 0, transient 100, measure 500,
-tolerance 0.05 on the x-component errors).
+the engine's default tolerance on the x-component errors).
 """
 
 from __future__ import annotations
@@ -32,13 +32,13 @@ from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, si
 from engine.models import get_model  # noqa: E402
 from engine.msf import master_stability  # noqa: E402
 from engine.patterns import given_pattern  # noqa: E402
-from engine.simulate import measured_thresholds, sweep  # noqa: E402
+from engine.simulate import DEFAULT_TOLERANCE, measured_thresholds, sweep  # noqa: E402
 from engine.thresholds import Stability  # noqa: E402
 
 DOCS = os.path.join(ROOT, "docs")
 X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
 LORENZ = get_model("lorenz")
-TOL = 0.05
+TOL = DEFAULT_TOLERANCE
 
 
 def _fmt(v, nd=2):

@@ -47,12 +47,17 @@ from engine.network import Network
 from engine.patterns import Pattern
 
 __all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "MeasuredThresholds",
-           "measured_thresholds", "threshold_report", "Cancelled", "step_size"]
+           "measured_thresholds", "threshold_report", "Cancelled", "step_size", "DEFAULT_TOLERANCE"]
 
 _POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
 _MAX_STEPS = 20_000_000
 _MAX_WORK = 2e12  # units * components * lanes * steps
 _MAX_SAMPLES = 200_000
+# Errors below this count as synchronized (units of the observed component). Near a threshold the cluster
+# errors are intermittent: bursts of ~0.05-0.1 on top of ~1e-10 between them, while desynchronized clusters
+# sit at 1-5 (Lorenz x spans about +-20). 0.1 reads the bursting regime as locked, as the paper's figures
+# do; 0.05 moves the Nepal V2 lock from eta ~ 13.5 to 14.5 (seed 1, Fig. 4d: 13).
+DEFAULT_TOLERANCE = 0.1
 
 
 class Cancelled(Exception):
@@ -478,7 +483,7 @@ def _stays_below(values: np.ndarray, err: np.ndarray, tol: float):
     return float(v[k])
 
 
-def measured_thresholds(result: SweepResult, tolerance: float = 0.05) -> MeasuredThresholds:
+def measured_thresholds(result: SweepResult, tolerance: float = DEFAULT_TOLERANCE) -> MeasuredThresholds:
     """Thresholds read off a sweep (see :class:`MeasuredThresholds`); ``tolerance`` is in units of the
     observed state component (errors below it count as synchronized)."""
     tol = _num(tolerance, "tolerance", lo=0.0, strict=True)
@@ -497,7 +502,7 @@ def measured_thresholds(result: SweepResult, tolerance: float = 0.05) -> Measure
     return MeasuredThresholds("epsilon", tol, epsilon_window=(induce, glob), cluster_lock=tuple(locks))
 
 
-def threshold_report(result: SweepResult, analysis=None, tolerance: float = 0.05) -> dict:
+def threshold_report(result: SweepResult, analysis=None, tolerance: float = DEFAULT_TOLERANCE) -> dict:
     """Measured thresholds beside the analysis' predictions, as plain JSON-ready values.
 
     ``analysis`` is an ``engine.analysis.Analysis`` of the same network, pattern, stability and epsilon
