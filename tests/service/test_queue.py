@@ -236,3 +236,31 @@ def test_a_job_that_keeps_killing_workers_is_dead_lettered(api, worker_factory, 
     assert st["error"]["dead_letter"] is True and st["error"]["attempts"] == 2
     r = redis.Redis.from_url(redis_url, decode_responses=True)
     assert any(f["job"] == job for _, f in r.xrange(f"{prefix}:deadletter"))
+
+
+def test_sigterm_hands_the_task_back_at_once(api, worker_factory, redis_url, prefix):
+    """A rolling restart: SIGTERM stops the simulation, re-queues the task (not counted as an attempt), and
+    another worker picks it up without waiting for the claim timeout."""
+    w1 = worker_factory(redis_url, key_prefix=prefix, claim_timeout=600)
+    job = submit(api.url, run_body(16000.0, samples=400))
+    wait_for(lambda: status(api.url, job)["progress"] >= 0.1, timeout=90)
+    w1.stop()
+    assert w1.proc.returncode == 0
+    worker_factory(redis_url, key_prefix=prefix, claim_timeout=600)  # XAUTOCLAIM would take 10 minutes
+    events = read_events(api.url, job, timeout=120)
+    assert_complete_single_run(events, 401)
+    h = job_hash(redis_url, prefix, job)
+    assert h["attempts:0"] == "1" and h["stop_reason:0"] == "shutdown"
+
+
+def test_restart_the_embedded_service_while_a_job_runs(service_factory, tmp_path):
+    """`make serve` restarted mid-job: the embedded Redis persists (AOF) in DATA_DIR, the local worker hands
+    its task back on SIGTERM, and after the restart the stream continues from Last-Event-ID."""
+    data = tmp_path / "data"
+    a = service_factory(workers=1, data_dir=data)
+    job = submit(a.url, run_body(16000.0, samples=400))
+    first = read_events(a.url, job, limit=60)
+    a.stop()
+    b = service_factory(workers=1, data_dir=data)
+    rest = read_events(b.url, job, last_event_id=first[-1].id, timeout=120)
+    assert_complete_single_run(first + rest, 401)
