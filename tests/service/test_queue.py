@@ -191,8 +191,21 @@ def test_cancel_reaches_the_running_simulation_within_1s(api, worker_factory, re
 def test_cancel_a_queued_job(api, redis_url, prefix):
     job = submit(api.url, run_body(20.0, samples=10))  # no worker: stays queued
     assert status(api.url, job)["status"] == "queued"
+    m = metrics(api.url)
+    assert m["syncpin_queue_depth"] == 1 and m['syncpin_jobs{state="queued"}'] == 1
     assert httpx.delete(f"{api.url}/v1/simulations/{job}").json()["status"] == "cancelled"
     assert [e.event for e in read_events(api.url, job)] == ["end"]
+    m = metrics(api.url)
+    assert m['syncpin_jobs{state="queued"}'] == 0 and m['syncpin_jobs{state="cancelled"}'] == 1
+
+
+def metrics(base_url: str) -> dict[str, float]:
+    out = {}
+    for line in httpx.get(base_url + "/metrics").text.splitlines():
+        if line and not line.startswith("#"):
+            name, _, value = line.rpartition(" ")
+            out[name] = float(value)
+    return out
 
 
 def test_restart_the_api_while_jobs_run(service_factory, worker_factory, redis_url, prefix):
