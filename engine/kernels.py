@@ -32,8 +32,12 @@ import numpy as np
 
 from engine import expressions as ex
 
-# FMA contraction and no signed zeros only: 'nnan'/'ninf' would let LLVM delete the divergence checks
-FASTMATH = {"contract", "nsz"}
+# No fast-math at all: with FMA contraction LLVM fuses differently in the vectorised lane loop and in its
+# scalar remainder (and in alignment peeling), so a lane's chaotic trajectory would depend on how many
+# lanes share the kernel call; without it every lane is bitwise the same computation as a single run
+# (the service splits sweeps into chunks and relies on this). 'nnan'/'ninf' would also delete the
+# divergence checks. Measured cost of giving up contraction: ~5% on the network kernel.
+FASTMATH = False
 _LOCK = threading.Lock()
 _LOADED: dict[str, object] = {}
 _SELF_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
@@ -303,7 +307,7 @@ def generate_source(model, gamma: np.ndarray) -> str:
 
     # ---- driver: n_steps of RK4 (or map iterations), noise, error accumulation
     w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r}, error_model=\"numpy\")")
-    w("def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, measure_every,")
+    w("def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, measure_every, step0,")
     w("            obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, count, K1, K2, K3, K4, T, ACC, SCR):")
     w("    # Returns 0, or 1 if the state became non-finite (the step where it was detected is lost).")
     w("    Xf = X.reshape(-1)")
@@ -344,7 +348,9 @@ def generate_source(model, gamma: np.ndarray) -> str:
     w("                    z = amp * np.random.standard_normal()")
     w("                    for l in range(nl):")
     w("                        X[i, a, l] += z")
-    w("        if measure_every > 0 and (step + 1) % measure_every == 0:")
+    w("        # step0: steps already measured before this call, so that the sampling instants of the time")
+    w("        # average do not depend on how the run was cut into calls")
+    w("        if measure_every > 0 and (step0 + step + 1) % measure_every == 0:")
     w("            accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR)")
     w("            count[0] += 1")
     w("        if (step + 1) % 64 == 0 or step == n_steps - 1:")

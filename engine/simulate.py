@@ -293,7 +293,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         t0 = time.perf_counter()
         status = su.mod.net_run(
             X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, k, noise,
-            measure_every if measuring else 0, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl,
+            measure_every if measuring else 0, step - n_tr if measuring else 0, obs, su.cl_ptr, su.cl_idx,
+            su.n_nodes, su.n_ctrl,
             ERR if measuring else ERR_now, count if measuring else zero_count, K[0], K[1], K[2], K[3], K[4],
             ACC, SCR,
         )

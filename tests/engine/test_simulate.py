@@ -269,3 +269,18 @@ def test_too_many_samples_is_refused(six):
     with pytest.raises(InvalidInput) as err:
         simulate(six, pat, LORENZ, X_TO_Y, 1.0, 1.0, t_transient=0, t_measure=5000, sample_every=0.01)
     assert err.value.field == "sample_every"
+
+
+def test_a_sweep_value_does_not_depend_on_its_lane_group(nepal):
+    # Bitwise: the service splits sweeps into chunks, and a seed must mean one trajectory. The Nepal
+    # network is chaotic enough that any difference in rounding or in the averaging instants shows.
+    net, pat = nepal
+    vals = np.linspace(5.0, 35.0, 9)
+    opts = dict(parameter="eta", values=vals, epsilon=0.3, t_transient=20, t_measure=30)
+    ref = sweep(net, pat, LORENZ, X_TO_Y, workers=1, **opts)
+    for lanes, workers in ((1, 1), (4, 2), (7, 1)):
+        s = sweep(net, pat, LORENZ, X_TO_Y, workers=workers, lanes=lanes, **opts)
+        np.testing.assert_array_equal(s.cluster_errors, ref.cluster_errors)
+        np.testing.assert_array_equal(s.controller_errors, ref.controller_errors)
+    one = simulate(net, pat, LORENZ, X_TO_Y, 0.3, float(vals[3]), t_transient=20, t_measure=30, dt=ref.dt)
+    np.testing.assert_array_equal(one.cluster_errors, ref.cluster_errors[3])
