@@ -54,9 +54,10 @@ _MAX_STEPS = 20_000_000
 _MAX_WORK = 2e12  # units * components * lanes * steps
 _MAX_SAMPLES = 200_000
 # Errors below this count as synchronized (units of the observed component). Near a threshold the cluster
-# errors are intermittent: bursts of ~0.05-0.1 on top of ~1e-10 between them, while desynchronized clusters
-# sit at 1-5 (Lorenz x spans about +-20). 0.1 reads the bursting regime as locked, as the paper's figures
-# do; 0.05 moves the Nepal V2 lock from eta ~ 13.5 to 14.5 (seed 1, Fig. 4d: 13).
+# errors are intermittent: bursts of ~0.01-0.1 on top of ~1e-10 between them, while desynchronized clusters
+# sit at 1-5 (Lorenz x spans about +-20); 0.1 reads the weak-bursting regime as locked, as the paper's
+# figures do. Over seeds 0-11 (Nepal, Fig. 4d settings, 100 + 100) the measured locks move by at most one
+# grid step between tolerances 0.05 and 0.2; the seed moves them by up to 4 (intermittency).
 DEFAULT_TOLERANCE = 0.1
 
 
