@@ -56,9 +56,9 @@ _MAX_SAMPLES = 200_000
 # Errors below this count as synchronized (units of the observed component). Near a threshold the cluster
 # errors are intermittent: bursts of ~0.01-0.1 on top of ~1e-10 between them, while desynchronized clusters
 # sit at 1-5 (Lorenz x spans about +-20); 0.1 reads the weak-bursting regime as locked, as the paper's
-# figures do. Over seeds 0-11 (Nepal, Fig. 4d settings, 100 + 100) the measured locks move by at most one
-# grid step between tolerances 0.05 and 0.2 (usually not at all); the seed moves them by up to 5 in eta
-# (V2: 11-15, V3: 12.5-17, V1: 13-18; intermittency near the thresholds).
+# figures do. Over seeds 0-11 (Nepal, Fig. 4d settings, 100 + 100) going from tolerance 0.05 to 0.2 moves
+# a cluster's lock by up to 2 in eta, while the seed alone moves it by up to 5 (V2: 11-15, V3: 12.5-17,
+# V1: 13-18): near the thresholds the seed, not the tolerance, dominates.
 DEFAULT_TOLERANCE = 0.1
 
 
