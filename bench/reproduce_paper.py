@@ -6,7 +6,7 @@
 Writes docs/fig3b.png, docs/fig3d.png, docs/fig3f.png, docs/fig4b.png, docs/fig4d.png, docs/msf_lorenz.png
 and docs/reproduction.md (predicted vs measured thresholds). Predictions come from engine.analysis
 (eqs. 12, 13, 29 and the epsilon window of Sec. III) with the paper's sigma_c = 8.3 and with the sigma_c
-computed here by engine.msf; measurements from engine.simulate sweeps (seed 0, transient 100, measure 500,
+computed here by engine.msf; measurements from engine.simulate sweeps (seeds 0-5, plots from seed 0, transient 100, measure 500,
 the engine's default tolerance on the x-component errors).
 """
 
@@ -47,6 +47,22 @@ def _fmt(v, nd=2):
     if isinstance(v, tuple):
         return "(" + ", ".join(_fmt(x, nd) for x in v) + ")"
     return f"{v:.{nd}f}"
+
+
+def run(net, pat, seeds, **kw):
+    """The sweep for seed 0 (plotted) and the measured thresholds for every seed."""
+    res = [sweep(net, pat, LORENZ, X_TO_Y, seed=sd, **kw) for sd in seeds]
+    return res[0], [measured_thresholds(r, TOL) for r in res]
+
+
+def spread(ms, get):
+    """'median [min-max]' of a measured threshold over seeds ('–' where a seed has none)."""
+    vals = [get(m) for m in ms]
+    if any(v is None for v in vals):
+        return "–"
+    if len(vals) == 1:
+        return _fmt(vals[0])
+    return f"{np.median(vals):.2f} [{min(vals):.2f}–{max(vals):.2f}]"
 
 
 def plot_eta(res, pred, title, path, labels):
@@ -95,7 +111,8 @@ def main():
     args = ap.parse_args()
     t_meas = 200.0 if args.quick else 500.0
     step6 = 0.25 if args.quick else 0.1
-    opts = dict(t_transient=100.0, t_measure=t_meas, seed=0)
+    opts = dict(t_transient=100.0, t_measure=t_meas)
+    seeds = [0] if args.quick else list(range(6))
     t_start = time.perf_counter()
 
     msf = master_stability(LORENZ, X_TO_Y)
@@ -112,7 +129,7 @@ def main():
     fig.savefig(os.path.join(DOCS, "msf_lorenz.png"), dpi=120)
     plt.close(fig)
 
-    rows = []  # (case, quantity, paper_numeric, predicted_8.3, predicted_ours, measured)
+    rows = []  # (case, quantity, paper_numeric, predicted_8.3, predicted_ours, measured seed 0, over seeds)
     six = six_node_network()
     lab6 = lambda pat: ["{" + ",".join(str(i + 1) for i in c) + "}" for c in pat.clusters]
 
@@ -120,27 +137,28 @@ def main():
     s1 = given_pattern(six, SIX_NODE_PATTERNS["S1"])
     a83 = analyze(six, s1, Stability.threshold(8.3), 1.0)
     aus = analyze(six, s1, Stability.threshold(msf.sigma_c), 1.0)
-    r = sweep(six, s1, LORENZ, X_TO_Y, parameter="epsilon", values=np.arange(1.0, 6.0 + 1e-9, step6), **opts)
-    m = measured_thresholds(r, TOL)
+    r, ms = run(six, s1, seeds, parameter="epsilon", values=np.arange(1.0, 6.0 + 1e-9, step6), **opts)
+    m = ms[0]
     plot_eps(r, [("ε1", aus.epsilon_window[0]), ("ε2", aus.epsilon_window[1])],
              "Fig. 3(b)-style: 6-node network, no control, S1 clusters", os.path.join(DOCS, "fig3b.png"), lab6(s1))
     rows.append(("6-node, no control (Fig. 3b)", "ε window", "(2.6, 4.5)", _fmt(a83.epsilon_window), _fmt(aus.epsilon_window),
-                 _fmt(m.epsilon_window)))
+                 _fmt(m.epsilon_window), spread(ms, lambda x: x.epsilon_window[0]) + " / " +
+                 spread(ms, lambda x: x.epsilon_window[1])))
 
     # Figs. 3(d), 3(f): eta sweeps at eps = 1
     for key, fig_name, paper in (("S1", "fig3d", ("5.0", "8.6")), ("S3", "fig3f", ("5.7", "8.6"))):
         pat = given_pattern(six, SIX_NODE_PATTERNS[key])
         a83 = analyze(six, pat, Stability.threshold(8.3), 1.0)
         aus = analyze(six, pat, Stability.threshold(msf.sigma_c), 1.0)
-        r = sweep(six, pat, LORENZ, X_TO_Y, parameter="eta", values=np.arange(0.0, 12.0 + 1e-9, step6), epsilon=1.0, **opts)
-        m = measured_thresholds(r, TOL)
+        r, ms = run(six, pat, seeds, parameter="eta", values=np.arange(0.0, 12.0 + 1e-9, step6), epsilon=1.0, **opts)
+        m = ms[0]
         plot_eta(r, [("η1", aus.eta_induce, ":"), ("η2", aus.eta_control, "--")],
                  f"Fig. 3({fig_name[-1]})-style: 6-node network, {key}, ε = 1 (lines: eqs. 12-13, σ_c = {msf.sigma_c:.2f})",
                  os.path.join(DOCS, f"{fig_name}.png"), lab6(pat))
         rows.append((f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})", "η_induce (eq. 12)", paper[0], _fmt(a83.eta_induce),
-                     _fmt(aus.eta_induce), _fmt(m.eta_induce)))
+                     _fmt(aus.eta_induce), _fmt(m.eta_induce), spread(ms, lambda x: x.eta_induce)))
         rows.append((f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})", "η_control (eq. 13)", paper[1], _fmt(a83.eta_control),
-                     _fmt(aus.eta_control), _fmt(m.eta_control)))
+                     _fmt(aus.eta_control), _fmt(m.eta_control), spread(ms, lambda x: x.eta_control)))
         if key == "S1":
             s1_control = (m.eta_control, aus.eta_control)
 
@@ -151,8 +169,8 @@ def main():
     a83 = analyze(nep, npat, Stability.threshold(8.3), 0.3)
     aus = analyze(nep, npat, Stability.threshold(msf.sigma_c), 0.3)
     vals = np.concatenate([np.arange(0.1, 2.0, 0.05 if not args.quick else 0.1), np.arange(2.0, 10.0 + 1e-9, 0.25)])
-    r = sweep(nep, npat, LORENZ, X_TO_Y, parameter="epsilon", values=vals, **opts)
-    m = measured_thresholds(r, TOL)
+    r, ms = run(nep, npat, seeds, parameter="epsilon", values=vals, **opts)
+    m = ms[0]
     # per-cluster locking without control: eps |lambda_l,1| = sigma_c (Sec. IV.B, eq. 29 with eta = 0)
     lock_pred = {b.clusters: (msf.sigma_c / min(abs(e) for e in blk.eigenvalues))
                  for b, blk in zip(aus.block_thresholds, aus.transverse_blocks)}
@@ -163,15 +181,16 @@ def main():
              "Fig. 4(b)-style: Nepal power grid, no control", os.path.join(DOCS, "fig4b.png"), labn)
     for l, paper in ((1, "0.4"), (2, "0.8"), (0, "1.1")):
         rows.append(("Nepal, no control (Fig. 4b)", f"ε at which V{l + 1} locks", paper, _fmt(lock_83.get((l,))),
-                     _fmt(lock_pred.get((l,))), _fmt(m.cluster_lock[l])))
+                     _fmt(lock_pred.get((l,))), _fmt(m.cluster_lock[l]), spread(ms, lambda x: x.cluster_lock[l])))
     rows.append(("Nepal, no control (Fig. 4b)", "ε of global synchrony", "8.9",
                  _fmt(a83.epsilon_window[1] if a83.epsilon_window else None),
-                 _fmt(aus.epsilon_window[1] if aus.epsilon_window else None), _fmt(m.epsilon_window[1])))
+                 _fmt(aus.epsilon_window[1] if aus.epsilon_window else None), _fmt(m.epsilon_window[1]),
+                 spread(ms, lambda x: x.epsilon_window[1])))
 
     # Fig. 4(d): Nepal eta sweep at eps = 0.3
-    r = sweep(nep, npat, LORENZ, X_TO_Y, parameter="eta", values=np.arange(0.0, 40.0 + 1e-9, 0.5 if not args.quick else 1.0),
-              epsilon=0.3, **opts)
-    m = measured_thresholds(r, TOL)
+    r, ms = run(nep, npat, seeds, parameter="eta", values=np.arange(0.0, 40.0 + 1e-9, 0.5 if not args.quick else 1.0),
+                epsilon=0.3, **opts)
+    m = ms[0]
     bt = {b.clusters: b.eta for b in aus.block_thresholds}
     bt83 = {b.clusters: b.eta for b in a83.block_thresholds}
     plot_eta(r, [("η(V2)", bt.get((1,)), ":"), ("η(V3)", bt.get((2,)), ":"), ("η_induce", aus.eta_induce, "-."),
@@ -180,24 +199,24 @@ def main():
              os.path.join(DOCS, "fig4d.png"), labn)
     for l, paper in ((1, "13 (eq. 29: 14)"), (2, "15 (eq. 29: 19)"), (0, "16")):
         rows.append(("Nepal, ε = 0.3 (Fig. 4d)", f"η at which V{l + 1} locks (eq. 29)", paper, _fmt(bt83.get((l,))),
-                     _fmt(bt.get((l,))), _fmt(m.cluster_lock[l])))
+                     _fmt(bt.get((l,))), _fmt(m.cluster_lock[l]), spread(ms, lambda x: x.cluster_lock[l])))
     rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_induce (eq. 12)", "16 (eq. 12: 20)", _fmt(a83.eta_induce),
-                 _fmt(aus.eta_induce), _fmt(m.eta_induce)))
+                 _fmt(aus.eta_induce), _fmt(m.eta_induce), spread(ms, lambda x: x.eta_induce)))
     rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_control (eq. 13)", "29 (eq. 13: 28)", _fmt(a83.eta_control),
-                 _fmt(aus.eta_control), _fmt(m.eta_control)))
+                 _fmt(aus.eta_control), _fmt(m.eta_control), spread(ms, lambda x: x.eta_control)))
 
     # HR experiment (Sec. IV.C): analysis only, sigma_c = 9.5 given (DESIGN.md erratum 11)
     s3 = given_pattern(six, SIX_NODE_PATTERNS["S3"])
     hr = analyze(six, s3, Stability.threshold(9.5), 1.53)
     rows.append(("HR circuits, S3, ε = 1.53 (Sec. IV.C)", "η_induce / η_control", "4.4 / 6.2",
-                 f"{_fmt(hr.eta_induce)} / {_fmt(hr.eta_control)} (σ_c = 9.5)", "–", "– (circuit experiment)"))
+                 f"{_fmt(hr.eta_induce)} / {_fmt(hr.eta_control)} (σ_c = 9.5)", "–", "– (circuit experiment)", "–"))
 
     elapsed = time.perf_counter() - t_start
     lines = [
         "# Reproduction of the paper's numerical results",
         "",
         "Written by `bench/reproduce_paper.py` (" + ("--quick" if args.quick else "full run") +
-        f", {elapsed:.0f} s on this machine). Lorenz (10, 35, 8/3), x→y coupling, RK4, seed 0, transient 100, "
+        f", {elapsed:.0f} s on this machine). Lorenz (10, 35, 8/3), x→y coupling, RK4, plots from seed 0, transient 100, "
         f"measure {t_meas:g}; a threshold is the smallest sweep value from which the errors stay below {TOL} "
         "(x component). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
         "here by engine.msf.",
@@ -205,13 +224,17 @@ def main():
         f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "
         "units; paper 8.3, DESIGN.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
         "",
-        f"| case | quantity | paper (numerical) | predicted, σ_c = 8.3 | predicted, σ_c = {msf.sigma_c:.2f} | measured here |",
-        "|---|---|---|---|---|---|",
+        f"| case | quantity | paper (numerical) | predicted, σ_c = 8.3 | predicted, σ_c = {msf.sigma_c:.2f} | "
+        f"measured, seed 0 | measured, seeds {seeds[0]}–{seeds[-1]}: median [min–max] |",
+        "|---|---|---|---|---|---|---|",
     ]
-    lines += [f"| {a} | {b} | {c} | {d} | {e} | {f} |" for a, b, c, d, e, f in rows]
+    lines += [f"| {a} | {b} | {c} | {d} | {e} | {f} | {g} |" for a, b, c, d, e, f, g in rows]
     lines += [
         "",
-        "Notes. Predictions linearise about the synchronous state with the MSF of an isolated node (eq. 10); "
+        "Notes. The last column is the spread over initial conditions (seeds): near a threshold the "
+        "transverse dynamics is intermittent, so a single run (the paper's figures, or seed 0 here) can lock a "
+        "cluster a few grid steps early or late; compare the medians with the paper's values. "
+        "Predictions linearise about the synchronous state with the MSF of an isolated node (eq. 10); "
         "in the network a cluster's trajectory is driven by the others, so the agreement is approximate, as in "
         "the paper (Fig. 4d: 13, 15, 16 measured vs. 14, 19, 20 predicted). Near a threshold the transverse "
         "modes decay slowly, so with a finite transient the measured values sit slightly above the linear "
