@@ -53,6 +53,7 @@ class Service:
     def __init__(self, workers: int, data_dir: str, **env):
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
+        self.data_dir = data_dir
         e = {k: v for k, v in os.environ.items() if k != "REDIS_URL"}
         e.update({"PORT": str(self.port), "HOST": "127.0.0.1", "DATA_DIR": data_dir, "WORKERS": str(workers),
                   "LOG_LEVEL": "WARNING"}, **{k: str(v) for k, v in env.items()})
@@ -150,22 +151,22 @@ def direct_simulation(t_measure: float, sample_every: float) -> float:
     return time.perf_counter() - t0
 
 
-def bench_simulation(job_seconds: float, tmp: str) -> list[tuple]:
+def bench_simulation(job_seconds: float, tmp: str, rounds: int = 3) -> list[tuple]:
     # Calibrate t_measure so that the direct call takes about job_seconds.
-    probe = 200.0
-    direct_simulation(probe, probe / 500)  # compile / load the cached kernel
-    rate = probe / direct_simulation(probe, probe / 500)
+    probe = 2000.0
+    direct_simulation(200.0, 200.0 / 500)  # compile / load the cached kernel
+    rate = probe / min(direct_simulation(probe, probe / 500) for _ in range(2))
     t_measure = float(round(rate * job_seconds, -1))
     sample_every = t_measure / 500
-    direct = [direct_simulation(t_measure, sample_every) for _ in range(2)]
     body = nepal_body()
     sim = {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
            "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": t_measure,
            "sample_every": sample_every, "seed": 1}
     svc = Service(1, os.path.join(tmp, "sim"), POOL_WORKERS=1)
-    queued = []
+    direct, queued, inside = [], [], []
     try:
-        for _ in range(2):
+        for _ in range(rounds):  # interleaved, so that a change of machine load hits both paths alike
+            direct.append(direct_simulation(t_measure, sample_every))
             t0 = time.perf_counter()
             r = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60)
             job = r.json()["id"]
@@ -176,13 +177,27 @@ def bench_simulation(job_seconds: float, tmp: str) -> list[tuple]:
                         n += 1
                         if line == "event: end":
                             break
-            queued.append(time.perf_counter() - t0)
+            e2e = time.perf_counter() - t0
+            queued.append(e2e)
+            import redis
+
+            h = redis.Redis.from_url(Path(svc.data_dir, "redis.url").read_text().strip(), decode_responses=True)
+            timing = json.loads(h.hget(f"syncpin:job:{job}", "timing:0"))
+            inside.append((e2e, timing["run"], timing["emit"]))
     finally:
         svc.stop()
     d, q = min(direct), min(queued)
-    return [("engine simulate() direct", f"{t_measure:g}", f"{d:.2f}", "-"),
-            (f"queued: POST -> worker -> SSE end ({n} events)", f"{t_measure:g}", f"{q:.2f}",
-             f"{(q - d) / d * 100:+.1f} %")]
+    runs = lambda xs: ", ".join(f"{x:.2f}" for x in xs)  # noqa: E731
+    rows = [("engine simulate() direct, this process", runs(direct), f"{d:.2f}", "-"),
+            (f"queued: POST -> worker -> SSE end ({n} events)", runs(queued), f"{q:.2f}",
+             f"{(q - d) / d * 100:+.1f} % (best vs best)")]
+    # The same comparison without the noise of two processes on a shared machine: inside each queued run,
+    # the engine's own time (simulate() minus the streaming callbacks) against the client's end-to-end time.
+    fracs = [(e2e - (run - emit)) / (run - emit) for e2e, run, emit in inside]
+    rows.append(("queued, overhead vs the engine time of the same run",
+                 ", ".join(f"{(e2e - (run - emit)):.3f}" for e2e, run, emit in inside),
+                 f"{min(fracs) * 100:+.2f} %", f"median {statistics.median(fracs) * 100:+.2f} %"))
+    return rows, t_measure
 
 
 def table(header, rows):
@@ -211,9 +226,10 @@ def main() -> None:
             table(["path", "p50 ms", "p99 ms", "ok", "req/s", "ratio vs direct"], rows)
             print("statuses:", json.dumps(statuses), "\n")
         if not args.skip_sim:
-            rows = bench_simulation(args.job_seconds, tmp)
-            print(f"Queued simulation vs direct engine call (Nepal, Lorenz, eta = 30, 500 samples, ~{args.job_seconds:g} s job)")
-            table(["path", "t_measure", "wall s", "overhead"], rows)
+            rows, t_measure = bench_simulation(args.job_seconds, tmp)
+            print(f"Queued simulation vs direct engine call (Nepal, Lorenz, eta = 30, t_measure = {t_measure:g}, "
+                  f"500 samples, ~{args.job_seconds:g} s job)")
+            table(["path", "runs (s)", "best", "overhead"], rows)
 
 
 if __name__ == "__main__":

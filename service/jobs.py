@@ -79,9 +79,18 @@ def run_task(worker, cur, job: dict, fields: dict) -> None:
     except Exception as exc:
         from engine.simulate import Cancelled
 
+        if isinstance(exc, Stop):
+            raise
+        pending = emitter.pending_error()
+        if pending is not None and not isinstance(pending, Stop):
+            raise pending from None  # Redis failed under the writer: retry the task, do not drop it
+        if cur.reason == "error":
+            raise  # the writer's error, re-raised in this thread by emitter.add()
         if isinstance(exc, Cancelled) or cur.stop:
             raise Stop(cur.reason or "stopped") from None
         raise
+    finally:
+        emitter.close()
 
 
 def _single(worker, cur, req: wire.SimulationRequest, emitter, should_stop) -> None:
@@ -107,13 +116,18 @@ def _single(worker, cur, req: wire.SimulationRequest, emitter, should_stop) -> N
             frac = step / PROGRESS_STEPS
             emitter.add("p:0", step, "progress", {"fraction": frac}, progress=frac)
 
+    t0 = time.perf_counter()
     result = simulate(network, pattern, model, coupling, req.epsilon, req.control.eta if req.control else None,
                       t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt, sample_every=sample_every,
                       seed=req.seed, noise=req.noise, mismatch=req.mismatch, on_sample=on_sample,
                       should_stop=should_stop)
     emitter.flush()
+    run = time.perf_counter() - t0
     if cur.stop:
         raise Stop(cur.reason)
+    # For operators and bench/bench_service.py: the engine's wall time and the part spent streaming.
+    worker.r.hset(worker.keys.job(cur.job_id), f"timing:{cur.task}",
+                  json.dumps({"run": run, "emit": emitter.spent}))
     out = {
         "kind": "simulation",
         "final_cluster_errors": _errors(result.cluster_errors),

@@ -46,34 +46,93 @@ class Current:
 
 
 class Emitter:
-    """Buffers a task's events and writes them in batches through the EMIT script (exactly once)."""
+    """Buffers a task's events and writes them in batches through the EMIT script (exactly once).
+
+    A writer thread flushes the buffer every ``sample_flush`` seconds, so the simulation (whose kernels
+    release the GIL) never waits on Redis; ``flush()`` writes what is left and waits for it. One writer
+    keeps the order of the events. A write that finds the job ended stops the task (``Stop``).
+    """
 
     def __init__(self, worker: "Worker", job_id: str):
         self.w = worker
         self.job_id = job_id
         self.buf: list[tuple] = []
-        self.last_flush = time.monotonic()
+        self.spent = 0.0  # seconds the simulation thread spent on events (serialising, final flush)
+        self._lock = threading.Lock()
+        self._write_lock = threading.Lock()
+        self._wake = threading.Event()
+        self._closed = False
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._writer, name="emitter", daemon=True)
+        self._thread.start()
 
     def add(self, channel: str, seq: int, event: str, data: dict, point_index: int | None = None,
             progress: float | None = None) -> None:
-        self.buf.append((channel, seq, event, json.dumps(data, allow_nan=False),
-                         "" if point_index is None else str(point_index), "" if progress is None else repr(progress)))
-        if len(self.buf) >= 256 or time.monotonic() - self.last_flush >= self.w.settings.sample_flush:
-            self.flush()
+        t0 = time.perf_counter()
+        self._raise_pending()
+        item = (channel, seq, event, json.dumps(data, allow_nan=False),
+                "" if point_index is None else str(point_index), "" if progress is None else repr(progress))
+        with self._lock:
+            self.buf.append(item)
+            full = len(self.buf) >= 256
+        if full:
+            self._wake.set()
+        self.spent += time.perf_counter() - t0
 
     def flush(self) -> None:
-        self.last_flush = time.monotonic()
-        if not self.buf:
-            return
-        buf, self.buf = self.buf, []
-        k = self.w.keys
-        n = self.w.emit(keys=[k.job(self.job_id), k.events(self.job_id), k.points(self.job_id)],
-                        args=queue.emit_args(self.w.settings.job_ttl, buf))
-        if int(n) < 0:  # the job ended (cancelled) or expired: nothing more may be written
-            cur = self.w.current
-            if cur is not None and cur.job_id == self.job_id:
-                cur.stop, cur.reason = True, "ended"
-            raise Stop("the job has ended")
+        """Write everything buffered, now, and stop the writer."""
+        t0 = time.perf_counter()
+        try:
+            self._closed = True
+            self._wake.set()
+            self._thread.join()
+            self._write()
+            self._raise_pending()
+        finally:
+            self.spent += time.perf_counter() - t0
+
+    def close(self) -> None:
+        """Stop the writer without writing (after a failure or a stop; written events stay written)."""
+        self._closed = True
+        self._wake.set()
+        self._thread.join(timeout=10)
+
+    def pending_error(self) -> BaseException | None:
+        return self._error
+
+    def _raise_pending(self) -> None:
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+
+    def _writer(self) -> None:
+        while not self._closed:
+            self._wake.wait(self.w.settings.sample_flush)
+            self._wake.clear()
+            try:
+                self._write()
+            except BaseException as exc:  # noqa: BLE001 - handed to the simulation thread
+                self._error = exc
+                cur = self.w.current
+                if cur is not None and cur.job_id == self.job_id:
+                    cur.stop = True
+                    cur.reason = cur.reason or ("ended" if isinstance(exc, Stop) else "error")
+                return
+
+    def _write(self) -> None:
+        with self._write_lock:
+            with self._lock:
+                buf, self.buf = self.buf, []
+            if not buf:
+                return
+            k = self.w.keys
+            n = self.w.emit(keys=[k.job(self.job_id), k.events(self.job_id), k.points(self.job_id)],
+                            args=queue.emit_args(self.w.settings.job_ttl, buf))
+            if int(n) < 0:  # the job ended (cancelled) or expired: nothing more may be written
+                cur = self.w.current
+                if cur is not None and cur.job_id == self.job_id:
+                    cur.stop, cur.reason = True, "ended"
+                raise Stop("the job has ended")
 
 
 class Worker:
