@@ -972,24 +972,26 @@ components:
           type: number
           minimum: 0.0
           title: T Transient
-          default: 50.0
+          default: 100.0
         t_measure:
           type: number
           exclusiveMinimum: 0.0
           title: T Measure
-          default: 100.0
+          default: 500.0
         dt:
           anyOf:
           - type: number
             exclusiveMinimum: 0.0
           - type: 'null'
           title: Dt
+          description: 'RK4 step; default: the engine''s step rule'
         sample_every:
           anyOf:
           - type: number
             exclusiveMinimum: 0.0
           - type: 'null'
           title: Sample Every
+          description: time between sample events of a single run; default (t_transient + t_measure)/500
         seed:
           type: integer
           maximum: 4294967295.0
@@ -1024,7 +1026,10 @@ components:
         ``eta`` or ``epsilon`` (the swept value overrides the one given). ``stability`` is optional and
         only
 
-        feeds ``predicted`` thresholds in the ``result`` event (eqs. 12, 13).'
+        feeds ``predicted`` thresholds in the ``result`` event (eqs. 12, 13). Defaults of the times are
+        those
+
+        of ``engine.simulate``.'
     SimulationResult:
       properties:
         kind:

@@ -247,7 +247,8 @@ class SimulationRequest(_Request):
 
     ``control: null`` runs the network uncontrolled. With ``sweep`` the run is repeated for each value of
     ``eta`` or ``epsilon`` (the swept value overrides the one given). ``stability`` is optional and only
-    feeds ``predicted`` thresholds in the ``result`` event (eqs. 12, 13).
+    feeds ``predicted`` thresholds in the ``result`` event (eqs. 12, 13). Defaults of the times are those
+    of ``engine.simulate``.
     """
 
     network: Network
@@ -258,10 +259,11 @@ class SimulationRequest(_Request):
     control: Control | None = None
     sweep: Sweep | None = None
     stability: Stability | None = None
-    t_transient: NonNegative = 50.0
-    t_measure: Positive = 100.0
-    dt: Positive | None = None
-    sample_every: Positive | None = None
+    t_transient: NonNegative = 100.0
+    t_measure: Positive = 500.0
+    dt: Positive | None = Field(default=None, description="RK4 step; default: the engine's step rule")
+    sample_every: Positive | None = Field(
+        default=None, description="time between sample events of a single run; default (t_transient + t_measure)/500")
     seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
     noise: NonNegative = 0.0
     mismatch: NonNegative = 0.0
