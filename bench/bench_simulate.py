@@ -29,7 +29,7 @@ from engine.examples import NEPAL_CLUSTERS, nepal_network  # noqa: E402
 from engine.models import get_model  # noqa: E402
 from engine.network import network_from_edges  # noqa: E402
 from engine.patterns import given_pattern  # noqa: E402
-from engine.simulate import simulate, sweep  # noqa: E402
+from engine.simulate import sweep  # noqa: E402
 
 X_TO_Y = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 0]], dtype=float)
 LORENZ = get_model("lorenz")
