@@ -83,7 +83,7 @@ paths:
       description: 'Symmetry, clusters, control network (eq. 2), transverse blocks, and the thresholds
         of eqs. (12),
 
-        (13) and (29) for the given pattern.'
+        (13) and (29) for the given pattern. Body: ``AnalysisRequest``.'
       operationId: create_analysis_v1_analyses_post
       requestBody:
         content:
@@ -121,7 +121,8 @@ paths:
       tags:
       - analysis
       summary: Create Msf
-      description: The master stability function Λ(σ) of eq. (10), its stable intervals and σ_c.
+      description: 'The master stability function Λ(σ) of eq. (10), its stable intervals and σ_c. Body:
+        ``MSFRequest``.'
       operationId: create_msf_v1_msf_post
       requestBody:
         content:
@@ -162,7 +163,7 @@ paths:
       description: 'Queue a verification simulation of the enlarged network (eqs. 3-4); a sweep is split
         into tasks
 
-        that several workers share. Follow it at ``links.events``.'
+        that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``.'
       operationId: create_simulation_v1_simulations_post
       requestBody:
         content:
@@ -442,40 +443,42 @@ components:
       title: Analysis
       description: Response of ``POST /v1/analyses`` (paper Secs. II-III, eqs. 2, 12, 13, 29).
     AnalysisRequest:
+      additionalProperties: false
+      description: Body of ``POST /v1/analyses``. Thresholds need ``stability`` and ``epsilon`` (else
+        null).
       properties:
         network:
           $ref: '#/components/schemas/Network'
         pattern:
+          discriminator:
+            mapping:
+              clusters: '#/components/schemas/ClustersPattern'
+              equitable: '#/components/schemas/EquitablePattern'
+              orbits: '#/components/schemas/OrbitsPattern'
+              subgroup: '#/components/schemas/SubgroupPattern'
+            propertyName: kind
           oneOf:
           - $ref: '#/components/schemas/OrbitsPattern'
           - $ref: '#/components/schemas/SubgroupPattern'
           - $ref: '#/components/schemas/ClustersPattern'
           - $ref: '#/components/schemas/EquitablePattern'
           title: Pattern
-          discriminator:
-            propertyName: kind
-            mapping:
-              clusters: '#/components/schemas/ClustersPattern'
-              equitable: '#/components/schemas/EquitablePattern'
-              orbits: '#/components/schemas/OrbitsPattern'
-              subgroup: '#/components/schemas/SubgroupPattern'
         stability:
           anyOf:
           - $ref: '#/components/schemas/Stability'
           - type: 'null'
+          default: null
         epsilon:
           anyOf:
-          - type: number
-            exclusiveMinimum: 0.0
+          - exclusiveMinimum: 0
+            type: number
           - type: 'null'
+          default: null
           title: Epsilon
-      additionalProperties: false
-      type: object
       required:
       - network
       title: AnalysisRequest
-      description: Body of ``POST /v1/analyses``. Thresholds need ``stability`` and ``epsilon`` (else
-        null).
+      type: object
     BlockThreshold:
       properties:
         clusters:
@@ -495,56 +498,56 @@ components:
       description: Per-block control threshold η of eq. (29); null with a reason when there is no finite
         value.
     ClustersPattern:
+      additionalProperties: false
+      description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
+        cluster).'
       properties:
         kind:
-          type: string
           const: clusters
           title: Kind
+          type: string
         clusters:
           items:
             items:
+              exclusiveMaximum: 1000000
+              minimum: 0
               type: integer
-              exclusiveMaximum: 1000000.0
-              minimum: 0.0
-            type: array
             maxItems: 1000000
             minItems: 1
-          type: array
+            type: array
           maxItems: 1000000
           minItems: 1
           title: Clusters
-      additionalProperties: false
-      type: object
+          type: array
       required:
       - kind
       - clusters
       title: ClustersPattern
-      description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
-        cluster).'
+      type: object
     Control:
+      additionalProperties: false
+      description: 'Pinning control of eqs. (3)-(4): one controller per cluster, gain η.'
       properties:
         eta:
-          type: number
-          minimum: 0.0
+          minimum: 0
           title: Eta
-      additionalProperties: false
-      type: object
+          type: number
       required:
       - eta
       title: Control
-      description: 'Pinning control of eqs. (3)-(4): one controller per cluster, gain η.'
+      type: object
     EquitablePattern:
+      additionalProperties: false
+      description: The coarsest admissible (equitable) partition, by colour refinement.
       properties:
         kind:
-          type: string
           const: equitable
           title: Kind
-      additionalProperties: false
-      type: object
+          type: string
       required:
       - kind
       title: EquitablePattern
-      description: The coarsest admissible (equitable) partition, by colour refinement.
+      type: object
     ErrorResponse:
       properties:
         detail:
@@ -610,6 +613,8 @@ components:
       - events
       title: Links
     MSFRequest:
+      additionalProperties: false
+      description: 'Body of ``POST /v1/msf``: the master stability function Λ(σ) of eq. (10) on a grid.'
       properties:
         model:
           $ref: '#/components/schemas/Model'
@@ -617,50 +622,48 @@ components:
           items:
             items:
               type: number
-            type: array
             maxItems: 32
             minItems: 1
-          type: array
+            type: array
           maxItems: 32
           minItems: 1
           title: Coupling
+          type: array
         sigma_range:
           items:
+            minimum: 0
             type: number
-            minimum: 0.0
-          type: array
           maxItems: 2
           minItems: 2
           title: Sigma Range
+          type: array
         num_points:
-          type: integer
-          maximum: 100000.0
-          minimum: 2.0
-          title: Num Points
           default: 81
-        t_transient:
-          type: number
-          minimum: 0.0
-          title: T Transient
-          default: 100.0
-        t_measure:
-          type: number
-          exclusiveMinimum: 0.0
-          title: T Measure
-          default: 1000.0
-        seed:
+          maximum: 100000
+          minimum: 2
+          title: Num Points
           type: integer
-          maximum: 4294967295.0
-          minimum: 0.0
-          title: Seed
+        t_transient:
+          default: 100.0
+          minimum: 0
+          title: T Transient
+          type: number
+        t_measure:
+          default: 1000.0
+          exclusiveMinimum: 0
+          title: T Measure
+          type: number
+        seed:
           default: 0
-      additionalProperties: false
-      type: object
+          maximum: 4294967295
+          minimum: 0
+          title: Seed
+          type: integer
       required:
       - model
       - coupling
       title: MSFRequest
-      description: 'Body of ``POST /v1/msf``: the master stability function Λ(σ) of eq. (10) on a grid.'
+      type: object
     MSFResult:
       properties:
         sigma:
@@ -728,59 +731,7 @@ components:
       description: 'Response of ``POST /v1/msf``: Λ(σ) (eq. 10) with its standard error, stable intervals,
         σ_c.'
     Model:
-      properties:
-        name:
-          type: string
-          maxLength: 64
-          minLength: 1
-          pattern: ^[A-Za-z_][A-Za-z0-9_]*$
-          title: Name
-        params:
-          patternProperties:
-            ^[A-Za-z_][A-Za-z0-9_]*$:
-              type: number
-          propertyNames:
-            maxLength: 64
-            minLength: 1
-          type: object
-          maxProperties: 64
-          title: Params
-        state:
-          anyOf:
-          - items:
-              type: string
-              maxLength: 64
-              minLength: 1
-              pattern: ^[A-Za-z_][A-Za-z0-9_]*$
-            type: array
-            maxItems: 32
-            minItems: 1
-          - type: 'null'
-          title: State
-        rhs:
-          anyOf:
-          - patternProperties:
-              ^[A-Za-z_][A-Za-z0-9_]*$:
-                type: string
-                maxLength: 4000
-                minLength: 1
-            propertyNames:
-              maxLength: 64
-              minLength: 1
-            type: object
-            maxProperties: 32
-            minProperties: 1
-          - type: 'null'
-          title: Rhs
-        discrete:
-          type: boolean
-          title: Discrete
-          default: false
       additionalProperties: false
-      type: object
-      required:
-      - name
-      title: Model
       description: 'A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state,
         params, rhs}``.
 
@@ -788,6 +739,60 @@ components:
         User right-hand sides are parsed by the engine''s whitelisted grammar (never ``eval``). ``discrete``
 
         marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x).'
+      properties:
+        name:
+          maxLength: 64
+          minLength: 1
+          pattern: ^[A-Za-z_][A-Za-z0-9_]*$
+          title: Name
+          type: string
+        params:
+          maxProperties: 64
+          patternProperties:
+            ^[A-Za-z_][A-Za-z0-9_]*$:
+              type: number
+          propertyNames:
+            maxLength: 64
+            minLength: 1
+          title: Params
+          type: object
+        state:
+          anyOf:
+          - items:
+              maxLength: 64
+              minLength: 1
+              pattern: ^[A-Za-z_][A-Za-z0-9_]*$
+              type: string
+            maxItems: 32
+            minItems: 1
+            type: array
+          - type: 'null'
+          default: null
+          title: State
+        rhs:
+          anyOf:
+          - maxProperties: 32
+            minProperties: 1
+            patternProperties:
+              ^[A-Za-z_][A-Za-z0-9_]*$:
+                maxLength: 4000
+                minLength: 1
+                type: string
+            propertyNames:
+              maxLength: 64
+              minLength: 1
+            type: object
+          - type: 'null'
+          default: null
+          title: Rhs
+        discrete:
+          default: false
+          title: Discrete
+          type: boolean
+      required:
+      - name
+      title: Model
+      type: object
     ModelInfo:
       properties:
         name:
@@ -849,55 +854,58 @@ components:
       - models
       title: ModelsResponse
     Network:
+      additionalProperties: false
+      description: One of ``{num_nodes, edges}`` or ``{adjacency}`` (DESIGN.md §2). W is the Laplacian
+        (paper, Sec. II).
       properties:
         num_nodes:
           anyOf:
-          - type: integer
-            maximum: 1000000.0
-            minimum: 1.0
+          - maximum: 1000000
+            minimum: 1
+            type: integer
           - type: 'null'
+          default: null
           title: Num Nodes
         edges:
           anyOf:
           - items:
               items:
                 type: number
-              type: array
               maxItems: 3
               minItems: 2
-            type: array
+              type: array
             maxItems: 5000000
+            type: array
           - type: 'null'
+          default: null
           title: Edges
         adjacency:
           anyOf:
           - items:
               items:
                 type: number
-              type: array
               maxItems: 1000000
-            type: array
+              type: array
             maxItems: 1000000
             minItems: 1
+            type: array
           - type: 'null'
+          default: null
           title: Adjacency
-      additionalProperties: false
-      type: object
       title: Network
-      description: One of ``{num_nodes, edges}`` or ``{adjacency}`` (DESIGN.md §2). W is the Laplacian
-        (paper, Sec. II).
+      type: object
     OrbitsPattern:
+      additionalProperties: false
+      description: Orbits of the full automorphism group of the weighted network.
       properties:
         kind:
-          type: string
           const: orbits
           title: Kind
-      additionalProperties: false
-      type: object
+          type: string
       required:
       - kind
       title: OrbitsPattern
-      description: Orbits of the full automorphism group of the weighted network.
+      type: object
     SimulationCreated:
       properties:
         id:
@@ -922,100 +930,7 @@ components:
       title: SimulationCreated
       description: '``202`` answer of ``POST /v1/simulations``.'
     SimulationRequest:
-      properties:
-        network:
-          $ref: '#/components/schemas/Network'
-        pattern:
-          oneOf:
-          - $ref: '#/components/schemas/OrbitsPattern'
-          - $ref: '#/components/schemas/SubgroupPattern'
-          - $ref: '#/components/schemas/ClustersPattern'
-          - $ref: '#/components/schemas/EquitablePattern'
-          title: Pattern
-          discriminator:
-            propertyName: kind
-            mapping:
-              clusters: '#/components/schemas/ClustersPattern'
-              equitable: '#/components/schemas/EquitablePattern'
-              orbits: '#/components/schemas/OrbitsPattern'
-              subgroup: '#/components/schemas/SubgroupPattern'
-        model:
-          $ref: '#/components/schemas/Model'
-        coupling:
-          items:
-            items:
-              type: number
-            type: array
-            maxItems: 32
-            minItems: 1
-          type: array
-          maxItems: 32
-          minItems: 1
-          title: Coupling
-        epsilon:
-          type: number
-          minimum: 0.0
-          title: Epsilon
-        control:
-          anyOf:
-          - $ref: '#/components/schemas/Control'
-          - type: 'null'
-        sweep:
-          anyOf:
-          - $ref: '#/components/schemas/Sweep'
-          - type: 'null'
-        stability:
-          anyOf:
-          - $ref: '#/components/schemas/Stability'
-          - type: 'null'
-        t_transient:
-          type: number
-          minimum: 0.0
-          title: T Transient
-          default: 100.0
-        t_measure:
-          type: number
-          exclusiveMinimum: 0.0
-          title: T Measure
-          default: 500.0
-        dt:
-          anyOf:
-          - type: number
-            exclusiveMinimum: 0.0
-          - type: 'null'
-          title: Dt
-          description: 'RK4 step; default: the engine''s step rule'
-        sample_every:
-          anyOf:
-          - type: number
-            exclusiveMinimum: 0.0
-          - type: 'null'
-          title: Sample Every
-          description: time between sample events of a single run; default (t_transient + t_measure)/500
-        seed:
-          type: integer
-          maximum: 4294967295.0
-          minimum: 0.0
-          title: Seed
-          default: 0
-        noise:
-          type: number
-          minimum: 0.0
-          title: Noise
-          default: 0.0
-        mismatch:
-          type: number
-          minimum: 0.0
-          title: Mismatch
-          default: 0.0
       additionalProperties: false
-      type: object
-      required:
-      - network
-      - model
-      - coupling
-      - epsilon
-      title: SimulationRequest
       description: 'Body of ``POST /v1/simulations``: a verification run of the enlarged network (eqs.
         3-4).
 
@@ -1030,6 +945,104 @@ components:
         those
 
         of ``engine.simulate``.'
+      properties:
+        network:
+          $ref: '#/components/schemas/Network'
+        pattern:
+          discriminator:
+            mapping:
+              clusters: '#/components/schemas/ClustersPattern'
+              equitable: '#/components/schemas/EquitablePattern'
+              orbits: '#/components/schemas/OrbitsPattern'
+              subgroup: '#/components/schemas/SubgroupPattern'
+            propertyName: kind
+          oneOf:
+          - $ref: '#/components/schemas/OrbitsPattern'
+          - $ref: '#/components/schemas/SubgroupPattern'
+          - $ref: '#/components/schemas/ClustersPattern'
+          - $ref: '#/components/schemas/EquitablePattern'
+          title: Pattern
+        model:
+          $ref: '#/components/schemas/Model'
+        coupling:
+          items:
+            items:
+              type: number
+            maxItems: 32
+            minItems: 1
+            type: array
+          maxItems: 32
+          minItems: 1
+          title: Coupling
+          type: array
+        epsilon:
+          minimum: 0
+          title: Epsilon
+          type: number
+        control:
+          anyOf:
+          - $ref: '#/components/schemas/Control'
+          - type: 'null'
+          default: null
+        sweep:
+          anyOf:
+          - $ref: '#/components/schemas/Sweep'
+          - type: 'null'
+          default: null
+        stability:
+          anyOf:
+          - $ref: '#/components/schemas/Stability'
+          - type: 'null'
+          default: null
+        t_transient:
+          default: 100.0
+          minimum: 0
+          title: T Transient
+          type: number
+        t_measure:
+          default: 500.0
+          exclusiveMinimum: 0
+          title: T Measure
+          type: number
+        dt:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          description: 'RK4 step; default: the engine''s step rule'
+          title: Dt
+        sample_every:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          description: time between sample events of a single run; default (t_transient + t_measure)/500
+          title: Sample Every
+        seed:
+          default: 0
+          maximum: 4294967295
+          minimum: 0
+          title: Seed
+          type: integer
+        noise:
+          default: 0.0
+          minimum: 0
+          title: Noise
+          type: number
+        mismatch:
+          default: 0.0
+          minimum: 0
+          title: Mismatch
+          type: number
+      required:
+      - network
+      - model
+      - coupling
+      - epsilon
+      title: SimulationRequest
+      type: object
     SimulationResult:
       properties:
         kind:
@@ -1141,12 +1154,18 @@ components:
       title: SimulationStatus
       description: '``GET /v1/simulations/{id}``.'
     Stability:
+      additionalProperties: false
+      description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
+
+        (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq.
+        10).'
       properties:
         sigma_c:
           anyOf:
-          - type: number
-            exclusiveMinimum: 0.0
+          - exclusiveMinimum: 0
+            type: number
           - type: 'null'
+          default: null
           title: Sigma C
         intervals:
           anyOf:
@@ -1155,88 +1174,86 @@ components:
                 anyOf:
                 - type: number
                 - type: 'null'
-              type: array
               maxItems: 2
               minItems: 2
-            type: array
+              type: array
             maxItems: 1000
             minItems: 1
+            type: array
           - type: 'null'
+          default: null
           title: Intervals
         model:
           anyOf:
           - $ref: '#/components/schemas/Model'
           - type: 'null'
+          default: null
         coupling:
           anyOf:
           - items:
               items:
                 type: number
-              type: array
               maxItems: 32
               minItems: 1
-            type: array
+              type: array
             maxItems: 32
             minItems: 1
+            type: array
           - type: 'null'
+          default: null
           title: Coupling
-      additionalProperties: false
-      type: object
       title: Stability
-      description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
-
-        (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq.
-        10).'
+      type: object
     SubgroupPattern:
+      additionalProperties: false
+      description: 'Orbits of the group generated by ``generators`` (image lists: ``g[i]`` is the image
+        of node i).'
       properties:
         kind:
-          type: string
           const: subgroup
           title: Kind
+          type: string
         generators:
           items:
             items:
+              exclusiveMaximum: 1000000
+              minimum: 0
               type: integer
-              exclusiveMaximum: 1000000.0
-              minimum: 0.0
-            type: array
             maxItems: 1000000
             minItems: 1
-          type: array
+            type: array
           maxItems: 1000
           minItems: 1
           title: Generators
-      additionalProperties: false
-      type: object
+          type: array
       required:
       - kind
       - generators
       title: SubgroupPattern
-      description: 'Orbits of the group generated by ``generators`` (image lists: ``g[i]`` is the image
-        of node i).'
+      type: object
     Sweep:
+      additionalProperties: false
+      description: Sweep one parameter; each value is one time-averaged ``point`` event.
       properties:
         parameter:
-          type: string
           enum:
           - eta
           - epsilon
           title: Parameter
+          type: string
         values:
           items:
+            minimum: 0
             type: number
-            minimum: 0.0
-          type: array
           maxItems: 5000000
           minItems: 1
           title: Values
-      additionalProperties: false
-      type: object
+          type: array
       required:
       - parameter
       - values
       title: Sweep
-      description: Sweep one parameter; each value is one time-averaged ``point`` event.
+      type: object
     Symmetry:
       properties:
         group_order:

@@ -22,8 +22,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 from syncpin import wire
 
-from service import limits, queue
-from service.pool import Crashed, EngineError, EnginePool, Saturated, TimedOut
+from service import errors, limits, queue
+from service.pool import Crashed, EngineError, EnginePool, Saturated, TimedOut, Unprocessable
 from service.settings import Settings, get_settings
 
 log = logging.getLogger("syncpin.service")
@@ -35,29 +35,14 @@ MAX_MSG = 300
 
 # ----------------------------------------------------------------------------------------------- errors
 
-def _err(loc: list, msg: str, type_: str = "value_error") -> dict:
-    msg = str(msg)
-    if len(msg) > MAX_MSG:
-        msg = msg[:MAX_MSG] + "..."
-    return {"loc": [x if isinstance(x, (int, str)) else str(x) for x in loc], "msg": msg, "type": type_}
+_err = errors.item
 
 
 def _422(items: list[dict]) -> JSONResponse:
     return JSONResponse(status_code=422, content={"detail": items})
 
 
-def _field_loc(field: str, root: str = "body") -> list:
-    """``network.edges[3]`` -> ['body', 'network', 'edges', 3]."""
-    loc: list = [root]
-    for part in re.split(r"\.(?![^\[]*\])", field or ""):
-        m = re.match(r"^([^\[]*)((?:\[\d+\])*)$", part)
-        if not m:
-            loc.append(part)
-            continue
-        if m.group(1):
-            loc.append(m.group(1))
-        loc.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
-    return loc
+_field_loc = errors.field_loc
 
 
 def _busy(detail: str, retry_after: int) -> JSONResponse:
@@ -155,7 +140,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         state["redis"] = r
         state["emit"] = r.register_script(queue.EMIT)
         state["finish"] = r.register_script(queue.FINISH)
-        pool = EnginePool(settings.pool_workers, settings.pool_queue)
+        pool = EnginePool(settings.pool_workers, settings.pool_queue, settings.model_dump_json())
         await pool.start()
         state["pool"] = pool
         try:
@@ -187,17 +172,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # ------------------------------------------------------------------------------ error handlers
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError):
-        items = []
-        for e in exc.errors()[:50]:
-            loc = list(e.get("loc", ()))
-            # Union tags (e.g. 'subgroup') add no information: the kind is in the body.
-            loc = [x for x in loc if x not in ("orbits", "subgroup", "clusters", "equitable")
-                   or loc.index(x) == 0 or loc[loc.index(x) - 1] != "pattern"]
-            msg = e.get("msg", "invalid")
-            if e.get("type") == "json_invalid":
-                msg = "the body is not valid JSON"
-            items.append(_err(loc, msg, e.get("type", "value_error")))
-        return _422(items)
+        return _422(errors.from_pydantic(list(exc.errors())))
+
+    @app.exception_handler(Unprocessable)
+    async def _unprocessable(request: Request, exc: Unprocessable):
+        return _422(exc.items)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException):
@@ -322,39 +301,52 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             state["models"] = await state["pool"].run("models", None, settings.analysis_timeout)
         return state["models"]
 
+    def json_body(model) -> dict:
+        """The request body is documented with its wire model but parsed in the engine pool, not on the
+        event loop (a 500k-edge network takes ~0.5 s to validate)."""
+        return {"requestBody": {"required": True, "content": {"application/json": {
+            "schema": {"$ref": f"#/components/schemas/{model.__name__}"}}}}}
+
+    async def raw_json(request: Request) -> bytes:
+        ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+        if ctype != "application/json" and not ctype.endswith("+json"):
+            raise Unprocessable([errors.item(["body"], "expected a JSON body (content-type: application/json)",
+                                             "model_attributes_type")])
+        return await request.body()
+
     @app.post("/v1/analyses", response_model=wire.Analysis, tags=["analysis"],
-              responses={**responses_common, **busy})
-    async def create_analysis(body: wire.AnalysisRequest):
+              responses={**responses_common, **busy}, openapi_extra=json_body(wire.AnalysisRequest))
+    async def create_analysis(request: Request):
         """Symmetry, clusters, control network (eq. 2), transverse blocks, and the thresholds of eqs. (12),
-        (13) and (29) for the given pattern."""
-        limits.check_analysis(body, settings)
-        out = await state["pool"].run("analysis", body.model_dump_json(), settings.analysis_timeout)
+        (13) and (29) for the given pattern. Body: ``AnalysisRequest``."""
+        body = await raw_json(request)
+        out = await state["pool"].run("analysis", body, settings.analysis_timeout)
         return Response(out, media_type="application/json")  # validated against wire.Analysis in the pool
 
-    @app.post("/v1/msf", response_model=wire.MSFResult, tags=["analysis"], responses={**responses_common, **busy})
-    async def create_msf(body: wire.MSFRequest):
-        """The master stability function Λ(σ) of eq. (10), its stable intervals and σ_c."""
-        limits.check_msf(body, settings)
-        out = await state["pool"].run("msf", body.model_dump_json(), settings.msf_timeout)
+    @app.post("/v1/msf", response_model=wire.MSFResult, tags=["analysis"], responses={**responses_common, **busy},
+              openapi_extra=json_body(wire.MSFRequest))
+    async def create_msf(request: Request):
+        """The master stability function Λ(σ) of eq. (10), its stable intervals and σ_c. Body: ``MSFRequest``."""
+        body = await raw_json(request)
+        out = await state["pool"].run("msf", body, settings.msf_timeout)
         return Response(out, media_type="application/json")
 
     @app.post("/v1/simulations", status_code=202, response_model=wire.SimulationCreated, tags=["simulations"],
-              responses={**responses_common, **busy})
-    async def create_simulation(body: wire.SimulationRequest, request: Request):
+              responses={**responses_common, **busy}, openapi_extra=json_body(wire.SimulationRequest))
+    async def create_simulation(request: Request):
         """Queue a verification simulation of the enlarged network (eqs. 3-4); a sweep is split into tasks
-        that several workers share. Follow it at ``links.events``."""
-        limits.check_simulation(body, settings)
-        payload = body.model_dump(mode="json")
-        plan = await state["pool"].run("plan", body.model_dump_json(), settings.analysis_timeout)
+        that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``."""
+        body = await raw_json(request)
+        plan = await state["pool"].run("plan", body, settings.analysis_timeout)
         job_id = uuid.uuid4().hex
         r = redis()
         now = repr(time.time())
-        n_values = len(body.sweep.values) if body.sweep else 0
-        chunks = queue.sweep_chunks(n_values, settings.sweep_chunk) if body.sweep else [(0, 0)]
+        n_values = int(plan["num_values"])
+        chunks = queue.sweep_chunks(n_values, settings.sweep_chunk) if n_values else [(0, 0)]
         fields = {
-            "status": "queued", "kind": "sweep" if body.sweep else "simulation",
-            "request": json.dumps(payload), "plan": json.dumps(plan), "created_at": now, "updated_at": now,
-            "num_tasks": len(chunks), "total_units": max(1, n_values) if body.sweep else 20, "done_units": 0,
+            "status": "queued", "kind": "sweep" if n_values else "simulation",
+            "request": plan["request"], "created_at": now, "updated_at": now,
+            "num_tasks": len(chunks), "total_units": max(1, n_values) if n_values else 20, "done_units": 0,
             "progress": "0",
         }
         async with r.pipeline(transaction=True) as p:
@@ -453,6 +445,23 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
         return EventSourceResponse(stream(), ping=int(settings.sse_ping), send_timeout=30)
 
+    def openapi() -> dict:
+        if app.openapi_schema is None:
+            from fastapi.openapi.utils import get_openapi
+
+            doc = get_openapi(title=app.title, version=app.version, summary=app.summary,
+                              description=app.description, routes=app.routes)
+            components = doc.setdefault("components", {}).setdefault("schemas", {})
+            for model in (wire.AnalysisRequest, wire.MSFRequest, wire.SimulationRequest):
+                js = model.model_json_schema(ref_template="#/components/schemas/{model}")
+                for name, sub in js.pop("$defs", {}).items():
+                    components.setdefault(name, sub)
+                components[model.__name__] = js
+            doc["components"]["schemas"] = dict(sorted(components.items()))
+            app.openapi_schema = doc
+        return app.openapi_schema
+
+    app.openapi = openapi
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
     return app
 

@@ -11,6 +11,8 @@ from typing import Any
 
 from syncpin import wire
 
+from service import limits
+
 
 def jsonable(obj: Any) -> Any:
     """numpy arrays/scalars, tuples and frozen dataclasses -> JSON types; non-finite floats -> None
@@ -122,11 +124,13 @@ def run_msf_engine(model: wire.Model, coupling, *, sigma_range=(0.0, 20.0), num_
 
 # ------------------------------------------------------------------------------------------ entry points
 
-def analysis(body: dict) -> dict:
+def analysis(body, settings=None) -> bytes:
     """``POST /v1/analyses``: paper Secs. II-III through ``engine.analysis.analyze``."""
     from engine.analysis import analyze
 
     req = _parse(wire.AnalysisRequest, body)
+    if settings is not None:
+        limits.check_analysis(req, settings)
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     stability = build_stability(req.stability)
@@ -157,9 +161,11 @@ def analysis_json(result, as_bytes: bool = False):
     return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
 
 
-def msf(body: dict) -> dict:
+def msf(body, settings=None) -> bytes:
     """``POST /v1/msf``: the master stability function of eq. (10)."""
     req = _parse(wire.MSFRequest, body)
+    if settings is not None:
+        limits.check_msf(req, settings)
     result = run_msf_engine(req.model, req.coupling, sigma_range=req.sigma_range, num_points=req.num_points,
                             t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed)
     data = jsonable(result)
@@ -183,12 +189,15 @@ def models_catalogue() -> dict:
     return wire.ModelsResponse.model_validate({"models": out}).model_dump(mode="json")
 
 
-def plan(body: dict) -> dict:
+def plan(body, settings=None) -> dict:
     """Validate a simulation request in the engine before it is queued (so bad input is a 422 now, not a
-    failed job later): network, pattern, model and Γ's shape."""
+    failed job later): the body, the limits, network, pattern, model and Γ's shape. Returns the normalised
+    request (defaults filled in) and the number of sweep values."""
     from engine.msf import coupling_matrix as engine_coupling
 
     req = _parse(wire.SimulationRequest, body)
+    if settings is not None:
+        limits.check_simulation(req, settings)
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
@@ -209,7 +218,8 @@ def plan(body: dict) -> dict:
     if _common is not None:
         _common(req.t_transient, req.t_measure, req.dt, req.sample_every, req.seed, req.noise, req.mismatch, 0,
                 model)
-    return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters)}
+    return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
+            "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0}
 
 
-FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "models": lambda body: models_catalogue()}
+FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "models": lambda body, settings=None: models_catalogue()}

@@ -33,14 +33,27 @@ class EngineError(Exception):
     reason: str
 
 
+class Unprocessable(Exception):
+    """The body does not parse or breaks a limit: the 422 items, ready to send."""
+
+    def __init__(self, items: list[dict]):
+        super().__init__(items[0]["msg"] if items else "invalid")
+        self.items = items
+
+
 class Crashed(Exception):
     """The computation raised an unexpected error or its process died."""
 
 
-def _child(conn) -> None:
+def _child(conn, settings_json: str) -> None:
     # Ignore SIGINT: the parent decides when the pool stops (Ctrl-C in a terminal reaches the whole group).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    from service import bridge
+    from pydantic import ValidationError
+
+    from service import bridge, errors, limits
+    from service.settings import Settings
+
+    settings = Settings.model_validate_json(settings_json)
 
     try:  # warm the imports so that the first request does not pay for them
         import engine.analysis  # noqa: F401
@@ -55,7 +68,11 @@ def _child(conn) -> None:
         except (EOFError, OSError):
             return
         try:
-            out = ("ok", bridge.FUNCTIONS[fn](body))
+            out = ("ok", bridge.FUNCTIONS[fn](body, settings))
+        except ValidationError as exc:  # the body itself: parsed here, not on the API's event loop
+            out = ("unprocessable", errors.from_pydantic(exc.errors(include_input=False), root=("body",)))
+        except limits.LimitExceeded as exc:
+            out = ("unprocessable", [errors.item(exc.loc, exc.msg, "limit_exceeded")])
         except InvalidInput as exc:
             out = ("invalid", exc.field, exc.reason)
         except Exception as exc:  # noqa: BLE001 - reported to the caller, never a crash of the pool
@@ -67,9 +84,9 @@ def _child(conn) -> None:
 
 
 class _Proc:
-    def __init__(self, ctx):
+    def __init__(self, ctx, settings_json: str):
         self.conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_child, args=(child,), daemon=True, name="syncpin-engine")
+        self.process = ctx.Process(target=_child, args=(child, settings_json), daemon=True, name="syncpin-engine")
         self.process.start()
         child.close()
 
@@ -87,9 +104,10 @@ class _Proc:
 
 
 class EnginePool:
-    def __init__(self, size: int, queue: int):
+    def __init__(self, size: int, queue: int, settings_json: str = "{}"):
         self.size = size
         self.queue = queue
+        self.settings_json = settings_json
         self._ctx = mp.get_context("spawn")
         self._idle: asyncio.Queue[_Proc] | None = None
         self._procs: list[_Proc] = []
@@ -99,7 +117,8 @@ class EnginePool:
     async def start(self) -> None:
         self._idle = asyncio.Queue()
         loop = asyncio.get_running_loop()
-        procs = await asyncio.gather(*[loop.run_in_executor(None, _Proc, self._ctx) for _ in range(self.size)])
+        procs = await asyncio.gather(*[loop.run_in_executor(None, _Proc, self._ctx, self.settings_json)
+                                       for _ in range(self.size)])
         for p in procs:
             self._procs.append(p)
             self._idle.put_nowait(p)
@@ -114,7 +133,7 @@ class EnginePool:
 
     def _replace(self, proc: _Proc) -> _Proc:
         proc.kill()
-        new = _Proc(self._ctx)
+        new = _Proc(self._ctx, self.settings_json)
         self._procs = [new if p is proc else p for p in self._procs]
         return new
 
@@ -149,6 +168,8 @@ class EnginePool:
             return out[1]
         if out[0] == "invalid":
             raise EngineError(out[1], out[2])
+        if out[0] == "unprocessable":
+            raise Unprocessable(out[1])
         raise Crashed(out[1])
 
 
