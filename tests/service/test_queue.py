@@ -277,3 +277,21 @@ def test_restart_the_embedded_service_while_a_job_runs(service_factory, tmp_path
     b = service_factory(workers=1, data_dir=data)
     rest = read_events(b.url, job, last_event_id=first[-1].id, timeout=120)
     assert_complete_single_run(first + rest, 401)
+
+
+def test_cancel_stops_every_task_of_a_sweep(api, worker_factory, redis_url, prefix):
+    worker_factory(redis_url, key_prefix=prefix)
+    worker_factory(redis_url, key_prefix=prefix)
+    job = submit(api.url, sweep_body([float(v) for v in range(12)], t_measure=200000.0))
+    wait_for(lambda: {"task_worker:0", "task_worker:1"} <= set(job_hash(redis_url, prefix, job)), timeout=90)
+    time.sleep(0.5)
+    assert httpx.delete(f"{api.url}/v1/simulations/{job}").json()["status"] == "cancelled"
+    try:
+        h = wait_for(lambda: (lambda h: h if {"stopped_at:0", "stopped_at:1"} <= set(h) else None)(
+            job_hash(redis_url, prefix, job)), timeout=5)
+    except TimeoutError:
+        raise AssertionError({k: v for k, v in job_hash(redis_url, prefix, job).items() if k != "request"})
+    for k in (0, 1):
+        assert float(h[f"stopped_at:{k}"]) - float(h["finished_at"]) < 1.0
+    events = read_events(api.url, job)
+    assert events[-1].data == {"status": "cancelled"} and "task_worker:2" not in job_hash(redis_url, prefix, job)
