@@ -87,8 +87,10 @@ def plot_eta(res, pred, title, path, labels):
     plt.close(fig)
 
 
-def plot_eps(res, pred, title, path, labels):
+def plot_eps(res, pred, title, path, labels, logx=False):
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    if logx:  # the Nepal locks (0.4-1.1) and global synchrony (~9) are an order of magnitude apart
+        ax.set_xscale("log")
     for l in res.nontrivial:
         ax.plot(res.values, res.cluster_errors[:, l], "-o", ms=3, label=f"δx̂ {labels[l]}")
     ax.plot(res.values, res.network_error, "k-", lw=1.5, label="δx̂ net")
@@ -178,7 +180,7 @@ def main():
                for b, blk in zip(a83.block_thresholds, a83.transverse_blocks)}
     plot_eps(r, [("ε(V1)", lock_pred.get((0,))), ("ε(V2)", lock_pred.get((1,))), ("ε(V3)", lock_pred.get((2,))),
                  ("ε_global", aus.epsilon_window[1] if aus.epsilon_window else None)],
-             "Fig. 4(b)-style: Nepal power grid, no control", os.path.join(DOCS, "fig4b.png"), labn)
+             "Fig. 4(b)-style: Nepal power grid, no control", os.path.join(DOCS, "fig4b.png"), labn, logx=True)
     for l, paper in ((1, "0.4"), (2, "0.8"), (0, "1.1")):
         rows.append(("Nepal, no control (Fig. 4b)", f"ε at which V{l + 1} locks", paper, _fmt(lock_83.get((l,))),
                      _fmt(lock_pred.get((l,))), _fmt(m.cluster_lock[l]), spread(ms, lambda x: x.cluster_lock[l])))
