@@ -10,8 +10,7 @@ scatter over seeds 1..6 (measured 2026-12-13 with the engine of that day) sets t
 
 - 6-node, t_transient = t_measure = 200: S1 eta_1 4.5, eta_2 8.5-9.0; S3 eta_1 5.0-6.0, eta_2 8.0-8.5
   -> |measured - figure| <= 1.0 in eta (grid 0.25);
-- Nepal eta sweep, t = 200: V2 12.0-14.5, V3 13.5-14.5, V1 15.0-16.0, controlled 28.0-29.5
-  -> +-1.5 for the single-cluster locks, +-1.0 for eta_induce and eta_control (grid 0.5);
+- Nepal eta sweep, t = 200: see its test (median over three seeds, the single-seed scatter is wider);
 - Nepal epsilon sweep, t = 100: V2 0.4-0.5, V3 0.7-0.9, V1 1.0-1.1, global 8.6-8.9
   -> +-0.2 for the cluster locks, +-0.35 for global synchronization (grid 0.1).
 """
@@ -92,17 +91,29 @@ def test_eta_sweep_on_the_six_node_network(api, six_node, name, clusters, fig_in
 
 
 def test_nepal_eta_sweep_fig4d(api, nepal):
-    """Fig. 4(d), eps = 0.3: clusters V2, V3, V1 lock at eta ~ 13, 15, 16; controlled at eta ~ 29."""
-    job = api.simulate(network=nepal, model=LORENZ, coupling=X_TO_Y, epsilon=0.3, control=0.0, stability=8.3,
-                       sweep=("eta", syncpin.linspace(0.0, 40.0, 81)), **HORIZON)
-    points = [ev.data for ev in job.events(timeout=180) if ev.type == "point"]
+    """Fig. 4(d), eps = 0.3: clusters V2, V3, V1 lock at eta ~ 13, 15, 16; controlled at eta ~ 29.
+
+    One seed is not enough here: near each lock the transition is intermittent and seeds 1-9 (measured
+    2026-12-13, t = 200 + 200, grid 0.5) put V2 at 9.5-13.5, V3 at 11.5-16.5, V1 at 13.5-16.0. The median
+    over three seeds is steadier: the triples (1-3), (4-6), (7-9) give V2 12.5-13.0, V3 13.5-14.5,
+    V1 14.0-15.5, eta_induce 14.0-16.0 and eta_control 29.0. So: the median of seeds 1-3, within 2.0 of
+    the figure for the locks and eta_induce, 1.0 for eta_control. The three jobs run side by side on the
+    workers; the first one's points are streamed to the client."""
+    jobs = [api.simulate(network=nepal, model=LORENZ, coupling=X_TO_Y, epsilon=0.3, control=0.0, stability=8.3,
+                         sweep=("eta", syncpin.linspace(0.0, 40.0, 81)), **{**HORIZON, "seed": seed})
+            for seed in (1, 2, 3)]
+    points = [ev.data for ev in jobs[0].events(timeout=300) if ev.type == "point"]
     assert len(points) == 81
-    m = job.result().measured
-    v1, v2, v3 = m.cluster_eta[:3]
-    assert v2 == pytest.approx(13, abs=1.5) and v3 == pytest.approx(15, abs=1.5) and v1 == pytest.approx(16, abs=1.0)
+    measured = [job.result(timeout=300).measured for job in jobs]
+
+    def median(values):
+        return sorted(values)[1]
+
+    v1, v2, v3 = (median([m.cluster_eta[k] for m in measured]) for k in range(3))
+    assert v2 == pytest.approx(13, abs=2.0) and v3 == pytest.approx(15, abs=2.0) and v1 == pytest.approx(16, abs=2.0)
     assert v2 <= v3 <= v1  # the order of Fig. 4(d) and of eq. (29): lambda = -14 (V2), -9 (V3), -8 (V1)
-    assert m.eta_induce == pytest.approx(16, abs=1.0)
-    assert m.eta_control == pytest.approx(29, abs=1.0)
+    assert median([m.eta_induce for m in measured]) == pytest.approx(16, abs=2.0)
+    assert median([m.eta_control for m in measured]) == pytest.approx(29, abs=1.0)
 
 
 def test_nepal_epsilon_sweep_without_control_fig4b(api, nepal):
