@@ -23,8 +23,15 @@ from engine.patterns import (Pattern, check_admissible, equitable_pattern, given
                              subgroup_pattern)
 from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import Stability
+from engine.models import NodeModel, builtin_models, custom_model, get_model
+from engine.msf import MSFResult, ModelDiverged, master_stability
+from engine.simulate import (Cancelled, MeasuredThresholds, SimulationResult, SweepResult, measured_thresholds,
+                             simulate, sweep, threshold_report)
 
 __all__ = [
+    "Cancelled", "MSFResult", "MeasuredThresholds", "ModelDiverged", "NodeModel", "SimulationResult",
+    "SweepResult", "builtin_models", "custom_model", "get_model", "master_stability", "measured_thresholds",
+    "simulate", "sweep", "threshold_report",
     "Analysis", "BlockThreshold", "InvalidInput", "Modes", "Network", "Pattern", "Stability", "Symmetry",
     "TransverseBlock", "analyze", "automorphisms", "check_admissible", "control_matrix", "equitable_pattern",
     "given_pattern", "mode_spectra", "network_from_adjacency", "network_from_edges", "orbit_pattern",
