@@ -20,7 +20,7 @@ component of each network (each in a subprocess with a timeout), the Nepal grid 
 and the US grid end to end (read the file + analyse, first call in a fresh process).
 
 Part 3, synthetic networks from ``bench/synthetic.py`` at N = 10^3, 10^4, 10^5: symmetry (ours, pybliss,
-pynauty up to 10^4), full analysis and its peak memory (``ru_maxrss`` of a fresh process).
+pynauty up to 10^4), full analysis and its peak memory (peak RSS, ``VmHWM``, of a fresh process).
 
 Timing: each measurement repeats while it has used less than ``--budget`` seconds, at most 5 times, and
 reports the fastest run (the median for Nepal). Times exclude interpreter start-up and file reading
@@ -274,13 +274,28 @@ def timed(fn, net, budget: float, max_repeats: int):
     return times, result
 
 
+def peak_rss_kib() -> int:
+    """Peak resident memory of this process image, KiB.
+
+    ``VmHWM`` of /proc/self/status rather than ``getrusage(RUSAGE_SELF).ru_maxrss``: on Linux ru_maxrss
+    survives fork + exec, so a child of a big benchmark process would report its parent's peak.
+    """
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 def _watchdog(deadline: float) -> None:
     """Just before the parent's timeout, report the peak memory so far and stop (a killed child tells
     nothing)."""
     import threading
 
     def fire():
-        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        rss = peak_rss_kib()
         sys.stdout.write("\n" + json.dumps({"timeout": float(os.environ["BENCH_TIMEOUT"]),
                                             "rss_peak_kib": rss}) + "\n")
         sys.stdout.flush()
@@ -295,11 +310,10 @@ def worker(tool: str, source: str, budget: float, max_repeats: int) -> dict:
     if os.environ.get("BENCH_TIMEOUT"):
         _watchdog(max(1.0, float(os.environ["BENCH_TIMEOUT"]) - 3.0))
     net = load(source)
-    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    rss_before = peak_rss_kib()
     times, result = timed(TOOLS[tool], net, budget, max_repeats)
     out = {"times": times, "cpu_times": timed.last_cpu, "n": net.num_nodes, "e": net.num_edges,
-           "rss_before_kib": rss_before,
-           "rss_peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}
+           "rss_before_kib": rss_before, "rss_peak_kib": peak_rss_kib()}
     for key, value in (result or {}).items():
         if key == "order":
             out["order"] = str(value)  # exact, any size
@@ -370,7 +384,11 @@ def ratio(base: dict | None, ours: float, stat=min) -> str:
         return "-"
     if "timeout" in base:
         return f"> {base['timeout'] / ours:.1f}x"
-    return f"{stat(base['times']) / ours:.1f}x"
+    return fmt_r(stat(base["times"]) / ours)
+
+
+def fmt_r(r: float) -> str:
+    return f"{r:.1f}x" if r >= 1 else f"{r:.2f}x"
 
 
 def table(head: list[str], rows: list[list[str]]) -> str:
@@ -439,13 +457,14 @@ def load_avg() -> str:
 def part_symmetry(files: list[Path], args, mismatches: list[str], verdicts: list[str]):
     from engine.symmetry import automorphisms  # noqa: F401  (import cost outside the timings)
     rows, src_rows = [], []
-    slower = []
+    slower, slower_cpu = [], []
     for path in files:
         name = path.stem
         info = header_of(path)
         net = read_edge_list(path, require_connected=False)
         times, ours = timed(tool_ours, net, args.budget, 5)
         t_ours = min(times)
+        c_ours = min(timed.last_cpu)
         cr_times, cr = timed(tool_cr, net, args.budget, 5)
         source = f"file:{path}"
         res = {"pybliss": run_worker("pybliss", source, args.timeout_bliss, args.budget),
@@ -462,34 +481,40 @@ def part_symmetry(files: list[Path], args, mismatches: list[str], verdicts: list
         log10 = math.log10(ours["order"])
         orbits = int(np.unique(ours["labels"]).size)
         b = res["pybliss"]
+        c_bliss = min(b["cpu_times"]) if "times" in b else None
         if "times" in b and min(b["times"]) < t_ours:
             slower.append(f"{name} (ours {fmt_t(t_ours)}, pybliss {fmt_t(min(b['times']))})")
         elif "times" not in b:
             slower.append(f"{name} (pybliss {cell(b)})")
+        if c_bliss is not None and c_bliss < c_ours:
+            slower_cpu.append(f"{name} ({fmt_t(c_ours)} vs {fmt_t(c_bliss)})")
         rows.append([name, str(net.num_nodes), str(net.num_edges), info.get("weighted", "?"), f"{log10:.2f}",
                      str(orbits), str(cr["cells"]), fmt_t(min(cr_times)), fmt_t(t_ours), cell(res["pybliss"]),
                      cell(res["pynauty"]), cell(res["igraph"]), cell(res["networkx"]),
                      ratio(res["pybliss"], t_ours), ratio(res["pynauty"], t_ours), ratio(res["igraph"], t_ours),
-                     verdict])
+                     fmt_t(c_ours), fmt_t(c_bliss), fmt_r(c_bliss / c_ours) if c_bliss else "-", verdict])
         src_rows.append([name, info.get("source", "?")])
         print(f"  {name}: ours {fmt_t(t_ours)}, pybliss {cell(res['pybliss'])}, pynauty {cell(res['pynauty'])},"
               f" igraph {cell(res['igraph'])}, networkx {cell(res['networkx'])} [{verdict}]", file=sys.stderr,
               flush=True)
     head = ["network", "N", "E", "w", "log10 \\|Aut\\|", "orbits", "CR cells", "colour refinement", "ours",
             "pybliss", "pynauty", "igraph", "networkx", "pybliss/ours", "pynauty/ours", "igraph/ours",
-            "tools agree"]
+            "ours CPU", "pybliss CPU", "pybliss/ours CPU", "tools agree"]
     print("\n## Part 1: automorphism group (symmetry detection) on ../shared/networks\n")
     print(table(head, rows))
-    print("\nnetworkx 'skip': |Aut| > 10^6 automorphisms to enumerate one by one. "
-          "'tools agree': finished tools whose order and orbits equal ours.")
+    print("\nWall time, fastest of up to 5 runs; 'CPU': process CPU time of the same runs (what waiting for a "
+          "core on the shared machine does not inflate). networkx 'skip': |Aut| > 10^6 automorphisms to "
+          "enumerate one by one. 'tools agree': finished tools whose order and orbits equal ours.")
     print("\nSources:\n")
     print(table(["network", "source"], src_rows))
+    cpu_note = (f"; by CPU time (load-independent) slower on {len(slower_cpu)}: " + "; ".join(slower_cpu)
+                if slower_cpu else "; by CPU time: at least as fast on every network")
     if slower:
-        verdicts.append(f"symmetry at least as fast as pybliss on every network: NOT MET on {len(slower)} of "
-                        f"{len(files)}: " + "; ".join(slower))
+        verdicts.append(f"symmetry at least as fast as pybliss on every network: NOT MET, slower by wall time on "
+                        f"{len(slower)} of {len(files)}: " + "; ".join(slower) + cpu_note)
     else:
-        verdicts.append(f"symmetry at least as fast as pybliss on every network: met ({len(files)} of "
-                        f"{len(files)})")
+        verdicts.append(f"symmetry at least as fast as pybliss on every network: met by wall time "
+                        f"({len(files)} of {len(files)})" + cpu_note)
 
 
 def part_analysis(files: list[Path], args, verdicts: list[str]):
@@ -564,8 +589,12 @@ def part_synthetic(sizes: list[int], args, mismatches: list[str], verdicts: list
         p = planted_network(n, seed)
         net = p.network
         source = f"synthetic:{n}:{seed}"
-        times, ours = timed(tool_ours, net, args.budget, 5)
-        t = min(times)
+        o = run_worker("ours", source, args.timeout_bliss, args.budget)
+        if "times" not in o:
+            rows.append([f"{n:,}", str(net.num_edges), "-", "-", "-", "-", cell(o)] + ["-"] * 11)
+            continue
+        t = min(o["times"])
+        ours = {"order": int(o["order"]), "labels": np.asarray(o["labels"])}
         b = run_worker("pybliss", source, args.timeout_bliss, args.budget)
         nau = run_worker("pynauty", source, args.timeout, args.budget) if n <= 10**4 else {"skip": "not run"}
         ours_json = {"order": str(ours["order"]), "labels": ours["labels"].tolist()}
@@ -588,7 +617,8 @@ def part_synthetic(sizes: list[int], args, mismatches: list[str], verdicts: list
             an_cells = [cell(an), rss, "-", "-"]
         rows.append([f"{n:,}", str(net.num_edges), " ".join(f"{k} {v}" for k, v in p.motifs.items()),
                      f"{math.log10(ours['order']):.1f}", f"{math.log10(p.planted_order):.1f}",
-                     str(int(np.unique(ours["labels"]).size)), fmt_t(t), cell(b), cell(nau),
+                     str(int(np.unique(ours["labels"]).size)), fmt_t(t), f"{o['rss_peak_kib'] / 1024:.0f}",
+                     f"{b['rss_peak_kib'] / 1024:.0f}" if "rss_peak_kib" in b else "-", cell(b), cell(nau),
                      ratio(b, t), ratio(nau, t), ok] + an_cells)
         print(f"  synthetic {n}: ours {fmt_t(t)}, pybliss {cell(b)}, analysis {an_cells[0]}", file=sys.stderr,
               flush=True)
@@ -598,13 +628,15 @@ def part_synthetic(sizes: list[int], args, mismatches: list[str], verdicts: list
             verdicts.append(f"10^5-node sparse network with symmetries under 30 s and 4 GiB: "
                             f"{'met' if met else 'NOT MET'} (analysis {an_cells[0]}, peak RSS {rss_gib:.2f} GiB; "
                             f"symmetry alone: ours {fmt_t(t)}, pybliss {cell(b)})")
-    head = ["N", "E", "motifs", "log10 \\|Aut\\|", "log10 planted", "orbits", "ours: symmetry", "pybliss",
+    head = ["N", "E", "motifs", "log10 \\|Aut\\|", "log10 planted", "orbits", "ours: symmetry",
+            "ours: symmetry peak RSS MiB", "pybliss peak RSS MiB", "pybliss",
             "pynauty", "pybliss/ours", "pynauty/ours", "agree", "ours: whole analysis", "peak RSS MiB",
             "RSS before analysis MiB", "pybliss/analysis"]
     print("\n## Part 3: synthetic sparse networks with planted symmetries (bench/synthetic.py, seed 1)\n")
     print("Barabasi-Albert backbone (m = 2, 60% of the nodes) with planted leaves, twins, duplicated subtrees "
           "and swapped parallel paths; 'log10 planted' is the order of the planted subgroup (it divides |Aut|). "
-          "Peak RSS: `ru_maxrss` of a fresh process that builds the network and analyses it.\n")
+          "Peak RSS: `VmHWM` of a fresh process that builds the network and runs the symmetry search / the "
+          "analysis (ru_maxrss would include the parent's peak: Linux keeps it across fork + exec).\n")
     print(table(head, rows))
 
 
