@@ -48,3 +48,40 @@ def test_time_limit_kills_the_computation_and_the_pool_recovers(service_factory,
     r = httpx.post(svc.url + "/v1/analyses", json=SMALL, timeout=60)  # a fresh engine process answers
     assert r.status_code == 200, r.text
     assert httpx.get(svc.url + "/readyz").status_code == 200
+
+
+def test_without_redis_the_api_is_alive_not_ready_and_answers_503(tmp_path):
+    """Redis unreachable (a closed port): /healthz 200, /readyz 503, job routes 503 + Retry-After, never 500;
+    analyses, which need no Redis, still work."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from conftest import ServiceProcess, free_port
+
+    dead = f"redis://127.0.0.1:{free_port()}/0"
+    svc = ServiceProcess(tmp_path / "svc", redis_url=dead, workers=0, pool_workers=1)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                if httpx.get(svc.url + "/healthz", timeout=2).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                pass
+            assert time.monotonic() < deadline and svc.proc.poll() is None
+            time.sleep(0.2)
+        r = httpx.get(svc.url + "/readyz")
+        assert r.status_code == 503 and r.json()["checks"]["redis"].startswith("unavailable")
+        body = {"network": SMALL["network"], "model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]],
+                "epsilon": 1}
+        for method, path, kw in [("POST", "/v1/simulations", {"json": body}),
+                                 ("GET", "/v1/simulations/" + "0" * 32, {}),
+                                 ("DELETE", "/v1/simulations/" + "0" * 32, {}),
+                                 ("GET", "/v1/simulations/" + "0" * 32 + "/events", {})]:
+            r = httpx.request(method, svc.url + path, timeout=60, **kw)
+            assert r.status_code == 503 and "Retry-After" in r.headers, (path, r.status_code, r.text)
+        assert httpx.post(svc.url + "/v1/analyses", json=SMALL, timeout=60).status_code == 200
+        assert httpx.get(svc.url + "/metrics").status_code == 200
+    finally:
+        svc.stop()
