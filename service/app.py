@@ -285,6 +285,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                     age = now - float(json.loads(raw)["heartbeat"])
                 except Exception:  # noqa: BLE001
                     continue
+                if age > 86400:  # a worker killed a day ago: forget it (a clean stop removes itself)
+                    await r.hdel(keys.workers, name)
+                    continue
                 metrics.heartbeat.labels(name).set(age)
                 alive += age < 3 * settings.claim_timeout
             metrics.workers_alive.set(alive)

@@ -210,9 +210,12 @@ class Worker:
 
     # ----------------------------------------------------------------------------------- heartbeat
     def _publish_heartbeat(self, final: bool = False) -> None:
+        if final:  # a clean stop leaves no stale entry behind
+            self.r.hdel(self.keys.workers, self.name)
+            return
         cur = self.current
         info = {"heartbeat": time.time(), "pid": os.getpid(), "host": socket.gethostname(),
-                "job": cur.job_id if cur else "", "task": cur.task if cur else None, "stopped": final}
+                "job": cur.job_id if cur else "", "task": cur.task if cur else None}
         self.r.hset(self.keys.workers, self.name, json.dumps(info))
         path = os.environ.get("HEARTBEAT_FILE")
         if path:  # for the container HEALTHCHECK (service.healthcheck)
@@ -236,7 +239,8 @@ class Worker:
                         cur.stop, cur.reason = True, "ended"
                 if time.monotonic() - last_beat >= self.settings.heartbeat_interval:
                     last_beat = time.monotonic()
-                    self._publish_heartbeat()
+                    if not self.stopping.is_set():  # the final stop removes the entry; do not re-add it
+                        self._publish_heartbeat()
                     if cur is not None:
                         self._refresh_claim(r, cur)
             except RedisError as exc:
