@@ -332,12 +332,29 @@ components:
           type: array
           title: Clusters
         control_matrix:
-          items:
-            items:
-              type: number
+          anyOf:
+          - items:
+              items:
+                type: number
+              type: array
             type: array
-          type: array
+          - type: 'null'
           title: Control Matrix
+          description: 'dense C of eq. (2) (Laplacian diagonal) when M <= 1000 clusters; else null (a
+            4466-cluster grid would be 20 M numbers): use control_links'
+        control_links:
+          items:
+            prefixItems:
+            - type: integer
+            - type: integer
+            - type: number
+            type: array
+            maxItems: 3
+            minItems: 3
+          type: array
+          title: Control Links
+          description: the directed links of the control network, [l, m, c_lm] for every nonzero c_lm
+            with l != m; c_ll = -sum of row l (erratum 5)
         transverse_blocks:
           items:
             $ref: '#/components/schemas/TransverseBlock'
@@ -436,7 +453,6 @@ components:
       - num_edges
       - symmetry
       - clusters
-      - control_matrix
       - transverse_blocks
       - synchronous_eigenvalues
       - control_eigenvalues

@@ -271,18 +271,50 @@ def transverse_blocks(network: Network, pattern: Pattern) -> tuple:
 
 
 def _large_block_spectrum(network: Network, pattern: Pattern, members: list) -> np.ndarray:
-    """Transverse eigenvalues of a block too large for a dense projection: component-wise spectrum of the
-    principal submatrix minus the eigenvalues of its synchronous part."""
+    """Transverse eigenvalues of a block too large for a dense projection.
+
+    With small clusters (the usual case: many intertwined pairs) the block is projected onto a sparse
+    Helmert basis, split into connected components, and each component is diagonalised as a banded matrix
+    after a reverse Cuthill-McKee ordering when its bandwidth is small (O(n b^2) instead of O(n^3)). With
+    large clusters the Helmert basis would be dense: then the component-wise spectrum of the principal
+    submatrix, minus the eigenvalues of its synchronous part, is used instead."""
     nodes = np.concatenate([pattern.clusters[l] for l in members])
     sub = network.laplacian[nodes][:, nodes].tocsr()
-    sizes = [pattern.clusters[l].size for l in members]
+    sizes = [int(pattern.clusters[l].size) for l in members]
     local = Pattern(tuple(np.arange(k, k + s) for k, s in zip(np.cumsum([0] + sizes)[:-1], sizes)),
                     np.repeat(np.arange(len(members)), sizes), "block")
+    if sum(n * (n + 1) // 2 for n in sizes) <= 5_000_000:
+        t = transverse_basis(local)
+        b = (t.T @ sub @ t).tocsr()
+        return _sparse_symmetric_spectrum(((b + b.T) * 0.5).tocsr())
     s = synchronous_basis(local)
     q = (s.T @ sub @ s).toarray()
     sync = np.linalg.eigvalsh((q + q.T) / 2)
     scale = max(1.0, float(network.degrees.max()))
     return _remove_multiset(_principal_spectrum(sub), sync, tol=1e-7 * scale)
+
+
+def _sparse_symmetric_spectrum(b: sp.csr_matrix) -> np.ndarray:
+    """All eigenvalues of a sparse symmetric matrix: per connected component, banded when narrow."""
+    count, labels = connected_components(b, directed=False)
+    out = []
+    for c in range(count):
+        comp = np.flatnonzero(labels == c)
+        block = b[comp][:, comp].tocsr()
+        if comp.size < 200:
+            out.append(np.linalg.eigvalsh(block.toarray()))
+            continue
+        perm = reverse_cuthill_mckee(block, symmetric_mode=True)
+        block = block[perm][:, perm].tocoo()
+        width = int(np.max(np.abs(block.row - block.col))) if block.nnz else 0
+        if width <= 64:
+            bands = np.zeros((width + 1, comp.size))  # lower form: bands[i - j, j] = A[i, j]
+            low = block.row >= block.col
+            bands[block.row[low] - block.col[low], block.col[low]] = block.data[low]
+            out.append(la.eig_banded(bands, lower=True, eigvals_only=True))
+        else:
+            out.append(np.linalg.eigvalsh(block.toarray()))
+    return np.concatenate(out)
 
 
 def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np.ndarray, bool]:

@@ -182,6 +182,31 @@ def step_size(model: NodeModel, d_max: float, gamma_norm: float, epsilon: float,
     return float(min(model.dt, 2.0 / stiff)) if stiff > 0 else float(model.dt)
 
 
+def check_run_settings(model: NodeModel, *, t_transient: float, t_measure: float, dt: float | None = None,
+                       sample_every: float | None = None, seed: int = 0, noise: float = 0.0,
+                       mismatch: float = 0.0, observable: int = 0) -> None:
+    """Raise InvalidInput (naming the field) for run settings that ``simulate``/``sweep`` would refuse, without
+    compiling or integrating anything: lets a caller refuse a bad request before queueing it."""
+    _common(t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
+
+
+def sweep_step(network: Network, pattern: Pattern, model: NodeModel, coupling, *, parameter: str, values,
+               epsilon: float | None = None, eta: float | None = None) -> float:
+    """The RK4 step ``sweep`` takes for the whole sweep (the step rule at the largest swept value), so that a
+    sweep cut into chunks (e.g. by the service, one task per chunk) integrates exactly like the whole."""
+    vals = np.asarray(values, dtype=np.float64)
+    gamma = coupling_matrix(coupling, model.dim)
+    d_max = float(np.max(np.abs(network.laplacian.diagonal())))
+    if parameter == "eta":
+        eps_max, eta_max, controlled = float(epsilon), float(np.max(vals)), True
+    else:
+        eps_max, eta_max, controlled = float(np.max(vals)), float(eta or 0.0), eta is not None
+    if controlled and pattern.num_clusters:
+        c = control_matrix(network, pattern, sparse=True)
+        d_max = max(d_max, float(np.max(np.abs(c.diagonal()))))
+    return step_size(model, d_max, float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
+
+
 def _num(v, fieldname, *, lo=None, allow_none=False, strict=False):
     if v is None and allow_none:
         return None

@@ -145,18 +145,27 @@ def _parse(model, body):
     return model.model_validate(body)
 
 
+#: Above this many clusters the dense control matrix is left out of the response (control_links has it all).
+DENSE_CONTROL_LIMIT = 1000
+
+
 def analysis_json(result, as_bytes: bool = False):
     """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large."""
     data = {}
     for name in wire.Analysis.model_fields:
-        if name in ("symmetry", "pattern_kind"):
+        if name in ("symmetry", "pattern_kind", "control_matrix", "control_links"):
             continue
         if hasattr(result, name):
             data[name] = jsonable(getattr(result, name))
     sym = result.symmetry
-    data["symmetry"] = {"group_order": str(sym.group_order), "log10_group_order": jsonable(sym.log10_group_order),
+    data["symmetry"] = {"group_order": sym.group_order_decimal, "log10_group_order": jsonable(sym.log10_group_order),
                         "generators": jsonable(sym.generators), "orbits": jsonable(sym.orbits)}
     data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
+    c = result.control_matrix.tocoo()  # sparse in the engine: M can be in the thousands
+    off = c.row != c.col
+    data["control_links"] = [[int(l), int(m), float(v)] for l, m, v in zip(c.row[off], c.col[off], c.data[off])
+                             if v != 0]
+    data["control_matrix"] = jsonable(result.control_matrix) if c.shape[0] <= DENSE_CONTROL_LIMIT else None
     out = wire.Analysis.model_validate(data)
     return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
 
@@ -211,13 +220,10 @@ def plan(body, settings=None) -> dict:
             raise InvalidInput(f"stability.{exc.field}", exc.reason) from None
         engine_coupling(coupling_matrix(req.stability.coupling, "stability.coupling"), sm.dim,
                         field="stability.coupling")
-    try:  # the engine's own checks of the run settings (dt for the model, mismatch < 1, ...)
-        from engine.simulate import _common
-    except ImportError:  # pragma: no cover - the engine renamed it; the worker still validates at run time
-        _common = None
-    if _common is not None:
-        _common(req.t_transient, req.t_measure, req.dt, req.sample_every, req.seed, req.noise, req.mismatch, 0,
-                model)
+    from engine.simulate import check_run_settings  # the engine's own checks (dt for the model, mismatch < 1)
+
+    check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,
+                       sample_every=req.sample_every, seed=req.seed, noise=req.noise, mismatch=req.mismatch)
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
             "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0}
 

@@ -37,29 +37,13 @@ def _inputs(req: wire.SimulationRequest):
 
 
 def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> float:
-    """One RK4 step for the whole sweep, whichever task runs a chunk of it (the engine's own step rule,
-    ``engine.simulate.step_size``, evaluated at the largest swept value as ``sweep`` does for all values at
-    once), so that a split sweep integrates exactly as an unsplit one."""
-    import numpy as np
-    from engine.control import control_matrix
-    from engine.simulate import step_size
+    """One RK4 step for the whole sweep, whichever task runs a chunk of it (``engine.simulate.sweep_step``)."""
+    from engine.simulate import sweep_step
 
     if req.dt is not None:
         return req.dt
-    values = req.sweep.values
-    controlled = req.sweep.parameter == "eta" or req.control is not None
-    d_max = float(np.max(np.abs(network.laplacian.diagonal())))
-    if controlled:
-        c = control_matrix(network, pattern)
-        c = c.toarray() if hasattr(c, "toarray") else np.asarray(c)
-        if c.size:
-            d_max = max(d_max, float(np.max(np.abs(np.diag(c)))))
-    gamma_norm = float(np.linalg.norm(coupling, 2))
-    if req.sweep.parameter == "eta":
-        eps_max, eta_max = req.epsilon, max(values)
-    else:
-        eps_max, eta_max = max(values), (req.control.eta if req.control else 0.0)
-    return step_size(model, d_max, gamma_norm, float(eps_max), float(eta_max) if controlled else 0.0)
+    return sweep_step(network, pattern, model, coupling, parameter=req.sweep.parameter, values=req.sweep.values,
+                      epsilon=req.epsilon, eta=req.control.eta if req.control is not None else None)
 
 
 def run_task(worker, cur, job: dict, fields: dict) -> None:

@@ -146,3 +146,31 @@ def test_bad_sigma_c_and_epsilon(bad):
         Stability.threshold(bad)
     with pytest.raises(InvalidInput):
         analyze(six_node_network(), None, LORENZ, bad)
+
+
+def test_large_intertwined_block_matches_the_full_spectrum(monkeypatch):
+    # A path of 2101 nodes: its reflection pairs {k, 2100 - k} are all intertwined (one transverse block of
+    # 2100 nodes, beyond the dense projection), so the sparse Helmert + banded route is taken.
+    import engine.modes as modes
+    from engine.network import network_from_edges
+
+    n = 2101
+    net = network_from_edges(n, [[k, k + 1] for k in range(n - 1)])
+    monkeypatch.setattr(modes, "FULL_SPECTRUM_LIMIT", 5000)
+    m = mode_spectra(net, orbit_pattern(net))
+    assert len(m.transverse_blocks) == 1 and m.transverse_blocks[0].eigenvalues.size == 1050
+    together = np.sort(np.concatenate([m.transverse_eigenvalues, m.synchronous_eigenvalues]))
+    np.testing.assert_allclose(together, np.sort(np.linalg.eigvalsh(net.laplacian.toarray())), atol=1e-10)
+
+
+def test_huge_cluster_uses_the_principal_submatrix():
+    # A star with 3500 leaves: one cluster of 3500 nodes (its Helmert basis would be dense), transverse
+    # eigenvalue -1 with multiplicity 3499; D = [[-3500, sqrt(3500)], [sqrt(3500), -1]] has 0 and -3501.
+    from engine.network import network_from_edges
+
+    n = 3501
+    net = network_from_edges(n, [[0, k] for k in range(1, n)])
+    m = mode_spectra(net, orbit_pattern(net))
+    np.testing.assert_allclose(m.transverse_eigenvalues, -1.0, atol=1e-9)
+    assert m.transverse_eigenvalues.size == 3499
+    np.testing.assert_allclose(m.synchronous_eigenvalues, [0, -3501], atol=1e-9)

@@ -195,3 +195,34 @@ def test_openapi_yaml_is_committed_and_current():
 
     committed = (Path(__file__).resolve().parents[2] / "openapi.yaml").read_text()
     assert committed == render(), "openapi.yaml drifted from the app: run `make openapi` and commit it"
+
+
+def test_large_analysis_sends_the_control_network_as_links(client):
+    # A path of 2101 nodes: 1051 reflection clusters, beyond the dense control-matrix limit (1000).
+    n = 2101
+    r = client.post("/v1/analyses", json={"network": {"num_nodes": n, "edges": [[k, k + 1] for k in range(n - 1)]}})
+    assert r.status_code == 200, r.text
+    a = r.json()
+    assert len(a["clusters"]) == 1051 and a["control_matrix"] is None
+    # Eq. (2): cluster {k, n-1-k} gets weight 1 from each neighbouring pair; the middle node gets 2 from
+    # its pair: 2 * 1050 directed links.
+    links = {(l, m): c for l, m, c in a["control_links"]}
+    assert len(links) == 2100 and links[(1050, 1049)] == 2.0 and links[(1049, 1050)] == 1.0
+
+
+def test_exact_group_order_beyond_the_int_to_str_limit(client):
+    # A star with 2000 leaves: |Aut| = 2000!, 5736 decimal digits (Python's str(int) stops at 4300).
+    import math
+    import sys
+
+    n = 2001
+    r = client.post("/v1/analyses", json={"network": {"num_nodes": n, "edges": [[0, k] for k in range(1, n)]}})
+    assert r.status_code == 200, r.text
+    order = r.json()["symmetry"]["group_order"]
+    assert len(order) == 5736
+    old = sys.get_int_max_str_digits()
+    sys.set_int_max_str_digits(0)
+    try:
+        assert int(order) == math.factorial(2000)
+    finally:
+        sys.set_int_max_str_digits(old)

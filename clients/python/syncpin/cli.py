@@ -87,13 +87,13 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
         out.append(f"    V{k + 1} = {_nodes(cl, base)}" + ("   (trivial)" if len(cl) == 1 else ""))
     if trivial and not full and len(a.clusters) > 12:
         out.append(f"    and {trivial} single-node (trivial) clusters")
-    m = len(a.control_matrix)
-    if m <= 12 or full:
+    m = len(a.clusters)
+    if a.control_matrix is not None and (m <= 12 or full):
         out.append("control matrix C (eq. 2):")
         out.append(_matrix(a.control_matrix))
     else:
-        links = sum(1 for i, row in enumerate(a.control_matrix) for j, v in enumerate(row) if i != j and v)
-        out.append(f"control matrix C (eq. 2): {m} x {m}, {links} directed links (--full or --json to print it)")
+        out.append(f"control matrix C (eq. 2): {m} x {m}, {len(a.control_links)} directed links "
+                   "(--json to print them)")
     out.append("transverse blocks of B (eigenvalues, descending):")
     if not a.transverse_blocks:
         out.append("    none (every cluster is a single node)")

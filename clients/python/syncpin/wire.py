@@ -307,7 +307,12 @@ class Analysis(_Response):
     symmetry: Symmetry
     pattern_kind: str | None = None
     clusters: list[list[int]]
-    control_matrix: list[list[float]]
+    control_matrix: list[list[float]] | None = Field(
+        default=None, description="dense C of eq. (2) (Laplacian diagonal) when M <= 1000 clusters; else null "
+                                  "(a 4466-cluster grid would be 20 M numbers): use control_links")
+    control_links: list[tuple[int, int, float]] = Field(
+        default_factory=list, description="the directed links of the control network, [l, m, c_lm] for every "
+                                          "nonzero c_lm with l != m; c_ll = -sum of row l (erratum 5)")
     transverse_blocks: list[TransverseBlock]
     synchronous_eigenvalues: list[float]
     synchronous_eigenvalues_complete: bool | None = Field(
