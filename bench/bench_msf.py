@@ -27,6 +27,7 @@ sys.path.insert(0, ROOT)
 
 from engine.models import get_model  # noqa: E402
 from engine.msf import lyapunov_curve, master_stability  # noqa: E402
+from _machine import cpu_ticks, load_note  # noqa: E402  (bench/ is on sys.path)
 
 X_TO_Y = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 0]], dtype=float)
 SIGMA = np.linspace(0.0, 20.0, 81)
@@ -102,31 +103,11 @@ def compile_times() -> tuple[float, float]:
     return cold, warm
 
 
-def _cpu_ticks():
-    """(busy, total) jiffies of all cores from /proc/stat, to report how loaded the machine was."""
-    try:
-        with open("/proc/stat") as fh:
-            vals = [int(v) for v in fh.readline().split()[1:]]
-    except OSError:
-        return None
-    idle = vals[3] + vals[4]
-    return sum(vals) - idle, sum(vals)
-
-
-def _load_note(start):
-    end = _cpu_ticks()
-    if start is None or end is None or end[1] == start[1]:
-        return "machine load: unknown"
-    busy = (end[0] - start[0]) / (end[1] - start[1])
-    return (f"machine load during the run: {100 * busy:.0f}% of {os.cpu_count()} cores busy "
-            "(this benchmark and anything else running)")
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
-    ticks = _cpu_ticks()
+    ticks = cpu_ticks()
     m = get_model("lorenz")
     lyapunov_curve(m, X_TO_Y, SIGMA, t_transient=1, t_measure=10)
     grid = []
@@ -160,7 +141,7 @@ def main():
     print(f"tangent-space arithmetic ~{flops / best / 1e9:.1f} GFlop/s")
     print(f"compilation: cold {cold:.2f} s (empty cache, new process); warm {warm:.2f} s (new process, on-disk cache, "
           "including imports)")
-    print(_load_note(ticks))
+    print(load_note(ticks))
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ from engine.models import get_model  # noqa: E402
 from engine.network import network_from_edges  # noqa: E402
 from engine.patterns import given_pattern  # noqa: E402
 from engine.simulate import sweep  # noqa: E402
+from _machine import cpu_ticks, load_note  # noqa: E402  (bench/ is on sys.path)
 
 X_TO_Y = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 0]], dtype=float)
 LORENZ = get_model("lorenz")
@@ -89,31 +90,11 @@ def planted(num_nodes: int, ring: int = 20, seed: int = 1):
     return net, pat
 
 
-def _cpu_ticks():
-    """(busy, total) jiffies of all cores from /proc/stat, to report how loaded the machine was."""
-    try:
-        with open("/proc/stat") as fh:
-            vals = [int(v) for v in fh.readline().split()[1:]]
-    except OSError:
-        return None
-    idle = vals[3] + vals[4]
-    return sum(vals) - idle, sum(vals)
-
-
-def _load_note(start):
-    end = _cpu_ticks()
-    if start is None or end is None or end[1] == start[1]:
-        return "machine load: unknown"
-    busy = (end[0] - start[0]) / (end[1] - start[1])
-    return (f"machine load during the run: {100 * busy:.0f}% of {os.cpu_count()} cores busy "
-            "(this benchmark and anything else running)")
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
-    ticks = _cpu_ticks()
+    ticks = cpu_ticks()
     net, pat = nepal_network(), given_pattern(nepal_network(), NEPAL_CLUSTERS)
     etas = np.linspace(0, 40, 50)
     opts = dict(parameter="eta", values=etas, epsilon=0.3, t_transient=100, t_measure=500)
@@ -146,7 +127,7 @@ def main():
         t = min(_timed(lambda: sweep(g, p, LORENZ, X_TO_Y, **sw)) for _ in range(2))
         per = t / (g.num_nodes * lanes.size * horizon / 1000.0) * 1e3
         print(f"{g.num_nodes:6d} {p.num_clusters:5d} {g.num_edges:7d} {horizon:6.1f} {t:8.3f} {per:30.3f}")
-    print(_load_note(ticks))
+    print(load_note(ticks))
 
 def _timed(fn):
     t0 = time.perf_counter()
