@@ -462,11 +462,17 @@ def part_symmetry(files: list[Path], args, mismatches: list[str], verdicts: list
         name = path.stem
         info = header_of(path)
         net = read_edge_list(path, require_connected=False)
-        times, ours = timed(tool_ours, net, args.budget, 5)
-        t_ours = min(times)
-        c_ours = min(timed.last_cpu)
-        cr_times, cr = timed(tool_cr, net, args.budget, 5)
         source = f"file:{path}"
+        # Ours in a fresh process too, like every baseline: a long-lived process that has held big graphs
+        # runs the same search measurably slower (allocator and cache state).
+        o = run_worker("ours", source, args.timeout_bliss, args.budget)
+        if "times" not in o:
+            mismatches.append(f"FAILED {name}: our symmetry search did not finish ({cell(o)})")
+            continue
+        t_ours, c_ours = min(o["times"]), min(o["cpu_times"])
+        ours = {"order": int(o["order"]), "labels": np.asarray(o["labels"])}
+        cr_res = run_worker("cr", source, args.timeout_bliss, args.budget)
+        cr_times, cr = cr_res.get("times", [float("nan")]), {"cells": cr_res.get("cells", "-")}
         res = {"pybliss": run_worker("pybliss", source, args.timeout_bliss, args.budget),
                "pynauty": run_worker("pynauty", source, args.timeout, args.budget),
                "igraph": run_worker("igraph", source, args.timeout, args.budget)}
@@ -681,6 +687,12 @@ def main() -> int:
     print(f"# bench_analysis: {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC\n")
     print(f"command: `{' '.join([Path(sys.executable).name] + sys.argv)}`  ")
     print(f"machine: {machine()}  ")
+    try:
+        commit = subprocess.run(["git", "-C", str(ROOT), "log", "-1", "--format=%h %s"], capture_output=True,
+                                text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.TimeoutExpired):
+        commit = "?"
+    print(f"commit: {commit}  ")
     print(f"load average at start (1/5/15 min): {load_start}")
     mismatches: list[str] = []
     verdicts: list[str] = []
