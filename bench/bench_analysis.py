@@ -658,6 +658,8 @@ def main() -> int:
     ap.add_argument("--sizes", type=str, default=None, help="synthetic sizes, e.g. 1000,10000,100000")
     ap.add_argument("--only", type=str, default=None, help="comma-separated file stems (default: all)")
     ap.add_argument("--parts", type=str, default="1,2,3")
+    ap.add_argument("--blas-threads", type=int, default=None,
+                    help="OPENBLAS_NUM_THREADS / OMP_NUM_THREADS for the measuring processes (default: inherit)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("--source", help=argparse.SUPPRESS)
     ap.add_argument("--max-repeats", type=int, default=5, help=argparse.SUPPRESS)
@@ -671,6 +673,9 @@ def main() -> int:
         print(json.dumps(end_to_end(args.end_to_end)))
         return 0
 
+    if args.blas_threads is not None:  # read by OpenBLAS when each measuring process starts
+        for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ[var] = str(args.blas_threads)
     files = sorted(NETWORKS.glob("*.edges"))
     if args.quick:
         files = [f for f in files if f.name in QUICK_NETWORKS]
@@ -693,6 +698,7 @@ def main() -> int:
     except (OSError, subprocess.TimeoutExpired):
         commit = "?"
     print(f"commit: {commit}  ")
+    print(f"BLAS threads (OPENBLAS_NUM_THREADS): {os.environ.get('OPENBLAS_NUM_THREADS', 'default (all cores)')}  ")
     print(f"load average at start (1/5/15 min): {load_start}")
     mismatches: list[str] = []
     verdicts: list[str] = []
