@@ -320,9 +320,12 @@ def _sparse_symmetric_spectrum(b: sp.csr_matrix) -> np.ndarray:
 def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np.ndarray, bool]:
     """Spectrum of D: all of it for small M; else the eigenvalues nearest 0 and the most negative one.
 
-    Near 0, shift-invert Lanczos is fast when the sparse factorisation stays small (tree-like quotients,
-    e.g. power grids); its fill is estimated from the reverse Cuthill-McKee bandwidth. Otherwise Lanczos on
-    D with the known null vector ``N^(1/2) 1`` deflated, which converges fast on expander-like quotients.
+    Near 0 two methods, each fast where the other is slow: shift-invert Lanczos on a sparse LU factor
+    (minimum-degree ordering) is fast when the factor stays small (tree-like quotients such as power grids,
+    judged from the reverse Cuthill-McKee bandwidth); Lanczos on D with the known null vector
+    ``N^(1/2) 1`` deflated is fast on expander-like quotients. When the bandwidth rules out the first, the
+    second gets a bounded number of restarts and the first is the fallback (community-structured networks,
+    whose smallest eigenvalues are clustered).
     """
     m = d.shape[0]
     if m <= FULL_SPECTRUM_LIMIT:
@@ -334,9 +337,8 @@ def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np
     position[perm] = np.arange(m)
     coo = d.tocoo()
     bandwidth = int(np.abs(position[coo.row] - position[coo.col]).max())
-    if m * bandwidth <= 2e7:
-        near = spla.eigsh(d.tocsc(), k=k, sigma=1e-3 * scale, which="LM", return_eigenvectors=False)
-    else:
+    near = None
+    if m * bandwidth > 2e7:
         z = null_vector / np.linalg.norm(null_vector)
 
         def deflated(x):  # D on the complement of z; z itself is sent far below the spectrum
@@ -346,8 +348,17 @@ def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np
 
         op = spla.LinearOperator(d.shape, matvec=deflated, dtype=np.float64)
         v0 = np.ones(m) - z * z.sum()
-        near = spla.eigsh(op, k=k - 1, which="LA", ncv=40, tol=1e-10, v0=v0, return_eigenvectors=False)
-        near = np.concatenate([[0.0], near])
+        try:
+            near = spla.eigsh(op, k=k - 1, which="LA", ncv=40, tol=1e-10, v0=v0, maxiter=20,
+                              return_eigenvectors=False)
+            near = np.concatenate([[0.0], near])
+        except spla.ArpackNoConvergence:
+            near = None
+    if near is None:  # a shift just above 0 separates the clustered eigenvalues next to it
+        sigma = 1e-6 * scale
+        lu = spla.splu((d - sigma * sp.identity(m, format="csr")).tocsc(), permc_spec="MMD_AT_PLUS_A")
+        opinv = spla.LinearOperator(d.shape, matvec=lu.solve, dtype=np.float64)
+        near = spla.eigsh(d, k=k, sigma=sigma, which="LM", OPinv=opinv, return_eigenvectors=False)
     low = spla.eigsh(d, k=1, which="SA", return_eigenvectors=False)
     return np.sort(np.concatenate([near, low]))[::-1], False
 
