@@ -96,3 +96,13 @@ def test_order_matches_networkx_on_a_real_network():
     net = network_from_edges(g.number_of_nodes(), list(g.edges()))
     count = sum(1 for _ in nx.algorithms.isomorphism.GraphMatcher(g, g).isomorphisms_iter())
     assert automorphisms(net).group_order == count
+
+
+def test_reduced_group_beyond_the_int_to_str_limit():
+    # A hub with 2000 hanging two-node paths: no twins to reduce (the path nodes differ), so bliss itself
+    # returns |Aut| = 2000! (5736 digits), beyond Python's default int-from-str limit of 4300 digits.
+    k = 2000
+    edges = [[0, 1 + 2 * i] for i in range(k)] + [[1 + 2 * i, 2 + 2 * i] for i in range(k)]
+    sym = automorphisms(network_from_edges(1 + 2 * k, edges))
+    assert sym.group_order == math.factorial(k)
+    assert len(sym.orbits) == 3
