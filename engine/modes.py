@@ -23,6 +23,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
+from threadpoolctl import threadpool_limits
 
 from engine.control import cluster_indicator
 from engine.network import Network
@@ -330,6 +331,14 @@ def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np
     m = d.shape[0]
     if m <= FULL_SPECTRUM_LIMIT:
         return np.sort(np.linalg.eigvalsh(d.toarray()))[::-1], True
+    # ARPACK makes vector-sized BLAS calls, which threaded OpenBLAS makes slower, not faster (a dot of two
+    # 15k vectors: 8 ms on 2 threads, 4 us on one, measured on ca_astroph's D).
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _sparse_synchronous_spectrum(d, null_vector), False
+
+
+def _sparse_synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> np.ndarray:
+    m = d.shape[0]
     k = 6
     scale = float(abs(d.diagonal()).max())
     perm = reverse_cuthill_mckee(d, symmetric_mode=True)
@@ -349,7 +358,7 @@ def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np
         op = spla.LinearOperator(d.shape, matvec=deflated, dtype=np.float64)
         v0 = np.ones(m) - z * z.sum()
         try:
-            near = spla.eigsh(op, k=k - 1, which="LA", ncv=40, tol=1e-10, v0=v0, maxiter=20,
+            near = spla.eigsh(op, k=k - 1, which="LA", ncv=40, tol=1e-10, v0=v0, maxiter=400,
                               return_eigenvectors=False)
             near = np.concatenate([[0.0], near])
         except spla.ArpackNoConvergence:
@@ -360,7 +369,7 @@ def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np
         opinv = spla.LinearOperator(d.shape, matvec=lu.solve, dtype=np.float64)
         near = spla.eigsh(d, k=k, sigma=sigma, which="LM", OPinv=opinv, return_eigenvectors=False)
     low = spla.eigsh(d, k=1, which="SA", return_eigenvectors=False)
-    return np.sort(np.concatenate([near, low]))[::-1], False
+    return np.sort(np.concatenate([near, low]))[::-1]
 
 
 def mode_spectra(network: Network, pattern: Pattern) -> Modes:
