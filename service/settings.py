@@ -37,7 +37,9 @@ class Settings(BaseSettings):
     max_sim_nodes: int = Field(2_000, ge=1)
     max_sweep_points: int = Field(1_000, ge=1)
     max_samples: int = Field(200_000, ge=1, description="t_measure / sample_every of one run")
-    max_steps: int = Field(50_000_000, ge=1, description="(t_transient + t_measure) / dt of one run")
+    max_steps: int = Field(20_000_000, ge=1, description="(t_transient + t_measure) / dt of one run; "
+                           "at most the engine's own limit (engine.simulate._MAX_STEPS), so that a run the engine "
+                           "would refuse is a 422 at submission, not a failed job")
     max_sim_node_steps: float = Field(2e9, gt=0, description="nodes x steps x sweep points of one job")
     max_msf_points: int = Field(2_000, ge=2)
     max_msf_time: float = Field(1e5, gt=0, description="num_points x (t_transient + t_measure)")

@@ -226,3 +226,14 @@ def test_exact_group_order_beyond_the_int_to_str_limit(client):
         assert int(order) == math.factorial(2000)
     finally:
         sys.set_int_max_str_digits(old)
+
+
+def test_a_run_longer_than_the_engine_allows_is_refused_at_submission(client):
+    # (20 + 200000) / 0.01 = 20 002 000 RK4 steps, over the engine's limit of 2e7: a 422 naming the field
+    # now, not a job that fails on the worker later.
+    body = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
+            "model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "epsilon": 1,
+            "sweep": {"parameter": "eta", "values": [0.0, 1.0]}, "t_transient": 20, "t_measure": 200000.0}
+    r = client.post("/v1/simulations", json=body)
+    assert r.status_code == 422, r.text
+    assert "t_measure" in json.dumps(r.json()["detail"])

@@ -282,7 +282,7 @@ def test_restart_the_embedded_service_while_a_job_runs(service_factory, tmp_path
 def test_cancel_stops_every_task_of_a_sweep(api, worker_factory, redis_url, prefix):
     worker_factory(redis_url, key_prefix=prefix)
     worker_factory(redis_url, key_prefix=prefix)
-    job = submit(api.url, sweep_body([float(v) for v in range(12)], t_measure=200000.0))
+    job = submit(api.url, sweep_body([float(v) for v in range(12)], t_measure=150000.0))
     wait_for(lambda: {"task_worker:0", "task_worker:1"} <= set(job_hash(redis_url, prefix, job)), timeout=90)
     time.sleep(0.5)
     assert httpx.delete(f"{api.url}/v1/simulations/{job}").json()["status"] == "cancelled"
