@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from engine.errors import InvalidInput
 from engine.network import Network
-from engine.symmetry import Symmetry, automorphisms, orbits_of, _cycles_of, _groups
+from engine.symmetry import Symmetry, automorphisms, orbits_of, _cycles_of_map, _groups
 
 __all__ = ["Pattern", "orbit_pattern", "subgroup_pattern", "given_pattern", "equitable_pattern",
            "check_admissible"]
@@ -130,7 +130,8 @@ def subgroup_pattern(network: Network, generators: Any, *, field: str = "pattern
                 why = (f"not an automorphism: it maps the link ({s}, {t}) of weight {w:g} onto ({lo[e]}, {hi[e]}) "
                        f"of weight {network.weights[pos[e]]:g}")
             raise InvalidInput(f, why)
-        cycles.append(_cycles_of(p, np.flatnonzero(p != np.arange(n))))
+        moved = np.flatnonzero(p != np.arange(n))
+        cycles.append(_cycles_of_map(dict(zip(moved.tolist(), p[moved].tolist()))))
     return _pattern(orbits_of(cycles, n), n, "subgroup")
 
 

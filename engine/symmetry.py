@@ -84,23 +84,6 @@ def permutation_from_cycles(cycles, num_nodes: int) -> np.ndarray:
     return p
 
 
-def _cycles_of(perm: np.ndarray, moved: np.ndarray) -> tuple:
-    seen = set()
-    cycles = []
-    for start in moved.tolist():
-        if start in seen:
-            continue
-        cyc = [start]
-        seen.add(start)
-        nxt = int(perm[start])
-        while nxt != start:
-            cyc.append(nxt)
-            seen.add(nxt)
-            nxt = int(perm[nxt])
-        cycles.append(tuple(cyc))
-    return tuple(cycles)
-
-
 def _cycles_of_map(image: dict) -> tuple:
     """Cycles of a permutation given as {point: image} over its moved points (O(moved), not O(n))."""
     seen = set()
