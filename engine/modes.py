@@ -26,6 +26,7 @@ from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 from threadpoolctl import threadpool_limits
 
 from engine.control import cluster_indicator
+from engine.laplacian import eigenvalues_nearest_zero
 from engine.network import Network
 from engine.patterns import Pattern
 
@@ -318,58 +319,26 @@ def _sparse_symmetric_spectrum(b: sp.csr_matrix) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> tuple[np.ndarray, bool]:
+def _synchronous_spectrum(d: sp.csr_matrix, sizes: np.ndarray) -> tuple[np.ndarray, bool]:
     """Spectrum of D: all of it for small M; else the eigenvalues nearest 0 and the most negative one.
 
-    Near 0 two methods, each fast where the other is slow: shift-invert Lanczos on a sparse LU factor
-    (minimum-degree ordering) is fast when the factor stays small (tree-like quotients such as power grids,
-    judged from the reverse Cuthill-McKee bandwidth); Lanczos on D with the known null vector
-    ``N^(1/2) 1`` deflated is fast on expander-like quotients. When the bandwidth rules out the first, the
-    second gets a bounded number of restarts and the first is the fallback (community-structured networks,
-    whose smallest eigenvalues are clustered).
+    Near 0, D's eigenvalues are minus those of ``N^(-1/2) K N^(-1/2)`` with K the Laplacian of the quotient
+    network (``N^(1/2) D N^(1/2)`` off the diagonal), found by shift-invert at 0 with exact Laplacian solves
+    (:func:`engine.laplacian.eigenvalues_nearest_zero`, which says why other methods fail here).
     """
     m = d.shape[0]
     if m <= FULL_SPECTRUM_LIMIT:
         return np.sort(np.linalg.eigvalsh(d.toarray()))[::-1], True
+    root = sp.diags(np.sqrt(sizes.astype(np.float64)))
+    links = (root @ d @ root).tocsr()
+    links.setdiag(0.0)
+    links.eliminate_zeros()
     # ARPACK makes vector-sized BLAS calls, which threaded OpenBLAS makes slower, not faster (a dot of two
     # 15k vectors: 8 ms on 2 threads, 4 us on one, measured on ca_astroph's D).
     with threadpool_limits(limits=1, user_api="blas"):
-        return _sparse_synchronous_spectrum(d, null_vector), False
-
-
-def _sparse_synchronous_spectrum(d: sp.csr_matrix, null_vector: np.ndarray) -> np.ndarray:
-    m = d.shape[0]
-    k = 6
-    scale = float(abs(d.diagonal()).max())
-    perm = reverse_cuthill_mckee(d, symmetric_mode=True)
-    position = np.empty(m, dtype=np.int64)
-    position[perm] = np.arange(m)
-    coo = d.tocoo()
-    bandwidth = int(np.abs(position[coo.row] - position[coo.col]).max())
-    near = None
-    if m * bandwidth > 2e7:
-        z = null_vector / np.linalg.norm(null_vector)
-
-        def deflated(x):  # D on the complement of z; z itself is sent far below the spectrum
-            px = x - z * (z @ x)
-            y = d @ px
-            return y - z * (z @ y) - 4.0 * scale * z * (z @ x)
-
-        op = spla.LinearOperator(d.shape, matvec=deflated, dtype=np.float64)
-        v0 = np.ones(m) - z * z.sum()
-        try:
-            near = spla.eigsh(op, k=k - 1, which="LA", ncv=40, tol=1e-10, v0=v0, maxiter=400,
-                              return_eigenvectors=False)
-            near = np.concatenate([[0.0], near])
-        except spla.ArpackNoConvergence:
-            near = None
-    if near is None:  # a shift just above 0 separates the clustered eigenvalues next to it
-        sigma = 1e-6 * scale
-        lu = spla.splu((d - sigma * sp.identity(m, format="csr")).tocsc(), permc_spec="MMD_AT_PLUS_A")
-        opinv = spla.LinearOperator(d.shape, matvec=lu.solve, dtype=np.float64)
-        near = spla.eigsh(d, k=k, sigma=sigma, which="LM", OPinv=opinv, return_eigenvectors=False)
-    low = spla.eigsh(d, k=1, which="SA", return_eigenvectors=False)
-    return np.sort(np.concatenate([near, low]))[::-1]
+        near = -eigenvalues_nearest_zero(links, sizes, count=6)
+        low = spla.eigsh(d, k=1, which="SA", return_eigenvectors=False)
+    return np.sort(np.concatenate([near, low]))[::-1], False
 
 
 def mode_spectra(network: Network, pattern: Pattern) -> Modes:
@@ -378,7 +347,7 @@ def mode_spectra(network: Network, pattern: Pattern) -> Modes:
     s = synchronous_basis(pattern)
     residual = network.laplacian @ s - s @ d
     coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0
-    eig, complete = _synchronous_spectrum(d, np.sqrt(pattern.sizes.astype(np.float64)))
+    eig, complete = _synchronous_spectrum(d, pattern.sizes)
     scale = max(1.0, float(network.degrees.max()))
     eig = np.where(np.abs(eig) < 1e-12 * scale, 0.0, eig)
     return Modes(transverse_blocks(network, pattern), d, eig, complete, coupling_residual)

@@ -174,3 +174,26 @@ def test_huge_cluster_uses_the_principal_submatrix():
     np.testing.assert_allclose(m.transverse_eigenvalues, -1.0, atol=1e-9)
     assert m.transverse_eigenvalues.size == 3499
     np.testing.assert_allclose(m.synchronous_eigenvalues, [0, -3501], atol=1e-9)
+
+
+def test_sparse_synchronous_spectrum_matches_the_dense_one(monkeypatch):
+    # Above FULL_SPECTRUM_LIMIT clusters only the eigenvalues of D nearest 0 and the most negative one are
+    # computed (engine.laplacian); on a weighted network with planted symmetric motifs they must agree
+    # with the dense spectrum of the same D.
+    import sys
+    from pathlib import Path
+
+    import engine.modes as modes
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+    from synthetic import planted_network
+
+    net = planted_network(1500, seed=3, weighted=True).network
+    pattern = orbit_pattern(net)
+    dense = np.sort(np.linalg.eigvalsh(modes.synchronous_matrix(net, pattern).toarray()))[::-1]
+    monkeypatch.setattr(modes, "FULL_SPECTRUM_LIMIT", 100)
+    m = mode_spectra(net, pattern)
+    assert not m.synchronous_complete and pattern.num_clusters > 100
+    sync = m.synchronous_eigenvalues
+    np.testing.assert_allclose(sync[:-1], dense[:sync.size - 1], atol=1e-9)
+    np.testing.assert_allclose(sync[-1], dense[-1], rtol=1e-10)

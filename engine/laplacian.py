@@ -1,0 +1,208 @@
+"""Solving with the Laplacian of a large sparse network, and its eigenvalues nearest zero.
+
+The synchronous block D of a pattern (eq. 8) is, up to a diagonal scaling, minus the Laplacian K of the
+quotient network (``K_lm`` = total weight of the links between clusters l and m), and the synchronous
+threshold needs its eigenvalue nearest 0, ``lambda^s_2``. On large networks those eigenvalues are tightly
+clustered (every copy of a pendant tree or chain contributes one, all alike), so Lanczos on D needs tens of
+thousands of products. Shift-invert at 0 separates them (they become 1/lambda), but it needs exact solves
+with K, and both textbook solvers fail at M ~ 10^5 (measured on the 10^5-node synthetic network, M = 73 553
+clusters): a sparse LU of K fills catastrophically on the expander-like core (SuperLU with minimum degree:
+more than 200 s), and Jacobi-preconditioned CG needs ~140 iterations, because the pendant trees are what
+make K ill-conditioned.
+
+So the vertices of low degree are eliminated exactly first, in minimum-degree order (a partial Cholesky:
+a vertex of degree d adds at most d(d-1)/2 links among its neighbours, none for leaves, one for a vertex
+of degree 2, so trees and chains vanish at no cost). What is left is the Schur complement of K on a core
+of better-connected vertices, itself a Laplacian, on which Jacobi-preconditioned CG converges in about 30
+iterations (at M = 73 553: core 17 496 vertices, 29 iterations, 13 ms a solve).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
+
+__all__ = ["LaplacianSolver", "laplacian_solver", "eigenvalues_nearest_zero"]
+
+
+#: Cores up to this many vertices are factorised directly (sparse LU, one vertex per component grounded);
+#: larger ones are solved by CG. A small core is what tree-like networks leave (US power grid: 466 of the
+#: 4466 clusters), and there CG is slow (planar: ~150 iterations) while the LU costs ~2 ms.
+DIRECT_CORE_LIMIT = 1000
+
+
+@dataclass(frozen=True, eq=False)
+class LaplacianSolver:
+    """Solves ``K x = b`` for the Laplacian K of a network, for right-hand sides summing to 0 on every
+    connected component (the range of K); the solution is defined up to a constant per component.
+
+    Built by :func:`laplacian_solver`. ``eliminated`` are the vertices removed by exact elimination, in
+    that order; ``core`` the rest, on which the Schur complement ``schur`` (a Laplacian) is solved, directly
+    when the core has at most ``DIRECT_CORE_LIMIT`` vertices, else by Jacobi-preconditioned CG.
+    """
+
+    eliminated: np.ndarray
+    core: np.ndarray
+    schur: sp.csr_matrix
+    rtol: float
+    _factor: object        # SuperLU of K restricted to the eliminated vertices, in elimination order
+    _k_ec: sp.csr_matrix   # K[eliminated, core]
+    _k_ce: sp.csr_matrix   # K[core, eliminated]
+    _core_factor: object   # SuperLU of the grounded Schur complement (the direct path)
+    _free: np.ndarray      # core positions not grounded (the direct path)
+    _jacobi: sp.dia_matrix  # diag(schur)^-1 (1 where it is 0: a component reduced to one vertex)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """One solution x of ``K x = b`` (block elimination: eliminated part, core, back-substitution)."""
+        b = np.asarray(b, dtype=np.float64)
+        x = np.zeros_like(b)
+        b_e, b_c = b[self.eliminated], b[self.core]
+        y_e = self._factor.solve(b_e) if self.eliminated.size else b_e
+        rhs = b_c - self._k_ce @ y_e
+        x_c = np.zeros_like(rhs)
+        if self.core.size <= DIRECT_CORE_LIMIT:
+            if self._free.size:
+                x_c[self._free] = self._core_factor.solve(rhs[self._free])
+        else:
+            x_c, info = spla.cg(self.schur, rhs, rtol=self.rtol, atol=0.0, maxiter=20 * self.core.size,
+                                M=self._jacobi)
+            if info:
+                raise ArithmeticError(f"CG on the Laplacian core did not converge ({info} iterations)")
+        x[self.core] = x_c
+        if self.eliminated.size:
+            x[self.eliminated] = self._factor.solve(b_e - self._k_ec @ x_c)
+        return x
+
+
+def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
+    """Minimum-degree elimination of the vertices of degree <= max_degree (never the last vertex of a
+    component). Returns (eliminated order, core vertices, Schur complement's links as coo triplets)."""
+    m = adjacency.shape[0]
+    ptr, ind, dat = adjacency.indptr.tolist(), adjacency.indices.tolist(), adjacency.data.tolist()
+    links = [dict(zip(ind[ptr[v]:ptr[v + 1]], dat[ptr[v]:ptr[v + 1]])) for v in range(m)]
+    buckets = [[] for _ in range(max_degree + 1)]  # buckets[d]: vertices last seen with degree d
+    for v, nb in enumerate(links):
+        if 0 < len(nb) <= max_degree:
+            buckets[len(nb)].append(v)
+    order = []
+    degree = 1
+    while degree <= max_degree:
+        if not buckets[degree]:
+            degree += 1
+            continue
+        v = buckets[degree].pop()
+        nb = links[v]
+        if nb is None or len(nb) != degree:
+            continue  # stale entry: v was eliminated, or its degree changed since it was filed
+        links[v] = None
+        order.append(v)
+        if degree == 1:  # a leaf goes with its link and changes nothing else
+            (u,) = nb
+            lu = links[u]
+            del lu[v]
+            if 0 < len(lu) <= max_degree:
+                buckets[len(lu)].append(u)
+                degree = 1
+            continue
+        items = list(nb.items())
+        total = sum(nb.values())
+        for a, (ua, wa) in enumerate(items):  # eliminating v joins its neighbours: w_ab += w_av w_vb / sum
+            la = links[ua]
+            del la[v]
+            for ub, wb in items[a + 1:]:
+                w = wa * wb / total
+                la[ub] = la.get(ub, 0.0) + w
+                lb = links[ub]
+                lb[ua] = lb.get(ua, 0.0) + w
+        for u, _ in items:
+            du = len(links[u])
+            if 0 < du <= max_degree:
+                buckets[du].append(u)
+                degree = min(degree, du)
+    core = [v for v in range(m) if links[v] is not None]
+    rows, cols, vals = [], [], []
+    for v in core:
+        nb = links[v]
+        rows.extend([v] * len(nb))
+        cols.extend(nb.keys())
+        vals.extend(nb.values())
+    return np.asarray(order, dtype=np.int64), np.asarray(core, dtype=np.int64), (rows, cols, vals)
+
+
+def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float = 1e-12) -> LaplacianSolver:
+    """A solver for the Laplacian ``K = diag(A 1) - A`` of a weighted network (symmetric A >= 0, zero diagonal).
+
+    Parameters
+    ----------
+    adjacency : sparse matrix
+        The link weights.
+    max_degree : int
+        Vertices are eliminated exactly while their current degree is at most this (fill per elimination
+        at most max_degree(max_degree-1)/2 links); 4 was the fastest on the 10^5-node synthetic network.
+    rtol : float
+        Relative residual of CG on the core.
+    """
+    a = sp.csr_matrix(adjacency, dtype=np.float64)
+    a.sort_indices()
+    m = a.shape[0]
+    eliminated, core, (rows, cols, vals) = _eliminate(a, max_degree)
+    position = np.full(m, -1, dtype=np.int64)
+    position[core] = np.arange(core.size)
+    schur_links = sp.csr_matrix((vals, (position[np.asarray(rows, dtype=np.int64)],
+                                        position[np.asarray(cols, dtype=np.int64)])), shape=(core.size,) * 2)
+    degree = np.asarray(schur_links.sum(axis=1)).ravel()
+    schur = (sp.diags(degree) - schur_links).tocsr()
+    jacobi = np.where(degree > 0, 1.0 / np.where(degree > 0, degree, 1.0), 1.0)
+    k = (sp.diags(np.asarray(a.sum(axis=1)).ravel()) - a).tocsr()
+    core_factor, free = None, np.zeros(0, dtype=np.int64)
+    if 0 < core.size <= DIRECT_CORE_LIMIT:
+        _, component = connected_components(schur_links, directed=False)
+        grounded = np.zeros(core.size, dtype=bool)
+        grounded[np.unique(component, return_index=True)[1]] = True
+        free = np.flatnonzero(~grounded)
+        if free.size:
+            core_factor = spla.splu(schur[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A")
+    factor = None
+    if eliminated.size:
+        k_ee = k[eliminated][:, eliminated].tocsc()
+        # The elimination order is a no-fill-beyond-the-elimination's ordering and K_EE is diagonally
+        # dominant, so no pivoting and no reordering.
+        factor = spla.splu(k_ee, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    return LaplacianSolver(eliminated, core, schur, rtol, factor, k[eliminated][:, core].tocsr(),
+                           k[core][:, eliminated].tocsr(), core_factor, free, sp.diags(jacobi))
+
+
+def eigenvalues_nearest_zero(adjacency: sp.spmatrix, mass: np.ndarray, count: int) -> np.ndarray:
+    """The ``count`` eigenvalues nearest 0 of ``N^(-1/2) K N^(-1/2)`` (``N = diag(mass)``, K the Laplacian of
+    ``adjacency``), ascending, zeros (one per connected component) included.
+
+    For a pattern's quotient network (mass = cluster sizes) these are minus the eigenvalues of D nearest 0
+    (eq. 8). Shift-invert Lanczos at 0 on the complement of the null space ``N^(1/2) 1`` (per component),
+    with the exact solves of :func:`laplacian_solver`.
+    """
+    a = sp.csr_matrix(adjacency, dtype=np.float64)
+    m = a.shape[0]
+    s = np.sqrt(np.asarray(mass, dtype=np.float64))
+    components, label = connected_components(a, directed=False)
+    norms = np.sqrt(np.bincount(label, weights=s * s, minlength=components))
+    z = s / norms[label]  # null vector of each component, unit norm, stored as one array
+
+    def project(x):
+        return x - z * np.bincount(label, weights=z * x, minlength=components)[label]
+
+    solver = laplacian_solver(a)
+
+    def inverse(b):  # (N^-1/2 K N^-1/2)^+ b = N^1/2 K^+ N^1/2 b on the complement of the null space
+        return project(s * solver.solve(s * project(b)))
+
+    nonzero = min(count - components, m - components - 1)
+    if nonzero <= 0:
+        return np.zeros(min(count, components))
+    op = spla.LinearOperator((m, m), matvec=inverse, dtype=np.float64)
+    v0 = project(np.ones(m) + np.arange(m) / m)
+    mu = spla.eigsh(op, k=nonzero, which="LA", tol=1e-10, v0=v0, ncv=min(m - 1, max(2 * nonzero + 1, 20)),
+                    return_eigenvectors=False)
+    return np.concatenate([np.zeros(components), np.sort(1.0 / mu)])
