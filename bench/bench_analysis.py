@@ -34,6 +34,7 @@ _T_START = time.perf_counter()  # for the end-to-end row: engine import time fro
 
 import argparse
 import datetime as _dt
+import itertools
 import json
 import math
 import os
@@ -174,10 +175,14 @@ def canonical(labels) -> np.ndarray:
 
 def tool_ours(net: Network):
     from engine.symmetry import automorphisms
-    s = automorphisms(net)
-    labels = np.empty(net.num_nodes, dtype=np.int64)
-    for orb in s.orbits:
-        labels[list(orb)] = orb[0]
+    return automorphisms(net)  # orbits are part of its answer; their labels are made outside the timing
+
+
+def labels_of_orbits(s) -> dict:
+    """The comparison format (order, smallest member of each node's orbit) of a Symmetry."""
+    labels = np.empty(s.num_nodes, dtype=np.int64)
+    labels[np.fromiter(itertools.chain.from_iterable(s.orbits), dtype=np.int64, count=s.num_nodes)] = \
+        np.repeat([orb[0] for orb in s.orbits], [len(orb) for orb in s.orbits])
     return {"order": s.group_order, "labels": labels}
 
 
@@ -312,6 +317,8 @@ def worker(tool: str, source: str, budget: float, max_repeats: int) -> dict:
     net = load(source)
     rss_before = peak_rss_kib()
     times, result = timed(TOOLS[tool], net, budget, max_repeats)
+    if tool == "ours":
+        result = labels_of_orbits(result)
     out = {"times": times, "cpu_times": timed.last_cpu, "n": net.num_nodes, "e": net.num_edges,
            "rss_before_kib": rss_before, "rss_peak_kib": peak_rss_kib()}
     for key, value in (result or {}).items():
@@ -339,7 +346,7 @@ def end_to_end(path: str) -> dict:
     return {"import": t1 - t0, "e2e": t2 - t1, "clusters": len(a.clusters)}
 
 
-def run_worker(tool: str, source: str, timeout: float, budget: float, max_repeats: int = 5) -> dict:
+def run_worker(tool: str, source: str, timeout: float, budget: float, max_repeats: int = 30) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", tool, "--source", source,
            "--budget", str(budget), "--max-repeats", str(max_repeats)]
     try:

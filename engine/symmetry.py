@@ -32,7 +32,8 @@ from scipy.sparse.csgraph import connected_components
 
 from engine.network import Network
 
-__all__ = ["Symmetry", "automorphisms", "decimal_string", "orbits_of", "permutation_from_cycles", "twin_classes"]
+__all__ = ["Symmetry", "automorphisms", "decimal_string", "orbits_of", "permutation_from_cycles", "twin_classes",
+           "weight_classes"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,148 +127,130 @@ def _groups(labels: np.ndarray) -> tuple:
     return tuple(groups)
 
 
-def _row(a: sp.csr_matrix, i: int):
-    lo, hi = a.indptr[i], a.indptr[i + 1]
-    return a.indices[lo:hi], a.data[lo:hi]
+# The mixer's constants as numpy scalars, made once (making them on every call costs more than the hashing).
+_MIX = tuple(np.uint64(c) for c in (0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB, 31, 29, 1))
+_COLOUR_MULTIPLIER = np.uint64(0xD6E8FEB86659FD93)
 
 
-def _same_open(a: sp.csr_matrix, i: int, j: int) -> bool:
-    ii, iw = _row(a, i)
-    jj, jw = _row(a, j)
-    return ii.size == jj.size and np.array_equal(ii, jj) and np.array_equal(iw, jw)
+def _mix(x: np.ndarray) -> np.ndarray:
+    """Odd pseudo-random 64-bit numbers from integers (the multiply-xorshift finaliser of splitmix64, with
+    the additive step folded in): deterministic, no generator state."""
+    golden, m1, m2, s1, s2, one = _MIX
+    x = (x.astype(np.uint64) + golden) * m1
+    x = (x ^ (x >> s1)) * m2
+    return (x ^ (x >> s2)) | one
 
 
-def _same_closed(a: sp.csr_matrix, i: int, j: int) -> bool:
-    ii, iw = _row(a, i)
-    jj, jw = _row(a, j)
-    if ii.size != jj.size:
-        return False
-    ki, kj = ii != j, jj != i
-    return np.array_equal(ii[ki], jj[kj]) and np.array_equal(iw[ki], jw[kj])
+def weight_classes(network: Network) -> np.ndarray:
+    """Class of each link's weight (0, 1, ... in increasing weight): what the search must preserve."""
+    w = network.weights
+    if w.size and w.min() != w.max():
+        return np.searchsorted(np.unique(w), w)  # np.unique's own return_inverse is 4x slower on small input
+    return np.zeros(w.size, dtype=np.int64)
 
 
-def twin_classes(adjacency: sp.csr_matrix, colours: np.ndarray | None = None, seed: int = 12345):
-    """Classes of twins: nodes with identical weighted neighbourhoods.
+def twin_classes(network: Network, colours: np.ndarray | None = None, wclass: np.ndarray | None = None):
+    """Classes of twins: nodes with identical weighted neighbourhoods (and colours).
 
     Returns ``(labels, kind)``: ``labels[i]`` is the class id of node ``i`` (class ids are the smallest
     member), ``kind[c]`` is ``"false"`` (non-adjacent twins, ``N(i) = N(j)``) or ``"true"`` (adjacent twins,
     ``N(i) - {j} = N(j) - {i}``, all with the same internal weight) for classes of two or more nodes.
-    Candidates are found by 64-bit multiset hashes in O(N + E) and every candidate is verified exactly.
+    Both relations are equivalences and no node has twins of both kinds (a false twin j of i would be
+    adjacent to every true twin k of i, hence in N(k) - {i} = N(i) - {k}, hence adjacent to i).
+    ``wclass`` is ``weight_classes(network)``, when already known.
+
+    Candidates come from 64-bit multiset hashes of the weighted neighbourhoods, O(N + E); every candidate
+    is then verified exactly, so a hash collision costs time, never correctness.
     """
-    a = adjacency.tocsr()
-    a.sort_indices()
-    n = a.shape[0]
-    if colours is None:
-        colours = np.zeros(n, dtype=np.int64)
-    rng = np.random.default_rng(seed)
-    r = rng.integers(1, 2**63, size=n, dtype=np.uint64) | np.uint64(1)
-    wvals, wclass = np.unique(a.data, return_inverse=True)
-    q = rng.integers(1, 2**63, size=max(len(wvals), 1), dtype=np.uint64) | np.uint64(1)
-    with np.errstate(over="ignore"):
-        contrib = r[a.indices] * q[wclass]
-        padded = np.concatenate([contrib, np.zeros(1, dtype=np.uint64)])
-        h_open = np.add.reduceat(padded, np.minimum(a.indptr[:-1], contrib.size))
-    h_open[np.diff(a.indptr) == 0] = 0
+    n = network.num_nodes
+    src, dst = network.sources, network.targets
+    uniform = colours is None
+    colours = np.zeros(n, dtype=np.int64) if uniform else np.asarray(colours, dtype=np.int64)
+    wclass = weight_classes(network) if wclass is None else wclass
+    weighted = bool(wclass.size) and wclass.max() > 0
+    h_open = np.zeros(n, dtype=np.uint64)
+    with np.errstate(over="ignore"):  # all hash arithmetic is modulo 2^64
+        h = _mix(np.arange(n + 1 + (int(wclass.max()) if weighted else 0)))
+        r = h[:n]
+        to_dst, to_src = r[dst], r[src]  # a link's far end, hashed with the link's weight
+        if weighted:
+            qw = h[n:][wclass]
+            to_dst, to_src = to_dst * qw, to_src * qw
+        np.add.at(h_open, src, to_dst)
+        np.add.at(h_open, dst, to_src)
+        key = h_open if uniform else h_open ^ (colours.astype(np.uint64) * _COLOUR_MULTIPLIER)
+        # For a link (i, j) of weight hash q: N(i)-{j} = N(j)-{i} iff h_open[i] + r[i] q = h_open[j] + r[j] q.
+        true_candidate = h_open[src] + to_src == h_open[dst] + to_dst
+    ptr = network.laplacian.indptr
+    deg = np.maximum(ptr[1:] - ptr[:-1] - 1, 0)  # every row holds its (non-zero) diagonal, unless isolated
     labels = np.arange(n)
     kind: dict[int, str] = {}
 
-    # False twins: equal open-neighbourhood hash and colour.
-    with np.errstate(over="ignore"):
-        key = h_open ^ (colours.astype(np.uint64) * np.uint64(0x9E3779B97F4A7C15))
-    _, group = np.unique(key, return_inverse=True)
-    group = group.ravel()
-    counts = np.bincount(group)
-    # Exact check of every candidate against the first member of its hash group, all groups at once:
-    # equal degree, then equal (neighbour, weight) lists entry by entry.
-    first = np.full(counts.size, n)
-    np.minimum.at(first, group, np.arange(n))
-    cand = np.flatnonzero((counts[group] > 1) & (first[group] != np.arange(n)))
-    rep = first[group[cand]]
-    deg = np.diff(a.indptr)
-    same = (deg[cand] == deg[rep]) & (colours[cand] == colours[rep])
-    c2, r2 = cand[same], rep[same]
-    if c2.size:
-        length = deg[c2]
-        offset = np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)
-        pi = np.repeat(a.indptr[c2], length) + offset
-        pr = np.repeat(a.indptr[r2], length) + offset
-        bad = (a.indices[pi] != a.indices[pr]) | (a.data[pi] != a.data[pr])
-        ok = np.ones(c2.size, dtype=bool)
-        ok[np.repeat(np.arange(c2.size), length)[bad]] = False
-        same[np.flatnonzero(same)[~ok]] = False
-    verified = cand[same]
-    labels[verified] = rep[same]
-    for root in np.unique(rep[same]).tolist():
-        kind[int(root)] = "false"
-    # Collisions (candidates unlike their group's first member) are rare: settle them one by one.
-    for g in np.unique(group[cand[~same]]).tolist():
-        members = np.flatnonzero((group == g) & (labels == np.arange(n)) & (first[group] != np.arange(n)))
-        while members.size > 1:
-            r0 = int(members[0])
-            eq = np.array([_same_open(a, r0, int(m)) for m in members])
-            cls = members[eq]
-            if cls.size > 1:
-                labels[cls] = r0
-                kind[r0] = "false"
-            members = members[~eq]
+    # False twins: equal key; within a run of equal keys (sorted by node) each is checked against the first.
+    order = np.argsort(key, kind="stable")
+    dup = key[order[1:]] == key[order[:-1]]
+    if dup.any():
+        head = order[np.maximum.accumulate(np.where(np.concatenate([[True], ~dup]), np.arange(n), 0))]
+        cand, rep = order[1:][dup], head[1:][dup]
+        ok = deg[cand] == deg[rep]
+        if not uniform:
+            ok &= colours[cand] == colours[rep]
+        rows = ok & (deg[cand] > 0)  # isolated nodes (no row entries at all) are twins of each other
+        ok[rows] = _rows_equal(network.laplacian, cand[rows], rep[rows], (cand[rows],), (rep[rows],))
+        labels[cand[ok]] = rep[ok]
+        for root in np.unique(rep[ok]).tolist():
+            kind[root] = "false"
+        for g in np.unique(rep[~ok]).tolist():  # a hash collision: settle its run one node at a time
+            members = [g] + [int(v) for v in cand[rep == g] if labels[v] == v]
+            while len(members) > 1:
+                r0, rest = members[0], []
+                for v in members[1:]:
+                    same = deg[v] == deg[r0] and colours[v] == colours[r0] and (deg[v] == 0 or _rows_equal(
+                        network.laplacian, np.array([v]), np.array([r0]), (np.array([v]),), (np.array([r0]),))[0])
+                    if same:
+                        labels[v] = r0
+                        kind[r0] = "false"
+                    else:
+                        rest.append(v)
+                members = rest
 
-    # True twins: for a link (i, j) of weight class c, N(i)-{j} = N(j)-{i} iff
-    # h_open[i] + r[i] q[c] == h_open[j] + r[j] q[c] (up to hash collisions, verified below).
-    coo = sp.triu(a, k=1).tocoo()
-    ci = np.searchsorted(wvals, coo.data)
-    with np.errstate(over="ignore"):
-        ki = h_open[coo.row] + r[coo.row] * q[ci]
-        kj = h_open[coo.col] + r[coo.col] * q[ci]
-    cand = np.flatnonzero((ki == kj) & (colours[coo.row] == colours[coo.col])
-                          & (labels[coo.row] == coo.row) & (labels[coo.col] == coo.col))
-    ok = [k for k in cand.tolist() if _same_closed(a, int(coo.row[k]), int(coo.col[k]))]
-    if ok:
-        ok = np.asarray(ok)
-        pairs = sp.coo_matrix((np.ones(ok.size), (coo.row[ok], coo.col[ok])), shape=(n, n))
-        _, comp = connected_components(pairs, directed=False)
-        sizes = np.bincount(comp)
-        in_class = sizes[comp] > 1
-        first = np.full(comp.max() + 1, n)
-        np.minimum.at(first, comp, np.arange(n))
-        labels = np.where(in_class, first[comp], labels)
-        for rep in np.unique(first[comp[in_class]]).tolist():
-            kind[int(rep)] = "true"
+    # True twins: links whose ends pass the hash test (true_candidate), verified exactly.
+    cand = true_candidate
+    if cand.any():
+        cand = cand & (deg[src] == deg[dst]) & (labels[src] == src) & (labels[dst] == dst)
+        if not uniform:
+            cand &= colours[src] == colours[dst]
+    if cand.any():
+        i, j = src[cand], dst[cand]
+        ok = _rows_equal(network.laplacian, i, j, (i, j), (i, j))
+        root = _orbit_labels(n, [(i[ok], j[ok])])
+        for v in np.unique(np.concatenate([i[ok], j[ok]])).tolist():
+            labels[v] = root[v]
+            kind[root[v]] = "true"
     return labels, kind
 
 
-def _bliss_automorphisms(n: int, src: np.ndarray, dst: np.ndarray, wclass: np.ndarray,
-                         colours: np.ndarray):
-    """Generators (full image arrays on the n nodes) and exact order of a coloured weighted graph."""
-    if src.size:
-        plain = np.bincount(wclass).argmax()
-    else:
-        plain = 0
-    sub = np.flatnonzero(wclass != plain)
-    g = pybliss.Graph(n + sub.size)
-    palette = {c: k for k, c in enumerate(np.unique(colours).tolist())}
-    for v, c in enumerate(colours.tolist()):
-        if palette[c]:
-            g.change_color(v, palette[c])
-    base = len(palette)
-    for k, (s, d) in enumerate(zip(src.tolist(), dst.tolist())):
-        if wclass[k] == plain:
-            g.add_edge(s, d)
-    for t, k in enumerate(sub.tolist()):
-        v = n + t
-        g.change_color(v, base + int(wclass[k]))
-        g.add_edge(int(src[k]), v)
-        g.add_edge(v, int(dst[k]))
-    gens = []
-    identity = np.arange(n)
-
-    def keep(_n, aut):  # moved points only: real networks have ~0.1-0.7 n generators of few moved points
-        image = np.asarray(aut[:n], dtype=np.int64)
-        moved = np.flatnonzero(image != identity)
-        gens.append((moved, image[moved]))
-
-    stats = pybliss.Stats()
-    g.find_automorphisms(stats, keep)
-    return gens, _int_from_decimal(str(stats.group_size_as_bignum))
+def _rows_equal(m: sp.csr_matrix, u: np.ndarray, v: np.ndarray, drop_u: tuple, drop_v: tuple) -> np.ndarray:
+    """For each pair (u[k], v[k]) of rows of m with the same number of entries: are their (column, value)
+    lists equal once the columns ``drop_u[.][k]`` are removed from row u[k] and ``drop_v[.][k]`` from row
+    v[k]? Each dropped column must occur in its row exactly once (a diagonal entry, or the link between
+    two adjacent candidates)."""
+    length = np.diff(m.indptr)[u]
+    offset = np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)
+    pu = np.repeat(m.indptr[u], length) + offset
+    pv = np.repeat(m.indptr[v], length) + offset
+    keep_u = np.ones(pu.size, dtype=bool)
+    keep_v = np.ones(pv.size, dtype=bool)
+    for d in drop_u:
+        keep_u &= m.indices[pu] != np.repeat(d, length)
+    for d in drop_v:
+        keep_v &= m.indices[pv] != np.repeat(d, length)
+    pu, pv = pu[keep_u], pv[keep_v]
+    owner = np.repeat(np.arange(u.size), length - len(drop_u))
+    bad = (m.indices[pu] != m.indices[pv]) | (m.data[pu] != m.data[pv])
+    ok = np.ones(u.size, dtype=bool)
+    ok[owner[bad]] = False
+    return ok
 
 
 def _int_from_decimal(text: str) -> int:
@@ -276,6 +259,63 @@ def _int_from_decimal(text: str) -> int:
         return int(text)
     half = len(text) // 2
     return _int_from_decimal(text[:half]) * 10 ** (len(text) - half) + _int_from_decimal(text[half:])
+
+
+def _bliss_automorphisms(n: int, src: np.ndarray, dst: np.ndarray, wclass: np.ndarray, colours: np.ndarray):
+    """Generators ((moved points, their images) pairs) and exact order of Aut of a vertex-coloured graph
+    whose links carry weight classes (colours: small non-negative ints)."""
+    if wclass.size and wclass.min() != wclass.max():
+        plain = np.bincount(wclass).argmax()
+        plain_edges = wclass == plain
+        sub = np.flatnonzero(~plain_edges)
+        src_plain, dst_plain = src[plain_edges], dst[plain_edges]
+    else:
+        sub = np.zeros(0, dtype=np.int64)
+        src_plain, dst_plain = src, dst
+    g = pybliss.Graph(n + sub.size)
+    if colours.any():
+        for v in np.flatnonzero(colours).tolist():
+            g.change_color(v, int(colours[v]))
+    add_edge = g.add_edge
+    for s, d in zip(src_plain.tolist(), dst_plain.tolist()):
+        add_edge(s, d)
+    if sub.size:
+        base = int(colours.max()) + 1  # subdivision colours: one per weight class, after the nodes'
+        for v, (s, d, c) in enumerate(zip(src[sub].tolist(), dst[sub].tolist(), wclass[sub].tolist()), start=n):
+            g.change_color(v, base + c)
+            add_edge(s, v)
+            add_edge(v, d)
+    gens = []
+    identity = np.arange(n)
+
+    def keep(_n, aut):  # moved points only: real networks have ~0.1-0.7 n generators of few moved points
+        image = aut[:n]
+        moved = np.flatnonzero(image != identity)
+        gens.append((moved, image[moved]))
+
+    stats = pybliss.Stats()
+    g.find_automorphisms(stats, keep)
+    if not gens:  # the trivial group (reading the order from bliss costs more than the search, ~30 us)
+        return gens, 1
+    return gens, _int_from_decimal(str(stats.group_size_as_bignum))
+
+
+def _orbit_labels(num: int, generators) -> list:
+    """Orbit of every point (its smallest member) under (moved, images) generators: union-find."""
+    parent = list(range(num))
+
+    def root(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for moved, image in generators:
+        for a, b in zip(moved.tolist(), image.tolist()):
+            ra, rb = root(a), root(b)
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+    return [root(x) for x in range(num)]
 
 
 def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmetry:
@@ -293,51 +333,57 @@ def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmet
         Exact group order, generators as sparse cycles, orbits.
     """
     n = network.num_nodes
-    a = network.adjacency
-    colours = np.zeros(n, dtype=np.int64) if colours is None else np.asarray(colours, dtype=np.int64)
-    labels, kind = twin_classes(a, colours)
+    uniform = colours is None
+    if uniform:
+        colours = np.zeros(n, dtype=np.int64)
+    else:
+        _, colours = np.unique(np.asarray(colours, dtype=np.int64), return_inverse=True)
+        colours = colours.ravel()
+    wclass = weight_classes(network)
+    labels, kind = twin_classes(network, None if uniform else colours, wclass)
+    src, dst, w = network.sources, network.targets, network.weights
+    if not kind:  # no twins: the search runs on the network itself
+        qgens, order = _bliss_automorphisms(n, src, dst, wclass, colours)
+        if not qgens:
+            return Symmetry(1, (), tuple((v,) for v in range(n)), n)
+        generators = [_cycles_of_map(dict(zip(m.tolist(), im.tolist()))) for m, im in qgens]
+        return Symmetry(order, tuple(generators), _groups(np.asarray(_orbit_labels(n, qgens))), n)
 
-    order = 1
-    generators = []
-    class_members: dict[int, np.ndarray] = {}
+    # Quotient: one representative per twin class, coloured by (colour, class size, kind, internal weight).
     reps = np.flatnonzero(labels == np.arange(n))
-    for rep, k in kind.items():
-        members = np.flatnonzero(labels == rep)
-        class_members[rep] = members
-        order *= math.factorial(members.size)
-        generators.append(((int(members[0]), int(members[1])),))
-        if members.size > 2:
-            generators.append((tuple(int(m) for m in members),))
-
-    # Quotient graph on the representatives; a class's colour says its size, kind and internal weight.
     index = np.full(n, -1)
     index[reps] = np.arange(reps.size)
-    keep = (labels[network.sources] == network.sources) & (labels[network.targets] == network.targets)
-    qs, qt, qw = index[network.sources[keep]], index[network.targets[keep]], network.weights[keep]
-    internal = {}
-    for rep, k in kind.items():
-        if k == "true":
-            m = class_members[rep]
-            lo, hi = a.indptr[m[0]], a.indptr[m[0] + 1]
-            internal[rep] = float(a.data[lo + np.searchsorted(a.indices[lo:hi], m[1])])
-    qcol_keys = [(int(colours[r]), int(class_members[r].size) if r in class_members else 1,
-                  kind.get(int(r), ""), internal.get(int(r), 0.0)) for r in reps.tolist()]
-    lookup = {key: k for k, key in enumerate(sorted(set(qcol_keys)))}
-    qcolours = np.array([lookup[key] for key in qcol_keys], dtype=np.int64)
-    wvals, wclass = np.unique(qw, return_inverse=True)
-    qgens, qorder = _bliss_automorphisms(reps.size, qs, qt, wclass.ravel(), qcolours)
-    order *= qorder
+    moved = np.flatnonzero(labels != np.arange(n))
+    by_class = moved[np.argsort(labels[moved], kind="stable")]
+    roots = sorted(kind)
+    cuts = np.searchsorted(labels[by_class], roots[1:]).tolist() if len(roots) > 1 else []
+    members = {r: [r] + part.tolist() for r, part in zip(roots, np.split(by_class, cuts))}
+    true_roots = [r for r in roots if kind[r] == "true"]
+    internal = dict(zip(true_roots, w[np.searchsorted(src * n + dst, [r * n + members[r][1]
+                                                                        for r in true_roots])].tolist()))
+    _, qcolours = np.unique(colours[reps], return_inverse=True)
+    qcolours = qcolours.ravel()
+    class_colour: dict = {}
+    for r in roots:
+        key = (int(colours[r]), len(members[r]), kind[r], internal.get(r, 0.0))
+        qcolours[index[r]] = class_colour.setdefault(key, int(qcolours.max()) + 1 + len(class_colour))
+    keep = (labels[src] == src) & (labels[dst] == dst)
+    qgens, qorder = _bliss_automorphisms(reps.size, index[src[keep]], index[dst[keep]], wclass[keep], qcolours)
 
-    for moved_q, image_q in qgens:
-        if moved_q.size == 0:
-            continue
-        full = {}
-        for qv, qw in zip(moved_q.tolist(), image_q.tolist()):
-            src_rep, dst_rep = int(reps[qv]), int(reps[qw])
-            src_m = class_members.get(src_rep, np.array([src_rep]))
-            dst_m = class_members.get(dst_rep, np.array([dst_rep]))
-            full.update(zip(src_m.tolist(), dst_m.tolist()))
-        generators.append(_cycles_of_map(full))
-
-    return Symmetry(group_order=order, generators=tuple(generators),
-                    orbits=orbits_of(generators, n), num_nodes=n)
+    order = qorder
+    generators = []
+    for r in roots:  # S_k on each class: a transposition and a k-cycle generate it
+        m = members[r]
+        order *= math.factorial(len(m))
+        generators.append(((m[0], m[1]),))
+        if len(m) > 2:
+            generators.append((tuple(m),))
+    rep_list = reps.tolist()
+    for qmoved, qimage in qgens:  # lifted: class members mapped onto class members in sorted order
+        image = {}
+        for qa, qb in zip(qmoved.tolist(), qimage.tolist()):
+            a, b = rep_list[qa], rep_list[qb]
+            image.update(zip(members.get(a, (a,)), members.get(b, (b,))))
+        generators.append(_cycles_of_map(image))
+    qorbit = np.asarray(_orbit_labels(reps.size, qgens), dtype=np.int64)
+    return Symmetry(order, tuple(generators), _groups(qorbit[index[labels]]), n)

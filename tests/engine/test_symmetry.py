@@ -74,7 +74,7 @@ def test_true_twins_in_a_weighted_clique():
     # Swapping the pairs would map the 2.0 link onto (2,3) of weight 1: not allowed -> order 4.
     net = network_from_edges(4, [[0, 1, 2.0], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
     assert automorphisms(net).group_order == 4 == _brute_force_order(net)
-    labels, kind = twin_classes(net.adjacency)
+    labels, kind = twin_classes(net)
     assert labels.tolist() == [0, 0, 2, 2] and kind == {0: "true", 2: "true"}
 
 
