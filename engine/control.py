@@ -7,7 +7,12 @@ import scipy.sparse as sp
 from engine.network import Network
 from engine.patterns import Pattern
 
-__all__ = ["control_matrix", "cluster_indicator"]
+__all__ = ["control_matrix", "cluster_indicator", "DENSE_NETWORK_LIMIT"]
+
+#: Networks up to this many nodes are handled with dense arrays: a sparse matrix operation costs ~50-100 us
+#: of fixed overhead whatever its size, dense products of such sizes cost microseconds (the Nepal analysis
+#: spent 3 of its 6 ms in scipy.sparse before this).
+DENSE_NETWORK_LIMIT = 256
 
 
 def cluster_indicator(pattern: Pattern) -> sp.csr_matrix:
@@ -28,6 +33,15 @@ def control_matrix(network: Network, pattern: Pattern, *, sparse: bool = False):
 
     Returns a dense float64[M, M] array, or a CSR matrix with ``sparse=True`` (for M in the thousands).
     """
+    if network.num_nodes <= DENSE_NETWORK_LIMIT:
+        u = np.zeros((network.num_nodes, pattern.num_clusters))
+        u[np.arange(network.num_nodes), pattern.membership] = 1.0
+        lap = network.laplacian.toarray()
+        between = u.T @ (lap - np.diag(np.diag(lap))) @ u
+        np.fill_diagonal(between, 0.0)
+        c = between / pattern.sizes[:, None]
+        c[np.diag_indices_from(c)] = -c.sum(axis=1)
+        return sp.csr_matrix(c) if sparse else c
     u = cluster_indicator(pattern)
     between = (u.T @ network.adjacency @ u).tocsr()
     between.setdiag(0.0)

@@ -25,10 +25,11 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 from threadpoolctl import threadpool_limits
 
-from engine.control import cluster_indicator
+from engine.control import DENSE_NETWORK_LIMIT, cluster_indicator
 from engine.laplacian import eigenvalues_nearest_zero
 from engine.network import Network
 from engine.patterns import Pattern
+from engine.symmetry import union_labels
 
 __all__ = ["TransverseBlock", "Modes", "synchronous_basis", "transverse_basis", "synchronous_matrix",
            "transverse_matrix", "transverse_blocks", "mode_spectra", "FULL_SPECTRUM_LIMIT", "DENSE_BLOCK_LIMIT"]
@@ -105,8 +106,18 @@ def transverse_basis(pattern: Pattern) -> sp.csr_matrix:
     return sp.csr_matrix((vals, (rows, cols)), shape=(n, col))
 
 
+def _dense_synchronous_basis(pattern: Pattern) -> np.ndarray:
+    s = np.zeros((pattern.membership.size, pattern.num_clusters))
+    s[np.arange(pattern.membership.size), pattern.membership] = 1.0 / np.sqrt(pattern.sizes)[pattern.membership]
+    return s
+
+
 def synchronous_matrix(network: Network, pattern: Pattern) -> sp.csr_matrix:
     """D = S' W S (eq. 8): the coupling among the clusters' synchronous manifolds."""
+    if network.num_nodes <= DENSE_NETWORK_LIMIT:
+        s = _dense_synchronous_basis(pattern)
+        d = s.T @ network.laplacian.toarray() @ s
+        return sp.csr_matrix((d + d.T) * 0.5)
     s = synchronous_basis(pattern)
     d = (s.T @ network.laplacian @ s).tocsr()
     d = ((d + d.T) * 0.5).tocsr()  # exact symmetry against rounding
@@ -129,17 +140,16 @@ def _intertwined(network: Network, pattern: Pattern) -> np.ndarray:
     lo, hi = np.minimum(cs, ct)[between], np.maximum(cs, ct)[between]
     w = network.weights[between]
     key = lo * m + hi
-    uniq, inv, count = np.unique(key, return_inverse=True, return_counts=True)
+    uniq = np.unique(key)
+    inv = np.searchsorted(uniq, key)  # np.unique's return_inverse is several times slower on small input
+    count = np.bincount(inv, minlength=uniq.size)
     wmin = np.full(uniq.size, np.inf)
     wmax = np.full(uniq.size, -np.inf)
     np.minimum.at(wmin, inv, w)
     np.maximum.at(wmax, inv, w)
     pl, pm = np.divmod(uniq, m)
-    uniform = (count == sizes[pl] * sizes[pm]) & (wmin == wmax)
-    coupled = ~uniform
-    graph = sp.coo_matrix((np.ones(int(coupled.sum())), (pl[coupled], pm[coupled])), shape=(m, m))
-    _, labels = connected_components(graph, directed=False)
-    return labels
+    coupled = (count != sizes[pl] * sizes[pm]) | (wmin != wmax)
+    return np.asarray(union_labels(m, [(pl[coupled], pm[coupled])]), dtype=np.int64)
 
 
 def _principal_spectrum(w: sp.csr_matrix) -> np.ndarray:
@@ -263,7 +273,7 @@ def transverse_blocks(network: Network, pattern: Pattern) -> tuple:
             stack[k, ei[lo:hi], ej[lo:hi]] = ew[lo:hi]
             stack[k, ej[lo:hi], ei[lo:hi]] = ew[lo:hi]
             stack[k, np.arange(size), np.arange(size)] = diag[order[offsets[b]:offsets[b + 1]]]
-        projected = np.einsum("ia,kij,jb->kab", t, stack, t, optimize=True)
+        projected = t.T @ stack @ t  # one batched product per shape
         eig = np.linalg.eigvalsh(projected)
         for k, b in enumerate(members):
             spectra[b] = eig[k]
@@ -344,9 +354,13 @@ def _synchronous_spectrum(d: sp.csr_matrix, sizes: np.ndarray) -> tuple[np.ndarr
 def mode_spectra(network: Network, pattern: Pattern) -> Modes:
     """Everything Sec. III needs about a pattern: B's blocks and spectra, D and its spectrum, the residual."""
     d = synchronous_matrix(network, pattern)
-    s = synchronous_basis(pattern)
-    residual = network.laplacian @ s - s @ d
-    coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0
+    if network.num_nodes <= DENSE_NETWORK_LIMIT:
+        s = _dense_synchronous_basis(pattern)
+        coupling_residual = float(np.abs(network.laplacian.toarray() @ s - s @ d.toarray()).max())
+    else:
+        s = synchronous_basis(pattern)
+        residual = network.laplacian @ s - s @ d
+        coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0
     eig, complete = _synchronous_spectrum(d, pattern.sizes)
     scale = max(1.0, float(network.degrees.max()))
     eig = np.where(np.abs(eig) < 1e-12 * scale, 0.0, eig)

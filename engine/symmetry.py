@@ -223,7 +223,7 @@ def twin_classes(network: Network, colours: np.ndarray | None = None, wclass: np
     if cand.any():
         i, j = src[cand], dst[cand]
         ok = _rows_equal(network.laplacian, i, j, (i, j), (i, j))
-        root = _orbit_labels(n, [(i[ok], j[ok])])
+        root = union_labels(n, [(i[ok], j[ok])])
         for v in np.unique(np.concatenate([i[ok], j[ok]])).tolist():
             labels[v] = root[v]
             kind[root[v]] = "true"
@@ -300,8 +300,9 @@ def _bliss_automorphisms(n: int, src: np.ndarray, dst: np.ndarray, wclass: np.nd
     return gens, _int_from_decimal(str(stats.group_size_as_bignum))
 
 
-def _orbit_labels(num: int, generators) -> list:
-    """Orbit of every point (its smallest member) under (moved, images) generators: union-find."""
+def union_labels(num: int, generators) -> list:
+    """Orbit of every point (its smallest member) under (moved, images) generators, or the connected
+    component of every point under (sources, targets) pairs: union-find, O(num + pairs)."""
     parent = list(range(num))
 
     def root(x):
@@ -347,7 +348,7 @@ def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmet
         if not qgens:
             return Symmetry(1, (), tuple((v,) for v in range(n)), n)
         generators = [_cycles_of_map(dict(zip(m.tolist(), im.tolist()))) for m, im in qgens]
-        return Symmetry(order, tuple(generators), _groups(np.asarray(_orbit_labels(n, qgens))), n)
+        return Symmetry(order, tuple(generators), _groups(np.asarray(union_labels(n, qgens))), n)
 
     # Quotient: one representative per twin class, coloured by (colour, class size, kind, internal weight).
     reps = np.flatnonzero(labels == np.arange(n))
@@ -385,5 +386,5 @@ def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmet
             a, b = rep_list[qa], rep_list[qb]
             image.update(zip(members.get(a, (a,)), members.get(b, (b,))))
         generators.append(_cycles_of_map(image))
-    qorbit = np.asarray(_orbit_labels(reps.size, qgens), dtype=np.int64)
+    qorbit = np.asarray(union_labels(reps.size, qgens), dtype=np.int64)
     return Symmetry(order, tuple(generators), _groups(qorbit[index[labels]]), n)

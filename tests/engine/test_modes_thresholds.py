@@ -197,3 +197,23 @@ def test_sparse_synchronous_spectrum_matches_the_dense_one(monkeypatch):
     sync = m.synchronous_eigenvalues
     np.testing.assert_allclose(sync[:-1], dense[:sync.size - 1], atol=1e-9)
     np.testing.assert_allclose(sync[-1], dense[-1], rtol=1e-10)
+
+
+@pytest.mark.parametrize("name", ["six", "nepal"])
+def test_dense_small_network_path_equals_the_sparse_one(name, monkeypatch):
+    # Networks up to DENSE_NETWORK_LIMIT nodes take dense arrays (for speed); both routes compute the same
+    # C (eq. 2), D (eq. 8) and coupling residual.
+    import engine.control as control
+    import engine.modes as modes
+
+    net = six_node_network() if name == "six" else nepal_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S3"]) if name == "six" else orbit_pattern(net)
+    dense_c = control.control_matrix(net, p)
+    dense = mode_spectra(net, p)
+    monkeypatch.setattr(control, "DENSE_NETWORK_LIMIT", 0)
+    monkeypatch.setattr(modes, "DENSE_NETWORK_LIMIT", 0)
+    np.testing.assert_allclose(control.control_matrix(net, p), dense_c, atol=1e-13)
+    sparse = mode_spectra(net, p)
+    np.testing.assert_allclose(sparse.synchronous_matrix.toarray(), dense.synchronous_matrix.toarray(), atol=1e-13)
+    assert abs(sparse.coupling_residual - dense.coupling_residual) < 1e-12
+    np.testing.assert_allclose(sparse.synchronous_eigenvalues, dense.synchronous_eigenvalues, atol=1e-12)
