@@ -106,3 +106,45 @@ def test_reduced_group_beyond_the_int_to_str_limit():
     sym = automorphisms(network_from_edges(1 + 2 * k, edges))
     assert sym.group_order == math.factorial(k)
     assert len(sym.orbits) == 3
+
+
+def test_isolated_nodes_and_colours():
+    # A link 0-1 and four isolated nodes (allowed with require_connected=False): the isolated nodes are
+    # false twins of each other (no row entries at all), so |Aut| = 2 * 4! = 48 = brute force.
+    net = network_from_edges(6, [[0, 1]], require_connected=False)
+    s = automorphisms(net)
+    assert s.group_order == 48 == _brute_force_order(net)
+    assert s.orbits == ((0, 1), (2, 3, 4, 5))
+    # Colours split classes: nodes 2 and 3 coloured apart from 4 and 5 -> 2 * 2! * 2! = 8.
+    s = automorphisms(net, colours=np.array([0, 0, 7, 7, 3, 3]))
+    assert s.group_order == 8 and s.orbits == ((0, 1), (2, 3), (4, 5))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_twin_classes_match_their_definition(seed):
+    # Random weighted graphs with planted false twins (copies of a node's row) and true twins (copies
+    # joined to the original): every pair of nodes is in one class iff it satisfies the definition.
+    rng = np.random.default_rng(seed)
+    n = 40
+    a = np.triu((rng.random((n, n)) < 0.12) * rng.choice([1.0, 2.0], size=(n, n)), 1)
+    a = a + a.T
+    for copy, original, adjacent in [(30, 3, False), (31, 3, False), (32, 5, True), (33, 5, True), (34, 6, True)]:
+        a[copy, :] = a[original, :]
+        a[:, copy] = a[:, original]
+        a[copy, copy] = 0.0
+        if adjacent:
+            a[copy, original] = a[original, copy] = 1.5
+    a[32, 33] = a[33, 32] = 1.5
+    a[0, 1:] = np.where(a[0, 1:] == 0, 1.0, a[0, 1:])  # connected through node 0
+    a[1:, 0] = a[0, 1:]
+    i, j = np.nonzero(np.triu(a, 1))
+    net = network_from_edges(n, np.column_stack([i, j, a[i, j]]).tolist())
+    labels, kind = twin_classes(net)
+    for u in range(n):
+        for v in range(u + 1, n):
+            false = a[u, v] == 0 and np.array_equal(a[u], a[v])
+            ru, rv = np.delete(a[u], [u, v]), np.delete(a[v], [u, v])
+            true = a[u, v] > 0 and np.array_equal(ru, rv)
+            assert (labels[u] == labels[v]) == (false or true), (u, v)
+            if labels[u] == labels[v]:
+                assert kind[labels[u]] == ("false" if false else "true")
