@@ -515,7 +515,7 @@ def part_symmetry(files: list[Path], args, mismatches: list[str], verdicts: list
             "ours CPU", "pybliss CPU", "pybliss/ours CPU", "tools agree"]
     print("\n## Part 1: automorphism group (symmetry detection) on ../shared/networks\n")
     print(table(head, rows))
-    print("\nWall time, fastest of up to 5 runs; 'CPU': process CPU time of the same runs (what waiting for a "
+    print("\nWall time, fastest of up to 30 runs within 2 s; 'CPU': process CPU time of the same runs (what waiting for a "
           "core on the shared machine does not inflate). networkx 'skip': |Aut| > 10^6 automorphisms to "
           "enumerate one by one. 'tools agree': finished tools whose order and orbits equal ours.")
     print("\nSources:\n")
@@ -556,7 +556,7 @@ def part_analysis(files: list[Path], args, verdicts: list[str]):
     head = ["network (largest component)", "N", "E", "log10 \\|Aut\\|", "clusters M", "ours: symmetry",
             "ours: whole analysis", "pybliss (symmetry only)", "pybliss/analysis", "peak RSS MiB"]
     print("\n## Part 2: whole analysis (symmetry + control network + modes + thresholds)\n")
-    print(f"`analyze(net, None, Stability.threshold({SIGMA_C}), {EPSILON})`, fastest of up to 5 runs "
+    print(f"`analyze(net, None, Stability.threshold({SIGMA_C}), {EPSILON})`, fastest of up to 30 runs within 2 s "
           "(Nepal: median); pybliss on the same component in the same run.\n")
     print(table(head, rows))
     nep_min = min(nep["times"])
