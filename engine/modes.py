@@ -63,7 +63,9 @@ class Modes:
     synchronous_eigenvalues : float64 array
         Eigenvalues of D, descending (0 first). All M of them when ``synchronous_complete``.
     synchronous_complete : bool
-        False when M > FULL_SPECTRUM_LIMIT: then the eigenvalues closest to 0 and the most negative one.
+        False when M > FULL_SPECTRUM_LIMIT: then the six eigenvalues closest to 0 and the most negative one.
+        Those near 0 come from Lanczos, which finds each distinct eigenvalue in turn but may list a repeated
+        one fewer times than its multiplicity; ``lambda^s_2`` (the second) is always exact.
     coupling_residual : float
         ``max |W S - S D|``: the size of the B-D coupling, zero (to rounding) for an admissible pattern.
     """

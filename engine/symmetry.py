@@ -370,9 +370,10 @@ def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmet
     _, qcolours = np.unique(colours[reps], return_inverse=True)
     qcolours = qcolours.ravel()
     class_colour: dict = {}
+    first_free = int(qcolours.max()) + 1  # class colours come after every plain colour
     for r in roots:
         key = (int(colours[r]), len(members[r]), kind[r], internal.get(r, 0.0))
-        qcolours[index[r]] = class_colour.setdefault(key, int(qcolours.max()) + 1 + len(class_colour))
+        qcolours[index[r]] = class_colour.setdefault(key, first_free + len(class_colour))
     keep = (labels[src] == src) & (labels[dst] == dst)
     qgens, qorder = _bliss_automorphisms(reps.size, index[src[keep]], index[dst[keep]], wclass[keep], qcolours)
 
