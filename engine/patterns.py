@@ -8,7 +8,9 @@ are admissible; so is the coarsest equitable partition, which can be strictly co
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Sequence
 
 import numpy as np
@@ -44,10 +46,12 @@ class Pattern:
     def num_clusters(self) -> int:
         return len(self.clusters)
 
-    @property
+    @cached_property
     def sizes(self) -> np.ndarray:
-        """``n_l``, the number of nodes of each cluster."""
-        return np.array([c.size for c in self.clusters], dtype=np.int64)
+        """``n_l``, the number of nodes of each cluster (read-only)."""
+        sizes = np.fromiter((c.size for c in self.clusters), dtype=np.int64, count=len(self.clusters))
+        sizes.setflags(write=False)
+        return sizes
 
     @property
     def nontrivial(self) -> np.ndarray:
@@ -59,13 +63,24 @@ class Pattern:
 
 
 def _pattern(groups: Sequence[Sequence[int]], num_nodes: int, kind: str) -> Pattern:
-    clusters = sorted((np.sort(np.asarray(g, dtype=np.int64)) for g in groups), key=lambda c: int(c[0]))
+    """Pattern of a partition given as groups of node ids (any order): clusters sorted, ordered by their
+    smallest node; one vectorised pass (real patterns have tens of thousands of clusters)."""
+    sizes = np.fromiter(map(len, groups), dtype=np.int64, count=len(groups))
+    flat = np.fromiter(itertools.chain.from_iterable(groups), dtype=np.int64, count=int(sizes.sum()))
+    group = np.repeat(np.arange(sizes.size), sizes)
+    inside = np.lexsort((flat, group))  # sorted within each group
+    flat, group = flat[inside], group[inside]
+    starts = np.cumsum(sizes) - sizes
+    rank = np.empty(sizes.size, dtype=np.int64)
+    rank[np.argsort(flat[starts], kind="stable")] = np.arange(sizes.size)  # groups by smallest member
+    by_rank = np.lexsort((flat, rank[group]))
+    flat = flat[by_rank]
+    flat.setflags(write=False)  # the clusters below are views of it: read-only too
     membership = np.empty(num_nodes, dtype=np.int64)
-    for l, c in enumerate(clusters):
-        membership[c] = l
-        c.setflags(write=False)
+    membership[flat] = rank[group[by_rank]]
     membership.setflags(write=False)
-    return Pattern(tuple(clusters), membership, kind)
+    bounds = np.cumsum(sizes[np.argsort(rank)])[:-1]
+    return Pattern(tuple(np.split(flat, bounds)), membership, kind)
 
 
 def _from_labels(labels: np.ndarray, kind: str) -> Pattern:
