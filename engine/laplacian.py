@@ -69,8 +69,11 @@ class LaplacianSolver:
         else:
             x_c, info = spla.cg(self.schur, rhs, rtol=self.rtol, atol=0.0, maxiter=20 * self.core.size,
                                 M=self._jacobi)
-            if info:
-                raise ArithmeticError(f"CG on the Laplacian core did not converge ({info} iterations)")
+            if info:  # out of iterations: keep the answer if it is still accurate enough for Lanczos
+                residual = np.linalg.norm(rhs - self.schur @ x_c) / np.linalg.norm(rhs)
+                if residual > 1e-8:
+                    raise ArithmeticError(f"CG on the Laplacian core stalled at relative residual {residual:.1e} "
+                                          f"after {info} iterations (link weights too disparate?)")
         x[self.core] = x_c
         if self.eliminated.size:
             x[self.eliminated] = self._factor.solve(b_e - self._k_ec @ x_c)
