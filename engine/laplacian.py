@@ -171,8 +171,8 @@ def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float
     factor = None
     if eliminated.size:
         k_ee = k[eliminated][:, eliminated].tocsc()
-        # The elimination order is a no-fill-beyond-the-elimination's ordering and K_EE is diagonally
-        # dominant, so no pivoting and no reordering.
+        # In elimination order the factor of K_EE has exactly the fill of the elimination above, and K_EE
+        # is diagonally dominant: no reordering, no pivoting.
         factor = spla.splu(k_ee, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     return LaplacianSolver(eliminated, core, schur, rtol, factor, k[eliminated][:, core].tocsr(),
                            k[core][:, eliminated].tocsr(), core_factor, free, sp.diags(jacobi))
