@@ -9,6 +9,7 @@ import dataclasses
 import math
 from typing import Any
 
+import numpy as np
 from syncpin import wire
 
 from service import limits
@@ -19,6 +20,8 @@ def jsonable(obj: Any) -> Any:
     (DESIGN.md §2: numbers in responses are always finite)."""
     if obj is None or isinstance(obj, (bool, str)):
         return obj
+    if type(obj) in (list, tuple) and all(type(v) is int for v in obj):  # orbits, cycles: most of a large answer
+        return list(obj)
     if isinstance(obj, int):
         return obj
     if isinstance(obj, float):
@@ -31,6 +34,8 @@ def jsonable(obj: Any) -> Any:
         return jsonable(obj.toarray())
     tolist = getattr(obj, "tolist", None)
     if tolist is not None:  # numpy array or scalar
+        if isinstance(obj, np.ndarray) and obj.dtype.kind == "f" and obj.ndim == 1 and np.isfinite(obj).all():
+            return obj.tolist()
         return jsonable(tolist())
     if isinstance(obj, (list, tuple, set, frozenset)):
         return [jsonable(v) for v in obj]
@@ -71,7 +76,6 @@ def build_model(model: wire.Model, field: str = "model"):
 
 
 def coupling_matrix(coupling: list[list[float]], field: str = "coupling"):
-    import numpy as np
     from engine.errors import InvalidInput
 
     n = len(coupling)
@@ -162,9 +166,8 @@ def analysis_json(result, as_bytes: bool = False):
                         "generators": jsonable(sym.generators), "orbits": jsonable(sym.orbits)}
     data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
     c = result.control_matrix.tocoo()  # sparse in the engine: M can be in the thousands
-    off = c.row != c.col
-    data["control_links"] = [[int(l), int(m), float(v)] for l, m, v in zip(c.row[off], c.col[off], c.data[off])
-                             if v != 0]
+    link = (c.row != c.col) & (c.data != 0)
+    data["control_links"] = [list(t) for t in zip(c.row[link].tolist(), c.col[link].tolist(), c.data[link].tolist())]
     data["control_matrix"] = jsonable(result.control_matrix) if c.shape[0] <= DENSE_CONTROL_LIMIT else None
     out = wire.Analysis.model_validate(data)
     return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
