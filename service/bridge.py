@@ -136,7 +136,9 @@ def analysis(body, settings=None) -> bytes:
     if settings is not None:
         limits.check_analysis(req, settings)
     network = build_network(req.network)
-    pattern = build_pattern(network, req.pattern)
+    # The orbit pattern is left to analyze(), which needs the group anyway: one search, not two.
+    orbits = req.pattern is None or req.pattern.kind == "orbits"
+    pattern = "orbits" if orbits else build_pattern(network, req.pattern)
     stability = build_stability(req.stability)
     result = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon)
     return analysis_json(result, as_bytes=True)
