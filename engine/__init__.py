@@ -10,7 +10,8 @@ Pure computation over numpy/scipy arrays (no I/O). The method of Lin, Fan, Wang,
 8.3
 
 Modules: ``network`` (input, validation, Laplacian), ``symmetry`` (automorphisms), ``patterns`` (clusters),
-``control`` (control network, eq. 2), ``modes`` (B, D and their blocks), ``thresholds`` (eqs. 12, 13, 29),
+``control`` (control network, eq. 2), ``modes`` (B, D and their blocks), ``laplacian`` (Laplacian solves and
+the eigenvalues of D nearest 0 for large patterns), ``thresholds`` (eqs. 12, 13, 29),
 ``analysis`` (all of it in one call), ``models``, ``expressions``, ``kernels``, ``msf`` and ``simulate``
 (node dynamics, master stability function, verification simulations).
 """
