@@ -15,9 +15,14 @@ __all__ = ["control_matrix", "cluster_indicator", "DENSE_NETWORK_LIMIT"]
 DENSE_NETWORK_LIMIT = 256
 
 
-def cluster_indicator(pattern: Pattern) -> sp.csr_matrix:
-    """The N x M 0/1 matrix ``U`` with ``u_il = 1`` iff node ``i`` is in cluster ``l`` (eq. 11)."""
+def cluster_indicator(pattern: Pattern, *, dense: bool = False):
+    """The N x M 0/1 matrix ``U`` with ``u_il = 1`` iff node ``i`` is in cluster ``l`` (eq. 11): CSR, or a
+    dense array with ``dense=True`` (small networks, see ``DENSE_NETWORK_LIMIT``)."""
     n = pattern.membership.size
+    if dense:
+        u = np.zeros((n, pattern.num_clusters))
+        u[np.arange(n), pattern.membership] = 1.0
+        return u
     return sp.csr_matrix((np.ones(n), (np.arange(n), pattern.membership)),
                          shape=(n, pattern.num_clusters))
 
@@ -34,8 +39,7 @@ def control_matrix(network: Network, pattern: Pattern, *, sparse: bool = False):
     Returns a dense float64[M, M] array, or a CSR matrix with ``sparse=True`` (for M in the thousands).
     """
     if network.num_nodes <= DENSE_NETWORK_LIMIT:
-        u = np.zeros((network.num_nodes, pattern.num_clusters))
-        u[np.arange(network.num_nodes), pattern.membership] = 1.0
+        u = cluster_indicator(pattern, dense=True)
         lap = network.laplacian.toarray()
         between = u.T @ (lap - np.diag(np.diag(lap))) @ u
         np.fill_diagonal(between, 0.0)

@@ -168,14 +168,15 @@ def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float
         free = np.flatnonzero(~grounded)
         if free.size:
             core_factor = spla.splu(schur[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A")
+    k_e, k_c = k[eliminated], k[core]
     factor = None
     if eliminated.size:
-        k_ee = k[eliminated][:, eliminated].tocsc()
+        k_ee = k_e[:, eliminated].tocsc()
         # In elimination order the factor of K_EE has exactly the fill of the elimination above, and K_EE
         # is diagonally dominant: no reordering, no pivoting.
         factor = spla.splu(k_ee, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-    return LaplacianSolver(eliminated, core, schur, rtol, factor, k[eliminated][:, core].tocsr(),
-                           k[core][:, eliminated].tocsr(), core_factor, free, sp.diags(jacobi))
+    return LaplacianSolver(eliminated, core, schur, rtol, factor, k_e[:, core].tocsr(), k_c[:, eliminated].tocsr(),
+                           core_factor, free, sp.diags(jacobi))
 
 
 def eigenvalues_nearest_zero(adjacency: sp.spmatrix, mass: np.ndarray, count: int) -> np.ndarray:

@@ -108,18 +108,18 @@ def transverse_basis(pattern: Pattern) -> sp.csr_matrix:
     return sp.csr_matrix((vals, (rows, cols)), shape=(n, col))
 
 
-def _dense_synchronous_basis(pattern: Pattern) -> np.ndarray:
-    s = np.zeros((pattern.membership.size, pattern.num_clusters))
-    s[np.arange(pattern.membership.size), pattern.membership] = 1.0 / np.sqrt(pattern.sizes)[pattern.membership]
-    return s
+def _dense_synchronous(network: Network, pattern: Pattern) -> tuple:
+    """S, W and D = S' W S (eq. 8) as dense arrays, for networks up to DENSE_NETWORK_LIMIT nodes."""
+    s = cluster_indicator(pattern, dense=True) / np.sqrt(pattern.sizes)
+    w = network.laplacian.toarray()
+    d = s.T @ w @ s
+    return s, w, (d + d.T) * 0.5  # exact symmetry against rounding
 
 
 def synchronous_matrix(network: Network, pattern: Pattern) -> sp.csr_matrix:
     """D = S' W S (eq. 8): the coupling among the clusters' synchronous manifolds."""
     if network.num_nodes <= DENSE_NETWORK_LIMIT:
-        s = _dense_synchronous_basis(pattern)
-        d = s.T @ network.laplacian.toarray() @ s
-        return sp.csr_matrix((d + d.T) * 0.5)
+        return sp.csr_matrix(_dense_synchronous(network, pattern)[2])
     s = synchronous_basis(pattern)
     d = (s.T @ network.laplacian @ s).tocsr()
     d = ((d + d.T) * 0.5).tocsr()  # exact symmetry against rounding
@@ -355,11 +355,12 @@ def _synchronous_spectrum(d: sp.csr_matrix, sizes: np.ndarray) -> tuple[np.ndarr
 
 def mode_spectra(network: Network, pattern: Pattern) -> Modes:
     """Everything Sec. III needs about a pattern: B's blocks and spectra, D and its spectrum, the residual."""
-    d = synchronous_matrix(network, pattern)
     if network.num_nodes <= DENSE_NETWORK_LIMIT:
-        s = _dense_synchronous_basis(pattern)
-        coupling_residual = float(np.abs(network.laplacian.toarray() @ s - s @ d.toarray()).max())
+        s, w, dense_d = _dense_synchronous(network, pattern)
+        d = sp.csr_matrix(dense_d)
+        coupling_residual = float(np.abs(w @ s - s @ dense_d).max())
     else:
+        d = synchronous_matrix(network, pattern)
         s = synchronous_basis(pattern)
         residual = network.laplacian @ s - s @ d
         coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 import numpy as np
 import pybliss
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from engine.network import Network
 
@@ -116,10 +115,8 @@ def orbits_of(generators, num_nodes: int) -> tuple:
         for cyc in gen:  # a chain through the cycle connects its points as well as the cycle does
             src.extend(cyc[:-1])
             dst.extend(cyc[1:])
-    graph = sp.coo_matrix((np.ones(len(src)), (np.asarray(src, dtype=np.int64), np.asarray(dst, dtype=np.int64))),
-                          shape=(num_nodes, num_nodes))
-    _, labels = connected_components(graph, directed=False)
-    return _groups(labels)
+    pairs = (np.asarray(src, dtype=np.int64), np.asarray(dst, dtype=np.int64))
+    return _groups(np.asarray(union_labels(num_nodes, [pairs])))
 
 
 def _groups(labels: np.ndarray) -> tuple:
