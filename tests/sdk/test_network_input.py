@@ -99,14 +99,12 @@ def test_json_network_file(tmp_path):
         read_network(q)
 
 
-def test_shared_network_file_reads_with_its_declared_size():
-    # The shared files declare n= in their header; the reader must keep isolated nodes (README there).
-    path = "/work/shared/networks/florentine.edges"
-    try:
-        net = read_network(path)
-    except InvalidInput:
-        pytest.skip("shared networks not available")
-    assert net["num_nodes"] == 15 and len(net["edges"]) == 20
+def test_header_node_count_keeps_isolated_nodes(tmp_path):
+    # Edge-list files may declare n= in a header line; nodes without links (here 3 and 4) must be kept.
+    p = tmp_path / "with_isolated.edges"
+    p.write_text("# name=demo n=5 m=2 weighted=0\n0 1\n1 2\n")
+    net = read_network(p)
+    assert net["num_nodes"] == 5 and len(net["edges"]) == 2
 
 
 def test_requests_are_checked_against_the_wire_models_before_sending():

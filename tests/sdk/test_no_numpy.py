@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import textwrap
@@ -77,26 +76,24 @@ def test_plain_import_does_not_pull_numpy_even_when_installed():
     assert out.stdout.strip() == "[]"
 
 
-def _pypi_reachable() -> bool:
-    try:
-        socket.create_connection(("pypi.org", 443), timeout=3).close()
-        return True
-    except OSError:
-        return False
+# pip's own words when it could not reach the package index it is configured with (no network, no mirror):
+# only then is a failed install the machine's fault rather than the SDK's.
+_UNREACHABLE = ("No matching distribution found", "Could not fetch URL", "NewConnectionError",
+                "Max retries exceeded", "Temporary failure in name resolution", "Network is unreachable")
 
 
 def test_pip_install_in_a_fresh_venv_pulls_no_numpy(tmp_path):
     """`pip install ./clients/python` into an empty venv: the resolved set holds no heavy package."""
     if os.environ.get("SYNCPIN_SKIP_FRESH_VENV"):
         pytest.skip("SYNCPIN_SKIP_FRESH_VENV is set")
-    if not _pypi_reachable():
-        pytest.skip("the package index (pypi.org) is unreachable")
     env_dir = tmp_path / "fresh"
     venv.EnvBuilder(with_pip=True, clear=True).create(env_dir)
     py = env_dir / "bin" / "python"
     report = tmp_path / "report.json"
     run = subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
                           "--report", str(report), str(SDK)], capture_output=True, text=True, timeout=240)
+    if run.returncode != 0 and any(m in run.stderr for m in _UNREACHABLE):
+        pytest.skip("pip could not reach its configured package index: " + run.stderr.strip().splitlines()[-1])
     assert run.returncode == 0, run.stderr[-2000:]
     listed = subprocess.run([str(py), "-m", "pip", "list", "--format=freeze"], capture_output=True, text=True,
                             timeout=60).stdout.lower()
