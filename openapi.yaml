@@ -447,6 +447,7 @@ components:
             type: string
           type: object
           title: Reasons
+      additionalProperties: false
       type: object
       required:
       - num_nodes
@@ -507,6 +508,7 @@ components:
           - type: number
           - type: 'null'
           title: Eta
+      additionalProperties: false
       type: object
       required:
       - clusters
@@ -569,6 +571,7 @@ components:
         detail:
           type: string
           title: Detail
+      additionalProperties: false
       type: object
       required:
       - detail
@@ -593,6 +596,7 @@ components:
             type: string
           type: object
           title: Checks
+      additionalProperties: false
       type: object
       required:
       - status
@@ -610,6 +614,7 @@ components:
           type: boolean
           title: Dead Letter
           default: false
+      additionalProperties: false
       type: object
       required:
       - message
@@ -623,6 +628,7 @@ components:
         events:
           type: string
           title: Events
+      additionalProperties: false
       type: object
       required:
       - self
@@ -737,6 +743,7 @@ components:
             type: string
           type: object
           title: Reasons
+      additionalProperties: false
       type: object
       required:
       - sigma
@@ -838,6 +845,7 @@ components:
           type: string
           title: Description
           default: ''
+      additionalProperties: false
       type: object
       required:
       - name
@@ -853,6 +861,7 @@ components:
         default:
           type: number
           title: Default
+      additionalProperties: false
       type: object
       required:
       - name
@@ -865,6 +874,7 @@ components:
             $ref: '#/components/schemas/ModelInfo'
           type: array
           title: Models
+      additionalProperties: false
       type: object
       required:
       - models
@@ -938,6 +948,7 @@ components:
           title: Status
         links:
           $ref: '#/components/schemas/Links'
+      additionalProperties: false
       type: object
       required:
       - id
@@ -1116,6 +1127,7 @@ components:
           - type: integer
           - type: 'null'
           title: Num Points
+      additionalProperties: false
       type: object
       required:
       - kind
@@ -1162,6 +1174,7 @@ components:
           anyOf:
           - $ref: '#/components/schemas/Links'
           - type: 'null'
+      additionalProperties: false
       type: object
       required:
       - id
@@ -1296,6 +1309,7 @@ components:
             type: array
           type: array
           title: Orbits
+      additionalProperties: false
       type: object
       required:
       - group_order
@@ -1348,6 +1362,7 @@ components:
             type: string
           type: object
           title: Reasons
+      additionalProperties: false
       type: object
       title: Thresholds
       description: 'Thresholds of a sweep: measured from the simulation or predicted by eqs. (12), (13).
@@ -1370,6 +1385,7 @@ components:
             type: number
           type: array
           title: Eigenvalues
+      additionalProperties: false
       type: object
       required:
       - clusters
@@ -1418,6 +1434,7 @@ components:
           type: string
           title: Type
           default: value_error
+      additionalProperties: false
       type: object
       required:
       - loc
@@ -1431,6 +1448,7 @@ components:
             $ref: '#/components/schemas/ValidationErrorItem'
           type: array
           title: Detail
+      additionalProperties: false
       type: object
       required:
       - detail

@@ -13,6 +13,7 @@ import numpy as np
 from syncpin import wire
 
 from service import limits
+from service.responses import strict
 
 
 def jsonable(obj: Any) -> Any:
@@ -171,7 +172,7 @@ def analysis_json(result, as_bytes: bool = False):
     link = (c.row != c.col) & (c.data != 0)
     data["control_links"] = [list(t) for t in zip(c.row[link].tolist(), c.col[link].tolist(), c.data[link].tolist())]
     data["control_matrix"] = jsonable(result.control_matrix) if c.shape[0] <= DENSE_CONTROL_LIMIT else None
-    out = wire.Analysis.model_validate(data)
+    out = strict(wire.Analysis).model_validate(data)
     return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
 
 
@@ -182,8 +183,9 @@ def msf(body, settings=None) -> bytes:
         limits.check_msf(req, settings)
     result = run_msf_engine(req.model, req.coupling, sigma_range=req.sigma_range, num_points=req.num_points,
                             t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed)
-    data = jsonable(result)
-    return wire.MSFResult.model_validate(data).model_dump_json().encode()
+    # Only the wire fields: the engine's result also carries its run settings, which the answer does not.
+    data = {name: jsonable(getattr(result, name)) for name in wire.MSFResult.model_fields if hasattr(result, name)}
+    return strict(wire.MSFResult).model_validate(data).model_dump_json().encode()
 
 
 def models_catalogue() -> dict:
@@ -200,7 +202,7 @@ def models_catalogue() -> dict:
             "discrete": bool(m.get("discrete", False)),
             "description": str(m.get("description") or ""),
         })
-    return wire.ModelsResponse.model_validate({"models": out}).model_dump(mode="json")
+    return strict(wire.ModelsResponse).model_validate({"models": out}).model_dump(mode="json")
 
 
 def plan(body, settings=None) -> dict:

@@ -15,7 +15,11 @@ import time
 
 from syncpin import wire
 
-from service import bridge, queue
+from service import bridge
+from service.responses import strict
+from service.settings import Settings
+from service.store import WorkerStore
+from service.task import Current, Emitter, Stop
 
 PROGRESS_STEPS = 20
 DEFAULT_SAMPLES = 500
@@ -46,20 +50,19 @@ def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> 
                       epsilon=req.epsilon, eta=req.control.eta if req.control is not None else None)
 
 
-def run_task(worker, cur, job: dict, fields: dict) -> None:
-    from service.worker import Emitter, Stop
-
+def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fields: dict) -> None:
+    """Run one task of the job ``job`` (its decoded hash) to its end; raises :class:`Stop` when stopped."""
     req = wire.SimulationRequest.model_validate_json(job["request"])
-    emitter = Emitter(worker, cur.job_id)
+    emitter = Emitter(store, cur, settings.sample_flush)
 
     def should_stop() -> bool:
         return cur.stop
 
     try:
         if req.sweep is None:
-            _single(worker, cur, req, emitter, should_stop)
+            _single(store, cur, req, emitter, should_stop)
         else:
-            _sweep_task(worker, cur, req, emitter, should_stop, int(fields.get("lo", 0)), int(fields.get("hi", 0)))
+            _sweep_task(store, cur, req, emitter, should_stop, int(fields.get("lo", 0)), int(fields.get("hi", 0)))
     except Exception as exc:
         from engine.simulate import Cancelled
 
@@ -77,10 +80,8 @@ def run_task(worker, cur, job: dict, fields: dict) -> None:
         emitter.close()
 
 
-def _single(worker, cur, req: wire.SimulationRequest, emitter, should_stop) -> None:
+def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop) -> None:
     from engine.simulate import simulate
-
-    from service.worker import Stop
 
     network, pattern, model, coupling = _inputs(req)
     horizon = req.t_transient + req.t_measure
@@ -110,8 +111,7 @@ def _single(worker, cur, req: wire.SimulationRequest, emitter, should_stop) -> N
     if cur.stop:
         raise Stop(cur.reason)
     # For operators and bench/bench_service.py: the engine's wall time and the part spent streaming.
-    worker.r.hset(worker.keys.job(cur.job_id), f"timing:{cur.task}",
-                  json.dumps({"run": run, "emit": emitter.spent}))
+    store.record(cur.job_id, **{f"timing:{cur.task}": json.dumps({"run": run, "emit": emitter.spent})})
     out = {
         "kind": "simulation",
         "final_cluster_errors": _errors(result.cluster_errors),
@@ -120,19 +120,17 @@ def _single(worker, cur, req: wire.SimulationRequest, emitter, should_stop) -> N
         "num_samples": state["seq"] + 1,
         "predicted": _predicted(req, network, pattern, "eta" if req.control else "epsilon"),
     }
-    _succeed(worker, cur.job_id, wire.SimulationResult.model_validate(out).model_dump(mode="json"))
+    _succeed(store, cur.job_id, out)
 
 
-def _sweep_task(worker, cur, req: wire.SimulationRequest, emitter, should_stop, lo: int, hi: int) -> None:
+def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop, lo: int,
+                hi: int) -> None:
     from engine.simulate import sweep
 
-    from service.worker import Stop
-
-    k = worker.keys
     network, pattern, model, coupling = _inputs(req)
     dt = sweep_dt(req, network, pattern, model, coupling)
     channel = f"x:{cur.task}"
-    mark = worker.r.hget(k.job(cur.job_id), channel)
+    mark = store.mark(cur.job_id, channel)
     done = int(mark) + 1 if mark is not None else 0  # resume: points below the mark are already streamed
     start = lo + done
     if start < hi:
@@ -155,23 +153,16 @@ def _sweep_task(worker, cur, req: wire.SimulationRequest, emitter, should_stop, 
         emitter.flush()
     if cur.stop:
         raise Stop(cur.reason)
-    p = worker.r.pipeline(transaction=True)
-    p.sadd(k.done(cur.job_id), cur.task)
-    p.expire(k.done(cur.job_id), worker.settings.job_ttl)
-    p.scard(k.done(cur.job_id))
-    p.hget(k.job(cur.job_id), "num_tasks")
-    _, _, finished, num_tasks = p.execute()
-    if int(finished) >= int(num_tasks or 1):
-        _finish_sweep(worker, cur, req, network, pattern)
+    finished, num_tasks = store.task_done(cur.job_id, cur.task)
+    if finished >= num_tasks:
+        _finish_sweep(store, cur, req, network, pattern)
 
 
-def _finish_sweep(worker, cur, req: wire.SimulationRequest, network, pattern) -> None:
+def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest, network, pattern) -> None:
     import numpy as np
     from engine.simulate import SweepResult, measured_thresholds
 
-    k = worker.keys
-    raw = queue.decode_hash(worker.r.hgetall(k.points(cur.job_id)))
-    points = sorted((json.loads(v) for v in raw.values()), key=lambda p: p["index"])
+    points = store.points(cur.job_id)
     if len(points) != len(req.sweep.values):
         raise RuntimeError(f"the sweep has {len(points)} of {len(req.sweep.values)} points")
 
@@ -197,7 +188,7 @@ def _finish_sweep(worker, cur, req: wire.SimulationRequest, network, pattern) ->
     measured["cluster_eta" if req.sweep.parameter == "eta" else "cluster_epsilon"] = locks
     out = {"kind": "sweep", "parameter": req.sweep.parameter, "measured": bridge.jsonable(measured),
            "predicted": _predicted(req, network, pattern, req.sweep.parameter), "num_points": len(points)}
-    _succeed(worker, cur.job_id, wire.SimulationResult.model_validate(out).model_dump(mode="json"))
+    _succeed(store, cur.job_id, out)
 
 
 def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str) -> dict | None:
@@ -214,7 +205,7 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str) ->
     return bridge.jsonable(out)
 
 
-def _succeed(worker, job_id: str, result: dict) -> None:
-    k = worker.keys
-    worker.finish(keys=[k.job(job_id), k.events(job_id), k.stats],
-                  args=["succeeded", repr(time.time()), worker.settings.job_ttl, json.dumps(result), "", ""])
+def _succeed(store: WorkerStore, job_id: str, result: dict) -> None:
+    """Validated by the strict server model: a mistyped key is an error here, not a silently lost field."""
+    body = strict(wire.SimulationResult).model_validate(result).model_dump(mode="json")
+    store.finish(job_id, status="succeeded", result=body)

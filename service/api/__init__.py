@@ -1,0 +1,7 @@
+"""The HTTP routes, one router per resource. Each reaches the job store, the settings and the engine pool
+through the dependencies of :mod:`service.api.deps`, never through module state."""
+from __future__ import annotations
+
+from service.api import analyses, events, models, msf, ops, simulations
+
+ROUTERS = (ops.router, models.router, analyses.router, msf.router, simulations.router, events.router)

@@ -1,0 +1,91 @@
+"""What a route may reach, as FastAPI dependencies: the settings, the job store, the engine pool, the
+metrics, the raw JSON body. The objects live in one :class:`Runtime` on ``app.state``, built by
+``service.app.create_app`` and filled in by its lifespan (Redis and the pool exist only while it runs)."""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Annotated, Any
+
+from fastapi import Depends, Request
+
+from service import errors
+from service.metrics import Metrics
+from service.pool import EnginePool, Unprocessable
+from service.settings import Settings
+from service.store import JobStore
+
+
+@dataclass
+class Runtime:
+    settings: Settings
+    metrics: Metrics = field(default_factory=Metrics)
+    store: JobStore | None = None
+    pool: EnginePool | None = None
+    cache: dict[str, Any] = field(default_factory=dict)
+
+
+def runtime(request: Request) -> Runtime:
+    return request.app.state.runtime
+
+
+def _settings(request: Request) -> Settings:
+    return runtime(request).settings
+
+
+def _store(request: Request) -> JobStore:
+    return runtime(request).store
+
+
+def _pool(request: Request) -> EnginePool:
+    return runtime(request).pool
+
+
+def _metrics(request: Request) -> Metrics:
+    return runtime(request).metrics
+
+
+async def _json_body(request: Request) -> bytes:
+    """The raw body of a JSON request. It is parsed by the wire models in the engine pool, not on the event
+    loop (a 500k-edge network takes ~0.5 s to validate)."""
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype != "application/json" and not ctype.endswith("+json"):
+        raise Unprocessable([errors.item(["body"], "expected a JSON body (content-type: application/json)",
+                                         "model_attributes_type")])
+    return await request.body()
+
+
+SettingsDep = Annotated[Settings, Depends(_settings)]
+StoreDep = Annotated[JobStore, Depends(_store)]
+PoolDep = Annotated[EnginePool, Depends(_pool)]
+MetricsDep = Annotated[Metrics, Depends(_metrics)]
+RuntimeDep = Annotated[Runtime, Depends(runtime)]
+JsonBody = Annotated[bytes, Depends(_json_body)]
+
+
+def json_body(model) -> dict:
+    """``openapi_extra`` documenting a ``JsonBody`` route's body with its wire model."""
+    return {"requestBody": {"required": True, "content": {"application/json": {
+        "schema": {"$ref": f"#/components/schemas/{model.__name__}"}}}}}
+
+
+# ------------------------------------------------------------------------------------------------ jobs
+
+JOB_ID = re.compile(r"^[0-9a-f]{32}$")
+
+
+class JobNotFound(Exception):
+    """No job with this id (or none the caller may see): a 404."""
+
+    def __init__(self, job_id: str):
+        super().__init__(job_id)
+        self.job_id = job_id
+
+
+def _job_id(job_id: str) -> str:
+    if not JOB_ID.match(job_id):
+        raise JobNotFound(job_id)
+    return job_id
+
+
+JobId = Annotated[str, Depends(_job_id)]
