@@ -46,7 +46,14 @@ paths:
       tags:
       - ops
       summary: Metrics Route
-      description: 'Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats.'
+      description: 'Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats,
+        pool load.
+
+
+        Needs a key when API_KEYS is set, since it names workers and their hosts (a Prometheus scrape
+        config
+
+        sends one with ``authorization: {credentials: <key>}``).'
       operationId: metrics_route_metrics_get
       responses:
         '200':
@@ -55,6 +62,14 @@ paths:
             text/plain:
               schema:
                 type: string
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+      security:
+      - HTTPBearer: []
   /v1/models:
     get:
       tags:
@@ -69,12 +84,20 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ModelsResponse'
-        '503':
-          description: busy or time limit reached; see Retry-After
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+        '503':
+          description: 'saturated: the expected wait is over the admission budget; retry after Retry-After'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+      security:
+      - HTTPBearer: []
   /v1/analyses:
     post:
       tags:
@@ -98,6 +121,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Analysis'
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '422':
           description: 'invalid input: each item names the field'
           content:
@@ -111,11 +140,19 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
         '503':
-          description: busy or time limit reached; see Retry-After
+          description: 'saturated: the expected wait is over the admission budget; retry after Retry-After'
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+        '504':
+          description: the computation ran out of its time limit; a retry will not help
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+      security:
+      - HTTPBearer: []
   /v1/msf:
     post:
       tags:
@@ -137,6 +174,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/MSFResult'
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '422':
           description: 'invalid input: each item names the field'
           content:
@@ -150,11 +193,19 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
         '503':
-          description: busy or time limit reached; see Retry-After
+          description: 'saturated: the expected wait is over the admission budget; retry after Retry-After'
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+        '504':
+          description: the computation ran out of its time limit; a retry will not help
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+      security:
+      - HTTPBearer: []
   /v1/simulations:
     post:
       tags:
@@ -165,12 +216,8 @@ paths:
 
         that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``.'
       operationId: create_simulation_v1_simulations_post
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/SimulationRequest'
-        required: true
+      security:
+      - HTTPBearer: []
       responses:
         '202':
           description: Successful Response
@@ -178,6 +225,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SimulationCreated'
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '422':
           description: 'invalid input: each item names the field'
           content:
@@ -191,11 +244,92 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
         '503':
-          description: busy or time limit reached; see Retry-After
+          description: 'saturated: the expected wait is over the admission budget; retry after Retry-After'
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+        '504':
+          description: the computation ran out of its time limit; a retry will not help
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SimulationRequest'
+    get:
+      tags:
+      - simulations
+      summary: List Simulations
+      description: 'Jobs newest first, ``limit`` per page, optionally only those in one ``status``; with
+        API keys, only
+
+        the caller''s. Jobs are listed until they expire (JOB_TTL).'
+      operationId: list_simulations_v1_simulations_get
+      security:
+      - HTTPBearer: []
+      parameters:
+      - name: status
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - enum:
+            - queued
+            - running
+            - succeeded
+            - failed
+            - cancelled
+            type: string
+          - type: 'null'
+          description: only jobs in this state
+          title: Status
+        description: only jobs in this state
+      - name: limit
+        in: query
+        required: false
+        schema:
+          type: integer
+          maximum: 100
+          minimum: 1
+          description: jobs per page
+          default: 20
+          title: Limit
+        description: jobs per page
+      - name: cursor
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: string
+            maxLength: 32
+          - type: 'null'
+          description: next_cursor of the previous page
+          title: Cursor
+        description: next_cursor of the previous page
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SimulationList'
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '422':
+          description: 'invalid input: each item names the field'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ValidationErrorResponse'
   /v1/simulations/{job_id}:
     get:
       tags:
@@ -203,6 +337,8 @@ paths:
       summary: Get Simulation
       description: The job's status, progress, and (when done) result or error.
       operationId: get_simulation_v1_simulations__job_id__get
+      security:
+      - HTTPBearer: []
       parameters:
       - name: job_id
         in: path
@@ -217,6 +353,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SimulationStatus'
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '404':
           description: unknown simulation id
           content:
@@ -238,6 +380,8 @@ paths:
 
         running tasks stop within a second; a job that already ended keeps its status.'
       operationId: cancel_simulation_v1_simulations__job_id__delete
+      security:
+      - HTTPBearer: []
       parameters:
       - name: job_id
         in: path
@@ -252,6 +396,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SimulationStatus'
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '404':
           description: unknown simulation id
           content:
@@ -273,6 +423,8 @@ paths:
 
         ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``.'
       operationId: simulation_events_v1_simulations__job_id__events_get
+      security:
+      - HTTPBearer: []
       parameters:
       - name: job_id
         in: path
@@ -295,6 +447,12 @@ paths:
             application/json:
               schema: {}
             text/event-stream: {}
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '404':
           description: unknown simulation id
           content:
@@ -956,6 +1114,27 @@ components:
       - links
       title: SimulationCreated
       description: '``202`` answer of ``POST /v1/simulations``.'
+    SimulationList:
+      properties:
+        items:
+          items:
+            $ref: '#/components/schemas/SimulationStatus'
+          type: array
+          title: Items
+        next_cursor:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Next Cursor
+      additionalProperties: false
+      type: object
+      required:
+      - items
+      title: SimulationList
+      description: '``GET /v1/simulations``: jobs newest first (with API keys: the caller''s only). ``result``
+        is left out
+
+        (null) of the items; ``next_cursor``, when not null, fetches the next page (``?cursor=``).'
     SimulationRequest:
       additionalProperties: false
       description: 'Body of ``POST /v1/simulations``: a verification run of the enlarged network (eqs.
@@ -1455,3 +1634,8 @@ components:
       title: ValidationErrorResponse
       description: '422: every item names the field (``loc``) and the reason (``msg``); large inputs are
         not echoed.'
+  securitySchemes:
+    HTTPBearer:
+      type: http
+      description: an API key of API_KEYS, when the service sets them
+      scheme: bearer

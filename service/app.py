@@ -3,6 +3,7 @@
 (``service.pool``). The routes are in ``service.api``, one router per resource."""
 from __future__ import annotations
 
+import ipaddress
 import json
 import logging
 import time
@@ -109,10 +110,14 @@ async def _lifespan(app: FastAPI):
 
     rt: Runtime = app.state.runtime
     s = rt.settings
+    warning = open_access_warning(s)
+    if warning:
+        log.warning(warning)
     url, embedded = resolve_redis_url(s.redis_url, s.data_dir)
     r = aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
-    rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json())
+    rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json(), budget=s.admission_budget,
+                         prior=s.admission_prior)
     await rt.pool.start()
     try:
         await rt.store.ensure_group()
@@ -125,6 +130,21 @@ async def _lifespan(app: FastAPI):
         await r.aclose()
         if embedded is not None:
             embedded.close()
+
+
+def open_access_warning(settings: Settings) -> str | None:
+    """The startup warning of an open API (no API_KEYS) that listens beyond this machine, or None."""
+    if settings.keys():
+        return None
+    host = settings.host.strip("[]")
+    try:
+        loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = False  # a host name: it may resolve to anything
+    if loopback:
+        return None
+    return (f"API_KEYS is not set and HOST={settings.host} is not a loopback address: anyone who reaches the "
+            "port can read and cancel every job; set API_KEYS to require keys")
 
 
 def _openapi(app: FastAPI) -> dict:

@@ -1,13 +1,27 @@
-"""A bounded pool of engine processes for the synchronous endpoints (analyses, MSFs).
+"""A bounded pool of engine processes for the synchronous endpoints (analyses, MSFs, simulation plans).
 
-CPU work never runs on the event loop. Each call takes an idle process; when every process is busy and
-``queue`` calls are already waiting, the call is refused at once (the route answers 503 with
-``Retry-After``). A call that exceeds its time limit has its process killed and replaced, so a runaway
-computation cannot pin a core after its client was told no.
+CPU work never runs on the event loop. Each call takes an idle process, or waits for one.
+
+Admission is by expected wait, not by count: the pool keeps, per endpoint, an exponentially weighted mean
+of measured service times (the first calls of an endpoint assume ``prior``). A new call is admitted while
+the work ahead of it, divided among the processes, fits ``budget`` seconds:
+
+    wait = (sum over running calls of their expected remaining time + sum over waiting calls of their
+            endpoint's mean) / size
+
+where a running call's remaining time is its mean minus its elapsed time, or, once it has overrun its mean,
+as long again as it has already run (an overrun says this call is not a typical one), and never beyond its
+time limit. Otherwise the call is refused at once with that estimate (the route answers 503 with
+``Retry-After``). ``queue`` caps the number of waiting calls whatever their estimate (memory).
+
+A call that exceeds its time limit has its process killed and replaced, so a runaway computation cannot pin
+a core after its client was told no; that is :class:`TimedOut` (a 504: the same request would run out of
+time again).
 """
 from __future__ import annotations
 
 import asyncio
+import itertools
 import multiprocessing as mp
 import os
 import signal
@@ -16,13 +30,23 @@ from dataclasses import dataclass
 
 
 class Saturated(Exception):
-    """Every process is busy and the waiting line is full."""
+    """The pool cannot take the request now: the expected wait is over the budget, or the waiting line is full.
+    ``retry_after``: seconds after which the backlog is expected to have drained."""
+
+    def __init__(self, reason: str, retry_after: float):
+        super().__init__(reason)
+        self.reason = reason
+        self.retry_after = retry_after
 
 
 class TimedOut(Exception):
-    def __init__(self, limit: float):
-        super().__init__(f"the computation exceeded the time limit of {limit:g} s")
+    """The computation itself ran out of its time limit: the same request would again (no retry helps)."""
+
+    def __init__(self, limit: float, setting: str = ""):
+        super().__init__(f"the computation exceeded the time limit of {limit:g} s"
+                         + (f" ({setting})" if setting else ""))
         self.limit = limit
+        self.setting = setting
 
 
 @dataclass
@@ -62,6 +86,10 @@ def _child(conn, settings_json: str) -> None:
         pass
     from engine.errors import InvalidInput
 
+    try:
+        conn.send(("ready",))
+    except (EOFError, OSError):
+        return
     while True:
         try:
             fn, body = conn.recv()
@@ -84,11 +112,21 @@ def _child(conn, settings_json: str) -> None:
 
 
 class _Proc:
+    #: seconds a new process may take to import the engine before it is used anyway
+    READY_TIMEOUT = 60.0
+
     def __init__(self, ctx, settings_json: str):
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(target=_child, args=(child, settings_json), daemon=True, name="syncpin-engine")
         self.process.start()
         child.close()
+        # Wait for its imports: a replacement after a time-out must not spend the next request's time limit
+        # on them.
+        try:
+            if self.conn.poll(self.READY_TIMEOUT):
+                self.conn.recv()
+        except (EOFError, OSError):
+            pass  # it died at start: the first call finds out and replaces it
 
     def kill(self) -> None:
         try:
@@ -104,15 +142,25 @@ class _Proc:
 
 
 class EnginePool:
-    def __init__(self, size: int, queue: int, settings_json: str = "{}"):
+    def __init__(self, size: int, queue: int, settings_json: str = "{}", *, budget: float = 2.0,
+                 prior: float = 0.05, smoothing: float = 0.2):
         self.size = size
         self.queue = queue
+        self.budget = budget
+        self.prior = prior
+        self.smoothing = smoothing
         self.settings_json = settings_json
         self._ctx = mp.get_context("spawn")
         self._idle: asyncio.Queue[_Proc] | None = None
         self._procs: list[_Proc] = []
-        self._waiting = 0
-        self.busy = 0
+        self._mean: dict[str, float] = {}
+        self._waiting: dict[int, str] = {}  # call id -> endpoint
+        self._running: dict[int, tuple[str, float, float]] = {}  # call id -> (endpoint, start, deadline)
+        self._ids = itertools.count()
+
+    @property
+    def busy(self) -> int:
+        return len(self._running)
 
     async def start(self) -> None:
         self._idle = asyncio.Queue()
@@ -137,32 +185,70 @@ class EnginePool:
         self._procs = [new if p is proc else p for p in self._procs]
         return new
 
-    async def run(self, fn: str, body, timeout: float):
+    # ---------------------------------------------------------------------------------- admission
+    def service_time(self, fn: str) -> float:
+        """The measured mean service time of an endpoint (``prior`` until one call was measured)."""
+        return self._mean.get(fn, self.prior)
+
+    def _measured(self, fn: str, seconds: float) -> None:
+        old = self._mean.get(fn)
+        self._mean[fn] = seconds if old is None else old + self.smoothing * (seconds - old)
+
+    def expected_wait(self, now: float | None = None) -> float:
+        """Seconds a call arriving now is expected to wait for a process (see the module docstring)."""
+        now = asyncio.get_running_loop().time() if now is None else now
+        ahead = 0.0
+        for fn, start, deadline in self._running.values():
+            elapsed = now - start
+            mean = self.service_time(fn)
+            ahead += min(max(mean - elapsed, elapsed if elapsed > mean else 0.0), max(0.0, deadline - now))
+        ahead += sum(self.service_time(fn) for fn in self._waiting.values())
+        return ahead / max(1, self.size)
+
+    def _admit(self) -> None:
         assert self._idle is not None, "pool not started"
-        if self._idle.empty() and self._waiting >= self.queue:
-            raise Saturated()
+        if not self._idle.empty():
+            return
+        if len(self._waiting) >= self.queue:
+            raise Saturated(f"{len(self._waiting)} requests are already waiting for an engine process, the "
+                            "limit of POOL_QUEUE", max(1.0, self.expected_wait()))
+        wait = self.expected_wait()
+        if wait > self.budget:
+            raise Saturated(f"the expected wait for an engine process is {wait:.2g} s, over the admission "
+                            f"budget of {self.budget:g} s (ADMISSION_BUDGET)", wait)
+
+    # -------------------------------------------------------------------------------------- calls
+    async def run(self, fn: str, body, timeout: float, *, setting: str = ""):
+        """Run ``bridge.FUNCTIONS[fn](body)`` in a pool process within ``timeout`` seconds (waiting
+        included); ``setting`` names the setting of that limit in the time-out's message."""
+        self._admit()
         loop = asyncio.get_running_loop()
         deadline = loop.time() + timeout
-        self._waiting += 1
+        call = next(self._ids)
+        self._waiting[call] = fn
         try:
             proc = await asyncio.wait_for(self._idle.get(), timeout)
         except asyncio.TimeoutError:
-            raise Saturated() from None
+            raise Saturated(f"no engine process became free within the time limit of {timeout:g} s",
+                            self.expected_wait()) from None
         finally:
-            self._waiting -= 1
-        self.busy += 1
+            del self._waiting[call]
+        start = loop.time()
+        self._running[call] = (fn, start, deadline)
         try:
-            remaining = max(0.01, deadline - loop.time())
+            remaining = max(0.01, deadline - start)
             try:
                 out = await asyncio.wait_for(loop.run_in_executor(None, proc.call_blocking, fn, body), remaining)
             except asyncio.TimeoutError:
+                self._measured(fn, loop.time() - start)
                 proc = await loop.run_in_executor(None, self._replace, proc)
-                raise TimedOut(timeout) from None
+                raise TimedOut(timeout, setting) from None
             except (EOFError, OSError, BrokenPipeError):
                 proc = await loop.run_in_executor(None, self._replace, proc)
                 raise Crashed("the engine process died") from None
+            self._measured(fn, loop.time() - start)
         finally:
-            self.busy -= 1
+            del self._running[call]
             self._idle.put_nowait(proc)
         if out[0] == "ok":
             return out[1]

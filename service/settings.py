@@ -23,12 +23,22 @@ class Settings(BaseSettings):
     workers: int | None = Field(None, ge=0, le=256, description="local worker processes; None: cores if embedded, 0 with REDIS_URL")
     key_prefix: str = "syncpin"
 
+    # Access. Unset: the API is open (a warning at startup when HOST is not a loopback address).
+    api_keys: str | None = Field(None, description="comma-separated keys; when set, every /v1 route and "
+                                 "/metrics need 'Authorization: Bearer <key>', and a job is visible only "
+                                 "to the key that created it")
+
     # Process pool for analyses and MSFs (never on the event loop).
     pool_workers: int = Field(max(1, os.cpu_count() or 1), ge=1, le=256)
-    pool_queue: int = Field(8, ge=0, description="requests allowed to wait for a pool process before 503")
+    admission_budget: float = Field(2.0, gt=0, description="seconds a request may expect to wait for an engine "
+                                    "process; beyond it the answer is 503 with Retry-After")
+    admission_prior: float = Field(0.05, gt=0, description="service time (s) assumed for an endpoint before "
+                                   "one of its requests was measured")
+    pool_queue: int = Field(1024, ge=0, description="requests allowed to wait for a pool process at once, "
+                            "whatever their expected wait (a bound on memory); beyond it, 503")
     analysis_timeout: float = Field(30.0, gt=0)
     msf_timeout: float = Field(120.0, gt=0)
-    retry_after: int = Field(2, ge=1)
+    retry_after: int = Field(2, ge=1, description="Retry-After (s) of a 503 when the job store is unavailable")
 
     # Input limits.
     max_body_bytes: int = Field(16 * 1024 * 1024, ge=1024)
@@ -54,10 +64,16 @@ class Settings(BaseSettings):
     heartbeat_interval: float = Field(1.0, gt=0)
     cancel_poll: float = Field(0.2, gt=0, description="how often a running task checks for cancellation")
     max_attempts: int = Field(3, ge=1, description="starts of a task before the job is dead-lettered")
-    sweep_chunk: int = Field(4, ge=1, description="sweep values per task")
+    sweep_chunk: int = Field(32, ge=1, description="at most this many sweep values per task (the engine "
+                             "integrates a task's values as the lanes of one kernel call, 32 at most)")
     sample_flush: float = Field(0.1, gt=0, description="seconds between batched event writes")
     sse_ping: float = Field(10.0, gt=0)
     sse_block_ms: int = Field(1000, ge=10)
+
+
+    def keys(self) -> tuple[str, ...]:
+        """The API keys (``API_KEYS`` split at commas, blanks dropped); empty: the API is open."""
+        return tuple(k.strip() for k in (self.api_keys or "").split(",") if k.strip())
 
 
 @lru_cache(maxsize=1)

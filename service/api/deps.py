@@ -1,13 +1,16 @@
 """What a route may reach, as FastAPI dependencies: the settings, the job store, the engine pool, the
-metrics, the raw JSON body. The objects live in one :class:`Runtime` on ``app.state``, built by
+metrics, the raw JSON body, the caller (its API key's owner id). The objects live in one :class:`Runtime` on ``app.state``, built by
 ``service.app.create_app`` and filled in by its lifespan (Redis and the pool exist only while it runs)."""
 from __future__ import annotations
 
+import hashlib
+import hmac
 import re
 from dataclasses import dataclass, field
 from typing import Annotated, Any
 
 from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from service import errors
 from service.metrics import Metrics
@@ -89,3 +92,49 @@ def _job_id(job_id: str) -> str:
 
 
 JobId = Annotated[str, Depends(_job_id)]
+
+
+# ------------------------------------------------------------------------------------------------ keys
+
+_bearer = HTTPBearer(auto_error=False, description="an API key of API_KEYS, when the service sets them")
+
+
+class Unauthorized(Exception):
+    """No API key, or not one of API_KEYS: a 401."""
+
+
+def owner_of(key: str) -> str:
+    """The owner id stored with a job: a digest of its API key, so the store never holds a key."""
+    return hashlib.sha256(key.encode()).hexdigest()[:32]
+
+
+def _caller(request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
+            ) -> str | None:
+    """The caller's owner id when API_KEYS is set (None when the API is open); 401 without a valid key."""
+    keys = runtime(request).settings.keys()
+    if not keys:
+        return None
+    given = credentials.credentials.strip() if credentials is not None else ""
+    # compare_digest against every key: the time taken says nothing about which key came close
+    if not given or not sum(hmac.compare_digest(given.encode(), k.encode()) for k in keys):
+        raise Unauthorized()
+    return owner_of(given)
+
+
+Caller = Annotated[str | None, Depends(_caller)]
+"""The caller's owner id (None when the API is open). Routers that need a key depend on it."""
+
+REQUIRE_KEY = Depends(_caller)
+"""For ``APIRouter(dependencies=[REQUIRE_KEY])``: every route of the router needs a key (when keys are set)."""
+
+
+async def _owned_job(job_id: JobId, caller: Caller, store: StoreDep) -> str:
+    """A job id the caller may see: with API keys, only its own jobs (any other is a 404, as if absent)."""
+    if caller is not None:
+        exists, owner = await store.owner(job_id)
+        if not exists or owner != caller:
+            raise JobNotFound(job_id)
+    return job_id
+
+
+OwnedJob = Annotated[str, Depends(_owned_job)]

@@ -9,12 +9,12 @@ from sse_starlette.sse import EventSourceResponse
 from syncpin import wire
 
 from service import errors
-from service.api.deps import JobId, JobNotFound, SettingsDep, StoreDep
-from service.api.documented import NOT_FOUND
+from service.api.deps import REQUIRE_KEY, JobNotFound, OwnedJob, SettingsDep, StoreDep
+from service.api.documented import NOT_FOUND, UNAUTHORIZED
 from service.pool import Unprocessable
 from service.responses import strict
 
-router = APIRouter(tags=["simulations"])
+router = APIRouter(tags=["simulations"], dependencies=[REQUIRE_KEY], responses=UNAUTHORIZED)
 EVENT_ID = re.compile(r"^\d{1,20}-\d{1,20}$")
 
 
@@ -23,7 +23,7 @@ EVENT_ID = re.compile(r"^\d{1,20}-\d{1,20}$")
                              "description": "server-sent events: sample, point, progress, result, error, end"},
                        **NOT_FOUND,
                        422: {"model": strict(wire.ValidationErrorResponse), "description": "malformed Last-Event-ID"}})
-async def simulation_events(job_id: JobId, request: Request, store: StoreDep, settings: SettingsDep,
+async def simulation_events(job_id: OwnedJob, request: Request, store: StoreDep, settings: SettingsDep,
                             last_event_id: Annotated[str | None, Header(alias="Last-Event-ID")] = None):
     """The job's events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
     ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``."""

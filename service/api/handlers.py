@@ -1,8 +1,11 @@
 """Exceptions to HTTP answers, in one place: 422 names the field, 404 never says whether a job exists for
-someone else, 503 + Retry-After is saturation or an unavailable job store, 500 is an engine crash."""
+someone else, 503 + Retry-After is saturation (the expected wait for an engine process is over the
+admission budget) or an unavailable job store, 504 is a computation that ran out of its time limit (a retry
+would too), 500 is an engine crash."""
 from __future__ import annotations
 
 import logging
+import math
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -12,7 +15,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import Match
 
 from service import errors, limits
-from service.api.deps import JobNotFound
+from service.api.deps import JobNotFound, Unauthorized
 from service.pool import Crashed, EngineError, Saturated, TimedOut, Unprocessable
 
 log = logging.getLogger("syncpin.service")
@@ -63,6 +66,11 @@ def install(app: FastAPI) -> None:
                 headers["Allow"] = ", ".join(sorted(methods))
         return JSONResponse(status_code=exc.status_code, content={"detail": exc.detail}, headers=headers)
 
+    @app.exception_handler(Unauthorized)
+    async def _unauthorized(request: Request, exc: Unauthorized):
+        return JSONResponse(status_code=401, headers={"WWW-Authenticate": "Bearer"}, content={
+            "detail": "this service needs an API key: send 'Authorization: Bearer <key>' with one of its API_KEYS"})
+
     @app.exception_handler(JobNotFound)
     async def _not_found(request: Request, exc: JobNotFound):
         shown = exc.job_id if len(exc.job_id) <= 40 else exc.job_id[:40] + "..."
@@ -78,11 +86,16 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(Saturated)
     async def _saturated(request: Request, exc: Saturated):
-        return _busy("every engine process is busy; retry later", settings.retry_after)
+        wait = max(1, math.ceil(exc.retry_after))
+        return _busy(f"{exc.reason}; retry in {wait} s", wait)
 
     @app.exception_handler(TimedOut)
     async def _timedout(request: Request, exc: TimedOut):
-        return _busy(str(exc) + "; retry later or make the request smaller", settings.retry_after)
+        # Not a 503: the same request would run out of time again, so clients must not retry it.
+        setting = exc.setting or "the time limit"
+        return JSONResponse(status_code=504, content={
+            "detail": f"{exc}; a retry will not help: the same request would exceed it again. Make the request "
+                      f"smaller, or ask the operator to raise {setting}"})
 
     @app.exception_handler(RedisError)
     async def _redis_down(request: Request, exc: RedisError):

@@ -9,7 +9,8 @@ from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from redis.exceptions import RedisError
 from syncpin import wire
 
-from service.api.deps import MetricsDep, RuntimeDep, SettingsDep
+from service.api.deps import REQUIRE_KEY, MetricsDep, RuntimeDep, SettingsDep
+from service.api.documented import UNAUTHORIZED
 from service.responses import strict
 
 router = APIRouter(tags=["ops"])
@@ -39,13 +40,19 @@ async def readyz(rt: RuntimeDep):
     return JSONResponse(status_code=200 if ok else 503, content=body)
 
 
-@router.get("/metrics", response_class=PlainTextResponse,
-            responses={200: {"content": {"text/plain": {}}, "description": "Prometheus exposition"}})
+@router.get("/metrics", response_class=PlainTextResponse, dependencies=[REQUIRE_KEY],
+            responses={200: {"content": {"text/plain": {}}, "description": "Prometheus exposition"},
+                       401: {**UNAUTHORIZED[401], "model": None, "content": {"application/json": {
+                           "schema": {"$ref": "#/components/schemas/ErrorResponse"}}}}})
 async def metrics_route(rt: RuntimeDep, m: MetricsDep, settings: SettingsDep):
-    """Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats."""
+    """Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats, pool load.
+
+    Needs a key when API_KEYS is set, since it names workers and their hosts (a Prometheus scrape config
+    sends one with ``authorization: {credentials: <key>}``)."""
     try:
         m.observe_store(await rt.store.snapshot(), settings.claim_timeout)
     except RedisError:
         pass
     m.pool_busy.set(rt.pool.busy if rt.pool else 0)
+    m.pool_wait.set(rt.pool.expected_wait() if rt.pool else 0)
     return Response(generate_latest(m.registry), media_type=CONTENT_TYPE_LATEST)

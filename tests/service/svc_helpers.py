@@ -16,9 +16,9 @@ class Event:
 
 
 def read_events(base_url: str, job_id: str, last_event_id: str | None = None, limit: int | None = None,
-                timeout: float = 120.0) -> list[Event]:
+                timeout: float = 120.0, headers: dict | None = None) -> list[Event]:
     """Read the job's events until ``end`` (or ``limit`` events), then disconnect."""
-    headers = {"Last-Event-ID": last_event_id} if last_event_id else {}
+    headers = {**(headers or {}), **({"Last-Event-ID": last_event_id} if last_event_id else {})}
     out: list[Event] = []
     deadline = time.monotonic() + timeout
     with httpx.Client(base_url=base_url, timeout=httpx.Timeout(30.0, read=30.0)) as c:

@@ -43,7 +43,8 @@ def test_time_limit_kills_the_computation_and_the_pool_recovers(service_factory,
     svc = service_factory(redis_url=redis_url, pool_workers=1, msf_timeout=1, key_prefix="pool2", **BIG)
     t0 = time.monotonic()
     r = httpx.post(svc.url + "/v1/msf", json=LONG_MSF, timeout=60)
-    assert r.status_code == 503 and "time limit" in r.json()["detail"] and "Retry-After" in r.headers
+    # a 504, not a 503: the same request would run out of time again (tests/service/test_admission.py)
+    assert r.status_code == 504 and "time limit" in r.json()["detail"] and "Retry-After" not in r.headers
     assert time.monotonic() - t0 < 5
     r = httpx.post(svc.url + "/v1/analyses", json=SMALL, timeout=60)  # a fresh engine process answers
     assert r.status_code == 200, r.text

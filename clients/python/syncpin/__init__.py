@@ -33,9 +33,11 @@ from .errors import (
     JobFailed,
     NotFound,
     RateLimited,
+    Unauthorized,
     ServerError,
     ServiceUnavailable,
     SyncpinError,
+    TimeLimitExceeded,
     Timeout,
     TransportError,
     ValidationError,
@@ -48,5 +50,5 @@ __all__ = [
     "parse_coupling", "linspace",
     "SyncpinError", "FieldError", "APIError", "BadRequest", "NotFound", "Conflict", "ValidationError",
     "RateLimited", "ServerError", "ServiceUnavailable", "TransportError", "ConnectionFailed", "Timeout",
-    "InvalidInput", "JobError", "JobFailed", "JobCancelled",
+    "InvalidInput", "JobError", "JobFailed", "JobCancelled", "Unauthorized", "TimeLimitExceeded",
 ]

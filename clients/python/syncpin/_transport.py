@@ -5,7 +5,10 @@ waiting ``Retry-After`` when the service sends it and exponential backoff with j
 connect are retried for every method too (nothing was sent). Failures after the request was sent (read
 errors, read timeouts) are retried only for idempotent requests: GET, DELETE and the pure computations
 ``POST /v1/analyses`` and ``POST /v1/msf`` -- never for ``POST /v1/simulations``, which would start a
-second job.
+second job. A 504 (the computation ran out of the service's time limit) is never retried: the same request
+would run out of time again.
+
+API keys: ``api_key=`` or ``$SYNCPIN_API_KEY`` is sent as ``Authorization: Bearer <key>`` on every request.
 """
 
 from __future__ import annotations
@@ -28,6 +31,16 @@ RETRY_STATUSES = frozenset({429, 503})
 
 def default_url() -> str:
     return os.environ.get("SYNCPIN_URL") or DEFAULT_URL
+
+
+def default_headers(headers: dict[str, str] | None, api_key: str | None) -> dict[str, str]:
+    """The headers of every request: user agent, JSON, and the API key (``api_key`` or $SYNCPIN_API_KEY)."""
+    out = {"user-agent": _user_agent(), "accept": "application/json"}
+    key = api_key if api_key is not None else os.environ.get("SYNCPIN_API_KEY")
+    if key:
+        out["authorization"] = f"Bearer {key.strip()}"
+    out.update(headers or {})
+    return out
 
 
 def _user_agent() -> str:
@@ -102,6 +115,7 @@ class SyncTransport:
         retry: RetryPolicy,
         headers: dict[str, str] | None = None,
         http_client: httpx.Client | None = None,
+        api_key: str | None = None,
     ) -> None:
         self.base_url = (base_url or default_url()).rstrip("/")
         self.retry = retry
@@ -110,7 +124,7 @@ class SyncTransport:
         self.http = http_client or httpx.Client(
             base_url=self.base_url,
             timeout=self.timeout,
-            headers={"user-agent": _user_agent(), "accept": "application/json", **(headers or {})},
+            headers=default_headers(headers, api_key),
         )
 
     def request(self, method: str, path: str, *, json: Any = None, idempotent: bool | None = None,
@@ -152,6 +166,7 @@ class AsyncTransport:
         retry: RetryPolicy,
         headers: dict[str, str] | None = None,
         http_client: httpx.AsyncClient | None = None,
+        api_key: str | None = None,
     ) -> None:
         self.base_url = (base_url or default_url()).rstrip("/")
         self.retry = retry
@@ -160,7 +175,7 @@ class AsyncTransport:
         self.http = http_client or httpx.AsyncClient(
             base_url=self.base_url,
             timeout=self.timeout,
-            headers={"user-agent": _user_agent(), "accept": "application/json", **(headers or {})},
+            headers=default_headers(headers, api_key),
         )
 
     async def request(self, method: str, path: str, *, json: Any = None, idempotent: bool | None = None,

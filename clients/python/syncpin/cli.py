@@ -7,7 +7,8 @@
 
 NETWORK is an edge-list file (``i j [w]`` per line, 0-based ids, ``#`` comments, as in the shared network
 files) or a JSON file holding a wire network. The service is ``--url``, else ``$SYNCPIN_URL``, else
-http://127.0.0.1:8000. Patterns: ``orbits`` (default), ``equitable``, clusters as ``"0|1,5|2,4|3"`` or JSON
+http://127.0.0.1:8000; its API key, when it needs one, is ``$SYNCPIN_API_KEY`` (an environment variable
+only, so that the key never shows in the process list). Patterns: ``orbits`` (default), ``equitable``, clusters as ``"0|1,5|2,4|3"`` or JSON
 ``[[0],[1,5],[2,4],[3]]``, or a JSON pattern object. ``--one-based`` reads and prints node ids from 1 as the
 paper does. Exit status: 0 success, 1 job failed/cancelled, 2 invalid input, 3 service unreachable or error.
 """

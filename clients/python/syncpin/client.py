@@ -44,14 +44,17 @@ class Client:
     """Synchronous client of the syncpin service.
 
     ``base_url`` defaults to ``$SYNCPIN_URL`` or ``http://127.0.0.1:8000``. ``timeout`` (seconds) bounds
-    each request (connect: at most 10 s); ``retry`` sets the backoff of 429/503 and connection failures.
+    each request (connect: at most 10 s); ``retry`` sets the backoff of 429/503 and connection failures
+    (a 504, a computation that ran out of the service's time limit, is never retried). ``api_key``
+    defaults to ``$SYNCPIN_API_KEY`` and is sent as ``Authorization: Bearer <key>`` (not when you pass
+    your own ``http_client``: set the header there).
     Use as a context manager, or call :meth:`close`.
     """
 
     def __init__(self, base_url: str | None = None, *, timeout: float | httpx.Timeout | None = 60.0,
                  retry: RetryPolicy | None = None, headers: dict[str, str] | None = None,
-                 http_client: httpx.Client | None = None) -> None:
-        self._transport = SyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client)
+                 http_client: httpx.Client | None = None, api_key: str | None = None) -> None:
+        self._transport = SyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client, api_key)
         self._catalogue: dict[str, list[str]] | None = None
 
     @property
@@ -148,8 +151,8 @@ class AsyncClient:
 
     def __init__(self, base_url: str | None = None, *, timeout: float | httpx.Timeout | None = 60.0,
                  retry: RetryPolicy | None = None, headers: dict[str, str] | None = None,
-                 http_client: httpx.AsyncClient | None = None) -> None:
-        self._transport = AsyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client)
+                 http_client: httpx.AsyncClient | None = None, api_key: str | None = None) -> None:
+        self._transport = AsyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client, api_key)
         self._catalogue: dict[str, list[str]] | None = None
 
     @property

@@ -12,12 +12,14 @@ Hierarchy::
     │   └── ValidationError    (see below)
     ├── APIError(status, message, field)
     │   ├── BadRequest          400
+    │   ├── Unauthorized        401  (no API key, or an unknown one: set SYNCPIN_API_KEY)
     │   ├── NotFound            404
     │   ├── Conflict            409
     │   ├── ValidationError     422  (also a FieldError: field names the request field)
     │   ├── RateLimited         429
     │   ├── ServerError         5xx
-    │   │   └── ServiceUnavailable 503
+    │   │   ├── ServiceUnavailable 503  (retried first)
+    │   │   └── TimeLimitExceeded  504  (never retried: the same request would run out of time again)
     ├── TransportError
     │   ├── ConnectionFailed   (also a builtin ConnectionError)
     │   └── Timeout            (also a builtin TimeoutError)
@@ -35,12 +37,14 @@ __all__ = [
     "FieldError",
     "APIError",
     "BadRequest",
+    "Unauthorized",
     "NotFound",
     "Conflict",
     "ValidationError",
     "RateLimited",
     "ServerError",
     "ServiceUnavailable",
+    "TimeLimitExceeded",
     "TransportError",
     "ConnectionFailed",
     "Timeout",
@@ -95,6 +99,11 @@ class BadRequest(APIError):
     """400: the request could not be understood."""
 
 
+class Unauthorized(APIError):
+    """401: the service requires an API key (``Authorization: Bearer``) and none or an unknown one was sent.
+    Pass ``api_key=`` to the client or set ``$SYNCPIN_API_KEY``."""
+
+
 class NotFound(APIError):
     """404: no such resource (e.g. an unknown simulation id)."""
 
@@ -117,6 +126,11 @@ class ServerError(APIError):
 
 class ServiceUnavailable(ServerError):
     """503: the service is not ready (no queue/worker); the SDK already retried before raising this."""
+
+
+class TimeLimitExceeded(ServerError):
+    """504: the computation ran out of the service's time limit. The SDK does not retry it: the same
+    request would run out of time again. Make it smaller, or ask the operator to raise the limit."""
 
 
 class TransportError(SyncpinError):
@@ -161,11 +175,13 @@ class JobCancelled(JobError):
 
 _BY_STATUS: dict[int, type[APIError]] = {
     400: BadRequest,
+    401: Unauthorized,
     404: NotFound,
     409: Conflict,
     422: ValidationError,
     429: RateLimited,
     503: ServiceUnavailable,
+    504: TimeLimitExceeded,
 }
 
 

@@ -28,7 +28,7 @@ __all__ = [
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
-    "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus",
+    "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus", "SimulationList",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
     "EVENT_MODELS", "TERMINAL_STATUSES", "parse_event",
     "ModelParameter", "ModelInfo", "ModelsResponse",
@@ -411,6 +411,14 @@ class SimulationStatus(_Response):
     created_at: float | None = None
     updated_at: float | None = None
     links: Links | None = None
+
+
+class SimulationList(_Response):
+    """``GET /v1/simulations``: jobs newest first (with API keys: the caller's only). ``result`` is left out
+    (null) of the items; ``next_cursor``, when not null, fetches the next page (``?cursor=``)."""
+
+    items: list[SimulationStatus]
+    next_cursor: str | None = None
 
 
 # ---------------------------------------------------------------------------------------------- events
