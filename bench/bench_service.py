@@ -3,11 +3,17 @@
 1. ``POST /v1/analyses`` for the Nepal network (Sec. IV.B, 15 nodes, 62 links) under 64 concurrent clients:
    p50/p99 latency and throughput, against the baseline of ``engine.analysis.analyze`` called directly in
    this process (one core, serial), measured in the same run.
-2. End-to-end overhead of a queued simulation (POST -> worker -> events in Redis -> SSE -> ``end``) against
+2. A burst of 64 concurrent Nepal analyses on a fresh service: admission by expected wait against the
+   previous refusal by count (POOL_QUEUE=8), and the engine doing them serially, in the same run.
+3. The Nepal 50-value eta sweep through the queue against ``engine.simulate.sweep`` with as many threads as
+   the service has workers, interleaved pairs; and the previous task layout (SWEEP_CHUNK=4) in the same run
+   (target: <= 1.3x).
+4. End-to-end overhead of a queued simulation (POST -> worker -> events in Redis -> SSE -> ``end``) against
    calling ``engine.simulate.simulate`` directly with the same arguments, for a job of about 10 s
    (target: under 5 %).
 
-Usage: ``.venv/bin/python bench/bench_service.py [--requests 640] [--job-seconds 10] [--skip-sim]``.
+Usage: ``.venv/bin/python bench/bench_service.py [--requests 640] [--job-seconds 10] [--skip-analyses]
+[--skip-burst] [--skip-sweep] [--skip-sim]``.
 Starts its own ``python -m service`` (embedded Redis in a temp dir) on a free port.
 """
 from __future__ import annotations
@@ -137,6 +143,49 @@ def bench_analyses(total: int, concurrency: int, tmp: str) -> list[tuple]:
     return rows, statuses
 
 
+def bench_burst(tmp: str, size: int = 64, rounds: int = 3) -> list[tuple]:
+    """A burst of ``size`` concurrent Nepal analyses on a fresh service: how many get a 200, and how long the
+    last one takes; admission by expected wait (this version) against refusal by count (POOL_QUEUE=8, the
+    previous default), and the engine doing the same analyses serially in this process, in the same run."""
+    from engine.analysis import analyze
+
+    from service import bridge
+    from syncpin import wire
+
+    body = nepal_body()
+    req = wire.AnalysisRequest.model_validate(body)
+    t0 = time.perf_counter()
+    for _ in range(size):
+        net = bridge.build_network(req.network)
+        analyze(net, pattern=bridge.build_pattern(net, req.pattern), stability=bridge.build_stability(req.stability),
+                epsilon=req.epsilon)
+    direct = time.perf_counter() - t0
+
+    async def burst(url):
+        async with httpx.AsyncClient(base_url=url, timeout=60, limits=httpx.Limits(max_connections=size)) as c:
+            t0 = time.perf_counter()
+            rs = await asyncio.gather(*[c.post("/v1/analyses", json=body) for _ in range(size)])
+            return time.perf_counter() - t0, [r.status_code for r in rs]
+
+    cores = os.cpu_count() or 1
+    rows = [(f"engine analyze() x {size}, serial, this process", f"{direct:.3f}", "-", "-")]
+    for name, env in (("admission by expected wait (ADMISSION_BUDGET=2)", {}),
+                      ("refusal by count (POOL_QUEUE=8, the previous default)", {"POOL_QUEUE": 8})):
+        walls, oks = [], []
+        for k in range(rounds):  # a fresh service each round: the burst meets an unmeasured endpoint
+            svc = Service(0, os.path.join(tmp, f"burst-{len(rows)}-{k}"), POOL_WORKERS=cores, **env)
+            try:
+                wall, statuses = asyncio.run(burst(svc.url))
+            finally:
+                svc.stop()
+            walls.append(wall)
+            oks.append(statuses.count(200))
+        rows.append((f"POST /v1/analyses x {size} at once, pool = {cores}, {name}",
+                     ", ".join(f"{w:.2f}" for w in walls), ", ".join(f"{o}/{size}" for o in oks),
+                     f"{min(walls):.2f}"))
+    return rows
+
+
 def direct_simulation(t_measure: float, sample_every: float) -> float:
     import numpy as np
     from engine.examples import NEPAL_CLUSTERS, nepal_network
@@ -200,6 +249,94 @@ def bench_simulation(job_seconds: float, tmp: str, rounds: int = 3) -> list[tupl
     return rows, t_measure
 
 
+def nepal_sweep_body(values) -> dict:
+    body = nepal_body()
+    return {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
+            "epsilon": 0.3, "sweep": {"parameter": "eta", "values": [float(v) for v in values]},
+            "t_transient": 100, "t_measure": 500, "seed": 0}
+
+
+def direct_sweep(values, workers: int) -> float:
+    import numpy as np
+    from engine.examples import NEPAL_CLUSTERS, nepal_network
+    from engine.models import get_model
+    from engine.patterns import given_pattern
+    from engine.simulate import sweep
+
+    net = nepal_network()
+    pat = given_pattern(net, NEPAL_CLUSTERS)
+    t0 = time.perf_counter()
+    sweep(net, pat, get_model("lorenz"), np.asarray(XY, float), parameter="eta", values=np.asarray(values),
+          epsilon=0.3, t_transient=100, t_measure=500, seed=0, workers=workers)
+    return time.perf_counter() - t0
+
+
+def queued_sweep(svc: "Service", values) -> tuple[float, list[dict]]:
+    """POST -> tasks -> workers -> points in Redis -> SSE ``end``; and the workers' own timings per task."""
+    import redis
+
+    t0 = time.perf_counter()
+    job = httpx.post(svc.url + "/v1/simulations", json=nepal_sweep_body(values), timeout=60).json()["id"]
+    with httpx.stream("GET", f"{svc.url}/v1/simulations/{job}/events", timeout=300) as s:
+        for line in s.iter_lines():
+            if line == "event: end":
+                break
+    e2e = time.perf_counter() - t0
+    h = redis.Redis.from_url(Path(svc.data_dir, "redis.url").read_text().strip(), decode_responses=True)
+    timings = [json.loads(v) for k, v in sorted(h.hgetall(f"syncpin:job:{job}").items()) if k.startswith("timing:")]
+    return e2e, timings
+
+
+def wait_workers(svc: "Service", n: int) -> None:
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        for line in httpx.get(svc.url + "/metrics").text.splitlines():
+            if line.startswith("syncpin_workers_alive ") and float(line.split()[1]) >= n:
+                return
+        time.sleep(0.2)
+    raise RuntimeError(f"{n} workers did not report")
+
+
+def bench_sweep(tmp: str, rounds: int = 3) -> list[tuple]:
+    """The Nepal 50-value eta sweep (Fig. 4d) through the queue against engine.simulate.sweep in this
+    process, with as many workers as cores; and the previous task size (SWEEP_CHUNK=4) in the same run."""
+    import numpy as np
+
+    cores = os.cpu_count() or 1
+    values = np.linspace(0, 40, 50)
+    direct_sweep(values[:2], 1)  # load the kernel in this process
+    rows = []
+    layouts = [("tasks per worker (this version)", {}), ("SWEEP_CHUNK=4 (13 tasks, the previous layout)",
+                                                         {"SWEEP_CHUNK": 4})]
+    results = {}
+    for name, env in layouts:
+        svc = Service(cores, os.path.join(tmp, "sweep" + str(len(results))), POOL_WORKERS=1, **env)
+        try:
+            wait_workers(svc, cores)
+            for _ in range(2):  # every worker loads the kernel
+                queued_sweep(svc, values[:2 * cores])
+            direct, queued, tasks = [], [], []
+            for _ in range(rounds):  # interleaved, so that a change of machine load hits both paths alike
+                direct.append(direct_sweep(values, cores))
+                e2e, timing = queued_sweep(svc, values)
+                queued.append(e2e)
+                tasks.append(timing)
+            results[name] = (direct, queued, tasks)
+        finally:
+            svc.stop()
+    runs = lambda xs: ", ".join(f"{x:.2f}" for x in xs)  # noqa: E731
+    for name, (direct, queued, tasks) in results.items():
+        ratios = [q / d for q, d in zip(queued, direct)]
+        t = tasks[-1]
+        rows.append((f"engine.simulate.sweep, {cores} threads (paired with the row below)", runs(direct),
+                     f"{min(direct):.2f}", "-", "-"))
+        rows.append((f"queued, {name}: {len(t)} tasks of {'/'.join(str(x['lanes']) for x in t)} values",
+                     runs(queued), f"{min(queued):.2f}", f"{statistics.median(ratios):.2f}x (median of pairs)",
+                     f"inputs {max(x['inputs'] for x in t) * 1e3:.0f} ms, run {sum(x['run'] for x in t):.2f} s "
+                     f"summed over tasks"))
+    return rows
+
+
 def table(header, rows):
     widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
     line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
@@ -217,6 +354,8 @@ def main() -> None:
     ap.add_argument("--job-seconds", type=float, default=10.0)
     ap.add_argument("--skip-sim", action="store_true")
     ap.add_argument("--skip-analyses", action="store_true")
+    ap.add_argument("--skip-sweep", action="store_true")
+    ap.add_argument("--skip-burst", action="store_true")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}\n")
     with tempfile.TemporaryDirectory(prefix="syncpin-bench-") as tmp:
@@ -225,6 +364,15 @@ def main() -> None:
             print("POST /v1/analyses, Nepal network (15 nodes, 62 links), S = V1..V5, sigma_c = 8.3, eps = 0.3")
             table(["path", "p50 ms", "p99 ms", "ok", "req/s", "ratio vs direct"], rows)
             print("statuses:", json.dumps(statuses), "\n")
+        if not args.skip_burst:
+            rows = bench_burst(tmp)
+            print("A burst of 64 concurrent Nepal analyses on a fresh service (three fresh services per row)")
+            table(["path", "wall of the burst (s)", "200s", "best (s)"], rows)
+        if not args.skip_sweep:
+            rows = bench_sweep(tmp)
+            print("Nepal eta sweep through the queue vs engine.simulate.sweep (50 eta in [0, 40], eps = 0.3, "
+                  "transient 100 + measure 500, Lorenz x->y)")
+            table(["path", "runs (s)", "best", "queued / engine", "worker timings (last run)"], rows)
         if not args.skip_sim:
             rows, t_measure = bench_simulation(args.job_seconds, tmp)
             print(f"Queued simulation vs direct engine call (Nepal, Lorenz, eta = 30, t_measure = {t_measure:g}, "

@@ -127,8 +127,10 @@ def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, e
                 hi: int) -> None:
     from engine.simulate import sweep
 
+    t0 = time.perf_counter()
     network, pattern, model, coupling = _inputs(req)
     dt = sweep_dt(req, network, pattern, model, coupling)
+    t_inputs = time.perf_counter() - t0
     channel = f"x:{cur.task}"
     mark = store.mark(cur.job_id, channel)
     done = int(mark) + 1 if mark is not None else 0  # resume: points below the mark are already streamed
@@ -151,8 +153,12 @@ def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, e
               t_transient=req.t_transient, t_measure=req.t_measure, dt=dt, seed=req.seed, noise=req.noise,
               mismatch=req.mismatch, on_point=on_point, should_stop=should_stop, workers=1)
         emitter.flush()
+    t_run = time.perf_counter() - t0 - t_inputs
     if cur.stop:
         raise Stop(cur.reason)
+    # For operators and bench/bench_service.py: where a task's time goes.
+    store.record(cur.job_id, **{f"timing:{cur.task}": json.dumps(
+        {"inputs": t_inputs, "run": t_run, "emit": emitter.spent, "lanes": hi - lo})})
     finished, num_tasks = store.task_done(cur.job_id, cur.task)
     if finished >= num_tasks:
         _finish_sweep(store, cur, req, network, pattern)

@@ -177,9 +177,23 @@ def decode_hash(raw: dict) -> dict[str, str]:
     return {decode(k): decode(v) for k, v in raw.items()}
 
 
-def sweep_chunks(num_values: int, chunk: int) -> list[tuple[int, int]]:
-    """Value index ranges [lo, hi) of the tasks of a sweep."""
-    return [(lo, min(lo + chunk, num_values)) for lo in range(0, num_values, chunk)]
+def sweep_chunks(num_values: int, chunk: int, workers: int = 1) -> list[tuple[int, int]]:
+    """Value index ranges [lo, hi) of the tasks of a sweep: at most ``chunk`` values per task, and at least
+    one task per worker (when there are values enough), in tasks of near-equal size.
+
+    A task's values are the lanes of one kernel call, whose time grows far slower than its lane count (at
+    Nepal size, 25 lanes take about as long as 4), so few wide tasks beat many narrow ones; one per worker
+    keeps every worker busy."""
+    if num_values <= 0:
+        return []
+    tasks = max(-(-num_values // max(1, chunk)), min(num_values, max(1, workers)))
+    base, extra = divmod(num_values, tasks)
+    out, lo = [], 0
+    for k in range(tasks):
+        hi = lo + base + (k < extra)
+        out.append((lo, hi))
+        lo = hi
+    return out
 
 
 def links(job_id: str) -> dict:
@@ -353,6 +367,17 @@ class JobStore(_Layout):
 
     async def exists(self, job_id: str) -> bool:
         return bool(await self.r.exists(self.keys.job(job_id)))
+
+    async def live_workers(self, *, max_age: float) -> int:
+        """Workers whose last heartbeat is at most ``max_age`` seconds old."""
+        now = time.time()
+        n = 0
+        for raw in (await self.r.hgetall(self.keys.workers)).values():
+            try:
+                n += now - float(json.loads(raw)["heartbeat"]) <= max_age
+            except Exception:  # noqa: BLE001 - a foreign entry
+                continue
+        return n
 
     async def snapshot(self, *, forget_after: float = 86400) -> dict:
         """For /metrics: queue depth, claimed tasks, job counts by state, heartbeat age of each worker.

@@ -29,9 +29,10 @@ async def create_simulation(body: JsonBody, pool: PoolDep, store: StoreDep, sett
     that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``."""
     plan = await pool.run("plan", body, settings.analysis_timeout, setting="ANALYSIS_TIMEOUT")
     n_values = int(plan["num_values"])
+    workers = await store.live_workers(max_age=3 * settings.heartbeat_interval) if n_values else 0
     job_id = await store.enqueue(
         request=plan["request"], kind="sweep" if n_values else "simulation",
-        chunks=sweep_chunks(n_values, settings.sweep_chunk) if n_values else [(0, 0)],
+        chunks=sweep_chunks(n_values, settings.sweep_chunk, workers) if n_values else [(0, 0)],
         total_units=n_values if n_values else SINGLE_RUN_UNITS, owner=caller)
     return JSONResponse(status_code=202, content=validated(wire.SimulationCreated, {
         "id": job_id, "status": "queued", "links": links(job_id)}))
