@@ -69,6 +69,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
       security:
+      - {}
       - HTTPBearer: []
   /v1/models:
     get:
@@ -97,6 +98,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
       security:
+      - {}
       - HTTPBearer: []
   /v1/analyses:
     post:
@@ -152,6 +154,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
       security:
+      - {}
       - HTTPBearer: []
   /v1/msf:
     post:
@@ -205,6 +208,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
       security:
+      - {}
       - HTTPBearer: []
   /v1/simulations:
     post:
@@ -217,6 +221,7 @@ paths:
         that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``.'
       operationId: create_simulation_v1_simulations_post
       security:
+      - {}
       - HTTPBearer: []
       responses:
         '202':
@@ -271,6 +276,7 @@ paths:
         the caller''s. Jobs are listed until they expire (JOB_TTL).'
       operationId: list_simulations_v1_simulations_get
       security:
+      - {}
       - HTTPBearer: []
       parameters:
       - name: status
@@ -338,6 +344,7 @@ paths:
       description: The job's status, progress, and (when done) result or error.
       operationId: get_simulation_v1_simulations__job_id__get
       security:
+      - {}
       - HTTPBearer: []
       parameters:
       - name: job_id
@@ -381,6 +388,7 @@ paths:
         running tasks stop within a second; a job that already ended keeps its status.'
       operationId: cancel_simulation_v1_simulations__job_id__delete
       security:
+      - {}
       - HTTPBearer: []
       parameters:
       - name: job_id
@@ -424,6 +432,7 @@ paths:
         ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``.'
       operationId: simulation_events_v1_simulations__job_id__events_get
       security:
+      - {}
       - HTTPBearer: []
       parameters:
       - name: job_id

@@ -161,6 +161,11 @@ def _openapi(app: FastAPI) -> dict:
                 components.setdefault(name, sub)
             components[model.__name__] = js
         doc["components"]["schemas"] = dict(sorted(components.items()))
+        # The key is optional (API_KEYS may be unset): an empty requirement says "or none".
+        for ops in doc.get("paths", {}).values():
+            for op in ops.values():
+                if isinstance(op, dict) and op.get("security"):
+                    op["security"] = [{}, *op["security"]]
         app.openapi_schema = doc
     return app.openapi_schema
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import asyncio
 import threading
 import time
-from itertools import combinations
 
 import httpx
 import pytest
@@ -25,16 +24,12 @@ BIG = {"max_msf_time": 1e8, "max_msf_points": 2001}
 
 
 def nepal() -> dict:
-    """The Nepal grid of Sec. IV.B (15 nodes, 62 links)."""
-    v1, v2, v3 = range(0, 5), range(5, 8), range(8, 13)
-    edges = set()
-    for g in (v1, v2, v3):
-        edges.update(combinations(g, 2))
-    edges.update((a, b) for a in v2 for b in list(v1) + list(v3))
-    edges.update((a, 13) for a in list(v2) + list(v3))
-    edges.add((13, 14))
-    return {"network": {"num_nodes": 15, "edges": [list(e) for e in sorted(edges)]},
-            "stability": {"sigma_c": 8.3}, "epsilon": 0.3}
+    """The Nepal grid of Sec. IV.B (15 nodes, 62 links), with a threshold to compute."""
+    from engine.examples import nepal_network
+
+    net = nepal_network()
+    edges = [[int(a), int(b)] for a, b in zip(net.sources, net.targets)]
+    return {"network": {"num_nodes": net.num_nodes, "edges": edges}, "stability": {"sigma_c": 8.3}, "epsilon": 0.3}
 
 
 def test_a_burst_of_64_small_analyses_is_queued_not_shed(service_factory, redis_url):
