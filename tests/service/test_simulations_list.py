@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import httpx
 import pytest
+import syncpin
 from svc_helpers import submit
 
 SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
@@ -30,6 +31,10 @@ def test_list_newest_first_paginated_and_filtered(service_factory, redis_url):
     assert [j["id"] for j in r["items"]] == [ids[1]] and r["items"][0]["status"] == "cancelled"
     queued = httpx.get(svc.url + "/v1/simulations", params={"status": "queued", "limit": 3}).json()
     assert [j["id"] for j in queued["items"]] == [ids[4], ids[3], ids[2]] and queued["next_cursor"]
+    with syncpin.Client(svc.url) as c:  # the SDK's view of the same pages
+        page = c.simulations(status="queued", limit=3)
+        assert [j.id for j in page.items] == [ids[4], ids[3], ids[2]]
+        assert [j.id for j in c.simulations(status="queued", cursor=page.next_cursor).items] == [ids[0]]
 
 
 @pytest.mark.parametrize("params, loc", [({"limit": 0}, ["query", "limit"]), ({"status": "done"}, ["query", "status"]),

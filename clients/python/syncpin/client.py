@@ -40,6 +40,13 @@ def _state_of(model: Any, catalogue: dict[str, list[str]] | None) -> list[str] |
     return None
 
 
+def _list_path(status: str | None, limit: int, cursor: str | None) -> str:
+    from urllib.parse import urlencode
+
+    query = {"limit": limit, **({"status": status} if status else {}), **({"cursor": cursor} if cursor else {})}
+    return "/v1/simulations?" + urlencode(query)
+
+
 class Client:
     """Synchronous client of the syncpin service.
 
@@ -145,6 +152,12 @@ class Client:
         """A handle on an existing simulation (no request is made)."""
         return Job(self, id)
 
+    def simulations(self, status: str | None = None, limit: int = 20,
+                    cursor: str | None = None) -> wire.SimulationList:
+        """``GET /v1/simulations``: one page of jobs, newest first (with API keys: yours only). Pass the
+        page's ``next_cursor`` as ``cursor`` for the next one."""
+        return wire.SimulationList.model_validate(self._transport.request("GET", _list_path(status, limit, cursor)))
+
 
 class AsyncClient:
     """Asynchronous client of the syncpin service; same methods as :class:`Client`, awaitable."""
@@ -218,3 +231,8 @@ class AsyncClient:
 
     def job(self, id: str) -> AsyncJob:
         return AsyncJob(self, id)
+
+    async def simulations(self, status: str | None = None, limit: int = 20,
+                          cursor: str | None = None) -> wire.SimulationList:
+        return wire.SimulationList.model_validate(
+            await self._transport.request("GET", _list_path(status, limit, cursor)))
