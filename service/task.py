@@ -14,7 +14,14 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from syncpin import wire
+
+from service.responses import strict
 from service.store import WorkerStore
+
+#: Every event body is checked against its strict wire model before it is written, so that a mistyped key
+#: fails the task (and its test) instead of reaching clients whose tolerant models would drop it.
+EVENTS = {name: strict(model) for name, model in wire.EVENT_MODELS.items()}
 
 
 class Stop(Exception):
@@ -66,6 +73,7 @@ class Emitter:
             progress: float | None = None) -> None:
         t0 = time.perf_counter()
         self._raise_pending()
+        EVENTS[event].model_validate(data)
         item = (channel, seq, event, json.dumps(data, allow_nan=False),
                 "" if point_index is None else str(point_index), "" if progress is None else repr(progress))
         with self._lock:

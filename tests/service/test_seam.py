@@ -58,3 +58,22 @@ def test_only_the_store_names_redis_keys_or_scripts():
         text = path.read_text()
         for needle in ("register_script", "xreadgroup", "hincrby", ":job:"):
             assert needle not in text, f"{path.relative_to(ROOT)} uses {needle!r}: that belongs in service/store.py"
+
+
+def test_events_are_checked_against_their_strict_models_before_they_are_written(redis_url):
+    import redis
+
+    from service.store import WorkerStore
+    from service.task import Current, Emitter
+
+    store = WorkerStore(redis.Redis.from_url(redis_url), prefix="seam-ev", job_ttl=60)
+    emitter = Emitter(store, Current("0" * 32, "0-0", 0), flush_every=10)
+    try:
+        emitter.add("x:0", 0, "point", {"value": 1.0, "index": 0, "cluster_errors": [0.1], "controller_errors": [],
+                                        "network_error": 0.2})
+        with pytest.raises(ValidationError, match="network_eror"):
+            emitter.add("x:0", 1, "point", {"value": 1.0, "index": 1, "cluster_errors": [0.1],
+                                            "controller_errors": [], "network_eror": 0.2})
+        assert len(emitter.buf) == 1
+    finally:
+        emitter.close()
