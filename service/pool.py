@@ -229,8 +229,8 @@ class EnginePool:
         try:
             proc = await asyncio.wait_for(self._idle.get(), timeout)
         except asyncio.TimeoutError:
-            raise Saturated(f"no engine process became free within the time limit of {timeout:g} s",
-                            self.expected_wait()) from None
+            raise Saturated(f"no engine process became free within the time limit of {timeout:g} s"
+                            + (f" ({setting})" if setting else ""), self.expected_wait()) from None
         finally:
             del self._waiting[call]
         start = loop.time()

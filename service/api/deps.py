@@ -1,6 +1,8 @@
 """What a route may reach, as FastAPI dependencies: the settings, the job store, the engine pool, the
-metrics, the raw JSON body, the caller (its API key's owner id). The objects live in one :class:`Runtime` on ``app.state``, built by
-``service.app.create_app`` and filled in by its lifespan (Redis and the pool exist only while it runs)."""
+metrics, the raw JSON body, the caller (its API key's owner id), a job id the caller may see.
+
+The objects live in one :class:`Runtime` on ``app.state``, built by ``service.app.create_app`` and filled
+in by its lifespan (Redis and the pool exist only while it runs)."""
 from __future__ import annotations
 
 import hashlib
