@@ -12,10 +12,9 @@ from contextlib import asynccontextmanager
 import redis.asyncio as aioredis
 from fastapi import FastAPI, Request
 from redis.exceptions import RedisError
-from syncpin import wire
 
 from service.api import ROUTERS, handlers
-from service.api.deps import Runtime
+from service.api.deps import BODY_MODELS, Runtime
 from service.pool import EnginePool
 from service.settings import Settings, get_settings
 from service.store import JobStore
@@ -148,14 +147,15 @@ def open_access_warning(settings: Settings) -> str | None:
 
 
 def _openapi(app: FastAPI) -> dict:
-    """FastAPI's document, plus the request models that the routes parse themselves (``JsonBody``)."""
+    """FastAPI's document, plus the request models that the routes parse themselves (``JsonBody``, registered
+    by ``json_body``)."""
     if app.openapi_schema is None:
         from fastapi.openapi.utils import get_openapi
 
         doc = get_openapi(title=app.title, version=app.version, summary=app.summary,
                           description=app.description, routes=app.routes)
         components = doc.setdefault("components", {}).setdefault("schemas", {})
-        for model in (wire.AnalysisRequest, wire.MSFRequest, wire.SimulationRequest):
+        for model in BODY_MODELS.values():
             js = model.model_json_schema(ref_template="#/components/schemas/{model}")
             for name, sub in js.pop("$defs", {}).items():
                 components.setdefault(name, sub)

@@ -68,8 +68,13 @@ RuntimeDep = Annotated[Runtime, Depends(runtime)]
 JsonBody = Annotated[bytes, Depends(_json_body)]
 
 
+#: The request models of ``JsonBody`` routes, whose schemas ``service.app`` adds to the OpenAPI document.
+BODY_MODELS: dict[str, type] = {}
+
+
 def json_body(model) -> dict:
     """``openapi_extra`` documenting a ``JsonBody`` route's body with its wire model."""
+    BODY_MODELS[model.__name__] = model
     return {"requestBody": {"required": True, "content": {"application/json": {
         "schema": {"$ref": f"#/components/schemas/{model.__name__}"}}}}}
 
