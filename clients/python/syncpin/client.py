@@ -40,18 +40,28 @@ def _state_of(model: Any, catalogue: dict[str, list[str]] | None) -> list[str] |
     return None
 
 
+def _list_path(status: str | None, limit: int, cursor: str | None) -> str:
+    from urllib.parse import urlencode
+
+    query = {"limit": limit, **({"status": status} if status else {}), **({"cursor": cursor} if cursor else {})}
+    return "/v1/simulations?" + urlencode(query)
+
+
 class Client:
     """Synchronous client of the syncpin service.
 
     ``base_url`` defaults to ``$SYNCPIN_URL`` or ``http://127.0.0.1:8000``. ``timeout`` (seconds) bounds
-    each request (connect: at most 10 s); ``retry`` sets the backoff of 429/503 and connection failures.
+    each request (connect: at most 10 s); ``retry`` sets the backoff of 429/503 and connection failures
+    (a 504, a computation that ran out of the service's time limit, is never retried). ``api_key``
+    defaults to ``$SYNCPIN_API_KEY`` and is sent as ``Authorization: Bearer <key>`` (not when you pass
+    your own ``http_client``: set the header there).
     Use as a context manager, or call :meth:`close`.
     """
 
     def __init__(self, base_url: str | None = None, *, timeout: float | httpx.Timeout | None = 60.0,
                  retry: RetryPolicy | None = None, headers: dict[str, str] | None = None,
-                 http_client: httpx.Client | None = None) -> None:
-        self._transport = SyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client)
+                 http_client: httpx.Client | None = None, api_key: str | None = None) -> None:
+        self._transport = SyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client, api_key)
         self._catalogue: dict[str, list[str]] | None = None
 
     @property
@@ -142,14 +152,20 @@ class Client:
         """A handle on an existing simulation (no request is made)."""
         return Job(self, id)
 
+    def simulations(self, status: str | None = None, limit: int = 20,
+                    cursor: str | None = None) -> wire.SimulationList:
+        """``GET /v1/simulations``: one page of jobs, newest first (with API keys: yours only). Pass the
+        page's ``next_cursor`` as ``cursor`` for the next one."""
+        return wire.SimulationList.model_validate(self._transport.request("GET", _list_path(status, limit, cursor)))
+
 
 class AsyncClient:
     """Asynchronous client of the syncpin service; same methods as :class:`Client`, awaitable."""
 
     def __init__(self, base_url: str | None = None, *, timeout: float | httpx.Timeout | None = 60.0,
                  retry: RetryPolicy | None = None, headers: dict[str, str] | None = None,
-                 http_client: httpx.AsyncClient | None = None) -> None:
-        self._transport = AsyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client)
+                 http_client: httpx.AsyncClient | None = None, api_key: str | None = None) -> None:
+        self._transport = AsyncTransport(base_url, timeout, retry or RetryPolicy(), headers, http_client, api_key)
         self._catalogue: dict[str, list[str]] | None = None
 
     @property
@@ -215,3 +231,8 @@ class AsyncClient:
 
     def job(self, id: str) -> AsyncJob:
         return AsyncJob(self, id)
+
+    async def simulations(self, status: str | None = None, limit: int = 20,
+                          cursor: str | None = None) -> wire.SimulationList:
+        return wire.SimulationList.model_validate(
+            await self._transport.request("GET", _list_path(status, limit, cursor)))
