@@ -101,6 +101,7 @@ class FactorPatterns:
 @dataclass(frozen=True, eq=False)
 class Catalogue:
     symmetry: Symmetry
+    num_factors: int  # of the whole decomposition
     factors: tuple  # FactorPatterns, one per requested factor
     offset: int
     limit: int
@@ -484,4 +485,4 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         pages.append(FactorPatterns(i, factor, how, len(scored) if complete else None, complete, page,
                                     offset + limit < len(scored)))
     more = any(p.has_more for p in pages)
-    return Catalogue(symmetry, tuple(pages), offset, limit, encode_cursor(offset + limit) if more else None)
+    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, encode_cursor(offset + limit) if more else None)

@@ -141,7 +141,7 @@ def analysis(body, settings=None) -> bytes:
     pattern = "orbits" if orbits else build_pattern(network, req.pattern)
     stability = build_stability(req.stability)
     result = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon)
-    return analysis_json(result, as_bytes=True)
+    return analysis_json(result, as_bytes=True, network=network)
 
 
 def _parse(model, body):
@@ -155,8 +155,16 @@ def _parse(model, body):
 DENSE_CONTROL_LIMIT = 1000
 
 
-def analysis_json(result, as_bytes: bool = False):
-    """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large."""
+def factors_json(factors) -> list[dict]:
+    """``symmetry.factors``: the geometric decomposition (engine.factors)."""
+    return [{"support": list(f.support), "order": f.order_decimal, "log10_order": math.log10(f.order),
+             "generators": jsonable(f.generators), "orbits": jsonable(f.orbits), "symmetric": f.symmetric}
+            for f in factors]
+
+
+def analysis_json(result, as_bytes: bool = False, network=None):
+    """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large.
+    With ``network``, ``symmetry.factors`` is filled in (its decomposition needs the links)."""
     data = {}
     for name in wire.Analysis.model_fields:
         if name in ("symmetry", "pattern_kind", "control_matrix", "control_links"):
@@ -166,6 +174,10 @@ def analysis_json(result, as_bytes: bool = False):
     sym = result.symmetry
     data["symmetry"] = {"group_order": sym.group_order_decimal, "log10_group_order": jsonable(sym.log10_group_order),
                         "generators": jsonable(sym.generators), "orbits": jsonable(sym.orbits)}
+    if network is not None:
+        from engine.factors import geometric_factors
+
+        data["symmetry"]["factors"] = factors_json(geometric_factors(network, sym))
     data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
     c = result.control_matrix.tocoo()  # sparse in the engine: M can be in the thousands
     link = (c.row != c.col) & (c.data != 0)
@@ -173,6 +185,33 @@ def analysis_json(result, as_bytes: bool = False):
     data["control_matrix"] = jsonable(result.control_matrix) if c.shape[0] <= DENSE_CONTROL_LIMIT else None
     out = wire.Analysis.model_validate(data)
     return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
+
+
+def patterns(body, settings=None) -> bytes:
+    """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
+    from engine.catalogue import decode_cursor, pattern_catalogue
+
+    req = _parse(wire.PatternsRequest, body)
+    if settings is not None:
+        limits.check_patterns(req, settings)
+    network = build_network(req.network)
+    offset = decode_cursor(req.cursor)
+    stability = build_stability(req.stability)
+    cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors)
+    factors = []
+    for page in cat.factors:
+        f = page.factor
+        factors.append({
+            "index": page.index, "support": list(f.support), "order": f.order_decimal,
+            "enumeration": page.enumeration, "num_patterns": page.num_patterns, "complete": page.complete,
+            "has_more": page.has_more,
+            "patterns": [{name: jsonable(getattr(p, name)) for name in wire.PatternsEntry.model_fields}
+                         for p in page.patterns],
+        })
+    out = wire.PatternsResponse.model_validate({
+        "num_nodes": network.num_nodes, "group_order": cat.symmetry.group_order_decimal,
+        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit, "next_cursor": cat.next_cursor})
+    return out.model_dump_json().encode()
 
 
 def msf(body, settings=None) -> bytes:

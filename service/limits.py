@@ -119,3 +119,8 @@ def check_simulation(req: wire.SimulationRequest, s: Settings) -> None:
     if work > s.max_sim_node_steps:
         raise LimitExceeded(loc + ["t_measure"], f"nodes x steps x sweep points = {work:.3g} exceeds the "
                                                  f"limit of {s.max_sim_node_steps:.3g}")
+
+
+def check_patterns(req: wire.PatternsRequest, s: Settings) -> None:
+    _network(req.network, s, s.max_nodes, ["body", "network"])
+    _stability(req.stability, s, ["body", "stability"])

@@ -27,6 +27,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "Factor", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
     "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
@@ -271,6 +272,23 @@ class SimulationRequest(_Request):
 
 # -------------------------------------------------------------------------------------------- outputs
 
+class Factor(_Response):
+    """One factor of the geometric decomposition of Aut (MacArthur, Sánchez-García & Anderson 2008): the
+    finest direct product of subgroups with disjoint supports (engine.factors says why it is the finest)."""
+
+    support: list[int] = Field(description="the nodes this factor moves (a union of orbits)")
+    order: str = Field(description="exact order of the factor, as a decimal string")
+    log10_order: float
+    generators: list[list[list[int]]] = Field(description="cycles of moved points, all inside support")
+    orbits: list[list[int]]
+    symmetric: bool = Field(description="the full symmetric group on its support (a class of twins)")
+
+    @field_validator("order", mode="before")
+    @classmethod
+    def _order_str(cls, v: Any) -> str:
+        return str(v)
+
+
 class Symmetry(_Response):
     """Automorphism group of the weighted network."""
 
@@ -278,6 +296,9 @@ class Symmetry(_Response):
     log10_group_order: float
     generators: list[list[list[int]]] = Field(description="each generator as a list of cycles (moved points only)")
     orbits: list[list[int]]
+    factors: list[Factor] = Field(default_factory=list, description=(
+        "the geometric decomposition: Aut is the direct product of these factors; the product of their "
+        "orders is group_order exactly"))
 
     @field_validator("group_order", mode="before")
     @classmethod
@@ -329,6 +350,73 @@ class Analysis(_Response):
     block_thresholds: list[BlockThreshold] = Field(default_factory=list)
     coupling_residual: float = 0.0
     reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class PatternsRequest(_Request):
+    """Body of ``POST /v1/patterns``: the symmetry-induced patterns of every factor of Aut, ranked by cost.
+
+    Each page holds patterns ``offset .. offset + limit - 1`` of every listed factor; pass ``next_cursor``
+    back as ``cursor`` for the next page. ``stability`` and ``epsilon`` price the patterns (else null)."""
+
+    network: Network
+    stability: Stability | None = None
+    epsilon: Positive | None = None
+    limit: Annotated[int, Field(strict=True, ge=1, le=1000)] = 10
+    cursor: Annotated[str, Field(strict=True, min_length=1, max_length=64)] | None = None
+    factors: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
+        | None = Field(default=None, description="only these factors (indices into symmetry.factors)")
+
+
+class PatternsEntry(_Response):
+    """One pattern of a factor. ``clusters`` partition the factor's support; the numbers are those of the
+    network pattern in which every node outside the support is a cluster of its own (what
+    ``POST /v1/analyses`` gives for it). The composed pattern's ``eta_induce`` is the largest of its factors'
+    (threshold MSF): the transverse blocks of different factors decouple."""
+
+    clusters: list[list[int]]
+    num_controllers: int = Field(description="clusters on the factor's support (one controller each)")
+    eta_induce: OptFinite = None
+    eta_control: OptFinite = None
+    epsilon_window: list[OptFinite] | None = None
+    structurally_stable: bool | None = None
+    lambda_min: OptFinite = None
+    lambda_s2: OptFinite = None
+    cluster_thresholds: list[OptFinite] = Field(default_factory=list, description=(
+        "per cluster, in the order of clusters: eq. (29) eta of the transverse block it belongs to; null for "
+        "a single node"))
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class PatternsFactor(_Response):
+    """The page of one factor's ranked patterns (eta_induce, then controllers; null eta_induce last)."""
+
+    index: int
+    support: list[int]
+    order: str
+    enumeration: Literal["set_partitions", "subgroup_lattice", "cyclic_joins"] = Field(description=(
+        "set_partitions: the factor is Sym(support), every set partition (Bell(k)); subgroup_lattice: every "
+        "subgroup's orbit partition; cyclic_joins: cyclic subgroups of the generators and their pairwise "
+        "products, and joins, up to a budget (complete false)"))
+    num_patterns: str | None = Field(default=None, description="exact count (decimal string); null if unknown")
+    complete: bool
+    has_more: bool
+    patterns: list[PatternsEntry]
+
+    @field_validator("order", "num_patterns", mode="before")
+    @classmethod
+    def _count_str(cls, v: Any) -> str | None:
+        return None if v is None else str(v)
+
+
+class PatternsResponse(_Response):
+    """Response of ``POST /v1/patterns``."""
+
+    num_nodes: int
+    group_order: str
+    num_factors: int
+    factors: list[PatternsFactor]
+    limit: int
+    next_cursor: str | None = None
 
 
 class MSFResult(_Response):
