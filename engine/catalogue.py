@@ -50,6 +50,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
+from threadpoolctl import threadpool_limits
 
 from engine.errors import InvalidInput
 from engine.factors import ELEMENT_LIMIT, Factor, factor_elements, geometric_factors
@@ -187,8 +188,24 @@ def _canonical(labels) -> tuple:
 
 def _join(a: tuple, b: tuple) -> tuple:
     """Finest partition coarser than both (labels as restricted growth strings)."""
-    k = len(a)
-    parent = list(range(k))
+    return _join_pairs(a, _pairs(b))
+
+
+def _pairs(labels: tuple) -> list:
+    """(point, first point of its block) for every point that is not first in its block: the links that
+    make up the partition."""
+    first: dict = {}
+    return [(i, j) for i, x in enumerate(labels) if (j := first.setdefault(x, i)) != i]
+
+
+def _refines(pairs: list, labels: tuple) -> bool:
+    """Is the partition given by ``pairs`` finer than (or equal to) ``labels``?"""
+    return all(labels[i] == labels[j] for i, j in pairs)
+
+
+def _join_pairs(labels: tuple, pairs: list) -> tuple:
+    """Join of a partition with the one given by ``pairs``: a union-find over the partition's blocks."""
+    parent = list(range(max(labels) + 1))
 
     def root(x):
         while parent[x] != x:
@@ -196,15 +213,28 @@ def _join(a: tuple, b: tuple) -> tuple:
             x = parent[x]
         return x
 
-    for labels in (a, b):
-        first: dict = {}
-        for i, x in enumerate(labels):
-            j = first.setdefault(x, i)
-            if j != i:
-                ri, rj = root(i), root(j)
-                if ri != rj:
-                    parent[max(ri, rj)] = min(ri, rj)
-    return _canonical([root(i) for i in range(k)])
+    for i, j in pairs:
+        ri, rj = root(labels[i]), root(labels[j])
+        if ri != rj:
+            parent[max(ri, rj)] = min(ri, rj)
+    return _canonical([root(x) for x in labels])
+
+
+def _irreducible(atoms: set) -> list:
+    """The atoms that are not the join of the atoms strictly finer than them: joins of the others reach
+    the rest, so the closure needs only these (an element's cycle partition, for instance, is the join of
+    those of its prime-power-order parts)."""
+    atoms = sorted(atoms)
+    pairs = [_pairs(a) for a in atoms]
+    keep = []
+    for a, pa in zip(atoms, pairs):
+        below = tuple(range(len(a)))
+        for b, pb in zip(atoms, pairs):
+            if b != a and _refines(pb, a):
+                below = _join_pairs(below, pb)
+        if below != a:
+            keep.append(pa)
+    return keep
 
 
 def _cycle_partition(perm: tuple) -> tuple:
@@ -241,14 +271,16 @@ def _lattice(factor: Factor, budget: int) -> tuple[list, str, bool]:
         how, exhaustive = "cyclic_joins", False
     trivial = tuple(range(len(support)))
     found = {trivial} | atoms
-    frontier = list(atoms)
-    atoms = sorted(atoms)
+    generators = _irreducible(atoms)
+    frontier = list(found)
     complete = exhaustive
     while frontier:
         nxt = []
         for p in frontier:
-            for a in atoms:
-                j = _join(p, a)
+            for pairs in generators:
+                if _refines(pairs, p):
+                    continue
+                j = _join_pairs(p, pairs)
                 if j not in found:
                     if len(found) >= budget:
                         return sorted(found), how, False
@@ -449,40 +481,45 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
             if isinstance(f, bool) or not isinstance(f, int) or not 0 <= f < len(all_factors):
                 raise InvalidInput(f"factors[{k}]", f"must be a factor index 0..{len(all_factors) - 1}, got {f!r}")
             chosen.append(f)
-    costing = _Costing(network, symmetry, all_factors, stability, None if epsilon is None else float(epsilon))
-    pages = []
-    for i in chosen:
-        factor = all_factors[i]
-        k = len(factor.support)
-        if factor.symmetric:
-            lam = _twin_eigenvalue(network, factor.support)
-            twin_eta = None  # eq. (29) for one cluster of twins: its block's only eigenvalue is lam
-            if stability is not None and costing.epsilon is not None:
-                twin_eta = first_point(eta_intervals(np.array([lam]), stability, costing.epsilon))
-            by_m: dict[int, CataloguePattern] = {}
-            patterns = []
-            support = np.asarray(factor.support)
-            for m, rgs in _set_partition_pages(k, offset, limit + 1):
-                labels = np.asarray(rgs)
-                clusters = [support[labels == c].tolist() for c in range(m)]
-                if m not in by_m:
-                    sizes = [len(c) for c in clusters]
-                    blocks = [np.full(s - 1, lam) for s in sizes if s > 1]
-                    by_m[m] = costing.cost(i, clusters, blocks, [], np.full(m - 1, lam))
-                base = by_m[m]
-                thresholds = tuple(twin_eta if len(c) > 1 else None for c in clusters)
-                patterns.append(CataloguePattern(tuple(tuple(c) for c in clusters), m, base.eta_induce,
-                                                 base.eta_control, base.epsilon_window, base.structurally_stable,
-                                                 base.lambda_min, base.lambda_s2, thresholds, base.reasons))
-            total = bell(k) if k <= BELL_EXACT_LIMIT else None
-            pages.append(FactorPatterns(i, factor, "set_partitions", total, True, tuple(patterns[:limit]),
-                                        len(patterns) > limit))
-            continue
-        partitions, how, complete = _lattice(factor, budget)
-        scored = _score_partitions(costing, i, factor, partitions)
-        scored.sort(key=lambda x: _rank_key(x[1], x[0]))
-        page = tuple(p for _, p in scored[offset:offset + limit])
-        pages.append(FactorPatterns(i, factor, how, len(scored) if complete else None, complete, page,
-                                    offset + limit < len(scored)))
+    # One BLAS thread: thousands of tiny eigenproblems gain nothing from threads, and on a loaded 2-core
+    # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
+    with threadpool_limits(limits=1, user_api="blas"):
+        costing = _Costing(network, symmetry, all_factors, stability, None if epsilon is None else float(epsilon))
+        pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, budget) for i in chosen]
     more = any(p.has_more for p in pages)
-    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, encode_cursor(offset + limit) if more else None)
+    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit,
+                     encode_cursor(offset + limit) if more else None)
+
+
+def _factor_page(network, costing, i, factor, stability, limit, offset, budget) -> FactorPatterns:
+    """One factor's page of its ranked patterns."""
+    k = len(factor.support)
+    if factor.symmetric:
+        lam = _twin_eigenvalue(network, factor.support)
+        twin_eta = None  # eq. (29) for one cluster of twins: its block's only eigenvalue is lam
+        if stability is not None and costing.epsilon is not None:
+            twin_eta = first_point(eta_intervals(np.array([lam]), stability, costing.epsilon))
+        by_m: dict[int, CataloguePattern] = {}
+        patterns = []
+        support = np.asarray(factor.support)
+        for m, rgs in _set_partition_pages(k, offset, limit + 1):
+            labels = np.asarray(rgs)
+            clusters = [support[labels == c].tolist() for c in range(m)]
+            if m not in by_m:
+                sizes = [len(c) for c in clusters]
+                blocks = [np.full(s - 1, lam) for s in sizes if s > 1]
+                by_m[m] = costing.cost(i, clusters, blocks, [], np.full(m - 1, lam))
+            base = by_m[m]
+            thresholds = tuple(twin_eta if len(c) > 1 else None for c in clusters)
+            patterns.append(CataloguePattern(tuple(tuple(c) for c in clusters), m, base.eta_induce,
+                                             base.eta_control, base.epsilon_window, base.structurally_stable,
+                                             base.lambda_min, base.lambda_s2, thresholds, base.reasons))
+        total = bell(k) if k <= BELL_EXACT_LIMIT else None
+        return FactorPatterns(i, factor, "set_partitions", total, True, tuple(patterns[:limit]),
+                              len(patterns) > limit)
+    partitions, how, complete = _lattice(factor, budget)
+    scored = _score_partitions(costing, i, factor, partitions)
+    scored.sort(key=lambda x: _rank_key(x[1], x[0]))
+    page = tuple(p for _, p in scored[offset:offset + limit])
+    return FactorPatterns(i, factor, how, len(scored) if complete else None, complete, page,
+                          offset + limit < len(scored))
