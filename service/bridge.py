@@ -209,7 +209,7 @@ def patterns(body, settings=None) -> bytes:
             "patterns": [{name: jsonable(getattr(p, name)) for name in wire.PatternsEntry.model_fields}
                          for p in page.patterns],
         })
-    out = wire.PatternsResponse.model_validate({
+    out = strict(wire.PatternsResponse).model_validate({
         "num_nodes": network.num_nodes, "group_order": cat.symmetry.group_order_decimal,
         "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit, "next_cursor": cat.next_cursor})
     return out.model_dump_json().encode()
@@ -274,4 +274,4 @@ def plan(body, settings=None) -> dict:
             "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0}
 
 
-FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "models": lambda body, settings=None: models_catalogue()}
+FUNCTIONS = {"plan": plan, "analysis": analysis, "patterns": patterns, "msf": msf, "models": lambda body, settings=None: models_catalogue()}

@@ -1,0 +1,77 @@
+"""``POST /v1/patterns`` and ``symmetry.factors`` over real HTTP (``live_service``).
+
+Expected numbers: Nepal (Sec. IV.B, erratum 6) has |Aut| = 86400 = 5! 3! 5! from the cliques V1, V2, V3,
+whose patterns are all set partitions, Bell(5) = 52 and Bell(3) = 5; the 6-node network of Fig. 3(a) has
+exactly the patterns trivial, S1, S2, S3 and the orbits, with eta_induce 5.3 (S1) and 8.3 - 1.8543 (S3,
+B of eq. 22) at sigma_c = 8.3, eps = 1 (eq. 12, DESIGN.md §4).
+"""
+from __future__ import annotations
+
+import math
+
+import httpx
+import pytest
+from syncpin import wire
+from test_api import SIX_EDGES, nepal_edges
+
+NEPAL = {"num_nodes": 15, "edges": nepal_edges()}
+
+
+@pytest.fixture(scope="module")
+def client(live_service):
+    with httpx.Client(base_url=live_service, timeout=60) as c:
+        yield c
+
+
+def _post(client, body):
+    r = client.post("/v1/patterns", json=body)
+    assert r.status_code == 200, r.text
+    return wire.PatternsResponse.model_validate(r.json())
+
+
+def test_nepal_patterns_paged_to_the_end(client):
+    body = {"network": NEPAL, "stability": {"sigma_c": 8.3}, "epsilon": 0.3, "limit": 20}
+    seen: dict[int, list] = {}
+    pages = 0
+    while True:
+        page = _post(client, body)
+        pages += 1
+        assert [f.order for f in page.factors] == ["120", "6", "120"] and page.group_order == "86400"
+        for f in page.factors:
+            assert f.complete and f.enumeration == "set_partitions"
+            seen.setdefault(f.index, []).extend(tuple(map(tuple, p.clusters)) for p in f.patterns)
+        if page.next_cursor is None:
+            break
+        body["cursor"] = page.next_cursor
+    assert pages == 3  # 52 patterns at 20 a page
+    assert [len(set(seen[i])) for i in range(3)] == [52, 5, 52] == [len(seen[i]) for i in range(3)]
+    assert [f.num_patterns for f in page.factors] == ["52", "5", "52"]
+
+
+def test_six_node_patterns(client):
+    page = _post(client, {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "stability": {"sigma_c": 8.3},
+                          "epsilon": 1, "limit": 10})
+    (f,) = page.factors
+    assert f.num_patterns == "5" and f.enumeration == "subgroup_lattice"
+    by_clusters = {tuple(map(tuple, p.clusters)): p for p in f.patterns}
+    assert by_clusters[((0,), (1, 5), (2, 4), (3,))].eta_induce == pytest.approx(5.3, abs=1e-9)
+    assert by_clusters[((0, 3), (1, 4), (2, 5))].eta_induce == pytest.approx(6.4457, abs=5e-5)
+    assert by_clusters[tuple((v,) for v in range(6))].eta_induce is None
+    assert [p.eta_induce or math.inf for p in f.patterns] == sorted(p.eta_induce or math.inf for p in f.patterns)
+
+
+def test_every_analysis_carries_the_factors(client):
+    r = client.post("/v1/analyses", json={"network": NEPAL})
+    sym = wire.Analysis.model_validate(r.json()).symmetry
+    assert [f.support for f in sym.factors] == [[0, 1, 2, 3, 4], [5, 6, 7], [8, 9, 10, 11, 12]]
+    assert math.prod(int(f.order) for f in sym.factors) == int(sym.group_order) == 86400
+
+
+@pytest.mark.parametrize("extra, loc", [({"cursor": "bogus"}, ["body", "cursor"]),
+                                        ({"factors": [3]}, ["body", "factors", 0]),
+                                        ({"limit": 0}, ["body", "limit"]),
+                                        ({"limit": 10**6}, ["body", "limit"])])
+def test_bad_page_arguments_are_422_naming_the_field(client, extra, loc):
+    r = client.post("/v1/patterns", json={"network": NEPAL, **extra})
+    assert r.status_code == 422, r.text
+    assert [str(x) for x in r.json()["detail"][0]["loc"]] == [str(x) for x in loc]
