@@ -201,6 +201,19 @@ def analysis_request(network: Any, pattern: Any, stability: Any, epsilon: Any) -
     return validated(wire.AnalysisRequest, body)
 
 
+def patterns_request(network: Any, stability: Any, epsilon: Any, limit: Any, cursor: Any,
+                     factors: Any) -> dict[str, Any]:
+    body = compact(
+        network=to_wire_network(network),
+        stability=stability_body(stability),
+        epsilon=jsonable(epsilon),
+        limit=jsonable(limit),
+        cursor=cursor,
+        factors=jsonable(factors),
+    )
+    return validated(wire.PatternsRequest, body)
+
+
 def msf_request(model: Any, coupling: Any, state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
     body = compact(model=model_body(model), coupling=coupling_body(coupling, state),
                    **{k: jsonable(v) for k, v in options.items()})

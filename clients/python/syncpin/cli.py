@@ -2,6 +2,7 @@
 
     syncpin analyze NETWORK [--pattern P] [--sigma-c X | --intervals LO:HI,...] [--epsilon E]
     syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] ...
+    syncpin patterns NETWORK [--top 10] [--sigma-c X] [--epsilon E] [--cursor C] [--factor K]
     syncpin msf --model lorenz --coupling x->y [--from 0 --to 20 --num 41]
     syncpin models
 
@@ -323,6 +324,44 @@ def cmd_analyze(api: Client, args: argparse.Namespace, out: TextIO) -> int:
     return EXIT_OK
 
 
+def _short(nodes: Sequence[int], base: int, shown: int = 8) -> str:
+    if len(nodes) <= shown:
+        return _nodes(nodes, base)
+    return "{" + ", ".join(str(i + base) for i in nodes[:shown]) + f", ... ({len(nodes)} nodes)}}"
+
+
+def format_patterns(page: wire.PatternsResponse, base: int = 0) -> str:
+    """One row per pattern, factor by factor, cheapest first (eta_induce, then controllers)."""
+    lines = [f"|Aut| = {page.group_order}: {page.num_factors} factors (direct product, disjoint supports)"]
+    for f in page.factors:
+        count = f.num_patterns if f.num_patterns is not None else "?"
+        more = "" if f.complete else ", incomplete"
+        lines.append(f"\nfactor {f.index}: order {f.order} on {_short(f.support, base)}; "
+                     f"{count} patterns ({f.enumeration}{more})")
+        lines.append(f"  {'#':>3}  {'ctrl':>4}  {'eta_induce':>10}  {'eta_control':>11}  {'eps window':>18}  "
+                     f"{'stable':>6}  clusters")
+        for k, p in enumerate(f.patterns):
+            stable = "-" if p.structurally_stable is None else ("yes" if p.structurally_stable else "no")
+            clusters = " ".join(_short(c, base) for c in p.clusters)
+            lines.append(f"  {k:>3}  {p.num_controllers:>4}  {_num(p.eta_induce):>10}  {_num(p.eta_control):>11}  "
+                         f"{_interval(p.epsilon_window):>18}  {stable:>6}  {clusters}")
+        if f.has_more:
+            lines.append("  ...")
+    if page.next_cursor:
+        lines.append(f"\nnext page: --cursor {page.next_cursor}")
+    return "\n".join(lines)
+
+
+def cmd_patterns(api: Client, args: argparse.Namespace, out: TextIO) -> int:
+    page = api.patterns(read_network(args.network), parse_stability(args.sigma_c, args.intervals), args.epsilon,
+                        limit=args.top, cursor=args.cursor, factors=args.factor)
+    if args.json:
+        out.write(page.model_dump_json(indent=2) + "\n")
+    else:
+        out.write(format_patterns(page, base=1 if args.one_based else 0) + "\n")
+    return EXIT_OK
+
+
 def cmd_msf(api: Client, args: argparse.Namespace, out: TextIO) -> int:
     r = api.msf(parse_model(args.model, args.param), parse_coupling_arg(args.coupling),
                 sigma_range=[args.sigma_from, args.sigma_to], num_points=args.num,
@@ -438,6 +477,18 @@ def build_parser() -> argparse.ArgumentParser:
     network_args(sp)
     service_args(sp)
 
+    sp = sub.add_parser("patterns", help="each symmetry factor's patterns, cheapest to induce first")
+    sp.add_argument("network", help="edge-list file ('i j [w]', 0-based, # comments) or JSON network")
+    sp.add_argument("--top", type=int, default=10, help="patterns per factor on a page (default 10)")
+    sp.add_argument("--cursor", help="the next page (printed at the end of a page)")
+    sp.add_argument("--factor", type=int, action="append", help="only this factor (repeatable)")
+    sp.add_argument("--sigma-c", type=float, help="MSF threshold: Lambda(sigma) < 0 for sigma > sigma_c")
+    sp.add_argument("--intervals", help="bounded MSF stable regions, e.g. '0.19:4.61' or '2:inf'")
+    sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")
+    sp.add_argument("--one-based", action="store_true", help="node ids in the output from 1")
+    sp.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    service_args(sp)
+
     sp = sub.add_parser("msf", help="master stability function of a node model (eq. 10)")
     sp.add_argument("--model", default="lorenz")
     sp.add_argument("--param", action="append", help="model parameter name=value (repeatable)")
@@ -480,6 +531,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
                 return cmd_models(api, args, out)
             if args.command == "analyze":
                 return cmd_analyze(api, args, out)
+            if args.command == "patterns":
+                return cmd_patterns(api, args, out)
             if args.command == "msf":
                 return cmd_msf(api, args, out)
             if args.command == "verify":

@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import httpx
 
 from . import wire
-from ._requests import analysis_request, msf_request, simulation_request
+from ._requests import analysis_request, msf_request, patterns_request, simulation_request
 from ._transport import AsyncTransport, RetryPolicy, SyncTransport
 from .jobs import AsyncJob, Job
 
@@ -107,6 +107,16 @@ class Client:
         return wire.Analysis.model_validate(
             self._transport.request("POST", "/v1/analyses", json=body, idempotent=True, timeout=timeout))
 
+    def patterns(self, network: Any, stability: Any = None, epsilon: float | None = None, *, limit: int = 10,
+                 cursor: str | None = None, factors: Sequence[int] | None = None,
+                 timeout: float | None = None) -> wire.PatternsResponse:
+        """``POST /v1/patterns``: each factor of Aut with its symmetry-induced patterns, ranked by
+        ``eta_induce`` (eq. 12) then the number of controllers; ``limit`` per factor. Pass the response's
+        ``next_cursor`` as ``cursor`` for the next page (None: nothing more)."""
+        body = patterns_request(network, stability, epsilon, limit, cursor, factors)
+        return wire.PatternsResponse.model_validate(
+            self._transport.request("POST", "/v1/patterns", json=body, idempotent=True, timeout=timeout))
+
     def msf(self, model: Any, coupling: Any, sigma_range: Sequence[float] | None = None,
             num_points: int | None = None, t_transient: float | None = None, t_measure: float | None = None,
             seed: int | None = None, *, timeout: float | None = MSF_TIMEOUT) -> wire.MSFResult:
@@ -190,6 +200,13 @@ class AsyncClient:
         body = analysis_request(network, pattern, stability, epsilon)
         return wire.Analysis.model_validate(
             await self._transport.request("POST", "/v1/analyses", json=body, idempotent=True, timeout=timeout))
+
+    async def patterns(self, network: Any, stability: Any = None, epsilon: float | None = None, *,
+                       limit: int = 10, cursor: str | None = None, factors: Sequence[int] | None = None,
+                       timeout: float | None = None) -> wire.PatternsResponse:
+        body = patterns_request(network, stability, epsilon, limit, cursor, factors)
+        return wire.PatternsResponse.model_validate(
+            await self._transport.request("POST", "/v1/patterns", json=body, idempotent=True, timeout=timeout))
 
     async def msf(self, model: Any, coupling: Any, sigma_range: Sequence[float] | None = None,
                   num_points: int | None = None, t_transient: float | None = None,

@@ -1,0 +1,63 @@
+"""``api.patterns`` (sync and async) and ``syncpin patterns`` against the live service.
+
+Nepal (Sec. IV.B, erratum 6): factors V1, V2, V3 of orders 5!, 3!, 5!; with sigma_c = 8.16 and eps = 1
+(eq. 12) V2's cheapest pattern needs 8.16 - 14 < 0, i.e. eta_induce 0 (stable without control), V1's
+8.16 - 8 = 0.16.
+"""
+from __future__ import annotations
+
+import asyncio
+from itertools import combinations
+
+import networkx as nx
+import pytest
+
+import syncpin
+from syncpin import wire
+
+from tests.sdk.test_cli import run
+
+
+def nepal_graph() -> nx.Graph:
+    v1, v2, v3 = range(0, 5), range(5, 8), range(8, 13)
+    g = nx.Graph()
+    g.add_nodes_from(range(15))
+    for grp in (v1, v2, v3):
+        g.add_edges_from(combinations(grp, 2))
+    g.add_edges_from((a, b) for a in v2 for b in list(v1) + list(v3))
+    g.add_edges_from((a, 13) for a in list(v2) + list(v3))
+    g.add_edge(13, 14)
+    return g
+
+
+def test_client_patterns_pages_with_the_cursor(client):
+    first = client.patterns(nepal_graph(), stability=8.16, epsilon=1.0, limit=50)
+    assert isinstance(first, wire.PatternsResponse)
+    assert [f.num_patterns for f in first.factors] == ["52", "5", "52"]
+    assert first.factors[0].patterns[0].eta_induce == pytest.approx(8.16 - 8)
+    assert first.factors[1].patterns[0].eta_induce == 0.0
+    rest = client.patterns(nepal_graph(), stability=8.16, epsilon=1.0, limit=50, cursor=first.next_cursor)
+    assert [len(f.patterns) for f in rest.factors] == [2, 0, 2] and rest.next_cursor is None
+    only = client.patterns(nepal_graph(), stability=8.16, epsilon=1.0, factors=[1])
+    assert [f.index for f in only.factors] == [1] and only.num_factors == 3
+
+
+def test_async_client_patterns(live_service):
+    async def go():
+        async with syncpin.AsyncClient(live_service, timeout=120) as api:
+            return await api.patterns(nepal_graph(), stability=8.16, epsilon=1.0, limit=3)
+    page = asyncio.run(go())
+    assert [len(f.patterns) for f in page.factors] == [3, 3, 3]
+
+
+def test_cli_patterns_prints_a_table(live_service, tmp_path):
+    path = tmp_path / "nepal.edges"
+    path.write_text("\n".join(f"{a} {b}" for a, b in nepal_graph().edges) + "\n")
+    out = run("patterns", str(path), "--top", "10", "--sigma-c", "8.16", "--epsilon", "1", url=live_service)
+    assert out.returncode == 0, out.stderr
+    text = out.stdout
+    assert "|Aut| = 86400: 3 factors" in text
+    assert "factor 1: order 6 on {5, 6, 7}; 5 patterns (set_partitions)" in text
+    rows = [line for line in text.splitlines() if line.strip()[:1].isdigit()]
+    assert len(rows) == 10 + 5 + 10  # --top 10 per factor, V2 has only 5
+    assert "next page: --cursor" in text
