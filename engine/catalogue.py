@@ -50,7 +50,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from engine.errors import InvalidInput
 from engine.factors import ELEMENT_LIMIT, Factor, factor_elements, geometric_factors
@@ -65,6 +65,8 @@ __all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue
 
 #: Largest number of distinct patterns built for one (non-symmetric) factor before it is marked incomplete.
 PATTERN_BUDGET = 2000
+_BLAS: list = []  # one ThreadpoolController, made on first use (finding the libraries costs ~2 ms)
+
 #: Bell(k) is computed exactly up to this k (the Bell triangle costs O(k^2) big-integer additions).
 BELL_EXACT_LIMIT = 300
 
@@ -483,7 +485,9 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
             chosen.append(f)
     # One BLAS thread: thousands of tiny eigenproblems gain nothing from threads, and on a loaded 2-core
     # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
-    with threadpool_limits(limits=1, user_api="blas"):
+    if not _BLAS:
+        _BLAS.append(ThreadpoolController())
+    with _BLAS[0].limit(limits=1, user_api="blas"):
         costing = _Costing(network, symmetry, all_factors, stability, None if epsilon is None else float(epsilon))
         pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, budget) for i in chosen]
     more = any(p.has_more for p in pages)
