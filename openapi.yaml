@@ -438,6 +438,12 @@ components:
             $ref: '#/components/schemas/BlockThreshold'
           type: array
           title: Block Thresholds
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterThreshold'
+          type: array
+          title: Cluster Thresholds
+          description: eq. (29) per non-trivial cluster over the finest blocks touching it
         coupling_residual:
           type: number
           title: Coupling Residual
@@ -513,6 +519,25 @@ components:
       title: BlockThreshold
       description: Per-block control threshold η of eq. (29); null with a reason when there is no finite
         value.
+    ClusterThreshold:
+      properties:
+        cluster:
+          type: integer
+          title: Cluster
+        eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta
+      type: object
+      required:
+      - cluster
+      title: ClusterThreshold
+      description: 'Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse
+        block touching
+
+        the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite
+        value.'
     ClustersPattern:
       additionalProperties: false
       description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
@@ -554,7 +579,13 @@ components:
       type: object
     EquitablePattern:
       additionalProperties: false
-      description: The coarsest admissible (equitable) partition, by colour refinement.
+      description: 'The coarsest equitable partition (colour refinement): every node of a cluster receives
+        the same weight
+
+        from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling
+        (that
+
+        is the trivial one); external equitable partitions that are not equitable are given as ``clusters``.'
       properties:
         kind:
           const: equitable
@@ -1375,7 +1406,10 @@ components:
       - clusters
       - eigenvalues
       title: TransverseBlock
-      description: 'One block of the actual block structure of B = T''WT (errata 8): the clusters it couples.'
+      description: 'One block of the finest orthogonal simultaneous block decomposition of B = T''WT and
+        the cluster
+
+        projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending).'
     ValidationError:
       properties:
         loc:

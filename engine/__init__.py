@@ -10,12 +10,13 @@ Pure computation over numpy/scipy arrays (no I/O). The method of Lin, Fan, Wang,
 8.3
 
 Modules: ``network`` (input, validation, Laplacian), ``symmetry`` (automorphisms), ``patterns`` (clusters),
-``control`` (control network, eq. 2), ``modes`` (B, D and their blocks), ``laplacian`` (Laplacian solves and
+``control`` (control network, eq. 2), ``modes`` (B, D and their cluster-level blocks), ``blocks`` (the
+finest transverse blocks), ``laplacian`` (Laplacian solves and
 the eigenvalues of D nearest 0 for large patterns), ``thresholds`` (eqs. 12, 13, 29),
 ``analysis`` (all of it in one call), ``models``, ``expressions``, ``kernels``, ``msf`` and ``simulate``
 (node dynamics, master stability function, verification simulations).
 """
-from engine.analysis import Analysis, BlockThreshold, analyze
+from engine.analysis import Analysis, BlockThreshold, ClusterThreshold, analyze
 from engine.control import control_matrix
 from engine.errors import InvalidInput
 from engine.modes import Modes, TransverseBlock, mode_spectra
@@ -33,7 +34,7 @@ __all__ = [
     "Cancelled", "MSFResult", "MeasuredThresholds", "ModelDiverged", "NodeModel", "SimulationResult",
     "SweepResult", "builtin_models", "custom_model", "get_model", "master_stability", "measured_thresholds",
     "simulate", "sweep", "threshold_report",
-    "Analysis", "BlockThreshold", "InvalidInput", "Modes", "Network", "Pattern", "Stability", "Symmetry",
+    "Analysis", "BlockThreshold", "ClusterThreshold", "InvalidInput", "Modes", "Network", "Pattern", "Stability", "Symmetry",
     "TransverseBlock", "analyze", "automorphisms", "check_admissible", "control_matrix", "equitable_pattern",
     "given_pattern", "mode_spectra", "network_from_adjacency", "network_from_edges", "orbit_pattern",
     "read_edge_list", "subgroup_pattern",

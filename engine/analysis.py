@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from engine.blocks import finest_blocks
 from engine.control import control_matrix as _control_matrix
 from engine.errors import InvalidInput
 from engine.modes import Modes, TransverseBlock, mode_spectra
@@ -26,7 +27,7 @@ from engine.patterns import Pattern, equitable_pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import Stability, epsilon_intervals, eta_intervals, first_point, subtract
 
-__all__ = ["Analysis", "BlockThreshold", "analyze"]
+__all__ = ["Analysis", "BlockThreshold", "ClusterThreshold", "analyze"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,6 +37,34 @@ class BlockThreshold:
 
     clusters: tuple
     eta: float | None
+
+
+@dataclass(frozen=True, eq=False)
+class ClusterThreshold:
+    """Pinning strength that synchronises one cluster: eq. (29) for every finest transverse block touching
+    it at once (for a threshold MSF, the worst of those blocks). None with the reason in ``Analysis.reasons``."""
+
+    cluster: int
+    eta: float | None
+
+
+def _first_etas(magnitudes: list, stability: Stability, epsilon: float) -> list:
+    """``first_point(eta_intervals(m, stability, epsilon))`` for each array of ``magnitudes``.
+
+    A threshold MSF needs only the smallest ``|lambda|`` (eq. 29: ``sigma_c/eps - min |lambda|``, clipped at
+    0); other shapes go through :func:`eta_intervals`, once per distinct set of modes (finest blocks repeat).
+    """
+    if stability.sigma_c is not None:
+        low = stability.sigma_c / epsilon
+        return [max(low - float(np.min(np.abs(m))), 0.0) for m in magnitudes]
+    cache: dict = {}
+    out = []
+    for m in magnitudes:
+        key = np.unique(np.round(np.abs(m), 12)).tobytes()
+        if key not in cache:
+            cache[key] = first_point(eta_intervals(m, stability, epsilon))
+        out.append(cache[key])
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +91,7 @@ class Analysis:
     eta_induce_intervals: tuple | None
     eta_control_intervals: tuple | None
     block_thresholds: tuple
+    cluster_thresholds: tuple
     coupling_residual: float
     stability: Stability | None
     epsilon: float | None
@@ -109,7 +139,9 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         ``eta_induce = sigma_c/eps - lambda_min`` (eq. 12) and ``eta_control = sigma_c/eps`` (eq. 13) for a
         threshold MSF, clipped at 0 (0 means the pattern is already stable without control). For a bounded
         MSF they are the smallest strengths of ``eta_induce_intervals`` / ``eta_control_intervals``.
-        Every None comes with an entry in ``reasons``.
+        ``transverse_blocks`` are the finest blocks (:mod:`engine.blocks`; ``modes.transverse_blocks`` keeps
+        the cluster-level groups), ``block_thresholds`` eq. (29) for each, ``cluster_thresholds`` eq. (29)
+        per non-trivial cluster over the blocks touching it. Every None comes with an entry in ``reasons``.
     """
     if epsilon is not None:
         if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not np.isfinite(epsilon) \
@@ -120,6 +152,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     pattern = _resolve_pattern(network, pattern, symmetry)
     c = _control_matrix(network, pattern, sparse=True)
     modes = mode_spectra(network, pattern)
+    finest = finest_blocks(network, pattern, modes.transverse_blocks)
     sync = modes.synchronous_eigenvalues
     transverse = modes.transverse_eigenvalues
     reasons: dict[str, str] = {}
@@ -144,6 +177,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     eta_induce = eta_control = None
     induce_iv = control_iv = None
     blocks = []
+    per_cluster = []
     if stability is None:
         for key in ("epsilon_window", "eta_induce", "eta_control"):
             reasons[key] = "needs the stability of the node model (sigma_c, stable intervals or a model)"
@@ -181,13 +215,24 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
                         "stable interval of the MSF")
             else:
                 reasons["eta_induce"] = reasons["lambda_min"]
-            for k, b in enumerate(modes.transverse_blocks):
-                eta = first_point(eta_intervals(b.eigenvalues, stability, epsilon))
+            etas = _first_etas([b.eigenvalues for b in finest], stability, epsilon)
+            for k, (b, eta) in enumerate(zip(finest, etas)):
                 blocks.append(BlockThreshold(b.clusters, eta))
                 if eta is None:
                     reasons[f"block_thresholds[{k}]"] = "this block's modes span more than any stable interval"
+            touching: dict[int, list] = {}
+            for b in finest:
+                for l in b.clusters:
+                    touching.setdefault(l, []).append(b.eigenvalues)
+            order = sorted(touching)
+            etas = _first_etas([np.concatenate(touching[l]) for l in order], stability, epsilon)
+            for k, (l, eta) in enumerate(zip(order, etas)):
+                per_cluster.append(ClusterThreshold(l, eta))
+                if eta is None:
+                    reasons[f"cluster_thresholds[{k}]"] = (
+                        "the modes of the blocks touching this cluster span more than any stable interval")
     if stability is None or epsilon is None:
-        reasons["block_thresholds"] = "needs stability and epsilon"
+        reasons["block_thresholds"] = reasons["cluster_thresholds"] = "needs stability and epsilon"
 
     return Analysis(
         num_nodes=network.num_nodes,
@@ -197,7 +242,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         clusters=tuple(tuple(cl.tolist()) for cl in pattern.clusters),
         control_matrix=c,
         modes=modes,
-        transverse_blocks=modes.transverse_blocks,
+        transverse_blocks=finest,
         synchronous_eigenvalues=sync,
         synchronous_eigenvalues_complete=modes.synchronous_complete,
         control_eigenvalues=sync.copy(),  # C = N^(-1/2) D N^(1/2): the same (real) spectrum
@@ -210,6 +255,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         eta_induce_intervals=induce_iv,
         eta_control_intervals=control_iv,
         block_thresholds=tuple(blocks),
+        cluster_thresholds=tuple(per_cluster),
         coupling_residual=modes.coupling_residual,
         stability=stability,
         epsilon=epsilon,

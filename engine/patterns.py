@@ -3,8 +3,17 @@
 A pattern is *admissible* when the cluster-synchronous state is a solution of eq. (1): every node of
 cluster ``l`` receives the same total weight from each other cluster ``m`` (an external equitable
 partition; links inside a cluster cancel in the Laplacian coupling). Orbits of any group of automorphisms
-are admissible; so is the coarsest equitable partition, which can be strictly coarser than the orbits
-(e.g. on the Frucht graph, whose automorphism group is trivial but which is 3-regular).
+are admissible; so is every equitable partition, and ``given_pattern`` accepts any admissible one.
+
+What ``equitable_pattern`` computes, precisely: the coarsest *equitable* partition, in which every node of
+cluster ``l`` also receives the same weight from ``l`` itself (links inside clusters are balanced too). It
+is found by colour refinement and can be strictly coarser than the orbits (the Frucht graph: trivial
+automorphism group, 3-regular, one colour). It is *not* the coarsest admissible partition for Laplacian
+coupling: that one is always the trivial partition (one cluster, global synchronization), since a single
+cluster has no external input to balance. Between the two lie the external equitable partitions that are
+not equitable, for which no canonical coarsest choice exists (Schaub et al., Chaos 26, 094821 (2016)); they
+can only be given explicitly, as ``given_pattern`` clusters (``engine.examples.SCHAUB_CLUSTERS`` is one
+that no symmetry produces either).
 """
 from __future__ import annotations
 
@@ -225,9 +234,11 @@ def given_pattern(network: Network, clusters: Any, *, field: str = "pattern.clus
 def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
     """The coarsest equitable partition, by weighted colour refinement.
 
-    Starting from one colour, nodes are split by the total weight they receive from each colour class
-    until nothing splits. The result is admissible and at least as coarse as the orbits (it can be
-    strictly coarser). Sums are compared after rounding to ``decimals`` digits relative to the largest
+    Starting from one colour, nodes are split by the total weight they receive from each colour class,
+    their own class included, until nothing splits: so links inside a cluster are balanced as well as links
+    between clusters. The result is admissible and at least as coarse as the orbits (it can be strictly
+    coarser), but finer than necessary for Laplacian coupling, which needs only the external balance (module
+    docstring: the coarsest externally balanced partition is the trivial one). Sums are compared after rounding to ``decimals`` digits relative to the largest
     weight, so that ``0.1 + 0.2`` and ``0.3`` count as equal.
     """
     n = network.num_nodes

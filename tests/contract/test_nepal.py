@@ -35,8 +35,13 @@ def test_control_matrix_eq26(analysis):
 
 
 def test_transverse_eigenvalues_eq27(analysis):
-    """B of eq. (27) is diagonal: -8 (x4, V1), -14 (x2, V2), -9 (x4, V3), one block per cluster."""
-    by_cluster = {tuple(b.clusters): sorted(b.eigenvalues) for b in analysis.transverse_blocks}
+    """B of eq. (27) is diagonal: -8 (x4, V1), -14 (x2, V2), -9 (x4, V3); no block couples two clusters (the
+    finest blocks are one mode each)."""
+    by_cluster = {}
+    for b in analysis.transverse_blocks:
+        assert len(b.clusters) == 1 and len(b.eigenvalues) == 1
+        by_cluster.setdefault(tuple(b.clusters), []).extend(b.eigenvalues)
+    by_cluster = {k: sorted(v) for k, v in by_cluster.items()}
     assert by_cluster[(0,)] == pytest.approx([-8] * 4, abs=1e-6)
     assert by_cluster[(1,)] == pytest.approx([-14] * 2, abs=1e-6)
     assert by_cluster[(2,)] == pytest.approx([-9] * 4, abs=1e-6)
@@ -53,7 +58,8 @@ def test_thresholds_at_eps_0_3(analysis):
 
 def test_per_cluster_thresholds_eq29(analysis):
     """Eq. (29) per cluster (errata 9): V2 (lambda -14) -> 14, V3 (lambda -9) -> 19, to 0.5."""
-    eta = {tuple(b.clusters): b.eta for b in analysis.block_thresholds}
-    assert eta[(1,)] == pytest.approx(14, abs=0.5)
-    assert eta[(2,)] == pytest.approx(19, abs=0.5)
-    assert eta[(0,)] == pytest.approx(analysis.eta_induce, abs=1e-6)  # V1 (-8) is the last to lock
+    eta = {c.cluster: c.eta for c in analysis.cluster_thresholds}
+    assert eta[1] == pytest.approx(14, abs=0.5)
+    assert eta[2] == pytest.approx(19, abs=0.5)
+    assert eta[0] == pytest.approx(analysis.eta_induce, abs=1e-6)  # V1 (-8) is the last to lock
+    assert sorted(eta) == [0, 1, 2]  # V4, V5 are single nodes: no transverse modes, no threshold

@@ -27,6 +27,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "ClusterThreshold",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
     "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
@@ -130,7 +131,9 @@ class ClustersPattern(_Request):
 
 
 class EquitablePattern(_Request):
-    """The coarsest admissible (equitable) partition, by colour refinement."""
+    """The coarsest equitable partition (colour refinement): every node of a cluster receives the same weight
+    from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling (that
+    is the trivial one); external equitable partitions that are not equitable are given as ``clusters``."""
 
     kind: Literal["equitable"]
 
@@ -286,7 +289,8 @@ class Symmetry(_Response):
 
 
 class TransverseBlock(_Response):
-    """One block of the actual block structure of B = T'WT (errata 8): the clusters it couples."""
+    """One block of the finest orthogonal simultaneous block decomposition of B = T'WT and the cluster
+    projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending)."""
 
     clusters: list[int]
     eigenvalues: list[float]
@@ -296,6 +300,14 @@ class BlockThreshold(_Response):
     """Per-block control threshold η of eq. (29); null with a reason when there is no finite value."""
 
     clusters: list[int]
+    eta: OptFinite = None
+
+
+class ClusterThreshold(_Response):
+    """Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse block touching
+    the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite value."""
+
+    cluster: int
     eta: OptFinite = None
 
 
@@ -327,6 +339,8 @@ class Analysis(_Response):
     eta_induce_intervals: list[list[OptFinite]] | None = None
     eta_control_intervals: list[list[OptFinite]] | None = None
     block_thresholds: list[BlockThreshold] = Field(default_factory=list)
+    cluster_thresholds: list[ClusterThreshold] = Field(
+        default_factory=list, description="eq. (29) per non-trivial cluster over the finest blocks touching it")
     coupling_residual: float = 0.0
     reasons: dict[str, str] = Field(default_factory=dict)
 
