@@ -35,13 +35,15 @@ between two blocks, ``|Q_i' B_g Q_j|``, must be below ``VERIFY_TOL`` (relative),
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from engine.modes import TransverseBlock, transverse_basis
 from engine.network import Network
 from engine.patterns import Pattern
 
-__all__ = ["finest_blocks", "simultaneous_blocks", "SBD_LIMIT"]
+__all__ = ["finest_blocks", "block_operators", "BlockOperator", "simultaneous_blocks", "SBD_LIMIT"]
 
 #: Groups of intertwined clusters with more transverse modes than this are not refined (O(n^3) work each).
 SBD_LIMIT = 2000
@@ -187,6 +189,46 @@ def _group_matrix(network: Network, pattern: Pattern, clusters: tuple) -> tuple:
     return (b + b.T) * 0.5, cluster_of
 
 
+@dataclass(frozen=True, eq=False)
+class BlockOperator:
+    """One finest block as the variational equation needs it: ``coupling = Q_b' W Q_b`` (k x k, symmetric) in
+    an orthonormal basis of the block whose vectors each live on one cluster, ``cluster_of`` (k) that cluster."""
+
+    block: TransverseBlock
+    coupling: np.ndarray
+    cluster_of: np.ndarray
+
+
+def block_operators(network: Network, pattern: Pattern, groups: tuple, *, limit: int | None = None) -> tuple:
+    """The finest blocks of the cluster-level ``groups`` (:func:`engine.modes.transverse_blocks`) with their
+    coupling matrices (module docstring). Groups with more than ``limit`` (default :data:`SBD_LIMIT`)
+    transverse modes are kept whole; the order is that of :func:`finest_blocks`."""
+    limit = SBD_LIMIT if limit is None else limit
+    out = []
+    for g in groups:
+        clusters = tuple(int(l) for l in g.clusters)
+        sizes = pattern.sizes[list(clusters)]
+        if len(clusters) == 1:
+            one = np.array(clusters, dtype=np.int64)
+            out.extend(BlockOperator(TransverseBlock(clusters, np.array([lam])), np.array([[lam]]), one)
+                       for lam in g.eigenvalues.tolist())
+            continue
+        b, cluster_of = _group_matrix(network, pattern, clusters)
+        if np.all(sizes == 2) or g.eigenvalues.size > limit:
+            out.append(BlockOperator(g, b, cluster_of))
+            continue
+        for q in simultaneous_blocks(b, cluster_of):
+            # each column of q lives on one cluster (simultaneous_blocks builds them cluster by cluster)
+            col_cluster = cluster_of[np.argmax(np.abs(q), axis=0)]
+            touched = tuple(sorted(set(col_cluster.tolist())))
+            bb = q.T @ b @ q
+            bb = (bb + bb.T) * 0.5
+            out.append(BlockOperator(TransverseBlock(touched, np.sort(np.linalg.eigvalsh(bb))[::-1]), bb,
+                                     col_cluster))
+    out.sort(key=lambda op: (op.block.clusters[0], -float(op.block.eigenvalues[0]), op.block.clusters))
+    return tuple(out)
+
+
 def finest_blocks(network: Network, pattern: Pattern, groups: tuple, *, limit: int | None = None) -> tuple:
     """Refine the cluster-level transverse blocks ``groups`` (:func:`engine.modes.transverse_blocks`) into the
     finest orthogonal simultaneous block decomposition (module docstring).
@@ -205,14 +247,9 @@ def finest_blocks(network: Network, pattern: Pattern, groups: tuple, *, limit: i
         sizes = pattern.sizes[list(clusters)]
         if len(clusters) == 1:
             out.extend(TransverseBlock(clusters, np.array([lam])) for lam in g.eigenvalues.tolist())
-            continue
-        if np.all(sizes == 2) or g.eigenvalues.size > limit:
+        elif np.all(sizes == 2) or g.eigenvalues.size > limit:
             out.append(g)
-            continue
-        b, cluster_of = _group_matrix(network, pattern, clusters)
-        for q in simultaneous_blocks(b, cluster_of):
-            touched = tuple(sorted(set(cluster_of[np.abs(q).max(axis=1) > 0].tolist())))
-            eig = np.linalg.eigvalsh(q.T @ b @ q)
-            out.append(TransverseBlock(touched, np.sort(eig)[::-1]))
+        else:
+            out.extend(op.block for op in block_operators(network, pattern, (g,), limit=limit))
     out.sort(key=lambda blk: (blk.clusters[0], -float(blk.eigenvalues[0]), blk.clusters))
     return tuple(out)

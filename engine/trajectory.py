@@ -1,0 +1,378 @@
+"""Trajectory-aware thresholds (beyond the paper): Lyapunov exponents along the pinned quotient trajectory.
+
+Eqs. (12), (13) and (29) linearise about an isolated node's chaotic trajectory (the MSF, eq. 10). In the
+network, a pinned cluster moves on another trajectory, driven by the other clusters and by its controller.
+This module linearises about the trajectories the network actually follows:
+
+- the controllers ``s_l`` (eq. 4): ``ds_l/dt = F(s_l) + eps sum_m c_lm Gamma s_m`` (C of eq. 2);
+- the clusters' synchronous solution ``y_l`` (the quotient dynamics with pinning, eq. 3 on the
+  cluster-synchronous manifold): ``dy_l/dt = F(y_l) + eps sum_m c_lm Gamma y_m + eta eps Gamma (s_l - y_l)``.
+
+Along them, the variational equation of each finest transverse block (:mod:`engine.blocks`; basis vectors
+``a`` on cluster ``l(a)``, coupling ``B_b = Q_b' W Q_b``)::
+
+    d xi_a/dt = DF(y_l(a)) xi_a + eps Gamma sum_a' (B_b)_aa' xi_a' - eta eps Gamma xi_a
+
+and of the synchronous modes about the controllers, ``de_l/dt = DF(s_l) e_l + eps Gamma sum_m c_lm e_m -
+eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
+
+- ``eta_induce``: every transverse block stable along ``y`` (the clusters synchronise internally);
+- ``eta_control``: every transverse block and the synchronous modes stable along ``s`` (the network locks
+  to the controllers; there ``y = s``);
+- ``cluster_thresholds``: for each non-trivial cluster, every block touching it stable along ``y``.
+
+Each threshold is the smallest eta from which the exponent stays negative on the eta grid; the grid is
+bracketed and refined around every crossing, and the crossing interpolated linearly, with an error bar of
+half the final bracket or the exponent's statistical uncertainty (batch means) over the slope, whichever is
+larger.
+
+How. The variational equations are integrated as small finite perturbations (``DELTA`` times the size of
+the initial box) renormalised every ``RENORM_TIME`` (Benettin's method), so one run of the generated network
+kernel (:mod:`engine.kernels`, eqs. 3-4 with per-lane eta) integrates the controllers, the quotient, every
+block and every eta lane together: a block's perturbed copy ``z_a = y_l(a) + xi_a`` obeys
+``dz_a/dt = F(z_a) + eps Gamma (sum_m c_lm y_m + sum_a' (B_b)_aa' (z_a' - y_l(a')) + eta (s_l - z_a))``,
+which is linear in the states, i.e. one more row of the kernel's coupling matrix. The discretisation error
+of the linearisation is O(DELTA), far below the exponents' statistical error.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from engine import kernels
+from engine.blocks import block_operators
+from engine.control import control_matrix
+from engine.errors import InvalidInput
+from engine.modes import transverse_blocks
+from engine.models import NodeModel
+from engine.msf import coupling_matrix
+from engine.network import Network
+from engine.patterns import Pattern
+from engine.simulate import Cancelled, step_size
+
+__all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "DELTA", "RENORM_TIME"]
+
+#: Size of the finite perturbations, relative to the largest side of the model's initial box.
+DELTA = 1e-8
+#: Renormalisation interval of the perturbations (time units; every 5 iterations for a map).
+RENORM_TIME = 0.25
+#: Number of batches for the exponents' standard error (batch means).
+BATCHES = 10
+
+
+@dataclass(frozen=True)
+class ClusterCrossing:
+    """Trajectory-aware threshold of one non-trivial cluster: every finest block touching it stable."""
+
+    cluster: int
+    eta: float | None
+    error: float | None
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryThresholds:
+    """Result of :func:`trajectory_thresholds` (module docstring). ``eta_grid`` holds every eta integrated
+    (sorted); ``induce_exponent`` the largest transverse exponent along the quotient trajectory there,
+    ``control_exponent`` the largest exponent of all modes along the controllers' trajectory, with
+    ``*_stderr`` their standard errors. None values have their reason in ``reasons``."""
+
+    eta_induce: float | None
+    eta_induce_error: float | None
+    eta_control: float | None
+    eta_control_error: float | None
+    cluster_thresholds: tuple
+    eta_grid: np.ndarray
+    induce_exponent: np.ndarray
+    induce_stderr: np.ndarray
+    control_exponent: np.ndarray
+    control_stderr: np.ndarray
+    epsilon: float
+    t_transient: float
+    t_measure: float
+    dt: float
+    seed: int
+    reasons: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class _System:
+    """The enlarged system integrated by the network kernel: rows of A, pins, and the perturbation groups."""
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    data: np.ndarray
+    pin: np.ndarray
+    num_nodes: int
+    pert: np.ndarray        # perturbed copies, grouped contiguously
+    base: np.ndarray        # the node each copy is a perturbation of
+    starts: np.ndarray      # start of each group in ``pert`` (np.add.reduceat offsets)
+    induce_groups: np.ndarray   # group ids: blocks along y
+    control_groups: np.ndarray  # group ids: blocks along s, and the synchronous modes along s
+    block_clusters: tuple       # clusters touched by each block (same order as induce_groups)
+    d_max: float
+
+
+def _system(network: Network, pattern: Pattern) -> _System:
+    m = pattern.num_clusters
+    c = np.asarray(control_matrix(network, pattern, sparse=True).toarray())
+    ops = block_operators(network, pattern, transverse_blocks(network, pattern))
+    rows, cols, vals = [], [], []
+    cl, cm = np.nonzero(c)
+
+    def quotient_rows(row0, col0):  # row0 + l: sum_m c_lm x_(col0 + m)
+        rows.append(row0 + cl)
+        cols.append(col0 + cm)
+        vals.append(c[cl, cm])
+
+    s0, y0 = 0, m
+    quotient_rows(s0, s0)  # controllers
+    quotient_rows(y0, y0)  # clusters' synchronous solution
+    pin = [np.arange(m), np.arange(m)]
+    pert, base, starts = [], [], []
+    induce, control = [], []
+    nxt = 2 * m
+
+    def add_blocks(around, group_list):
+        nonlocal nxt
+        for op in ops:
+            k = op.cluster_of.size
+            z = nxt + np.arange(k)
+            home = around + op.cluster_of
+            # sum_m c_lm x_m of the base cluster, plus B_b (z - base)
+            for a in range(k):
+                l = int(op.cluster_of[a])
+                nz = np.flatnonzero(c[l])
+                rows.append(np.full(nz.size, z[a]))
+                cols.append(around + nz)
+                vals.append(c[l, nz])
+            rr, cc = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
+            rows.append(z[rr.ravel()])
+            cols.append(z[cc.ravel()])
+            vals.append(op.coupling.ravel())
+            rows.append(z[rr.ravel()])
+            cols.append(home[cc.ravel()])
+            vals.append(-op.coupling.ravel())
+            pin.append(op.cluster_of.astype(np.int64))  # pinned to the controller of its cluster
+            group_list.append(len(starts))
+            starts.append(sum(p.size for p in pert))
+            pert.append(z)
+            base.append(home)
+            nxt += k
+
+    add_blocks(y0, induce)
+    add_blocks(s0, control)
+    # the synchronous modes about the controllers: a perturbed copy of the quotient, pinned to s
+    ys = nxt + np.arange(m)
+    quotient_rows(ys[0] if m else nxt, ys[0] if m else nxt)
+    pin.append(np.arange(m))
+    control.append(len(starts))
+    starts.append(sum(p.size for p in pert))
+    pert.append(ys)
+    base.append(np.arange(m))
+    nxt += m
+
+    a = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nxt, nxt))
+    a.sum_duplicates()
+    a.sort_indices()
+    lam = max((float(np.max(np.abs(op.block.eigenvalues))) for op in ops), default=0.0)
+    d_max = max(float(np.max(np.abs(network.laplacian.diagonal()))), float(np.max(np.abs(np.diag(c)))), lam)
+    return _System(
+        indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64), data=a.data.astype(np.float64),
+        pin=np.concatenate(pin).astype(np.int64), num_nodes=nxt,
+        pert=np.concatenate(pert).astype(np.int64), base=np.concatenate(base).astype(np.int64),
+        starts=np.asarray(starts, dtype=np.int64), induce_groups=np.asarray(induce, dtype=np.int64),
+        control_groups=np.asarray(control, dtype=np.int64),
+        block_clusters=tuple(op.block.clusters for op in ops), d_max=d_max)
+
+
+def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: float, etas: np.ndarray,
+               dt: float, t_transient: float, t_measure: float, seed: int, should_stop) -> tuple:
+    """Largest Lyapunov exponent of every perturbation group in every eta lane: (mean, stderr), (G, L)."""
+    d, nl, n = model.dim, etas.size, su.num_nodes
+    rng = np.random.default_rng(seed)
+    box = np.array(model.initial, dtype=np.float64)
+    delta = DELTA * max(1.0, float(np.max(box[:, 1] - box[:, 0])))
+    x0 = rng.uniform(box[:, 0], box[:, 1], size=(n, d))
+    X = np.ascontiguousarray(np.repeat(x0[:, :, None], nl, axis=2))
+    groups = su.starts.size
+    sizes = np.diff(np.append(su.starts, su.pert.size))
+    direction = rng.normal(size=(su.pert.size, d))
+    norms = np.sqrt(np.add.reduceat((direction ** 2).sum(axis=1), su.starts))
+    direction *= (delta / np.repeat(norms, sizes))[:, None]
+    X[su.pert] = X[su.base] + direction[:, :, None]
+    P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0))
+    eps = np.full(nl, float(epsilon))
+    eta = np.ascontiguousarray(etas, dtype=np.float64)
+    K1, K2, T = np.empty_like(X), np.empty_like(X), np.empty_like(X)
+    ACC, SCR = np.empty((max(1, d), nl)), np.empty(nl)
+    dummy_i, err, count = np.zeros(2, dtype=np.int64), np.zeros((1, nl)), np.zeros(1, dtype=np.int64)
+    renorm = 5 if model.discrete else max(1, int(round(RENORM_TIME / dt)))
+    n_tr = int(round(t_transient / dt))
+    n_me = max(renorm * BATCHES, int(round(t_measure / dt)))
+    total_intervals = (n_tr + n_me) // renorm
+    first_measured = n_tr // renorm
+    logs = np.zeros((BATCHES, groups, nl))
+    per_batch = max(1, (total_intervals - first_measured) // BATCHES)
+    diverged = np.zeros(nl, dtype=bool)
+    for interval in range(total_intervals):
+        if should_stop is not None and interval % 64 == 0 and should_stop():
+            raise Cancelled()
+        before = X.copy()
+        status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
+                             dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+        bad = ~np.isfinite(X).all(axis=(0, 1))
+        if status != 0 or bad.any():
+            # a lane that blows up is unstable (its exponent counts as +inf); restart it from a finite lane so
+            # that lane 0, which the kernel watches, never stops the others
+            bad |= ~np.isfinite(X).all(axis=(0, 1))
+            if status != 0:
+                bad[0] = True
+            diverged |= bad
+            ok = np.flatnonzero(~diverged)
+            if ok.size == 0:
+                break
+            if status != 0:  # the other lanes stopped early: redo this interval from the saved state
+                X[:] = before
+                X[:, :, diverged] = before[:, :, ok[:1]]
+                mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
+                            dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+            X[:, :, diverged] = X[:, :, ok[:1]]
+        diff = X[su.pert] - X[su.base]
+        norm = np.sqrt(np.add.reduceat((diff ** 2).sum(axis=1), su.starts, axis=0))  # (G, L)
+        norm = np.where(norm > 1e-300 * delta, norm, 1e-300 * delta)  # a collapsed perturbation (maps)
+        if interval >= first_measured:
+            b = min(BATCHES - 1, (interval - first_measured) // per_batch)
+            logs[b] += np.log(norm / delta)
+        X[su.pert] = X[su.base] + diff * np.repeat(delta / norm, sizes, axis=0)[:, None, :]
+    counts = np.array([min(per_batch, max(0, (total_intervals - first_measured) - b * per_batch))
+                       if b < BATCHES - 1 else (total_intervals - first_measured) - (BATCHES - 1) * per_batch
+                       for b in range(BATCHES)], dtype=np.float64)
+    tau = renorm * dt
+    rate = logs / np.maximum(counts, 1)[:, None, None] / tau  # (BATCHES, G, L)
+    mean = logs.sum(axis=0) / (counts.sum() * tau)
+    stderr = rate.std(axis=0, ddof=1) / math.sqrt(BATCHES)
+    mean[:, diverged] = np.inf
+    stderr[:, diverged] = 0.0
+    return mean, stderr
+
+
+def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) -> tuple:
+    """(eta, error, bracket) of the smallest eta from which ``lam`` stays negative; (None, None, None) if it
+    never does on the grid. ``bracket`` is the grid interval that holds the crossing (None at eta = 0).
+
+    The crossing is interpolated linearly inside the bracket. Near a threshold the exponent is noisy (its
+    standard error ``se`` is a few hundredths), so the error bar is the largest of: half the bracket; the
+    standard error over the slope of a straight-line fit to the exponents within ``window`` of the crossing;
+    and the distance to that fit's root.
+    """
+    negative = lam < 0
+    if not negative[-1]:
+        return None, None, None
+    bad = np.flatnonzero(~negative)
+    if bad.size == 0:
+        return 0.0, 0.0, None
+    i = int(bad[-1])
+    lo, hi = float(etas[i]), float(etas[i + 1])
+    l0, l1 = float(lam[i]), float(lam[i + 1])
+    frac = l0 / (l0 - l1) if math.isfinite(l0) and l0 - l1 > 0 else 1.0
+    eta = lo + frac * (hi - lo)
+    error = 0.5 * (hi - lo)
+    near = (np.abs(etas - eta) <= window) & np.isfinite(lam)
+    if near.sum() >= 3:
+        slope, icpt = np.polyfit(etas[near], lam[near], 1)
+        if slope < 0:
+            error = float(max(error, float(np.max(se[near])) / -slope, abs(eta + icpt / slope)))
+    return eta, error, (lo, hi)
+
+
+def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
+                          eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seed: int = 0,
+                          grid: int = 17, refine: int = 8, rounds: int = 2, dt: float | None = None,
+                          should_stop=None) -> TrajectoryThresholds:
+    """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
+    trajectory (module docstring).
+
+    Parameters
+    ----------
+    eta_max : float
+        Upper end of the eta grid (e.g. 1.5 x eq. 13's ``sigma_c / eps``); a threshold above it is None.
+    t_transient, t_measure : float
+        Time discarded, then time averaged, for each exponent (time units; iterations for a map).
+    grid, refine, rounds : int
+        ``grid`` evenly spaced etas on [0, eta_max], then ``rounds`` refinements with ``refine`` etas inside
+        every bracket that holds a crossing. Each round is one kernel run over all its etas as lanes.
+    """
+    if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not math.isfinite(epsilon) \
+            or epsilon <= 0:
+        raise InvalidInput("epsilon", f"must be a finite number > 0, got {epsilon!r}")
+    if isinstance(eta_max, bool) or not isinstance(eta_max, (int, float)) or not math.isfinite(eta_max) \
+            or eta_max <= 0:
+        raise InvalidInput("eta_max", f"must be a finite number > 0, got {eta_max!r}")
+    for name, v in (("t_transient", t_transient), ("t_measure", t_measure)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0 \
+                or (name == "t_measure" and v <= 0):
+            raise InvalidInput(name, f"must be a finite number {'> 0' if name == 't_measure' else '>= 0'}")
+    if pattern.nontrivial.size == 0:
+        raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
+    gamma = coupling_matrix(coupling, model.dim)
+    su = _system(network, pattern)
+    mod = kernels.load(model, gamma)
+    if dt is None:
+        dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))
+    etas = np.linspace(0.0, float(eta_max), int(grid))
+    window = float(etas[1] - etas[0]) if etas.size > 1 else float(eta_max)
+    mean, se = _exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, seed, should_stop)
+
+    def curves(mean, se):
+        ind = mean[su.induce_groups].max(axis=0)
+        ind_se = se[su.induce_groups].max(axis=0)
+        ctl = mean[su.control_groups].max(axis=0)
+        ctl_se = se[su.control_groups].max(axis=0)
+        per = {}
+        for g, clusters in zip(su.induce_groups.tolist(), su.block_clusters):
+            for l in clusters:
+                per.setdefault(l, []).append(g)
+        cl = {l: (mean[gs].max(axis=0), se[gs].max(axis=0)) for l, gs in sorted(per.items())}
+        return (ind, ind_se), (ctl, ctl_se), cl
+
+    for _ in range(int(rounds)):
+        (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)
+        brackets = set()
+        for lam, s in [(ind, ind_se), (ctl, ctl_se)] + list(cl.values()):
+            _, _, br = _crossing(etas, lam, s, window)
+            if br is not None and br[1] - br[0] > 1e-9 * eta_max:
+                brackets.add(br)
+        if not brackets:
+            break
+        new = np.unique(np.concatenate([np.linspace(lo, hi, int(refine) + 2)[1:-1] for lo, hi in sorted(brackets)]))
+        new = new[~np.isin(new, etas)]
+        if new.size == 0:
+            break
+        m2, s2 = _exponents(su, mod, model, gamma, epsilon, new, dt, t_transient, t_measure, seed, should_stop)
+        order = np.argsort(np.concatenate([etas, new]), kind="stable")
+        etas = np.concatenate([etas, new])[order]
+        mean = np.concatenate([mean, m2], axis=1)[:, order]
+        se = np.concatenate([se, s2], axis=1)[:, order]
+
+    (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)
+    reasons = {}
+    eta_i, err_i, _ = _crossing(etas, ind, ind_se, window)
+    if eta_i is None:
+        reasons["eta_induce"] = f"a transverse exponent is still >= 0 at eta_max = {eta_max:g}"
+    eta_c, err_c, _ = _crossing(etas, ctl, ctl_se, window)
+    if eta_c is None:
+        reasons["eta_control"] = f"an exponent along the controllers' trajectory is still >= 0 at eta_max = {eta_max:g}"
+    per_cluster = []
+    for k, (l, (lam, s)) in enumerate(cl.items()):
+        eta, err, _ = _crossing(etas, lam, s, window)
+        per_cluster.append(ClusterCrossing(int(l), eta, err))
+        if eta is None:
+            reasons[f"cluster_thresholds[{k}]"] = f"a block touching cluster {l} is still unstable at eta_max"
+    return TrajectoryThresholds(
+        eta_induce=eta_i, eta_induce_error=err_i, eta_control=eta_c, eta_control_error=err_c,
+        cluster_thresholds=tuple(per_cluster), eta_grid=etas, induce_exponent=ind, induce_stderr=ind_se,
+        control_exponent=ctl, control_stderr=ctl_se, epsilon=float(epsilon), t_transient=float(t_transient),
+        t_measure=float(t_measure), dt=float(dt), seed=int(seed), reasons=reasons)

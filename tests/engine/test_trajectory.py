@@ -1,0 +1,71 @@
+"""Trajectory-aware thresholds (engine.trajectory): exponents along the pinned quotient trajectory."""
+import numpy as np
+import pytest
+
+from engine.errors import InvalidInput
+from engine.examples import SIX_NODE_PATTERNS, six_node_network
+from engine.models import get_model
+from engine.msf import lyapunov_curve
+from engine.network import network_from_edges
+from engine.patterns import given_pattern, orbit_pattern
+from engine.trajectory import _exponents, _system, trajectory_thresholds
+from engine import kernels
+
+LORENZ_XY = np.array([[0.0, 0, 0], [1, 0, 0], [0, 0, 0]])
+
+
+def test_global_synchrony_exponents_are_the_msf():
+    # One cluster (a 4-clique, transverse eigenvalue -4 three times): the controller is an isolated Lorenz
+    # node, so along it each transverse mode obeys eq. (10) with sigma = eps (4 + eta). The finite-perturbation
+    # exponents must match the tangent-space MSF kernel (engine.msf) within their combined standard errors.
+    net = network_from_edges(4, [(i, j) for i in range(4) for j in range(i + 1, 4)])
+    pattern = orbit_pattern(net)
+    model = get_model("lorenz")
+    su = _system(net, pattern)
+    etas = np.array([0.0, 0.5, 1.0, 2.0])
+    eps = 1.0
+    mean, se = _exponents(su, kernels.load(model, LORENZ_XY), model, LORENZ_XY, eps, etas, 0.01, 50.0, 400.0,
+                          3, None)
+    msf, msf_se, _ = lyapunov_curve(model, LORENZ_XY, eps * (4.0 + etas), t_transient=50.0, t_measure=400.0,
+                                    seed=3)
+    along_s = mean[su.control_groups[:-1]]  # the three one-mode blocks, about the controller
+    assert along_s.shape == (3, etas.size)
+    for row, row_se in zip(along_s, se[su.control_groups[:-1]]):
+        assert np.all(np.abs(row - msf) < 4 * np.hypot(row_se, msf_se) + 0.02), (row, msf)
+    # ... and the synchronous mode (C = 0 here) is the MSF at sigma = eps * eta
+    sync0, sync0_se, _ = lyapunov_curve(model, LORENZ_XY, eps * etas, t_transient=50.0, t_measure=400.0, seed=3)
+    sync = mean[su.control_groups[-1]]
+    assert np.all(np.abs(sync - sync0) < 4 * np.hypot(se[su.control_groups[-1]], sync0_se) + 0.02), (sync, sync0)
+
+
+def test_s1_trajectory_thresholds_short_run():
+    # 6-node S1, Lorenz x -> y, eps = 1 (Sec. IV.A). Measured medians over seeds 0-5 (docs/reproduction.md,
+    # bench/reproduce_paper.py): eta_induce 4.50, eta_control 8.60; eqs. (12)-(13) with sigma_c = 8.16 give 5.16
+    # and 8.16. A short run must land within the issue's +-0.5 of the measured medians.
+    net = six_node_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S1"])
+    r = trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=12.0, t_transient=50.0,
+                              t_measure=200.0, grid=13, refine=6, rounds=1)
+    assert r.eta_induce == pytest.approx(4.5, abs=0.5)
+    assert r.eta_control == pytest.approx(8.6, abs=0.5)
+    assert 0 < r.eta_induce_error < 2 and 0 < r.eta_control_error < 2
+    assert [c.cluster for c in r.cluster_thresholds] == [1, 2]  # the two non-trivial clusters of S1
+    # the grid is sorted, refined around the crossings, and the exponents change sign across them
+    assert np.all(np.diff(r.eta_grid) > 0) and r.eta_grid.size > 13
+    assert r.induce_exponent[0] > 0 > r.induce_exponent[-1]
+    assert r.control_exponent[0] > 0 > r.control_exponent[-1]
+
+
+def test_bad_input():
+    net = six_node_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S1"])
+    with pytest.raises(InvalidInput) as e:
+        trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 0.0, eta_max=10.0)
+    assert e.value.field == "epsilon"
+    with pytest.raises(InvalidInput) as e:
+        trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=float("inf"))
+    assert e.value.field == "eta_max"
+    trivial = given_pattern(net, [[k] for k in range(6)])
+    with pytest.raises(InvalidInput) as e:
+        trajectory_thresholds(net, trivial, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=10.0)
+    assert e.value.field == "pattern"
