@@ -53,7 +53,8 @@ from engine.network import Network
 from engine.patterns import Pattern
 from engine.simulate import Cancelled, step_size
 
-__all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "DELTA", "RENORM_TIME"]
+__all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max", "DELTA",
+           "RENORM_TIME"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
@@ -257,6 +258,14 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     mean[:, diverged] = np.inf
     stderr[:, diverged] = 0.0
     return mean, stderr
+
+
+def default_eta_max(analysis) -> float | None:
+    """Top of the eta grid when the caller gives none: 1.5 x eq. (13)'s eta_control + 1 (the trajectory
+    thresholds measured so far lie within 20 % of eqs. 12-13), or None when eq. (13) has no finite value."""
+    if analysis.eta_control is None:
+        return None
+    return 1.5 * float(analysis.eta_control) + 1.0
 
 
 def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) -> tuple:

@@ -144,6 +144,40 @@ def analysis(body, settings=None) -> bytes:
     return analysis_json(result, as_bytes=True)
 
 
+def thresholds(body, settings=None) -> bytes:
+    """``POST /v1/thresholds``: ``engine.trajectory`` beside eqs. (12), (13), (29) of ``engine.analysis``."""
+    from engine.analysis import analyze
+    from engine.errors import InvalidInput
+    from engine.msf import coupling_matrix as engine_coupling
+    from engine.trajectory import default_eta_max, trajectory_thresholds
+
+    req = _parse(wire.ThresholdsRequest, body)
+    if settings is not None:
+        limits.check_thresholds(req, settings)
+    network = build_network(req.network)
+    pattern = build_pattern(network, req.pattern)
+    model = build_model(req.model)
+    gamma = engine_coupling(coupling_matrix(req.coupling), model.dim)
+    if req.stability is not None:
+        stability = build_stability(req.stability)
+    else:  # the MSF of the same model and coupling (eq. 10)
+        stability = stability_from_msf(run_msf_engine(req.model, req.coupling))
+    paper = analyze(network, pattern, stability, req.epsilon)
+    eta_max = req.eta_max if req.eta_max is not None else default_eta_max(paper)
+    if eta_max is None:
+        raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
+                                      "the top of the eta grid explicitly")
+    result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
+                                   t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed)
+    data = jsonable(result)
+    data["paper"] = {
+        "eta_induce": paper.eta_induce, "eta_control": paper.eta_control,
+        "cluster_thresholds": jsonable(paper.cluster_thresholds), "sigma_c": stability.sigma_c,
+        "reasons": {k: v for k, v in paper.reasons.items() if k.startswith(("eta_", "cluster_thresholds"))},
+    }
+    return wire.ThresholdsResult.model_validate(data).model_dump_json().encode()
+
+
 def _parse(model, body):
     """Bodies come as JSON text from the API (parsed by pydantic's Rust core) or as dicts."""
     if isinstance(body, (bytes, str)):
@@ -233,4 +267,4 @@ def plan(body, settings=None) -> dict:
             "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0}
 
 
-FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "models": lambda body, settings=None: models_catalogue()}
+FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "thresholds": thresholds, "models": lambda body, settings=None: models_catalogue()}

@@ -91,6 +91,21 @@ def effective_dt(req: wire.SimulationRequest, s: Settings) -> float:
     return 1.0 if (req.model.discrete or req.model.name == "logistic") else s.default_dt
 
 
+def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
+    """Trajectory thresholds integrate about 2N + M nodes over a few dozen eta lanes: the simulation limits
+    on nodes and steps apply; the time limit (settings.thresholds_timeout) bounds the rest."""
+    loc = ["body"]
+    n = _network(req.network, s, s.max_sim_nodes, loc + ["network"])
+    _pattern(req.pattern, n, s, loc + ["pattern"])
+    _model(req.model, s, loc + ["model"])
+    _stability(req.stability, s, loc + ["stability"])
+    dt = 1.0 if (req.model.discrete or req.model.name == "logistic") else s.default_dt
+    steps = (req.t_transient + req.t_measure) / dt
+    if steps > s.max_steps:
+        raise LimitExceeded(loc + ["t_measure"], f"(t_transient + t_measure) / dt = {steps:.3g} steps exceeds "
+                                                 f"the limit of {s.max_steps} (settings.max_steps)")
+
+
 def check_simulation(req: wire.SimulationRequest, s: Settings) -> None:
     loc = ["body"]
     n = _network(req.network, s, s.max_sim_nodes, loc + ["network"])

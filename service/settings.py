@@ -28,6 +28,7 @@ class Settings(BaseSettings):
     pool_queue: int = Field(8, ge=0, description="requests allowed to wait for a pool process before 503")
     analysis_timeout: float = Field(30.0, gt=0)
     msf_timeout: float = Field(120.0, gt=0)
+    thresholds_timeout: float = Field(300.0, gt=0, description="POST /v1/thresholds (trajectory exponents)")
     retry_after: int = Field(2, ge=1)
 
     # Input limits.

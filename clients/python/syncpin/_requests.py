@@ -224,3 +224,17 @@ def simulation_request(network: Any, model: Any, coupling: Any, epsilon: Any, *,
     if ctl is not None:
         body["control"] = ctl
     return validated(wire.SimulationRequest, body)
+
+
+def thresholds_request(network: Any, model: Any, coupling: Any, epsilon: Any, *, pattern: Any, stability: Any,
+                       state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
+    body = compact(
+        network=to_wire_network(network),
+        pattern=pattern_body(pattern),
+        model=model_body(model),
+        coupling=coupling_body(coupling, state),
+        epsilon=jsonable(epsilon),
+        stability=stability_body(stability),
+        **{k: jsonable(v) for k, v in options.items()},
+    )
+    return validated(wire.ThresholdsRequest, body)

@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import httpx
 
 from . import wire
-from ._requests import analysis_request, msf_request, simulation_request
+from ._requests import analysis_request, msf_request, simulation_request, thresholds_request
 from ._transport import AsyncTransport, RetryPolicy, SyncTransport
 from .jobs import AsyncJob, Job
 
@@ -21,6 +21,7 @@ __all__ = ["Client", "AsyncClient", "RetryPolicy"]
 
 #: MSF runs integrate a tangent flow for every σ on the grid: give them longer than plain requests.
 MSF_TIMEOUT = 600.0
+THRESHOLDS_TIMEOUT = 600.0  # integrations of the quotient and its blocks: minutes on a big network
 
 
 def _state_of(model: Any, catalogue: dict[str, list[str]] | None) -> list[str] | None:
@@ -116,6 +117,18 @@ class Client:
         return wire.MSFResult.model_validate(
             self._transport.request("POST", "/v1/msf", json=body, idempotent=True, timeout=timeout))
 
+    def thresholds(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
+                   stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
+                   t_measure: float | None = None, seed: int | None = None,
+                   timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
+        """``POST /v1/thresholds``: η_induce, η_control and per-cluster η where the largest Lyapunov exponents
+        along the pinned quotient trajectory cross 0 (with error bars), and ``paper`` (eqs. 12, 13, 29)."""
+        body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
+                                  state=self._state(model, coupling), eta_max=eta_max, t_transient=t_transient,
+                                  t_measure=t_measure, seed=seed)
+        return wire.ThresholdsResult.model_validate(
+            self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
+
     # -- simulation ----------------------------------------------------------------------------------
 
     def simulate(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
@@ -199,6 +212,16 @@ class AsyncClient:
                            num_points=num_points, t_transient=t_transient, t_measure=t_measure, seed=seed)
         return wire.MSFResult.model_validate(
             await self._transport.request("POST", "/v1/msf", json=body, idempotent=True, timeout=timeout))
+
+    async def thresholds(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
+                         stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
+                         t_measure: float | None = None, seed: int | None = None,
+                         timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
+        body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
+                                  state=await self._state(model, coupling), eta_max=eta_max,
+                                  t_transient=t_transient, t_measure=t_measure, seed=seed)
+        return wire.ThresholdsResult.model_validate(
+            await self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
 
     async def simulate(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
                        control: Any = None, sweep: Any = None, stability: Any = None, *,

@@ -27,7 +27,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
-    "ClusterThreshold",
+    "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
     "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
@@ -274,6 +274,25 @@ class SimulationRequest(_Request):
 
 # -------------------------------------------------------------------------------------------- outputs
 
+class ThresholdsRequest(_Request):
+    """Body of ``POST /v1/thresholds``: trajectory-aware thresholds (Lyapunov exponents along the pinned
+    quotient trajectory, beyond the paper) beside eqs. (12), (13), (29)."""
+
+    network: Network
+    pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
+    model: Model
+    coupling: Coupling
+    epsilon: Positive
+    stability: Stability | None = Field(
+        default=None, description="for the paper's thresholds and the default eta_max; default: the MSF of "
+                                  "model and coupling (eq. 10)")
+    eta_max: Positive | None = Field(
+        default=None, description="top of the eta grid; default 1.5 x the paper's eta_control + 1")
+    t_transient: NonNegative = 100.0
+    t_measure: Positive = 400.0
+    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+
+
 class Symmetry(_Response):
     """Automorphism group of the weighted network."""
 
@@ -342,6 +361,47 @@ class Analysis(_Response):
     cluster_thresholds: list[ClusterThreshold] = Field(
         default_factory=list, description="eq. (29) per non-trivial cluster over the finest blocks touching it")
     coupling_residual: float = 0.0
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class ClusterCrossing(_Response):
+    """Trajectory-aware threshold of one non-trivial cluster, with its error bar."""
+
+    cluster: int
+    eta: OptFinite = None
+    error: OptFinite = None
+
+
+class PaperThresholds(_Response):
+    """The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node)."""
+
+    eta_induce: OptFinite = None
+    eta_control: OptFinite = None
+    cluster_thresholds: list[ClusterThreshold] = Field(default_factory=list)
+    sigma_c: OptFinite = Field(default=None, description="the MSF threshold used (null for a bounded MSF)")
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class ThresholdsResult(_Response):
+    """Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the controllers' and
+    the clusters' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13, 29)."""
+
+    eta_induce: OptFinite = None
+    eta_induce_error: OptFinite = None
+    eta_control: OptFinite = None
+    eta_control_error: OptFinite = None
+    cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    paper: PaperThresholds
+    eta_grid: list[float] = Field(default_factory=list, description="every eta integrated, ascending")
+    induce_exponent: list[OptFinite] = Field(
+        default_factory=list, description="largest transverse exponent along the quotient trajectory, per eta")
+    control_exponent: list[OptFinite] = Field(
+        default_factory=list, description="largest exponent of all modes along the controllers, per eta")
+    epsilon: float
+    t_transient: float
+    t_measure: float
+    dt: float
+    seed: int
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
