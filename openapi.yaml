@@ -453,6 +453,7 @@ components:
             type: string
           type: object
           title: Reasons
+      additionalProperties: false
       type: object
       required:
       - num_nodes
@@ -513,6 +514,7 @@ components:
           - type: number
           - type: 'null'
           title: Eta
+      additionalProperties: false
       type: object
       required:
       - clusters
@@ -600,6 +602,7 @@ components:
         detail:
           type: string
           title: Detail
+      additionalProperties: false
       type: object
       required:
       - detail
@@ -624,6 +627,7 @@ components:
             type: string
           type: object
           title: Checks
+      additionalProperties: false
       type: object
       required:
       - status
@@ -641,6 +645,7 @@ components:
           type: boolean
           title: Dead Letter
           default: false
+      additionalProperties: false
       type: object
       required:
       - message
@@ -654,6 +659,7 @@ components:
         events:
           type: string
           title: Events
+      additionalProperties: false
       type: object
       required:
       - self
@@ -768,6 +774,7 @@ components:
             type: string
           type: object
           title: Reasons
+      additionalProperties: false
       type: object
       required:
       - sigma
@@ -869,6 +876,7 @@ components:
           type: string
           title: Description
           default: ''
+      additionalProperties: false
       type: object
       required:
       - name
@@ -884,6 +892,7 @@ components:
         default:
           type: number
           title: Default
+      additionalProperties: false
       type: object
       required:
       - name
@@ -896,6 +905,7 @@ components:
             $ref: '#/components/schemas/ModelInfo'
           type: array
           title: Models
+      additionalProperties: false
       type: object
       required:
       - models
@@ -969,6 +979,7 @@ components:
           title: Status
         links:
           $ref: '#/components/schemas/Links'
+      additionalProperties: false
       type: object
       required:
       - id
@@ -1147,6 +1158,7 @@ components:
           - type: integer
           - type: 'null'
           title: Num Points
+      additionalProperties: false
       type: object
       required:
       - kind
@@ -1193,6 +1205,7 @@ components:
           anyOf:
           - $ref: '#/components/schemas/Links'
           - type: 'null'
+      additionalProperties: false
       type: object
       required:
       - id
@@ -1327,6 +1340,7 @@ components:
             type: array
           type: array
           title: Orbits
+      additionalProperties: false
       type: object
       required:
       - group_order
@@ -1379,6 +1393,7 @@ components:
             type: string
           type: object
           title: Reasons
+      additionalProperties: false
       type: object
       title: Thresholds
       description: 'Thresholds of a sweep: measured from the simulation or predicted by eqs. (12), (13).
@@ -1401,6 +1416,7 @@ components:
             type: number
           type: array
           title: Eigenvalues
+      additionalProperties: false
       type: object
       required:
       - clusters
@@ -1452,6 +1468,7 @@ components:
           type: string
           title: Type
           default: value_error
+      additionalProperties: false
       type: object
       required:
       - loc
@@ -1465,6 +1482,7 @@ components:
             $ref: '#/components/schemas/ValidationErrorItem'
           type: array
           title: Detail
+      additionalProperties: false
       type: object
       required:
       - detail
