@@ -170,13 +170,14 @@ def thresholds(body, settings=None) -> bytes:
                                       "the top of the eta grid explicitly")
     result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
                                    t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed)
-    data = jsonable(result)
+    fields = wire.ThresholdsResult.model_fields
+    data = {k: v for k, v in jsonable(result).items() if k in fields}
     data["paper"] = {
         "eta_induce": paper.eta_induce, "eta_control": paper.eta_control,
         "cluster_thresholds": jsonable(paper.cluster_thresholds), "sigma_c": stability.sigma_c,
         "reasons": {k: v for k, v in paper.reasons.items() if k.startswith(("eta_", "cluster_thresholds"))},
     }
-    return wire.ThresholdsResult.model_validate(data).model_dump_json().encode()
+    return strict(wire.ThresholdsResult).model_validate(data).model_dump_json().encode()
 
 
 def _parse(model, body):

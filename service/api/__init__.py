@@ -2,6 +2,7 @@
 through the dependencies of :mod:`service.api.deps`, never through module state."""
 from __future__ import annotations
 
-from service.api import analyses, events, models, msf, ops, simulations
+from service.api import analyses, events, models, msf, ops, simulations, thresholds
 
-ROUTERS = (ops.router, models.router, analyses.router, msf.router, simulations.router, events.router)
+ROUTERS = (ops.router, models.router, analyses.router, msf.router, thresholds.router, simulations.router,
+           events.router)

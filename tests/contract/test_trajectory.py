@@ -1,0 +1,33 @@
+"""Issue 11 item 2 through the live service: POST /v1/thresholds (trajectory-aware thresholds, short runs)."""
+import pytest
+
+import syncpin.errors
+
+LORENZ_XY = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
+S1 = [[0], [1, 5], [2, 4], [3]]
+
+
+def test_s1_thresholds_beside_the_paper(api, six_node):
+    """6-node S1, Lorenz x -> y, eps = 1. Measured medians over seeds 0-5 (docs/reproduction.md): eta_induce 4.50,
+    eta_control 8.60; the issue's target is +-0.5, and closer than eqs. (12)-(13)."""
+    r = api.thresholds(six_node, {"name": "lorenz"}, LORENZ_XY, 1.0, pattern=S1, t_transient=50, t_measure=150)
+    assert r.paper.sigma_c == pytest.approx(8.16, abs=0.25)  # MSF of the same model and coupling (eq. 10)
+    assert r.paper.eta_induce == pytest.approx(r.paper.sigma_c - 3, abs=1e-9)  # eq. (12), lambda_min = 3
+    assert r.paper.eta_control == pytest.approx(r.paper.sigma_c, abs=1e-9)    # eq. (13)
+    assert r.eta_induce == pytest.approx(4.5, abs=0.5)
+    assert r.eta_control == pytest.approx(8.6, abs=0.5)
+    assert abs(r.eta_induce - 4.5) < abs(r.paper.eta_induce - 4.5)
+    assert r.eta_induce_error > 0 and r.eta_control_error > 0
+    assert [c.cluster for c in r.cluster_thresholds] == [1, 2]
+    assert len(r.eta_grid) == len(r.induce_exponent) == len(r.control_exponent)
+
+
+def test_given_stability_and_bad_input(api, six_node):
+    r = api.thresholds(six_node, {"name": "lorenz"}, LORENZ_XY, 1.0, pattern=S1, stability=8.3, eta_max=12.0,
+                       t_transient=20, t_measure=60)
+    assert r.paper.eta_induce == pytest.approx(5.3) and r.paper.sigma_c == pytest.approx(8.3)
+    assert r.eta_grid[-1] == pytest.approx(12.0)
+    with pytest.raises(syncpin.errors.ValidationError) as e:  # no transverse modes: nothing to induce
+        api.thresholds(six_node, {"name": "lorenz"}, LORENZ_XY, 1.0, pattern=[[k] for k in range(6)],
+                       stability=8.3, t_transient=10, t_measure=10)
+    assert e.value.status == 422 and e.value.field.startswith("pattern")
