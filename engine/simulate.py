@@ -20,7 +20,16 @@ controller, one draw shared by all lanes of a sweep) and per-node parameter mism
 Observables (DESIGN.md §2, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
 trivial clusters), controller errors d~x_l = sum_{i in V_l} <|x_i - x_l'|> / n_l, network error
 d^x_net = sum_i <|x_i - xbar|> / N, on state component ``observable`` (default 0: x), time-averaged over
-``t_measure`` after ``t_transient``.
+``t_measure`` after ``t_transient``. Beside them each run measures the attractor's scale: the mean absolute
+difference of the observed component between two independent points of the attractor (pooled over up to 64
+network nodes and 64 instants of the measuring window, Gini's mean difference), so that "locked" can be
+judged relative to the model's own amplitude (see ``measured_thresholds``).
+
+Divergence is a result: a lane whose state becomes non-finite is dropped from the kernel call (the others
+are integrated on from the last finite state, exactly as without it when there is no noise; with noise the
+call that detected it draws its noise again) and reported with ``diverged`` set, its errors NaN.
+
+Step, step count and the engine's refusals come from ``engine.cost``, which the service uses at submission.
 
 Sweeps batch several sweep values as SIMD lanes of one kernel call (one shared set of initial conditions
 and noise draws per lane group), and run lane groups in parallel threads (the kernels release the GIL).
@@ -33,33 +42,35 @@ import os
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
-from engine import kernels
+from engine import cost, kernels
 from engine.control import control_matrix
+from engine.cost import step_size
 from engine.errors import InvalidInput
 from engine.models import NodeModel
-from engine.msf import ModelDiverged, coupling_matrix
+from engine.msf import coupling_matrix
 from engine.network import Network
 from engine.patterns import Pattern
 
-__all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "MeasuredThresholds",
-           "measured_thresholds", "threshold_report", "Cancelled", "step_size", "DEFAULT_TOLERANCE"]
+__all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "SweepPoint", "MeasuredThresholds",
+           "measured_thresholds", "threshold_report", "seed_summary", "Cancelled", "step_size",
+           "RELATIVE_TOLERANCE"]
 
 _POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
-_MAX_STEPS = 20_000_000
-_MAX_WORK = 2e12  # units * components * lanes * steps
-_MAX_SAMPLES = 200_000
-# Errors below this count as synchronized (units of the observed component). Near a threshold the cluster
-# errors are intermittent: bursts of ~0.01-0.1 on top of ~1e-10 between them, while desynchronized clusters
-# sit at 1-5 (Lorenz x spans about +-20); 0.1 reads the weak-bursting regime as locked, as the paper's
-# figures do. Over seeds 0-11 (Nepal, Fig. 4d settings, 100 + 100) going from tolerance 0.05 to 0.2 moves
-# a cluster's lock by up to 2 in eta, while the seed alone moves it by up to 5 (V2: 11-15, V3: 12.5-17,
-# V1: 13-18): near the thresholds the seed, not the tolerance, dominates.
-DEFAULT_TOLERANCE = 0.1
+_SCALE_NODES = 64  # network nodes sampled for the attractor's scale
+_SCALE_TIMES = 64  # instants of the measuring window sampled for it
+# Errors below RELATIVE_TOLERANCE x the attractor's scale (measured in the same run, module docstring) count
+# as locked. For Lorenz (10, 35, 8/3) the scale of x is about 10.3, so this is the 0.1 (units of x) that
+# reads the paper's Figs. 3-4: near a threshold the errors burst at 0.01-0.1, desynchronised clusters sit
+# at 1-5. Hindmarsh-Rose's scale is 0.42 (its unsynchronised cluster errors are only 0.05-0.2), Chua's 1.6,
+# Rossler's 6.3, the logistic map's 0.40: one fraction fits them all, where one absolute number cannot.
+# Measured on HR, S3, x->x, eps = 0.1 (t = 1000 + 500, seeds 0-4, grid 0.25), the fraction gives
+# induced 5.75-6.25 and controlled 7.25-7.75, where the error traces lock (6.0, 7.5; issue 11).
+RELATIVE_TOLERANCE = 0.01
 
 
 class Cancelled(Exception):
@@ -80,7 +91,24 @@ class SimulationResult:
     dt: float
     epsilon: float
     eta: float | None
-    final_state: np.ndarray  # float64[N + M, dim]
+    final_state: np.ndarray  # float64[N + M, dim] (the last finite state when diverged)
+    scale: float = math.nan  # the attractor's scale of the observed component (module docstring)
+    diverged: bool = False  # the state became non-finite: errors are NaN (time series up to divergence)
+    reason: str | None = None
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One finished sweep value, as ``sweep`` hands it to ``on_point``."""
+
+    value: float
+    index: int  # position in ``values``
+    cluster_errors: np.ndarray  # float64[M] (NaN when diverged)
+    controller_errors: np.ndarray  # float64[M] or empty
+    network_error: float
+    scale: float  # the attractor's scale in this run (NaN when diverged)
+    diverged: bool = False
+    reason: str | None = None
 
 
 @dataclass(frozen=True)
@@ -96,6 +124,9 @@ class SweepResult:
     epsilon: float | None  # fixed epsilon of an eta sweep
     eta: float | None  # fixed eta of an epsilon sweep (None: no controllers)
     dt: float
+    scale: np.ndarray | None = None  # float64[P], the attractor's scale of each run (NaN when diverged)
+    diverged: np.ndarray | None = None  # bool[P]
+    reasons: tuple = ()  # (value, why) of each diverged value
 
 
 @dataclass(frozen=True)
@@ -106,15 +137,23 @@ class MeasuredThresholds:
     tolerance; eta_control = same for every controller error. epsilon sweep: epsilon_window = (smallest
     value from which all non-trivial cluster errors stay below, smallest from which the network error
     does). cluster_lock[l]: smallest value from which cluster l's error stays below (None: never; 0 for a
-    trivial cluster is reported as None).
+    trivial cluster is reported as None). A diverged value is never below. ``eta_induce_intervals`` /
+    ``eta_control_intervals`` (``epsilon_intervals`` for an epsilon sweep): the maximal runs of consecutive
+    swept values where the pattern is induced / controlled, as [first, last] value, which is what a bounded
+    MSF (eq. 10 stable on an interval) gives; ``diverged``: the diverged values.
     """
 
     parameter: str
-    tolerance: float
+    tolerance: float | None  # absolute, in units of the observed component (None: every value diverged)
+    relative: float | None = None  # the fraction of the attractor's scale, when the tolerance is relative
     eta_induce: float | None = None
     eta_control: float | None = None
     epsilon_window: tuple | None = None
     cluster_lock: tuple = ()
+    induce_intervals: tuple = ()
+    control_intervals: tuple = ()
+    diverged: tuple = ()
+    reasons: dict = field(default_factory=dict)
 
 
 # --- set-up -----------------------------------------------------------------------------------------
@@ -155,12 +194,10 @@ def _setup(network, pattern, model, coupling, controlled: bool) -> _Setup:
         C = sp.csr_matrix(control_matrix(network, pattern, sparse=True))
         A = sp.block_diag([W, C], format="csr")
         pin = np.concatenate([n + pattern.membership, np.arange(n, n + M)]).astype(np.int64)
-        d_max = max(float(np.max(np.abs(W.diagonal()))), float(np.max(np.abs(C.diagonal()))) if M else 0.0)
         n_ctrl = M
     else:
         A = W
         pin = np.arange(n, dtype=np.int64)
-        d_max = float(np.max(np.abs(W.diagonal())))
         n_ctrl = 0
     A.sort_indices()
     sizes = pattern.sizes
@@ -169,42 +206,40 @@ def _setup(network, pattern, model, coupling, controlled: bool) -> _Setup:
     return _Setup(
         mod=kernels.load(model, gamma), model=model, n_nodes=n, n_ctrl=n_ctrl,
         indptr=A.indptr.astype(np.int64), indices=A.indices.astype(np.int64), data=A.data.astype(np.float64),
-        pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=d_max, gamma_norm=float(np.linalg.norm(gamma, 2)),
-        num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
+        pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=cost.max_degree(network, pattern if controlled else None),
+        gamma_norm=float(np.linalg.norm(gamma, 2)), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
     )
-
-
-def step_size(model: NodeModel, d_max: float, gamma_norm: float, epsilon: float, eta: float) -> float:
-    """The RK4 step rule stated in the module docstring (1 for a map)."""
-    if model.discrete:
-        return 1.0
-    stiff = abs(epsilon) * (2.0 * d_max + abs(eta)) * gamma_norm
-    return float(min(model.dt, 2.0 / stiff)) if stiff > 0 else float(model.dt)
 
 
 def check_run_settings(model: NodeModel, *, t_transient: float, t_measure: float, dt: float | None = None,
                        sample_every: float | None = None, seed: int = 0, noise: float = 0.0,
                        mismatch: float = 0.0, observable: int = 0) -> None:
     """Raise InvalidInput (naming the field) for run settings that ``simulate``/``sweep`` would refuse, without
-    compiling or integrating anything: lets a caller refuse a bad request before queueing it."""
+    compiling or integrating anything: lets a caller refuse a bad request before queueing it (the step count
+    and the samples are ``engine.cost.simulation_cost``'s)."""
     _common(t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
+
+
+def _lanes(parameter: str, vals: np.ndarray, epsilon, eta):
+    """The (epsilon, eta) of every lane of a sweep, and whether the controllers are integrated: an eta sweep
+    needs a fixed epsilon; an epsilon sweep takes eta=None (plain network, eq. 1) or a fixed eta."""
+    if parameter == "eta":
+        if epsilon is None:
+            raise InvalidInput("epsilon", "an eta sweep needs a fixed epsilon")
+        epsilon = _num(epsilon, "epsilon", lo=0.0)
+        return np.full(vals.size, epsilon), vals, True
+    eta = _num(eta, "eta", lo=0.0, allow_none=True)
+    return vals, np.full(vals.size, eta or 0.0), eta is not None
 
 
 def sweep_step(network: Network, pattern: Pattern, model: NodeModel, coupling, *, parameter: str, values,
                epsilon: float | None = None, eta: float | None = None) -> float:
     """The RK4 step ``sweep`` takes for the whole sweep (the step rule at the largest swept value), so that a
     sweep cut into chunks (e.g. by the service, one task per chunk) integrates exactly like the whole."""
-    vals = np.asarray(values, dtype=np.float64)
+    eps_max, eta_max, controlled = cost.sweep_extremes(parameter, values, epsilon, eta)
     gamma = coupling_matrix(coupling, model.dim)
-    d_max = float(np.max(np.abs(network.laplacian.diagonal())))
-    if parameter == "eta":
-        eps_max, eta_max, controlled = float(epsilon), float(np.max(vals)), True
-    else:
-        eps_max, eta_max, controlled = float(np.max(vals)), float(eta or 0.0), eta is not None
-    if controlled and pattern.num_clusters:
-        c = control_matrix(network, pattern, sparse=True)
-        d_max = max(d_max, float(np.max(np.abs(c.diagonal()))))
-    return step_size(model, d_max, float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
+    return step_size(model, cost.max_degree(network, pattern if controlled else None),
+                     float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
 
 
 def _num(v, fieldname, *, lo=None, allow_none=False, strict=False):
@@ -248,55 +283,83 @@ def _check_stop(should_stop, cancel_event):
         raise Cancelled()
 
 
+def mean_difference(samples: np.ndarray) -> float:
+    """Gini's mean difference E|X - Y| of a sample (X, Y two independent draws), in O(n log n)."""
+    z = np.sort(np.asarray(samples, dtype=np.float64).ravel())
+    n = z.size
+    if n < 2:
+        return 0.0
+    w = 2.0 * np.arange(1, n + 1) - n - 1
+    return float(2.0 * np.dot(w, z) / (n * (n - 1.0)))
+
+
 # --- the lane runner --------------------------------------------------------------------------------
+
+
+@dataclass
+class _Lanes:
+    """The per-lane arrays of one kernel call, cut down together when lanes diverge."""
+
+    X: np.ndarray
+    eps: np.ndarray
+    eta: np.ndarray
+    ERR: np.ndarray
+    alive: np.ndarray  # original lane index of each column
+
+    def buffers(self, nq):
+        nl = self.X.shape[2]
+        K = [np.empty_like(self.X) for _ in range(3)]
+        # K3, K4: unused by the low-storage RK4 (kernels.py)
+        return [K[0], K[1], K[1][:0], K[1][:0], K[2]], np.empty((nq, nl)), np.empty(nl)
 
 
 def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure, dt, sample_every, seed,
          noise, mismatch, observable, on_sample=None, should_stop=None, cancel_event=None, on_progress=None):
-    """Integrate L lanes; return (time-averaged ERR[2M+1, L], samples, dt, final X)."""
+    """Integrate L lanes. Returns (time-averaged ERR[2M+1, L] (NaN columns for diverged lanes), samples,
+    dt, final X[N+M, d, L] (a diverged lane: its last finite state), scale[L], diverged_at[L] (NaN: finite))."""
     model = su.model
     d = model.dim
-    nl = eps.size
+    nl0 = eps.size
     n = su.n_nodes + su.n_ctrl
     if dt is None:
         dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(np.abs(eps))),
                        float(np.max(np.abs(eta))) if su.n_ctrl else 0.0)
-    n_tr = int(round(t_transient / dt))
-    n_me = max(1, int(round(t_measure / dt)))
-    if n_tr + n_me > _MAX_STEPS:
-        raise InvalidInput("t_measure", f"needs {n_tr + n_me} steps of dt={dt:g}; the limit is {_MAX_STEPS}")
-    if float(n) * d * nl * (n_tr + n_me) > _MAX_WORK:
-        raise InvalidInput("t_measure", "the run is too large (nodes x lanes x steps)")
+    n_tr, n_me = cost.run_steps(t_transient, t_measure, dt)
+    total = n_tr + n_me
+    spp = cost.sample_steps(total, dt, sample_every)
     rng = np.random.default_rng(seed)
     box = np.array(model.initial, dtype=np.float64)
     x0 = rng.uniform(box[:, 0], box[:, 1], size=(n, d))
-    X = np.ascontiguousarray(np.repeat(x0[:, :, None], nl, axis=2))
     P = np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0)
     if mismatch > 0 and P.shape[1]:
         u = rng.uniform(-1.0, 1.0, size=(su.n_nodes, P.shape[1]))
         P[: su.n_nodes] *= 1.0 + mismatch * u
     P = np.ascontiguousarray(P)
     kernels.seed_rng(seed + 7919)
-    K = [np.empty_like(X) for _ in range(3)]
-    K = [K[0], K[1], K[1][:0], K[1][:0], K[2]]  # K3, K4: unused by the low-storage RK4 (kernels.py)
-    nq = max(1, d)
-    ACC = np.empty((nq, nl))
-    SCR = np.empty(nl)
     M = su.num_clusters
-    ERR = np.zeros((2 * M + 1, nl))
-    ERR_now = np.zeros((2 * M + 1, nl))
+    ln = _Lanes(X=np.ascontiguousarray(np.repeat(x0[:, :, None], nl0, axis=2)), eps=np.ascontiguousarray(eps),
+                eta=np.ascontiguousarray(eta), ERR=np.zeros((2 * M + 1, nl0)), alive=np.arange(nl0))
+    nq = max(1, d)
+    K, ACC, SCR = ln.buffers(nq)
+    ERR_now = np.zeros((2 * M + 1, nl0))
     count = np.zeros(1, dtype=np.int64)
     zero_count = np.zeros(1, dtype=np.int64)
     obs = observable
     measure_every = 1 if model.discrete else max(1, int(round(0.05 / dt)))
-    spp = None if sample_every is None else max(1, int(round(sample_every / dt)))
-    if spp is not None and (n_tr + n_me) / spp > _MAX_SAMPLES:
-        raise InvalidInput("sample_every", f"would record more than {_MAX_SAMPLES} samples; sample less often")
     samples_t, samples = [], []
+    final = np.full((n, d, nl0), np.nan)
+    diverged_at = np.full(nl0, np.nan)
+    # the attractor's scale: observed component of a fixed node subset at evenly spaced measuring instants
+    scale_nodes = np.unique(np.linspace(0, su.n_nodes - 1, min(_SCALE_NODES, su.n_nodes)).astype(np.int64))
+    scale_at = np.unique(n_tr + np.ceil(np.arange(1, _SCALE_TIMES + 1) * n_me / _SCALE_TIMES).astype(np.int64))
+    scale_buf = np.full((scale_at.size, scale_nodes.size, nl0), np.nan)
+    next_scale = 0
 
     def sample(step):
+        if ln.alive[:1].tolist() != [0]:
+            return  # lane 0 diverged: its time series ends there
         ERR_now[:] = 0.0
-        kernels.accumulate_errors(X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR_now, SCR)
+        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR_now, SCR)
         e = ERR_now[:, 0].copy()
         samples_t.append(step * dt)
         samples.append(e)
@@ -305,34 +368,54 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
             ke = e[M:2 * M] if su.n_ctrl else np.zeros(0)
             on_sample(step * dt, ce, ke, float(e[2 * M]))
 
-    total = n_tr + n_me
     step = 0
     chunk = 8
     if spp is not None:
         sample(0)
-    while step < total:
+    while step < total and ln.alive.size:
         _check_stop(should_stop, cancel_event)
         limit = n_tr if step < n_tr else total
         k = min(chunk, limit - step)
         if spp is not None:
             k = min(k, spp - step % spp)
+        if next_scale < scale_at.size:
+            k = min(k, int(scale_at[next_scale]) - step)
         measuring = step >= n_tr
+        X_before, ERR_before, count_before = ln.X.copy(), ln.ERR.copy(), count.copy()
         t0 = time.perf_counter()
         status = su.mod.net_run(
-            X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, k, noise,
+            ln.X, P, ln.eps, ln.eta, su.indptr, su.indices, su.data, su.pin, dt, k, noise,
             measure_every if measuring else 0, step - n_tr if measuring else 0, obs, su.cl_ptr, su.cl_idx,
             su.n_nodes, su.n_ctrl,
-            ERR if measuring else ERR_now, count if measuring else zero_count, K[0], K[1], K[2], K[3], K[4],
+            ln.ERR if measuring else ERR_now, count if measuring else zero_count, K[0], K[1], K[2], K[3], K[4],
             ACC, SCR,
         )
         wall = time.perf_counter() - t0
+        if status != 0:
+            # a lane whose values no longer sum to a finite number diverged; the others did not see it (lanes
+            # are independent), so they are integrated on from the state before this call, without it
+            bad = ~np.isfinite(ln.X.sum(axis=(0, 1)))
+            if not bad.any():
+                with np.errstate(over="ignore"):
+                    bad = ~np.isfinite(np.abs(ln.X).max(axis=(0, 1)) ** 2)  # overflowing but not yet inf
+            if not bad.any():
+                bad[:] = True  # cannot tell which: drop them all rather than loop
+            diverged_at[ln.alive[bad]] = (step + k) * dt
+            final[:, :, ln.alive[bad]] = X_before[:, :, bad]
+            keep = ~bad
+            ln = _Lanes(X=np.ascontiguousarray(X_before[:, :, keep]), eps=np.ascontiguousarray(ln.eps[keep]),
+                        eta=np.ascontiguousarray(ln.eta[keep]), ERR=np.ascontiguousarray(ERR_before[:, keep]),
+                        alive=ln.alive[keep])
+            count[:] = count_before
+            K, ACC, SCR = ln.buffers(nq)
+            ERR_now = np.zeros((2 * M + 1, ln.alive.size))
+            continue
         step += k
         if on_progress is not None:
             on_progress(step / total)
-        if status != 0:
-            raise ModelDiverged(
-                "model", f"the simulation diverged (non-finite state) near t={step * dt:.4g}; "
-                         f"the node model, the coupling strength or dt={dt:.4g} make it unstable")
+        if next_scale < scale_at.size and step == scale_at[next_scale]:
+            scale_buf[next_scale][:, ln.alive] = ln.X[scale_nodes, obs, :]
+            next_scale += 1
         if spp is not None and step % spp == 0:
             sample(step)
         # grow/shrink the chunk so that one kernel call takes about _POLL_WALL seconds
@@ -340,11 +423,23 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
             chunk = min(chunk * 2, 1 << 22)
         elif wall > _POLL_WALL:
             chunk = max(1, chunk // 2)
-    if count[0] == 0:  # measuring shorter than one measuring interval: use the final state
-        kernels.accumulate_errors(X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR, SCR)
+    if ln.alive.size and count[0] == 0:  # measuring shorter than one measuring interval: use the final state
+        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ln.ERR, SCR)
         count[0] = 1
-    avg = ERR / count[0]
-    return avg, (np.array(samples_t), np.array(samples).reshape(-1, 2 * M + 1)), dt, X
+    avg = np.full((2 * M + 1, nl0), np.nan)
+    if ln.alive.size:
+        avg[:, ln.alive] = ln.ERR / count[0]
+        final[:, :, ln.alive] = ln.X
+    scale = np.full(nl0, np.nan)
+    for j in ln.alive:
+        scale[j] = mean_difference(scale_buf[:, :, j])
+    return avg, (np.array(samples_t), np.array(samples).reshape(-1, 2 * M + 1)), dt, final, scale, diverged_at
+
+
+def _why(diverged_at: float, dt: float) -> str:
+    return (f"the state became non-finite near t = {diverged_at:.4g} (dt = {dt:.4g}): the dynamics diverge "
+            "at this coupling (a bounded stable region of the MSF, eq. 10, ends below it) or the node model "
+            "escapes its attractor")
 
 
 # --- public API -------------------------------------------------------------------------------------
@@ -359,24 +454,27 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
     ``on_sample(t, cluster_errors, controller_errors, network_error)`` receives instantaneous errors every
     ``sample_every`` time units (from t = 0). ``should_stop()`` is polled at least every ~0.1 s of wall
     time; when it returns True, :class:`Cancelled` is raised. ``on_progress(fraction)`` follows each
-    kernel call (about every 0.05 s). Non-finite states raise ModelDiverged.
+    kernel call (about every 0.05 s). A run whose state becomes non-finite returns ``diverged=True`` with
+    NaN errors, its samples up to the divergence and a ``reason``.
     """
     t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
     epsilon = _num(epsilon, "epsilon", lo=0.0)
     eta = _num(eta, "eta", lo=0.0, allow_none=True)
     su = _setup(network, pattern, model, coupling, controlled=eta is not None)
-    avg, (st, sv), dt_used, X = _run(
+    avg, (st, sv), dt_used, X, scale, diverged_at = _run(
         su, np.array([epsilon]), np.array([eta or 0.0]), t_transient=t_transient, t_measure=t_measure, dt=dt,
         sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch, observable=observable,
         on_sample=on_sample, should_stop=should_stop, on_progress=on_progress)
     M = su.num_clusters
     e = avg[:, 0]
     ctrl = e[M:2 * M].copy() if su.n_ctrl else np.zeros(0)
+    diverged = bool(np.isfinite(diverged_at[0]))
     return SimulationResult(
         cluster_errors=e[:M].copy(), controller_errors=ctrl, network_error=float(e[2 * M]),
         times=st, cluster_errors_t=sv[:, :M], controller_errors_t=sv[:, M:2 * M] if su.n_ctrl else np.zeros((len(st), 0)),
         network_error_t=sv[:, 2 * M], dt=dt_used, epsilon=epsilon, eta=eta, final_state=X[:, :, 0].copy(),
+        scale=float(scale[0]), diverged=diverged, reason=_why(diverged_at[0], dt_used) if diverged else None,
     )
 
 
@@ -389,9 +487,9 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
 
     An eta sweep needs ``epsilon``; an epsilon sweep takes ``eta=None`` (plain network, eq. 1) or a fixed
     eta. Values are grouped into lanes of one kernel call (same initial conditions for every value) and the
-    groups run on ``workers`` threads (default: all cores). ``on_point(value, cluster_errors,
-    controller_errors, network_error)`` is called from the calling thread as each value finishes;
-    ``should_stop()`` is polled at least every ~0.1 s; on True, :class:`Cancelled` is raised.
+    groups run on ``workers`` threads (default: all cores). ``on_point(point: SweepPoint)`` is called from
+    the calling thread as each value finishes (a diverged value too, with ``diverged`` set and NaN
+    errors); ``should_stop()`` is polled at least every ~0.1 s; on True, :class:`Cancelled` is raised.
     ``on_progress(fraction)`` is called from the calling thread, at most every 0.05 s. ``lanes`` (values per
     kernel call) defaults to one group per worker, or to groups of 8 when the sweep is long enough that
     points should stream in before the end.
@@ -408,14 +506,11 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
         raise InvalidInput("sweep.values", "must be finite and >= 0")
     t_transient, t_measure, dt, _, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, None, seed, noise, mismatch, observable, model)
+    eps_all, eta_all, controlled = _lanes(parameter, vals, epsilon, eta)
     if parameter == "eta":
-        if epsilon is None:
-            raise InvalidInput("epsilon", "an eta sweep needs a fixed epsilon")
-        epsilon = _num(epsilon, "epsilon", lo=0.0)
-        eps_all, eta_all, controlled = np.full(vals.size, epsilon), vals, True
+        epsilon = float(eps_all[0])
     else:
-        eta = _num(eta, "eta", lo=0.0, allow_none=True)
-        eps_all, eta_all, controlled = vals, np.full(vals.size, eta or 0.0), eta is not None
+        eta = None if not controlled else float(eta_all[0])
     su = _setup(network, pattern, model, coupling, controlled=controlled)
     if dt is None:  # one step for the whole sweep, so that the values differ by the parameter alone
         dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(eps_all)),
@@ -428,15 +523,17 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
         # fewer, wider groups vectorise better (8 doubles per AVX-512 register); more groups stream
         # results sooner. One group per worker, at most 32 lanes wide, is the measured compromise.
         lanes = min(32, max(1, math.ceil(P / workers)))
-        # estimated wall time at ~20 ns per unit x lane x step: stream in groups of 8 when it is long
+        # estimated wall time (engine.cost): stream in groups of 8 when it is long
         steps = (t_transient + t_measure) / dt
-        if (su.n_nodes + su.n_ctrl) * P * steps * 2e-8 / workers > 5.0:
+        if (su.n_nodes + su.n_ctrl) * model.dim * P * steps * cost.SECONDS_PER_COMPONENT_STEP / workers > 5.0:
             lanes = min(lanes, 8)
     if isinstance(lanes, bool) or not isinstance(lanes, (int, np.integer)) or lanes < 1:
         raise InvalidInput("lanes", "must be a positive integer")
     groups = [np.arange(s, min(P, s + lanes)) for s in range(0, P, lanes)]
     M = su.num_clusters
     out = np.zeros((P, 2 * M + 1))
+    scale_out = np.full(P, np.nan)
+    div_out = np.full(P, np.nan)
     cancel = threading.Event()
     opts = dict(t_transient=t_transient, t_measure=t_measure, dt=dt, sample_every=None, seed=seed, noise=noise,
                 mismatch=mismatch, observable=observable, should_stop=None, cancel_event=cancel)
@@ -447,10 +544,10 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     def job(gi, idx):
         def prog(f):
             frac[gi] = f
-        avg, _, _, _ = _run(su, np.ascontiguousarray(eps_all[idx]), np.ascontiguousarray(eta_all[idx]),
-                            on_progress=prog, **opts)
+        avg, _, _, _, scale, diverged_at = _run(su, np.ascontiguousarray(eps_all[idx]),
+                                                np.ascontiguousarray(eta_all[idx]), on_progress=prog, **opts)
         frac[gi] = 1.0
-        return idx, avg
+        return idx, avg, scale, diverged_at
 
     def progress(force=False):
         if on_progress is None:
@@ -461,13 +558,18 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
             last[0], last[1] = now, f
             on_progress(f)
 
-    def deliver(idx, avg):
+    def deliver(idx, avg, scale, diverged_at):
         out[idx] = avg.T
+        scale_out[idx] = scale
+        div_out[idx] = diverged_at
         if on_point is not None:
             for q, p in enumerate(idx):
                 e = avg[:, q]
-                on_point(float(vals[p]), e[:M].copy(), e[M:2 * M].copy() if su.n_ctrl else np.zeros(0),
-                         float(e[2 * M]))
+                gone = bool(np.isfinite(diverged_at[q]))
+                on_point(SweepPoint(
+                    value=float(vals[p]), index=int(p), cluster_errors=e[:M].copy(),
+                    controller_errors=e[M:2 * M].copy() if su.n_ctrl else np.zeros(0), network_error=float(e[2 * M]),
+                    scale=float(scale[q]), diverged=gone, reason=_why(diverged_at[q], dt) if gone else None))
 
     if workers == 1 or len(groups) == 1:
         opts["should_stop"] = should_stop
@@ -491,15 +593,22 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
                 for f in pending:
                     f.cancel()
                 raise
+    diverged = np.isfinite(div_out)
     return SweepResult(
         parameter=parameter, values=vals, cluster_errors=out[:, :M], controller_errors=out[:, M:2 * M] if su.n_ctrl
         else np.zeros((P, 0)), network_error=out[:, 2 * M], nontrivial=su.nontrivial,
         epsilon=epsilon if parameter == "eta" else None, eta=eta if parameter == "epsilon" else None, dt=dt,
+        scale=scale_out, diverged=diverged,
+        reasons=tuple((float(vals[p]), _why(div_out[p], dt)) for p in np.flatnonzero(diverged)),
     )
 
 
+# --- thresholds read off a sweep ---------------------------------------------------------------------
+
+
 def _stays_below(values: np.ndarray, err: np.ndarray, tol: float):
-    """Smallest sweep value from which err stays below tol for every larger value (None: never)."""
+    """Smallest sweep value from which err stays below tol for every larger value (None: never). NaN (a
+    diverged value) is never below."""
     order = np.argsort(values, kind="stable")
     v, e = values[order], err[order]
     ok = e < tol
@@ -511,39 +620,119 @@ def _stays_below(values: np.ndarray, err: np.ndarray, tol: float):
     return float(v[k])
 
 
-def measured_thresholds(result: SweepResult, tolerance: float = DEFAULT_TOLERANCE) -> MeasuredThresholds:
-    """Thresholds read off a sweep (see :class:`MeasuredThresholds`); ``tolerance`` is in units of the
-    observed state component (errors below it count as synchronized)."""
-    tol = _num(tolerance, "tolerance", lo=0.0, strict=True)
+def _runs_below(values: np.ndarray, err: np.ndarray, tol: float) -> tuple:
+    """Maximal runs of consecutive (sorted) sweep values where err < tol, as ((first, last), ...)."""
+    order = np.argsort(values, kind="stable")
+    v, ok = values[order], err[order] < tol
+    runs, k = [], 0
+    while k < len(ok):
+        if not ok[k]:
+            k += 1
+            continue
+        start = k
+        while k < len(ok) and ok[k]:
+            k += 1
+        runs.append((float(v[start]), float(v[k - 1])))
+    return tuple(runs)
+
+
+def lock_tolerance(result, tolerance: float | None = None) -> tuple[float | None, float | None]:
+    """(absolute tolerance, relative fraction or None) for a SweepResult or SimulationResult: ``tolerance``
+    when given (units of the observed component), else RELATIVE_TOLERANCE x the attractor's scale measured in
+    the same run (the median over the sweep's finite values). None when every value diverged."""
+    if tolerance is not None:
+        return _num(tolerance, "tolerance", lo=0.0, strict=True), None
+    scale = np.atleast_1d(np.asarray(result.scale, dtype=np.float64))
+    scale = scale[np.isfinite(scale)]
+    if scale.size == 0:
+        return None, RELATIVE_TOLERANCE
+    return RELATIVE_TOLERANCE * float(np.median(scale)), RELATIVE_TOLERANCE
+
+
+def measured_thresholds(result: SweepResult, tolerance: float | None = None) -> MeasuredThresholds:
+    """Thresholds read off a sweep (see :class:`MeasuredThresholds`). ``tolerance`` (units of the observed
+    state component; errors below it count as synchronized) defaults to the relative one of
+    ``lock_tolerance``."""
+    tol, rel = lock_tolerance(result, tolerance)
     vals = result.values
+    diverged = result.diverged if result.diverged is not None else np.zeros(vals.size, dtype=bool)
+    gone = tuple(float(v) for v in vals[diverged])
+    reasons = {}
+    if gone:
+        reasons["diverged"] = (f"{len(gone)} of {vals.size} values diverged (from {min(gone):g}); they count as "
+                               "neither induced nor controlled")
+    if tol is None:
+        reasons["tolerance"] = "every value diverged: no attractor scale to measure the tolerance from"
+        return MeasuredThresholds(result.parameter, None, rel, diverged=gone, reasons=reasons,
+                                  cluster_lock=(None,) * result.cluster_errors.shape[1])
     nt = result.nontrivial
-    locks = []
-    for l in range(result.cluster_errors.shape[1]):
-        locks.append(_stays_below(vals, result.cluster_errors[:, l], tol) if l in set(nt.tolist()) else None)
-    all_clusters = (result.cluster_errors[:, nt].max(axis=1) if nt.size else np.zeros(vals.size))
-    induce = _stays_below(vals, all_clusters, tol)
-    if result.parameter == "eta":
-        control = (_stays_below(vals, result.controller_errors.max(axis=1), tol)
-                   if result.controller_errors.shape[1] else None)
-        return MeasuredThresholds("eta", tol, eta_induce=induce, eta_control=control, cluster_lock=tuple(locks))
-    glob = _stays_below(vals, result.network_error, tol)
-    return MeasuredThresholds("epsilon", tol, epsilon_window=(induce, glob), cluster_lock=tuple(locks))
+    with np.errstate(invalid="ignore"):
+        locks = []
+        for l in range(result.cluster_errors.shape[1]):
+            locks.append(_stays_below(vals, result.cluster_errors[:, l], tol) if l in set(nt.tolist()) else None)
+        all_clusters = (result.cluster_errors[:, nt].max(axis=1) if nt.size else np.where(diverged, np.nan, 0.0))
+        induce = _stays_below(vals, all_clusters, tol)
+        induced = _runs_below(vals, all_clusters, tol)
+        if result.parameter == "eta":
+            ctrl = (result.controller_errors.max(axis=1) if result.controller_errors.shape[1]
+                    else np.full(vals.size, np.nan))
+            control = _stays_below(vals, ctrl, tol) if result.controller_errors.shape[1] else None
+            return MeasuredThresholds("eta", tol, rel, eta_induce=induce, eta_control=control,
+                                      cluster_lock=tuple(locks), induce_intervals=induced,
+                                      control_intervals=_runs_below(vals, ctrl, tol), diverged=gone, reasons=reasons)
+        glob = _stays_below(vals, result.network_error, tol)
+    return MeasuredThresholds("epsilon", tol, rel, epsilon_window=(induce, glob), cluster_lock=tuple(locks),
+                              induce_intervals=induced, diverged=gone, reasons=reasons)
 
 
-def threshold_report(result: SweepResult, analysis=None, tolerance: float = DEFAULT_TOLERANCE) -> dict:
+def _median_inf(xs):
+    """Median and (min, max) of thresholds where None means "beyond the swept range" (+inf); None back out."""
+    v = np.array([math.inf if x is None else float(x) for x in xs])
+    if v.size == 0:
+        return None, None
+    med = float(np.median(v))
+    out = (lambda x: None if not math.isfinite(x) else float(x))
+    return out(med), (out(float(v.min())), out(float(v.max())))
+
+
+def seed_summary(per_seed: list[MeasuredThresholds]) -> dict:
+    """Thresholds over several seeds: the median of each (a value never reached counts as beyond the sweep,
+    +inf, so the median of (5, 6, None) is 6) and its ``spread`` [min, max] over the seeds, as plain values:
+    ``{eta_induce, eta_control, epsilon_window, cluster_lock, spread: {same keys}}``."""
+    if not per_seed:
+        raise InvalidInput("seeds", "needs at least one seed")
+    out, spread = {}, {}
+    first = per_seed[0]
+    keys = ["eta_induce", "eta_control"] if first.parameter == "eta" else []
+    for k in keys:
+        out[k], spread[k] = _median_inf([getattr(m, k) for m in per_seed])
+    if first.parameter == "epsilon":
+        ends = [_median_inf([m.epsilon_window[j] if m.epsilon_window else None for m in per_seed]) for j in (0, 1)]
+        out["epsilon_window"] = [ends[0][0], ends[1][0]]
+        spread["epsilon_window"] = [list(ends[0][1]), list(ends[1][1])]
+    locks = [_median_inf([m.cluster_lock[l] for m in per_seed]) for l in range(len(first.cluster_lock))]
+    out["cluster_lock"] = [med for med, _ in locks]
+    spread["cluster_lock"] = [list(sp) for _, sp in locks]
+    out["spread"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in spread.items()}
+    return out
+
+
+def threshold_report(result: SweepResult, analysis=None, tolerance: float | None = None) -> dict:
     """Measured thresholds beside the analysis' predictions, as plain JSON-ready values.
 
     ``analysis`` is an ``engine.analysis.Analysis`` of the same network, pattern, stability and epsilon
     (or None). eta sweep: ``{"measured": {eta_induce, eta_control, cluster_lock}, "predicted": {eta_induce
     (eq. 12), eta_control (eq. 13), block_thresholds (eq. 29)}}``; epsilon sweep: ``epsilon_window`` and
-    ``cluster_lock`` measured, ``epsilon_window`` (Sec. III) predicted.
+    ``cluster_lock`` measured, ``epsilon_window`` (Sec. III) predicted. ``tolerance``: see
+    :func:`measured_thresholds`.
     """
     m = measured_thresholds(result, tolerance)
     locks = [None if v is None else float(v) for v in m.cluster_lock]
     if result.parameter == "eta":
         measured = {"eta_induce": m.eta_induce, "eta_control": m.eta_control, "cluster_lock": locks}
     else:
-        measured = {"epsilon_window": list(m.epsilon_window), "cluster_lock": locks}
+        measured = {"epsilon_window": list(m.epsilon_window) if m.epsilon_window else None, "cluster_lock": locks}
+    measured["diverged"] = list(m.diverged)
     predicted = None
     if analysis is not None:
         if result.parameter == "eta":
@@ -554,4 +743,4 @@ def threshold_report(result: SweepResult, analysis=None, tolerance: float = DEFA
         else:
             w = analysis.epsilon_window
             predicted = {"epsilon_window": None if w is None else list(w)}
-    return {"tolerance": m.tolerance, "measured": measured, "predicted": predicted}
+    return {"tolerance": m.tolerance, "relative_tolerance": m.relative, "measured": measured, "predicted": predicted}

@@ -14,7 +14,6 @@ import pytest
 from engine.errors import InvalidInput
 from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, six_node_network
 from engine.models import get_model
-from engine.msf import ModelDiverged
 from engine.patterns import given_pattern
 from engine.simulate import Cancelled, measured_thresholds, simulate, step_size, sweep
 
@@ -114,7 +113,7 @@ def test_samples_points_and_seeds(six):
     points = []
     vals = [0.0, 3.0, 6.0, 9.0, 12.0]
     s = sweep(six, pat, LORENZ, X_TO_Y, parameter="eta", values=vals, epsilon=1.0, t_transient=2, t_measure=2,
-              workers=2, lanes=2, on_point=lambda v, c, k, n: points.append(v))
+              workers=2, lanes=2, on_point=lambda p: points.append(p.value))
     assert sorted(points) == vals
     # the lane of a sweep is the same computation as a single run with that eta
     one = simulate(six, pat, LORENZ, X_TO_Y, 1.0, 6.0, t_transient=2, t_measure=2, dt=s.dt)
@@ -226,12 +225,15 @@ def test_bad_sweep_input(six):
     assert err.value.field == "pattern"
 
 
-def test_divergence_is_reported(six):
-    # a map pushed outside [0, 1] escapes to -infinity: reported as ModelDiverged, not a crash
+def test_divergence_is_a_result(six):
+    # a map pushed outside [0, 1] escapes to -infinity: a diverged result with NaN errors, not an exception
     pat = given_pattern(six, SIX_NODE_PATTERNS["S1"])
-    with pytest.raises(ModelDiverged) as err:
-        simulate(six, pat, get_model("logistic"), [[1.0]], 2.0, None, t_transient=100, t_measure=100)
-    assert err.value.field == "model" and "diverged" in err.value.reason
+    r = simulate(six, pat, get_model("logistic"), [[1.0]], 2.0, None, t_transient=100, t_measure=100,
+                 sample_every=1.0)
+    assert r.diverged and "non-finite" in r.reason
+    assert np.isnan(r.cluster_errors).all() and np.isnan(r.network_error) and np.isnan(r.scale)
+    assert np.isfinite(r.final_state).all()  # the last finite state
+    assert 0 < len(r.times) < 201  # the time series stops where the run diverged
 
 
 def test_threshold_report_puts_measured_beside_predicted(six):

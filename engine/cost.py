@@ -1,0 +1,159 @@
+"""What a simulation (eqs. 3-4) or a master stability function (eq. 10) costs, from the engine's own step rule.
+
+One cost model for the engine and the service: ``engine.simulate`` takes its RK4 step, its step count and
+its refusals from here, and the service's submission limits call the same functions on the same inputs, so
+a job that was accepted is never refused later by the engine, and no number is kept in sync by hand.
+
+Step rule (RK4 of the enlarged network): dt = min(model.dt, 2 / (eps (2 d_max + eta) ||Gamma||_2)), with d_max
+the largest |diagonal| of the network's Laplacian W and, when controlled, of the control matrix C (eq. 2).
+By Gershgorin the coupling part eps (W - eta I) (x) Gamma has its spectrum within radius
+eps (2 d_max + eta) ||Gamma||_2, and 2 is inside RK4's stability interval on the negative real axis (2.78)
+with a margin; model.dt bounds the node's own dynamics. A map advances one iteration per step (dt = 1).
+A sweep takes one step for all its values: the rule at the largest swept value.
+
+Cost of a job: units (network nodes, plus one controller per cluster when controlled) x steps of one run x
+runs (sweep values x seeds) = node-steps; the estimated single-core time is node-steps x state dimension x
+SECONDS_PER_COMPONENT_STEP. The constant is calibrated by ``bench/bench_simulate.py``: 4.6 ms per node x eta
+x 1000 time units for Lorenz (dimension 3, dt = 0.01, so 10^5 steps) at N = 10^4, i.e. 46 ns per node-step,
+15 ns per state component and step (AVX2 machine, docs/benchmarks-dynamics.md). The MSF's tangent-space
+integration (eq. 10) costs about 10 ns per sigma lane and step for dimension 3 (``bench/bench_msf.py``: 81
+lanes x 1.1e5 steps in 0.088 s), SECONDS_PER_TANGENT_STEP per lane, step and state component.
+
+The engine's own ceilings (refused as InvalidInput naming the field, by the engine and at submission):
+MAX_STEPS RK4 steps of one run, MAX_SAMPLES recorded samples of one run, MAX_MSF_LANE_STEPS sigma lanes x
+steps of one MSF.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.errors import InvalidInput
+
+__all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
+           "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
+           "simulation_cost", "msf_cost", "MSF_REFINE_LANES"]
+
+MAX_STEPS = 20_000_000
+MAX_SAMPLES = 200_000
+MAX_MSF_LANE_STEPS = 4e9
+SECONDS_PER_COMPONENT_STEP = 1.5e-8
+SECONDS_PER_TANGENT_STEP = 3.3e-9
+# The MSF refines each sign change of Lambda with 16 more sigma lanes; the cost assumes at most 4 of them
+# (engine.msf._REFINE_POINTS), so an MSF is priced before its sign changes are known.
+MSF_REFINE_LANES = 4 * 16
+
+
+@dataclass(frozen=True)
+class Cost:
+    """The price of a job: its RK4 step, steps of one run, runs, node-steps and estimated single-core seconds."""
+
+    dt: float
+    steps: int  # transient + measuring steps of one run
+    units: int  # integrated units per run: network nodes (+ controllers) or, for an MSF, sigma lanes
+    dim: int
+    runs: int  # sweep values x seeds (1 for a single run or an MSF)
+    node_steps: float  # units x steps x runs
+    seconds: float  # estimated single-core wall time
+
+
+def max_degree(network, pattern=None) -> float:
+    """d_max of the step rule: the largest |diagonal| of W, and of C (eq. 2) when ``pattern`` is controlled."""
+    d = float(np.max(np.abs(network.laplacian.diagonal()))) if network.num_nodes else 0.0
+    if pattern is not None and pattern.num_clusters:
+        from engine.control import control_matrix
+
+        c = control_matrix(network, pattern, sparse=True)
+        d = max(d, float(np.max(np.abs(c.diagonal()))))
+    return d
+
+
+def step_size(model, d_max: float, gamma_norm: float, epsilon: float, eta: float) -> float:
+    """The RK4 step rule of the module docstring (1 for a map). Never 0: a rule that underflows gives a tiny
+    step, which ``run_steps`` then refuses by its count."""
+    if model.discrete:
+        return 1.0
+    stiff = abs(epsilon) * (2.0 * d_max + abs(eta)) * gamma_norm
+    if not stiff > 0:
+        return float(model.dt)
+    if not math.isfinite(stiff):
+        return 5e-324
+    return float(min(model.dt, max(2.0 / stiff, 5e-324)))
+
+
+def sweep_extremes(parameter: str | None, values, epsilon: float | None, eta: float | None):
+    """(largest epsilon, largest eta, controlled) of a run or a sweep: the point where the step rule is taken.
+
+    ``parameter`` None: a single run at (epsilon, eta); eta None means no controllers (eq. 1)."""
+    if parameter is None:
+        return float(epsilon or 0.0), float(eta or 0.0), eta is not None
+    vals = np.asarray(values, dtype=np.float64)
+    top = float(np.max(vals)) if vals.size else 0.0
+    if parameter == "eta":
+        return float(epsilon or 0.0), top, True
+    return top, float(eta or 0.0), eta is not None
+
+
+def run_steps(t_transient: float, t_measure: float, dt: float) -> tuple[int, int]:
+    """(transient steps, measuring steps) of one run; InvalidInput("t_measure") beyond MAX_STEPS."""
+    total = (t_transient + t_measure) / dt
+    if not total <= MAX_STEPS:  # also inf and nan (a step rule that underflowed)
+        shown = f"{total:.3g}" if math.isfinite(total) else "too many"
+        raise InvalidInput("t_measure", f"(t_transient + t_measure) / dt = {shown} steps of dt = {dt:.3g}; the "
+                                        f"engine's limit is {MAX_STEPS} steps per run (a smaller epsilon, eta or "
+                                        "coupling weight gives a larger step)")
+    n_tr = int(round(t_transient / dt))
+    n_me = max(1, int(round(t_measure / dt)))
+    if n_tr + n_me > MAX_STEPS:
+        raise InvalidInput("t_measure", f"{n_tr + n_me} steps of dt = {dt:.3g}; the engine's limit is {MAX_STEPS}")
+    return n_tr, n_me
+
+
+def sample_steps(steps: int, dt: float, sample_every: float | None) -> int | None:
+    """Steps between recorded samples (None: no samples); InvalidInput("sample_every") beyond MAX_SAMPLES."""
+    if sample_every is None:
+        return None
+    spp = max(1, int(round(sample_every / dt))) if math.isfinite(sample_every / dt) else steps
+    if steps / spp > MAX_SAMPLES:
+        raise InvalidInput("sample_every", f"would record {steps // spp} samples, more than the engine's limit of "
+                                           f"{MAX_SAMPLES}; sample less often")
+    return spp
+
+
+def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
+                    parameter: str | None = None, values=None, seeds: int = 1, t_transient: float,
+                    t_measure: float, dt: float | None = None, sample_every: float | None = None) -> Cost:
+    """The cost of ``engine.simulate.simulate`` (``parameter`` None) or of ``sweep`` over ``values``, once per
+    seed. Raises the InvalidInput the engine would raise for the same run (steps, samples)."""
+    from engine.msf import coupling_matrix
+
+    gamma = coupling_matrix(coupling, model.dim)
+    eps_max, eta_max, controlled = sweep_extremes(parameter, values, epsilon, eta)
+    if dt is None:
+        dt = step_size(model, max_degree(network, pattern if controlled else None),
+                       float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
+    n_tr, n_me = run_steps(t_transient, t_measure, dt)
+    sample_steps(n_tr + n_me, dt, sample_every)
+    units = network.num_nodes + (pattern.num_clusters if controlled else 0)
+    runs = (len(values) if parameter is not None else 1) * max(1, int(seeds))
+    node_steps = float(units) * (n_tr + n_me) * runs
+    return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
+                node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
+
+
+def msf_cost(model, *, num_points: int, t_transient: float, t_measure: float, dt: float | None = None) -> Cost:
+    """The cost of ``engine.msf.master_stability`` (grid pass plus the refinement lanes it may add);
+    InvalidInput("t_measure") beyond MAX_MSF_LANE_STEPS."""
+    step = 1.0 if model.discrete else float(dt or model.dt)
+    steps = (t_transient + t_measure) / step
+    lanes = int(num_points) + MSF_REFINE_LANES
+    lane_steps = steps * lanes
+    if not lane_steps <= MAX_MSF_LANE_STEPS:
+        raise InvalidInput("t_measure", f"(num_points + {MSF_REFINE_LANES} refinement lanes) x (t_transient + "
+                                        f"t_measure) / dt = {lane_steps:.3g} lane-steps exceeds the engine's limit "
+                                        f"of {MAX_MSF_LANE_STEPS:.3g}")
+    return Cost(dt=step, steps=int(round(steps)), units=lanes, dim=model.dim, runs=1, node_steps=lane_steps,
+                seconds=lane_steps * model.dim * SECONDS_PER_TANGENT_STEP)
