@@ -25,7 +25,8 @@ difference of the observed component between two independent points of the attra
 network nodes and 64 instants of the measuring window, Gini's mean difference), so that "locked" can be
 judged relative to the model's own amplitude (see ``measured_thresholds``).
 
-Divergence is a result: a lane whose state becomes non-finite is dropped from the kernel call (the others
+Divergence is a result: a lane whose state becomes non-finite, or leaves 10^6 times the model's initial box
+(``model.initial``), is dropped from the kernel call (the others
 are integrated on from the last finite state, exactly as without it when there is no noise; with noise the
 call that detected it draws its noise again) and reported with ``diverged`` set, its errors NaN.
 
@@ -63,6 +64,7 @@ __all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "SweepPoint",
 _POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
 _SCALE_NODES = 64  # network nodes sampled for the attractor's scale
 _SCALE_TIMES = 64  # instants of the measuring window sampled for it
+_ESCAPE = 1e6  # a state beyond this multiple of the model's initial box has diverged
 # Errors below RELATIVE_TOLERANCE x the attractor's scale (measured in the same run, module docstring) count
 # as locked. For Lorenz (10, 35, 8/3) the scale of x is about 10.3, so this is the 0.1 (units of x) that
 # reads the paper's Figs. 3-4: near a threshold the errors burst at 0.01-0.1, desynchronised clusters sit
@@ -70,7 +72,7 @@ _SCALE_TIMES = 64  # instants of the measuring window sampled for it
 # Rossler's 6.3, the logistic map's 0.40: one fraction fits them all, where one absolute number cannot.
 # Measured on HR, S3, x->x, eps = 0.1 (t = 1000 + 500, seeds 0-4, grid 0.25), the fraction gives
 # induced 5.75-6.25 and controlled 7.25-7.75, where the error traces lock (6.0, 7.5; issue 11).
-RELATIVE_TOLERANCE = 0.01
+RELATIVE_TOLERANCE = 0.005
 
 
 class Cancelled(Exception):
@@ -348,6 +350,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
     measure_every = 1 if model.discrete else max(1, int(round(0.05 / dt)))
     samples_t, samples = [], []
     final = np.full((n, d, nl0), np.nan)
+    escape = _ESCAPE * max(1.0, float(np.max(np.abs(box))))
     diverged_at = np.full(nl0, np.nan)
     # the attractor's scale: observed component of a fixed node subset at evenly spaced measuring instants
     scale_nodes = np.unique(np.linspace(0, su.n_nodes - 1, min(_SCALE_NODES, su.n_nodes)).astype(np.int64))
@@ -411,6 +414,20 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
             ERR_now = np.zeros((2 * M + 1, ln.alive.size))
             continue
         step += k
+        # a finite state far outside the model's initial box has left the attractor for good (Chua's
+        # piecewise-linear outer region grows without bound but stays finite for hundreds of time units)
+        escaped = np.abs(ln.X).max(axis=(0, 1)) > escape
+        if escaped.any():
+            diverged_at[ln.alive[escaped]] = step * dt
+            final[:, :, ln.alive[escaped]] = ln.X[:, :, escaped]
+            keep = ~escaped
+            ln = _Lanes(X=np.ascontiguousarray(ln.X[:, :, keep]), eps=np.ascontiguousarray(ln.eps[keep]),
+                        eta=np.ascontiguousarray(ln.eta[keep]), ERR=np.ascontiguousarray(ln.ERR[:, keep]),
+                        alive=ln.alive[keep])
+            K, ACC, SCR = ln.buffers(nq)
+            ERR_now = np.zeros((2 * M + 1, ln.alive.size))
+            if not ln.alive.size:
+                break
         if on_progress is not None:
             on_progress(step / total)
         if next_scale < scale_at.size and step == scale_at[next_scale]:
@@ -437,7 +454,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
 
 
 def _why(diverged_at: float, dt: float) -> str:
-    return (f"the state became non-finite near t = {diverged_at:.4g} (dt = {dt:.4g}): the dynamics diverge "
+    return (f"the state diverged (non-finite, or 10^6 times the model's initial box) near t = "
+            f"{diverged_at:.4g} (dt = {dt:.4g}): the dynamics diverge "
             "at this coupling (a bounded stable region of the MSF, eq. 10, ends below it) or the node model "
             "escapes its attractor")
 

@@ -230,7 +230,7 @@ def test_divergence_is_a_result(six):
     pat = given_pattern(six, SIX_NODE_PATTERNS["S1"])
     r = simulate(six, pat, get_model("logistic"), [[1.0]], 2.0, None, t_transient=100, t_measure=100,
                  sample_every=1.0)
-    assert r.diverged and "non-finite" in r.reason
+    assert r.diverged and "diverged" in r.reason
     assert np.isnan(r.cluster_errors).all() and np.isnan(r.network_error) and np.isnan(r.scale)
     assert np.isfinite(r.final_state).all()  # the last finite state
     assert 0 < len(r.times) < 201  # the time series stops where the run diverged
