@@ -753,6 +753,90 @@ components:
       title: MSFResult
       description: 'Response of ``POST /v1/msf``: Λ(σ) (eq. 10) with its standard error, stable intervals,
         σ_c.'
+    Measured:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+        tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Tolerance
+          description: lock tolerance (median over the seeds; units of the observed component)
+        relative_tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Relative Tolerance
+          description: the fraction of the attractor's scale used, or null when the request gave an absolute
+            `tolerance`
+        seeds:
+          items:
+            type: integer
+          type: array
+          title: Seeds
+        spread:
+          anyOf:
+          - $ref: '#/components/schemas/Spread'
+          - type: 'null'
+        by_seed:
+          items:
+            $ref: '#/components/schemas/SeedThresholds'
+          type: array
+          title: By Seed
+        diverged:
+          items:
+            type: number
+          type: array
+          title: Diverged
+          description: swept values that diverged in some seed
+      additionalProperties: false
+      type: object
+      title: Measured
+      description: 'Measured thresholds of a sweep: the median over the seeds (a threshold not reached
+        in a seed counts
+
+        as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed''s own.'
     Model:
       additionalProperties: false
       description: 'A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state,
@@ -932,6 +1016,89 @@ components:
       - kind
       title: OrbitsPattern
       type: object
+    SeedThresholds:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+        seed:
+          type: integer
+          title: Seed
+        tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Tolerance
+          description: absolute lock tolerance used (units of the observed component); null when every
+            value diverged
+        induce_intervals:
+          items:
+            items:
+              type: number
+            type: array
+          type: array
+          title: Induce Intervals
+          description: maximal runs [first, last] of swept values where every cluster is locked (a bounded
+            MSF, eq. 10, gives bounded runs)
+        control_intervals:
+          items:
+            items:
+              type: number
+            type: array
+          type: array
+          title: Control Intervals
+          description: the same for the controllers (eta sweeps)
+        diverged:
+          items:
+            type: number
+          type: array
+          title: Diverged
+          description: swept values whose run diverged
+      additionalProperties: false
+      type: object
+      required:
+      - seed
+      title: SeedThresholds
+      description: The thresholds one seed's sweep measured, with the tolerance it used (``Measured.by_seed``).
     SimulationCreated:
       properties:
         id:
@@ -1053,6 +1220,21 @@ components:
           minimum: 0
           title: Seed
           type: integer
+        seeds:
+          anyOf:
+          - items:
+              maximum: 4294967295
+              minimum: 0
+              type: integer
+            maxItems: 64
+            minItems: 1
+            type: array
+          - type: 'null'
+          default: null
+          description: 'run the sweep once per seed (initial conditions, noise, mismatch): points stream
+            per seed (their `seed` field) and the measured thresholds are the median over the seeds, with
+            `spread` [min, max]; instead of `seed`'
+          title: Seeds
         noise:
           default: 0.0
           minimum: 0
@@ -1063,6 +1245,15 @@ components:
           minimum: 0
           title: Mismatch
           type: number
+        tolerance:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          description: 'errors below this (units of the observed state component) count as locked; default:
+            0.005 x the attractor''s scale measured in the same run (its mean absolute difference)'
+          title: Tolerance
       required:
       - network
       - model
@@ -1088,7 +1279,7 @@ components:
           title: Parameter
         measured:
           anyOf:
-          - $ref: '#/components/schemas/Thresholds'
+          - $ref: '#/components/schemas/Measured'
           - type: 'null'
         predicted:
           anyOf:
@@ -1127,6 +1318,17 @@ components:
           - type: integer
           - type: 'null'
           title: Num Points
+        diverged:
+          type: boolean
+          title: Diverged
+          description: 'a single run whose state diverged: its final errors are null and `reason` says
+            where'
+          default: false
+        reason:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Reason
       additionalProperties: false
       type: object
       required:
@@ -1182,6 +1384,64 @@ components:
       - progress
       title: SimulationStatus
       description: '``GET /v1/simulations/{id}``.'
+    Spread:
+      properties:
+        eta_induce:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+      additionalProperties: false
+      type: object
+      title: Spread
+      description: '[min, max] over the seeds of each measured threshold (null: not reached within the
+        sweep).'
     Stability:
       additionalProperties: false
       description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``

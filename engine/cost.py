@@ -19,9 +19,10 @@ x 1000 time units for Lorenz (dimension 3, dt = 0.01, so 10^5 steps) at N = 10^4
 integration (eq. 10) costs about 10 ns per sigma lane and step for dimension 3 (``bench/bench_msf.py``: 81
 lanes x 1.1e5 steps in 0.088 s), SECONDS_PER_TANGENT_STEP per lane, step and state component.
 
-The engine's own ceilings (refused as InvalidInput naming the field, by the engine and at submission):
-MAX_STEPS RK4 steps of one run, MAX_SAMPLES recorded samples of one run, MAX_MSF_LANE_STEPS sigma lanes x
-steps of one MSF.
+The engine's own limits (refused as InvalidInput naming the field): MAX_STEPS RK4 steps of one run and
+MAX_SAMPLES recorded samples of one run (defaults: ``simulate``/``sweep`` take ``max_steps``/``max_samples``,
+which the service sets from its settings for its jobs and checks with the same functions at submission),
+MAX_MSF_LANE_STEPS sigma lanes x steps of one MSF.
 """
 
 from __future__ import annotations
@@ -35,16 +36,16 @@ from engine.errors import InvalidInput
 
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
-           "simulation_cost", "msf_cost", "MSF_REFINE_LANES"]
+           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
 MAX_MSF_LANE_STEPS = 4e9
 SECONDS_PER_COMPONENT_STEP = 1.5e-8
 SECONDS_PER_TANGENT_STEP = 3.3e-9
-# The MSF refines each sign change of Lambda with 16 more sigma lanes; the cost assumes at most 4 of them
-# (engine.msf._REFINE_POINTS), so an MSF is priced before its sign changes are known.
-MSF_REFINE_LANES = 4 * 16
+# The MSF refines each sign change of Lambda with engine.msf's _REFINE_POINTS more sigma lanes; the cost
+# assumes at most this many sign changes, so that an MSF is priced before its sign changes are known.
+MSF_SIGN_CHANGES = 4
 
 
 @dataclass(frozen=True)
@@ -97,46 +98,56 @@ def sweep_extremes(parameter: str | None, values, epsilon: float | None, eta: fl
     return top, float(eta or 0.0), eta is not None
 
 
-def run_steps(t_transient: float, t_measure: float, dt: float) -> tuple[int, int]:
-    """(transient steps, measuring steps) of one run; InvalidInput("t_measure") beyond MAX_STEPS."""
+def run_steps(t_transient: float, t_measure: float, dt: float, max_steps: int = MAX_STEPS) -> tuple[int, int]:
+    """(transient steps, measuring steps) of one run; InvalidInput("t_measure") beyond ``max_steps``."""
     total = (t_transient + t_measure) / dt
-    if not total <= MAX_STEPS:  # also inf and nan (a step rule that underflowed)
+    if not total <= max_steps + 0.5:  # also inf and nan (a step rule that underflowed)
         shown = f"{total:.3g}" if math.isfinite(total) else "too many"
         raise InvalidInput("t_measure", f"(t_transient + t_measure) / dt = {shown} steps of dt = {dt:.3g}; the "
-                                        f"engine's limit is {MAX_STEPS} steps per run (a smaller epsilon, eta or "
+                                        f"limit is {max_steps} steps per run (a smaller epsilon, eta or "
                                         "coupling weight gives a larger step)")
     n_tr = int(round(t_transient / dt))
     n_me = max(1, int(round(t_measure / dt)))
-    if n_tr + n_me > MAX_STEPS:
-        raise InvalidInput("t_measure", f"{n_tr + n_me} steps of dt = {dt:.3g}; the engine's limit is {MAX_STEPS}")
+    if n_tr + n_me > max_steps:
+        raise InvalidInput("t_measure", f"{n_tr + n_me} steps of dt = {dt:.3g}; the limit is {max_steps} per run")
     return n_tr, n_me
 
 
-def sample_steps(steps: int, dt: float, sample_every: float | None) -> int | None:
-    """Steps between recorded samples (None: no samples); InvalidInput("sample_every") beyond MAX_SAMPLES."""
+def sample_steps(steps: int, dt: float, sample_every: float | None, max_samples: int = MAX_SAMPLES) -> int | None:
+    """Steps between recorded samples (None: no samples); InvalidInput("sample_every") beyond ``max_samples``."""
     if sample_every is None:
         return None
     spp = max(1, int(round(sample_every / dt))) if math.isfinite(sample_every / dt) else steps
-    if steps / spp > MAX_SAMPLES:
-        raise InvalidInput("sample_every", f"would record {steps // spp} samples, more than the engine's limit of "
-                                           f"{MAX_SAMPLES}; sample less often")
+    if steps / spp > max_samples:
+        raise InvalidInput("sample_every", f"would record {steps // spp} samples, more than the limit of "
+                                           f"{max_samples} per run; sample less often")
     return spp
 
 
-def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
-                    parameter: str | None = None, values=None, seeds: int = 1, t_transient: float,
-                    t_measure: float, dt: float | None = None, sample_every: float | None = None) -> Cost:
-    """The cost of ``engine.simulate.simulate`` (``parameter`` None) or of ``sweep`` over ``values``, once per
-    seed. Raises the InvalidInput the engine would raise for the same run (steps, samples)."""
+def simulation_step(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
+                    parameter: str | None = None, values=None) -> float:
+    """The step rule's dt for a run (``parameter`` None) or for a whole sweep (taken at its largest value)."""
     from engine.msf import coupling_matrix
 
     gamma = coupling_matrix(coupling, model.dim)
     eps_max, eta_max, controlled = sweep_extremes(parameter, values, epsilon, eta)
+    return step_size(model, max_degree(network, pattern if controlled else None),
+                     float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
+
+
+def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
+                    parameter: str | None = None, values=None, seeds: int = 1, t_transient: float,
+                    t_measure: float, dt: float | None = None, sample_every: float | None = None,
+                    max_steps: int = MAX_STEPS, max_samples: int = MAX_SAMPLES) -> Cost:
+    """The cost of ``engine.simulate.simulate`` (``parameter`` None) or of ``sweep`` over ``values``, once per
+    seed. Raises the InvalidInput the engine would raise for the same run with the same limits (steps,
+    samples)."""
+    _, _, controlled = sweep_extremes(parameter, values, epsilon, eta)
     if dt is None:
-        dt = step_size(model, max_degree(network, pattern if controlled else None),
-                       float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
-    n_tr, n_me = run_steps(t_transient, t_measure, dt)
-    sample_steps(n_tr + n_me, dt, sample_every)
+        dt = simulation_step(network, pattern, model, coupling, epsilon=epsilon, eta=eta, parameter=parameter,
+                             values=values)
+    n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
+    sample_steps(n_tr + n_me, dt, sample_every, max_samples)
     units = network.num_nodes + (pattern.num_clusters if controlled else 0)
     runs = (len(values) if parameter is not None else 1) * max(1, int(seeds))
     node_steps = float(units) * (n_tr + n_me) * runs
@@ -144,15 +155,22 @@ def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None,
                 node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
 
 
+def msf_refine_lanes() -> int:
+    """The sigma lanes an MSF may add to refine its sign changes (priced in advance)."""
+    from engine.msf import _REFINE_POINTS
+
+    return MSF_SIGN_CHANGES * _REFINE_POINTS
+
+
 def msf_cost(model, *, num_points: int, t_transient: float, t_measure: float, dt: float | None = None) -> Cost:
     """The cost of ``engine.msf.master_stability`` (grid pass plus the refinement lanes it may add);
     InvalidInput("t_measure") beyond MAX_MSF_LANE_STEPS."""
     step = 1.0 if model.discrete else float(dt or model.dt)
     steps = (t_transient + t_measure) / step
-    lanes = int(num_points) + MSF_REFINE_LANES
+    lanes = int(num_points) + msf_refine_lanes()
     lane_steps = steps * lanes
     if not lane_steps <= MAX_MSF_LANE_STEPS:
-        raise InvalidInput("t_measure", f"(num_points + {MSF_REFINE_LANES} refinement lanes) x (t_transient + "
+        raise InvalidInput("t_measure", f"(num_points + {msf_refine_lanes()} refinement lanes) x (t_transient + "
                                         f"t_measure) / dt = {lane_steps:.3g} lane-steps exceeds the engine's limit "
                                         f"of {MAX_MSF_LANE_STEPS:.3g}")
     return Cost(dt=step, steps=int(round(steps)), units=lanes, dim=model.dim, runs=1, node_steps=lane_steps,

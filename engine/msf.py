@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine import kernels
+from engine import cost
 from engine.errors import InvalidInput
 from engine.models import NodeModel
 
@@ -28,7 +29,6 @@ __all__ = ["MSFResult", "master_stability", "ModelDiverged", "lyapunov_curve", "
 
 _REFINE_POINTS = 16  # interior points per bracketed sign change in the refinement pass
 _RENORM_EVERY = 10  # steps between renormalisations of the tangent vectors
-_MAX_LANE_STEPS = 4e9  # refuse requests that would run for minutes (sigma points x steps)
 _CACHE: "OrderedDict[tuple, MSFResult]" = OrderedDict()
 _CACHE_SIZE = 64
 
@@ -162,8 +162,7 @@ def master_stability(model: NodeModel, coupling, sigma_range=(0.0, 20.0), num_po
     step = 1.0 if model.discrete else (dt or model.dt)
     if t_measure / step < num_batches:
         raise InvalidInput("t_measure", f"too short: needs at least {num_batches} steps")
-    if (t_transient + t_measure) / step * (num_points + _REFINE_POINTS * 4) > _MAX_LANE_STEPS:
-        raise InvalidInput("t_measure", "too long for this many sigma points (limit ~4e9 point-steps)")
+    cost.msf_cost(model, num_points=num_points, t_transient=t_transient, t_measure=t_measure, dt=dt)  # its limit
 
     key = (model.key, gamma.tobytes(), lo, hi, int(num_points), t_transient, t_measure, int(seed), dt,
            num_batches, refine)

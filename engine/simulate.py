@@ -238,10 +238,8 @@ def sweep_step(network: Network, pattern: Pattern, model: NodeModel, coupling, *
                epsilon: float | None = None, eta: float | None = None) -> float:
     """The RK4 step ``sweep`` takes for the whole sweep (the step rule at the largest swept value), so that a
     sweep cut into chunks (e.g. by the service, one task per chunk) integrates exactly like the whole."""
-    eps_max, eta_max, controlled = cost.sweep_extremes(parameter, values, epsilon, eta)
-    gamma = coupling_matrix(coupling, model.dim)
-    return step_size(model, cost.max_degree(network, pattern if controlled else None),
-                     float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
+    return cost.simulation_step(network, pattern, model, coupling, epsilon=epsilon, eta=eta, parameter=parameter,
+                                values=values)
 
 
 def _num(v, fieldname, *, lo=None, allow_none=False, strict=False):
@@ -316,7 +314,8 @@ class _Lanes:
 
 
 def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure, dt, sample_every, seed,
-         noise, mismatch, observable, on_sample=None, should_stop=None, cancel_event=None, on_progress=None):
+         noise, mismatch, observable, on_sample=None, should_stop=None, cancel_event=None, on_progress=None,
+         max_steps=cost.MAX_STEPS, max_samples=cost.MAX_SAMPLES):
     """Integrate L lanes. Returns (time-averaged ERR[2M+1, L] (NaN columns for diverged lanes), samples,
     dt, final X[N+M, d, L] (a diverged lane: its last finite state), scale[L], diverged_at[L] (NaN: finite))."""
     model = su.model
@@ -326,9 +325,9 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
     if dt is None:
         dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(np.abs(eps))),
                        float(np.max(np.abs(eta))) if su.n_ctrl else 0.0)
-    n_tr, n_me = cost.run_steps(t_transient, t_measure, dt)
+    n_tr, n_me = cost.run_steps(t_transient, t_measure, dt, max_steps)
     total = n_tr + n_me
-    spp = cost.sample_steps(total, dt, sample_every)
+    spp = cost.sample_steps(total, dt, sample_every, max_samples)
     rng = np.random.default_rng(seed)
     box = np.array(model.initial, dtype=np.float64)
     x0 = rng.uniform(box[:, 0], box[:, 1], size=(n, d))
@@ -466,14 +465,16 @@ def _why(diverged_at: float, dt: float) -> str:
 def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float,
              eta: float | None, *, t_transient: float = 100.0, t_measure: float = 500.0, dt: float | None = None,
              sample_every: float | None = None, seed: int = 0, noise: float = 0.0, mismatch: float = 0.0,
-             observable: int = 0, on_sample=None, should_stop=None, on_progress=None) -> SimulationResult:
+             observable: int = 0, on_sample=None, should_stop=None, on_progress=None,
+             max_steps: int = cost.MAX_STEPS, max_samples: int = cost.MAX_SAMPLES) -> SimulationResult:
     """Integrate the enlarged network of eqs. (3)-(4) (errata 3-4) once; ``eta=None``: plain eq. (1).
 
     ``on_sample(t, cluster_errors, controller_errors, network_error)`` receives instantaneous errors every
     ``sample_every`` time units (from t = 0). ``should_stop()`` is polled at least every ~0.1 s of wall
     time; when it returns True, :class:`Cancelled` is raised. ``on_progress(fraction)`` follows each
     kernel call (about every 0.05 s). A run whose state becomes non-finite returns ``diverged=True`` with
-    NaN errors, its samples up to the divergence and a ``reason``.
+    NaN errors, its samples up to the divergence and a ``reason``. ``max_steps`` / ``max_samples`` bound
+    one run (``engine.cost``; InvalidInput on "t_measure" / "sample_every" beyond them).
     """
     t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
@@ -483,7 +484,8 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
     avg, (st, sv), dt_used, X, scale, diverged_at = _run(
         su, np.array([epsilon]), np.array([eta or 0.0]), t_transient=t_transient, t_measure=t_measure, dt=dt,
         sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch, observable=observable,
-        on_sample=on_sample, should_stop=should_stop, on_progress=on_progress)
+        on_sample=on_sample, should_stop=should_stop, on_progress=on_progress, max_steps=max_steps,
+        max_samples=max_samples)
     M = su.num_clusters
     e = avg[:, 0]
     ctrl = e[M:2 * M].copy() if su.n_ctrl else np.zeros(0)
@@ -500,7 +502,8 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
           epsilon: float | None = None, eta: float | None = None, t_transient: float = 100.0,
           t_measure: float = 500.0, dt: float | None = None, seed: int = 0, noise: float = 0.0,
           mismatch: float = 0.0, observable: int = 0, on_point=None, should_stop=None,
-          workers: int | None = None, lanes: int | None = None, on_progress=None) -> SweepResult:
+          workers: int | None = None, lanes: int | None = None, on_progress=None,
+          max_steps: int = cost.MAX_STEPS) -> SweepResult:
     """Time-averaged errors of eqs. (3)-(4) for each value of ``parameter`` ("eta" or "epsilon").
 
     An eta sweep needs ``epsilon``; an epsilon sweep takes ``eta=None`` (plain network, eq. 1) or a fixed
@@ -510,7 +513,7 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     errors); ``should_stop()`` is polled at least every ~0.1 s; on True, :class:`Cancelled` is raised.
     ``on_progress(fraction)`` is called from the calling thread, at most every 0.05 s. ``lanes`` (values per
     kernel call) defaults to one group per worker, or to groups of 8 when the sweep is long enough that
-    points should stream in before the end.
+    points should stream in before the end. ``max_steps`` bounds one run, as in :func:`simulate`.
     """
     if parameter not in ("eta", "epsilon"):
         raise InvalidInput("sweep.parameter", "must be 'eta' or 'epsilon'")
@@ -554,7 +557,7 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     div_out = np.full(P, np.nan)
     cancel = threading.Event()
     opts = dict(t_transient=t_transient, t_measure=t_measure, dt=dt, sample_every=None, seed=seed, noise=noise,
-                mismatch=mismatch, observable=observable, should_stop=None, cancel_event=cancel)
+                mismatch=mismatch, observable=observable, should_stop=None, cancel_event=cancel, max_steps=max_steps)
 
     frac = [0.0] * len(groups)
     last = [0.0, -1.0]  # time and value of the last on_progress call

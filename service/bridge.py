@@ -231,8 +231,11 @@ def plan(body, settings=None) -> dict:
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,
                        sample_every=req.sample_every, seed=req.seed, noise=req.noise, mismatch=req.mismatch)
+    priced = limits.check_simulation_cost(req, settings, network, pattern, model, coupling_matrix(req.coupling)) \
+        if settings is not None else None
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
-            "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0}
+            "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0,
+            "num_seeds": len(req.seed_list()), "cost": priced}
 
 
 FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "models": lambda body, settings=None: models_catalogue()}

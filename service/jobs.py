@@ -6,6 +6,11 @@ measured thresholds over all points (and the predicted ones of eqs. 12, 13 when 
 Event keys (channel, seq): ``s:0`` samples (seq = sample number), ``p:0`` progress of a single run (seq = the
 5% step reached), ``x:{task}`` sweep points (seq = position within the task). A rerun of a task after a
 crash produces the same keys, so the EMIT script drops what was already written.
+
+Seeds: a sweep over several seeds is one list of values x seeds points, seed after seed; a task's [lo, hi)
+lies within one seed, and its points carry ``seed`` and ``index`` (the value's position). A diverged value is
+a point with ``diverged: true``, null errors and a ``reason``; the job still succeeds. The engine runs with
+the settings' ``max_steps`` / ``max_samples``, the limits the request was priced with at submission.
 """
 from __future__ import annotations
 
@@ -15,14 +20,13 @@ import time
 
 from syncpin import wire
 
-from service import bridge
+from service import bridge, limits
 from service.responses import strict
 from service.settings import Settings
 from service.store import WorkerStore
 from service.task import Current, Emitter, Stop
 
 PROGRESS_STEPS = 20
-DEFAULT_SAMPLES = 500
 
 
 def _f(x):
@@ -31,6 +35,11 @@ def _f(x):
 
 def _errors(values) -> list:
     return [_f(v) for v in values]
+
+
+def _control_eta(req: wire.SimulationRequest) -> float | None:
+    """The pinning gain of the request; None: no controllers (eq. 1)."""
+    return req.control.eta if req.control is not None else None
 
 
 def _inputs(req: wire.SimulationRequest):
@@ -47,7 +56,7 @@ def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> 
     if req.dt is not None:
         return req.dt
     return sweep_step(network, pattern, model, coupling, parameter=req.sweep.parameter, values=req.sweep.values,
-                      epsilon=req.epsilon, eta=req.control.eta if req.control is not None else None)
+                      epsilon=req.epsilon, eta=_control_eta(req))
 
 
 def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fields: dict) -> None:
@@ -60,9 +69,10 @@ def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fi
 
     try:
         if req.sweep is None:
-            _single(store, cur, req, emitter, should_stop)
+            _single(store, settings, cur, req, emitter, should_stop)
         else:
-            _sweep_task(store, cur, req, emitter, should_stop, int(fields.get("lo", 0)), int(fields.get("hi", 0)))
+            _sweep_task(store, settings, cur, req, emitter, should_stop, int(fields.get("lo", 0)),
+                        int(fields.get("hi", 0)))
     except Exception as exc:
         from engine.simulate import Cancelled
 
@@ -80,14 +90,13 @@ def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fi
         emitter.close()
 
 
-def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop) -> None:
+def _single(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, emitter,
+            should_stop) -> None:
     from engine.simulate import simulate
 
     network, pattern, model, coupling = _inputs(req)
     horizon = req.t_transient + req.t_measure
-    sample_every = req.sample_every or horizon / DEFAULT_SAMPLES
-    if model.discrete:
-        sample_every = max(1.0, float(round(sample_every)))
+    sample_every = limits.sample_every(req, model.discrete)
     state = {"seq": -1, "step": 0}
 
     def on_sample(t, cluster_errors, controller_errors, network_error):
@@ -102,10 +111,10 @@ def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitt
             emitter.add("p:0", step, "progress", {"fraction": frac}, progress=frac)
 
     t0 = time.perf_counter()
-    result = simulate(network, pattern, model, coupling, req.epsilon, req.control.eta if req.control else None,
+    result = simulate(network, pattern, model, coupling, req.epsilon, _control_eta(req),
                       t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt, sample_every=sample_every,
-                      seed=req.seed, noise=req.noise, mismatch=req.mismatch, on_sample=on_sample,
-                      should_stop=should_stop)
+                      seed=req.seed_list()[0], noise=req.noise, mismatch=req.mismatch, on_sample=on_sample,
+                      should_stop=should_stop, max_steps=settings.max_steps, max_samples=settings.max_samples)
     emitter.flush()
     run = time.perf_counter() - t0
     if cur.stop:
@@ -119,37 +128,45 @@ def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitt
         "final_network_error": _f(result.network_error),
         "num_samples": state["seq"] + 1,
         "predicted": _predicted(req, network, pattern, "eta" if req.control else "epsilon"),
+        "diverged": result.diverged, "reason": result.reason,
     }
     _succeed(store, cur.job_id, out)
 
 
-def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop, lo: int,
-                hi: int) -> None:
+def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, emitter,
+                should_stop, lo: int, hi: int) -> None:
     from engine.simulate import sweep
 
     network, pattern, model, coupling = _inputs(req)
     dt = sweep_dt(req, network, pattern, model, coupling)
+    n_values = len(req.sweep.values)
+    seed_pos = lo // n_values
+    seed = req.seed_list()[seed_pos]
+    base = seed_pos * n_values  # lo, hi are positions in the values x seeds list
     channel = f"x:{cur.task}"
     mark = store.mark(cur.job_id, channel)
     done = int(mark) + 1 if mark is not None else 0  # resume: points below the mark are already streamed
     start = lo + done
     if start < hi:
-        values = req.sweep.values[start:hi]
+        values = req.sweep.values[start - base:hi - base]
         state = {"j": done - 1}
 
-        def on_point(value, cluster_errors, controller_errors, network_error):
+        def on_point(p):
             state["j"] += 1
-            index = lo + state["j"]
+            g = lo + state["j"]
             emitter.add(channel, state["j"], "point", {
-                "value": _f(value), "index": index, "cluster_errors": _errors(cluster_errors),
-                "controller_errors": _errors(controller_errors), "network_error": _f(network_error)},
-                point_index=index)
+                "value": _f(p.value), "index": g - base, "seed": seed,
+                "cluster_errors": None if p.diverged else _errors(p.cluster_errors),
+                "controller_errors": None if p.diverged else _errors(p.controller_errors),
+                "network_error": None if p.diverged else _f(p.network_error),
+                "scale": _f(p.scale), "diverged": p.diverged, "reason": p.reason}, point_index=g)
 
         sweep(network, pattern, model, coupling, parameter=req.sweep.parameter, values=values,
               epsilon=req.epsilon if req.sweep.parameter == "eta" else None,
-              eta=(req.control.eta if req.control else None) if req.sweep.parameter == "epsilon" else None,
-              t_transient=req.t_transient, t_measure=req.t_measure, dt=dt, seed=req.seed, noise=req.noise,
-              mismatch=req.mismatch, on_point=on_point, should_stop=should_stop, workers=1)
+              eta=_control_eta(req) if req.sweep.parameter == "epsilon" else None,
+              t_transient=req.t_transient, t_measure=req.t_measure, dt=dt, seed=seed, noise=req.noise,
+              mismatch=req.mismatch, on_point=on_point, should_stop=should_stop, workers=1,
+              max_steps=settings.max_steps)
         emitter.flush()
     if cur.stop:
         raise Stop(cur.reason)
@@ -160,34 +177,64 @@ def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, e
 
 def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest, network, pattern) -> None:
     import numpy as np
-    from engine.simulate import SweepResult, measured_thresholds
+    from engine.simulate import SweepResult, measured_thresholds, seed_summary
 
     points = store.points(cur.job_id)
-    if len(points) != len(req.sweep.values):
-        raise RuntimeError(f"the sweep has {len(points)} of {len(req.sweep.values)} points")
-
-    def arr(name, width):
-        rows = [[np.nan if x is None else x for x in p[name]] for p in points]
-        return np.asarray(rows, dtype=float).reshape(len(points), width)
-
+    seeds = req.seed_list()
+    n_values = len(req.sweep.values)
+    if len(points) != n_values * len(seeds):
+        raise RuntimeError(f"the sweep has {len(points)} of {n_values * len(seeds)} points")
     m = len(pattern.clusters)
-    ctrl_width = len(points[0]["controller_errors"])
-    result = SweepResult(
-        parameter=req.sweep.parameter, values=np.asarray([p["value"] for p in points], dtype=float),
-        cluster_errors=arr("cluster_errors", m), controller_errors=arr("controller_errors", ctrl_width),
-        network_error=np.asarray([np.nan if p["network_error"] is None else p["network_error"] for p in points]),
-        nontrivial=np.flatnonzero(np.asarray([len(c) for c in pattern.clusters]) > 1),
-        epsilon=req.epsilon if req.sweep.parameter == "eta" else None,
-        eta=(req.control.eta if req.control else None) if req.sweep.parameter == "epsilon" else None,
-        dt=0.0,
-    )
-    mt = measured_thresholds(result)
-    measured = {"eta_induce": mt.eta_induce, "eta_control": mt.eta_control,
-                "epsilon_window": list(mt.epsilon_window) if mt.epsilon_window is not None else None}
-    locks = list(mt.cluster_lock)
-    measured["cluster_eta" if req.sweep.parameter == "eta" else "cluster_epsilon"] = locks
-    out = {"kind": "sweep", "parameter": req.sweep.parameter, "measured": bridge.jsonable(measured),
-           "predicted": _predicted(req, network, pattern, req.sweep.parameter), "num_points": len(points)}
+    nontrivial = np.flatnonzero(np.asarray([len(c) for c in pattern.clusters]) > 1)
+    sweep_param = req.sweep.parameter
+    ctrl_width = m if sweep_param == "eta" or req.control is not None else 0  # the controllers are integrated
+
+    def rows(pts, name, width):
+        out = np.full((len(pts), width), np.nan)
+        for r, p in enumerate(pts):
+            if p.get(name) is not None:
+                out[r] = [np.nan if x is None else x for x in p[name]]
+        return out
+
+    per_seed, by_seed, diverged = [], [], set()
+    for seed in seeds:
+        # a point stored before seeds existed has no "seed": it belongs to the only seed
+        pts = sorted((p for p in points if p.get("seed", seeds[0]) == seed), key=lambda p: p["index"])
+        result = SweepResult(
+            parameter=sweep_param, values=np.asarray([p["value"] for p in pts], dtype=float),
+            cluster_errors=rows(pts, "cluster_errors", m), controller_errors=rows(pts, "controller_errors", ctrl_width),
+            network_error=np.asarray([np.nan if p.get("network_error") is None else p["network_error"] for p in pts]),
+            nontrivial=nontrivial, epsilon=req.epsilon if sweep_param == "eta" else None,
+            eta=_control_eta(req) if sweep_param == "epsilon" else None, dt=0.0,
+            scale=np.asarray([np.nan if p.get("scale") is None else p["scale"] for p in pts]),
+            diverged=np.asarray([bool(p.get("diverged")) for p in pts]),
+        )
+        mt = measured_thresholds(result, req.tolerance)
+        per_seed.append(mt)
+        diverged.update(mt.diverged)
+        one = {"seed": seed, "tolerance": mt.tolerance, "diverged": list(mt.diverged), "reasons": dict(mt.reasons),
+               "induce_intervals": [list(r) for r in mt.induce_intervals],
+               "control_intervals": [list(r) for r in mt.control_intervals]}
+        if sweep_param == "eta":
+            one.update(eta_induce=mt.eta_induce, eta_control=mt.eta_control, cluster_eta=list(mt.cluster_lock))
+        else:
+            one.update(epsilon_window=list(mt.epsilon_window) if mt.epsilon_window else None,
+                       cluster_epsilon=list(mt.cluster_lock))
+        by_seed.append(one)
+    summary = seed_summary(per_seed)
+    locks = "cluster_eta" if sweep_param == "eta" else "cluster_epsilon"
+    spread = {k: v for k, v in summary["spread"].items() if k != "cluster_lock"}
+    spread[locks] = summary["spread"]["cluster_lock"]
+    tols = [t.tolerance for t in per_seed if t.tolerance is not None]
+    measured = {k: v for k, v in summary.items() if k not in ("spread", "cluster_lock")}
+    measured.update({locks: summary["cluster_lock"], "spread": spread, "by_seed": by_seed, "seeds": seeds,
+                     "tolerance": float(np.median(tols)) if tols else None,
+                     "relative_tolerance": per_seed[0].relative, "diverged": sorted(diverged),
+                     "reasons": dict(per_seed[0].reasons) if len(seeds) == 1 else {}})
+    if sweep_param == "eta":
+        measured.setdefault("epsilon_window", None)
+    out = {"kind": "sweep", "parameter": sweep_param, "measured": bridge.jsonable(measured),
+           "predicted": _predicted(req, network, pattern, sweep_param), "num_points": len(points)}
     _succeed(store, cur.job_id, out)
 
 

@@ -36,16 +36,22 @@ class Settings(BaseSettings):
     # 10^5-node synthetic network takes 11.9 s (ca_condmat, 21 363 nodes: 2.6 s), inside analysis_timeout.
     max_nodes: int = Field(100_000, ge=1)
     max_edges: int = Field(500_000, ge=0)
-    max_sim_nodes: int = Field(2_000, ge=1)
+    # Simulations are limited by what they cost (engine.cost: the engine's own step rule), not by their
+    # node count: the US grid (4941 nodes) costs ~23 s per eta value and 1000 time units on one core.
     max_sweep_points: int = Field(1_000, ge=1)
-    max_samples: int = Field(200_000, ge=1, description="t_measure / sample_every of one run")
-    max_steps: int = Field(20_000_000, ge=1, description="(t_transient + t_measure) / dt of one run; "
-                           "at most the engine's own limit (engine.simulate._MAX_STEPS), so that a run the engine "
-                           "would refuse is a 422 at submission, not a failed job")
-    max_sim_node_steps: float = Field(2e9, gt=0, description="nodes x steps x sweep points of one job")
+    max_seeds: int = Field(16, ge=1, description="seeds of one simulation request")
+    max_samples: int = Field(200_000, ge=1, description="samples of one run; the job's engine runs with it")
+    max_steps: int = Field(20_000_000, ge=1, description="RK4 steps (t_transient + t_measure) / dt of one run, dt "
+                           "from the engine's step rule; the job's engine runs with this limit")
+    max_sim_node_steps: float = Field(1e10, gt=0, description="(nodes + controllers) x steps x sweep values x "
+                                      "seeds of one job (engine.cost.simulation_cost)")
+    max_job_seconds: float = Field(600.0, gt=0, description="estimated single-core seconds of one simulation "
+                                   "job (engine.cost, times COST_FACTOR)")
+    cost_factor: float = Field(1.0, gt=0, description="this machine's time per node-step relative to engine.cost's "
+                               "calibration (4.6 ms per node x eta x 1000 t.u., bench/bench_simulate.py)")
     max_msf_points: int = Field(2_000, ge=2)
-    max_msf_time: float = Field(1e5, gt=0, description="num_points x (t_transient + t_measure)")
-    default_dt: float = Field(0.01, gt=0, description="dt assumed for limits when a request gives none")
+    max_msf_seconds: float = Field(30.0, gt=0, description="estimated single-core seconds of one master stability "
+                                   "function (engine.cost.msf_cost, times COST_FACTOR)")
     max_expression_chars: int = Field(2_000, ge=1)
 
     # Queue and workers.

@@ -24,10 +24,15 @@ async def create_simulation(body: JsonBody, pool: PoolDep, store: StoreDep, sett
     that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``."""
     plan = await pool.run("plan", body, settings.analysis_timeout)
     n_values = int(plan["num_values"])
+    n_seeds = int(plan.get("num_seeds") or 1)
+    # a sweep over several seeds is one list of n_values x n_seeds points, seed after seed (point g is value
+    # g % n_values of seed g // n_values); no task straddles two seeds
+    chunks = [(k * n_values + lo, k * n_values + hi) for k in range(n_seeds)
+              for lo, hi in sweep_chunks(n_values, settings.sweep_chunk)]
     job_id = await store.enqueue(
         request=plan["request"], kind="sweep" if n_values else "simulation",
-        chunks=sweep_chunks(n_values, settings.sweep_chunk) if n_values else [(0, 0)],
-        total_units=n_values if n_values else SINGLE_RUN_UNITS)
+        chunks=chunks if n_values else [(0, 0)],
+        total_units=n_values * n_seeds if n_values else SINGLE_RUN_UNITS)
     return JSONResponse(status_code=202, content=validated(wire.SimulationCreated, {
         "id": job_id, "status": "queued", "links": links(job_id)}))
 

@@ -28,7 +28,8 @@ __all__ = [
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
-    "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus",
+    "JobStatus", "JobError", "Thresholds", "Measured", "SeedThresholds", "Spread", "SimulationResult",
+    "SimulationStatus",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
     "EVENT_MODELS", "TERMINAL_STATUSES", "parse_event",
     "ModelParameter", "ModelInfo", "ModelsResponse",
@@ -229,6 +230,10 @@ class MSFRequest(_Request):
         return r
 
 
+Seed = Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)]
+MAX_SEEDS = 64
+
+
 class Control(_Request):
     """Pinning control of eqs. (3)-(4): one controller per cluster, gain η."""
 
@@ -264,9 +269,32 @@ class SimulationRequest(_Request):
     dt: Positive | None = Field(default=None, description="RK4 step; default: the engine's step rule")
     sample_every: Positive | None = Field(
         default=None, description="time between sample events of a single run; default (t_transient + t_measure)/500")
-    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    seed: Seed = 0
+    seeds: Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] | None = Field(
+        default=None, description="run the sweep once per seed (initial conditions, noise, mismatch): points "
+        "stream per seed (their `seed` field) and the measured thresholds are the median over the seeds, "
+        "with `spread` [min, max]; instead of `seed`")
     noise: NonNegative = 0.0
     mismatch: NonNegative = 0.0
+    tolerance: Positive | None = Field(
+        default=None, description="errors below this (units of the observed state component) count as locked; "
+        "default: 0.005 x the attractor's scale measured in the same run (its mean absolute difference)")
+
+    @model_validator(mode="after")
+    def _seeds(self):
+        if self.seeds is None:
+            return self
+        if "seed" in self.model_fields_set:
+            raise ValueError("give `seed` or `seeds`, not both")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ValueError("`seeds` must not repeat a seed")
+        if self.sweep is None and len(self.seeds) > 1:
+            raise ValueError("several `seeds` need a `sweep` (a single run takes one `seed`)")
+        return self
+
+    def seed_list(self) -> list[int]:
+        """The seeds the job runs, in order."""
+        return list(self.seeds) if self.seeds is not None else [self.seed]
 
 
 # -------------------------------------------------------------------------------------------- outputs
@@ -386,18 +414,59 @@ class Thresholds(_Response):
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
+class SeedThresholds(Thresholds):
+    """The thresholds one seed's sweep measured, with the tolerance it used (``Measured.by_seed``)."""
+
+    seed: int
+    tolerance: OptFinite = Field(default=None, description="absolute lock tolerance used (units of the "
+                                 "observed component); null when every value diverged")
+    induce_intervals: list[list[float]] = Field(
+        default_factory=list, description="maximal runs [first, last] of swept values where every cluster is "
+        "locked (a bounded MSF, eq. 10, gives bounded runs)")
+    control_intervals: list[list[float]] = Field(
+        default_factory=list, description="the same for the controllers (eta sweeps)")
+    diverged: list[float] = Field(default_factory=list, description="swept values whose run diverged")
+
+
+class Spread(_Response):
+    """[min, max] over the seeds of each measured threshold (null: not reached within the sweep)."""
+
+    eta_induce: list[OptFinite] | None = None
+    eta_control: list[OptFinite] | None = None
+    epsilon_window: list[list[OptFinite]] | None = None
+    cluster_eta: list[list[OptFinite]] | None = None
+    cluster_epsilon: list[list[OptFinite]] | None = None
+
+
+class Measured(Thresholds):
+    """Measured thresholds of a sweep: the median over the seeds (a threshold not reached in a seed counts
+    as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed's own."""
+
+    tolerance: OptFinite = Field(default=None, description="lock tolerance (median over the seeds; units of "
+                                 "the observed component)")
+    relative_tolerance: OptFinite = Field(default=None, description="the fraction of the attractor's scale "
+                                          "used, or null when the request gave an absolute `tolerance`")
+    seeds: list[int] = Field(default_factory=list)
+    spread: Spread | None = None
+    by_seed: list[SeedThresholds] = Field(default_factory=list)
+    diverged: list[float] = Field(default_factory=list, description="swept values that diverged in some seed")
+
+
 class SimulationResult(_Response):
     """Payload of the ``result`` event and of ``result`` in the job status."""
 
     kind: Literal["simulation", "sweep"]
     parameter: Literal["eta", "epsilon"] | None = None
-    measured: Thresholds | None = None
+    measured: Measured | None = None
     predicted: Thresholds | None = None
     final_cluster_errors: list[OptFinite] | None = None
     final_controller_errors: list[OptFinite] | None = None
     final_network_error: OptFinite = None
     num_samples: int | None = None
     num_points: int | None = None
+    diverged: bool = Field(default=False, description="a single run whose state diverged: its final errors "
+                           "are null and `reason` says where")
+    reason: str | None = None
 
 
 class SimulationStatus(_Response):
@@ -430,9 +499,15 @@ class PointEvent(_Response):
 
     value: float
     index: int | None = Field(default=None, description="position of the value in the sweep")
-    cluster_errors: list[OptFinite]
-    controller_errors: list[OptFinite]
+    seed: int | None = Field(default=None, description="the seed of this run (a request with `seeds` streams "
+                             "one point per value and seed)")
+    cluster_errors: list[OptFinite] | None = Field(description="null when the run diverged")
+    controller_errors: list[OptFinite] | None = Field(description="null when the run diverged")
     network_error: OptFinite = None
+    scale: OptFinite = Field(default=None, description="the attractor's scale measured in this run: the mean "
+                             "absolute difference of the observed component between two independent points")
+    diverged: bool = False
+    reason: str | None = Field(default=None, description="why the run diverged")
 
 
 class ProgressEvent(_Response):
