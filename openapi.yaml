@@ -155,52 +155,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
-  /v1/thresholds:
-    post:
-      tags:
-      - analysis
-      summary: Create Thresholds
-      description: 'η_induce, η_control and per-cluster η where the largest Lyapunov exponents along the
-        controllers'' and
-
-        the clusters'' pinned trajectories cross 0, each with an error bar, and ``paper``: the same from
-        eqs. (12),
-
-        (13), (29). Runs in the engine pool under ``settings.thresholds_timeout`` (504 beyond it). Body:
-
-        ``ThresholdsRequest``.'
-      operationId: create_thresholds_v1_thresholds_post
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/ThresholdsRequest'
-        required: true
-      responses:
-        '200':
-          description: Successful Response
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ThresholdsResult'
-        '422':
-          description: 'invalid input: each item names the field'
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ValidationErrorResponse'
-        '413':
-          description: body too large
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '503':
-          description: busy or time limit reached; see Retry-After
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
   /v1/simulations:
     post:
       tags:
@@ -484,12 +438,6 @@ components:
             $ref: '#/components/schemas/BlockThreshold'
           type: array
           title: Block Thresholds
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterThreshold'
-          type: array
-          title: Cluster Thresholds
-          description: eq. (29) per non-trivial cluster over the finest blocks touching it
         coupling_residual:
           type: number
           title: Coupling Residual
@@ -567,47 +515,6 @@ components:
       title: BlockThreshold
       description: Per-block control threshold η of eq. (29); null with a reason when there is no finite
         value.
-    ClusterCrossing:
-      properties:
-        cluster:
-          type: integer
-          title: Cluster
-        eta:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta
-        error:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Error
-      additionalProperties: false
-      type: object
-      required:
-      - cluster
-      title: ClusterCrossing
-      description: Trajectory-aware threshold of one non-trivial cluster, with its error bar.
-    ClusterThreshold:
-      properties:
-        cluster:
-          type: integer
-          title: Cluster
-        eta:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta
-      additionalProperties: false
-      type: object
-      required:
-      - cluster
-      title: ClusterThreshold
-      description: 'Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse
-        block touching
-
-        the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite
-        value.'
     ClustersPattern:
       additionalProperties: false
       description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
@@ -649,13 +556,7 @@ components:
       type: object
     EquitablePattern:
       additionalProperties: false
-      description: 'The coarsest equitable partition (colour refinement): every node of a cluster receives
-        the same weight
-
-        from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling
-        (that
-
-        is the trivial one); external equitable partitions that are not equitable are given as ``clusters``.'
+      description: The coarsest admissible (equitable) partition, by colour refinement.
       properties:
         kind:
           const: equitable
@@ -852,6 +753,90 @@ components:
       title: MSFResult
       description: 'Response of ``POST /v1/msf``: Λ(σ) (eq. 10) with its standard error, stable intervals,
         σ_c.'
+    Measured:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+        tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Tolerance
+          description: lock tolerance (median over the seeds; units of the observed component)
+        relative_tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Relative Tolerance
+          description: the fraction of the attractor's scale used, or null when the request gave an absolute
+            `tolerance`
+        seeds:
+          items:
+            type: integer
+          type: array
+          title: Seeds
+        spread:
+          anyOf:
+          - $ref: '#/components/schemas/Spread'
+          - type: 'null'
+        by_seed:
+          items:
+            $ref: '#/components/schemas/SeedThresholds'
+          type: array
+          title: By Seed
+        diverged:
+          items:
+            type: number
+          type: array
+          title: Diverged
+          description: swept values that diverged in some seed
+      additionalProperties: false
+      type: object
+      title: Measured
+      description: 'Measured thresholds of a sweep: the median over the seeds (a threshold not reached
+        in a seed counts
+
+        as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed''s own.'
     Model:
       additionalProperties: false
       description: 'A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state,
@@ -1031,7 +1016,7 @@ components:
       - kind
       title: OrbitsPattern
       type: object
-    PaperThresholds:
+    SeedThresholds:
       properties:
         eta_induce:
           anyOf:
@@ -1043,26 +1028,77 @@ components:
           - type: number
           - type: 'null'
           title: Eta Control
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterThreshold'
-          type: array
-          title: Cluster Thresholds
-        sigma_c:
+        epsilon_window:
           anyOf:
-          - type: number
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
           - type: 'null'
-          title: Sigma C
-          description: the MSF threshold used (null for a bounded MSF)
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
         reasons:
           additionalProperties:
             type: string
           type: object
           title: Reasons
+        seed:
+          type: integer
+          title: Seed
+        tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Tolerance
+          description: absolute lock tolerance used (units of the observed component); null when every
+            value diverged
+        induce_intervals:
+          items:
+            items:
+              type: number
+            type: array
+          type: array
+          title: Induce Intervals
+          description: maximal runs [first, last] of swept values where every cluster is locked (a bounded
+            MSF, eq. 10, gives bounded runs)
+        control_intervals:
+          items:
+            items:
+              type: number
+            type: array
+          type: array
+          title: Control Intervals
+          description: the same for the controllers (eta sweeps)
+        diverged:
+          items:
+            type: number
+          type: array
+          title: Diverged
+          description: swept values whose run diverged
       additionalProperties: false
       type: object
-      title: PaperThresholds
-      description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
+      required:
+      - seed
+      title: SeedThresholds
+      description: The thresholds one seed's sweep measured, with the tolerance it used (``Measured.by_seed``).
     SimulationCreated:
       properties:
         id:
@@ -1184,6 +1220,21 @@ components:
           minimum: 0
           title: Seed
           type: integer
+        seeds:
+          anyOf:
+          - items:
+              maximum: 4294967295
+              minimum: 0
+              type: integer
+            maxItems: 64
+            minItems: 1
+            type: array
+          - type: 'null'
+          default: null
+          description: 'run the sweep once per seed (initial conditions, noise, mismatch): points stream
+            per seed (their `seed` field) and the measured thresholds are the median over the seeds, with
+            `spread` [min, max]; instead of `seed`'
+          title: Seeds
         noise:
           default: 0.0
           minimum: 0
@@ -1194,6 +1245,15 @@ components:
           minimum: 0
           title: Mismatch
           type: number
+        tolerance:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          description: 'errors below this (units of the observed state component) count as locked; default:
+            0.005 x the attractor''s scale measured in the same run (its mean absolute difference)'
+          title: Tolerance
       required:
       - network
       - model
@@ -1219,7 +1279,7 @@ components:
           title: Parameter
         measured:
           anyOf:
-          - $ref: '#/components/schemas/Thresholds'
+          - $ref: '#/components/schemas/Measured'
           - type: 'null'
         predicted:
           anyOf:
@@ -1258,6 +1318,17 @@ components:
           - type: integer
           - type: 'null'
           title: Num Points
+        diverged:
+          type: boolean
+          title: Diverged
+          description: 'a single run whose state diverged: its final errors are null and `reason` says
+            where'
+          default: false
+        reason:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Reason
       additionalProperties: false
       type: object
       required:
@@ -1313,6 +1384,64 @@ components:
       - progress
       title: SimulationStatus
       description: '``GET /v1/simulations/{id}``.'
+    Spread:
+      properties:
+        eta_induce:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+      additionalProperties: false
+      type: object
+      title: Spread
+      description: '[min, max] over the seeds of each measured threshold (null: not reached within the
+        sweep).'
     Stability:
       additionalProperties: false
       description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
@@ -1504,92 +1633,6 @@ components:
         ``eta_control`` (from which the controllers'' pattern is followed); ``cluster_eta`` per cluster.
 
         For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.'
-    ThresholdsResult:
-      properties:
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_induce_error:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce Error
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        eta_control_error:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control Error
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterCrossing'
-          type: array
-          title: Cluster Thresholds
-        paper:
-          $ref: '#/components/schemas/PaperThresholds'
-        eta_grid:
-          items:
-            type: number
-          type: array
-          title: Eta Grid
-          description: every eta integrated, ascending
-        induce_exponent:
-          items:
-            anyOf:
-            - type: number
-            - type: 'null'
-          type: array
-          title: Induce Exponent
-          description: largest transverse exponent along the quotient trajectory, per eta
-        control_exponent:
-          items:
-            anyOf:
-            - type: number
-            - type: 'null'
-          type: array
-          title: Control Exponent
-          description: largest exponent of all modes along the controllers, per eta
-        epsilon:
-          type: number
-          title: Epsilon
-        t_transient:
-          type: number
-          title: T Transient
-        t_measure:
-          type: number
-          title: T Measure
-        dt:
-          type: number
-          title: Dt
-        seed:
-          type: integer
-          title: Seed
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-      additionalProperties: false
-      type: object
-      required:
-      - paper
-      - epsilon
-      - t_transient
-      - t_measure
-      - dt
-      - seed
-      title: ThresholdsResult
-      description: 'Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the
-        controllers'' and
-
-        the clusters'' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13,
-        29).'
     TransverseBlock:
       properties:
         clusters:
@@ -1608,10 +1651,7 @@ components:
       - clusters
       - eigenvalues
       title: TransverseBlock
-      description: 'One block of the finest orthogonal simultaneous block decomposition of B = T''WT and
-        the cluster
-
-        projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending).'
+      description: 'One block of the actual block structure of B = T''WT (errata 8): the clusters it couples.'
     ValidationError:
       properties:
         loc:
