@@ -155,6 +155,52 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+  /v1/thresholds:
+    post:
+      tags:
+      - analysis
+      summary: Create Thresholds
+      description: 'η_induce, η_control and per-cluster η where the largest Lyapunov exponents along the
+        controllers'' and
+
+        the clusters'' pinned trajectories cross 0, each with an error bar, and ``paper``: the same from
+        eqs. (12),
+
+        (13), (29). Runs in the engine pool under ``settings.thresholds_timeout`` (504 beyond it). Body:
+
+        ``ThresholdsRequest``.'
+      operationId: create_thresholds_v1_thresholds_post
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ThresholdsRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ThresholdsResult'
+        '422':
+          description: 'invalid input: each item names the field'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ValidationErrorResponse'
+        '413':
+          description: body too large
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '503':
+          description: busy or time limit reached; see Retry-After
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
   /v1/simulations:
     post:
       tags:
@@ -438,6 +484,12 @@ components:
             $ref: '#/components/schemas/BlockThreshold'
           type: array
           title: Block Thresholds
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterThreshold'
+          type: array
+          title: Cluster Thresholds
+          description: eq. (29) per non-trivial cluster over the finest blocks touching it
         coupling_residual:
           type: number
           title: Coupling Residual
@@ -515,6 +567,47 @@ components:
       title: BlockThreshold
       description: Per-block control threshold η of eq. (29); null with a reason when there is no finite
         value.
+    ClusterCrossing:
+      properties:
+        cluster:
+          type: integer
+          title: Cluster
+        eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta
+        error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Error
+      additionalProperties: false
+      type: object
+      required:
+      - cluster
+      title: ClusterCrossing
+      description: Trajectory-aware threshold of one non-trivial cluster, with its error bar.
+    ClusterThreshold:
+      properties:
+        cluster:
+          type: integer
+          title: Cluster
+        eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta
+      additionalProperties: false
+      type: object
+      required:
+      - cluster
+      title: ClusterThreshold
+      description: 'Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse
+        block touching
+
+        the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite
+        value.'
     ClustersPattern:
       additionalProperties: false
       description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
@@ -556,7 +649,13 @@ components:
       type: object
     EquitablePattern:
       additionalProperties: false
-      description: The coarsest admissible (equitable) partition, by colour refinement.
+      description: 'The coarsest equitable partition (colour refinement): every node of a cluster receives
+        the same weight
+
+        from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling
+        (that
+
+        is the trivial one); external equitable partitions that are not equitable are given as ``clusters``.'
       properties:
         kind:
           const: equitable
@@ -1016,6 +1115,38 @@ components:
       - kind
       title: OrbitsPattern
       type: object
+    PaperThresholds:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterThreshold'
+          type: array
+          title: Cluster Thresholds
+        sigma_c:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Sigma C
+          description: the MSF threshold used (null for a bounded MSF)
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      title: PaperThresholds
+      description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
     SeedThresholds:
       properties:
         eta_induce:
@@ -1633,6 +1764,92 @@ components:
         ``eta_control`` (from which the controllers'' pattern is followed); ``cluster_eta`` per cluster.
 
         For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.'
+    ThresholdsResult:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_induce_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Error
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        eta_control_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control Error
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterCrossing'
+          type: array
+          title: Cluster Thresholds
+        paper:
+          $ref: '#/components/schemas/PaperThresholds'
+        eta_grid:
+          items:
+            type: number
+          type: array
+          title: Eta Grid
+          description: every eta integrated, ascending
+        induce_exponent:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Induce Exponent
+          description: largest transverse exponent along the quotient trajectory, per eta
+        control_exponent:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Control Exponent
+          description: largest exponent of all modes along the controllers, per eta
+        epsilon:
+          type: number
+          title: Epsilon
+        t_transient:
+          type: number
+          title: T Transient
+        t_measure:
+          type: number
+          title: T Measure
+        dt:
+          type: number
+          title: Dt
+        seed:
+          type: integer
+          title: Seed
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      required:
+      - paper
+      - epsilon
+      - t_transient
+      - t_measure
+      - dt
+      - seed
+      title: ThresholdsResult
+      description: 'Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the
+        controllers'' and
+
+        the clusters'' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13,
+        29).'
     TransverseBlock:
       properties:
         clusters:
@@ -1651,7 +1868,10 @@ components:
       - clusters
       - eigenvalues
       title: TransverseBlock
-      description: 'One block of the actual block structure of B = T''WT (errata 8): the clusters it couples.'
+      description: 'One block of the finest orthogonal simultaneous block decomposition of B = T''WT and
+        the cluster
+
+        projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending).'
     ValidationError:
       properties:
         loc:

@@ -54,12 +54,15 @@ from engine.patterns import Pattern
 from engine.simulate import Cancelled, step_size
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max", "DELTA",
-           "RENORM_TIME"]
+           "RENORM_TIME", "GRID", "REFINE"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
 #: Renormalisation interval of the perturbations (time units; every 5 iterations for a map).
 RENORM_TIME = 0.25
+#: Etas of the first pass (evenly spaced on [0, eta_max]); each refinement adds REFINE per bracket.
+GRID = 17
+REFINE = 8
 #: Number of batches for the exponents' standard error (batch means).
 BATCHES = 10
 
@@ -299,7 +302,7 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
 
 def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
                           eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seed: int = 0,
-                          grid: int = 17, refine: int = 8, rounds: int = 2, dt: float | None = None,
+                          grid: int = GRID, refine: int = REFINE, rounds: int = 2, dt: float | None = None,
                           should_stop=None) -> TrajectoryThresholds:
     """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
     trajectory (module docstring).

@@ -159,6 +159,8 @@ def thresholds(body, settings=None) -> bytes:
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
     gamma = engine_coupling(coupling_matrix(req.coupling), model.dim)
+    if settings is not None:
+        limits.check_thresholds_cost(req, settings, network, model)
     if req.stability is not None:
         stability = build_stability(req.stability)
     else:  # the MSF of the same model and coupling (eq. 10)

@@ -127,28 +127,30 @@ def sample_every(req: wire.SimulationRequest, discrete: bool) -> float:
 
 
 def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
-    """Trajectory thresholds integrate about 3N nodes (controllers, quotient and every block twice) over a
-    few dozen eta lanes: priced like a simulation of that size, at the default step (the time limit,
-    settings.thresholds_timeout, bounds the refinement rounds)."""
+    """Sizes of a thresholds request (before the engine builds its inputs)."""
     loc = ["body"]
     n = _network(req.network, s, s.max_nodes, loc + ["network"])
     _pattern(req.pattern, n, s, loc + ["pattern"])
     _model(req.model, s, loc + ["model"])
     _stability(req.stability, s, loc + ["stability"])
-    dt = 1.0 if (req.model.discrete or req.model.name == "logistic") else s.default_dt
-    steps = (req.t_transient + req.t_measure) / dt
+
+
+def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, model) -> None:
+    """Trajectory thresholds integrate about 3N nodes (controllers, quotient and every block twice) over
+    ``engine.trajectory.GRID`` eta lanes in their first pass: priced like a simulation of that size at the
+    model's step (the time limit, settings.thresholds_timeout, bounds the refinement rounds)."""
+    from engine.trajectory import GRID  # runs in the engine pool (bridge.thresholds), not on the API's loop
+
+    loc = ["body", "t_measure"]
+    steps = (req.t_transient + req.t_measure) / (1.0 if model.discrete else model.dt)
     if steps > s.max_steps:
-        raise LimitExceeded(loc + ["t_measure"], f"(t_transient + t_measure) / dt = {steps:.3g} steps exceeds "
-                                                 f"the limit of {s.max_steps} {_setting('max_steps')}")
-    work = 3 * n * steps * THRESHOLD_LANES
+        raise LimitExceeded(loc, f"(t_transient + t_measure) / dt = {steps:.3g} steps of dt = {model.dt:g} "
+                                 f"exceeds the limit of {s.max_steps} {_setting('max_steps')}")
+    work = 3 * network.num_nodes * steps * GRID
     if work > s.max_sim_node_steps:
-        raise LimitExceeded(loc + ["t_measure"], f"about 3 x {n} nodes x {steps:.3g} steps x {THRESHOLD_LANES} "
-                                                 f"eta lanes = {work:.3g} node-steps exceeds the limit of "
-                                                 f"{s.max_sim_node_steps:.3g} {_setting('max_sim_node_steps')}")
-
-
-#: eta lanes of the first pass of engine.trajectory.trajectory_thresholds (its ``grid``).
-THRESHOLD_LANES = 17
+        raise LimitExceeded(loc, f"about 3 x {network.num_nodes} nodes x {steps:.3g} steps x {GRID} eta lanes = "
+                                 f"{work:.3g} node-steps exceeds the limit of {s.max_sim_node_steps:.3g} "
+                                 f"{_setting('max_sim_node_steps')}")
 
 
 def check_simulation(req: wire.SimulationRequest, s: Settings) -> None:
