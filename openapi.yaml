@@ -1147,6 +1147,61 @@ components:
       type: object
       title: PaperThresholds
       description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
+    Predicted:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+        trajectory:
+          anyOf:
+          - $ref: '#/components/schemas/TrajectoryPrediction'
+          - type: 'null'
+      additionalProperties: false
+      type: object
+      title: Predicted
+      description: 'Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when
+        the request gives a
+
+        stability, and for an eta sweep ``trajectory`` (engine.trajectory).'
     SeedThresholds:
       properties:
         eta_induce:
@@ -1414,7 +1469,7 @@ components:
           - type: 'null'
         predicted:
           anyOf:
-          - $ref: '#/components/schemas/Thresholds'
+          - $ref: '#/components/schemas/Predicted'
           - type: 'null'
         final_cluster_errors:
           anyOf:
@@ -1709,61 +1764,6 @@ components:
       - orbits
       title: Symmetry
       description: Automorphism group of the weighted network.
-    Thresholds:
-      properties:
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        epsilon_window:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Epsilon Window
-        cluster_eta:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Eta
-        cluster_epsilon:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Epsilon
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-      additionalProperties: false
-      type: object
-      title: Thresholds
-      description: 'Thresholds of a sweep: measured from the simulation or predicted by eqs. (12), (13).
-
-
-        For an eta sweep: ``eta_induce`` (the lowest η from which every cluster stays synchronized) and
-
-        ``eta_control`` (from which the controllers'' pattern is followed); ``cluster_eta`` per cluster.
-
-        For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.'
     ThresholdsResult:
       properties:
         eta_induce:
@@ -1850,6 +1850,45 @@ components:
 
         the clusters'' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13,
         29).'
+    TrajectoryPrediction:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_induce_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Error
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        eta_control_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control Error
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterCrossing'
+          type: array
+          title: Cluster Thresholds
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      title: TrajectoryPrediction
+      description: 'engine.trajectory''s thresholds on a sweep''s range (Lyapunov exponents along the
+        pinned quotient
+
+        trajectory, beyond the paper), each with its error bar.'
     TransverseBlock:
       properties:
         clusters:

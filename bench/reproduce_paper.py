@@ -6,8 +6,10 @@
 Writes docs/fig3b.png, docs/fig3d.png, docs/fig3f.png, docs/fig4b.png, docs/fig4d.png, docs/msf_lorenz.png
 and docs/reproduction.md (predicted vs measured thresholds). Predictions come from engine.analysis
 (eqs. 12, 13, 29 and the epsilon window of Sec. III) with the paper's sigma_c = 8.3 and with the sigma_c
-computed here by engine.msf; measurements from engine.simulate sweeps (seeds 0-5, plots from seed 0, transient 100, measure 500,
-the engine's default tolerance on the x-component errors).
+computed here by engine.msf, and from engine.trajectory (Lyapunov exponents along the pinned quotient
+trajectory, beyond the paper; seed 0, transient 100, measure 400); measurements from engine.simulate sweeps
+(seeds 0-5, plots from seed 0, transient 100, measure 500, the engine's default relative tolerance on the
+x-component errors). Pecora et al.'s 11-node network (2014, Fig. 1) at eps = 0.5 is added as a fourth case.
 """
 
 from __future__ import annotations
@@ -28,17 +30,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from engine.analysis import analyze  # noqa: E402
-from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, six_node_network  # noqa: E402
+from engine.examples import (NEPAL_CLUSTERS, PECORA_CLUSTERS, SIX_NODE_PATTERNS, nepal_network,  # noqa: E402
+                             pecora_network, six_node_network)
 from engine.models import get_model  # noqa: E402
 from engine.msf import master_stability  # noqa: E402
 from engine.patterns import given_pattern  # noqa: E402
-from engine.simulate import DEFAULT_TOLERANCE, measured_thresholds, sweep  # noqa: E402
+from engine.simulate import RELATIVE_TOLERANCE, measured_thresholds, sweep  # noqa: E402
 from engine.thresholds import Stability  # noqa: E402
+from engine.trajectory import default_eta_max, trajectory_thresholds  # noqa: E402
 
 DOCS = os.path.join(ROOT, "docs")
 X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
 LORENZ = get_model("lorenz")
-TOL = DEFAULT_TOLERANCE
+TRAJ = dict(t_transient=100.0, t_measure=400.0, seed=0)
 
 
 def _fmt(v, nd=2):
@@ -52,7 +56,16 @@ def _fmt(v, nd=2):
 def run(net, pat, seeds, **kw):
     """The sweep for seed 0 (plotted) and the measured thresholds for every seed."""
     res = [sweep(net, pat, LORENZ, X_TO_Y, seed=sd, **kw) for sd in seeds]
-    return res[0], [measured_thresholds(r, TOL) for r in res]
+    return res[0], [measured_thresholds(r) for r in res]
+
+
+def _pm(v, e):
+    return "–" if v is None else f"{v:.2f} ± {e:.2f}"
+
+
+def trajectory(net, pat, eps, paper):
+    """engine.trajectory on the same case, its grid up to default_eta_max (1.5 x eq. 13 + 1)."""
+    return trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps, eta_max=default_eta_max(paper), **TRAJ)
 
 
 def spread(ms, get):
@@ -132,6 +145,12 @@ def main():
     plt.close(fig)
 
     rows = []  # (case, quantity, paper_numeric, predicted_8.3, predicted_ours, measured seed 0, over seeds)
+    traj = {}  # (case, quantity) -> engine.trajectory's value ± error
+    summary = []  # (case, quantity, measured median, eqs. 12/13/29 with the MSF's sigma_c, trajectory, target)
+
+    def median(ms, get):
+        vals = [get(m) for m in ms]
+        return None if any(v is None for v in vals) else float(np.median(vals))
     six = six_node_network()
     lab6 = lambda pat: ["{" + ",".join(str(i + 1) for i in c) + "}" for c in pat.clusters]
 
@@ -163,6 +182,14 @@ def main():
                      _fmt(aus.eta_control), _fmt(m.eta_control), spread(ms, lambda x: x.eta_control)))
         if key == "S1":
             s1_control = (m.eta_control, aus.eta_control)
+        tr = trajectory(six, pat, 1.0, aus)
+        case = f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})"
+        traj[(case, "η_induce (eq. 12)")] = _pm(tr.eta_induce, tr.eta_induce_error)
+        traj[(case, "η_control (eq. 13)")] = _pm(tr.eta_control, tr.eta_control_error)
+        summary.append((f"{key}, ε = 1", "η_induce", median(ms, lambda x: x.eta_induce), aus.eta_induce,
+                        tr.eta_induce, 0.5))
+        summary.append((f"{key}, ε = 1", "η_control", median(ms, lambda x: x.eta_control), aus.eta_control,
+                        tr.eta_control, 0.5))
 
     # Fig. 4(b): Nepal epsilon sweep without control
     nep = nepal_network()
@@ -199,9 +226,38 @@ def main():
                  ("η_control", aus.eta_control, "--")],
              f"Fig. 4(d)-style: Nepal, ε = 0.3 (lines: eqs. 12, 13, 29, σ_c = {msf.sigma_c:.2f})",
              os.path.join(DOCS, "fig4d.png"), labn)
+    tr = trajectory(nep, npat, 0.3, aus)
+    tr_cl = {c.cluster: c for c in tr.cluster_thresholds}
+    case = "Nepal, ε = 0.3 (Fig. 4d)"
     for l, paper in ((1, "13 (eq. 29: 14)"), (2, "15 (eq. 29: 19)"), (0, "16")):
-        rows.append(("Nepal, ε = 0.3 (Fig. 4d)", f"η at which V{l + 1} locks (eq. 29)", paper, _fmt(bt83.get((l,))),
+        rows.append((case, f"η at which V{l + 1} locks (eq. 29)", paper, _fmt(bt83.get((l,))),
                      _fmt(bt.get((l,))), _fmt(m.cluster_lock[l]), spread(ms, lambda x: x.cluster_lock[l])))
+        traj[(case, f"η at which V{l + 1} locks (eq. 29)")] = _pm(tr_cl[l].eta, tr_cl[l].error)
+    traj[(case, "η_induce (eq. 12)")] = _pm(tr.eta_induce, tr.eta_induce_error)
+    traj[(case, "η_control (eq. 13)")] = _pm(tr.eta_control, tr.eta_control_error)
+    summary.append(("Nepal, ε = 0.3", "η_induce", median(ms, lambda x: x.eta_induce), aus.eta_induce,
+                    tr.eta_induce, 1.5))
+    summary.append(("Nepal, ε = 0.3", "η_control", median(ms, lambda x: x.eta_control), aus.eta_control,
+                    tr.eta_control, 1.0))
+
+    # Pecora et al. (2014) Fig. 1: 11 nodes, five orbits (two intertwined), eta sweep at eps = 0.5
+    pec = pecora_network()
+    ppat = given_pattern(pec, PECORA_CLUSTERS)
+    a83 = analyze(pec, ppat, Stability.threshold(8.3), 0.5)
+    aus = analyze(pec, ppat, Stability.threshold(msf.sigma_c), 0.5)
+    r, ms = run(pec, ppat, seeds, parameter="eta", values=np.arange(0.0, 24.0 + 1e-9, 0.25 if not args.quick else 0.5),
+                epsilon=0.5, **opts)
+    m = ms[0]
+    tr = trajectory(pec, ppat, 0.5, aus)
+    case = "Pecora 11-node (2014 Fig. 1), ε = 0.5"
+    for q, a, b, get, t, e, tol in (
+            ("η_induce (eq. 12)", a83.eta_induce, aus.eta_induce, lambda x: x.eta_induce, tr.eta_induce,
+             tr.eta_induce_error, 0.5),
+            ("η_control (eq. 13)", a83.eta_control, aus.eta_control, lambda x: x.eta_control, tr.eta_control,
+             tr.eta_control_error, 0.5)):
+        rows.append((case, q, "–", _fmt(a), _fmt(b), _fmt(get(m)), spread(ms, get)))
+        traj[(case, q)] = _pm(t, e)
+        summary.append(("Pecora, ε = 0.5", q.split(" ")[0], median(ms, get), b, t, tol))
     rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_induce (eq. 12)", "16 (eq. 12: 20)", _fmt(a83.eta_induce),
                  _fmt(aus.eta_induce), _fmt(m.eta_induce), spread(ms, lambda x: x.eta_induce)))
     rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_control (eq. 13)", "29 (eq. 13: 28)", _fmt(a83.eta_control),
@@ -219,18 +275,36 @@ def main():
         "",
         "Written by `bench/reproduce_paper.py` (" + ("--quick" if args.quick else "full run") +
         f", {elapsed:.0f} s on this machine). Lorenz (10, 35, 8/3), x→y coupling, RK4, plots from seed 0, transient 100, "
-        f"measure {t_meas:g}; a threshold is the smallest sweep value from which the errors stay below {TOL} "
-        "(x component). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
-        "here by engine.msf.",
+        f"measure {t_meas:g}; a threshold is the smallest sweep value from which the errors stay below "
+        f"{RELATIVE_TOLERANCE:g} × the attractor's scale measured in the same run (x component; engine.simulate's "
+        "default). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
+        "here by engine.msf, and engine.trajectory: the η where the largest Lyapunov exponents along the pinned "
+        "quotient trajectory cross 0 (seed 0, transient 100, measure 400; ± its error bar).",
         "",
         f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "
         "units; paper 8.3, DESIGN.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
         "",
         f"| case | quantity | paper (numerical) | predicted, σ_c = 8.3 | predicted, σ_c = {msf.sigma_c:.2f} | "
-        f"measured, seed 0 | measured, seeds {seeds[0]}–{seeds[-1]}: median [min–max] |",
-        "|---|---|---|---|---|---|---|",
+        f"trajectory (engine.trajectory) | measured, seed 0 | measured, seeds {seeds[0]}–{seeds[-1]}: median "
+        "[min–max] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    lines += [f"| {a} | {b} | {c} | {d} | {e} | {f} | {g} |" for a, b, c, d, e, f, g in rows]
+    lines += [f"| {a} | {b} | {c} | {d} | {e} | {traj.get((a, b), '–')} | {f} | {g} |"
+              for a, b, c, d, e, f, g in rows]
+    lines += [
+        "",
+        "### Trajectory-aware thresholds against the measured medians (issue 11 targets)",
+        "",
+        f"| case | quantity | measured median | eqs. 12-13, σ_c = {msf.sigma_c:.2f} | trajectory | "
+        "|trajectory − measured| | |eqs. − measured| | target | met |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for case, q, med, eq, t, tol in summary:
+        dt_ = None if med is None or t is None else abs(t - med)
+        de = None if med is None or eq is None else abs(eq - med)
+        met = "–" if dt_ is None else ("yes" if dt_ <= tol and (de is None or dt_ < de) else "no")
+        lines.append(f"| {case} | {q} | {_fmt(med)} | {_fmt(eq)} | {_fmt(t)} | {_fmt(dt_)} | {_fmt(de)} | "
+                     f"±{tol:g}, closer than eqs. | {met} |")
     lines += [
         "",
         "Notes. The last column is the spread over initial conditions (seeds): near a threshold the "

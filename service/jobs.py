@@ -234,22 +234,50 @@ def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest,
     if sweep_param == "eta":
         measured.setdefault("epsilon_window", None)
     out = {"kind": "sweep", "parameter": sweep_param, "measured": bridge.jsonable(measured),
-           "predicted": _predicted(req, network, pattern, sweep_param), "num_points": len(points)}
+           "predicted": _predicted(req, network, pattern, sweep_param, lambda: cur.stop),
+           "num_points": len(points)}
     _succeed(store, cur.job_id, out)
 
 
-def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str) -> dict | None:
-    """Thresholds of eqs. (12), (13) (eta) or the window of Sec. III (epsilon), when a stability was given."""
-    if req.stability is None:
+def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, should_stop=None) -> dict | None:
+    """Thresholds of eqs. (12), (13), (29) per cluster (eta) or the window of Sec. III (epsilon), when a
+    stability was given; for an eta sweep also ``trajectory``: engine.trajectory's thresholds (Lyapunov
+    exponents along the pinned quotient trajectory) on the swept range, whether or not a stability was given."""
+    sweeping_eta = req.sweep is not None and parameter == "eta" and max(req.sweep.values) > 0
+    if req.stability is None and not sweeping_eta:
         return None
-    from engine.analysis import analyze
+    out: dict = {"reasons": {}}
+    if req.stability is not None:
+        from engine.analysis import analyze
 
-    stability = bridge.build_stability(req.stability)
-    a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
-    out = {"eta_induce": a.eta_induce, "eta_control": a.eta_control,
-           "epsilon_window": list(a.epsilon_window) if a.epsilon_window is not None else None,
-           "reasons": dict(a.reasons)}
+        stability = bridge.build_stability(req.stability)
+        a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
+        per_cluster = [None] * len(pattern.clusters)
+        for c in a.cluster_thresholds:
+            per_cluster[c.cluster] = c.eta
+        out.update({"eta_induce": a.eta_induce, "eta_control": a.eta_control,
+                    "epsilon_window": list(a.epsilon_window) if a.epsilon_window is not None else None,
+                    "reasons": dict(a.reasons)})
+        if parameter == "eta":
+            out["cluster_eta"] = per_cluster
+    else:
+        out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
+    if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
+        from engine.trajectory import trajectory_thresholds
+
+        model, coupling = bridge.build_model(req.model), bridge.coupling_matrix(req.coupling)
+        t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
+                                  t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
+                                  seed=req.seed_list()[0], should_stop=should_stop)
+        out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error,
+                             "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
+                             "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
     return bridge.jsonable(out)
+
+
+#: The trajectory prediction of a sweep averages its exponents over at most this many time units (its
+#: error bars say how well that suffices; the simulation's own t_measure is usually longer than needed).
+TRAJECTORY_MEASURE = 400.0
 
 
 def _succeed(store: WorkerStore, job_id: str, result: dict) -> None:

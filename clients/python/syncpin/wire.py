@@ -28,6 +28,7 @@ __all__ = [
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
+    "TrajectoryPrediction", "Predicted",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
     "JobStatus", "JobError", "Thresholds", "Measured", "SeedThresholds", "Spread", "SimulationResult",
     "SimulationStatus",
@@ -526,13 +527,32 @@ class Measured(Thresholds):
     diverged: list[float] = Field(default_factory=list, description="swept values that diverged in some seed")
 
 
+class TrajectoryPrediction(_Response):
+    """engine.trajectory's thresholds on a sweep's range (Lyapunov exponents along the pinned quotient
+    trajectory, beyond the paper), each with its error bar."""
+
+    eta_induce: OptFinite = None
+    eta_induce_error: OptFinite = None
+    eta_control: OptFinite = None
+    eta_control_error: OptFinite = None
+    cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class Predicted(Thresholds):
+    """Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when the request gives a
+    stability, and for an eta sweep ``trajectory`` (engine.trajectory)."""
+
+    trajectory: TrajectoryPrediction | None = None
+
+
 class SimulationResult(_Response):
     """Payload of the ``result`` event and of ``result`` in the job status."""
 
     kind: Literal["simulation", "sweep"]
     parameter: Literal["eta", "epsilon"] | None = None
     measured: Measured | None = None
-    predicted: Thresholds | None = None
+    predicted: Predicted | None = None
     final_cluster_errors: list[OptFinite] | None = None
     final_controller_errors: list[OptFinite] | None = None
     final_network_error: OptFinite = None
