@@ -155,6 +155,52 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+  /v1/thresholds:
+    post:
+      tags:
+      - analysis
+      summary: Create Thresholds
+      description: 'η_induce, η_control and per-cluster η where the largest Lyapunov exponents along the
+        controllers'' and
+
+        the clusters'' pinned trajectories cross 0, each with an error bar, and ``paper``: the same from
+        eqs. (12),
+
+        (13), (29). Runs in the engine pool under ``settings.thresholds_timeout`` (504 beyond it). Body:
+
+        ``ThresholdsRequest``.'
+      operationId: create_thresholds_v1_thresholds_post
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ThresholdsRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ThresholdsResult'
+        '422':
+          description: 'invalid input: each item names the field'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ValidationErrorResponse'
+        '413':
+          description: body too large
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '503':
+          description: busy or time limit reached; see Retry-After
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
   /v1/simulations:
     post:
       tags:
@@ -438,6 +484,12 @@ components:
             $ref: '#/components/schemas/BlockThreshold'
           type: array
           title: Block Thresholds
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterThreshold'
+          type: array
+          title: Cluster Thresholds
+          description: eq. (29) per non-trivial cluster over the finest blocks touching it
         coupling_residual:
           type: number
           title: Coupling Residual
@@ -515,6 +567,47 @@ components:
       title: BlockThreshold
       description: Per-block control threshold η of eq. (29); null with a reason when there is no finite
         value.
+    ClusterCrossing:
+      properties:
+        cluster:
+          type: integer
+          title: Cluster
+        eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta
+        error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Error
+      additionalProperties: false
+      type: object
+      required:
+      - cluster
+      title: ClusterCrossing
+      description: Trajectory-aware threshold of one non-trivial cluster, with its error bar.
+    ClusterThreshold:
+      properties:
+        cluster:
+          type: integer
+          title: Cluster
+        eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta
+      additionalProperties: false
+      type: object
+      required:
+      - cluster
+      title: ClusterThreshold
+      description: 'Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse
+        block touching
+
+        the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite
+        value.'
     ClustersPattern:
       additionalProperties: false
       description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
@@ -556,7 +649,13 @@ components:
       type: object
     EquitablePattern:
       additionalProperties: false
-      description: The coarsest admissible (equitable) partition, by colour refinement.
+      description: 'The coarsest equitable partition (colour refinement): every node of a cluster receives
+        the same weight
+
+        from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling
+        (that
+
+        is the trivial one); external equitable partitions that are not equitable are given as ``clusters``.'
       properties:
         kind:
           const: equitable
@@ -753,6 +852,90 @@ components:
       title: MSFResult
       description: 'Response of ``POST /v1/msf``: Λ(σ) (eq. 10) with its standard error, stable intervals,
         σ_c.'
+    Measured:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+        tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Tolerance
+          description: lock tolerance (median over the seeds; units of the observed component)
+        relative_tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Relative Tolerance
+          description: the fraction of the attractor's scale used, or null when the request gave an absolute
+            `tolerance`
+        seeds:
+          items:
+            type: integer
+          type: array
+          title: Seeds
+        spread:
+          anyOf:
+          - $ref: '#/components/schemas/Spread'
+          - type: 'null'
+        by_seed:
+          items:
+            $ref: '#/components/schemas/SeedThresholds'
+          type: array
+          title: By Seed
+        diverged:
+          items:
+            type: number
+          type: array
+          title: Diverged
+          description: swept values that diverged in some seed
+      additionalProperties: false
+      type: object
+      title: Measured
+      description: 'Measured thresholds of a sweep: the median over the seeds (a threshold not reached
+        in a seed counts
+
+        as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed''s own.'
     Model:
       additionalProperties: false
       description: 'A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state,
@@ -932,6 +1115,176 @@ components:
       - kind
       title: OrbitsPattern
       type: object
+    PaperThresholds:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterThreshold'
+          type: array
+          title: Cluster Thresholds
+        sigma_c:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Sigma C
+          description: the MSF threshold used (null for a bounded MSF)
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      title: PaperThresholds
+      description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
+    Predicted:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+        trajectory:
+          anyOf:
+          - $ref: '#/components/schemas/TrajectoryPrediction'
+          - type: 'null'
+      additionalProperties: false
+      type: object
+      title: Predicted
+      description: 'Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when
+        the request gives a
+
+        stability, and for an eta sweep ``trajectory`` (engine.trajectory).'
+    SeedThresholds:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+        seed:
+          type: integer
+          title: Seed
+        tolerance:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Tolerance
+          description: absolute lock tolerance used (units of the observed component); null when every
+            value diverged
+        induce_intervals:
+          items:
+            items:
+              type: number
+            type: array
+          type: array
+          title: Induce Intervals
+          description: maximal runs [first, last] of swept values where every cluster is locked (a bounded
+            MSF, eq. 10, gives bounded runs)
+        control_intervals:
+          items:
+            items:
+              type: number
+            type: array
+          type: array
+          title: Control Intervals
+          description: the same for the controllers (eta sweeps)
+        diverged:
+          items:
+            type: number
+          type: array
+          title: Diverged
+          description: swept values whose run diverged
+      additionalProperties: false
+      type: object
+      required:
+      - seed
+      title: SeedThresholds
+      description: The thresholds one seed's sweep measured, with the tolerance it used (``Measured.by_seed``).
     SimulationCreated:
       properties:
         id:
@@ -1053,6 +1406,21 @@ components:
           minimum: 0
           title: Seed
           type: integer
+        seeds:
+          anyOf:
+          - items:
+              maximum: 4294967295
+              minimum: 0
+              type: integer
+            maxItems: 64
+            minItems: 1
+            type: array
+          - type: 'null'
+          default: null
+          description: 'run the sweep once per seed (initial conditions, noise, mismatch): points stream
+            per seed (their `seed` field) and the measured thresholds are the median over the seeds, with
+            `spread` [min, max]; instead of `seed`'
+          title: Seeds
         noise:
           default: 0.0
           minimum: 0
@@ -1063,6 +1431,15 @@ components:
           minimum: 0
           title: Mismatch
           type: number
+        tolerance:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          description: 'errors below this (units of the observed state component) count as locked; default:
+            0.005 x the attractor''s scale measured in the same run (its mean absolute difference)'
+          title: Tolerance
       required:
       - network
       - model
@@ -1088,11 +1465,11 @@ components:
           title: Parameter
         measured:
           anyOf:
-          - $ref: '#/components/schemas/Thresholds'
+          - $ref: '#/components/schemas/Measured'
           - type: 'null'
         predicted:
           anyOf:
-          - $ref: '#/components/schemas/Thresholds'
+          - $ref: '#/components/schemas/Predicted'
           - type: 'null'
         final_cluster_errors:
           anyOf:
@@ -1127,6 +1504,17 @@ components:
           - type: integer
           - type: 'null'
           title: Num Points
+        diverged:
+          type: boolean
+          title: Diverged
+          description: 'a single run whose state diverged: its final errors are null and `reason` says
+            where'
+          default: false
+        reason:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Reason
       additionalProperties: false
       type: object
       required:
@@ -1182,6 +1570,64 @@ components:
       - progress
       title: SimulationStatus
       description: '``GET /v1/simulations/{id}``.'
+    Spread:
+      properties:
+        eta_induce:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        cluster_eta:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Cluster Eta
+        cluster_epsilon:
+          anyOf:
+          - items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          - type: 'null'
+          title: Cluster Epsilon
+      additionalProperties: false
+      type: object
+      title: Spread
+      description: '[min, max] over the seeds of each measured threshold (null: not reached within the
+        sweep).'
     Stability:
       additionalProperties: false
       description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
@@ -1318,45 +1764,72 @@ components:
       - orbits
       title: Symmetry
       description: Automorphism group of the weighted network.
-    Thresholds:
+    ThresholdsResult:
       properties:
         eta_induce:
           anyOf:
           - type: number
           - type: 'null'
           title: Eta Induce
+        eta_induce_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Error
         eta_control:
           anyOf:
           - type: number
           - type: 'null'
           title: Eta Control
-        epsilon_window:
+        eta_control_error:
           anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
+          - type: number
           - type: 'null'
-          title: Epsilon Window
-        cluster_eta:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Eta
-        cluster_epsilon:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Epsilon
+          title: Eta Control Error
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterCrossing'
+          type: array
+          title: Cluster Thresholds
+        paper:
+          $ref: '#/components/schemas/PaperThresholds'
+        eta_grid:
+          items:
+            type: number
+          type: array
+          title: Eta Grid
+          description: every eta integrated, ascending
+        induce_exponent:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Induce Exponent
+          description: largest transverse exponent along the quotient trajectory, per eta
+        control_exponent:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Control Exponent
+          description: largest exponent of all modes along the controllers, per eta
+        epsilon:
+          type: number
+          title: Epsilon
+        t_transient:
+          type: number
+          title: T Transient
+        t_measure:
+          type: number
+          title: T Measure
+        dt:
+          type: number
+          title: Dt
+        seed:
+          type: integer
+          title: Seed
         reasons:
           additionalProperties:
             type: string
@@ -1364,15 +1837,58 @@ components:
           title: Reasons
       additionalProperties: false
       type: object
-      title: Thresholds
-      description: 'Thresholds of a sweep: measured from the simulation or predicted by eqs. (12), (13).
+      required:
+      - paper
+      - epsilon
+      - t_transient
+      - t_measure
+      - dt
+      - seed
+      title: ThresholdsResult
+      description: 'Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the
+        controllers'' and
 
+        the clusters'' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13,
+        29).'
+    TrajectoryPrediction:
+      properties:
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_induce_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Error
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        eta_control_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control Error
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterCrossing'
+          type: array
+          title: Cluster Thresholds
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      title: TrajectoryPrediction
+      description: 'engine.trajectory''s thresholds on a sweep''s range (Lyapunov exponents along the
+        pinned quotient
 
-        For an eta sweep: ``eta_induce`` (the lowest η from which every cluster stays synchronized) and
-
-        ``eta_control`` (from which the controllers'' pattern is followed); ``cluster_eta`` per cluster.
-
-        For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.'
+        trajectory, beyond the paper), each with its error bar.'
     TransverseBlock:
       properties:
         clusters:
@@ -1391,7 +1907,10 @@ components:
       - clusters
       - eigenvalues
       title: TransverseBlock
-      description: 'One block of the actual block structure of B = T''WT (errata 8): the clusters it couples.'
+      description: 'One block of the finest orthogonal simultaneous block decomposition of B = T''WT and
+        the cluster
+
+        projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending).'
     ValidationError:
       properties:
         loc:

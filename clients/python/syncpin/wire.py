@@ -28,8 +28,11 @@ __all__ = [
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "Factor", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
+    "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
+    "TrajectoryPrediction", "Predicted",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
-    "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus",
+    "JobStatus", "JobError", "Thresholds", "Measured", "SeedThresholds", "Spread", "SimulationResult",
+    "SimulationStatus",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
     "EVENT_MODELS", "TERMINAL_STATUSES", "parse_event",
     "ModelParameter", "ModelInfo", "ModelsResponse",
@@ -131,7 +134,9 @@ class ClustersPattern(_Request):
 
 
 class EquitablePattern(_Request):
-    """The coarsest admissible (equitable) partition, by colour refinement."""
+    """The coarsest equitable partition (colour refinement): every node of a cluster receives the same weight
+    from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling (that
+    is the trivial one); external equitable partitions that are not equitable are given as ``clusters``."""
 
     kind: Literal["equitable"]
 
@@ -230,6 +235,10 @@ class MSFRequest(_Request):
         return r
 
 
+Seed = Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)]
+MAX_SEEDS = 64
+
+
 class Control(_Request):
     """Pinning control of eqs. (3)-(4): one controller per cluster, gain η."""
 
@@ -265,9 +274,32 @@ class SimulationRequest(_Request):
     dt: Positive | None = Field(default=None, description="RK4 step; default: the engine's step rule")
     sample_every: Positive | None = Field(
         default=None, description="time between sample events of a single run; default (t_transient + t_measure)/500")
-    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    seed: Seed = 0
+    seeds: Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] | None = Field(
+        default=None, description="run the sweep once per seed (initial conditions, noise, mismatch): points "
+        "stream per seed (their `seed` field) and the measured thresholds are the median over the seeds, "
+        "with `spread` [min, max]; instead of `seed`")
     noise: NonNegative = 0.0
     mismatch: NonNegative = 0.0
+    tolerance: Positive | None = Field(
+        default=None, description="errors below this (units of the observed state component) count as locked; "
+        "default: 0.005 x the attractor's scale measured in the same run (its mean absolute difference)")
+
+    @model_validator(mode="after")
+    def _seeds(self):
+        if self.seeds is None:
+            return self
+        if "seed" in self.model_fields_set:
+            raise ValueError("give `seed` or `seeds`, not both")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ValueError("`seeds` must not repeat a seed")
+        if self.sweep is None and len(self.seeds) > 1:
+            raise ValueError("several `seeds` need a `sweep` (a single run takes one `seed`)")
+        return self
+
+    def seed_list(self) -> list[int]:
+        """The seeds the job runs, in order."""
+        return list(self.seeds) if self.seeds is not None else [self.seed]
 
 
 # -------------------------------------------------------------------------------------------- outputs
@@ -289,6 +321,25 @@ class Factor(_Response):
         return str(v)
 
 
+class ThresholdsRequest(_Request):
+    """Body of ``POST /v1/thresholds``: trajectory-aware thresholds (Lyapunov exponents along the pinned
+    quotient trajectory, beyond the paper) beside eqs. (12), (13), (29)."""
+
+    network: Network
+    pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
+    model: Model
+    coupling: Coupling
+    epsilon: Positive
+    stability: Stability | None = Field(
+        default=None, description="for the paper's thresholds and the default eta_max; default: the MSF of "
+                                  "model and coupling (eq. 10)")
+    eta_max: Positive | None = Field(
+        default=None, description="top of the eta grid; default 1.5 x the paper's eta_control + 1")
+    t_transient: NonNegative = 100.0
+    t_measure: Positive = 400.0
+    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+
+
 class Symmetry(_Response):
     """Automorphism group of the weighted network."""
 
@@ -307,7 +358,8 @@ class Symmetry(_Response):
 
 
 class TransverseBlock(_Response):
-    """One block of the actual block structure of B = T'WT (errata 8): the clusters it couples."""
+    """One block of the finest orthogonal simultaneous block decomposition of B = T'WT and the cluster
+    projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending)."""
 
     clusters: list[int]
     eigenvalues: list[float]
@@ -317,6 +369,14 @@ class BlockThreshold(_Response):
     """Per-block control threshold η of eq. (29); null with a reason when there is no finite value."""
 
     clusters: list[int]
+    eta: OptFinite = None
+
+
+class ClusterThreshold(_Response):
+    """Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse block touching
+    the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite value."""
+
+    cluster: int
     eta: OptFinite = None
 
 
@@ -348,6 +408,8 @@ class Analysis(_Response):
     eta_induce_intervals: list[list[OptFinite]] | None = None
     eta_control_intervals: list[list[OptFinite]] | None = None
     block_thresholds: list[BlockThreshold] = Field(default_factory=list)
+    cluster_thresholds: list[ClusterThreshold] = Field(
+        default_factory=list, description="eq. (29) per non-trivial cluster over the finest blocks touching it")
     coupling_residual: float = 0.0
     reasons: dict[str, str] = Field(default_factory=dict)
 
@@ -417,6 +479,45 @@ class PatternsResponse(_Response):
     factors: list[PatternsFactor]
     limit: int
     next_cursor: str | None = None
+class ClusterCrossing(_Response):
+    """Trajectory-aware threshold of one non-trivial cluster, with its error bar."""
+
+    cluster: int
+    eta: OptFinite = None
+    error: OptFinite = None
+
+
+class PaperThresholds(_Response):
+    """The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node)."""
+
+    eta_induce: OptFinite = None
+    eta_control: OptFinite = None
+    cluster_thresholds: list[ClusterThreshold] = Field(default_factory=list)
+    sigma_c: OptFinite = Field(default=None, description="the MSF threshold used (null for a bounded MSF)")
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class ThresholdsResult(_Response):
+    """Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the controllers' and
+    the clusters' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13, 29)."""
+
+    eta_induce: OptFinite = None
+    eta_induce_error: OptFinite = None
+    eta_control: OptFinite = None
+    eta_control_error: OptFinite = None
+    cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    paper: PaperThresholds
+    eta_grid: list[float] = Field(default_factory=list, description="every eta integrated, ascending")
+    induce_exponent: list[OptFinite] = Field(
+        default_factory=list, description="largest transverse exponent along the quotient trajectory, per eta")
+    control_exponent: list[OptFinite] = Field(
+        default_factory=list, description="largest exponent of all modes along the controllers, per eta")
+    epsilon: float
+    t_transient: float
+    t_measure: float
+    dt: float
+    seed: int
+    reasons: dict[str, str] = Field(default_factory=dict)
 
 
 class MSFResult(_Response):
@@ -474,18 +575,78 @@ class Thresholds(_Response):
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
+class SeedThresholds(Thresholds):
+    """The thresholds one seed's sweep measured, with the tolerance it used (``Measured.by_seed``)."""
+
+    seed: int
+    tolerance: OptFinite = Field(default=None, description="absolute lock tolerance used (units of the "
+                                 "observed component); null when every value diverged")
+    induce_intervals: list[list[float]] = Field(
+        default_factory=list, description="maximal runs [first, last] of swept values where every cluster is "
+        "locked (a bounded MSF, eq. 10, gives bounded runs)")
+    control_intervals: list[list[float]] = Field(
+        default_factory=list, description="the same for the controllers (eta sweeps)")
+    diverged: list[float] = Field(default_factory=list, description="swept values whose run diverged")
+
+
+class Spread(_Response):
+    """[min, max] over the seeds of each measured threshold (null: not reached within the sweep)."""
+
+    eta_induce: list[OptFinite] | None = None
+    eta_control: list[OptFinite] | None = None
+    epsilon_window: list[list[OptFinite]] | None = None
+    cluster_eta: list[list[OptFinite]] | None = None
+    cluster_epsilon: list[list[OptFinite]] | None = None
+
+
+class Measured(Thresholds):
+    """Measured thresholds of a sweep: the median over the seeds (a threshold not reached in a seed counts
+    as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed's own."""
+
+    tolerance: OptFinite = Field(default=None, description="lock tolerance (median over the seeds; units of "
+                                 "the observed component)")
+    relative_tolerance: OptFinite = Field(default=None, description="the fraction of the attractor's scale "
+                                          "used, or null when the request gave an absolute `tolerance`")
+    seeds: list[int] = Field(default_factory=list)
+    spread: Spread | None = None
+    by_seed: list[SeedThresholds] = Field(default_factory=list)
+    diverged: list[float] = Field(default_factory=list, description="swept values that diverged in some seed")
+
+
+class TrajectoryPrediction(_Response):
+    """engine.trajectory's thresholds on a sweep's range (Lyapunov exponents along the pinned quotient
+    trajectory, beyond the paper), each with its error bar."""
+
+    eta_induce: OptFinite = None
+    eta_induce_error: OptFinite = None
+    eta_control: OptFinite = None
+    eta_control_error: OptFinite = None
+    cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class Predicted(Thresholds):
+    """Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when the request gives a
+    stability, and for an eta sweep ``trajectory`` (engine.trajectory)."""
+
+    trajectory: TrajectoryPrediction | None = None
+
+
 class SimulationResult(_Response):
     """Payload of the ``result`` event and of ``result`` in the job status."""
 
     kind: Literal["simulation", "sweep"]
     parameter: Literal["eta", "epsilon"] | None = None
-    measured: Thresholds | None = None
-    predicted: Thresholds | None = None
+    measured: Measured | None = None
+    predicted: Predicted | None = None
     final_cluster_errors: list[OptFinite] | None = None
     final_controller_errors: list[OptFinite] | None = None
     final_network_error: OptFinite = None
     num_samples: int | None = None
     num_points: int | None = None
+    diverged: bool = Field(default=False, description="a single run whose state diverged: its final errors "
+                           "are null and `reason` says where")
+    reason: str | None = None
 
 
 class SimulationStatus(_Response):
@@ -518,9 +679,15 @@ class PointEvent(_Response):
 
     value: float
     index: int | None = Field(default=None, description="position of the value in the sweep")
-    cluster_errors: list[OptFinite]
-    controller_errors: list[OptFinite]
+    seed: int | None = Field(default=None, description="the seed of this run (a request with `seeds` streams "
+                             "one point per value and seed)")
+    cluster_errors: list[OptFinite] | None = Field(description="null when the run diverged")
+    controller_errors: list[OptFinite] | None = Field(description="null when the run diverged")
     network_error: OptFinite = None
+    scale: OptFinite = Field(default=None, description="the attractor's scale measured in this run: the mean "
+                             "absolute difference of the observed component between two independent points")
+    diverged: bool = False
+    reason: str | None = Field(default=None, description="why the run diverged")
 
 
 class ProgressEvent(_Response):
