@@ -52,6 +52,8 @@ import scipy.linalg as la
 import scipy.sparse as sp
 from threadpoolctl import ThreadpoolController
 
+from engine.analysis import ClusterThreshold
+from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
 from engine.factors import ELEMENT_LIMIT, Factor, factor_elements, geometric_factors
 from engine.modes import mode_spectra, transverse_blocks
@@ -84,7 +86,7 @@ class CataloguePattern:
     structurally_stable: bool | None
     lambda_min: float | None
     lambda_s2: float | None
-    cluster_thresholds: tuple  # per cluster: eq. (29) eta of its transverse block, None for a single node
+    cluster_thresholds: tuple  # ClusterThreshold per non-trivial cluster: eq. (29), every finest block touching it
     reasons: dict = field(default_factory=dict)
 
 
@@ -339,9 +341,10 @@ class _Costing:
                 if epsilon is not None:
                     self.rest_eta[i] = eta_intervals(np.concatenate([rest, [0.0]]), stability, epsilon)
 
-    def cost(self, i: int, clusters: list, blocks: list, block_of: list, extra_sync: np.ndarray) -> CataloguePattern:
+    def cost(self, i: int, clusters: list, blocks: list, touching: dict, extra_sync: np.ndarray) -> CataloguePattern:
         """Numbers of one pattern of factor i: ``blocks`` are its transverse blocks' eigenvalue arrays,
-        ``block_of[l]`` the block of cluster l (or -1), ``extra_sync`` the spectrum of W|U_i."""
+        ``touching[l]`` the eigenvalues of the finest blocks touching cluster l (non-trivial clusters only),
+        ``extra_sync`` the spectrum of W|U_i."""
         stability, epsilon = self.stability, self.epsilon
         reasons: dict[str, str] = {}
         transverse = np.abs(np.concatenate(blocks)) if blocks else np.zeros(0)
@@ -359,7 +362,7 @@ class _Costing:
         else:
             reasons["structurally_stable"] = reasons.get("lambda_min") or reasons["lambda_s2"]
         window = eta_induce = eta_control = None
-        thresholds: list = [None] * len(clusters)
+        thresholds: list = []
         if stability is None:
             for key in ("epsilon_window", "eta_induce", "eta_control"):
                 reasons[key] = "needs the stability of the node model (sigma_c, stable intervals or a model)"
@@ -387,8 +390,8 @@ class _Costing:
                         reasons["eta_induce"] = f"not inducible at epsilon = {epsilon:g}"
                 else:
                     reasons["eta_induce"] = reasons["lambda_min"]
-                block_eta = [first_point(eta_intervals(np.abs(b), stability, epsilon)) for b in blocks]
-                thresholds = [None if b < 0 else block_eta[b] for b in block_of]
+                thresholds = [ClusterThreshold(l, first_point(eta_intervals(np.abs(touching[l]), stability, epsilon)))
+                              for l in sorted(touching)]
         return CataloguePattern(tuple(tuple(c) for c in clusters), len(clusters), eta_induce, eta_control,
                                 window, structurally_stable, lambda_min, lambda_s2, tuple(thresholds), reasons)
 
@@ -420,10 +423,11 @@ def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: lis
         groups = [np.flatnonzero(labels == c) for c in range(m)]
         pattern = _pattern(groups, k, "block")
         blocks = transverse_blocks(local, pattern)
-        block_of = [-1] * m
-        for b, blk in enumerate(blocks):
+        touching: dict[int, list] = {}
+        for blk in finest_blocks(local, pattern, blocks):
             for l in blk.clusters:
-                block_of[l] = b
+                touching.setdefault(l, []).append(blk.eigenvalues)
+        touching = {l: np.concatenate(v) for l, v in touching.items()}
         extra = np.zeros(0)
         if m > len(factor.orbits):
             r = np.zeros((k, m))
@@ -436,7 +440,7 @@ def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: lis
             q = u.T @ dense_w @ u
             extra = np.linalg.eigvalsh((q + q.T) * 0.5)
         clusters = [support[c].tolist() for c in pattern.clusters]
-        out.append((rgs, costing.cost(i, clusters, [b.eigenvalues for b in blocks], block_of, extra)))
+        out.append((rgs, costing.cost(i, clusters, [b.eigenvalues for b in blocks], touching, extra)))
     return out
 
 
@@ -500,7 +504,7 @@ def _factor_page(network, costing, i, factor, stability, limit, offset, budget) 
     k = len(factor.support)
     if factor.symmetric:
         lam = _twin_eigenvalue(network, factor.support)
-        twin_eta = None  # eq. (29) for one cluster of twins: its block's only eigenvalue is lam
+        twin_eta = None  # eq. (29) for one cluster of twins: every finest block of it has eigenvalue lam
         if stability is not None and costing.epsilon is not None:
             twin_eta = first_point(eta_intervals(np.array([lam]), stability, costing.epsilon))
         by_m: dict[int, CataloguePattern] = {}
@@ -514,7 +518,7 @@ def _factor_page(network, costing, i, factor, stability, limit, offset, budget) 
                 blocks = [np.full(s - 1, lam) for s in sizes if s > 1]
                 by_m[m] = costing.cost(i, clusters, blocks, [], np.full(m - 1, lam))
             base = by_m[m]
-            thresholds = tuple(twin_eta if len(c) > 1 else None for c in clusters)
+            thresholds = tuple(ClusterThreshold(l, twin_eta) for l, c in enumerate(clusters) if len(c) > 1)
             patterns.append(CataloguePattern(tuple(tuple(c) for c in clusters), m, base.eta_induce,
                                              base.eta_control, base.epsilon_window, base.structurally_stable,
                                              base.lambda_min, base.lambda_s2, thresholds, base.reasons))

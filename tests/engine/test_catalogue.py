@@ -75,8 +75,8 @@ def test_nepal_factors_list_every_set_partition():
         for p in patterns:
             assert sorted(v for c in p.clusters for v in c) == list(page.factor.support)
     # eq. (29) per cluster (erratum 9): V2 needs 8.3/0.3 - 14 = 13.67, V3 8.3/0.3 - 9 = 18.67.
-    assert pages[1][1][0].cluster_thresholds == pytest.approx((8.3 / 0.3 - 14,))
-    assert pages[2][1][0].cluster_thresholds == pytest.approx((8.3 / 0.3 - 9,))
+    assert [t.eta for t in pages[1][1][0].cluster_thresholds] == pytest.approx([8.3 / 0.3 - 14])
+    assert [t.eta for t in pages[2][1][0].cluster_thresholds] == pytest.approx([8.3 / 0.3 - 9])
 
 
 @pytest.mark.parametrize("stability", [Stability.threshold(8.3), Stability.bounded([(0.2, 4.0)]),
@@ -99,13 +99,12 @@ def test_every_entry_is_the_analysis_of_its_network_pattern(stability, which):
                 if tie and name in ("structurally_stable", "epsilon_window"):
                     continue
                 assert _same(getattr(p, name), getattr(a, name)), (name, p.clusters)
-            # cluster thresholds are eq. (29) of each cluster's block
-            by_cluster = {}
-            for b in a.block_thresholds:
-                for l in b.clusters:
-                    by_cluster[a.clusters[l]] = b.eta
-            for c, eta in zip(p.clusters, p.cluster_thresholds):
-                assert _same(eta, by_cluster.get(tuple(c)))
+            # cluster thresholds: eq. (29) over the finest blocks touching each cluster, as analyze() has them
+            want = {a.clusters[t.cluster]: t.eta for t in a.cluster_thresholds}
+            got = {p.clusters[t.cluster]: t.eta for t in p.cluster_thresholds}
+            assert set(got) == set(want)
+            for c in got:
+                assert _same(got[c], want[c]), c
             checked += 1
     assert checked > 0
 

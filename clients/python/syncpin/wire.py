@@ -443,9 +443,8 @@ class PatternsEntry(_Response):
     structurally_stable: bool | None = None
     lambda_min: OptFinite = None
     lambda_s2: OptFinite = None
-    cluster_thresholds: list[OptFinite] = Field(default_factory=list, description=(
-        "per cluster, in the order of clusters: eq. (29) eta of the transverse block it belongs to; null for "
-        "a single node"))
+    cluster_thresholds: list[ClusterThreshold] = Field(default_factory=list, description=(
+        "eq. (29) per non-trivial cluster (index into clusters), every finest block touching it"))
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
