@@ -30,7 +30,7 @@ from engine.network import Network
 from engine.symmetry import Symmetry, automorphisms, orbits_of, _cycles_of_map, _groups
 
 __all__ = ["Pattern", "orbit_pattern", "subgroup_pattern", "given_pattern", "equitable_pattern",
-           "check_admissible"]
+           "factors_pattern", "check_admissible"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -269,4 +269,65 @@ def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
         colours, count = new, new_count
     pattern = _from_labels(colours, "equitable")
     check_admissible(network, pattern, field="pattern")  # guards against a hash collision
+    return pattern
+
+
+def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symmetry: Symmetry | None = None,
+                    field: str = "pattern") -> Pattern:
+    """A network pattern composed factor by factor (:mod:`engine.factors`, :mod:`engine.catalogue`).
+
+    ``choice`` is a list of ``(factor index, clusters)``: each chosen factor's support is split into the
+    given clusters (which must partition it); every other factor keeps its orbits (``rest="orbits"``) or
+    splits into single nodes (``rest="trivial"``); nodes fixed by Aut are single nodes. The composed
+    partition is checked for admissibility, so any admissible partition of a support is accepted, not only
+    the symmetry-induced ones the catalogue lists.
+
+    Thresholds follow from the factors' (proof in :mod:`engine.catalogue`): the link block between clusters
+    of different factors is constant, so their transverse modes decouple and B is the direct sum of the
+    factors' blocks; ``eta_induce`` is the largest of the parts' for a threshold MSF, the intersection of
+    their stable eta ranges in general.
+    """
+    from engine.factors import geometric_factors
+
+    if rest not in ("orbits", "trivial"):
+        raise InvalidInput(f"{field}.rest", f"must be 'orbits' or 'trivial', got {rest!r}")
+    if not isinstance(choice, (list, tuple)):
+        raise InvalidInput(f"{field}.choice", "give a list of {factor, clusters}")
+    n = network.num_nodes
+    symmetry = symmetry or automorphisms(network)
+    factors = geometric_factors(network, symmetry)
+    chosen: dict[int, list] = {}
+    for k, item in enumerate(choice):
+        f = f"{field}.choice[{k}]"
+        try:
+            index, clusters = (item["factor"], item["clusters"]) if isinstance(item, dict) else item
+            clusters = [list(c) for c in clusters]
+        except (KeyError, TypeError, ValueError):
+            raise InvalidInput(f, "each choice is {factor, clusters} or a (factor, clusters) pair")
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < len(factors):
+            raise InvalidInput(f"{f}.factor", f"must be a factor index 0..{len(factors) - 1}, got {index!r}")
+        if int(index) in chosen:
+            raise InvalidInput(f"{f}.factor", f"factor {index} is chosen twice")
+        support = factors[int(index)].support
+        flat = [int(v) for c in clusters for v in c]
+        if sorted(flat) != list(support):
+            extra = sorted(set(flat) - set(support))
+            why = (f"node {extra[0]} is not in the factor's support" if extra else
+                   "the clusters must cover the factor's support once each")
+            raise InvalidInput(f"{f}.clusters", f"{why} ({_describe(np.asarray(support))})")
+        chosen[int(index)] = [list(map(int, c)) for c in clusters]
+    groups: list = []
+    covered = np.zeros(n, dtype=bool)
+    for i, factor in enumerate(factors):
+        if i in chosen:
+            parts = chosen[i]
+        elif rest == "orbits":
+            parts = [list(o) for o in factor.orbits]
+        else:
+            parts = [[v] for v in factor.support]
+        groups.extend(parts)
+        covered[list(factor.support)] = True
+    groups.extend([v] for v in np.flatnonzero(~covered).tolist())
+    pattern = _pattern(groups, n, "factors")
+    check_admissible(network, pattern, field=f"{field}.choice")
     return pattern

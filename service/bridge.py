@@ -65,6 +65,8 @@ def build_pattern(network, pattern, field: str = "pattern"):
     # The engine's default field paths ("pattern.generators", "pattern.clusters") are the request's.
     if pattern.kind == "subgroup":
         return patterns.subgroup_pattern(network, pattern.generators)
+    if pattern.kind == "factors":
+        return patterns.factors_pattern(network, [(c.factor, c.clusters) for c in pattern.choice], rest=pattern.rest)
     return patterns.given_pattern(network, pattern.clusters)
 
 

@@ -60,6 +60,10 @@ def _pattern(pattern, n: int, s: Settings, loc: list) -> None:
         total = sum(len(c) for c in pattern.clusters)
         if total > max(n, 1):
             raise LimitExceeded(loc + ["clusters"], f"the clusters list {total} node ids for {n} nodes")
+    if pattern.kind == "factors":
+        total = sum(len(c) for choice in pattern.choice for c in choice.clusters)
+        if total > max(n, 1):
+            raise LimitExceeded(loc + ["choice"], f"the chosen clusters list {total} node ids for {n} nodes")
 
 
 def _model(model: wire.Model | None, s: Settings, loc: list) -> None:

@@ -12,7 +12,7 @@ from engine.errors import InvalidInput
 from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, six_node_network
 from engine.factors import geometric_factors
 from engine.network import network_from_edges
-from engine.patterns import given_pattern
+from engine.patterns import factors_pattern, given_pattern
 from engine.symmetry import automorphisms
 from engine.thresholds import Stability
 
@@ -109,18 +109,50 @@ def test_every_entry_is_the_analysis_of_its_network_pattern(stability, which):
     assert checked > 0
 
 
-def test_composed_eta_induce_is_the_largest_of_the_factors():
-    # Decoupling: V1 at a 2-cluster pattern, V2 at its orbit, V3 trivial -> B is the direct sum, so the
-    # network pattern's eta_induce is the largest factor's.
+@pytest.mark.parametrize("rest", ["orbits", "trivial"])
+@pytest.mark.parametrize("stability", [Stability.threshold(8.3), Stability.bounded([(0.2, 4.0)])])
+def test_composed_thresholds_follow_from_the_factors(rest, stability):
+    # Decoupling (engine.catalogue): B of the composed pattern is the direct sum of the factors' blocks, so
+    # its spectrum is the union of theirs and eta_induce is read off the union (for a threshold MSF: the
+    # largest of the factors' eta_induce).
     net = nepal_network()
-    st = Stability.threshold(8.3)
-    cat = pattern_catalogue(net, st, 0.3, limit=60)
-    v1 = next(p for p in cat.factors[0].patterns if len(p.clusters) == 2 and len(p.clusters[0]) > 1
-              and len(p.clusters[1]) > 1)
-    v2 = cat.factors[1].patterns[0]
-    clusters = [list(c) for c in v1.clusters + v2.clusters] + [[v] for v in range(8, 15)]
-    a = analyze(net, given_pattern(net, clusters), st, 0.3)
-    assert a.eta_induce == pytest.approx(max(v1.eta_induce, v2.eta_induce))
+    eps = 0.3
+    cat = pattern_catalogue(net, stability, eps, limit=60)
+    v1 = next(p for p in cat.factors[0].patterns if len(p.clusters) == 2 and min(map(len, p.clusters)) > 1)
+    v3 = cat.factors[2].patterns[0]
+    composed = factors_pattern(net, [(0, v1.clusters), {"factor": 2, "clusters": v3.clusters}], rest=rest)
+    assert composed.kind == "factors"
+    a = analyze(net, composed, stability, eps)
+    parts = [analyze(net, given_pattern(net, _network_pattern(net, cat.factors[i].factor, p)), stability, eps)
+             for i, p in ((0, v1), (2, v3))]
+    if rest == "orbits":  # V2 at its orbit contributes its own block
+        parts.append(analyze(net, given_pattern(net, [[5, 6, 7]] + [[v] for v in range(15) if v not in (5, 6, 7)]),
+                             stability, eps))
+    union = np.sort(np.concatenate([x.modes.transverse_eigenvalues for x in parts]))
+    assert np.allclose(np.sort(a.modes.transverse_eigenvalues), union, atol=1e-9)
+    if stability.sigma_c is not None:
+        assert a.eta_induce == pytest.approx(max(x.eta_induce for x in parts))
+    assert a.clusters[:2] == tuple(tuple(c) for c in v1.clusters)
+
+
+@pytest.mark.parametrize("choice, fld, words", [
+    ([(3, [[0]])], "pattern.choice[0].factor", "factor index 0..2"),
+    ([(0, [[0, 1, 2, 3]])], "pattern.choice[0].clusters", "cover the factor's support"),
+    ([(0, [[0, 1, 2, 3], [4, 5]])], "pattern.choice[0].clusters", "node 5 is not in the factor's support"),
+    ([(1, [[5, 6, 7]]), (1, [[5], [6, 7]])], "pattern.choice[1].factor", "chosen twice"),
+    ([{"clusters": [[5, 6, 7]]}], "pattern.choice[0]", "{factor, clusters}"),
+])
+def test_bad_factor_choices_name_the_field(choice, fld, words):
+    with pytest.raises(InvalidInput) as err:
+        factors_pattern(nepal_network(), choice)
+    assert err.value.field == fld and words in err.value.reason
+
+
+def test_an_inadmissible_choice_is_refused():
+    # The 6-node factor's support split as {0,1},{2,3},{4,5}: node 1 gets different inputs from {2,3}.
+    with pytest.raises(InvalidInput) as err:
+        factors_pattern(six_node_network(), [(0, [[0, 1], [2, 3], [4, 5]])])
+    assert err.value.field == "pattern.choice" and "not admissible" in err.value.reason
 
 
 def _d4_network():

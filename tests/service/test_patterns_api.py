@@ -75,3 +75,20 @@ def test_bad_page_arguments_are_422_naming_the_field(client, extra, loc):
     r = client.post("/v1/patterns", json={"network": NEPAL, **extra})
     assert r.status_code == 422, r.text
     assert [str(x) for x in r.json()["detail"][0]["loc"]] == [str(x) for x in loc]
+
+
+def test_factors_pattern_through_analyses(client):
+    # Compose V2's orbit with V1 split in two and V3 left at its orbit: eta_induce is the largest of the
+    # parts' (decoupled blocks): V1 {0,1,2},{3,4} at 8.3/0.3 - 8 = 19.67 (eq. 12; B eigenvalue -8 of V1).
+    pattern = {"kind": "factors", "choice": [{"factor": 0, "clusters": [[0, 1, 2], [3, 4]]}], "rest": "orbits"}
+    r = client.post("/v1/analyses", json={"network": NEPAL, "pattern": pattern, "stability": {"sigma_c": 8.3},
+                                          "epsilon": 0.3})
+    assert r.status_code == 200, r.text
+    a = wire.Analysis.model_validate(r.json())
+    assert a.pattern_kind == "factors"
+    assert a.clusters[:4] == [[0, 1, 2], [3, 4], [5, 6, 7], [8, 9, 10, 11, 12]]
+    assert a.eta_induce == pytest.approx(8.3 / 0.3 - 8)
+    bad = dict(pattern, choice=[{"factor": 0, "clusters": [[0, 1, 2]]}])
+    r = client.post("/v1/analyses", json={"network": NEPAL, "pattern": bad})
+    assert r.status_code == 422
+    assert r.json()["detail"][0]["loc"] == ["body", "pattern", "choice", 0, "clusters"]

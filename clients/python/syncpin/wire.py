@@ -27,7 +27,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
-    "Factor", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
+    "Factor", "FactorChoice", "FactorsPattern", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "TrajectoryPrediction", "Predicted",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
@@ -141,7 +141,27 @@ class EquitablePattern(_Request):
     kind: Literal["equitable"]
 
 
-Pattern = Annotated[Union[OrbitsPattern, SubgroupPattern, ClustersPattern, EquitablePattern],
+class FactorChoice(_Request):
+    """One factor's pattern: ``clusters`` partition the factor's support (``symmetry.factors[factor]``), e.g.
+    one of the patterns ``POST /v1/patterns`` lists for it."""
+
+    factor: Annotated[int, Field(strict=True, ge=0)]
+    clusters: Annotated[list[Annotated[list[NodeId], Field(min_length=1, max_length=MAX_NODES)]],
+                        Field(min_length=1, max_length=MAX_NODES)]
+
+
+class FactorsPattern(_Request):
+    """A network pattern composed factor by factor: the chosen factors take the given clusters, every other
+    factor its orbits (``rest: "orbits"``) or single nodes (``rest: "trivial"``); nodes no symmetry moves
+    are single nodes. The transverse blocks of different factors decouple, so eta_induce is the largest of
+    the chosen factors' (threshold MSF) and of the other factors' at their orbits."""
+
+    kind: Literal["factors"]
+    choice: Annotated[list[FactorChoice], Field(max_length=MAX_NODES)]
+    rest: Literal["orbits", "trivial"] = "orbits"
+
+
+Pattern = Annotated[Union[OrbitsPattern, SubgroupPattern, ClustersPattern, EquitablePattern, FactorsPattern],
                     Field(discriminator="kind")]
 
 
