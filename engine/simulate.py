@@ -49,7 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from engine import cost, kernels
-from engine.control import control_matrix
+from engine.control import control_matrix, pinning
 from engine.cost import step_size
 from engine.errors import InvalidInput
 from engine.models import NodeModel
@@ -179,7 +179,18 @@ class _Setup:
     nontrivial: np.ndarray
 
 
-def _setup(network, pattern, model, coupling, controlled: bool) -> _Setup:
+def _partial(pattern, eta, clusters):
+    """Partial control (:func:`engine.control.pinning`): the lanes' eta, the mask of pinned clusters (all
+    at that eta) or None, and per-cluster gains to fold into the coupling (the lanes' eta then 0) or None."""
+    if clusters is None and not isinstance(eta, (list, tuple, np.ndarray)):
+        return eta, None, None
+    pins = pinning(pattern, eta, clusters)
+    if pins.uniform is not None:
+        return pins.uniform, pins.pinned, None
+    return 0.0, None, pins.gains
+
+
+def _setup(network, pattern, model, coupling, controlled: bool, pinned=None, gains=None) -> _Setup:
     if not isinstance(network, Network):
         raise InvalidInput("network", "must be an engine.network.Network")
     if not isinstance(pattern, Pattern):
@@ -197,6 +208,13 @@ def _setup(network, pattern, model, coupling, controlled: bool) -> _Setup:
         A = sp.block_diag([W, C], format="csr")
         pin = np.concatenate([n + pattern.membership, np.arange(n, n + M)]).astype(np.int64)
         n_ctrl = M
+        if pinned is not None:  # nodes of unpinned clusters pin to themselves: their eta term vanishes
+            free = np.flatnonzero(~pinned[pattern.membership])
+            pin[free] = free
+        if gains is not None:  # one gain per cluster, folded into the coupling: eta g_l (x_l' - x_i)
+            g = gains[pattern.membership]
+            A = (A + sp.csr_matrix((g, (np.arange(n), n + pattern.membership)), shape=A.shape)
+                 - sp.diags(np.concatenate([g, np.zeros(M)]))).tocsr()
     else:
         A = W
         pin = np.arange(n, dtype=np.int64)
@@ -208,7 +226,8 @@ def _setup(network, pattern, model, coupling, controlled: bool) -> _Setup:
     return _Setup(
         mod=kernels.load(model, gamma), model=model, n_nodes=n, n_ctrl=n_ctrl,
         indptr=A.indptr.astype(np.int64), indices=A.indices.astype(np.int64), data=A.data.astype(np.float64),
-        pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=cost.max_degree(network, pattern if controlled else None),
+        pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx,
+        d_max=cost.max_degree(network, pattern if controlled else None) + (0.0 if gains is None else float(gains.max())),
         gamma_norm=float(np.linalg.norm(gamma, 2)), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
     )
 
@@ -466,8 +485,12 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
              eta: float | None, *, t_transient: float = 100.0, t_measure: float = 500.0, dt: float | None = None,
              sample_every: float | None = None, seed: int = 0, noise: float = 0.0, mismatch: float = 0.0,
              observable: int = 0, on_sample=None, should_stop=None, on_progress=None,
-             max_steps: int = cost.MAX_STEPS, max_samples: int = cost.MAX_SAMPLES) -> SimulationResult:
+             max_steps: int = cost.MAX_STEPS, max_samples: int = cost.MAX_SAMPLES,
+             clusters=None) -> SimulationResult:
     """Integrate the enlarged network of eqs. (3)-(4) (errata 3-4) once; ``eta=None``: plain eq. (1).
+
+    Partial control: ``clusters`` (indices) pins only those clusters at ``eta``; ``eta`` as a list pins
+    each cluster with its own strength (0: not pinned). The controllers stay coupled through C.
 
     ``on_sample(t, cluster_errors, controller_errors, network_error)`` receives instantaneous errors every
     ``sample_every`` time units (from t = 0). ``should_stop()`` is polled at least every ~0.1 s of wall
@@ -479,8 +502,9 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
     t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
     epsilon = _num(epsilon, "epsilon", lo=0.0)
+    eta, pinned, gains = _partial(pattern, eta, clusters)
     eta = _num(eta, "eta", lo=0.0, allow_none=True)
-    su = _setup(network, pattern, model, coupling, controlled=eta is not None)
+    su = _setup(network, pattern, model, coupling, controlled=eta is not None, pinned=pinned, gains=gains)
     avg, (st, sv), dt_used, X, scale, diverged_at = _run(
         su, np.array([epsilon]), np.array([eta or 0.0]), t_transient=t_transient, t_measure=t_measure, dt=dt,
         sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch, observable=observable,
@@ -503,8 +527,11 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
           t_measure: float = 500.0, dt: float | None = None, seed: int = 0, noise: float = 0.0,
           mismatch: float = 0.0, observable: int = 0, on_point=None, should_stop=None,
           workers: int | None = None, lanes: int | None = None, on_progress=None,
-          max_steps: int = cost.MAX_STEPS) -> SweepResult:
+          max_steps: int = cost.MAX_STEPS, clusters=None) -> SweepResult:
     """Time-averaged errors of eqs. (3)-(4) for each value of ``parameter`` ("eta" or "epsilon").
+
+    Partial control as in :func:`simulate`: ``clusters`` pins only those (an eta sweep sweeps their common
+    eta); an epsilon sweep also takes one ``eta`` per cluster.
 
     An eta sweep needs ``epsilon``; an epsilon sweep takes ``eta=None`` (plain network, eq. 1) or a fixed
     eta. Values are grouped into lanes of one kernel call (same initial conditions for every value) and the
@@ -527,12 +554,17 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
         raise InvalidInput("sweep.values", "must be finite and >= 0")
     t_transient, t_measure, dt, _, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, None, seed, noise, mismatch, observable, model)
+    pinned = gains = None
+    if parameter == "eta" and clusters is not None:
+        pinned = pinning(pattern, 1.0, clusters).pinned  # the listed clusters (validated), at the swept eta
+    elif parameter == "epsilon":
+        eta, pinned, gains = _partial(pattern, eta, clusters)
     eps_all, eta_all, controlled = _lanes(parameter, vals, epsilon, eta)
     if parameter == "eta":
         epsilon = float(eps_all[0])
     else:
         eta = None if not controlled else float(eta_all[0])
-    su = _setup(network, pattern, model, coupling, controlled=controlled)
+    su = _setup(network, pattern, model, coupling, controlled=controlled, pinned=pinned, gains=gains)
     if dt is None:  # one step for the whole sweep, so that the values differ by the parameter alone
         dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(eps_all)),
                        float(np.max(eta_all)) if controlled else 0.0)
