@@ -226,8 +226,7 @@ def _setup(network, pattern, model, coupling, controlled: bool, pinned=None, gai
     return _Setup(
         mod=kernels.load(model, gamma), model=model, n_nodes=n, n_ctrl=n_ctrl,
         indptr=A.indptr.astype(np.int64), indices=A.indices.astype(np.int64), data=A.data.astype(np.float64),
-        pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx,
-        d_max=cost.max_degree(network, pattern if controlled else None) + (0.0 if gains is None else float(gains.max())),
+        pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=cost.max_degree(network, pattern if controlled else None),
         gamma_norm=float(np.linalg.norm(gamma, 2)), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
     )
 
@@ -505,6 +504,8 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
     eta, pinned, gains = _partial(pattern, eta, clusters)
     eta = _num(eta, "eta", lo=0.0, allow_none=True)
     su = _setup(network, pattern, model, coupling, controlled=eta is not None, pinned=pinned, gains=gains)
+    if dt is None and gains is not None:  # folded gains: the step rule at the largest (engine.cost's eta)
+        dt = step_size(model, su.d_max, su.gamma_norm, epsilon, float(gains.max()))
     avg, (st, sv), dt_used, X, scale, diverged_at = _run(
         su, np.array([epsilon]), np.array([eta or 0.0]), t_transient=t_transient, t_measure=t_measure, dt=dt,
         sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch, observable=observable,
@@ -517,7 +518,8 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
     return SimulationResult(
         cluster_errors=e[:M].copy(), controller_errors=ctrl, network_error=float(e[2 * M]),
         times=st, cluster_errors_t=sv[:, :M], controller_errors_t=sv[:, M:2 * M] if su.n_ctrl else np.zeros((len(st), 0)),
-        network_error_t=sv[:, 2 * M], dt=dt_used, epsilon=epsilon, eta=eta, final_state=X[:, :, 0].copy(),
+        network_error_t=sv[:, 2 * M], dt=dt_used, epsilon=epsilon,
+        eta=eta if gains is None else float(gains.max()), final_state=X[:, :, 0].copy(),
         scale=float(scale[0]), diverged=diverged, reason=_why(diverged_at[0], dt_used) if diverged else None,
     )
 
@@ -567,7 +569,7 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     su = _setup(network, pattern, model, coupling, controlled=controlled, pinned=pinned, gains=gains)
     if dt is None:  # one step for the whole sweep, so that the values differ by the parameter alone
         dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(eps_all)),
-                       float(np.max(eta_all)) if controlled else 0.0)
+                       (float(np.max(eta_all)) if gains is None else float(gains.max())) if controlled else 0.0)
     workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise InvalidInput("workers", "must be >= 1")

@@ -305,6 +305,10 @@ def plan(body, settings=None) -> dict:
             raise InvalidInput(f"stability.{exc.field}", exc.reason) from None
         engine_coupling(coupling_matrix(req.stability.coupling, "stability.coupling"), sm.dim,
                         field="stability.coupling")
+    if req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list)):
+        from engine.control import pinning  # partial control: cluster indices and per-cluster gains now
+
+        pinning(pattern, req.control.eta, req.control.clusters)
     from engine.simulate import check_run_settings  # the engine's own checks (dt for the model, mismatch < 1)
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,

@@ -37,9 +37,18 @@ def _errors(values) -> list:
     return [_f(v) for v in values]
 
 
-def _control_eta(req: wire.SimulationRequest) -> float | None:
-    """The pinning gain of the request; None: no controllers (eq. 1)."""
+def _control_eta(req: wire.SimulationRequest) -> float | list | None:
+    """The pinning gain of the request (one per cluster under partial control); None: no controllers (eq. 1)."""
     return req.control.eta if req.control is not None else None
+
+
+def _largest_eta(req: wire.SimulationRequest) -> float | None:
+    return req.control.largest() if req.control is not None else None
+
+
+def _clusters(req: wire.SimulationRequest) -> list | None:
+    """The pinned clusters of partial control (None: every cluster, or one eta per cluster)."""
+    return req.control.clusters if req.control is not None else None
 
 
 def _inputs(req: wire.SimulationRequest):
@@ -56,7 +65,7 @@ def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> 
     if req.dt is not None:
         return req.dt
     return sweep_step(network, pattern, model, coupling, parameter=req.sweep.parameter, values=req.sweep.values,
-                      epsilon=req.epsilon, eta=_control_eta(req))
+                      epsilon=req.epsilon, eta=_largest_eta(req))
 
 
 def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fields: dict) -> None:
@@ -114,7 +123,8 @@ def _single(store: WorkerStore, settings: Settings, cur: Current, req: wire.Simu
     result = simulate(network, pattern, model, coupling, req.epsilon, _control_eta(req),
                       t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt, sample_every=sample_every,
                       seed=req.seed_list()[0], noise=req.noise, mismatch=req.mismatch, on_sample=on_sample,
-                      should_stop=should_stop, max_steps=settings.max_steps, max_samples=settings.max_samples)
+                      should_stop=should_stop, max_steps=settings.max_steps, max_samples=settings.max_samples,
+                      clusters=_clusters(req))
     emitter.flush()
     run = time.perf_counter() - t0
     if cur.stop:
@@ -166,7 +176,7 @@ def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.
               eta=_control_eta(req) if req.sweep.parameter == "epsilon" else None,
               t_transient=req.t_transient, t_measure=req.t_measure, dt=dt, seed=seed, noise=req.noise,
               mismatch=req.mismatch, on_point=on_point, should_stop=should_stop, workers=1,
-              max_steps=settings.max_steps)
+              max_steps=settings.max_steps, clusters=_clusters(req))
         emitter.flush()
     if cur.stop:
         raise Stop(cur.reason)
@@ -205,7 +215,7 @@ def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest,
             cluster_errors=rows(pts, "cluster_errors", m), controller_errors=rows(pts, "controller_errors", ctrl_width),
             network_error=np.asarray([np.nan if p.get("network_error") is None else p["network_error"] for p in pts]),
             nontrivial=nontrivial, epsilon=req.epsilon if sweep_param == "eta" else None,
-            eta=_control_eta(req) if sweep_param == "epsilon" else None, dt=0.0,
+            eta=_largest_eta(req) if sweep_param == "epsilon" else None, dt=0.0,
             scale=np.asarray([np.nan if p.get("scale") is None else p["scale"] for p in pts]),
             diverged=np.asarray([bool(p.get("diverged")) for p in pts]),
         )

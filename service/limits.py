@@ -184,7 +184,7 @@ def check_simulation_cost(req: wire.SimulationRequest, s: Settings, network, pat
     and refuse it beyond MAX_STEPS, MAX_SAMPLES, MAX_SIM_NODE_STEPS or MAX_JOB_SECONDS. Returns the cost."""
     from engine import cost
 
-    eta = req.control.eta if req.control is not None else None
+    eta = req.control.largest() if req.control is not None else None
     parameter = req.sweep.parameter if req.sweep is not None else None
     values = req.sweep.values if req.sweep is not None else None
     dt = req.dt if req.dt is not None else cost.simulation_step(

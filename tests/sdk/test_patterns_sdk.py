@@ -61,3 +61,19 @@ def test_cli_patterns_prints_a_table(live_service, tmp_path):
     rows = [line for line in text.splitlines() if line.strip()[:1].isdigit()]
     assert len(rows) == 10 + 5 + 10  # --top 10 per factor, V2 has only 5
     assert "next page: --cursor" in text
+
+
+def test_partial_control_through_the_service(client):
+    # Issue 12: Nepal at eps = 0.3, pin only V2 at eta = 18 > 13.67 (eq. 29): V2 locks, V1 and V3 do not.
+    # Then one eta per cluster, same effect; a bad cluster index is a 422 naming the field.
+    nepal = nepal_graph()
+    for control in ({"eta": 18.0, "clusters": [1]}, [0.0, 18.0, 0.0, 0.0, 0.0]):
+        job = client.simulate(network=nepal, model="lorenz", coupling="x->y", epsilon=0.3, control=control,
+                              seed=1, t_transient=100.0, t_measure=100.0)
+        assert job.wait(timeout=300).status == "succeeded"
+        err = job.result().final_cluster_errors  # time averages of the measured window
+        assert err[1] < 1e-6 and err[0] > 0.1 and err[2] > 0.1, err
+    with pytest.raises(syncpin.errors.ValidationError) as exc:
+        client.simulate(network=nepal, model="lorenz", coupling="x->y", epsilon=0.3,
+                        control={"eta": 18.0, "clusters": [9]})
+    assert exc.value.field == "control.clusters.0" and "cluster index 0..4" in exc.value.message

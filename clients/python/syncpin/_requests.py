@@ -140,6 +140,8 @@ def control_body(control: Any) -> dict[str, Any] | None:
         raise InvalidInput("control", "expected {'eta': value}, a number or None")
     if isinstance(control, (int, float)):
         return {"eta": float(control)}
+    if isinstance(control, (list, tuple)) or hasattr(control, "tolist"):  # one eta per cluster
+        return {"eta": jsonable(control)}
     return jsonable(control)
 
 

@@ -260,9 +260,25 @@ MAX_SEEDS = 64
 
 
 class Control(_Request):
-    """Pinning control of eqs. (3)-(4): one controller per cluster, gain η."""
+    """Pinning control of eqs. (3)-(4): one controller per cluster, gain η.
 
-    eta: NonNegative
+    Partial control: ``clusters`` pins only those clusters (indices into the pattern's clusters) at ``eta``;
+    ``eta`` as a list gives each cluster its own gain (0: not pinned). The controllers stay coupled through
+    C (eq. 3). An eta sweep sweeps the common eta of the listed clusters."""
+
+    eta: Union[NonNegative, Annotated[list[NonNegative], Field(min_length=1, max_length=MAX_NODES)]]
+    clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
+        | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> "Control":
+        if isinstance(self.eta, list) and self.clusters is not None:
+            raise ValueError("give one eta per cluster, or eta with clusters, not both")
+        return self
+
+    def largest(self) -> float:
+        """The largest gain: the eta of the step rule and of the cost model."""
+        return max(self.eta) if isinstance(self.eta, list) else self.eta
 
 
 class Sweep(_Request):
