@@ -116,6 +116,53 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+  /v1/patterns:
+    post:
+      tags:
+      - analysis
+      summary: List Patterns
+      description: 'For each factor of the geometric decomposition of Aut, its distinct symmetry-induced
+        patterns (the
+
+        orbit partitions of its subgroups) with eta_induce (eq. 12), eta_control (eq. 13), the epsilon
+        window and
+
+        per-cluster eta (eq. 29), ranked by eta_induce then controllers; ``limit`` per factor, ``cursor``
+        for
+
+        the next page. Body: ``PatternsRequest``.'
+      operationId: list_patterns_v1_patterns_post
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PatternsRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PatternsResponse'
+        '422':
+          description: 'invalid input: each item names the field'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ValidationErrorResponse'
+        '413':
+          description: body too large
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '503':
+          description: busy or time limit reached; see Retry-After
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
   /v1/msf:
     post:
       tags:
@@ -523,6 +570,7 @@ components:
             mapping:
               clusters: '#/components/schemas/ClustersPattern'
               equitable: '#/components/schemas/EquitablePattern'
+              factors: '#/components/schemas/FactorsPattern'
               orbits: '#/components/schemas/OrbitsPattern'
               subgroup: '#/components/schemas/SubgroupPattern'
             propertyName: kind
@@ -531,6 +579,7 @@ components:
           - $ref: '#/components/schemas/SubgroupPattern'
           - $ref: '#/components/schemas/ClustersPattern'
           - $ref: '#/components/schemas/EquitablePattern'
+          - $ref: '#/components/schemas/FactorsPattern'
           title: Pattern
         stability:
           anyOf:
@@ -637,12 +686,39 @@ components:
       type: object
     Control:
       additionalProperties: false
-      description: 'Pinning control of eqs. (3)-(4): one controller per cluster, gain η.'
+      description: 'Pinning control of eqs. (3)-(4): one controller per cluster, gain η.
+
+
+        Partial control: ``clusters`` pins only those clusters (indices into the pattern''s clusters)
+        at ``eta``;
+
+        ``eta`` as a list gives each cluster its own gain (0: not pinned). The controllers stay coupled
+        through
+
+        C (eq. 3). An eta sweep sweeps the common eta of the listed clusters.'
       properties:
         eta:
-          minimum: 0
+          anyOf:
+          - minimum: 0
+            type: number
+          - items:
+              minimum: 0
+              type: number
+            maxItems: 1000000
+            minItems: 1
+            type: array
           title: Eta
-          type: number
+        clusters:
+          anyOf:
+          - items:
+              minimum: 0
+              type: integer
+            maxItems: 1000000
+            minItems: 1
+            type: array
+          - type: 'null'
+          default: null
+          title: Clusters
       required:
       - eta
       title: Control
@@ -676,6 +752,120 @@ components:
       - detail
       title: ErrorResponse
       description: 4xx/5xx other than 422.
+    Factor:
+      properties:
+        support:
+          items:
+            type: integer
+          type: array
+          title: Support
+          description: the nodes this factor moves (a union of orbits)
+        order:
+          type: string
+          title: Order
+          description: exact order of the factor, as a decimal string
+        log10_order:
+          type: number
+          title: Log10 Order
+        generators:
+          items:
+            items:
+              items:
+                type: integer
+              type: array
+            type: array
+          type: array
+          title: Generators
+          description: cycles of moved points, all inside support
+        orbits:
+          items:
+            items:
+              type: integer
+            type: array
+          type: array
+          title: Orbits
+        symmetric:
+          type: boolean
+          title: Symmetric
+          description: the full symmetric group on its support (a class of twins)
+      additionalProperties: false
+      type: object
+      required:
+      - support
+      - order
+      - log10_order
+      - generators
+      - orbits
+      - symmetric
+      title: Factor
+      description: 'One factor of the geometric decomposition of Aut (MacArthur, Sánchez-García & Anderson
+        2008): the
+
+        finest direct product of subgroups with disjoint supports (engine.factors says why it is the finest).'
+    FactorChoice:
+      additionalProperties: false
+      description: 'One factor''s pattern: ``clusters`` partition the factor''s support (``symmetry.factors[factor]``),
+        e.g.
+
+        one of the patterns ``POST /v1/patterns`` lists for it.'
+      properties:
+        factor:
+          minimum: 0
+          title: Factor
+          type: integer
+        clusters:
+          items:
+            items:
+              exclusiveMaximum: 1000000
+              minimum: 0
+              type: integer
+            maxItems: 1000000
+            minItems: 1
+            type: array
+          maxItems: 1000000
+          minItems: 1
+          title: Clusters
+          type: array
+      required:
+      - factor
+      - clusters
+      title: FactorChoice
+      type: object
+    FactorsPattern:
+      additionalProperties: false
+      description: 'A network pattern composed factor by factor: the chosen factors take the given clusters,
+        every other
+
+        factor its orbits (``rest: "orbits"``) or single nodes (``rest: "trivial"``); nodes no symmetry
+        moves
+
+        are single nodes. The transverse blocks of different factors decouple, so eta_induce is the largest
+        of
+
+        the chosen factors'' (threshold MSF) and of the other factors'' at their orbits.'
+      properties:
+        kind:
+          const: factors
+          title: Kind
+          type: string
+        choice:
+          items:
+            $ref: '#/components/schemas/FactorChoice'
+          maxItems: 1000000
+          title: Choice
+          type: array
+        rest:
+          default: orbits
+          enum:
+          - orbits
+          - trivial
+          title: Rest
+          type: string
+      required:
+      - kind
+      - choice
+      title: FactorsPattern
+      type: object
     HTTPValidationError:
       properties:
         detail:
@@ -1147,6 +1337,167 @@ components:
       type: object
       title: PaperThresholds
       description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
+    PatternsEntry:
+      properties:
+        clusters:
+          items:
+            items:
+              type: integer
+            type: array
+          type: array
+          title: Clusters
+        num_controllers:
+          type: integer
+          title: Num Controllers
+          description: clusters on the factor's support (one controller each)
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        epsilon_window:
+          anyOf:
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Epsilon Window
+        structurally_stable:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Structurally Stable
+        lambda_min:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Lambda Min
+        lambda_s2:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Lambda S2
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterThreshold'
+          type: array
+          title: Cluster Thresholds
+          description: eq. (29) per non-trivial cluster (index into clusters), every finest block touching
+            it
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      required:
+      - clusters
+      - num_controllers
+      title: PatternsEntry
+      description: 'One pattern of a factor. ``clusters`` partition the factor''s support; the numbers
+        are those of the
+
+        network pattern in which every node outside the support is a cluster of its own (what
+
+        ``POST /v1/analyses`` gives for it). The composed pattern''s ``eta_induce`` is the largest of
+        its factors''
+
+        (threshold MSF): the transverse blocks of different factors decouple.'
+    PatternsFactor:
+      properties:
+        index:
+          type: integer
+          title: Index
+        support:
+          items:
+            type: integer
+          type: array
+          title: Support
+        order:
+          type: string
+          title: Order
+        enumeration:
+          type: string
+          enum:
+          - set_partitions
+          - subgroup_lattice
+          - cyclic_joins
+          title: Enumeration
+          description: 'set_partitions: the factor is Sym(support), every set partition (Bell(k)); subgroup_lattice:
+            every subgroup''s orbit partition; cyclic_joins: cyclic subgroups of the generators and their
+            pairwise products, and joins, up to a budget (complete false)'
+        num_patterns:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Num Patterns
+          description: exact count (decimal string); null if unknown
+        complete:
+          type: boolean
+          title: Complete
+        has_more:
+          type: boolean
+          title: Has More
+        patterns:
+          items:
+            $ref: '#/components/schemas/PatternsEntry'
+          type: array
+          title: Patterns
+      additionalProperties: false
+      type: object
+      required:
+      - index
+      - support
+      - order
+      - enumeration
+      - complete
+      - has_more
+      - patterns
+      title: PatternsFactor
+      description: The page of one factor's ranked patterns (eta_induce, then controllers; null eta_induce
+        last).
+    PatternsResponse:
+      properties:
+        num_nodes:
+          type: integer
+          title: Num Nodes
+        group_order:
+          type: string
+          title: Group Order
+        num_factors:
+          type: integer
+          title: Num Factors
+        factors:
+          items:
+            $ref: '#/components/schemas/PatternsFactor'
+          type: array
+          title: Factors
+        limit:
+          type: integer
+          title: Limit
+        next_cursor:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Next Cursor
+      additionalProperties: false
+      type: object
+      required:
+      - num_nodes
+      - group_order
+      - num_factors
+      - factors
+      - limit
+      title: PatternsResponse
+      description: Response of ``POST /v1/patterns``.
     Predicted:
       properties:
         eta_induce:
@@ -1333,6 +1684,7 @@ components:
             mapping:
               clusters: '#/components/schemas/ClustersPattern'
               equitable: '#/components/schemas/EquitablePattern'
+              factors: '#/components/schemas/FactorsPattern'
               orbits: '#/components/schemas/OrbitsPattern'
               subgroup: '#/components/schemas/SubgroupPattern'
             propertyName: kind
@@ -1341,6 +1693,7 @@ components:
           - $ref: '#/components/schemas/SubgroupPattern'
           - $ref: '#/components/schemas/ClustersPattern'
           - $ref: '#/components/schemas/EquitablePattern'
+          - $ref: '#/components/schemas/FactorsPattern'
           title: Pattern
         model:
           $ref: '#/components/schemas/Model'
@@ -1755,6 +2108,13 @@ components:
             type: array
           type: array
           title: Orbits
+        factors:
+          items:
+            $ref: '#/components/schemas/Factor'
+          type: array
+          title: Factors
+          description: 'the geometric decomposition: Aut is the direct product of these factors; the product
+            of their orders is group_order exactly'
       additionalProperties: false
       type: object
       required:
