@@ -270,6 +270,9 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
                     "reasons": dict(a.reasons)})
         if parameter == "eta":
             out["cluster_eta"] = per_cluster
+        partial = _partial_prediction(req, network, pattern, stability)
+        if partial is not None:
+            out["partial"] = partial
     else:
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
     if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
@@ -283,6 +286,21 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
                              "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
                              "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
     return bridge.jsonable(out)
+
+
+def _partial_prediction(req: wire.SimulationRequest, network, pattern, stability) -> dict | None:
+    """engine.control.predict_partial_control at the request's gains (an eta sweep: its largest value)."""
+    ctl = req.control
+    if ctl is None or (ctl.clusters is None and not isinstance(ctl.eta, list)) or not req.epsilon > 0:
+        return None
+    from engine.control import pinning, predict_partial_control
+
+    eta = max(req.sweep.values) if req.sweep is not None and req.sweep.parameter == "eta" else ctl.eta
+    p = predict_partial_control(network, pattern, pinning(pattern, eta, ctl.clusters), stability, req.epsilon)
+    return {"blocks": [{"clusters": list(b.clusters), "pinned": list(b.pinned), "eigenvalues": b.eigenvalues,
+                        "stable": b.stable, "eta": b.eta} for b in p.blocks],
+            "clusters_synchronized": list(p.clusters_synchronized), "controller_eigenvalues": p.controller_eigenvalues,
+            "controlled": p.controlled, "reasons": p.reasons}
 
 
 #: The trajectory prediction of a sweep averages its exponents over at most this many time units (its

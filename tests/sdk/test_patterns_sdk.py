@@ -69,10 +69,15 @@ def test_partial_control_through_the_service(client):
     nepal = nepal_graph()
     for control in ({"eta": 18.0, "clusters": [1]}, [0.0, 18.0, 0.0, 0.0, 0.0]):
         job = client.simulate(network=nepal, model="lorenz", coupling="x->y", epsilon=0.3, control=control,
-                              seed=1, t_transient=100.0, t_measure=100.0)
+                              seed=1, t_transient=100.0, t_measure=100.0, stability=8.3)
         assert job.wait(timeout=300).status == "succeeded"
-        err = job.result().final_cluster_errors  # time averages of the measured window
+        res = job.result()
+        err = res.final_cluster_errors  # time averages of the measured window
         assert err[1] < 1e-6 and err[0] > 0.1 and err[2] > 0.1, err
+        partial = res.predicted.partial  # the prediction says the same (eq. 29 per finest block)
+        assert partial.clusters_synchronized == [False, True, False, None, None]
+        assert [b.eta for b in partial.blocks if b.clusters == [1]] == pytest.approx([8.3 / 0.3 - 14] * 2)
+        assert partial.controlled is False
     with pytest.raises(syncpin.errors.ValidationError) as exc:
         client.simulate(network=nepal, model="lorenz", coupling="x->y", epsilon=0.3,
                         control={"eta": 18.0, "clusters": [9]})

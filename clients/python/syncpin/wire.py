@@ -27,7 +27,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
-    "Factor", "FactorChoice", "FactorsPattern", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
+    "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "TrajectoryPrediction", "Predicted",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
@@ -660,11 +660,36 @@ class TrajectoryPrediction(_Response):
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
+class PinnedBlock(_Response):
+    """One finest transverse block under partial control: eigenvalues of B - G on it (G: the gains of the
+    clusters its modes live on), whether eps*|mu| is stable for all, and the smallest common eta on its
+    pinned clusters that makes it so (null with a reason: none pinned, or its unpinned modes stay unstable)."""
+
+    clusters: list[int]
+    pinned: list[bool]
+    eigenvalues: list[float]
+    stable: bool | None = None
+    eta: OptFinite = None
+
+
+class PartialPrediction(_Response):
+    """What partial control (``control.clusters`` or one eta per cluster) does, at the request's gains (an eta
+    sweep: at its largest value): per finest block, per cluster (synchronises or not), and whether the errors
+    to the controllers (D - diag(eta)) decay too (``controlled``)."""
+
+    blocks: list[PinnedBlock]
+    clusters_synchronized: list[bool | None]
+    controller_eigenvalues: list[float] | None = None
+    controlled: bool | None = None
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
 class Predicted(Thresholds):
     """Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when the request gives a
-    stability, and for an eta sweep ``trajectory`` (engine.trajectory)."""
+    stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial control."""
 
     trajectory: TrajectoryPrediction | None = None
+    partial: PartialPrediction | None = None
 
 
 class SimulationResult(_Response):
