@@ -1337,6 +1337,50 @@ components:
       type: object
       title: PaperThresholds
       description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
+    PartialPrediction:
+      properties:
+        blocks:
+          items:
+            $ref: '#/components/schemas/PinnedBlock'
+          type: array
+          title: Blocks
+        clusters_synchronized:
+          items:
+            anyOf:
+            - type: boolean
+            - type: 'null'
+          type: array
+          title: Clusters Synchronized
+        controller_eigenvalues:
+          anyOf:
+          - items:
+              type: number
+            type: array
+          - type: 'null'
+          title: Controller Eigenvalues
+        controlled:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Controlled
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      required:
+      - blocks
+      - clusters_synchronized
+      title: PartialPrediction
+      description: 'What partial control (``control.clusters`` or one eta per cluster) does, at the request''s
+        gains (an eta
+
+        sweep: at its largest value): per finest block, per cluster (synchronises or not), and whether
+        the errors
+
+        to the controllers (D - diag(eta)) decay too (``controlled``).'
     PatternsEntry:
       properties:
         clusters:
@@ -1498,6 +1542,48 @@ components:
       - limit
       title: PatternsResponse
       description: Response of ``POST /v1/patterns``.
+    PinnedBlock:
+      properties:
+        clusters:
+          items:
+            type: integer
+          type: array
+          title: Clusters
+        pinned:
+          items:
+            type: boolean
+          type: array
+          title: Pinned
+        eigenvalues:
+          items:
+            type: number
+          type: array
+          title: Eigenvalues
+        stable:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Stable
+        eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta
+      additionalProperties: false
+      type: object
+      required:
+      - clusters
+      - pinned
+      - eigenvalues
+      title: PinnedBlock
+      description: 'One finest transverse block under partial control: eigenvalues of B - G on it (G:
+        the gains of the
+
+        clusters its modes live on), whether eps*|mu| is stable for all, and the smallest common eta on
+        its
+
+        pinned clusters that makes it so (null with a reason: none pinned, or its unpinned modes stay
+        unstable).'
     Predicted:
       properties:
         eta_induce:
@@ -1546,13 +1632,18 @@ components:
           anyOf:
           - $ref: '#/components/schemas/TrajectoryPrediction'
           - type: 'null'
+        partial:
+          anyOf:
+          - $ref: '#/components/schemas/PartialPrediction'
+          - type: 'null'
       additionalProperties: false
       type: object
       title: Predicted
       description: 'Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when
         the request gives a
 
-        stability, and for an eta sweep ``trajectory`` (engine.trajectory).'
+        stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial
+        control.'
     SeedThresholds:
       properties:
         eta_induce:
