@@ -208,7 +208,9 @@ def _refines(pairs: list, labels: tuple) -> bool:
 
 
 def _join_pairs(labels: tuple, pairs: list) -> tuple:
-    """Join of a partition with the one given by ``pairs``: a union-find over the partition's blocks."""
+    """Join of a partition with the one given by ``pairs``: a union-find over the partition's blocks (in
+    pure Python: ``symmetry.union_labels`` takes arrays, and converting for each of ~10^4 tiny joins made
+    the lattice closure 1.8x slower)."""
     parent = list(range(max(labels) + 1))
 
     def root(x):
