@@ -462,7 +462,8 @@ def _rank_key(p: CataloguePattern, rgs: tuple):
 
 def pattern_catalogue(network: Network, stability: Stability | None = None, epsilon: float | None = None, *,
                       symmetry: Symmetry | None = None, limit: int = 10, offset: int = 0,
-                      factors: list | None = None, budget: int = PATTERN_BUDGET) -> Catalogue:
+                      factors: list | None = None, budget: int = PATTERN_BUDGET,
+                      max_entries: int | None = None, entries_note: str = "") -> Catalogue:
     """The symmetry-induced patterns of every factor of Aut(network), ranked by cost (module docstring).
 
     Parameters
@@ -473,6 +474,9 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         Only these factors (indices into the decomposition); default all.
     budget : int
         Most patterns built for one non-symmetric factor; beyond it ``complete`` is false.
+    max_entries : int, optional
+        Refuse (InvalidInput on ``limit``) a page of more than this many patterns (limit x listed factors);
+        ``entries_note`` is appended to the reason (e.g. which setting raises it).
     """
     if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
         raise InvalidInput("limit", f"must be an integer >= 1, got {limit!r}")
@@ -489,6 +493,10 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
             if isinstance(f, bool) or not isinstance(f, int) or not 0 <= f < len(all_factors):
                 raise InvalidInput(f"factors[{k}]", f"must be a factor index 0..{len(all_factors) - 1}, got {f!r}")
             chosen.append(f)
+    if max_entries is not None and limit * len(chosen) > max_entries:
+        raise InvalidInput("limit", f"{limit} patterns x {len(chosen)} factors = {limit * len(chosen)} exceeds "
+                                    f"the limit of {max_entries} per page: lower limit or list fewer factors"
+                                    + (f" {entries_note}" if entries_note else ""))
     # One BLAS thread: thousands of tiny eigenproblems gain nothing from threads, and on a loaded 2-core
     # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
     if not _BLAS:

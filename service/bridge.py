@@ -237,7 +237,9 @@ def patterns(body, settings=None) -> bytes:
     network = build_network(req.network)
     offset = decode_cursor(req.cursor)
     stability = build_stability(req.stability)
-    cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors)
+    cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors,
+                            max_entries=settings.max_pattern_entries if settings is not None else None,
+                            entries_note="(setting MAX_PATTERN_ENTRIES raises it)")
     factors = []
     for page in cat.factors:
         f = page.factor

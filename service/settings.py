@@ -54,6 +54,8 @@ class Settings(BaseSettings):
     max_msf_seconds: float = Field(30.0, gt=0, description="estimated single-core seconds of one master stability "
                                    "function (engine.cost.msf_cost, times COST_FACTOR)")
     max_expression_chars: int = Field(2_000, ge=1)
+    max_pattern_entries: int = Field(20_000, ge=1, description="patterns on one page of POST /v1/patterns "
+                                     "(limit x listed factors; the US grid's 302 factors x 10 is 3020)")
 
     # Queue and workers.
     job_ttl: int = Field(7 * 24 * 3600, ge=60, description="seconds a job and its events are kept")

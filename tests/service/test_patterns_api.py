@@ -92,3 +92,16 @@ def test_factors_pattern_through_analyses(client):
     r = client.post("/v1/analyses", json={"network": NEPAL, "pattern": bad})
     assert r.status_code == 422
     assert r.json()["detail"][0]["loc"] == ["body", "pattern", "choice", 0, "clusters"]
+
+
+def test_a_page_beyond_max_pattern_entries_is_422_naming_limit_and_the_setting(client):
+    # A path 0..24 with two leaves on every node and a tail 24-75-76 (no reversal): 25 factors (the pairs of
+    # leaves), so 1000 patterns each is a page of 25 000 > MAX_PATTERN_ENTRIES = 20 000 (the default).
+    edges = [[i, i + 1] for i in range(24)] + [[i, 25 + 2 * i] for i in range(25)] + \
+        [[i, 26 + 2 * i] for i in range(25)] + [[24, 75], [75, 76]]
+    body = {"network": {"num_nodes": 77, "edges": edges}, "limit": 1000}
+    r = client.post("/v1/patterns", json=body)
+    assert r.status_code == 422, r.text
+    item = r.json()["detail"][0]
+    assert item["loc"] == ["body", "limit"] and "MAX_PATTERN_ENTRIES" in item["msg"]
+    assert _post(client, dict(body, limit=800)).num_factors == 25  # 20 000 entries: allowed
