@@ -40,7 +40,7 @@ Exact orders
 - a factor whose generators contain a transposition ``(a b)`` and a cycle through all of ``X_i`` with
   ``a, b`` consecutive (what the twin reduction emits for a class of twins) is ``Sym(X_i)``: ``|X_i|!``;
 - otherwise its elements are enumerated (closure of the restricted generators on ``X_i``) while there are at
-  most ``ELEMENT_LIMIT`` of them: the count is the order;
+  most ``ORDER_BY_ELEMENTS`` of them: the count is the order;
 - otherwise bliss (through :func:`engine.symmetry.automorphisms`, twin reduction included) searches the
   factor's induced action: the subgraph on ``X_i`` and its neighbours ``dX_i``, each node of ``dX_i`` in a
   colour of its own. An automorphism of G fixing everything outside ``X_i`` restricts to one of that
@@ -66,6 +66,9 @@ __all__ = ["Factor", "geometric_factors", "ELEMENT_LIMIT"]
 ELEMENT_LIMIT = 5000
 #: ... and at most this many elements times support points (the enumeration is pure Python).
 ELEMENT_WORK = 200_000
+#: For the order alone, factors are enumerated up to this many elements, then handed to bliss (~0.2 ms on
+#: a small induced action, where enumerating 5000 elements costs ~20 ms: as20000102 0.18 -> 0.05 s).
+ORDER_BY_ELEMENTS = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -237,7 +240,7 @@ def geometric_factors(network: Network, symmetry: Symmetry) -> tuple:
         elif symmetric:
             order = math.factorial(len(support))
         else:
-            elements = factor_elements(support, generators)
+            elements = factor_elements(support, generators, ORDER_BY_ELEMENTS)
             order = len(elements) if elements is not None else _local_order(network, support)
         symmetric = symmetric or order == math.factorial(len(support))
         factors.append(Factor(support, order, generators, tuple(sorted(orbits[f])), symmetric))

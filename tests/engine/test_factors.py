@@ -7,7 +7,7 @@ import pytest
 
 from bench.synthetic import planted_network
 from engine.examples import NEPAL_CLUSTERS, nepal_network, six_node_network
-from engine.factors import ELEMENT_LIMIT, geometric_factors
+from engine.factors import ORDER_BY_ELEMENTS, geometric_factors
 from engine.network import network_from_edges
 from engine.patterns import subgroup_pattern
 from engine.symmetry import Symmetry, automorphisms, permutation_from_cycles
@@ -54,11 +54,11 @@ def test_a_generator_straddling_two_factors_is_split():
 
 def test_a_factor_too_large_to_enumerate_gets_its_order_from_bliss():
     # Eight pendant paths hub-a_i-b_i: S_8 permutes the paths; a_i and b_i are not twins, so the factor is
-    # not Sym(support) and has 8! > ELEMENT_LIMIT elements.
+    # not Sym(support) and has 8! > ORDER_BY_ELEMENTS elements.
     edges = [(0, 1 + i) for i in range(8)] + [(1 + i, 9 + i) for i in range(8)] + [(0, 17), (17, 18), (18, 19)]
     net = network_from_edges(20, edges)
     (f,) = geometric_factors(net, automorphisms(net))
-    assert math.factorial(8) > ELEMENT_LIMIT
+    assert math.factorial(8) > ORDER_BY_ELEMENTS
     assert f.order == math.factorial(8) and not f.symmetric and f.support == tuple(range(1, 17))
 
 
