@@ -100,5 +100,26 @@ def main() -> None:
           "per pattern vs the catalogue of the same factors, same run (best of repeats)")
 
 
+def decomposition_table() -> None:
+    """The geometric decomposition next to the symmetry search, on every shared network present."""
+    shared = US_GRID.parent
+    if not shared.exists():
+        return
+    print(f"\n{'network':<22}{'nodes':>8}{'generators':>11}{'factors':>9}{'search s':>10}{'factors s':>10}"
+          f"{'ratio':>7}")
+    for path in sorted(shared.glob("*.edges")):
+        net = read_edge_list(path, require_connected=False)
+        if net.num_nodes > 30_000:
+            continue
+        search = _time(lambda: automorphisms(net), 3)
+        sym = automorphisms(net)
+        decompose = _time(lambda: geometric_factors(net, sym), 3)
+        count = len(geometric_factors(net, sym))
+        print(f"{path.stem:<22}{net.num_nodes:>8}{len(sym.generators):>11}{count:>9}{search:>10.4f}"
+              f"{decompose:>10.4f}{decompose / search:>7.2f}")
+    print("ratio: decomposition / search (best of 3, same run); every analysis pays both")
+
+
 if __name__ == "__main__":
     main()
+    decomposition_table()

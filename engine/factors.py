@@ -244,7 +244,9 @@ def geometric_factors(network: Network, symmetry: Symmetry) -> tuple:
         elif len(generators) == 1:  # cyclic: the order of its generator
             order = math.lcm(*(len(c) for c in generators[0]))
         else:
-            elements = factor_elements(support, generators, ORDER_BY_ELEMENTS)
+            # A chain of d generators each outside the group of the previous ones (bliss's are) gives
+            # |H| >= 2^d: with more than 8 the enumeration would stop at ORDER_BY_ELEMENTS anyway.
+            elements = factor_elements(support, generators, ORDER_BY_ELEMENTS) if len(generators) <= 8 else None
             order = len(elements) if elements is not None else _local_order(network, support)
         # Sym(X) from other generators than the twin reduction's: compare with k! only when the sizes agree
         # (k! itself costs milliseconds for supports of thousands of nodes).
