@@ -1830,6 +1830,10 @@ components:
         seed:
           type: integer
           title: Seed
+        decay_rate:
+          type: number
+          title: Decay Rate
+          default: 0.0
         reasons:
           additionalProperties:
             type: string
@@ -1877,6 +1881,13 @@ components:
             $ref: '#/components/schemas/ClusterCrossing'
           type: array
           title: Cluster Thresholds
+        decay_rate:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Decay Rate
+          description: 'the exponents asked for are below -decay_rate: ln(1/relative tolerance)/t_transient
+            of this sweep, 0 with an absolute tolerance'
         reasons:
           additionalProperties:
             type: string

@@ -203,30 +203,7 @@ def block_operators(network: Network, pattern: Pattern, groups: tuple, *, limit:
     """The finest blocks of the cluster-level ``groups`` (:func:`engine.modes.transverse_blocks`) with their
     coupling matrices (module docstring). Groups with more than ``limit`` (default :data:`SBD_LIMIT`)
     transverse modes are kept whole; the order is that of :func:`finest_blocks`."""
-    limit = SBD_LIMIT if limit is None else limit
-    out = []
-    for g in groups:
-        clusters = tuple(int(l) for l in g.clusters)
-        sizes = pattern.sizes[list(clusters)]
-        if len(clusters) == 1:
-            one = np.array(clusters, dtype=np.int64)
-            out.extend(BlockOperator(TransverseBlock(clusters, np.array([lam])), np.array([[lam]]), one)
-                       for lam in g.eigenvalues.tolist())
-            continue
-        b, cluster_of = _group_matrix(network, pattern, clusters)
-        if np.all(sizes == 2) or g.eigenvalues.size > limit:
-            out.append(BlockOperator(g, b, cluster_of))
-            continue
-        for q in simultaneous_blocks(b, cluster_of):
-            # each column of q lives on one cluster (simultaneous_blocks builds them cluster by cluster)
-            col_cluster = cluster_of[np.argmax(np.abs(q), axis=0)]
-            touched = tuple(sorted(set(col_cluster.tolist())))
-            bb = q.T @ b @ q
-            bb = (bb + bb.T) * 0.5
-            out.append(BlockOperator(TransverseBlock(touched, np.sort(np.linalg.eigvalsh(bb))[::-1]), bb,
-                                     col_cluster))
-    out.sort(key=lambda op: (op.block.clusters[0], -float(op.block.eigenvalues[0]), op.block.clusters))
-    return tuple(out)
+    return _refine(network, pattern, groups, SBD_LIMIT if limit is None else limit, operators=True)
 
 
 def finest_blocks(network: Network, pattern: Pattern, groups: tuple, *, limit: int | None = None) -> tuple:
@@ -240,16 +217,37 @@ def finest_blocks(network: Network, pattern: Pattern, groups: tuple, *, limit: i
         (first cluster, eigenvalue closest to 0 first). Groups with more than ``limit`` (default
         :data:`SBD_LIMIT`) transverse modes are returned whole.
     """
-    limit = SBD_LIMIT if limit is None else limit
+    return _refine(network, pattern, groups, SBD_LIMIT if limit is None else limit, operators=False)
+
+
+def _refine(network: Network, pattern: Pattern, groups: tuple, limit: int, operators: bool) -> tuple:
+    """Finest blocks of every group, as BlockOperators or (cheaper: no matrix for groups already finest)
+    as TransverseBlocks."""
     out = []
     for g in groups:
         clusters = tuple(int(l) for l in g.clusters)
         sizes = pattern.sizes[list(clusters)]
         if len(clusters) == 1:
-            out.extend(TransverseBlock(clusters, np.array([lam])) for lam in g.eigenvalues.tolist())
-        elif np.all(sizes == 2) or g.eigenvalues.size > limit:
+            one = np.array(clusters, dtype=np.int64)
+            for lam in g.eigenvalues.tolist():
+                blk = TransverseBlock(clusters, np.array([lam]))
+                out.append(BlockOperator(blk, np.array([[lam]]), one) if operators else blk)
+            continue
+        whole = bool(np.all(sizes == 2)) or g.eigenvalues.size > limit
+        if whole and not operators:
             out.append(g)
-        else:
-            out.extend(op.block for op in block_operators(network, pattern, (g,), limit=limit))
-    out.sort(key=lambda blk: (blk.clusters[0], -float(blk.eigenvalues[0]), blk.clusters))
+            continue
+        b, cluster_of = _group_matrix(network, pattern, clusters)
+        if whole:
+            out.append(BlockOperator(g, b, cluster_of))
+            continue
+        for q in simultaneous_blocks(b, cluster_of):
+            # each column of q lives on one cluster (simultaneous_blocks builds them cluster by cluster)
+            col_cluster = cluster_of[np.argmax(np.abs(q), axis=0)]
+            bb = q.T @ b @ q
+            bb = (bb + bb.T) * 0.5
+            blk = TransverseBlock(tuple(sorted(set(col_cluster.tolist()))), np.sort(np.linalg.eigvalsh(bb))[::-1])
+            out.append(BlockOperator(blk, bb, col_cluster) if operators else blk)
+    key = (lambda b: (b.clusters[0], -float(b.eigenvalues[0]), b.clusters))
+    out.sort(key=(lambda op: key(op.block)) if operators else key)
     return tuple(out)

@@ -21,7 +21,11 @@ eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
   to the controllers; there ``y = s``);
 - ``cluster_thresholds``: for each non-trivial cluster, every block touching it stable along ``y``.
 
-Each threshold is the smallest eta from which the exponent stays negative on the eta grid; the grid is
+Each threshold is the smallest eta from which the exponent stays below ``-decay_rate`` on the eta grid
+(``decay_rate = 0``, the default: the linear stability boundary). A simulation that starts at the
+attractor's scale and reads "locked" at ``tolerance x scale`` after ``t_transient`` sees a pattern only where
+perturbations decay at least at ``ln(1/tolerance) / t_transient`` (:func:`finite_time_rate`); with that
+``decay_rate`` the thresholds predict what such a run measures (docs/reproduction.md compares both). The grid is
 bracketed and refined around every crossing, and the crossing interpolated linearly, with an error bar of
 half the final bracket or the exponent's statistical uncertainty (batch means) over the slope, whichever is
 larger.
@@ -53,7 +57,8 @@ from engine.network import Network
 from engine.patterns import Pattern
 from engine.simulate import Cancelled, step_size
 
-__all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max", "DELTA",
+__all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
+           "finite_time_rate", "DELTA",
            "RENORM_TIME", "GRID", "REFINE"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
@@ -98,6 +103,7 @@ class TrajectoryThresholds:
     t_measure: float
     dt: float
     seed: int
+    decay_rate: float = 0.0
     reasons: dict = field(default_factory=dict)
 
 
@@ -271,6 +277,14 @@ def default_eta_max(analysis) -> float | None:
     return 1.5 * float(analysis.eta_control) + 1.0
 
 
+def finite_time_rate(t_transient: float, tolerance: float) -> float:
+    """The decay rate a perturbation of the attractor's size needs to fall below ``tolerance`` (relative to
+    that size) within ``t_transient``: ``ln(1/tolerance) / t_transient`` (module docstring)."""
+    if not (0 < tolerance < 1) or not t_transient > 0:
+        raise InvalidInput("tolerance", "needs 0 < tolerance < 1 and t_transient > 0")
+    return math.log(1.0 / tolerance) / t_transient
+
+
 def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) -> tuple:
     """(eta, error, bracket) of the smallest eta from which ``lam`` stays negative; (None, None, None) if it
     never does on the grid. ``bracket`` is the grid interval that holds the crossing (None at eta = 0).
@@ -303,7 +317,7 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
 def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
                           eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seed: int = 0,
                           grid: int = GRID, refine: int = REFINE, rounds: int = 2, dt: float | None = None,
-                          should_stop=None) -> TrajectoryThresholds:
+                          decay_rate: float = 0.0, should_stop=None) -> TrajectoryThresholds:
     """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
     trajectory (module docstring).
 
@@ -316,6 +330,9 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     grid, refine, rounds : int
         ``grid`` evenly spaced etas on [0, eta_max], then ``rounds`` refinements with ``refine`` etas inside
         every bracket that holds a crossing. Each round is one kernel run over all its etas as lanes.
+    decay_rate : float
+        The thresholds ask for exponents below ``-decay_rate`` (0: the stability boundary; see
+        :func:`finite_time_rate`). The exponents reported are the raw ones.
     """
     if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not math.isfinite(epsilon) \
             or epsilon <= 0:
@@ -327,6 +344,9 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0 \
                 or (name == "t_measure" and v <= 0):
             raise InvalidInput(name, f"must be a finite number {'> 0' if name == 't_measure' else '>= 0'}")
+    if isinstance(decay_rate, bool) or not isinstance(decay_rate, (int, float)) or not math.isfinite(decay_rate) \
+            or decay_rate < 0:
+        raise InvalidInput("decay_rate", f"must be a finite number >= 0, got {decay_rate!r}")
     if pattern.nontrivial.size == 0:
         raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
     gamma = coupling_matrix(coupling, model.dim)
@@ -339,6 +359,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     mean, se = _exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, seed, should_stop)
 
     def curves(mean, se):
+        mean = mean + decay_rate
         ind = mean[su.induce_groups].max(axis=0)
         ind_se = se[su.induce_groups].max(axis=0)
         ctl = mean[su.control_groups].max(axis=0)
@@ -369,14 +390,15 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         mean = np.concatenate([mean, m2], axis=1)[:, order]
         se = np.concatenate([se, s2], axis=1)[:, order]
 
-    (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)
+    (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)  # shifted by decay_rate: the crossings are at 0
     reasons = {}
     eta_i, err_i, _ = _crossing(etas, ind, ind_se, window)
     if eta_i is None:
-        reasons["eta_induce"] = f"a transverse exponent is still >= 0 at eta_max = {eta_max:g}"
+        reasons["eta_induce"] = f"a transverse exponent is still >= -{decay_rate:g} at eta_max = {eta_max:g}"
     eta_c, err_c, _ = _crossing(etas, ctl, ctl_se, window)
     if eta_c is None:
-        reasons["eta_control"] = f"an exponent along the controllers' trajectory is still >= 0 at eta_max = {eta_max:g}"
+        reasons["eta_control"] = (f"an exponent along the controllers' trajectory is still >= -{decay_rate:g} at "
+                                  f"eta_max = {eta_max:g}")
     per_cluster = []
     for k, (l, (lam, s)) in enumerate(cl.items()):
         eta, err, _ = _crossing(etas, lam, s, window)
@@ -385,6 +407,6 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
             reasons[f"cluster_thresholds[{k}]"] = f"a block touching cluster {l} is still unstable at eta_max"
     return TrajectoryThresholds(
         eta_induce=eta_i, eta_induce_error=err_i, eta_control=eta_c, eta_control_error=err_c,
-        cluster_thresholds=tuple(per_cluster), eta_grid=etas, induce_exponent=ind, induce_stderr=ind_se,
-        control_exponent=ctl, control_stderr=ctl_se, epsilon=float(epsilon), t_transient=float(t_transient),
+        cluster_thresholds=tuple(per_cluster), eta_grid=etas, induce_exponent=ind - decay_rate,
+        induce_stderr=ind_se, control_exponent=ctl - decay_rate, control_stderr=ctl_se, decay_rate=float(decay_rate), epsilon=float(epsilon), t_transient=float(t_transient),
         t_measure=float(t_measure), dt=float(dt), seed=int(seed), reasons=reasons)

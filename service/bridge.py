@@ -171,7 +171,8 @@ def thresholds(body, settings=None) -> bytes:
         raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
                                       "the top of the eta grid explicitly")
     result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
-                                   t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed)
+                                   t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed,
+                                   decay_rate=req.decay_rate)
     fields = wire.ThresholdsResult.model_fields
     data = {k: v for k, v in jsonable(result).items() if k in fields}
     data["paper"] = {

@@ -234,15 +234,19 @@ def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest,
     if sweep_param == "eta":
         measured.setdefault("epsilon_window", None)
     out = {"kind": "sweep", "parameter": sweep_param, "measured": bridge.jsonable(measured),
-           "predicted": _predicted(req, network, pattern, sweep_param, lambda: cur.stop),
+           "predicted": _predicted(req, network, pattern, sweep_param, lambda: cur.stop, per_seed[0].relative),
            "num_points": len(points)}
     _succeed(store, cur.job_id, out)
 
 
-def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, should_stop=None) -> dict | None:
+def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, should_stop=None,
+               relative_tolerance: float | None = None) -> dict | None:
     """Thresholds of eqs. (12), (13), (29) per cluster (eta) or the window of Sec. III (epsilon), when a
     stability was given; for an eta sweep also ``trajectory``: engine.trajectory's thresholds (Lyapunov
-    exponents along the pinned quotient trajectory) on the swept range, whether or not a stability was given."""
+    exponents along the pinned quotient trajectory) on the swept range, whether or not a stability was given.
+    With a relative lock tolerance they ask for the decay this sweep's transient and tolerance need
+    (engine.trajectory.finite_time_rate), so they predict what the sweep measures; with an absolute one, the
+    stability boundary (decay rate 0)."""
     sweeping_eta = req.sweep is not None and parameter == "eta" and max(req.sweep.values) > 0
     if req.stability is None and not sweeping_eta:
         return None
@@ -263,13 +267,15 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
     else:
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
     if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
-        from engine.trajectory import trajectory_thresholds
+        from engine.trajectory import finite_time_rate, trajectory_thresholds
 
+        rate = (finite_time_rate(req.t_transient, relative_tolerance)
+                if relative_tolerance is not None and req.t_transient > 0 else 0.0)
         model, coupling = bridge.build_model(req.model), bridge.coupling_matrix(req.coupling)
         t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
                                   t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
-                                  seed=req.seed_list()[0], should_stop=should_stop)
-        out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error,
+                                  seed=req.seed_list()[0], decay_rate=rate, should_stop=should_stop)
+        out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
                              "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
                              "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
     return bridge.jsonable(out)

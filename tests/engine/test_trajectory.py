@@ -8,7 +8,7 @@ from engine.models import get_model
 from engine.msf import lyapunov_curve
 from engine.network import network_from_edges
 from engine.patterns import given_pattern, orbit_pattern
-from engine.trajectory import _exponents, _system, trajectory_thresholds
+from engine.trajectory import _exponents, _system, finite_time_rate, trajectory_thresholds
 from engine import kernels
 
 LORENZ_XY = np.array([[0.0, 0, 0], [1, 0, 0], [0, 0, 0]])
@@ -69,3 +69,22 @@ def test_bad_input():
     with pytest.raises(InvalidInput) as e:
         trajectory_thresholds(net, trivial, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=10.0)
     assert e.value.field == "pattern"
+
+
+def test_decay_rate_moves_every_threshold_up_on_the_same_exponents():
+    # Asking for exponents below -r instead of below 0 (engine.trajectory.finite_time_rate) can only raise a
+    # threshold; the exponents themselves are reported unshifted and do not depend on r.
+    net = six_node_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S3"])
+    kw = dict(eta_max=12.0, t_transient=30.0, t_measure=100.0, grid=13, rounds=0)
+    lorenz = get_model("lorenz")
+    zero = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, **kw)
+    rate = finite_time_rate(100.0, 0.005)
+    assert rate == pytest.approx(np.log(200) / 100)
+    shifted = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=rate, **kw)
+    np.testing.assert_allclose(zero.induce_exponent, shifted.induce_exponent, rtol=0, atol=1e-12)
+    assert shifted.eta_induce >= zero.eta_induce and shifted.eta_control >= zero.eta_control
+    assert shifted.eta_control > zero.eta_control  # the control exponent falls steeply: it moves
+    with pytest.raises(InvalidInput) as e:
+        trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=-1.0, **kw)
+    assert e.value.field == "decay_rate"

@@ -320,6 +320,10 @@ class ThresholdsRequest(_Request):
     t_transient: NonNegative = 100.0
     t_measure: Positive = 400.0
     seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    decay_rate: NonNegative = Field(
+        default=0.0, description="thresholds where the largest exponent falls below -decay_rate; 0 is the "
+                                 "stability boundary, ln(1/tolerance)/t_transient predicts a simulation that "
+                                 "reads 'locked' at tolerance x the attractor's scale after t_transient")
 
 
 class Symmetry(_Response):
@@ -431,6 +435,7 @@ class ThresholdsResult(_Response):
     t_measure: float
     dt: float
     seed: int
+    decay_rate: float = 0.0
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
@@ -536,6 +541,8 @@ class TrajectoryPrediction(_Response):
     eta_control: OptFinite = None
     eta_control_error: OptFinite = None
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    decay_rate: OptFinite = Field(default=None, description="the exponents asked for are below -decay_rate: "
+                                  "ln(1/relative tolerance)/t_transient of this sweep, 0 with an absolute tolerance")
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
