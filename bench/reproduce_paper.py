@@ -37,7 +37,7 @@ from engine.msf import master_stability  # noqa: E402
 from engine.patterns import given_pattern  # noqa: E402
 from engine.simulate import RELATIVE_TOLERANCE, measured_thresholds, sweep  # noqa: E402
 from engine.thresholds import Stability  # noqa: E402
-from engine.trajectory import default_eta_max, trajectory_thresholds  # noqa: E402
+from engine.trajectory import default_eta_max, finite_time_rate, trajectory_thresholds  # noqa: E402
 
 DOCS = os.path.join(ROOT, "docs")
 X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
@@ -63,9 +63,25 @@ def _pm(v, e):
     return "–" if v is None else f"{v:.2f} ± {e:.2f}"
 
 
+class _Both:
+    """engine.trajectory at decay rate 0 (the stability boundary) and at the finite-time rate of these sweeps
+    (ln(1/RELATIVE_TOLERANCE)/t_transient), each as ``.zero`` / ``.finite``."""
+
+    def __init__(self, net, pat, eps, paper, t_transient):
+        kw = dict(eta_max=default_eta_max(paper), **TRAJ)
+        self.zero = trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps, **kw)
+        self.finite = trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps,
+                                            decay_rate=finite_time_rate(t_transient, RELATIVE_TOLERANCE), **kw)
+
+
 def trajectory(net, pat, eps, paper):
     """engine.trajectory on the same case, its grid up to default_eta_max (1.5 x eq. 13 + 1)."""
-    return trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps, eta_max=default_eta_max(paper), **TRAJ)
+    return _Both(net, pat, eps, paper, 100.0)
+
+
+def _pm2(both, get):
+    """'zero / finite' of one threshold, each with its error bar."""
+    return " / ".join(_pm(*get(t)) for t in (both.zero, both.finite))
 
 
 def spread(ms, get):
@@ -184,12 +200,12 @@ def main():
             s1_control = (m.eta_control, aus.eta_control)
         tr = trajectory(six, pat, 1.0, aus)
         case = f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})"
-        traj[(case, "η_induce (eq. 12)")] = _pm(tr.eta_induce, tr.eta_induce_error)
-        traj[(case, "η_control (eq. 13)")] = _pm(tr.eta_control, tr.eta_control_error)
+        traj[(case, "η_induce (eq. 12)")] = _pm2(tr, lambda t: (t.eta_induce, t.eta_induce_error))
+        traj[(case, "η_control (eq. 13)")] = _pm2(tr, lambda t: (t.eta_control, t.eta_control_error))
         summary.append((f"{key}, ε = 1", "η_induce", median(ms, lambda x: x.eta_induce), aus.eta_induce,
-                        tr.eta_induce, 0.5))
+                        tr.zero.eta_induce, tr.finite.eta_induce, 0.5))
         summary.append((f"{key}, ε = 1", "η_control", median(ms, lambda x: x.eta_control), aus.eta_control,
-                        tr.eta_control, 0.5))
+                        tr.zero.eta_control, tr.finite.eta_control, 0.5))
 
     # Fig. 4(b): Nepal epsilon sweep without control
     nep = nepal_network()
@@ -227,18 +243,22 @@ def main():
              f"Fig. 4(d)-style: Nepal, ε = 0.3 (lines: eqs. 12, 13, 29, σ_c = {msf.sigma_c:.2f})",
              os.path.join(DOCS, "fig4d.png"), labn)
     tr = trajectory(nep, npat, 0.3, aus)
-    tr_cl = {c.cluster: c for c in tr.cluster_thresholds}
     case = "Nepal, ε = 0.3 (Fig. 4d)"
     for l, paper in ((1, "13 (eq. 29: 14)"), (2, "15 (eq. 29: 19)"), (0, "16")):
         rows.append((case, f"η at which V{l + 1} locks (eq. 29)", paper, _fmt(bt83.get((l,))),
                      _fmt(bt.get((l,))), _fmt(m.cluster_lock[l]), spread(ms, lambda x: x.cluster_lock[l])))
-        traj[(case, f"η at which V{l + 1} locks (eq. 29)")] = _pm(tr_cl[l].eta, tr_cl[l].error)
-    traj[(case, "η_induce (eq. 12)")] = _pm(tr.eta_induce, tr.eta_induce_error)
-    traj[(case, "η_control (eq. 13)")] = _pm(tr.eta_control, tr.eta_control_error)
+        traj[(case, f"η at which V{l + 1} locks (eq. 29)")] = _pm2(
+            tr, lambda t: next((c.eta, c.error) for c in t.cluster_thresholds if c.cluster == l))
+    rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_induce (eq. 12)", "16 (eq. 12: 20)", _fmt(a83.eta_induce),
+                 _fmt(aus.eta_induce), _fmt(m.eta_induce), spread(ms, lambda x: x.eta_induce)))
+    rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_control (eq. 13)", "29 (eq. 13: 28)", _fmt(a83.eta_control),
+                 _fmt(aus.eta_control), _fmt(m.eta_control), spread(ms, lambda x: x.eta_control)))
+    traj[(case, "η_induce (eq. 12)")] = _pm2(tr, lambda t: (t.eta_induce, t.eta_induce_error))
+    traj[(case, "η_control (eq. 13)")] = _pm2(tr, lambda t: (t.eta_control, t.eta_control_error))
     summary.append(("Nepal, ε = 0.3", "η_induce", median(ms, lambda x: x.eta_induce), aus.eta_induce,
-                    tr.eta_induce, 1.5))
+                    tr.zero.eta_induce, tr.finite.eta_induce, 1.5))
     summary.append(("Nepal, ε = 0.3", "η_control", median(ms, lambda x: x.eta_control), aus.eta_control,
-                    tr.eta_control, 1.0))
+                    tr.zero.eta_control, tr.finite.eta_control, 1.0))
 
     # Pecora et al. (2014) Fig. 1: 11 nodes, five orbits (two intertwined), eta sweep at eps = 0.5
     pec = pecora_network()
@@ -250,18 +270,15 @@ def main():
     m = ms[0]
     tr = trajectory(pec, ppat, 0.5, aus)
     case = "Pecora 11-node (2014 Fig. 1), ε = 0.5"
-    for q, a, b, get, t, e, tol in (
-            ("η_induce (eq. 12)", a83.eta_induce, aus.eta_induce, lambda x: x.eta_induce, tr.eta_induce,
-             tr.eta_induce_error, 0.5),
-            ("η_control (eq. 13)", a83.eta_control, aus.eta_control, lambda x: x.eta_control, tr.eta_control,
-             tr.eta_control_error, 0.5)):
+    for q, a, b, get, tget in (
+            ("η_induce (eq. 12)", a83.eta_induce, aus.eta_induce, lambda x: x.eta_induce,
+             lambda t: (t.eta_induce, t.eta_induce_error)),
+            ("η_control (eq. 13)", a83.eta_control, aus.eta_control, lambda x: x.eta_control,
+             lambda t: (t.eta_control, t.eta_control_error))):
         rows.append((case, q, "–", _fmt(a), _fmt(b), _fmt(get(m)), spread(ms, get)))
-        traj[(case, q)] = _pm(t, e)
-        summary.append(("Pecora, ε = 0.5", q.split(" ")[0], median(ms, get), b, t, tol))
-    rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_induce (eq. 12)", "16 (eq. 12: 20)", _fmt(a83.eta_induce),
-                 _fmt(aus.eta_induce), _fmt(m.eta_induce), spread(ms, lambda x: x.eta_induce)))
-    rows.append(("Nepal, ε = 0.3 (Fig. 4d)", "η_control (eq. 13)", "29 (eq. 13: 28)", _fmt(a83.eta_control),
-                 _fmt(aus.eta_control), _fmt(m.eta_control), spread(ms, lambda x: x.eta_control)))
+        traj[(case, q)] = _pm2(tr, tget)
+        summary.append(("Pecora, ε = 0.5", q.split(" ")[0], median(ms, get), b, tget(tr.zero)[0],
+                        tget(tr.finite)[0], 0.5))
 
     # HR experiment (Sec. IV.C): analysis only, sigma_c = 9.5 given (DESIGN.md erratum 11)
     s3 = given_pattern(six, SIX_NODE_PATTERNS["S3"])
@@ -279,13 +296,17 @@ def main():
         f"{RELATIVE_TOLERANCE:g} × the attractor's scale measured in the same run (x component; engine.simulate's "
         "default). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
         "here by engine.msf, and engine.trajectory: the η where the largest Lyapunov exponents along the pinned "
-        "quotient trajectory cross 0 (seed 0, transient 100, measure 400; ± its error bar).",
+        "quotient trajectory fall below 0 (decay 0: the stability boundary) and below "
+        f"−ln(1/{RELATIVE_TOLERANCE:g})/100 = −{finite_time_rate(100.0, RELATIVE_TOLERANCE):.3f} (finite-time: the "
+        "decay these sweeps need to read 'locked' after their transient of 100), seed 0, transient 100, measure "
+        "400, ± the error bar.",
         "",
         f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "
         "units; paper 8.3, DESIGN.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
         "",
         f"| case | quantity | paper (numerical) | predicted, σ_c = 8.3 | predicted, σ_c = {msf.sigma_c:.2f} | "
-        f"trajectory (engine.trajectory) | measured, seed 0 | measured, seeds {seeds[0]}–{seeds[-1]}: median "
+        f"trajectory (engine.trajectory): decay 0 / finite-time | measured, seed 0 | measured, seeds "
+        f"{seeds[0]}–{seeds[-1]}: median "
         "[min–max] |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -295,16 +316,24 @@ def main():
         "",
         "### Trajectory-aware thresholds against the measured medians (issue 11 targets)",
         "",
-        f"| case | quantity | measured median | eqs. 12-13, σ_c = {msf.sigma_c:.2f} | trajectory | "
-        "|trajectory − measured| | |eqs. − measured| | target | met |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"| case | quantity | measured median | eqs. 12-13, σ_c = {msf.sigma_c:.2f} (off by) | trajectory, decay 0 "
+        "(off by, target met) | trajectory, finite-time (off by, target met) | target |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for case, q, med, eq, t, tol in summary:
-        dt_ = None if med is None or t is None else abs(t - med)
-        de = None if med is None or eq is None else abs(eq - med)
-        met = "–" if dt_ is None else ("yes" if dt_ <= tol and (de is None or dt_ < de) else "no")
-        lines.append(f"| {case} | {q} | {_fmt(med)} | {_fmt(eq)} | {_fmt(t)} | {_fmt(dt_)} | {_fmt(de)} | "
-                     f"±{tol:g}, closer than eqs. | {met} |")
+
+    def off(v, med):
+        return None if med is None or v is None else abs(v - med)
+
+    for case, q, med, eq, t0, tf, tol in summary:
+        de = off(eq, med)
+
+        def cell(t):
+            d = off(t, med)
+            met = "–" if d is None else ("met" if d <= tol and (de is None or d < de) else "not met")
+            return f"{_fmt(t)} ({_fmt(d)}, {met})"
+
+        lines.append(f"| {case} | {q} | {_fmt(med)} | {_fmt(eq)} ({_fmt(de)}) | {cell(t0)} | {cell(tf)} | "
+                     f"±{tol:g} and closer than eqs. |")
     lines += [
         "",
         "Notes. The last column is the spread over initial conditions (seeds): near a threshold the "
@@ -318,6 +347,22 @@ def main():
         "the paper). The 6-node S3 pattern is structurally "
         "unstable (no ε window). The Nepal network error stays above 0 until global synchrony because the "
         "trivial clusters V4, V5 follow their own trajectories.",
+        "",
+        "Trajectory-aware thresholds (engine.trajectory, `POST /v1/thresholds`, and `predicted.trajectory` of an "
+        "η sweep). They linearise about the trajectories the network follows -- the controllers and the clusters' "
+        "pinned quotient dynamics -- instead of an isolated node's, block by block (the finest blocks of "
+        "engine.blocks) and for the synchronous modes. At decay 0 they give the stability boundary, which is what "
+        "the method asks for; the finite-time column asks for the decay that these sweeps need to read 'locked' "
+        "(from the attractor's scale down to the tolerance within the transient), i.e. it predicts the "
+        "measurement protocol, and is what a sweep's `predicted.trajectory` reports. Both beat eqs. (12)-(13) on "
+        "every case. Where a target is missed it is by the control thresholds (and Pecora's η_induce in the "
+        "finite-time column): the measured control threshold sits above the linear one because near it the "
+        "controlled state is only weakly attracting -- the pinned quotient alone, integrated from random initial "
+        "conditions, locks to its controllers at η ≈ 29 on Nepal (seeds 0-3) although its exponent crosses 0 at "
+        "28.2-28.5 (bubbling: the average exponent is negative before every orbit of the attractor is stable). "
+        "The error bars are the largest of half the final bracket, the exponent's standard error over the slope "
+        "of a local fit, and the distance to that fit's root; the single-seed exponents are noisy where the "
+        "curve is flat (Pecora's η_induce: ± 0.9).",
         "",
         "![Fig. 3b](fig3b.png) ![Fig. 3d](fig3d.png) ![Fig. 3f](fig3f.png) ![Fig. 4b](fig4b.png) ![Fig. 4d](fig4d.png)",
         "",

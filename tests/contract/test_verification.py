@@ -17,6 +17,7 @@ scatter over seeds 1..6 (measured 2026-12-13 with the engine of that day) sets t
 
 from __future__ import annotations
 
+import math
 import time
 
 import pytest
@@ -36,6 +37,10 @@ def _stream(job: syncpin.Job, timeout: float = 120):
     for ev in job.events(timeout=timeout):
         events.append((time.monotonic(), ev))
     return events
+
+
+# Measured medians over seeds 0-5 (bench/reproduce_paper.py, docs/reproduction.md): (eta_induce, eta_control).
+MEDIANS = {"S1, Fig. 3(d)": (4.50, 8.65), "S3, Fig. 3(f)": (5.70, 8.50)}
 
 
 @pytest.mark.parametrize("name, clusters, fig_induce, fig_control", [
@@ -73,6 +78,15 @@ def test_eta_sweep_on_the_six_node_network(api, six_node, name, clusters, fig_in
     # Predicted (eqs. 12-13) as the analysis gives them.
     assert result.predicted.eta_induce == pytest.approx(analysis.eta_induce, abs=1e-9)
     assert result.predicted.eta_control == pytest.approx(analysis.eta_control, abs=1e-9)
+    # ... and engine.trajectory's (issue 11 item 2) on the swept range, at this sweep's finite-time decay rate:
+    # within the issue's +-0.5 of the measured medians, and closer to them than eq. (12).
+    tr = result.predicted.trajectory
+    induce, control = MEDIANS[name]
+    assert tr.decay_rate == pytest.approx(math.log(1 / result.measured.relative_tolerance) / HORIZON["t_transient"])
+    assert tr.eta_induce == pytest.approx(induce, abs=0.5), tr
+    assert tr.eta_control == pytest.approx(control, abs=0.5), tr
+    assert abs(tr.eta_induce - induce) < abs(result.predicted.eta_induce - induce)
+    assert [c.cluster for c in tr.cluster_thresholds] == [k for k, c in enumerate(clusters) if len(c) > 1]
 
     # Measured against the figure.
     m = result.measured
