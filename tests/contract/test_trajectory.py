@@ -31,3 +31,24 @@ def test_given_stability_and_bad_input(api, six_node):
         api.thresholds(six_node, {"name": "lorenz"}, LORENZ_XY, 1.0, pattern=[[k] for k in range(6)],
                        stability=8.3, t_transient=10, t_measure=10)
     assert e.value.status == 422 and e.value.field.startswith("pattern")
+
+
+# Measured medians over seeds 0-5 (bench/reproduce_paper.py, docs/reproduction.md), eta sweeps with grid 0.25
+# (Pecora) and 0.5 (Nepal): (eta_induce, eta_control).
+PECORA_MEDIANS = (5.00, 14.62)
+NEPAL_MEDIANS = (16.00, 29.75)
+
+
+def test_pecora_and_nepal_closer_than_eqs_12_13(api, nepal):
+    """Issue 11 targets through the live service, default times: Pecora's 11-node network at eps = 0.5 (induce
+    within +-0.5) and Nepal at eps = 0.3 (induce within +-1.5); every threshold closer to the measured median
+    than eqs. (12)-(13). (The control targets, +-0.5 and +-1.0, are missed by 0.6 and 1.5 at decay rate 0:
+    docs/reproduction.md says why.)"""
+    missing = {(1, 5), (2, 7), (3, 9), (5, 11), (8, 10), (10, 11)}
+    pecora = syncpin.from_edges([(i, j) for i in range(1, 12) for j in range(i + 1, 12) if (i, j) not in missing],
+                                one_based=True)
+    for net, eps, (induce, control), tol in ((pecora, 0.5, PECORA_MEDIANS, 0.5), (nepal, 0.3, NEPAL_MEDIANS, 1.5)):
+        r = api.thresholds(net, {"name": "lorenz"}, LORENZ_XY, eps)
+        assert r.eta_induce == pytest.approx(induce, abs=tol)
+        assert abs(r.eta_induce - induce) < abs(r.paper.eta_induce - induce)
+        assert abs(r.eta_control - control) < abs(r.paper.eta_control - control)
