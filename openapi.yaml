@@ -1791,6 +1791,18 @@ components:
             $ref: '#/components/schemas/ClusterCrossing'
           type: array
           title: Cluster Thresholds
+        eta_induce_upper:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Upper
+          description: 'end of a bounded stable region (exponents positive again or divergence above it);
+            null: stable up to eta_max'
+        eta_control_upper:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control Upper
         paper:
           $ref: '#/components/schemas/PaperThresholds'
         eta_grid:

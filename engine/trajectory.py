@@ -93,6 +93,8 @@ class TrajectoryThresholds:
     eta_control: float | None
     eta_control_error: float | None
     cluster_thresholds: tuple
+    eta_induce_upper: float | None  # end of a bounded stable region (None: stable up to eta_max)
+    eta_control_upper: float | None
     eta_grid: np.ndarray
     induce_exponent: np.ndarray
     induce_stderr: np.ndarray
@@ -233,23 +235,25 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
         before = X.copy()
         status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
                              dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
-        bad = ~np.isfinite(X).all(axis=(0, 1))
-        if status != 0 or bad.any():
-            # a lane that blows up is unstable (its exponent counts as +inf); restart it from a finite lane so
-            # that lane 0, which the kernel watches, never stops the others
-            bad |= ~np.isfinite(X).all(axis=(0, 1))
-            if status != 0:
-                bad[0] = True
+        if status != 0:
+            # some lane blew up (the kernel checks the sum over all lanes and stops every lane there): that
+            # lane is unstable, its exponent counts as +inf; the others are redone from the saved state with
+            # the diverged lanes replaced by a copy of a finite one (lanes are independent)
+            with np.errstate(over="ignore", invalid="ignore"):
+                bad = ~np.isfinite(X).all(axis=(0, 1)) | (np.abs(np.nan_to_num(X, nan=np.inf)).max(axis=(0, 1))
+                                                          > 1e150)
             diverged |= bad
             ok = np.flatnonzero(~diverged)
-            if ok.size == 0:
+            if ok.size == 0 or not bad.any():
+                diverged[:] = True  # not attributable to a lane: every lane is unstable here
                 break
-            if status != 0:  # the other lanes stopped early: redo this interval from the saved state
+            X[:] = before
+            X[:, :, diverged] = before[:, :, ok[:1]]
+            status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
+                                 dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+            if status != 0:  # another lane went in the same interval: it is found on the next interval's check
                 X[:] = before
                 X[:, :, diverged] = before[:, :, ok[:1]]
-                mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
-                            dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
-            X[:, :, diverged] = X[:, :, ok[:1]]
         diff = X[su.pert] - X[su.base]
         norm = np.sqrt(np.add.reduceat((diff ** 2).sum(axis=1), su.starts, axis=0))  # (G, L)
         norm = np.where(norm > 1e-300 * delta, norm, 1e-300 * delta)  # a collapsed perturbation (maps)
@@ -286,8 +290,11 @@ def finite_time_rate(t_transient: float, tolerance: float) -> float:
 
 
 def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) -> tuple:
-    """(eta, error, bracket) of the smallest eta from which ``lam`` stays negative; (None, None, None) if it
-    never does on the grid. ``bracket`` is the grid interval that holds the crossing (None at eta = 0).
+    """(eta, error, bracket, upper) of the stable run of ``lam < 0`` on the grid: the run that reaches the top
+    of the grid (a threshold MSF: the smallest eta from which ``lam`` stays negative), or else the longest
+    run (a bounded stable region, or divergence above it), whose upper end is ``upper`` (None when the run
+    reaches the top). All None if ``lam`` is never negative. ``bracket`` is the grid interval that holds the
+    lower crossing (None at eta = 0).
 
     The crossing is interpolated linearly inside the bracket. Near a threshold the exponent is noisy (its
     standard error ``se`` is a few hundredths), so the error bar is the largest of: half the bracket; the
@@ -295,23 +302,30 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
     and the distance to that fit's root.
     """
     negative = lam < 0
-    if not negative[-1]:
-        return None, None, None
-    bad = np.flatnonzero(~negative)
-    if bad.size == 0:
-        return 0.0, 0.0, None
-    i = int(bad[-1])
+    if not negative.any():
+        return None, None, None, None
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], negative.astype(np.int8), [0]])))
+    runs = list(zip(edges[::2], edges[1::2] - 1))  # (first, last) index of each run of negatives
+    first, last = runs[-1] if negative[-1] else max(runs, key=lambda r: (r[1] - r[0], -r[0]))
+    upper = None
+    if last < lam.size - 1:
+        a, b = float(lam[last]), float(lam[last + 1])
+        f = a / (a - b) if math.isfinite(b) and b - a > 0 else 0.5
+        upper = float(etas[last] + f * (etas[last + 1] - etas[last]))
+    if first == 0:
+        return 0.0, 0.0, None, upper
+    i = int(first - 1)
     lo, hi = float(etas[i]), float(etas[i + 1])
     l0, l1 = float(lam[i]), float(lam[i + 1])
     frac = l0 / (l0 - l1) if math.isfinite(l0) and l0 - l1 > 0 else 1.0
     eta = lo + frac * (hi - lo)
     error = 0.5 * (hi - lo)
-    near = (np.abs(etas - eta) <= window) & np.isfinite(lam)
+    near = (np.abs(etas - eta) <= window) & np.isfinite(lam) & (etas <= etas[last])
     if near.sum() >= 3:
         slope, icpt = np.polyfit(etas[near], lam[near], 1)
         if slope < 0:
             error = float(max(error, float(np.max(se[near])) / -slope, abs(eta + icpt / slope)))
-    return eta, error, (lo, hi)
+    return eta, error, (lo, hi), upper
 
 
 def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
@@ -375,7 +389,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)
         brackets = set()
         for lam, s in [(ind, ind_se), (ctl, ctl_se)] + list(cl.values()):
-            _, _, br = _crossing(etas, lam, s, window)
+            _, _, br, _ = _crossing(etas, lam, s, window)
             if br is not None and br[1] - br[0] > 1e-9 * eta_max:
                 brackets.add(br)
         if not brackets:
@@ -392,21 +406,29 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
 
     (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)  # shifted by decay_rate: the crossings are at 0
     reasons = {}
-    eta_i, err_i, _ = _crossing(etas, ind, ind_se, window)
+    def bounded(key, upper):
+        if upper is not None:
+            reasons[key] = (f"stable (exponents below -{decay_rate:g}) only up to eta ~ {upper:.4g}: above it the "
+                            "exponents are positive again or the integration diverges (a bounded stable region)")
+
+    eta_i, err_i, _, up_i = _crossing(etas, ind, ind_se, window)
+    bounded("eta_induce_upper", up_i)
     if eta_i is None:
-        reasons["eta_induce"] = f"a transverse exponent is still >= -{decay_rate:g} at eta_max = {eta_max:g}"
-    eta_c, err_c, _ = _crossing(etas, ctl, ctl_se, window)
+        reasons["eta_induce"] = f"no eta in [0, {eta_max:g}] brings every transverse exponent below -{decay_rate:g}"
+    eta_c, err_c, _, up_c = _crossing(etas, ctl, ctl_se, window)
+    bounded("eta_control_upper", up_c)
     if eta_c is None:
-        reasons["eta_control"] = (f"an exponent along the controllers' trajectory is still >= -{decay_rate:g} at "
-                                  f"eta_max = {eta_max:g}")
+        reasons["eta_control"] = (f"no eta in [0, {eta_max:g}] brings every exponent along the controllers' "
+                                  f"trajectory below -{decay_rate:g}")
     per_cluster = []
     for k, (l, (lam, s)) in enumerate(cl.items()):
-        eta, err, _ = _crossing(etas, lam, s, window)
+        eta, err, _, up = _crossing(etas, lam, s, window)
         per_cluster.append(ClusterCrossing(int(l), eta, err))
+        bounded(f"cluster_thresholds[{k}].upper", up)
         if eta is None:
-            reasons[f"cluster_thresholds[{k}]"] = f"a block touching cluster {l} is still unstable at eta_max"
+            reasons[f"cluster_thresholds[{k}]"] = f"no eta in [0, {eta_max:g}] stabilises every block touching cluster {l}"
     return TrajectoryThresholds(
         eta_induce=eta_i, eta_induce_error=err_i, eta_control=eta_c, eta_control_error=err_c,
-        cluster_thresholds=tuple(per_cluster), eta_grid=etas, induce_exponent=ind - decay_rate,
+        cluster_thresholds=tuple(per_cluster), eta_induce_upper=up_i, eta_control_upper=up_c, eta_grid=etas, induce_exponent=ind - decay_rate,
         induce_stderr=ind_se, control_exponent=ctl - decay_rate, control_stderr=ctl_se, decay_rate=float(decay_rate), epsilon=float(epsilon), t_transient=float(t_transient),
         t_measure=float(t_measure), dt=float(dt), seed=int(seed), reasons=reasons)

@@ -88,3 +88,16 @@ def test_decay_rate_moves_every_threshold_up_on_the_same_exponents():
     with pytest.raises(InvalidInput) as e:
         trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=-1.0, **kw)
     assert e.value.field == "decay_rate"
+
+
+def test_bounded_stable_region_rossler():
+    # Issue 11 item 4 (measured by simulation): Rossler (0.2, 0.2, 9), x -> x, S1, eps = 0.1: control holds from
+    # eta ~ 2.5, is lost at 38-40, and the run diverges from 41 (the bounded MSF, stable sigma in (0.19, 4.61)).
+    net = six_node_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S1"])
+    r = trajectory_thresholds(net, p, get_model("rossler"), [[1, 0, 0], [0, 0, 0], [0, 0, 0]], 0.1, eta_max=60.0,
+                              t_transient=50.0, t_measure=200.0)
+    assert r.eta_control == pytest.approx(2.5, abs=1.0)
+    assert r.eta_control_upper == pytest.approx(39.5, abs=1.5)
+    assert "bounded" in r.reasons["eta_control_upper"]
+    assert not np.isfinite(r.control_exponent[-1])  # diverged lanes count as unstable, the others go on

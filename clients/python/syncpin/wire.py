@@ -424,6 +424,9 @@ class ThresholdsResult(_Response):
     eta_control: OptFinite = None
     eta_control_error: OptFinite = None
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    eta_induce_upper: OptFinite = Field(default=None, description="end of a bounded stable region (exponents "
+                                        "positive again or divergence above it); null: stable up to eta_max")
+    eta_control_upper: OptFinite = None
     paper: PaperThresholds
     eta_grid: list[float] = Field(default_factory=list, description="every eta integrated, ascending")
     induce_exponent: list[OptFinite] = Field(
