@@ -2242,6 +2242,18 @@ components:
             $ref: '#/components/schemas/ClusterCrossing'
           type: array
           title: Cluster Thresholds
+        eta_induce_upper:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Upper
+          description: 'end of a bounded stable region (exponents positive again or divergence above it);
+            null: stable up to eta_max'
+        eta_control_upper:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control Upper
         paper:
           $ref: '#/components/schemas/PaperThresholds'
         eta_grid:
@@ -2281,6 +2293,10 @@ components:
         seed:
           type: integer
           title: Seed
+        decay_rate:
+          type: number
+          title: Decay Rate
+          default: 0.0
         reasons:
           additionalProperties:
             type: string
@@ -2328,6 +2344,13 @@ components:
             $ref: '#/components/schemas/ClusterCrossing'
           type: array
           title: Cluster Thresholds
+        decay_rate:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Decay Rate
+          description: 'the exponents asked for are below -decay_rate: ln(1/relative tolerance)/t_transient
+            of this sweep, 0 with an absolute tolerance'
         reasons:
           additionalProperties:
             type: string

@@ -8,7 +8,7 @@ from engine.models import get_model
 from engine.msf import lyapunov_curve
 from engine.network import network_from_edges
 from engine.patterns import given_pattern, orbit_pattern
-from engine.trajectory import _exponents, _system, trajectory_thresholds
+from engine.trajectory import _exponents, _system, finite_time_rate, trajectory_thresholds
 from engine import kernels
 
 LORENZ_XY = np.array([[0.0, 0, 0], [1, 0, 0], [0, 0, 0]])
@@ -69,3 +69,35 @@ def test_bad_input():
     with pytest.raises(InvalidInput) as e:
         trajectory_thresholds(net, trivial, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=10.0)
     assert e.value.field == "pattern"
+
+
+def test_decay_rate_moves_every_threshold_up_on_the_same_exponents():
+    # Asking for exponents below -r instead of below 0 (engine.trajectory.finite_time_rate) can only raise a
+    # threshold; the exponents themselves are reported unshifted and do not depend on r.
+    net = six_node_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S3"])
+    kw = dict(eta_max=12.0, t_transient=30.0, t_measure=100.0, grid=13, rounds=0)
+    lorenz = get_model("lorenz")
+    zero = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, **kw)
+    rate = finite_time_rate(100.0, 0.005)
+    assert rate == pytest.approx(np.log(200) / 100)
+    shifted = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=rate, **kw)
+    np.testing.assert_allclose(zero.induce_exponent, shifted.induce_exponent, rtol=0, atol=1e-12)
+    assert shifted.eta_induce >= zero.eta_induce and shifted.eta_control >= zero.eta_control
+    assert shifted.eta_control > zero.eta_control  # the control exponent falls steeply: it moves
+    with pytest.raises(InvalidInput) as e:
+        trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=-1.0, **kw)
+    assert e.value.field == "decay_rate"
+
+
+def test_bounded_stable_region_rossler():
+    # Issue 11 item 4 (measured by simulation): Rossler (0.2, 0.2, 9), x -> x, S1, eps = 0.1: control holds from
+    # eta ~ 2.5, is lost at 38-40, and the run diverges from 41 (the bounded MSF, stable sigma in (0.19, 4.61)).
+    net = six_node_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S1"])
+    r = trajectory_thresholds(net, p, get_model("rossler"), [[1, 0, 0], [0, 0, 0], [0, 0, 0]], 0.1, eta_max=60.0,
+                              t_transient=50.0, t_measure=200.0)
+    assert r.eta_control == pytest.approx(2.5, abs=1.0)
+    assert r.eta_control_upper == pytest.approx(39.5, abs=1.5)
+    assert "bounded" in r.reasons["eta_control_upper"]
+    assert not np.isfinite(r.control_exponent[-1])  # diverged lanes count as unstable, the others go on

@@ -374,6 +374,10 @@ class ThresholdsRequest(_Request):
     t_transient: NonNegative = 100.0
     t_measure: Positive = 400.0
     seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    decay_rate: NonNegative = Field(
+        default=0.0, description="thresholds where the largest exponent falls below -decay_rate; 0 is the "
+                                 "stability boundary, ln(1/tolerance)/t_transient predicts a simulation that "
+                                 "reads 'locked' at tolerance x the attractor's scale after t_transient")
 
 
 class Symmetry(_Response):
@@ -541,6 +545,9 @@ class ThresholdsResult(_Response):
     eta_control: OptFinite = None
     eta_control_error: OptFinite = None
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    eta_induce_upper: OptFinite = Field(default=None, description="end of a bounded stable region (exponents "
+                                        "positive again or divergence above it); null: stable up to eta_max")
+    eta_control_upper: OptFinite = None
     paper: PaperThresholds
     eta_grid: list[float] = Field(default_factory=list, description="every eta integrated, ascending")
     induce_exponent: list[OptFinite] = Field(
@@ -552,6 +559,7 @@ class ThresholdsResult(_Response):
     t_measure: float
     dt: float
     seed: int
+    decay_rate: float = 0.0
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
@@ -657,6 +665,8 @@ class TrajectoryPrediction(_Response):
     eta_control: OptFinite = None
     eta_control_error: OptFinite = None
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    decay_rate: OptFinite = Field(default=None, description="the exponents asked for are below -decay_rate: "
+                                  "ln(1/relative tolerance)/t_transient of this sweep, 0 with an absolute tolerance")
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
