@@ -304,22 +304,20 @@ class _Costing:
                  epsilon: float | None):
         self.network, self.stability, self.epsilon = network, stability, epsilon
         n = network.num_nodes
-        modes = mode_spectra(network, orbit_pattern(network, symmetry))
+        orbits = orbit_pattern(network, symmetry)
+        modes = mode_spectra(network, orbits)
         d0 = np.abs(modes.synchronous_eigenvalues[1:])
         factor_of = np.full(n, -1)
         for i, f in enumerate(factors):
             factor_of[list(f.support)] = i
-        orbit_clusters = orbit_pattern(network, symmetry).clusters
         per_factor: list[list[np.ndarray]] = [[] for _ in factors]
-        for b in modes.transverse_blocks:
-            per_factor[factor_of[orbit_clusters[b.clusters[0]][0]]].append(np.abs(b.eigenvalues))
+        for b in modes.transverse_blocks:  # each block lies in one factor (decoupling)
+            per_factor[factor_of[orbits.clusters[b.clusters[0]][0]]].append(np.abs(b.eigenvalues))
         own = [np.concatenate(x) if x else np.zeros(0) for x in per_factor]
-        single = stability is None or len(stability.intervals) == 1
         # With one stable interval only the extremes of a set of magnitudes matter (the intersection of
-        # (lo/eps - a, hi/eps - a) over a in [a_min, a_max] is (lo/eps - a_min, hi/eps - a_max)).
-        reduce = (lambda x: np.array([x.min(), x.max()]) if x.size else x) if single else \
-            (lambda x: np.unique(np.round(x, 12)))
-        if single:
+        # (lo/eps - a, hi/eps - a) over a in [a_min, a_max] is (lo/eps - a_min, hi/eps - a_max), likewise
+        # (lo/a, hi/a) for epsilon); with several, every distinct magnitude does.
+        if stability is None or len(stability.intervals) == 1:
             fmin = np.array([x.min() if x.size else np.inf for x in own])
             fmax = np.array([x.max() if x.size else -np.inf for x in own])
             d0min, d0max = (d0.min(), d0.max()) if d0.size else (np.inf, -np.inf)
@@ -332,8 +330,11 @@ class _Costing:
                 lo, hi = min(d0min, others_min), max(d0max, others_max)
                 self.rest.append(np.array([lo, hi]) if np.isfinite(lo) else np.zeros(0))
         else:
-            reduced = [reduce(x) for x in own]
-            self.rest = [reduce(np.concatenate([reduce(d0)] + [r for j, r in enumerate(reduced) if j != i]))
+            def distinct(x):
+                return np.unique(np.round(x, 12))
+
+            reduced = [distinct(x) for x in own]
+            self.rest = [distinct(np.concatenate([distinct(d0)] + [r for j, r in enumerate(reduced) if j != i]))
                          for i in range(len(factors))]
         self.rest_eta = [None] * len(factors)
         self.rest_eps = [None] * len(factors)
