@@ -279,7 +279,10 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
             out["partial"] = partial
     else:
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
-    if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
+    partial = req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list))
+    if partial and sweeping_eta:  # engine.trajectory pins every cluster: not this experiment
+        out["reasons"]["trajectory"] = "trajectory thresholds assume every cluster pinned; see predicted.partial"
+    elif sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
         from engine.trajectory import finite_time_rate, trajectory_thresholds
 
         rate = (finite_time_rate(req.t_transient, relative_tolerance)

@@ -82,3 +82,18 @@ def test_partial_control_through_the_service(client):
         client.simulate(network=nepal, model="lorenz", coupling="x->y", epsilon=0.3,
                         control={"eta": 18.0, "clusters": [9]})
     assert exc.value.field == "control.clusters.0" and "cluster index 0..4" in exc.value.message
+
+
+def test_partial_control_eta_sweep_through_the_service(client):
+    # An eta sweep of V2 alone: V2 locks at 18 and not at 1 (eq. 29: 13.67); the trajectory prediction,
+    # which pins every cluster, is left out with its reason, and predicted.partial is at the largest value.
+    job = client.simulate(network=nepal_graph(), model="lorenz", coupling="x->y", epsilon=0.3,
+                          control={"eta": 0.0, "clusters": [1]}, sweep=("eta", [1.0, 18.0]), stability=8.3,
+                          seed=1, t_transient=100.0, t_measure=100.0)
+    points = sorted((e.data for e in job.events(timeout=300) if e.type == "point"), key=lambda p: p.value)
+    assert [p.value for p in points] == [1.0, 18.0]
+    low, high = (p.cluster_errors for p in points)
+    assert high[1] < 1e-6 < low[1] and high[0] > 0.1 and high[2] > 0.1
+    res = job.result(timeout=60)
+    assert res.predicted.trajectory is None and "every cluster pinned" in res.predicted.reasons["trajectory"]
+    assert res.predicted.partial.clusters_synchronized == [False, True, False, None, None]
