@@ -80,8 +80,12 @@ class Pinning:
 
 def pinning(pattern: Pattern, eta, clusters=None, *, field: str = "control") -> Pinning:
     """The per-cluster gains of ``control: {eta, clusters}`` (only the listed clusters, all at eta; every
-    cluster when ``clusters`` is None) or ``control: {eta: [one value per cluster]}``."""
+    cluster when ``clusters`` is None) or ``control: {eta: [one value per cluster]}``. Errors name
+    ``<field>.eta`` / ``<field>.clusters[k]`` (just ``clusters[k]`` with ``field=""``)."""
     m = pattern.num_clusters
+
+    def at(name):
+        return f"{field}.{name}" if field else name
 
     def number(v, f):
         if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v) \
@@ -91,23 +95,23 @@ def pinning(pattern: Pattern, eta, clusters=None, *, field: str = "control") -> 
 
     if isinstance(eta, (list, tuple, np.ndarray)):
         if clusters is not None:
-            raise InvalidInput(f"{field}.clusters", "give either one eta per cluster or eta with clusters, not both")
+            raise InvalidInput(at("clusters"), "give either one eta per cluster or eta with clusters, not both")
         if len(eta) != m:
-            raise InvalidInput(f"{field}.eta", f"one value per cluster: the pattern has {m} clusters, got {len(eta)}")
-        gains = np.array([number(v, f"{field}.eta[{k}]") for k, v in enumerate(eta)])
+            raise InvalidInput(at("eta"), f"one value per cluster: the pattern has {m} clusters, got {len(eta)}")
+        gains = np.array([number(v, at(f"eta[{k}]")) for k, v in enumerate(eta)])
         return Pinning(gains, None)
-    value = number(eta, f"{field}.eta")
+    value = number(eta, at("eta"))
     if clusters is None:
         return Pinning(np.full(m, value), value)
     if not isinstance(clusters, (list, tuple, np.ndarray)):
-        raise InvalidInput(f"{field}.clusters", "give a list of cluster indices")
+        raise InvalidInput(at("clusters"), "give a list of cluster indices")
     gains = np.zeros(m)
     seen: set = set()
     for k, l in enumerate(clusters):
         if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or not 0 <= l < m:
-            raise InvalidInput(f"{field}.clusters[{k}]", f"must be a cluster index 0..{m - 1}, got {l!r}")
+            raise InvalidInput(at(f"clusters[{k}]"), f"must be a cluster index 0..{m - 1}, got {l!r}")
         if int(l) in seen:
-            raise InvalidInput(f"{field}.clusters[{k}]", f"cluster {l} is listed twice")
+            raise InvalidInput(at(f"clusters[{k}]"), f"cluster {l} is listed twice")
         seen.add(int(l))
         gains[int(l)] = value
     return Pinning(gains, value)

@@ -557,6 +557,9 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
     t_transient, t_measure, dt, _, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, None, seed, noise, mismatch, observable, model)
     pinned = gains = None
+    if parameter == "eta" and isinstance(eta, (list, tuple, np.ndarray)):
+        raise InvalidInput("control.eta", "an eta sweep sweeps one common eta: pin some clusters with "
+                                          "control.clusters instead of one eta per cluster")
     if parameter == "eta" and clusters is not None:
         pinned = pinning(pattern, 1.0, clusters).pinned  # the listed clusters (validated), at the swept eta
     elif parameter == "epsilon":

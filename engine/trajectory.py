@@ -48,7 +48,7 @@ import scipy.sparse as sp
 
 from engine import kernels
 from engine.blocks import block_operators
-from engine.control import control_matrix
+from engine.control import control_matrix, pinning
 from engine.errors import InvalidInput
 from engine.modes import transverse_blocks
 from engine.models import NodeModel
@@ -127,7 +127,7 @@ class _System:
     d_max: float
 
 
-def _system(network: Network, pattern: Pattern) -> _System:
+def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None) -> _System:
     m = pattern.num_clusters
     c = np.asarray(control_matrix(network, pattern, sparse=True).toarray())
     ops = block_operators(network, pattern, transverse_blocks(network, pattern))
@@ -186,6 +186,13 @@ def _system(network: Network, pattern: Pattern) -> _System:
     base.append(np.arange(m))
     nxt += m
 
+    pin = np.concatenate(pin).astype(np.int64)
+    if pinned is not None:  # partial control: rows of unpinned clusters pin to themselves (no eta term)
+        row_cluster = np.concatenate([np.arange(m), np.arange(m)] + [op.cluster_of for op in ops] * 2
+                                     + [np.arange(m)]).astype(np.int64)
+        free = np.flatnonzero(~pinned[row_cluster])
+        free = free[free >= m]  # the controllers are never pinned
+        pin[free] = free
     a = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nxt, nxt))
     a.sum_duplicates()
     a.sort_indices()
@@ -193,7 +200,7 @@ def _system(network: Network, pattern: Pattern) -> _System:
     d_max = max(float(np.max(np.abs(network.laplacian.diagonal()))), float(np.max(np.abs(np.diag(c)))), lam)
     return _System(
         indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64), data=a.data.astype(np.float64),
-        pin=np.concatenate(pin).astype(np.int64), num_nodes=nxt,
+        pin=pin, num_nodes=nxt,
         pert=np.concatenate(pert).astype(np.int64), base=np.concatenate(base).astype(np.int64),
         starts=np.asarray(starts, dtype=np.int64), induce_groups=np.asarray(induce, dtype=np.int64),
         control_groups=np.asarray(control, dtype=np.int64),
@@ -331,7 +338,7 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
 def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
                           eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seed: int = 0,
                           grid: int = GRID, refine: int = REFINE, rounds: int = 2, dt: float | None = None,
-                          decay_rate: float = 0.0, should_stop=None) -> TrajectoryThresholds:
+                          decay_rate: float = 0.0, should_stop=None, clusters=None) -> TrajectoryThresholds:
     """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
     trajectory (module docstring).
 
@@ -347,6 +354,9 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     decay_rate : float
         The thresholds ask for exponents below ``-decay_rate`` (0: the stability boundary; see
         :func:`finite_time_rate`). The exponents reported are the raw ones.
+    clusters : list of int, optional
+        Partial control (:func:`engine.control.pinning`): only these clusters are pinned, at the eta of the
+        grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
     """
     if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not math.isfinite(epsilon) \
             or epsilon <= 0:
@@ -364,7 +374,8 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     if pattern.nontrivial.size == 0:
         raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
     gamma = coupling_matrix(coupling, model.dim)
-    su = _system(network, pattern)
+    su = _system(network, pattern, None if clusters is None else pinning(pattern, 1.0, clusters,
+                                                                        field="").pinned)
     mod = kernels.load(model, gamma)
     if dt is None:
         dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))

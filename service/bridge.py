@@ -174,7 +174,7 @@ def thresholds(body, settings=None) -> bytes:
                                       "the top of the eta grid explicitly")
     result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
                                    t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed,
-                                   decay_rate=req.decay_rate)
+                                   decay_rate=req.decay_rate, clusters=req.clusters)
     fields = wire.ThresholdsResult.model_fields
     data = {k: v for k, v in jsonable(result).items() if k in fields}
     data["paper"] = {
@@ -310,8 +310,12 @@ def plan(body, settings=None) -> dict:
                         field="stability.coupling")
     if req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list)):
         from engine.control import pinning  # partial control: cluster indices and per-cluster gains now
+        from engine.errors import InvalidInput
 
         pinning(pattern, req.control.eta, req.control.clusters)
+        if req.sweep is not None and req.sweep.parameter == "eta" and isinstance(req.control.eta, list):
+            raise InvalidInput("control.eta", "an eta sweep sweeps one common eta: pin some clusters with "
+                                              "control.clusters instead of one eta per cluster")
     from engine.simulate import check_run_settings  # the engine's own checks (dt for the model, mismatch < 1)
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,

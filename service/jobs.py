@@ -279,10 +279,7 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
             out["partial"] = partial
     else:
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
-    partial = req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list))
-    if partial and sweeping_eta:  # engine.trajectory pins every cluster: not this experiment
-        out["reasons"]["trajectory"] = "trajectory thresholds assume every cluster pinned; see predicted.partial"
-    elif sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
+    if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
         from engine.trajectory import finite_time_rate, trajectory_thresholds
 
         rate = (finite_time_rate(req.t_transient, relative_tolerance)
@@ -290,7 +287,8 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
         model, coupling = bridge.build_model(req.model), bridge.coupling_matrix(req.coupling)
         t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
                                   t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
-                                  seed=req.seed_list()[0], decay_rate=rate, should_stop=should_stop)
+                                  seed=req.seed_list()[0], decay_rate=rate, should_stop=should_stop,
+                                  clusters=_clusters(req))
         out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
                              "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
                              "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}

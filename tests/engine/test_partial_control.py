@@ -88,3 +88,20 @@ def test_eta_sweep_of_the_pinned_clusters_only():
                 clusters=[1], workers=1, **SHORT)
     rel = res.cluster_errors / np.nanmax(res.cluster_errors)
     assert rel[1, 1] < 1e-6 < rel[0, 1] and rel[1, 0] > 0.1 and rel[1, 2] > 0.1
+
+
+def test_trajectory_thresholds_pin_only_the_listed_clusters():
+    # engine.trajectory with partial control: V2 alone pinned has a threshold (near eq. 29's 13.67, the
+    # trajectory-aware value is lower, errata 10 and Fig. 4d), V1 and V3 never synchronise.
+    from engine.trajectory import trajectory_thresholds
+
+    net = nepal_network()
+    p = orbit_pattern(net)
+    r = trajectory_thresholds(net, p, get_model("lorenz"), X_TO_Y, 0.3, eta_max=30.0, t_transient=50.0,
+                              t_measure=200.0, clusters=[1])
+    by_cluster = {c.cluster: c.eta for c in r.cluster_thresholds}
+    assert by_cluster[0] is None and by_cluster[2] is None and 5.0 < by_cluster[1] < 8.3 / 0.3 - 14 + 2
+    assert r.eta_induce is None
+    with pytest.raises(InvalidInput) as err:
+        trajectory_thresholds(net, p, get_model("lorenz"), X_TO_Y, 0.3, eta_max=30.0, clusters=[5])
+    assert err.value.field == "clusters[0]"

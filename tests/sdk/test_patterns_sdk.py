@@ -85,8 +85,8 @@ def test_partial_control_through_the_service(client):
 
 
 def test_partial_control_eta_sweep_through_the_service(client):
-    # An eta sweep of V2 alone: V2 locks at 18 and not at 1 (eq. 29: 13.67); the trajectory prediction,
-    # which pins every cluster, is left out with its reason, and predicted.partial is at the largest value.
+    # An eta sweep of V2 alone: V2 locks at 18 and not at 1 (eq. 29: 13.67); the trajectory prediction pins
+    # V2 alone too (V2 has a threshold, V1 and V3 none), and predicted.partial is at the largest value.
     job = client.simulate(network=nepal_graph(), model="lorenz", coupling="x->y", epsilon=0.3,
                           control={"eta": 0.0, "clusters": [1]}, sweep=("eta", [1.0, 18.0]), stability=8.3,
                           seed=1, t_transient=100.0, t_measure=100.0)
@@ -95,5 +95,7 @@ def test_partial_control_eta_sweep_through_the_service(client):
     low, high = (p.cluster_errors for p in points)
     assert high[1] < 1e-6 < low[1] and high[0] > 0.1 and high[2] > 0.1
     res = job.result(timeout=60)
-    assert res.predicted.trajectory is None and "every cluster pinned" in res.predicted.reasons["trajectory"]
+    by_cluster = {c.cluster: c.eta for c in res.predicted.trajectory.cluster_thresholds}
+    assert by_cluster[0] is None and by_cluster[2] is None and 1.0 < by_cluster[1] < 18.0
+    assert res.predicted.trajectory.eta_induce is None  # V1 and V3 are never pinned
     assert res.predicted.partial.clusters_synchronized == [False, True, False, None, None]

@@ -130,12 +130,14 @@ class Client:
     def thresholds(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
                    stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
                    t_measure: float | None = None, seed: int | None = None, decay_rate: float | None = None,
+                   clusters: Sequence[int] | None = None,
                    timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
         """``POST /v1/thresholds``: η_induce, η_control and per-cluster η where the largest Lyapunov exponents
-        along the pinned quotient trajectory cross 0 (with error bars), and ``paper`` (eqs. 12, 13, 29)."""
+        along the pinned quotient trajectory cross 0 (with error bars), and ``paper`` (eqs. 12, 13, 29).
+        ``clusters``: partial control, only those clusters pinned."""
         body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
                                   state=self._state(model, coupling), eta_max=eta_max, t_transient=t_transient,
-                                  t_measure=t_measure, seed=seed, decay_rate=decay_rate)
+                                  t_measure=t_measure, seed=seed, decay_rate=decay_rate, clusters=clusters)
         return wire.ThresholdsResult.model_validate(
             self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
 
@@ -233,11 +235,12 @@ class AsyncClient:
     async def thresholds(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
                          stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
                          t_measure: float | None = None, seed: int | None = None,
-                         decay_rate: float | None = None,
+                         decay_rate: float | None = None, clusters: Sequence[int] | None = None,
                          timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
         body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
                                   state=await self._state(model, coupling), eta_max=eta_max,
-                                  t_transient=t_transient, t_measure=t_measure, seed=seed, decay_rate=decay_rate)
+                                  t_transient=t_transient, t_measure=t_measure, seed=seed, decay_rate=decay_rate,
+                                  clusters=clusters)
         return wire.ThresholdsResult.model_validate(
             await self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
 

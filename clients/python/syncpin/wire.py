@@ -378,6 +378,9 @@ class ThresholdsRequest(_Request):
         default=0.0, description="thresholds where the largest exponent falls below -decay_rate; 0 is the "
                                  "stability boundary, ln(1/tolerance)/t_transient predicts a simulation that "
                                  "reads 'locked' at tolerance x the attractor's scale after t_transient")
+    clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
+        | None = Field(default=None, description="partial control: pin only these clusters (at the eta of the "
+                                                 "grid); default every cluster")
 
 
 class Symmetry(_Response):
