@@ -99,3 +99,13 @@ def test_partial_control_eta_sweep_through_the_service(client):
     assert by_cluster[0] is None and by_cluster[2] is None and 1.0 < by_cluster[1] < 18.0
     assert res.predicted.trajectory.eta_induce is None  # V1 and V3 are never pinned
     assert res.predicted.partial.clusters_synchronized == [False, True, False, None, None]
+
+
+def test_thresholds_route_with_partial_control(client):
+    res = client.thresholds(nepal_graph(), "lorenz", "x->y", 0.3, stability=8.3, clusters=[1], eta_max=30.0,
+                            t_transient=50.0, t_measure=200.0)
+    by_cluster = {c.cluster: c.eta for c in res.cluster_thresholds}
+    assert by_cluster[0] is None and by_cluster[2] is None and by_cluster[1] is not None
+    with pytest.raises(syncpin.errors.ValidationError) as exc:
+        client.thresholds(nepal_graph(), "lorenz", "x->y", 0.3, stability=8.3, clusters=[7], eta_max=30.0)
+    assert exc.value.field == "clusters.0"
