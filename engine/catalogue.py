@@ -412,7 +412,7 @@ def _local_network(network: Network, support: tuple) -> Network:
 def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: list) -> list:
     """Cost every partition (restricted growth strings over the support) of a non-symmetric factor."""
     local = _local_network(costing.network, factor.support)
-    dense_w = local.laplacian.toarray()
+    lap = local.laplacian  # sparse: a factor can move thousands of nodes
     support = np.asarray(factor.support)
     k = support.size
     pos = {v: j for j, v in enumerate(factor.support)}
@@ -440,7 +440,7 @@ def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: lis
             o[np.arange(k), orbit_labels] = 1.0 / np.sqrt(counts[orbit_labels])
             z = la.null_space(o.T @ r)
             u = r @ z
-            q = u.T @ dense_w @ u
+            q = u.T @ (lap @ u)
             extra = np.linalg.eigvalsh((q + q.T) * 0.5)
         clusters = [support[c].tolist() for c in pattern.clusters]
         out.append((rgs, costing.cost(i, clusters, [b.eigenvalues for b in blocks], touching, extra)))
