@@ -88,15 +88,16 @@ def main() -> None:
             chosen = [factors[i] for i in small]
             count = brute_force_catalogue(net, chosen, st, eps)
             brute = _time(lambda: brute_force_catalogue(net, chosen, st, eps), 1)
-            ours = _time(lambda: pattern_catalogue(net, st, eps, limit=1000, symmetry=sym, factors=small), 3)
+            ours = _time(lambda: pattern_catalogue(net, st, eps, limit=1000, symmetry=sym, factors=small),
+                         3)
             right = f"{len(small):>6}{count:>9}{brute:>9.4f}{ours:>9.4f}{brute / ours:>7.1f}"
         else:
             right = f"{'0':>6}{'-':>9}{'-':>9}{'-':>9}{'-':>7}"
         met = "yes" if catalogue < target else "NO"
         print(f"{name:<15}{net.num_nodes:>6}{len(factors):>8}{search:>10.4f}{decompose:>10.4f}{catalogue:>12.4f}"
               f"{target:>8g}{met:>5} | {right}")
-    print(f"catalogue: the whole request (search, decomposition, orbit analysis, ranking; limit per factor); "
-          f"right: the first {BRUTE_FORCE_FACTORS} factors of at most {BRUTE_FORCE_ELEMENTS} elements, brute-force subgroups + analyze() "
+    print("catalogue: the whole request (search, decomposition, orbit analysis, ranking; limit per "
+          f"factor); right: the first {BRUTE_FORCE_FACTORS} factors of at most {BRUTE_FORCE_ELEMENTS} elements, brute-force subgroups + analyze() "
           "per pattern vs the catalogue of the same factors, same run (best of repeats)")
 
 
