@@ -97,8 +97,9 @@ def main() -> None:
         print(f"{name:<15}{net.num_nodes:>6}{len(factors):>8}{search:>10.4f}{decompose:>10.4f}{catalogue:>12.4f}"
               f"{target:>8g}{met:>5} | {right}")
     print("catalogue: the whole request (search, decomposition, orbit analysis, ranking; limit per "
-          f"factor); right: the first {BRUTE_FORCE_FACTORS} factors of at most {BRUTE_FORCE_ELEMENTS} elements, brute-force subgroups + analyze() "
-          "per pattern vs the catalogue of the same factors, same run (best of repeats)")
+          f"factor); right: the first {BRUTE_FORCE_FACTORS} factors of at most {BRUTE_FORCE_ELEMENTS} "
+          "elements, brute-force subgroups + analyze() per pattern vs the catalogue of the same factors, "
+          "same run (best of repeats)")
 
 
 def decomposition_table() -> None:
