@@ -3,8 +3,17 @@
 A pattern is *admissible* when the cluster-synchronous state is a solution of eq. (1): every node of
 cluster ``l`` receives the same total weight from each other cluster ``m`` (an external equitable
 partition; links inside a cluster cancel in the Laplacian coupling). Orbits of any group of automorphisms
-are admissible; so is the coarsest equitable partition, which can be strictly coarser than the orbits
-(e.g. on the Frucht graph, whose automorphism group is trivial but which is 3-regular).
+are admissible; so is every equitable partition, and ``given_pattern`` accepts any admissible one.
+
+What ``equitable_pattern`` computes, precisely: the coarsest *equitable* partition, in which every node of
+cluster ``l`` also receives the same weight from ``l`` itself (links inside clusters are balanced too). It
+is found by colour refinement and can be strictly coarser than the orbits (the Frucht graph: trivial
+automorphism group, 3-regular, one colour). It is *not* the coarsest admissible partition for Laplacian
+coupling: that one is always the trivial partition (one cluster, global synchronization), since a single
+cluster has no external input to balance. Between the two lie the external equitable partitions that are
+not equitable, for which no canonical coarsest choice exists (Schaub et al., Chaos 26, 094821 (2016)); they
+can only be given explicitly, as ``given_pattern`` clusters (``engine.examples.SCHAUB_CLUSTERS`` is one
+that no symmetry produces either).
 """
 from __future__ import annotations
 
@@ -21,7 +30,7 @@ from engine.network import Network
 from engine.symmetry import Symmetry, automorphisms, orbits_of, _cycles_of_map, _groups
 
 __all__ = ["Pattern", "orbit_pattern", "subgroup_pattern", "given_pattern", "equitable_pattern",
-           "check_admissible"]
+           "factors_pattern", "check_admissible"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,9 +234,11 @@ def given_pattern(network: Network, clusters: Any, *, field: str = "pattern.clus
 def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
     """The coarsest equitable partition, by weighted colour refinement.
 
-    Starting from one colour, nodes are split by the total weight they receive from each colour class
-    until nothing splits. The result is admissible and at least as coarse as the orbits (it can be
-    strictly coarser). Sums are compared after rounding to ``decimals`` digits relative to the largest
+    Starting from one colour, nodes are split by the total weight they receive from each colour class,
+    their own class included, until nothing splits: so links inside a cluster are balanced as well as links
+    between clusters. The result is admissible and at least as coarse as the orbits (it can be strictly
+    coarser), but finer than necessary for Laplacian coupling, which needs only the external balance (module
+    docstring: the coarsest externally balanced partition is the trivial one). Sums are compared after rounding to ``decimals`` digits relative to the largest
     weight, so that ``0.1 + 0.2`` and ``0.3`` count as equal.
     """
     n = network.num_nodes
@@ -258,4 +269,65 @@ def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
         colours, count = new, new_count
     pattern = _from_labels(colours, "equitable")
     check_admissible(network, pattern, field="pattern")  # guards against a hash collision
+    return pattern
+
+
+def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symmetry: Symmetry | None = None,
+                    field: str = "pattern") -> Pattern:
+    """A network pattern composed factor by factor (:mod:`engine.factors`, :mod:`engine.catalogue`).
+
+    ``choice`` is a list of ``(factor index, clusters)``: each chosen factor's support is split into the
+    given clusters (which must partition it); every other factor keeps its orbits (``rest="orbits"``) or
+    splits into single nodes (``rest="trivial"``); nodes fixed by Aut are single nodes. The composed
+    partition is checked for admissibility, so any admissible partition of a support is accepted, not only
+    the symmetry-induced ones the catalogue lists.
+
+    Thresholds follow from the factors' (proof in :mod:`engine.catalogue`): the link block between clusters
+    of different factors is constant, so their transverse modes decouple and B is the direct sum of the
+    factors' blocks; ``eta_induce`` is the largest of the parts' for a threshold MSF, the intersection of
+    their stable eta ranges in general.
+    """
+    from engine.factors import geometric_factors
+
+    if rest not in ("orbits", "trivial"):
+        raise InvalidInput(f"{field}.rest", f"must be 'orbits' or 'trivial', got {rest!r}")
+    if not isinstance(choice, (list, tuple)):
+        raise InvalidInput(f"{field}.choice", "give a list of {factor, clusters}")
+    n = network.num_nodes
+    symmetry = symmetry or automorphisms(network)
+    factors = geometric_factors(network, symmetry)
+    chosen: dict[int, list] = {}
+    for k, item in enumerate(choice):
+        f = f"{field}.choice[{k}]"
+        try:
+            index, clusters = (item["factor"], item["clusters"]) if isinstance(item, dict) else item
+            clusters = [list(c) for c in clusters]
+        except (KeyError, TypeError, ValueError):
+            raise InvalidInput(f, "each choice is {factor, clusters} or a (factor, clusters) pair")
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < len(factors):
+            raise InvalidInput(f"{f}.factor", f"must be a factor index 0..{len(factors) - 1}, got {index!r}")
+        if int(index) in chosen:
+            raise InvalidInput(f"{f}.factor", f"factor {index} is chosen twice")
+        support = factors[int(index)].support
+        flat = [int(v) for c in clusters for v in c]
+        if sorted(flat) != list(support):
+            extra = sorted(set(flat) - set(support))
+            why = (f"node {extra[0]} is not in the factor's support" if extra else
+                   "the clusters must cover the factor's support once each")
+            raise InvalidInput(f"{f}.clusters", f"{why} ({_describe(np.asarray(support))})")
+        chosen[int(index)] = [list(map(int, c)) for c in clusters]
+    groups: list = []
+    covered = np.zeros(n, dtype=bool)
+    for i, factor in enumerate(factors):
+        if i in chosen:
+            parts = chosen[i]
+        elif rest == "orbits":
+            parts = [list(o) for o in factor.orbits]
+        else:
+            parts = [[v] for v in factor.support]
+        groups.extend(parts)
+        covered[list(factor.support)] = True
+    groups.extend([v] for v in np.flatnonzero(~covered).tolist())
+    pattern = _pattern(groups, n, "factors")
+    check_admissible(network, pattern, field=f"{field}.choice")
     return pattern

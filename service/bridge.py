@@ -65,6 +65,8 @@ def build_pattern(network, pattern, field: str = "pattern"):
     # The engine's default field paths ("pattern.generators", "pattern.clusters") are the request's.
     if pattern.kind == "subgroup":
         return patterns.subgroup_pattern(network, pattern.generators)
+    if pattern.kind == "factors":
+        return patterns.factors_pattern(network, [(c.factor, c.clusters) for c in pattern.choice], rest=pattern.rest)
     return patterns.given_pattern(network, pattern.clusters)
 
 
@@ -142,7 +144,45 @@ def analysis(body, settings=None) -> bytes:
     pattern = "orbits" if orbits else build_pattern(network, req.pattern)
     stability = build_stability(req.stability)
     result = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon)
-    return analysis_json(result, as_bytes=True)
+    return analysis_json(result, as_bytes=True, network=network)
+
+
+def thresholds(body, settings=None) -> bytes:
+    """``POST /v1/thresholds``: ``engine.trajectory`` beside eqs. (12), (13), (29) of ``engine.analysis``."""
+    from engine.analysis import analyze
+    from engine.errors import InvalidInput
+    from engine.msf import coupling_matrix as engine_coupling
+    from engine.trajectory import default_eta_max, trajectory_thresholds
+
+    req = _parse(wire.ThresholdsRequest, body)
+    if settings is not None:
+        limits.check_thresholds(req, settings)
+    network = build_network(req.network)
+    pattern = build_pattern(network, req.pattern)
+    model = build_model(req.model)
+    gamma = engine_coupling(coupling_matrix(req.coupling), model.dim)
+    if settings is not None:
+        limits.check_thresholds_cost(req, settings, network, model)
+    if req.stability is not None:
+        stability = build_stability(req.stability)
+    else:  # the MSF of the same model and coupling (eq. 10)
+        stability = stability_from_msf(run_msf_engine(req.model, req.coupling))
+    paper = analyze(network, pattern, stability, req.epsilon)
+    eta_max = req.eta_max if req.eta_max is not None else default_eta_max(paper)
+    if eta_max is None:
+        raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
+                                      "the top of the eta grid explicitly")
+    result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
+                                   t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed,
+                                   decay_rate=req.decay_rate, clusters=req.clusters)
+    fields = wire.ThresholdsResult.model_fields
+    data = {k: v for k, v in jsonable(result).items() if k in fields}
+    data["paper"] = {
+        "eta_induce": paper.eta_induce, "eta_control": paper.eta_control,
+        "cluster_thresholds": jsonable(paper.cluster_thresholds), "sigma_c": stability.sigma_c,
+        "reasons": {k: v for k, v in paper.reasons.items() if k.startswith(("eta_", "cluster_thresholds"))},
+    }
+    return strict(wire.ThresholdsResult).model_validate(data).model_dump_json().encode()
 
 
 def _parse(model, body):
@@ -156,8 +196,16 @@ def _parse(model, body):
 DENSE_CONTROL_LIMIT = 1000
 
 
-def analysis_json(result, as_bytes: bool = False):
-    """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large."""
+def factors_json(factors) -> list[dict]:
+    """``symmetry.factors``: the geometric decomposition (engine.factors)."""
+    return [{"support": list(f.support), "order": f.order_decimal, "log10_order": math.log10(f.order),
+             "generators": jsonable(f.generators), "orbits": jsonable(f.orbits), "symmetric": f.symmetric}
+            for f in factors]
+
+
+def analysis_json(result, as_bytes: bool = False, network=None):
+    """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large.
+    With ``network``, ``symmetry.factors`` is filled in (its decomposition needs the links)."""
     data = {}
     for name in wire.Analysis.model_fields:
         if name in ("symmetry", "pattern_kind", "control_matrix", "control_links"):
@@ -167,6 +215,10 @@ def analysis_json(result, as_bytes: bool = False):
     sym = result.symmetry
     data["symmetry"] = {"group_order": sym.group_order_decimal, "log10_group_order": jsonable(sym.log10_group_order),
                         "generators": jsonable(sym.generators), "orbits": jsonable(sym.orbits)}
+    if network is not None:
+        from engine.factors import geometric_factors
+
+        data["symmetry"]["factors"] = factors_json(geometric_factors(network, sym))
     data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
     c = result.control_matrix.tocoo()  # sparse in the engine: M can be in the thousands
     link = (c.row != c.col) & (c.data != 0)
@@ -174,6 +226,35 @@ def analysis_json(result, as_bytes: bool = False):
     data["control_matrix"] = jsonable(result.control_matrix) if c.shape[0] <= DENSE_CONTROL_LIMIT else None
     out = strict(wire.Analysis).model_validate(data)
     return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
+
+
+def patterns(body, settings=None) -> bytes:
+    """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
+    from engine.catalogue import decode_cursor, pattern_catalogue
+
+    req = _parse(wire.PatternsRequest, body)
+    if settings is not None:
+        limits.check_patterns(req, settings)
+    network = build_network(req.network)
+    offset = decode_cursor(req.cursor)
+    stability = build_stability(req.stability)
+    cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors,
+                            max_entries=settings.max_pattern_entries if settings is not None else None,
+                            entries_note="(setting MAX_PATTERN_ENTRIES raises it)")
+    factors = []
+    for page in cat.factors:
+        f = page.factor
+        factors.append({
+            "index": page.index, "support": list(f.support), "order": f.order_decimal,
+            "enumeration": page.enumeration, "num_patterns": page.num_patterns, "complete": page.complete,
+            "has_more": page.has_more,
+            "patterns": [{name: jsonable(getattr(p, name)) for name in wire.PatternsEntry.model_fields}
+                         for p in page.patterns],
+        })
+    out = strict(wire.PatternsResponse).model_validate({
+        "num_nodes": network.num_nodes, "group_order": cat.symmetry.group_order_decimal,
+        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit, "next_cursor": cat.next_cursor})
+    return out.model_dump_json().encode()
 
 
 def msf(body, settings=None) -> bytes:
@@ -227,12 +308,24 @@ def plan(body, settings=None) -> dict:
             raise InvalidInput(f"stability.{exc.field}", exc.reason) from None
         engine_coupling(coupling_matrix(req.stability.coupling, "stability.coupling"), sm.dim,
                         field="stability.coupling")
+    if req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list)):
+        from engine.control import pinning  # partial control: cluster indices and per-cluster gains now
+        from engine.errors import InvalidInput
+
+        pinning(pattern, req.control.eta, req.control.clusters)
+        if req.sweep is not None and req.sweep.parameter == "eta" and isinstance(req.control.eta, list):
+            raise InvalidInput("control.eta", "an eta sweep sweeps one common eta: pin some clusters with "
+                                              "control.clusters instead of one eta per cluster")
     from engine.simulate import check_run_settings  # the engine's own checks (dt for the model, mismatch < 1)
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,
                        sample_every=req.sample_every, seed=req.seed, noise=req.noise, mismatch=req.mismatch)
+    priced = limits.check_simulation_cost(req, settings, network, pattern, model, coupling_matrix(req.coupling)) \
+        if settings is not None else None
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
-            "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0}
+            "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0,
+            "num_seeds": len(req.seed_list()), "cost": priced}
 
 
-FUNCTIONS = {"plan": plan, "analysis": analysis, "msf": msf, "models": lambda body, settings=None: models_catalogue()}
+FUNCTIONS = {"plan": plan, "analysis": analysis, "patterns": patterns, "msf": msf, "thresholds": thresholds,
+             "models": lambda body, settings=None: models_catalogue()}

@@ -140,6 +140,8 @@ def control_body(control: Any) -> dict[str, Any] | None:
         raise InvalidInput("control", "expected {'eta': value}, a number or None")
     if isinstance(control, (int, float)):
         return {"eta": float(control)}
+    if isinstance(control, (list, tuple)) or hasattr(control, "tolist"):  # one eta per cluster
+        return {"eta": jsonable(control)}
     return jsonable(control)
 
 
@@ -201,6 +203,19 @@ def analysis_request(network: Any, pattern: Any, stability: Any, epsilon: Any) -
     return validated(wire.AnalysisRequest, body)
 
 
+def patterns_request(network: Any, stability: Any, epsilon: Any, limit: Any, cursor: Any,
+                     factors: Any) -> dict[str, Any]:
+    body = compact(
+        network=to_wire_network(network),
+        stability=stability_body(stability),
+        epsilon=jsonable(epsilon),
+        limit=jsonable(limit),
+        cursor=cursor,
+        factors=jsonable(factors),
+    )
+    return validated(wire.PatternsRequest, body)
+
+
 def msf_request(model: Any, coupling: Any, state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
     body = compact(model=model_body(model), coupling=coupling_body(coupling, state),
                    **{k: jsonable(v) for k, v in options.items()})
@@ -224,3 +239,17 @@ def simulation_request(network: Any, model: Any, coupling: Any, epsilon: Any, *,
     if ctl is not None:
         body["control"] = ctl
     return validated(wire.SimulationRequest, body)
+
+
+def thresholds_request(network: Any, model: Any, coupling: Any, epsilon: Any, *, pattern: Any, stability: Any,
+                       state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
+    body = compact(
+        network=to_wire_network(network),
+        pattern=pattern_body(pattern),
+        model=model_body(model),
+        coupling=coupling_body(coupling, state),
+        epsilon=jsonable(epsilon),
+        stability=stability_body(stability),
+        **{k: jsonable(v) for k, v in options.items()},
+    )
+    return validated(wire.ThresholdsRequest, body)
