@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
 
 from engine.control import control_matrix as _control_matrix
 from engine.errors import InvalidInput
@@ -44,6 +46,8 @@ class Analysis:
 
     num_nodes: int
     num_edges: int
+    num_components: int
+    num_weight_classes: int
     symmetry: Symmetry
     pattern: Pattern
     clusters: tuple
@@ -85,6 +89,37 @@ def _as_tuple(intervals: list) -> tuple:
     return tuple((float(lo), None if hi is None else float(hi)) for lo, hi in intervals)
 
 
+def _quotient_components(network: Network, pattern: Pattern) -> int:
+    """Connected components of the quotient network (one vertex per cluster, linked when some link joins
+    the clusters): the multiplicity of D's zero eigenvalue (D is a scaled quotient Laplacian, eq. 8)."""
+    m = pattern.num_clusters
+    cs, ct = pattern.membership[network.sources], pattern.membership[network.targets]
+    links = sp.csr_matrix((np.ones(cs.size), (cs, ct)), shape=(m, m))
+    return int(connected_components(links, directed=False)[0])
+
+
+def _mode_spectra(network: Network, pattern: Pattern):
+    """mode_spectra, with a solver failure reported against the network input, never as a crash: it
+    happens only for numbers the solvers cannot handle (weights within WEIGHT_RANGE but wildly spread)."""
+    try:
+        with np.errstate(over="raise", invalid="raise"):
+            modes = mode_spectra(network, pattern)
+    except (np.linalg.LinAlgError, ArithmeticError, spla.ArpackError) as exc:
+        raise InvalidInput(network.field, f"the eigen-solvers failed on this network's weights ({exc}); "
+                                          "weights spread over many orders of magnitude are the usual cause: "
+                                          "rescale them or merge the extreme links") from None
+    values = [modes.synchronous_eigenvalues, modes.transverse_eigenvalues, [modes.coupling_residual]]
+    if not all(np.all(np.isfinite(v)) for v in values):
+        raise InvalidInput(network.field, "the spectra overflowed double precision on this network's weights; "
+                                          "rescale them by a common factor")
+    return modes
+
+
+def _cleaned(values: np.ndarray, zero: float) -> np.ndarray:
+    """Eigenvalues with rounding noise around 0 set to exactly 0 (|lambda| <= zero)."""
+    return np.where(np.abs(values) <= zero, 0.0, values)
+
+
 def analyze(network: Network, pattern: Pattern | str | None = None, stability: Stability | None = None,
             epsilon: float | None = None, *, symmetry: Symmetry | None = None) -> Analysis:
     """Analyse a synchronization pattern of ``network`` and the control that stabilises it.
@@ -119,22 +154,44 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     symmetry = symmetry or automorphisms(network)
     pattern = _resolve_pattern(network, pattern, symmetry)
     c = _control_matrix(network, pattern, sparse=True)
-    modes = mode_spectra(network, pattern)
-    sync = modes.synchronous_eigenvalues
-    transverse = modes.transverse_eigenvalues
+    modes = _mode_spectra(network, pattern)
+    # Rounding noise around 0, relative to the largest weighted degree (no absolute floor: weights may be
+    # tiny, and every eigenvalue scales with them).
+    zero = 1e-12 * float(network.degrees.max())
+    sync = _cleaned(modes.synchronous_eigenvalues, zero)
+    blocks_b = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero)) for b in modes.transverse_blocks)
+    transverse = (np.sort(np.concatenate([b.eigenvalues for b in blocks_b]))[::-1] if blocks_b else np.zeros(0))
     reasons: dict[str, str] = {}
+    components = network.num_components
+    quotient = _quotient_components(network, pattern) if components > 1 else 1
 
     if transverse.size:
         lambda_min = float(np.min(np.abs(transverse)))
     else:
         lambda_min = None
         reasons["lambda_min"] = "no transverse modes: every cluster has a single node"
-    if pattern.num_clusters > 1:
+    if quotient > 1:
+        lambda_s2 = 0.0  # D's zero eigenvalue has multiplicity `quotient`, whatever the rounding says
+        sync[:quotient] = 0.0
+    elif pattern.num_clusters > 1:
         lambda_s2 = float(abs(sync[1]))
     else:
         lambda_s2 = None
         reasons["lambda_s2"] = "one cluster (global synchronization): D has only the zero eigenvalue"
-    if lambda_min is not None and lambda_s2 is not None:
+    if components > 1:
+        # Disconnected: the zero eigenvalue of W (one per component) is shared between D (one per component
+        # of the quotient) and B (the rest), so either lambda_s2 = 0 or lambda_min = 0.
+        structurally_stable = False
+        if quotient > 1:
+            reasons["structurally_stable"] = (
+                f"the network has {components} components and the quotient network {quotient}: D's zero "
+                f"eigenvalue has multiplicity {quotient}, so lambda_s2 = 0 and clusters in different "
+                "components never synchronise with each other without control")
+        else:
+            reasons["structurally_stable"] = (
+                f"the network has {components} components, which the pattern maps onto each other: B has "
+                f"{components - 1} zero eigenvalue(s) (the components' relative motion), so lambda_min = 0")
+    elif lambda_min is not None and lambda_s2 is not None:
         structurally_stable = lambda_s2 < lambda_min
     else:
         structurally_stable = None
@@ -156,6 +213,9 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
             window = stable_t if lambda_s2 is None else subtract(stable_t, epsilon_intervals(sync[1:], stability))
             if window:
                 epsilon_window = _as_tuple(window[:1])[0]
+            elif lambda_min == 0:
+                reasons["epsilon_window"] = ("a transverse eigenvalue is 0 (components mapped onto each other): "
+                                             "no coupling strength stabilises that mode without control")
             elif structurally_stable is False:
                 reasons["epsilon_window"] = (
                     f"structurally unstable: |lambda^s_2| = {lambda_s2:.6g} >= lambda_min = {lambda_min:.6g}, "
@@ -164,6 +224,10 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
                 reasons["epsilon_window"] = "no coupling strength stabilises every transverse mode alone"
         if epsilon is None:
             reasons["eta_induce"] = reasons["eta_control"] = "needs the coupling strength epsilon"
+        elif not all(np.isfinite(lo / epsilon) and (hi is None or np.isfinite(hi / epsilon))
+                     for lo, hi in stability.intervals):
+            raise InvalidInput("epsilon", f"the stable region divided by epsilon = {epsilon:g} overflows "
+                                          "double precision: epsilon is too small for this MSF")
         else:
             all_modes = np.concatenate([transverse, sync, [0.0]])
             control_iv = _as_tuple(eta_intervals(all_modes, stability, epsilon))
@@ -181,7 +245,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
                         "stable interval of the MSF")
             else:
                 reasons["eta_induce"] = reasons["lambda_min"]
-            for k, b in enumerate(modes.transverse_blocks):
+            for k, b in enumerate(blocks_b):
                 eta = first_point(eta_intervals(b.eigenvalues, stability, epsilon))
                 blocks.append(BlockThreshold(b.clusters, eta))
                 if eta is None:
@@ -189,15 +253,20 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     if stability is None or epsilon is None:
         reasons["block_thresholds"] = "needs stability and epsilon"
 
+    if epsilon_window is not None and not all(v is None or np.isfinite(v) for v in epsilon_window):
+        raise InvalidInput(network.field, "the coupling-strength window overflows double precision (a transverse "
+                                          "eigenvalue is too close to 0 for this MSF): rescale the weights")
     return Analysis(
         num_nodes=network.num_nodes,
         num_edges=network.num_edges,
+        num_components=components,
+        num_weight_classes=network.num_weight_classes,
         symmetry=symmetry,
         pattern=pattern,
         clusters=tuple(tuple(cl.tolist()) for cl in pattern.clusters),
         control_matrix=c,
         modes=modes,
-        transverse_blocks=modes.transverse_blocks,
+        transverse_blocks=blocks_b,
         synchronous_eigenvalues=sync,
         synchronous_eigenvalues_complete=modes.synchronous_complete,
         control_eigenvalues=sync.copy(),  # C = N^(-1/2) D N^(1/2): the same (real) spectrum

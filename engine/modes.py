@@ -365,6 +365,6 @@ def mode_spectra(network: Network, pattern: Pattern) -> Modes:
         residual = network.laplacian @ s - s @ d
         coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0
     eig, complete = _synchronous_spectrum(d, pattern.sizes)
-    scale = max(1.0, float(network.degrees.max()))
+    scale = float(network.degrees.max())  # relative: eigenvalues scale with the weights, which may be tiny
     eig = np.where(np.abs(eig) < 1e-12 * scale, 0.0, eig)
     return Modes(transverse_blocks(network, pattern), d, eig, complete, coupling_residual)

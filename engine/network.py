@@ -3,10 +3,31 @@
 The paper (Sec. II, eq. 1) couples node ``i`` to node ``j`` with ``w_ij = w_ji > 0`` and sets the diagonal
 ``w_ii = -sum_j w_ij`` so that ``W`` is a Laplacian (rows sum to zero, eigenvalues <= 0). Everything here
 is O(N + E) in memory: a dense N x N array is never built for sparse input.
+
+Real data needs a few choices, all explicit and off by default:
+
+- **Disconnected networks** are accepted (``require_connected=False``, the default): the method applies
+  component by component, and a symmetry may swap whole components. ``require_connected=True`` refuses
+  them, naming the components.
+- **Parallel edges** (two rows for one pair: parallel lines of a grid) are refused unless
+  ``parallel_edges="sum"`` (what Laplacian coupling means for parallel lines: their weights add) or
+  ``"max"``. **Self-loops** are refused unless ``self_loops="drop"``: a self-loop has no effect on a
+  Laplacian (``w_ii`` is fixed by the row sum), so dropping it changes nothing.
+- **Weight tolerance** (relative, default 0 = exact): weights that agree within it form one *weight class*
+  (:attr:`Network.weight_class`). The symmetry search, the admissibility check of given clusters and the
+  verification of subgroup generators then treat a class as one weight; spectra and thresholds keep the
+  weights as given, so a pattern found that way is admissible up to the tolerance (``coupling_residual``
+  says by how much).
+- **Extreme numbers**: weights must lie in ``WEIGHT_RANGE`` and weighted degrees below its upper end. The
+  eigen-solvers square matrix entries (norms, Lanczos inner products), so ~1e154 is where double precision
+  overflows; the range keeps a margin below that, and the same margin above underflow. The analysis scales
+  with the weights (W -> cW scales every eigenvalue by c), so rescaling the weights, and epsilon by 1/c,
+  brings any network into range.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -16,12 +37,19 @@ from scipy.sparse.csgraph import connected_components
 
 from engine.errors import InvalidInput
 
-__all__ = ["Network", "network_from_edges", "network_from_adjacency", "read_edge_list"]
+__all__ = ["Network", "network_from_edges", "network_from_adjacency", "read_edge_list", "weight_classes_of",
+           "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS"]
+
+#: Weights and weighted degrees must lie in this range (see the module docstring: squares of the entries
+#: must stay finite and normal in the eigen-solvers, with a margin of 1e4).
+WEIGHT_RANGE = (1e-150, 1e150)
+PARALLEL_EDGES = ("refuse", "sum", "max")
+SELF_LOOPS = ("refuse", "drop")
 
 
 @dataclass(frozen=True, eq=False)
 class Network:
-    """An undirected, weighted, connected network.
+    """An undirected, weighted network (connected or not).
 
     Attributes
     ----------
@@ -32,6 +60,11 @@ class Network:
         Link weights, finite and > 0.
     laplacian : scipy.sparse.csr_matrix
         ``W`` of the paper: ``w_ij`` off the diagonal, ``w_ii = -sum_j w_ij``.
+    weight_tolerance : float
+        Relative tolerance under which two weights count as equal (0: exact); see :attr:`weight_class`.
+    field : str
+        Where the network came from in the caller's request (``"network.edges"``, ``"network.adjacency"``):
+        numerical failures found later (an eigen-solver that does not converge) name it.
     """
 
     num_nodes: int
@@ -39,6 +72,8 @@ class Network:
     targets: np.ndarray
     weights: np.ndarray
     laplacian: sp.csr_matrix
+    weight_tolerance: float = 0.0
+    field: str = "network"
 
     @property
     def num_edges(self) -> int:
@@ -57,29 +92,91 @@ class Network:
         """Weighted degrees ``sum_j w_ij`` (= ``-w_ii``)."""
         return -self.laplacian.diagonal()
 
+    @cached_property
+    def components(self) -> tuple[int, np.ndarray]:
+        """``(count, labels)``: the connected components (isolated nodes are components of their own)."""
+        count, labels = connected_components(self.laplacian, directed=False)
+        labels.setflags(write=False)
+        return int(count), labels
+
+    @property
+    def num_components(self) -> int:
+        return self.components[0]
+
+    @cached_property
+    def weight_class(self) -> np.ndarray:
+        """Weight class of each link (0, 1, ... in increasing weight), read-only: see
+        :func:`weight_classes_of`. With tolerance 0 a class is one exact weight."""
+        wclass = weight_classes_of(self.weights, self.weight_tolerance)
+        wclass.setflags(write=False)
+        return wclass
+
+    @property
+    def num_weight_classes(self) -> int:
+        return int(self.weight_class.max()) + 1 if self.weight_class.size else 0
+
+    def snapped(self) -> "Network":
+        """The network with every weight replaced by the smallest weight of its class: what the symmetry
+        search and the admissibility checks compare. ``self`` when every class is one exact weight."""
+        wclass = self.weight_class
+        if self.weight_tolerance == 0 or np.unique(self.weights).size == self.num_weight_classes:
+            return self
+        smallest = np.full(self.num_weight_classes, np.inf)
+        np.minimum.at(smallest, wclass, self.weights)
+        return _build(self.num_nodes, self.sources, self.targets, smallest[wclass], self.field, False, 0.0,
+                      presorted=True)
+
+
+def weight_classes_of(weights: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+    """Class of each weight (0, 1, ... in increasing weight) under a relative tolerance.
+
+    The distinct weights are sorted and split wherever the relative gap between neighbours exceeds the
+    tolerance: ``u[k+1] - u[k] > tolerance * u[k+1]``. Classes are therefore the connected runs of the
+    relation "within the tolerance", and chains are joined: 1, 1 + 0.6 t and 1 + 1.2 t form one class
+    although the ends differ by 1.2 t. With ``tolerance = 0`` every distinct weight is its own class.
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    if not w.size or w.min() == w.max():
+        return np.zeros(w.size, dtype=np.int64)
+    uniq = np.unique(w)
+    exact = np.searchsorted(uniq, w)  # np.unique's own return_inverse is 4x slower on small input
+    if tolerance == 0:
+        return exact
+    split = np.diff(uniq) > tolerance * uniq[1:]
+    return np.concatenate([[0], np.cumsum(split)])[exact]
+
 
 def _build(num_nodes: int, sources: np.ndarray, targets: np.ndarray, weights: np.ndarray,
-           field: str, require_connected: bool) -> Network:
-    order = np.lexsort((targets, sources))
-    sources, targets, weights = sources[order], targets[order], weights[order]
+           field: str, require_connected: bool, weight_tolerance: float, *, presorted: bool = False) -> Network:
+    """``field`` is the input's path (``network.edges`` / ``network.adjacency``)."""
+    if not presorted:
+        order = np.lexsort((targets, sources))
+        sources, targets, weights = sources[order], targets[order], weights[order]
     rows = np.concatenate([sources, targets])
     cols = np.concatenate([targets, sources])
     vals = np.concatenate([weights, weights])
     adjacency = sp.csr_matrix((vals, (rows, cols)), shape=(num_nodes, num_nodes))
-    degree = np.asarray(adjacency.sum(axis=1)).ravel()
+    with np.errstate(over="ignore"):
+        degree = np.asarray(adjacency.sum(axis=1)).ravel()
+    top = WEIGHT_RANGE[1]
+    if not np.all(degree <= top):  # also catches a sum that overflowed to inf
+        v = int(np.flatnonzero(~(degree <= top))[0])
+        raise InvalidInput(field, f"the weighted degree of node {v} (the sum of its link weights, "
+                                  f"{float(degree[v]):.3g}) exceeds {top:g}: the eigen-solvers square such "
+                                  "numbers and would overflow; divide every weight by a common factor "
+                                  "(eigenvalues scale with it)")
     laplacian = (adjacency - sp.diags(degree, format="csr")).tocsr()
     laplacian.sort_indices()
-    if require_connected:
-        _require_connected(adjacency, field)
     for a in (sources, targets, weights):
         a.setflags(write=False)
-    return Network(num_nodes, sources, targets, weights, laplacian)
+    network = Network(num_nodes, sources, targets, weights, laplacian, float(weight_tolerance), field)
+    if require_connected and network.num_components > 1:
+        _refuse_disconnected(network, field)
+    return network
 
 
-def _require_connected(adjacency: sp.csr_matrix, field: str) -> None:
-    count, labels = connected_components(adjacency, directed=False)
-    if count == 1:
-        return
+def _refuse_disconnected(network: Network, field: str) -> None:
+    count, labels = network.components
     sizes = np.bincount(labels)
     parts = []
     for c in np.argsort(-sizes, kind="stable")[:5]:
@@ -88,7 +185,32 @@ def _require_connected(adjacency: sp.csr_matrix, field: str) -> None:
         parts.append(f"{{{shown}}} ({members.size} nodes)")
     more = f" and {count - 5} more" if count > 5 else ""
     raise InvalidInput(field, f"the network is disconnected: {count} components, "
-                              f"{'; '.join(parts)}{more}; every node needs a path to every other")
+                              f"{'; '.join(parts)}{more}; require_connected is true (set it to false "
+                              "to analyse every component)")
+
+
+def _check_options(field: str, parallel_edges: str, self_loops: str, weight_tolerance) -> float:
+    if parallel_edges not in PARALLEL_EDGES:
+        raise InvalidInput(f"{field}.parallel_edges", f"must be one of {', '.join(PARALLEL_EDGES)}, "
+                                                      f"got {parallel_edges!r}")
+    if self_loops not in SELF_LOOPS:
+        raise InvalidInput(f"{field}.self_loops", f"must be one of {', '.join(SELF_LOOPS)}, got {self_loops!r}")
+    if isinstance(weight_tolerance, bool) or not isinstance(weight_tolerance, (int, float, np.floating)) \
+            or not np.isfinite(weight_tolerance) or not 0 <= weight_tolerance < 1:
+        raise InvalidInput(f"{field}.weight_tolerance", "must be a relative tolerance, a number with "
+                                                        f"0 <= t < 1, got {weight_tolerance!r}")
+    return float(weight_tolerance)
+
+
+def _check_weight_range(weights: np.ndarray, field_of) -> None:
+    lo, hi = WEIGHT_RANGE
+    bad = ~((weights >= lo) & (weights <= hi))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InvalidInput(field_of(k), f"weight {float(weights[k]):.3g} is outside the supported range "
+                                        f"[{lo:g}, {hi:g}]: the eigen-solvers square the weights, which "
+                                        "overflows or underflows double precision; rescale every weight by "
+                                        "a common factor (eigenvalues scale with it)")
 
 
 def _edge_array(edges: Any, field: str) -> np.ndarray:
@@ -110,7 +232,8 @@ def _edge_array(edges: Any, field: str) -> np.ndarray:
 
 
 def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
-                       require_connected: bool = True) -> Network:
+                       require_connected: bool = False, parallel_edges: str = "refuse",
+                       self_loops: str = "refuse", weight_tolerance: float = 0.0) -> Network:
     """Build a network from an edge list.
 
     Parameters
@@ -118,24 +241,32 @@ def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
     num_nodes : int
         Number of nodes; ids are ``0 .. num_nodes - 1``.
     edges : sequence of ``(i, j)`` or ``(i, j, w)``, or an array of shape (E, 2) or (E, 3)
-        Each undirected pair once; a missing weight means 1.
+        A missing weight means 1.
     field : str
         Prefix of the field path used in errors.
     require_connected : bool
-        Refuse disconnected networks (the default: a pattern of a disconnected network is a pattern of
-        each component). ``False`` lets symmetry benchmarks read real networks with isolated nodes.
+        Refuse disconnected networks, naming their components (default: accept them).
+    parallel_edges : ``"refuse"`` (default), ``"sum"`` or ``"max"``
+        What to do with several rows for one pair: refuse naming both, add their weights (parallel
+        lines), or keep the largest.
+    self_loops : ``"refuse"`` (default) or ``"drop"``
+        A self-loop has no effect on a Laplacian; ``"drop"`` leaves it out.
+    weight_tolerance : float
+        Relative tolerance of weight classes (:func:`weight_classes_of`); 0 compares weights exactly.
 
     Raises
     ------
     InvalidInput
-        Out-of-range ids, self-loops, duplicate pairs, non-finite or non-positive weights, no edges,
-        or a disconnected network (naming its components).
+        Out-of-range ids, self-loops, parallel edges, non-finite or non-positive weights, weights or
+        weighted degrees outside ``WEIGHT_RANGE``, no edges, or (with ``require_connected``) a
+        disconnected network.
     """
     if isinstance(num_nodes, bool) or not isinstance(num_nodes, (int, np.integer)):
         raise InvalidInput(f"{field}.num_nodes", "must be an integer")
     num_nodes = int(num_nodes)
     if num_nodes < 2:
         raise InvalidInput(f"{field}.num_nodes", f"a network needs at least 2 nodes, got {num_nodes}")
+    weight_tolerance = _check_options(field, parallel_edges, self_loops, weight_tolerance)
     arr = _edge_array(edges, f"{field}.edges")
     if arr.size == 0:
         raise InvalidInput(f"{field}.edges", "the network has no edges")
@@ -153,35 +284,55 @@ def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
                            f"node id out of range 0..{num_nodes - 1}: {arr[k, 0]:.0f}, {arr[k, 1]:.0f}")
     i = ends[:, 0].astype(np.int64)
     j = ends[:, 1].astype(np.int64)
-    loops = np.flatnonzero(i == j)
-    if loops.size:
-        k = int(loops[0])
-        raise InvalidInput(f"{field}.edges[{k}]", f"self-loop at node {i[k]} (w_ii is fixed by the Laplacian)")
     weights = arr[:, 2].copy() if arr.shape[1] == 3 else np.ones(len(arr))
     badw = ~np.isfinite(weights) | (weights <= 0)
     if badw.any():
         k = int(np.flatnonzero(badw)[0])
         raise InvalidInput(f"{field}.edges[{k}]", f"weight must be finite and > 0, got {weights[k]!r}")
+    row = np.arange(len(arr))  # the caller's row numbers, for errors after rows are dropped or merged
+    loops = i == j
+    if loops.any():
+        if self_loops == "refuse":
+            k = int(np.flatnonzero(loops)[0])
+            raise InvalidInput(f"{field}.edges[{k}]", f"self-loop at node {i[k]} (w_ii is fixed by the Laplacian); "
+                                                      f"set {field}.self_loops to \"drop\" to leave self-loops out")
+        keep = ~loops
+        i, j, weights, row = i[keep], j[keep], weights[keep], row[keep]
+        if not i.size:
+            raise InvalidInput(f"{field}.edges", "the network has no edges once self-loops are dropped")
+    _check_weight_range(weights, lambda k: f"{field}.edges[{int(row[k])}]")
     lo, hi = np.minimum(i, j), np.maximum(i, j)
     key = lo * num_nodes + hi
     order = np.argsort(key, kind="stable")
     dup = np.flatnonzero(key[order][1:] == key[order][:-1])
     if dup.size:
-        first, second = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
-        raise InvalidInput(f"{field}.edges[{second}]",
-                           f"duplicate of edges[{first}]: the pair ({lo[second]}, {hi[second]}) "
-                           "must be listed once")
-    return _build(num_nodes, lo, hi, weights, field, require_connected)
+        if parallel_edges == "refuse":
+            first, second = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
+            raise InvalidInput(f"{field}.edges[{int(row[second])}]",
+                               f"parallel to edges[{int(row[first])}]: both join ({lo[second]}, {hi[second]}); "
+                               f"set {field}.parallel_edges to \"sum\" (parallel lines: the weights add) or "
+                               "\"max\", or list each pair once")
+        key, lo, hi, weights, row = key[order], lo[order], hi[order], weights[order], row[order]
+        start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+        with np.errstate(over="ignore"):
+            merged = (np.add if parallel_edges == "sum" else np.maximum).reduceat(weights, start)
+        lo, hi, row = lo[start], hi[start], row[start]
+        _check_weight_range(merged, lambda k: f"{field}.edges[{int(row[k])}]")
+        return _build(num_nodes, lo, hi, merged, f"{field}.edges", require_connected, weight_tolerance,
+                      presorted=True)
+    return _build(num_nodes, lo, hi, weights, f"{field}.edges", require_connected, weight_tolerance)
 
 
-def network_from_adjacency(adjacency: Any, *, field: str = "network",
-                           require_connected: bool = True) -> Network:
+def network_from_adjacency(adjacency: Any, *, field: str = "network", require_connected: bool = False,
+                           self_loops: str = "refuse", weight_tolerance: float = 0.0) -> Network:
     """Build a network from a symmetric adjacency matrix (dense array-like or scipy sparse).
 
-    The diagonal must be zero (no self-loops), entries finite and non-negative, the matrix symmetric
-    (exactly: a symmetry of a weighted network must preserve every weight exactly).
+    The diagonal must be zero (no self-loops) unless ``self_loops="drop"``, entries finite and
+    non-negative, the matrix symmetric (exactly: ``weight_tolerance`` applies to the symmetry search, not
+    to the matrix). Other options as in :func:`network_from_edges`.
     """
     f = f"{field}.adjacency"
+    weight_tolerance = _check_options(field, "refuse", self_loops, weight_tolerance)
     if sp.issparse(adjacency):
         a = sp.coo_matrix(adjacency)
         shape = a.shape
@@ -219,9 +370,12 @@ def network_from_adjacency(adjacency: Any, *, field: str = "network",
         raise InvalidInput(f"{f}[{rows[k]}][{cols[k]}]", f"weights must be non-negative, got {vals[k]!r}")
     diag = rows == cols
     if diag.any():
-        k = int(np.flatnonzero(diag)[0])
-        raise InvalidInput(f"{f}[{rows[k]}][{cols[k]}]",
-                           "the diagonal must be zero (self-loops are not allowed; w_ii comes from the Laplacian)")
+        if self_loops == "refuse":
+            k = int(np.flatnonzero(diag)[0])
+            raise InvalidInput(f"{f}[{rows[k]}][{cols[k]}]",
+                               "the diagonal must be zero (self-loops are not allowed; w_ii comes from the "
+                               f"Laplacian); set {field}.self_loops to \"drop\" to ignore the diagonal")
+        rows, cols, vals = rows[~diag], cols[~diag], vals[~diag]
     # Symmetry: the (i, j) entries must match the (j, i) entries exactly.
     upper = rows < cols
     ukey = rows[upper] * n + cols[upper]
@@ -245,11 +399,12 @@ def network_from_adjacency(adjacency: Any, *, field: str = "network",
     if ukey.size == 0:
         raise InvalidInput(f, "the network has no edges")
     src, dst = np.divmod(ukey, n)
-    return _build(n, src.astype(np.int64), dst.astype(np.int64), uval.astype(np.float64), field,
-                  require_connected)
+    _check_weight_range(uval, lambda k: f"{f}[{int(src[k])}][{int(dst[k])}]")
+    return _build(n, src.astype(np.int64), dst.astype(np.int64), uval.astype(np.float64), f,
+                  require_connected, weight_tolerance)
 
 
-def read_edge_list(path: str | Path, *, require_connected: bool = True) -> Network:
+def read_edge_list(path: str | Path, *, require_connected: bool = False) -> Network:
     """Read a plain edge-list file: ``i j`` or ``i j w`` per line, ``#`` comments, 0-based ids.
 
     A header comment ``# ... n=<num_nodes> ...`` (as in ``shared/networks/``) fixes the node count, so that

@@ -1,7 +1,8 @@
 """Automorphism group of a weighted network: generators, orbits and the exact group order.
 
 A permutation ``g`` of the nodes is a symmetry of eq. (1) when it commutes with W (``R_g W = W R_g``,
-Sec. II): it must map every link onto a link of *exactly* the same weight.
+Sec. II): it must map every link onto a link of *exactly* the same weight, or, when the network has a
+``weight_tolerance``, of the same weight class (``engine.network.weight_classes_of``).
 
 How the search is done, and why:
 
@@ -144,11 +145,11 @@ def _mix(x: np.ndarray) -> np.ndarray:
 
 
 def weight_classes(network: Network) -> np.ndarray:
-    """Class of each link's weight (0, 1, ... in increasing weight): what the search must preserve."""
-    w = network.weights
-    if w.size and w.min() != w.max():
-        return np.searchsorted(np.unique(w), w)  # np.unique's own return_inverse is 4x slower on small input
-    return np.zeros(w.size, dtype=np.int64)
+    """Class of each link's weight (0, 1, ... in increasing weight): what the search must preserve.
+
+    Exact weights, or classes of weights within the network's ``weight_tolerance`` (sorted weights split
+    where the relative gap exceeds it: :func:`engine.network.weight_classes_of`)."""
+    return network.weight_class
 
 
 def twin_classes(network: Network, colours: np.ndarray | None = None, wclass: np.ndarray | None = None):
@@ -335,6 +336,9 @@ def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmet
     Symmetry
         Exact group order, generators as sparse cycles, orbits.
     """
+    # With a weight tolerance, a class counts as one weight: search the network whose weights are snapped
+    # to their class (twins are then verified exactly against the snapped values).
+    network = network.snapped()
     n = network.num_nodes
     uniform = colours is None
     if uniform:

@@ -83,8 +83,15 @@ def _intersect(a: list, b: list) -> list:
 
 
 def _distinct(values: np.ndarray) -> np.ndarray:
+    """Distinct magnitudes, to 12 digits relative to the largest (not absolute: every eigenvalue scales
+    with the weights, which may be tiny)."""
     values = np.abs(np.asarray(values, dtype=np.float64))
-    return np.unique(np.round(values, 12))
+    if not values.size:
+        return values
+    top = float(values.max())
+    if top == 0:
+        return np.zeros(1)
+    return np.unique(np.round(values / top, 12)) * top
 
 
 def eta_intervals(magnitudes: np.ndarray, stability: Stability, epsilon: float) -> list:
@@ -105,11 +112,15 @@ def eta_intervals(magnitudes: np.ndarray, stability: Stability, epsilon: float) 
 
 
 def epsilon_intervals(magnitudes: np.ndarray, stability: Stability) -> list:
-    """Coupling strengths ``eps > 0`` for which every mode in ``magnitudes`` is stable without control."""
+    """Coupling strengths ``eps > 0`` for which every mode in ``magnitudes`` is stable without control.
+
+    A zero magnitude is a mode no coupling can stabilise (``sigma = 0`` is outside every open stable
+    interval): the result is then empty. Callers leave out the synchronous manifold's own zero mode;
+    further zeros are disconnected parts (a second zero of D, a zero of B)."""
     result = [(0.0, None)]
     for a in _distinct(magnitudes):
         if a == 0:
-            continue
+            return []
         allowed = [(lo / a, None if hi is None else hi / a) for lo, hi in stability.intervals]
         result = _intersect(result, allowed)
         if not result:

@@ -40,8 +40,8 @@ def test_mixed_rows_default_weight_is_one():
 @pytest.mark.parametrize("num_nodes, edges, field, words", [
     (3, [[0, 3]], "network.edges[0]", "out of range"),
     (3, [[0, -1]], "network.edges[0]", "out of range"),
-    (3, [[0, 1], [1, 1]], "network.edges[1]", "self-loop"),
-    (3, [[0, 1], [1, 2], [1, 0]], "network.edges[2]", "duplicate of edges[0]"),
+    (3, [[0, 1], [1, 1]], "network.edges[1]", "self-loop at node 1"),
+    (3, [[0, 1], [1, 2], [1, 0]], "network.edges[2]", "parallel to edges[0]: both join (0, 1); set network.parallel_edges"),
     (3, [[0, 1, 0.0], [1, 2]], "network.edges[0]", "weight must be finite and > 0"),
     (3, [[0, 1, -2.0], [1, 2]], "network.edges[0]", "weight"),
     (3, [[0, 1, float("nan")], [1, 2]], "network.edges[0]", "weight"),
@@ -49,7 +49,6 @@ def test_mixed_rows_default_weight_is_one():
     (3, [[0, 1.5]], "network.edges[0]", "integers"),
     (3, [], "network.edges", "no edges"),
     (1, [[0, 0]], "network.num_nodes", "at least 2"),
-    (4, [[0, 1], [2, 3]], "network", "disconnected: 2 components"),
 ])
 def test_bad_edge_lists_are_refused_with_the_field(num_nodes, edges, field, words):
     with pytest.raises(InvalidInput) as err:
@@ -58,10 +57,14 @@ def test_bad_edge_lists_are_refused_with_the_field(num_nodes, edges, field, word
     assert words in err.value.reason
 
 
-def test_disconnected_network_names_its_components():
+def test_disconnected_networks_are_accepted_unless_require_connected():
+    net = network_from_edges(5, [[0, 1], [1, 2], [3, 4]])
+    assert net.num_components == 2
     with pytest.raises(InvalidInput) as err:
-        network_from_edges(5, [[0, 1], [1, 2], [3, 4]])
+        network_from_edges(5, [[0, 1], [1, 2], [3, 4]], require_connected=True)
+    assert err.value.field == "network.edges"
     assert "{0, 1, 2} (3 nodes)" in err.value.reason and "{3, 4} (2 nodes)" in err.value.reason
+    assert "require_connected" in err.value.reason
 
 
 @pytest.mark.parametrize("matrix, field, words", [
@@ -95,5 +98,5 @@ def test_read_edge_list_uses_the_header_node_count(tmp_path):
     assert net.num_nodes == 4 and net.laplacian[0, 0] == -2.0
     f.write_text("# name=t n=5 m=3\n0 1\n1 2\n2 3\n")
     with pytest.raises(InvalidInput, match="disconnected"):
-        read_edge_list(f)
-    assert read_edge_list(f, require_connected=False).num_nodes == 5
+        read_edge_list(f, require_connected=True)
+    assert read_edge_list(f).num_nodes == 5
