@@ -163,29 +163,39 @@ def subgroup_pattern(network: Network, generators: Any, *, field: str = "pattern
         raise InvalidInput(field, "give at least one permutation (an image list or a list of cycles)")
     keys = _edge_keys(network)
     wclass = network.weight_class
+    # Links at each node, as edge indices (a generator only moves the links at its moved points: checking
+    # those costs O(their degree), not O(E), for each of the thousands of generators of a real network).
+    ends = np.concatenate([network.sources, network.targets])
+    by_end = np.argsort(ends, kind="stable")
+    incident = by_end % max(keys.size, 1)
+    start = np.searchsorted(ends[by_end], np.arange(n + 1))
     cycles = []
     for k, gen in enumerate(generators):
         f = f"{field}[{k}]"
         p = _generator_map(gen, n, f)
-        ps, pt = p[network.sources], p[network.targets]
+        moved = np.flatnonzero(p != np.arange(n))
+        counts = start[moved + 1] - start[moved]
+        offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        edges = np.unique(incident[np.repeat(start[moved], counts) + offsets])
+        ps, pt = p[network.sources[edges]], p[network.targets[edges]]
         lo, hi = np.minimum(ps, pt), np.maximum(ps, pt)
         pos = np.searchsorted(keys, lo * n + hi)
         pos = np.minimum(pos, keys.size - 1)
         missing = keys[pos] != lo * n + hi
-        wrong = ~missing & (wclass[pos] != wclass)
+        wrong = ~missing & (wclass[pos] != wclass[edges])
         bad = np.flatnonzero(missing | wrong)
         if bad.size:
-            e = int(bad[0])
+            b = int(bad[0])
+            e = int(edges[b])
             s, t, w = int(network.sources[e]), int(network.targets[e]), float(network.weights[e])
-            if missing[e]:
-                why = f"not an automorphism: it maps the link ({s}, {t}) onto ({lo[e]}, {hi[e]}), which is not a link"
+            if missing[b]:
+                why = f"not an automorphism: it maps the link ({s}, {t}) onto ({lo[b]}, {hi[b]}), which is not a link"
             else:
                 within = (f" (not within the relative weight_tolerance {network.weight_tolerance:g})"
                           if network.weight_tolerance else "")
                 why = (f"not an automorphism: it maps the link ({s}, {t}) of weight {w!r} onto "
-                       f"({lo[e]}, {hi[e]}) of weight {float(network.weights[pos[e]])!r}{within}")
+                       f"({lo[b]}, {hi[b]}) of weight {float(network.weights[pos[b]])!r}{within}")
             raise InvalidInput(f, why)
-        moved = np.flatnonzero(p != np.arange(n))
         cycles.append(_cycles_of_map(dict(zip(moved.tolist(), p[moved].tolist()))))
     return _pattern(orbits_of(cycles, n), n, "subgroup")
 

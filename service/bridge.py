@@ -49,9 +49,11 @@ def jsonable(obj: Any) -> Any:
 def build_network(net: wire.Network, field: str = "network"):
     from engine.network import network_from_adjacency, network_from_edges
 
+    options = {"field": field, "require_connected": net.require_connected, "self_loops": net.self_loops,
+               "weight_tolerance": net.weight_tolerance}
     if net.adjacency is not None:
-        return network_from_adjacency(net.adjacency, field=field)
-    return network_from_edges(net.num_nodes, net.edge_list(), field=field)
+        return network_from_adjacency(net.adjacency, **options)
+    return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
 
 
 def build_pattern(network, pattern, field: str = "pattern"):
@@ -171,7 +173,10 @@ def analysis_json(result, as_bytes: bool = False):
     link = (c.row != c.col) & (c.data != 0)
     data["control_links"] = [list(t) for t in zip(c.row[link].tolist(), c.col[link].tolist(), c.data[link].tolist())]
     data["control_matrix"] = jsonable(result.control_matrix) if c.shape[0] <= DENSE_CONTROL_LIMIT else None
-    out = wire.Analysis.model_validate(data)
+    try:
+        out = wire.Analysis.model_validate(data)
+    except ValueError as exc:  # pydantic's ValidationError: our bug, never a 422 locating a response field
+        raise RuntimeError(f"the analysis does not fit its wire model: {exc}") from None
     return out.model_dump_json().encode() if as_bytes else out.model_dump(mode="json")
 
 
