@@ -9,7 +9,8 @@ verify them by simulation (eqs. 3-4), all over HTTP.
     ...     a = api.analyze(network={"num_nodes": 3, "edges": [[0, 1], [1, 2]]}, stability=8.3, epsilon=1.0)
     ...     a.clusters, a.eta_induce
 
-Requires httpx, httpx-sse and pydantic only; numpy arrays and networkx graphs are accepted when present.
+Requires httpx, httpx-sse and pydantic only; numpy arrays, scipy matrices, networkx graphs, pandapower nets
+and Matrix Market / GraphML / GML files are accepted when those packages are present.
 """
 
 from __future__ import annotations
@@ -17,7 +18,16 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from . import wire
-from ._network import from_adjacency, from_edges, from_networkx, parse_edge_list, read_network, to_wire_network
+from ._network import (
+    GridNetwork,
+    from_adjacency,
+    from_edges,
+    from_networkx,
+    from_pandapower,
+    parse_edge_list,
+    read_network,
+    to_wire_network,
+)
 from ._requests import linspace, parse_coupling
 from ._transport import DEFAULT_URL, RetryPolicy
 from .client import AsyncClient, Client
@@ -44,7 +54,8 @@ from .jobs import AsyncJob, Event, Job
 
 __all__ = [
     "__version__", "wire", "Client", "AsyncClient", "Job", "AsyncJob", "Event", "RetryPolicy", "DEFAULT_URL",
-    "from_edges", "from_adjacency", "from_networkx", "read_network", "parse_edge_list", "to_wire_network",
+    "from_edges", "from_adjacency", "from_networkx", "from_pandapower", "GridNetwork", "read_network",
+    "parse_edge_list", "to_wire_network",
     "parse_coupling", "linspace",
     "SyncpinError", "FieldError", "APIError", "BadRequest", "NotFound", "Conflict", "ValidationError",
     "RateLimited", "ServerError", "ServiceUnavailable", "TransportError", "ConnectionFailed", "Timeout",

@@ -5,8 +5,11 @@
     syncpin msf --model lorenz --coupling x->y [--from 0 --to 20 --num 41]
     syncpin models
 
-NETWORK is an edge-list file (``i j [w]`` per line, 0-based ids, ``#`` comments, as in the shared network
-files) or a JSON file holding a wire network. The service is ``--url``, else ``$SYNCPIN_URL``, else
+NETWORK is a file read by its extension: ``.mtx`` (Matrix Market), ``.graphml``, ``.gml`` (through
+networkx), ``.json`` (a wire network, a request holding one, or a pandapower net saved by
+``pandapower.to_json``; ``--grid-weight unit|susceptance``), anything else an edge list (``i j [w]`` per
+line, 0-based ids, ``#`` comments, as in the shared network files). ``--parallel-edges``, ``--self-loops``,
+``--weight-tolerance`` and ``--require-connected`` set the network's options. The service is ``--url``, else ``$SYNCPIN_URL``, else
 http://127.0.0.1:8000. Patterns: ``orbits`` (default), ``equitable``, clusters as ``"0|1,5|2,4|3"`` or JSON
 ``[[0],[1,5],[2,4],[3]]``, or a JSON pattern object. ``--one-based`` reads and prints node ids from 1 as the
 paper does. Exit status: 0 success, 1 job failed/cancelled, 2 invalid input, 3 service unreachable or error.
@@ -70,7 +73,12 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
     """
     out = []
     sym = a.symmetry
-    out.append(f"network: {a.num_nodes} nodes, {a.num_edges} links")
+    extra = ""
+    if a.num_components is not None and a.num_components > 1:
+        extra += f", {a.num_components} components"
+    if a.num_weight_classes is not None:
+        extra += f", {a.num_weight_classes} weight class{'es' if a.num_weight_classes != 1 else ''}"
+    out.append(f"network: {a.num_nodes} nodes, {a.num_edges} links{extra}")
     out.append(f"symmetry: |Aut| = {sym.group_order} (log10 {sym.log10_group_order:.3f}), "
                f"{len(sym.generators)} generator(s), {len(sym.orbits)} orbit(s)")
     kind = f" ({a.pattern_kind})" if a.pattern_kind else ""
@@ -237,7 +245,10 @@ def parse_pattern(text: str | None, generators: str | None = None, base: int = 0
     """``orbits``, ``equitable``, ``"0|1,5|2,4|3"``, JSON clusters or a JSON pattern -> wire pattern."""
     if generators:
         gens = json.loads(generators)
-        return {"kind": "subgroup", "generators": [[int(i) - base for i in g] for g in gens]}
+
+        def shift(x: Any) -> Any:  # an image list's ids, or a cycle list's
+            return [shift(v) for v in x] if isinstance(x, list) else int(x) - base
+        return {"kind": "subgroup", "generators": [shift(g) for g in gens]}
     if text is None:
         return None
     t = text.strip()
@@ -306,8 +317,14 @@ def cmd_models(api: Client, args: argparse.Namespace, out: TextIO) -> int:
 
 def _analysis_args(args: argparse.Namespace) -> dict[str, Any]:
     base = 1 if args.one_based else 0
+    network = read_network(args.network, parallel_edges=args.parallel_edges, self_loops=args.self_loops,
+                           weight=args.weight, grid_weight=args.grid_weight)
+    if args.require_connected:
+        network = {**network, "require_connected": True}
+    if args.weight_tolerance is not None:
+        network = {**network, "weight_tolerance": args.weight_tolerance}
     return dict(
-        network=read_network(args.network),
+        network=network,
         pattern=parse_pattern(args.pattern, args.generators, base),
         stability=parse_stability(args.sigma_c, args.intervals),
         epsilon=args.epsilon,
@@ -420,9 +437,22 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--retries", type=int, default=argparse.SUPPRESS, help="retries on 429/503/connection failures")
 
     def network_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("network", help="edge-list file ('i j [w]', 0-based, # comments) or JSON network")
+        sp.add_argument("network", help="network file, read by extension: .mtx (Matrix Market), .graphml, .gml, "
+                                        ".json (wire network or pandapower net), else an edge list ('i j [w]', "
+                                        "0-based, # comments)")
         sp.add_argument("--pattern", help="orbits (default) | equitable | '0|1,5|2,4|3' | JSON clusters/pattern")
-        sp.add_argument("--generators", help="JSON list of permutations (image lists): subgroup pattern")
+        sp.add_argument("--generators", help="JSON list of permutations, each an image list or a list of cycles "
+                                             "(as in an analysis's symmetry.generators): subgroup pattern")
+        sp.add_argument("--require-connected", action="store_true", help="refuse a disconnected network")
+        sp.add_argument("--parallel-edges", choices=["refuse", "sum", "max"], default="refuse",
+                        help="several edges for one pair: refuse (default), sum (parallel lines) or max")
+        sp.add_argument("--self-loops", choices=["refuse", "drop"], default="refuse",
+                        help="self-loops: refuse (default) or drop (no effect on a Laplacian)")
+        sp.add_argument("--weight-tolerance", type=float, default=None,
+                        help="relative tolerance under which weights count as equal in the symmetry search")
+        sp.add_argument("--weight", default="weight", help="edge attribute holding the weight (GraphML, GML)")
+        sp.add_argument("--grid-weight", choices=["unit", "susceptance"], default="unit",
+                        help="weight of a pandapower net's branches (default unit)")
         sp.add_argument("--sigma-c", type=float, help="MSF threshold: Lambda(sigma) < 0 for sigma > sigma_c")
         sp.add_argument("--intervals", help="bounded MSF stable regions, e.g. '0.19:4.61' or '2:inf'")
         sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")
