@@ -164,6 +164,7 @@ def test_pandapower_grid_through_the_service(client):
     assert a.num_nodes == 118 and a.num_edges == 179 and a.num_components == 1
     assert int(a.symmetry.group_order) == math.prod(math.factorial(len(o)) for o in a.symmetry.orbits)
     assert a.eta_control == pytest.approx(8.3)  # eq. 13: sigma_c / eps
+    assert a.eta_induce == pytest.approx(8.3 - a.lambda_min)  # eq. 12
 
 
 def test_cli_picks_the_reader_by_extension(live_service, tmp_path):
