@@ -172,7 +172,8 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         reasons["lambda_min"] = "no transverse modes: every cluster has a single node"
     if quotient > 1:
         lambda_s2 = 0.0  # D's zero eigenvalue has multiplicity `quotient`, whatever the rounding says
-        sync[:quotient] = 0.0
+        # (a partial spectrum ends with the most negative eigenvalue, which stays)
+        sync[:quotient if modes.synchronous_complete else min(quotient, sync.size - 1)] = 0.0
     elif pattern.num_clusters > 1:
         lambda_s2 = float(abs(sync[1]))
     else:
@@ -209,8 +210,13 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         if lambda_min is None:
             reasons["epsilon_window"] = reasons["lambda_min"]
         else:
-            stable_t = epsilon_intervals(transverse, stability)
-            window = stable_t if lambda_s2 is None else subtract(stable_t, epsilon_intervals(sync[1:], stability))
+            try:
+                stable_t = epsilon_intervals(transverse, stability)
+                window = stable_t if lambda_s2 is None else subtract(stable_t,
+                                                                     epsilon_intervals(sync[1:], stability))
+            except OverflowError as exc:
+                raise InvalidInput("stability", f"{exc}: the stable region's ends are too large for this "
+                                                "network's eigenvalues") from None
             if window:
                 epsilon_window = _as_tuple(window[:1])[0]
             elif lambda_min == 0:
@@ -253,9 +259,6 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     if stability is None or epsilon is None:
         reasons["block_thresholds"] = "needs stability and epsilon"
 
-    if epsilon_window is not None and not all(v is None or np.isfinite(v) for v in epsilon_window):
-        raise InvalidInput(network.field, "the coupling-strength window overflows double precision (a transverse "
-                                          "eigenvalue is too close to 0 for this MSF): rescale the weights")
     return Analysis(
         num_nodes=network.num_nodes,
         num_edges=network.num_edges,

@@ -116,12 +116,15 @@ def epsilon_intervals(magnitudes: np.ndarray, stability: Stability) -> list:
 
     A zero magnitude is a mode no coupling can stabilise (``sigma = 0`` is outside every open stable
     interval): the result is then empty. Callers leave out the synchronous manifold's own zero mode;
-    further zeros are disconnected parts (a second zero of D, a zero of B)."""
+    further zeros are disconnected parts (a second zero of D, a zero of B). Raises OverflowError when an
+    end of the window is beyond double precision (a huge stable region over a tiny eigenvalue)."""
     result = [(0.0, None)]
     for a in _distinct(magnitudes):
         if a == 0:
             return []
         allowed = [(lo / a, None if hi is None else hi / a) for lo, hi in stability.intervals]
+        if not all(math.isfinite(lo) and (hi is None or math.isfinite(hi)) for lo, hi in allowed):
+            raise OverflowError(f"the stable region divided by |lambda| = {a:.3g} overflows double precision")
         result = _intersect(result, allowed)
         if not result:
             break

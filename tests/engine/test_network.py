@@ -100,3 +100,68 @@ def test_read_edge_list_uses_the_header_node_count(tmp_path):
     with pytest.raises(InvalidInput, match="disconnected"):
         read_edge_list(f, require_connected=True)
     assert read_edge_list(f).num_nodes == 5
+
+
+# ---------------------------------------------------------------- real-data options (issue 9 items 1-3, 7)
+
+def test_parallel_edges_sum_or_max():
+    rows = [[0, 1, 1.0], [1, 2, 4.0], [1, 0, 2.5], [0, 1, 0.5]]
+    summed = network_from_edges(3, rows, parallel_edges="sum")
+    assert summed.num_edges == 2 and summed.laplacian[0, 1] == 4.0 and summed.laplacian[0, 0] == -4.0
+    assert network_from_edges(3, rows, parallel_edges="max").laplacian[0, 1] == 2.5
+    with pytest.raises(InvalidInput) as err:  # the merged weight passes the range: named by its first row
+        network_from_edges(2, [[0, 1, 1e150], [1, 0, 1e150]], parallel_edges="sum")
+    assert err.value.field == "network.edges[0]" and "outside the supported range" in err.value.reason
+
+
+def test_self_loops_dropped_change_nothing():
+    plain = network_from_edges(3, [[0, 1], [1, 2]])
+    dropped = network_from_edges(3, [[0, 1], [2, 2, 7.0], [1, 2]], self_loops="drop")
+    np.testing.assert_array_equal(dropped.laplacian.toarray(), plain.laplacian.toarray())
+    adj = network_from_adjacency([[0, 1, 0], [1, 9, 1], [0, 1, 0]], self_loops="drop")
+    np.testing.assert_array_equal(adj.laplacian.toarray(), plain.laplacian.toarray())
+    with pytest.raises(InvalidInput, match="no edges once self-loops are dropped"):
+        network_from_edges(2, [[1, 1]], self_loops="drop")
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"parallel_edges": "mean"}, "network.parallel_edges"),
+    ({"self_loops": "keep"}, "network.self_loops"),
+    ({"weight_tolerance": -1e-9}, "network.weight_tolerance"),
+    ({"weight_tolerance": 1.0}, "network.weight_tolerance"),
+    ({"weight_tolerance": float("nan")}, "network.weight_tolerance"),
+])
+def test_bad_options_name_the_option(kwargs, field):
+    with pytest.raises(InvalidInput) as err:
+        network_from_edges(3, [[0, 1], [1, 2]], **kwargs)
+    assert err.value.field == field
+
+
+def test_weight_classes_split_at_relative_gaps_and_join_chains():
+    from engine.network import weight_classes_of
+
+    w = np.array([1.0, 1 + 0.6e-6, 1 + 1.2e-6, 2.0, 2.0 * (1 + 2e-6), 0.5])
+    np.testing.assert_array_equal(weight_classes_of(w, 0.0), [1, 2, 3, 4, 5, 0])
+    # 1, 1+0.6t, 1+1.2t: a chain of gaps <= t is one class although its ends differ by 1.2t.
+    np.testing.assert_array_equal(weight_classes_of(w, 1e-6), [1, 1, 1, 2, 3, 0])
+    np.testing.assert_array_equal(weight_classes_of(w, 1e-5), [1, 1, 1, 2, 2, 0])
+    net = network_from_edges(4, [[0, 1, 1.0], [1, 2, 1 + 1e-9], [2, 3, 3.0]], weight_tolerance=1e-6)
+    assert net.num_weight_classes == 2
+    np.testing.assert_array_equal(net.snapped().weights, [1.0, 1.0, 3.0])
+    np.testing.assert_array_equal(net.weights, [1.0, 1 + 1e-9, 3.0])  # the network keeps its weights
+
+
+@pytest.mark.parametrize("weight", [1e308, 1.7e308, 1e-300, 1e151, 1e-151])
+def test_weights_outside_the_range_are_refused_naming_the_edge(weight):
+    with pytest.raises(InvalidInput) as err:
+        network_from_edges(3, [[0, 1], [1, 2, weight]])
+    assert err.value.field == "network.edges[1]" and "supported range" in err.value.reason
+    with pytest.raises(InvalidInput) as err:
+        network_from_adjacency([[0, 1, 0], [1, 0, weight], [0, weight, 0]])
+    assert err.value.field == "network.adjacency[1][2]"
+
+
+def test_a_weighted_degree_beyond_the_range_is_refused():
+    with pytest.raises(InvalidInput) as err:
+        network_from_edges(3, [[0, 1, 8e149], [0, 2, 8e149]])
+    assert err.value.field == "network.edges" and "weighted degree of node 0" in err.value.reason
