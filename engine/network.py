@@ -95,7 +95,14 @@ class Network:
     @cached_property
     def components(self) -> tuple[int, np.ndarray]:
         """``(count, labels)``: the connected components (isolated nodes are components of their own)."""
-        count, labels = connected_components(self.laplacian, directed=False)
+        if self.num_nodes <= 256:  # union-find: scipy.csgraph's input checks alone cost ~130 us (Nepal: 40 us)
+            from engine.symmetry import union_labels  # symmetry imports this module
+
+            root = np.asarray(union_labels(self.num_nodes, [(self.sources, self.targets)]))
+            _, labels = np.unique(root, return_inverse=True)
+            count = int(labels.max()) + 1
+        else:
+            count, labels = connected_components(self.laplacian, directed=False)
         labels.setflags(write=False)
         return int(count), labels
 
