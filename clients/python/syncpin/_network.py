@@ -411,37 +411,34 @@ def from_pandapower(net: Any, weight: str = "unit") -> GridNetwork:
             return
         edges.append((index[a], index[b], w))
 
-    for idx, a, b, length, x_km, parallel, on in _records(
-            net.line, ["from_bus", "to_bus", "length_km", "x_ohm_per_km", "parallel", "in_service"]):
-        if not bool(on):
-            dropped += 1
-            continue
-        k = int(parallel or 1)
-        if weight == "unit":
-            add("line", idx, a, b, float(k))
-            continue
-        x_ohm = float(x_km) * float(length)
-        if not x_ohm > 0:
-            raise InvalidInput(f"net.line[{idx}]", f"reactance {x_ohm:g} ohm <= 0 (a series capacitor or a "
-                                                   "zero-impedance line): its susceptance is no coupling weight "
-                                                   "> 0; take it out of service, or use weight='unit'")
-        add("line", idx, a, b, k * (vn[a] ** 2 / sn_mva) / x_ohm)
-    for idx, a, b, sn, vk, vkr, vn_hv, parallel, on in _records(
-            net.trafo, ["hv_bus", "lv_bus", "sn_mva", "vk_percent", "vkr_percent", "vn_hv_kv", "parallel",
-                        "in_service"]):
-        if not bool(on):
-            dropped += 1
-            continue
-        k = int(parallel or 1)
-        if weight == "unit":
-            add("trafo", idx, a, b, float(k))
-            continue
+    def line_x(a: Any, length: float, x_km: float) -> float:  # per unit on sn_mva, Z_base at the from-bus
+        return float(x_km) * float(length) / (vn[a] ** 2 / sn_mva)
+
+    def trafo_x(a: Any, sn: float, vk: float, vkr: float, vn_hv: float) -> float:
         x_own = math.sqrt(max(float(vk) ** 2 - float(vkr) ** 2, 0.0)) / 100.0
-        x_pu = x_own * sn_mva / float(sn) * (float(vn_hv) / vn[a]) ** 2
-        if not x_pu > 0:
-            raise InvalidInput(f"net.trafo[{idx}]", f"reactance {x_pu:g} p.u. <= 0: its susceptance is no coupling "
-                                                    "weight > 0; take it out of service, or use weight='unit'")
-        add("trafo", idx, a, b, k / x_pu)
+        return x_own * sn_mva / float(sn) * (float(vn_hv) / vn[a]) ** 2
+
+    branches = (
+        ("line", _records(net.line, ["from_bus", "to_bus", "parallel", "in_service", "length_km", "x_ohm_per_km"]),
+         line_x),
+        ("trafo", _records(net.trafo, ["hv_bus", "lv_bus", "parallel", "in_service", "sn_mva", "vk_percent",
+                                       "vkr_percent", "vn_hv_kv"]), trafo_x),
+    )
+    for kind, rows, reactance in branches:
+        for idx, a, b, parallel, on, *data in rows:
+            if not bool(on):
+                dropped += 1
+                continue
+            k = int(parallel or 1)
+            if weight == "unit":
+                add(kind, idx, a, b, float(k))
+                continue
+            x = reactance(a, *data)
+            if not x > 0:
+                raise InvalidInput(f"net.{kind}[{idx}]", f"series reactance {x:g} p.u. <= 0 (a series capacitor or "
+                                                         "a zero-impedance branch): its susceptance is no coupling "
+                                                         "weight > 0; take it out of service, or use weight='unit'")
+            add(kind, idx, a, b, k / x)
     trafo3w = _records(getattr(net, "trafo3w", None), ["hv_bus", "mv_bus", "lv_bus", "in_service"])
     for idx, hv, mv, lv, on in trafo3w:
         if not bool(on):
