@@ -179,3 +179,35 @@ def test_cli_picks_the_reader_by_extension(live_service, tmp_path):
     assert out.returncode == 0, out.stderr
     a = json.loads(out.stdout)
     assert a["num_nodes"] == 39 and a["num_edges"] == 46 and a["num_weight_classes"] == 40
+
+
+def test_cli_network_options_and_cycle_generators(live_service, tmp_path):
+    # Fig. 3(a) with each weight perturbed by a distinct relative 1e-9: |Aut| = 1 exactly, 4 within 1e-6.
+    path = tmp_path / "perturbed.edges"
+    path.write_text("".join(f"{i} {j} {w * (1 + (k + 1) * 1e-9)!r}\n" for k, (i, j, w) in enumerate(SIX)))
+    exact = run("analyze", str(path), url=live_service)
+    assert exact.returncode == 0, exact.stderr
+    assert "|Aut| = 1 " in exact.stdout and "9 weight classes" in exact.stdout
+    tolerant = run("analyze", str(path), "--weight-tolerance", "1e-6", url=live_service)
+    assert tolerant.returncode == 0, tolerant.stderr
+    assert "|Aut| = 4 " in tolerant.stdout and "2 weight classes" in tolerant.stdout
+    # A doubled line: refused by default (exit 2, naming the option), summed on request.
+    doubled = tmp_path / "doubled.edges"
+    doubled.write_text("0 1\n1 2\n0 1\n")
+    out = run("analyze", str(doubled), url=live_service)
+    assert out.returncode == 2 and "parallel_edges" in out.stderr
+    out = run("analyze", str(doubled), "--parallel-edges", "sum", "--json", url=live_service)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["control_matrix"][0][0] == -2.0  # c_00 = -(1 + 1): the summed link (eq. 2)
+    # Generators in the cycle form an analysis prints, one-based like the paper: the reflection (2 6)(3 5).
+    six = tmp_path / "six.edges"
+    six.write_text("".join(f"{i} {j} {w}\n" for i, j, w in SIX))
+    out = run("analyze", str(six), "--generators", "[[[2, 6], [3, 5]]]", "--one-based", url=live_service)
+    assert out.returncode == 0, out.stderr
+    assert "V2 = {2, 6}" in out.stdout and "V3 = {3, 5}" in out.stdout
+    disconnected = tmp_path / "two.edges"
+    disconnected.write_text("0 1\n2 3\n")
+    out = run("analyze", str(disconnected), "--require-connected", url=live_service)
+    assert out.returncode == 2 and "2 components" in out.stderr
+    out = run("analyze", str(disconnected), url=live_service)
+    assert out.returncode == 0 and "2 components" in out.stdout
