@@ -95,12 +95,11 @@ class Network:
     @cached_property
     def components(self) -> tuple[int, np.ndarray]:
         """``(count, labels)``: the connected components (isolated nodes are components of their own)."""
-        if self.num_nodes <= 256:  # union-find: scipy.csgraph's input checks alone cost ~130 us (Nepal: 40 us)
-            from engine.symmetry import union_labels  # symmetry imports this module
-
-            root = np.asarray(union_labels(self.num_nodes, [(self.sources, self.targets)]))
-            _, labels = np.unique(root, return_inverse=True)
-            count = int(labels.max()) + 1
+        if self.num_nodes <= 256:  # scipy.csgraph's input checks alone cost ~130 us (Nepal: 40 us in all here)
+            root = _min_labels(self.num_nodes, self.sources, self.targets)
+            is_root = root == np.arange(self.num_nodes)
+            labels = (np.cumsum(is_root) - 1)[root]
+            count = int(is_root.sum())
         else:
             count, labels = connected_components(self.laplacian, directed=False)
         labels.setflags(write=False)
@@ -132,6 +131,22 @@ class Network:
         np.minimum.at(smallest, wclass, self.weights)
         return _build(self.num_nodes, self.sources, self.targets, smallest[wclass], self.field, False, 0.0,
                       presorted=True)
+
+
+def _min_labels(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Smallest node of each node's component: hook each link's larger label onto the smaller, then jump
+    pointers, until every link joins equal labels (vectorised; a few rounds on small networks)."""
+    labels = np.arange(n)
+    while True:
+        ls, ld = labels[src], labels[dst]
+        low = np.minimum(ls, ld)
+        new = labels.copy()
+        np.minimum.at(new, ls, low)
+        np.minimum.at(new, ld, low)
+        new = new[new[new]]
+        if np.array_equal(new, labels):
+            return labels
+        labels = new
 
 
 def weight_classes_of(weights: np.ndarray, tolerance: float = 0.0) -> np.ndarray:

@@ -165,3 +165,23 @@ def test_a_weighted_degree_beyond_the_range_is_refused():
     with pytest.raises(InvalidInput) as err:
         network_from_edges(3, [[0, 1, 8e149], [0, 2, 8e149]])
     assert err.value.field == "network.edges" and "weighted degree of node 0" in err.value.reason
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_components_agree_with_scipy(seed):
+    # Small networks use a vectorised min-label search instead of scipy.csgraph (cheaper there): same
+    # partition on random graphs of 2..250 nodes, sparse enough to be disconnected.
+    from scipy.sparse.csgraph import connected_components
+
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        n = int(rng.integers(2, 250))
+        e = rng.integers(0, n, size=(int(rng.integers(1, 2 * n)), 2))
+        e = e[e[:, 0] != e[:, 1]]
+        if not len(e):
+            continue
+        net = network_from_edges(n, e.tolist(), parallel_edges="max")
+        count, labels = net.components
+        ref_count, ref = connected_components(net.laplacian, directed=False)
+        assert count == ref_count and len(set(zip(labels.tolist(), ref.tolist()))) == count
+        assert labels.max() == count - 1
