@@ -13,6 +13,7 @@ and, given the MSF's stable region and the coupling strength, the pinning streng
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -108,8 +109,9 @@ def _mode_spectra(network: Network, pattern: Pattern):
         raise InvalidInput(network.field, f"the eigen-solvers failed on this network's weights ({exc}); "
                                           "weights spread over many orders of magnitude are the usual cause: "
                                           "rescale them or merge the extreme links") from None
-    values = [modes.synchronous_eigenvalues, modes.transverse_eigenvalues, [modes.coupling_residual]]
-    if not all(np.all(np.isfinite(v)) for v in values):
+    finite = math.isfinite(modes.coupling_residual) and bool(np.isfinite(modes.synchronous_eigenvalues).all()) \
+        and all(np.isfinite(b.eigenvalues).all() for b in modes.transverse_blocks)
+    if not finite:
         raise InvalidInput(network.field, "the spectra overflowed double precision on this network's weights; "
                                           "rescale them by a common factor")
     return modes

@@ -89,9 +89,8 @@ def _distinct(values: np.ndarray) -> np.ndarray:
     if not values.size:
         return values
     top = float(values.max())
-    if top == 0:
-        return np.zeros(1)
-    return np.unique(np.round(values / top, 12)) * top
+    digits = 12 - math.floor(math.log10(top)) if top > 0 else 12
+    return np.unique(np.round(values, digits))
 
 
 def eta_intervals(magnitudes: np.ndarray, stability: Stability, epsilon: float) -> list:
