@@ -185,15 +185,16 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         # Disconnected: the zero eigenvalue of W (one per component) is shared between D (one per component
         # of the quotient) and B (the rest), so either lambda_s2 = 0 or lambda_min = 0.
         structurally_stable = False
+        parts = []
         if quotient > 1:
-            reasons["structurally_stable"] = (
-                f"the network has {components} components and the quotient network {quotient}: D's zero "
-                f"eigenvalue has multiplicity {quotient}, so lambda_s2 = 0 and clusters in different "
-                "components never synchronise with each other without control")
-        else:
-            reasons["structurally_stable"] = (
-                f"the network has {components} components, which the pattern maps onto each other: B has "
-                f"{components - 1} zero eigenvalue(s) (the components' relative motion), so lambda_min = 0")
+            parts.append(f"D's zero eigenvalue has multiplicity {quotient} (one per component of the quotient "
+                         "network), so lambda_s2 = 0")
+        if components > quotient:
+            parts.append(f"B has {components - quotient} zero eigenvalue(s) (components the pattern maps onto "
+                         "each other), so lambda_min = 0")
+        reasons["structurally_stable"] = (f"the network has {components} components: " + "; ".join(parts)
+                                          + "; separate components never synchronise with each other without "
+                                            "control")
     elif lambda_min is not None and lambda_s2 is not None:
         structurally_stable = lambda_s2 < lambda_min
     else:

@@ -50,7 +50,7 @@ def test_disconnected_network_is_analysed_with_components_swapped(client):
     assert a.symmetry.group_order == "32"
     assert sorted(len(c) for c in a.clusters) == [4, 8]
     assert a.lambda_min == 0.0 and a.structurally_stable is False
-    assert "2 components" in a.reasons["structurally_stable"]
+    assert "2 components" in a.reasons["structurally_stable"] and "B has 1 zero eigenvalue" in a.reasons["structurally_stable"]
     assert a.synchronous_eigenvalues[0] == 0 and a.synchronous_eigenvalues[1] < 0  # quotient connected
     assert a.eta_induce == pytest.approx(8.3) and a.eta_control == pytest.approx(8.3)  # eq. 12 with lambda_min 0
     assert a.epsilon_window is None and "transverse eigenvalue is 0" in a.reasons["epsilon_window"]
