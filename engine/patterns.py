@@ -18,7 +18,7 @@ import scipy.sparse as sp
 
 from engine.errors import InvalidInput
 from engine.network import Network
-from engine.symmetry import Symmetry, automorphisms, orbits_of, _cycles_of_map, _groups
+from engine.symmetry import Symmetry, _groups, automorphisms, union_labels
 
 __all__ = ["Pattern", "orbit_pattern", "subgroup_pattern", "given_pattern", "equitable_pattern",
            "check_admissible"]
@@ -97,36 +97,8 @@ def _edge_keys(network: Network) -> np.ndarray:
     return network.sources * network.num_nodes + network.targets
 
 
-def _generator_map(gen: Any, n: int, f: str) -> np.ndarray:
-    """Image array of one generator given as an image list (``g[i]`` = image of node i) or as cycles
-    (``[[a, g(a), g(g(a)), ...], ...]``, the form of ``Symmetry.generators``)."""
-    if isinstance(gen, np.ndarray):
-        gen = gen.tolist()
-    if not isinstance(gen, (list, tuple)):
-        raise InvalidInput(f, "must be a list of node ids (the image of each node) or a list of cycles")
-    if gen and all(isinstance(c, (list, tuple, np.ndarray)) for c in gen):
-        p = np.arange(n)
-        seen = np.zeros(n, dtype=bool)
-        for c, cyc in enumerate(gen):
-            try:
-                arr = np.asarray(cyc, dtype=np.float64).ravel()
-            except (TypeError, ValueError):
-                raise InvalidInput(f"{f}[{c}]", "a cycle is a list of node ids")
-            if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
-                raise InvalidInput(f"{f}[{c}]", "node ids must be integers")
-            ids = arr.astype(np.int64)
-            if ids.size and (ids.min() < 0 or ids.max() >= n):
-                raise InvalidInput(f"{f}[{c}]", f"node id out of range 0..{n - 1}")
-            values, counts = np.unique(ids, return_counts=True)
-            twice = np.concatenate([values[counts > 1], ids[seen[ids]]])
-            if twice.size:
-                raise InvalidInput(f"{f}[{c}]", f"node {int(twice[0])} appears twice: the cycles of a "
-                                                "permutation are disjoint")
-            seen[ids] = True
-            p[ids] = np.roll(ids, -1)
-        return p
-    if any(isinstance(c, (list, tuple, np.ndarray)) for c in gen):
-        raise InvalidInput(f, "mixes node ids and lists: give an image list or a list of cycles")
+def _image_list(gen: list, n: int, f: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(moved, images)`` of a generator given as an image list (``gen[i]`` = image of node i)."""
     try:
         p = np.asarray(gen, dtype=np.float64)
     except (TypeError, ValueError):
@@ -139,7 +111,48 @@ def _generator_map(gen: Any, n: int, f: str) -> np.ndarray:
     p = p.astype(np.int64)
     if p.min() < 0 or p.max() >= n or np.unique(p).size != n:
         raise InvalidInput(f, f"is not a permutation of 0..{n - 1} (every node must appear once)")
-    return p
+    moved = np.flatnonzero(p != np.arange(n))
+    return moved, p[moved]
+
+
+def _cycle_lists(cycles: list, where: list, n: int, field: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(generator, moved, images)`` of many generators given as cycles, all at once (real networks have
+    thousands of generators of a few moved points each: per-generator numpy calls would dominate).
+    ``where[c] = (k, j)``: cycle c is cycle j of generator k."""
+    lengths = np.fromiter(map(len, cycles), dtype=np.int64, count=len(cycles))
+    try:
+        flat = np.asarray(list(itertools.chain.from_iterable(cycles)), dtype=np.float64)
+    except (TypeError, ValueError):
+        flat = None
+    owner = np.repeat(np.arange(len(cycles)), lengths)
+    if flat is None or flat.ndim != 1:
+        for c, cyc in enumerate(cycles):  # name the first cycle that is not a list of numbers
+            try:
+                if np.asarray(cyc, dtype=np.float64).ndim != 1:
+                    raise ValueError
+            except (TypeError, ValueError):
+                k, j = where[c]
+                raise InvalidInput(f"{field}[{k}][{j}]", "a cycle is a list of node ids") from None
+    bad = ~np.isfinite(flat) | (flat != np.round(flat)) | (flat < 0) | (flat >= n)
+    if bad.any():
+        k, j = where[int(owner[np.flatnonzero(bad)[0]])]
+        raise InvalidInput(f"{field}[{k}][{j}]", f"node ids must be integers in 0..{n - 1}")
+    ids = flat.astype(np.int64)
+    starts = np.cumsum(lengths) - lengths
+    following = np.arange(ids.size) + 1
+    nonempty = lengths > 0
+    following[(starts + lengths - 1)[nonempty]] = starts[nonempty]  # each cycle closes on its first point
+    images = ids[following] if ids.size else ids
+    gen = np.asarray([where[c][0] for c in range(len(cycles))], dtype=np.int64)[owner]
+    order = np.lexsort((ids, gen))
+    twice = np.flatnonzero((gen[order][1:] == gen[order][:-1]) & (ids[order][1:] == ids[order][:-1]))
+    if twice.size:
+        second = int(order[twice[0] + 1])
+        k, j = where[int(owner[second])]
+        raise InvalidInput(f"{field}[{k}][{j}]", f"node {int(ids[second])} appears twice: the cycles of a "
+                                                 "permutation are disjoint")
+    keep = ids != images  # cycles of length 1 move nothing
+    return gen[keep], ids[keep], images[keep]
 
 
 def subgroup_pattern(network: Network, generators: Any, *, field: str = "pattern.generators") -> Pattern:
@@ -157,47 +170,71 @@ def subgroup_pattern(network: Network, generators: Any, *, field: str = "pattern
         A generator is not a permutation of ``0..N-1``, or is not an automorphism: the error names the
         first link it maps onto a non-link or onto a link of another weight class (with a
         ``weight_tolerance`` on the network, weights within it count as equal, as in the symmetry search).
+        Only the links at moved points are checked: O(their degrees), not O(E) per generator.
     """
     n = network.num_nodes
     if not isinstance(generators, (list, tuple, np.ndarray)) or len(generators) == 0:
         raise InvalidInput(field, "give at least one permutation (an image list or a list of cycles)")
-    keys = _edge_keys(network)
-    wclass = network.weight_class
-    # Links at each node, as edge indices (a generator only moves the links at its moved points: checking
-    # those costs O(their degree), not O(E), for each of the thousands of generators of a real network).
-    ends = np.concatenate([network.sources, network.targets])
-    by_end = np.argsort(ends, kind="stable")
-    incident = by_end % max(keys.size, 1)
-    start = np.searchsorted(ends[by_end], np.arange(n + 1))
-    cycles = []
+    parts: list[tuple] = []
+    cycles, where = [], []
     for k, gen in enumerate(generators):
         f = f"{field}[{k}]"
-        p = _generator_map(gen, n, f)
-        moved = np.flatnonzero(p != np.arange(n))
-        counts = start[moved + 1] - start[moved]
-        offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        edges = np.unique(incident[np.repeat(start[moved], counts) + offsets])
-        ps, pt = p[network.sources[edges]], p[network.targets[edges]]
-        lo, hi = np.minimum(ps, pt), np.maximum(ps, pt)
-        pos = np.searchsorted(keys, lo * n + hi)
-        pos = np.minimum(pos, keys.size - 1)
-        missing = keys[pos] != lo * n + hi
-        wrong = ~missing & (wclass[pos] != wclass[edges])
-        bad = np.flatnonzero(missing | wrong)
-        if bad.size:
-            b = int(bad[0])
-            e = int(edges[b])
-            s, t, w = int(network.sources[e]), int(network.targets[e]), float(network.weights[e])
-            if missing[b]:
-                why = f"not an automorphism: it maps the link ({s}, {t}) onto ({lo[b]}, {hi[b]}), which is not a link"
-            else:
-                within = (f" (not within the relative weight_tolerance {network.weight_tolerance:g})"
-                          if network.weight_tolerance else "")
-                why = (f"not an automorphism: it maps the link ({s}, {t}) of weight {w!r} onto "
-                       f"({lo[b]}, {hi[b]}) of weight {float(network.weights[pos[b]])!r}{within}")
-            raise InvalidInput(f, why)
-        cycles.append(_cycles_of_map(dict(zip(moved.tolist(), p[moved].tolist()))))
-    return _pattern(orbits_of(cycles, n), n, "subgroup")
+        if isinstance(gen, np.ndarray):
+            gen = gen.tolist()
+        if not isinstance(gen, (list, tuple)):
+            raise InvalidInput(f, "must be a list of node ids (the image of each node) or a list of cycles")
+        nested = [isinstance(c, (list, tuple, np.ndarray)) for c in gen]
+        if gen and all(nested):
+            cycles.extend(c.tolist() if isinstance(c, np.ndarray) else c for c in gen)
+            where.extend((k, j) for j in range(len(gen)))
+        elif any(nested):
+            raise InvalidInput(f, "mixes node ids and lists: give an image list or a list of cycles")
+        else:
+            moved, image = _image_list(gen, n, f)
+            parts.append((np.full(moved.size, k, dtype=np.int64), moved, image))
+    if cycles:
+        parts.append(_cycle_lists(cycles, where, n, field))
+    gen = np.concatenate([p[0] for p in parts])
+    moved = np.concatenate([p[1] for p in parts])
+    image = np.concatenate([p[2] for p in parts])
+    order = np.lexsort((moved, gen))
+    gen, moved, image = gen[order], moved[order], image[order]
+    point_key = gen * n + moved
+
+    keys = _edge_keys(network)
+    num_edges = keys.size
+    wclass = network.weight_class
+    ends = np.concatenate([network.sources, network.targets])
+    by_end = np.argsort(ends, kind="stable")
+    start = np.searchsorted(ends[by_end], np.arange(n + 1))
+    counts = start[moved + 1] - start[moved]
+    offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    pair = np.unique(np.repeat(gen, counts) * num_edges + by_end[np.repeat(start[moved], counts) + offsets] % num_edges)
+    pgen, edge = np.divmod(pair, num_edges)  # (generator, link at one of its moved points), in that order
+
+    def mapped(nodes: np.ndarray) -> np.ndarray:
+        key = pgen * n + nodes
+        pos = np.minimum(np.searchsorted(point_key, key), max(point_key.size - 1, 0))
+        return np.where(point_key[pos] == key, image[pos], nodes) if point_key.size else nodes
+
+    ps, pt = mapped(network.sources[edge]), mapped(network.targets[edge])
+    lo, hi = np.minimum(ps, pt), np.maximum(ps, pt)
+    pos = np.minimum(np.searchsorted(keys, lo * n + hi), num_edges - 1)
+    missing = keys[pos] != lo * n + hi
+    bad = np.flatnonzero(missing | (~missing & (wclass[pos] != wclass[edge])))
+    if bad.size:
+        b = int(bad[0])
+        e = int(edge[b])
+        s, t, w = int(network.sources[e]), int(network.targets[e]), float(network.weights[e])
+        if missing[b]:
+            why = f"not an automorphism: it maps the link ({s}, {t}) onto ({lo[b]}, {hi[b]}), which is not a link"
+        else:
+            within = (f" (not within the relative weight_tolerance {network.weight_tolerance:g})"
+                      if network.weight_tolerance else "")
+            why = (f"not an automorphism: it maps the link ({s}, {t}) of weight {w!r} onto "
+                   f"({lo[b]}, {hi[b]}) of weight {float(network.weights[pos[b]])!r}{within}")
+        raise InvalidInput(f"{field}[{int(pgen[b])}]", why)
+    return _pattern(_groups(np.asarray(union_labels(n, [(moved, image)]))), n, "subgroup")
 
 
 def check_admissible(network: Network, pattern: Pattern, *, field: str = "pattern.clusters") -> None:
