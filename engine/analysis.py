@@ -103,8 +103,7 @@ def _mode_spectra(network: Network, pattern: Pattern):
     """mode_spectra, with a solver failure reported against the network input, never as a crash: it
     happens only for numbers the solvers cannot handle (weights within WEIGHT_RANGE but wildly spread)."""
     try:
-        with np.errstate(over="raise", invalid="raise"):
-            modes = mode_spectra(network, pattern)
+        modes = mode_spectra(network, pattern)
     except (np.linalg.LinAlgError, ArithmeticError, spla.ArpackError) as exc:
         raise InvalidInput(network.field, f"the eigen-solvers failed on this network's weights ({exc}); "
                                           "weights spread over many orders of magnitude are the usual cause: "
