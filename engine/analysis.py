@@ -13,10 +13,13 @@ and, given the MSF's stable region and the coupling strength, the pinning streng
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
 
 from engine.blocks import finest_blocks
 from engine.control import control_matrix as _control_matrix
@@ -73,6 +76,8 @@ class Analysis:
 
     num_nodes: int
     num_edges: int
+    num_components: int
+    num_weight_classes: int
     symmetry: Symmetry
     pattern: Pattern
     clusters: tuple
@@ -115,6 +120,37 @@ def _as_tuple(intervals: list) -> tuple:
     return tuple((float(lo), None if hi is None else float(hi)) for lo, hi in intervals)
 
 
+def _quotient_components(network: Network, pattern: Pattern) -> int:
+    """Connected components of the quotient network (one vertex per cluster, linked when some link joins
+    the clusters): the multiplicity of D's zero eigenvalue (D is a scaled quotient Laplacian, eq. 8)."""
+    m = pattern.num_clusters
+    cs, ct = pattern.membership[network.sources], pattern.membership[network.targets]
+    links = sp.csr_matrix((np.ones(cs.size), (cs, ct)), shape=(m, m))
+    return int(connected_components(links, directed=False)[0])
+
+
+def _mode_spectra(network: Network, pattern: Pattern):
+    """mode_spectra, with a solver failure reported against the network input, never as a crash: it
+    happens only for numbers the solvers cannot handle (weights within WEIGHT_RANGE but wildly spread)."""
+    try:
+        modes = mode_spectra(network, pattern)
+    except (np.linalg.LinAlgError, ArithmeticError, spla.ArpackError) as exc:
+        raise InvalidInput(network.field, f"the eigen-solvers failed on this network's weights ({exc}); "
+                                          "weights spread over many orders of magnitude are the usual cause: "
+                                          "rescale them or merge the extreme links") from None
+    finite = math.isfinite(modes.coupling_residual) and bool(np.isfinite(modes.synchronous_eigenvalues).all()) \
+        and all(np.isfinite(b.eigenvalues).all() for b in modes.transverse_blocks)
+    if not finite:
+        raise InvalidInput(network.field, "the spectra overflowed double precision on this network's weights; "
+                                          "rescale them by a common factor")
+    return modes
+
+
+def _cleaned(values: np.ndarray, zero: float) -> np.ndarray:
+    """Eigenvalues with rounding noise around 0 set to exactly 0 (|lambda| <= zero)."""
+    return np.where(np.abs(values) <= zero, 0.0, values)
+
+
 def analyze(network: Network, pattern: Pattern | str | None = None, stability: Stability | None = None,
             epsilon: float | None = None, *, symmetry: Symmetry | None = None) -> Analysis:
     """Analyse a synchronization pattern of ``network`` and the control that stabilises it.
@@ -151,23 +187,47 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     symmetry = symmetry or automorphisms(network)
     pattern = _resolve_pattern(network, pattern, symmetry)
     c = _control_matrix(network, pattern, sparse=True)
-    modes = mode_spectra(network, pattern)
-    finest = finest_blocks(network, pattern, modes.transverse_blocks)
-    sync = modes.synchronous_eigenvalues
-    transverse = modes.transverse_eigenvalues
+    modes = _mode_spectra(network, pattern)
+    # Rounding noise around 0, relative to the largest weighted degree (no absolute floor: weights may be
+    # tiny, and every eigenvalue scales with them).
+    zero = 1e-12 * float(network.degrees.max())
+    sync = _cleaned(modes.synchronous_eigenvalues, zero)
+    blocks_b = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero)) for b in modes.transverse_blocks)
+    finest = finest_blocks(network, pattern, blocks_b)
+    transverse = (np.sort(np.concatenate([b.eigenvalues for b in finest]))[::-1] if finest else np.zeros(0))
     reasons: dict[str, str] = {}
+    components = network.num_components
+    quotient = _quotient_components(network, pattern) if components > 1 else 1
 
     if transverse.size:
         lambda_min = float(np.min(np.abs(transverse)))
     else:
         lambda_min = None
         reasons["lambda_min"] = "no transverse modes: every cluster has a single node"
-    if pattern.num_clusters > 1:
+    if quotient > 1:
+        lambda_s2 = 0.0  # D's zero eigenvalue has multiplicity `quotient`, whatever the rounding says
+        # (a partial spectrum ends with the most negative eigenvalue, which stays)
+        sync[:quotient if modes.synchronous_complete else min(quotient, sync.size - 1)] = 0.0
+    elif pattern.num_clusters > 1:
         lambda_s2 = float(abs(sync[1]))
     else:
         lambda_s2 = None
         reasons["lambda_s2"] = "one cluster (global synchronization): D has only the zero eigenvalue"
-    if lambda_min is not None and lambda_s2 is not None:
+    if components > 1:
+        # Disconnected: the zero eigenvalue of W (one per component) is shared between D (one per component
+        # of the quotient) and B (the rest), so either lambda_s2 = 0 or lambda_min = 0.
+        structurally_stable = False
+        parts = []
+        if quotient > 1:
+            parts.append(f"D's zero eigenvalue has multiplicity {quotient} (one per component of the quotient "
+                         "network), so lambda_s2 = 0")
+        if components > quotient:
+            parts.append(f"B has {components - quotient} zero eigenvalue(s) (components the pattern maps onto "
+                         "each other), so lambda_min = 0")
+        reasons["structurally_stable"] = (f"the network has {components} components: " + "; ".join(parts)
+                                          + "; separate components never synchronise with each other without "
+                                            "control")
+    elif lambda_min is not None and lambda_s2 is not None:
         structurally_stable = lambda_s2 < lambda_min
     else:
         structurally_stable = None
@@ -186,10 +246,18 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         if lambda_min is None:
             reasons["epsilon_window"] = reasons["lambda_min"]
         else:
-            stable_t = epsilon_intervals(transverse, stability)
-            window = stable_t if lambda_s2 is None else subtract(stable_t, epsilon_intervals(sync[1:], stability))
+            try:
+                stable_t = epsilon_intervals(transverse, stability)
+                window = stable_t if lambda_s2 is None else subtract(stable_t,
+                                                                     epsilon_intervals(sync[1:], stability))
+            except OverflowError as exc:
+                raise InvalidInput("stability", f"{exc}: the stable region's ends are too large for this "
+                                                "network's eigenvalues") from None
             if window:
                 epsilon_window = _as_tuple(window[:1])[0]
+            elif lambda_min == 0:
+                reasons["epsilon_window"] = ("a transverse eigenvalue is 0 (components mapped onto each other): "
+                                             "no coupling strength stabilises that mode without control")
             elif structurally_stable is False:
                 reasons["epsilon_window"] = (
                     f"structurally unstable: |lambda^s_2| = {lambda_s2:.6g} >= lambda_min = {lambda_min:.6g}, "
@@ -198,6 +266,10 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
                 reasons["epsilon_window"] = "no coupling strength stabilises every transverse mode alone"
         if epsilon is None:
             reasons["eta_induce"] = reasons["eta_control"] = "needs the coupling strength epsilon"
+        elif not all(np.isfinite(lo / epsilon) and (hi is None or np.isfinite(hi / epsilon))
+                     for lo, hi in stability.intervals):
+            raise InvalidInput("epsilon", f"the stable region divided by epsilon = {epsilon:g} overflows "
+                                          "double precision: epsilon is too small for this MSF")
         else:
             all_modes = np.concatenate([transverse, sync, [0.0]])
             control_iv = _as_tuple(eta_intervals(all_modes, stability, epsilon))
@@ -237,6 +309,8 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     return Analysis(
         num_nodes=network.num_nodes,
         num_edges=network.num_edges,
+        num_components=components,
+        num_weight_classes=network.num_weight_classes,
         symmetry=symmetry,
         pattern=pattern,
         clusters=tuple(tuple(cl.tolist()) for cl in pattern.clusters),
