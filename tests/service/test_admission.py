@@ -21,6 +21,10 @@ import syncpin
 LONG_MSF = {"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "num_points": 2000,
             "t_transient": 100, "t_measure": 3300, "seed": 11}  # about 4 s of one core
 BIG = {"max_msf_time": 1e8, "max_msf_points": 2001}
+# Lorenz with a literal unique to this run: no kernel cache anywhere holds it.
+FRESH_MODEL = {"name": "custom", "state": ["x", "y", "z"], "params": {},
+               "rhs": {"x": "10*(y - x)", "y": f"x*(35 - z) - y + {time.time_ns() % 10**9}e-18*x",
+                       "z": "x*y - 2.6667*z"}}
 
 
 def nepal() -> dict:
@@ -70,8 +74,9 @@ def test_a_wait_over_the_budget_is_503_with_retry_after_from_the_estimate(servic
 
 @pytest.mark.parametrize("path, body, timeout_setting", [
     ("/v1/msf", LONG_MSF, {"msf_timeout": 1}),
-    # the analysis computes the MSF of its stability model first (81 points x 1100 time units, seconds)
-    ("/v1/analyses", {"network": nepal()["network"], "stability": {"model": {"name": "lorenz"},
+    # the analysis computes the MSF of its stability model first; a model never seen before (a fresh literal
+    # in its right-hand side) also needs its kernels compiled: seconds, far beyond 0.3 s on any machine
+    ("/v1/analyses", {"network": nepal()["network"], "stability": {"model": FRESH_MODEL,
                       "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]]}, "epsilon": 1}, {"analysis_timeout": 0.3}),
 ])
 def test_a_time_out_is_504_and_the_sdk_does_not_retry_it(service_factory, redis_url, path, body, timeout_setting):
