@@ -162,16 +162,17 @@ def msf_refine_lanes() -> int:
     return MSF_SIGN_CHANGES * _REFINE_POINTS
 
 
-def msf_cost(model, *, num_points: int, t_transient: float, t_measure: float, dt: float | None = None) -> Cost:
+def msf_cost(model, *, num_points: int, t_transient: float, t_measure: float, dt: float | None = None,
+             max_lane_steps: float = MAX_MSF_LANE_STEPS) -> Cost:
     """The cost of ``engine.msf.master_stability`` (grid pass plus the refinement lanes it may add);
-    InvalidInput("t_measure") beyond MAX_MSF_LANE_STEPS."""
+    InvalidInput("t_measure") beyond ``max_lane_steps`` (the engine's MAX_MSF_LANE_STEPS)."""
     step = 1.0 if model.discrete else float(dt or model.dt)
     steps = (t_transient + t_measure) / step
     lanes = int(num_points) + msf_refine_lanes()
     lane_steps = steps * lanes
-    if not lane_steps <= MAX_MSF_LANE_STEPS:
+    if not lane_steps <= max_lane_steps:
         raise InvalidInput("t_measure", f"(num_points + {msf_refine_lanes()} refinement lanes) x (t_transient + "
                                         f"t_measure) / dt = {lane_steps:.3g} lane-steps exceeds the engine's limit "
-                                        f"of {MAX_MSF_LANE_STEPS:.3g}")
+                                        f"of {max_lane_steps:.3g}")
     return Cost(dt=step, steps=int(round(steps)), units=lanes, dim=model.dim, runs=1, node_steps=lane_steps,
                 seconds=lane_steps * model.dim * SECONDS_PER_TANGENT_STEP)

@@ -83,16 +83,18 @@ def _msf_cost(model: wire.Model, num_points: int, t_transient: float, t_measure:
         raise LimitExceeded(loc + ["num_points"], f"{num_points} exceeds the limit of {s.max_msf_points} "
                                                   f"{_setting('max_msf_points')}")
     node_model = build_model(model)  # a bad model is the request's own 422 (InvalidInput naming it)
-    try:
-        c = cost.msf_cost(node_model, num_points=num_points, t_transient=t_transient, t_measure=t_measure)
-    except InvalidInput as exc:
-        raise LimitExceeded(loc + [exc.field], exc.reason) from None
+    c = cost.msf_cost(node_model, num_points=num_points, t_transient=t_transient, t_measure=t_measure,
+                      max_lane_steps=math.inf)
     seconds = c.seconds * s.cost_factor
     if seconds > s.max_msf_seconds:
         raise LimitExceeded(loc + ["t_measure"], f"(num_points + {cost.msf_refine_lanes()} refinement lanes) x "
                                                  f"{c.steps} steps of dt = {c.dt:g} = {c.node_steps:.3g} lane-steps, "
                                                  f"about {seconds:.3g} s, exceeds the limit of {s.max_msf_seconds:g} s "
                                                  f"{_setting('max_msf_seconds')}")
+    try:  # the engine's own ceiling, beyond any setting
+        cost.msf_cost(node_model, num_points=num_points, t_transient=t_transient, t_measure=t_measure)
+    except InvalidInput as exc:
+        raise LimitExceeded(loc + [exc.field], exc.reason + " (fixed in engine.cost.MAX_MSF_LANE_STEPS)") from None
 
 
 def _stability(st: wire.Stability | None, s: Settings, loc: list) -> None:

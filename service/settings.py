@@ -43,7 +43,7 @@ class Settings(BaseSettings):
     max_samples: int = Field(200_000, ge=1, description="samples of one run; the job's engine runs with it")
     max_steps: int = Field(20_000_000, ge=1, description="RK4 steps (t_transient + t_measure) / dt of one run, dt "
                            "from the engine's step rule; the job's engine runs with this limit")
-    max_sim_node_steps: float = Field(1e10, gt=0, description="(nodes + controllers) x steps x sweep values x "
+    max_sim_node_steps: float = Field(2e10, gt=0, description="(nodes + controllers) x steps x sweep values x "
                                       "seeds of one job (engine.cost.simulation_cost)")
     max_job_seconds: float = Field(600.0, gt=0, description="estimated single-core seconds of one simulation "
                                    "job (engine.cost, times COST_FACTOR)")

@@ -284,7 +284,7 @@ class SimulationRequest(_Request):
     def _seeds(self):
         if self.seeds is None:
             return self
-        if "seed" in self.model_fields_set:
+        if self.seed != 0:  # 0 is the default, which a normalised request (all defaults written) carries
             raise ValueError("give `seed` or `seeds`, not both")
         if len(set(self.seeds)) != len(self.seeds):
             raise ValueError("`seeds` must not repeat a seed")
