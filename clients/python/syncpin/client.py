@@ -122,18 +122,22 @@ class Client:
                  control: Any = None, sweep: Any = None, stability: Any = None, *,
                  t_transient: float | None = None, t_measure: float | None = None, dt: float | None = None,
                  sample_every: float | None = None, seed: int | None = None, noise: float | None = None,
-                 mismatch: float | None = None) -> Job:
+                 mismatch: float | None = None, seeds: Sequence[int] | None = None,
+                 tolerance: float | None = None) -> Job:
         """``POST /v1/simulations``: queue a verification run of the enlarged network (eqs. 3-4).
 
         ``control={"eta": η}`` (or a number) pins each cluster to its controller; ``sweep={"parameter":
         "eta"|"epsilon", "values": [...]}`` repeats the run per value, each giving one ``point`` event, and
         the ``result`` event carries the measured thresholds (and, with ``stability``, the predicted ones,
-        eqs. 12-13). Returns a :class:`Job` at once.
+        eqs. 12-13). ``seeds=[...]`` runs the sweep once per seed (points carry ``seed``; the thresholds are
+        the median with ``spread``); ``tolerance`` replaces the relative lock tolerance. Returns a
+        :class:`Job` at once.
         """
         body = simulation_request(
             network, model, coupling, epsilon, pattern=pattern, control=control, sweep=sweep,
             stability=stability, state=self._state(model, coupling), t_transient=t_transient,
-            t_measure=t_measure, dt=dt, sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch)
+            t_measure=t_measure, dt=dt, sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch,
+            seeds=None if seeds is None else list(seeds), tolerance=tolerance)
         created = wire.SimulationCreated.model_validate(
             self._transport.request("POST", "/v1/simulations", json=body, idempotent=False))
         return Job(self, created.id, created.links)
@@ -204,11 +208,13 @@ class AsyncClient:
                        control: Any = None, sweep: Any = None, stability: Any = None, *,
                        t_transient: float | None = None, t_measure: float | None = None,
                        dt: float | None = None, sample_every: float | None = None, seed: int | None = None,
-                       noise: float | None = None, mismatch: float | None = None) -> AsyncJob:
+                       noise: float | None = None, mismatch: float | None = None,
+                       seeds: Sequence[int] | None = None, tolerance: float | None = None) -> AsyncJob:
         body = simulation_request(
             network, model, coupling, epsilon, pattern=pattern, control=control, sweep=sweep,
             stability=stability, state=await self._state(model, coupling), t_transient=t_transient,
-            t_measure=t_measure, dt=dt, sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch)
+            t_measure=t_measure, dt=dt, sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch,
+            seeds=None if seeds is None else list(seeds), tolerance=tolerance)
         created = wire.SimulationCreated.model_validate(
             await self._transport.request("POST", "/v1/simulations", json=body, idempotent=False))
         return AsyncJob(self, created.id, created.links)
