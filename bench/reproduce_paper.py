@@ -32,13 +32,12 @@ from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, si
 from engine.models import get_model  # noqa: E402
 from engine.msf import master_stability  # noqa: E402
 from engine.patterns import given_pattern  # noqa: E402
-from engine.simulate import DEFAULT_TOLERANCE, measured_thresholds, sweep  # noqa: E402
+from engine.simulate import RELATIVE_TOLERANCE, measured_thresholds, sweep  # noqa: E402
 from engine.thresholds import Stability  # noqa: E402
 
 DOCS = os.path.join(ROOT, "docs")
 X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
 LORENZ = get_model("lorenz")
-TOL = DEFAULT_TOLERANCE
 
 
 def _fmt(v, nd=2):
@@ -52,7 +51,7 @@ def _fmt(v, nd=2):
 def run(net, pat, seeds, **kw):
     """The sweep for seed 0 (plotted) and the measured thresholds for every seed."""
     res = [sweep(net, pat, LORENZ, X_TO_Y, seed=sd, **kw) for sd in seeds]
-    return res[0], [measured_thresholds(r, TOL) for r in res]
+    return res[0], [measured_thresholds(r) for r in res]
 
 
 def spread(ms, get):
@@ -219,8 +218,9 @@ def main():
         "",
         "Written by `bench/reproduce_paper.py` (" + ("--quick" if args.quick else "full run") +
         f", {elapsed:.0f} s on this machine). Lorenz (10, 35, 8/3), x→y coupling, RK4, plots from seed 0, transient 100, "
-        f"measure {t_meas:g}; a threshold is the smallest sweep value from which the errors stay below {TOL} "
-        "(x component). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
+        f"measure {t_meas:g}; a threshold is the smallest sweep value from which the errors stay below "
+        f"{RELATIVE_TOLERANCE:g} x the attractor's scale measured in the same run (x component; about 0.05 for "
+        "Lorenz). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
         "here by engine.msf.",
         "",
         f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "

@@ -306,6 +306,12 @@ class _Lanes:
     ERR: np.ndarray
     alive: np.ndarray  # original lane index of each column
 
+    def kept(self, keep: np.ndarray, X: np.ndarray, ERR: np.ndarray) -> "_Lanes":
+        """The lanes ``keep`` of state X and accumulated errors ERR (taken before or after a call)."""
+        return _Lanes(X=np.ascontiguousarray(X[:, :, keep]), eps=np.ascontiguousarray(self.eps[keep]),
+                      eta=np.ascontiguousarray(self.eta[keep]), ERR=np.ascontiguousarray(ERR[:, keep]),
+                      alive=self.alive[keep])
+
     def buffers(self, nq):
         nl = self.X.shape[2]
         K = [np.empty_like(self.X) for _ in range(3)]
@@ -404,10 +410,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
                 bad[:] = True  # cannot tell which: drop them all rather than loop
             diverged_at[ln.alive[bad]] = (step + k) * dt
             final[:, :, ln.alive[bad]] = X_before[:, :, bad]
-            keep = ~bad
-            ln = _Lanes(X=np.ascontiguousarray(X_before[:, :, keep]), eps=np.ascontiguousarray(ln.eps[keep]),
-                        eta=np.ascontiguousarray(ln.eta[keep]), ERR=np.ascontiguousarray(ERR_before[:, keep]),
-                        alive=ln.alive[keep])
+            ln = ln.kept(~bad, X_before, ERR_before)
             count[:] = count_before
             K, ACC, SCR = ln.buffers(nq)
             ERR_now = np.zeros((2 * M + 1, ln.alive.size))
@@ -419,10 +422,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         if escaped.any():
             diverged_at[ln.alive[escaped]] = step * dt
             final[:, :, ln.alive[escaped]] = ln.X[:, :, escaped]
-            keep = ~escaped
-            ln = _Lanes(X=np.ascontiguousarray(ln.X[:, :, keep]), eps=np.ascontiguousarray(ln.eps[keep]),
-                        eta=np.ascontiguousarray(ln.eta[keep]), ERR=np.ascontiguousarray(ln.ERR[:, keep]),
-                        alive=ln.alive[keep])
+            ln = ln.kept(~escaped, ln.X, ln.ERR)
             K, ACC, SCR = ln.buffers(nq)
             ERR_now = np.zeros((2 * M + 1, ln.alive.size))
             if not ln.alive.size:

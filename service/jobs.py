@@ -243,8 +243,12 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str) ->
     if req.stability is None:
         return None
     from engine.analysis import analyze
+    from engine.errors import InvalidInput
 
-    stability = bridge.build_stability(req.stability)
+    try:
+        stability = bridge.build_stability(req.stability)
+    except InvalidInput as exc:  # e.g. an MSF positive everywhere: a prediction that does not exist, not a failure
+        return {"reasons": {"stability": f"{exc.field}: {exc.reason}"}}
     a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
     out = {"eta_induce": a.eta_induce, "eta_control": a.eta_control,
            "epsilon_window": list(a.epsilon_window) if a.epsilon_window is not None else None,

@@ -133,11 +133,12 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
 
 def format_points(points: Sequence[wire.PointEvent], parameter: str, clusters: Sequence[Sequence[int]]) -> str:
     """The sweep as a table: the cluster errors δx̂_l, controller errors δx̃_l and δx̂_net per value."""
-    m = max((len(p.cluster_errors) for p in points), default=0)
-    c = max((len(p.controller_errors) for p in points), default=0)
+    m = max((len(p.cluster_errors or []) for p in points), default=0)
+    c = max((len(p.controller_errors or []) for p in points), default=0)
     head = [parameter] + [f"dx^V{k + 1}" for k in range(m)] + [f"dx~V{k + 1}" for k in range(c)] + ["dx^net"]
-    rows = [[_num(p.value)] + [_num(v, 3) for v in p.cluster_errors] + [_num(v, 3) for v in p.controller_errors]
-            + [_num(p.network_error, 3)] for p in points]
+    # a diverged value has no errors (null on the wire): its row shows the missing marks
+    rows = [[_num(p.value)] + [_num(v, 3) for v in (p.cluster_errors or [None] * m)]
+            + [_num(v, 3) for v in (p.controller_errors or [None] * c)] + [_num(p.network_error, 3)] for p in points]
     widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(head)]
     lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
     lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths)) for r in rows]
