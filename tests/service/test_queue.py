@@ -221,18 +221,19 @@ def test_restart_the_api_while_jobs_run(service_factory, worker_factory, redis_u
     assert status(b.url, job)["status"] == "succeeded"
 
 
-def test_a_failing_job_reports_its_error(api, worker_factory, redis_url, prefix):
-    """A model that blows up (dx/dt = x^2 from x0 in [-1, 1]) fails with the engine's reason, once."""
+def test_a_diverging_run_is_a_result_not_a_failure(api, worker_factory, redis_url, prefix):
+    """A model that blows up (dx/dt = x^2 + 1 from x0 in [-1, 1]) is a result with ``diverged`` and the
+    engine's reason, once (issue 11 item 4: divergence is a result, not a failure)."""
     worker_factory(redis_url, key_prefix=prefix)
     body = run_body(50.0, samples=10, model={"name": "custom", "state": ["x"], "params": {},
                                              "rhs": {"x": "x*x + 1"}}, coupling=[[1]])
     job = submit(api.url, body)
     events = read_events(api.url, job)
-    assert [e.event for e in events][-2:] == ["error", "end"]
-    assert events[-1].data == {"status": "failed"}
+    assert [e.event for e in events][-2:] == ["result", "end"]
+    assert events[-1].data == {"status": "succeeded"}
     st = status(api.url, job)
-    assert st["status"] == "failed" and "diverged" in st["error"]["message"]
-    assert st["error"]["dead_letter"] is False
+    assert st["status"] == "succeeded" and st["result"]["diverged"] and "diverged" in st["result"]["reason"]
+    assert st["result"]["final_network_error"] is None
 
 
 def test_a_job_that_keeps_killing_workers_is_dead_lettered(api, worker_factory, redis_url, prefix):
