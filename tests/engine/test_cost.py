@@ -1,0 +1,88 @@
+"""engine.cost: the one cost model of the engine and the service (issue 10, "one cost model")."""
+
+import math
+
+import numpy as np
+import pytest
+
+from engine import cost
+from engine.errors import InvalidInput
+from engine.examples import NEPAL_CLUSTERS, nepal_network, six_node_network
+from engine.models import get_model
+from engine.msf import master_stability
+from engine.patterns import given_pattern
+from engine.simulate import simulate, sweep
+
+X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
+LORENZ = get_model("lorenz")
+
+
+@pytest.fixture(scope="module")
+def nepal():
+    net = nepal_network()
+    return net, given_pattern(net, NEPAL_CLUSTERS)
+
+
+def test_the_cost_uses_the_step_the_engine_takes(nepal):
+    net, pat = nepal
+    vals = [0.0, 1000.0]  # eta = 1000 at eps = 0.3: the coupling, not the node, sets the step
+    c = cost.simulation_cost(net, pat, LORENZ, X_TO_Y, epsilon=0.3, parameter="eta", values=vals,
+                             t_transient=1.0, t_measure=1.0)
+    s = sweep(net, pat, LORENZ, X_TO_Y, parameter="eta", values=vals, epsilon=0.3, t_transient=1.0, t_measure=1.0)
+    assert c.dt == s.dt == pytest.approx(2 / (0.3 * (2 * 13 + 1000)))  # Nepal: d_max = 13, a V2 node's degree
+    assert c.steps == round(2.0 / s.dt) and c.units == 15 + 5 and c.runs == 2
+    assert c.node_steps == 20 * c.steps * 2
+    assert c.seconds == pytest.approx(c.node_steps * 3 * cost.SECONDS_PER_COMPONENT_STEP)
+    # a single run: eta None means no controllers
+    c1 = cost.simulation_cost(net, pat, LORENZ, X_TO_Y, epsilon=0.3, eta=None, t_transient=1.0, t_measure=1.0)
+    assert c1.units == 15 and c1.dt == LORENZ.dt
+
+
+def test_the_engine_refuses_what_the_cost_refuses_with_the_same_limit():
+    six = six_node_network()
+    pat = given_pattern(six, [[0], [1, 5], [2, 4], [3]])
+    for kw in (dict(eta=1e300), dict(eta=1.0, epsilon=1e300)):
+        eps = kw.pop("epsilon", 1.0)
+        with pytest.raises(InvalidInput) as a:  # a 300-digit step count, refused by its size, no overflow
+            cost.simulation_cost(six, pat, LORENZ, X_TO_Y, epsilon=eps, t_transient=1.0, t_measure=1.0, **kw)
+        with pytest.raises(InvalidInput) as b:
+            simulate(six, pat, LORENZ, X_TO_Y, eps, kw["eta"], t_transient=1.0, t_measure=1.0)
+        assert a.value.field == b.value.field == "t_measure"
+    # the limit is a parameter: what passes the cost with max_steps passes the engine with it
+    c = cost.simulation_cost(six, pat, LORENZ, X_TO_Y, epsilon=1.0, eta=1.0, t_transient=0.0, t_measure=1.0,
+                             max_steps=100)
+    assert c.steps == 100
+    simulate(six, pat, LORENZ, X_TO_Y, 1.0, 1.0, t_transient=0.0, t_measure=1.0, max_steps=100)
+    with pytest.raises(InvalidInput):
+        simulate(six, pat, LORENZ, X_TO_Y, 1.0, 1.0, t_transient=0.0, t_measure=1.01, max_steps=100)
+
+
+def test_step_rule_never_returns_zero():
+    assert 0 < cost.step_size(LORENZ, 3.0, 1.0, 1e308, 1e308) < 1e-300
+    assert cost.step_size(LORENZ, 3.0, 1.0, 0.0, 5.0) == LORENZ.dt
+    assert cost.step_size(get_model("logistic"), 3.0, 1.0, 1e308, 1e308) == 1.0
+
+
+def test_msf_cost_and_the_msf_limit_are_one():
+    ros = get_model("rossler")
+    # issue 11 item 6: 61 points over 2200 time units, about 0.05 s of kernel time
+    c = cost.msf_cost(ros, num_points=61, t_transient=200.0, t_measure=2000.0)
+    assert c.units == 61 + cost.msf_refine_lanes() and c.steps == round(2200 / ros.dt)
+    assert c.seconds < 1.0
+    too_long = dict(num_points=2000, t_transient=0.0, t_measure=1e5)
+    with pytest.raises(InvalidInput) as a:
+        cost.msf_cost(LORENZ, **too_long)
+    with pytest.raises(InvalidInput) as b:
+        master_stability(LORENZ, X_TO_Y, **too_long)
+    assert a.value.field == b.value.field == "t_measure"
+    # the service prices it without the ceiling first, to name its own setting
+    assert cost.msf_cost(LORENZ, **too_long, max_lane_steps=math.inf).node_steps > cost.MAX_MSF_LANE_STEPS
+
+
+def test_the_estimate_is_the_benchmarks_calibration():
+    # bench/bench_simulate.py: 4.6 ms per node x eta x 1000 time units (Lorenz, dt = 0.01)
+    n = nepal_network()
+    c = cost.simulation_cost(n, given_pattern(n, NEPAL_CLUSTERS), LORENZ, X_TO_Y, epsilon=0.0, eta=None,
+                             t_transient=0.0, t_measure=1000.0)
+    assert c.seconds / c.units == pytest.approx(4.6e-3, rel=0.03)
+    assert np.isfinite(c.seconds)
