@@ -418,8 +418,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         step += k
         # a finite state far outside the model's initial box has left the attractor for good (Chua's
         # piecewise-linear outer region grows without bound but stays finite for hundreds of time units)
-        escaped = np.abs(ln.X).max(axis=(0, 1)) > escape
-        if escaped.any():
+        if max(ln.X.max(), -ln.X.min()) > escape:  # two contiguous passes; per lane only when needed
+            escaped = np.abs(ln.X).max(axis=(0, 1)) > escape
             diverged_at[ln.alive[escaped]] = step * dt
             final[:, :, ln.alive[escaped]] = ln.X[:, :, escaped]
             ln = ln.kept(~escaped, ln.X, ln.ERR)
