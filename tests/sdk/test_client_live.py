@@ -179,15 +179,14 @@ def test_numpy_and_networkx_networks_analyse_like_the_edge_list(client):
         assert a.eta_induce == ref.eta_induce and a.symmetry.group_order == ref.symmetry.group_order
 
 
-def test_a_diverging_model_fails_the_job_with_the_services_reason(client):
-    """x' = x^2 + 1 blows up in finite time: the job fails, error then end(failed) are streamed, and
-    result() raises JobFailed carrying the service's message."""
+def test_a_diverging_model_is_a_result_with_the_services_reason(client):
+    """x' = x^2 + 1 blows up in finite time: the job succeeds with ``diverged`` and the engine's reason (issue
+    11 item 4: divergence is a result, not a failure), streamed as result then end(succeeded)."""
     job = client.simulate(network=[(0, 1), (1, 2)], model={"name": "custom", "state": ["x"], "params": {},
                                                             "rhs": {"x": "x*x + 1"}},
                           coupling=[[1]], epsilon=1.0, t_transient=0.0, t_measure=10.0)
     events = list(job.events(timeout=120))
-    assert [e.type for e in events][-2:] == ["error", "end"] and events[-1].data.status == "failed"
-    with pytest.raises(syncpin.JobFailed) as exc:
-        job.result(timeout=30)
-    assert exc.value.status == "failed" and "diverged" in exc.value.message
-    assert exc.value.message == events[-2].data.message
+    assert [e.type for e in events][-2:] == ["result", "end"] and events[-1].data.status == "succeeded"
+    r = job.result(timeout=30)
+    assert r.diverged and "diverged" in r.reason and r.final_network_error is None
+    assert r.model_dump() == events[-2].data.model_dump()

@@ -12,8 +12,8 @@ Conventions (DESIGN.md §2):
 - requests are strict: unknown fields are rejected, strings are not numbers, booleans are not numbers.
 
 The structural caps here (``MAX_*``) only bound what the parser will look at; the service enforces its own,
-usually tighter, limits from its settings (nodes, edges, sweep points, horizon x sample rate) and answers
-422 naming the field.
+usually tighter, limits from its settings (nodes, edges, sweep points, seeds, and what a simulation or an MSF
+costs, priced with the engine's own step rule) and answers 422 naming the field and the setting.
 """
 
 from __future__ import annotations
