@@ -66,12 +66,13 @@ _SCALE_NODES = 64  # network nodes sampled for the attractor's scale
 _SCALE_TIMES = 64  # instants of the measuring window sampled for it
 _ESCAPE = 1e6  # a state beyond this multiple of the model's initial box has diverged
 # Errors below RELATIVE_TOLERANCE x the attractor's scale (measured in the same run, module docstring) count
-# as locked. For Lorenz (10, 35, 8/3) the scale of x is about 10.3, so this is the 0.1 (units of x) that
-# reads the paper's Figs. 3-4: near a threshold the errors burst at 0.01-0.1, desynchronised clusters sit
-# at 1-5. Hindmarsh-Rose's scale is 0.42 (its unsynchronised cluster errors are only 0.05-0.2), Chua's 1.6,
-# Rossler's 6.3, the logistic map's 0.40: one fraction fits them all, where one absolute number cannot.
-# Measured on HR, S3, x->x, eps = 0.1 (t = 1000 + 500, seeds 0-4, grid 0.25), the fraction gives
-# induced 5.75-6.25 and controlled 7.25-7.75, where the error traces lock (6.0, 7.5; issue 11).
+# as locked. Scales measured in controlled sweeps (2026-12-15): Lorenz (10, 35, 8/3) x 9.6-10.8, so the
+# tolerance is about 0.05 (the former absolute 0.1 and 0.05 give the same thresholds on the six-node S1/S3
+# and Nepal sweeps, seeds 1-6: Lorenz's errors drop from 1-5 to below 0.01 within one grid step);
+# Hindmarsh-Rose 0.73-0.93 (its unsynchronised cluster errors are only 0.05-0.2, so an absolute 0.1 read
+# induced/controlled at 4.75/6.5 instead of where its traces lock); Chua (y->y) 1.64; the logistic map
+# 0.26-0.28. On HR, S3, x->x, eps = 0.1 (t = 1000 + 500, seeds 0-4, grid 0.25) the fraction gives induced
+# 5.75-6.25 and controlled 7.25-7.75, where the error traces lock (6.0 and 7.5, issue 11).
 RELATIVE_TOLERANCE = 0.005
 
 
