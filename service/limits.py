@@ -171,6 +171,9 @@ def check_simulation_cost(req: wire.SimulationRequest, s: Settings, network, pat
         raise LimitExceeded(loc, f"(t_transient + t_measure) / dt = {shown} RK4 steps of dt = {dt:.3g}{why} "
                                  f"exceeds the limit of {s.max_steps} per run {_setting('max_steps')}")
     if parameter is None:
+        if req.sample_every is not None and req.sample_every < dt:
+            raise LimitExceeded(["body", "sample_every"], f"must be at least the step dt = {dt:.3g} that this run "
+                                                          "takes (a sample is taken between steps)")
         spp = max(1, round(sample_every(req, model.discrete) / dt))
         if steps / spp > s.max_samples:
             raise LimitExceeded(["body", "sample_every"], f"{steps / spp:.3g} samples exceeds the limit of "
