@@ -29,7 +29,7 @@ __all__ = [
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
     "JobStatus", "JobError", "Thresholds", "Measured", "SeedThresholds", "Spread", "SimulationResult",
-    "SimulationStatus",
+    "SimulationStatus", "SimulationList",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
     "EVENT_MODELS", "TERMINAL_STATUSES", "parse_event",
     "ModelParameter", "ModelInfo", "ModelsResponse",
@@ -480,6 +480,14 @@ class SimulationStatus(_Response):
     created_at: float | None = None
     updated_at: float | None = None
     links: Links | None = None
+
+
+class SimulationList(_Response):
+    """``GET /v1/simulations``: jobs newest first (with API keys: the caller's only). ``result`` is left out
+    (null) of the items; ``next_cursor``, when not null, fetches the next page (``?cursor=``)."""
+
+    items: list[SimulationStatus]
+    next_cursor: str | None = None
 
 
 # ---------------------------------------------------------------------------------------------- events
