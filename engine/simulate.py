@@ -66,12 +66,13 @@ _SCALE_NODES = 64  # network nodes sampled for the attractor's scale
 _SCALE_TIMES = 64  # instants of the measuring window sampled for it
 _ESCAPE = 1e6  # a state beyond this multiple of the model's initial box has diverged
 # Errors below RELATIVE_TOLERANCE x the attractor's scale (measured in the same run, module docstring) count
-# as locked. For Lorenz (10, 35, 8/3) the scale of x is about 10.3, so this is the 0.1 (units of x) that
-# reads the paper's Figs. 3-4: near a threshold the errors burst at 0.01-0.1, desynchronised clusters sit
-# at 1-5. Hindmarsh-Rose's scale is 0.42 (its unsynchronised cluster errors are only 0.05-0.2), Chua's 1.6,
-# Rossler's 6.3, the logistic map's 0.40: one fraction fits them all, where one absolute number cannot.
-# Measured on HR, S3, x->x, eps = 0.1 (t = 1000 + 500, seeds 0-4, grid 0.25), the fraction gives
-# induced 5.75-6.25 and controlled 7.25-7.75, where the error traces lock (6.0, 7.5; issue 11).
+# as locked. Scales measured in controlled sweeps (2026-12-15): Lorenz (10, 35, 8/3) x 9.6-10.8, so the
+# tolerance is about 0.05 (the former absolute 0.1 and 0.05 give the same thresholds on the six-node S1/S3
+# and Nepal sweeps, seeds 1-6: Lorenz's errors drop from 1-5 to below 0.01 within one grid step);
+# Hindmarsh-Rose 0.73-0.93 (its unsynchronised cluster errors are only 0.05-0.2, so an absolute 0.1 read
+# induced/controlled at 4.75/6.5 instead of where its traces lock); Chua (y->y) 1.64; the logistic map
+# 0.26-0.28. On HR, S3, x->x, eps = 0.1 (t = 1000 + 500, seeds 0-4, grid 0.25) the fraction gives induced
+# 5.75-6.25 and controlled 7.25-7.75, where the error traces lock (6.0 and 7.5, issue 11).
 RELATIVE_TOLERANCE = 0.005
 
 
@@ -324,6 +325,12 @@ class _Lanes:
     ERR: np.ndarray
     alive: np.ndarray  # original lane index of each column
 
+    def kept(self, keep: np.ndarray, X: np.ndarray, ERR: np.ndarray) -> "_Lanes":
+        """The lanes ``keep`` of state X and accumulated errors ERR (taken before or after a call)."""
+        return _Lanes(X=np.ascontiguousarray(X[:, :, keep]), eps=np.ascontiguousarray(self.eps[keep]),
+                      eta=np.ascontiguousarray(self.eta[keep]), ERR=np.ascontiguousarray(ERR[:, keep]),
+                      alive=self.alive[keep])
+
     def buffers(self, nq):
         nl = self.X.shape[2]
         K = [np.empty_like(self.X) for _ in range(3)]
@@ -422,10 +429,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
                 bad[:] = True  # cannot tell which: drop them all rather than loop
             diverged_at[ln.alive[bad]] = (step + k) * dt
             final[:, :, ln.alive[bad]] = X_before[:, :, bad]
-            keep = ~bad
-            ln = _Lanes(X=np.ascontiguousarray(X_before[:, :, keep]), eps=np.ascontiguousarray(ln.eps[keep]),
-                        eta=np.ascontiguousarray(ln.eta[keep]), ERR=np.ascontiguousarray(ERR_before[:, keep]),
-                        alive=ln.alive[keep])
+            ln = ln.kept(~bad, X_before, ERR_before)
             count[:] = count_before
             K, ACC, SCR = ln.buffers(nq)
             ERR_now = np.zeros((2 * M + 1, ln.alive.size))
@@ -433,14 +437,11 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         step += k
         # a finite state far outside the model's initial box has left the attractor for good (Chua's
         # piecewise-linear outer region grows without bound but stays finite for hundreds of time units)
-        escaped = np.abs(ln.X).max(axis=(0, 1)) > escape
-        if escaped.any():
+        if max(ln.X.max(), -ln.X.min()) > escape:  # two contiguous passes; per lane only when needed
+            escaped = np.abs(ln.X).max(axis=(0, 1)) > escape
             diverged_at[ln.alive[escaped]] = step * dt
             final[:, :, ln.alive[escaped]] = ln.X[:, :, escaped]
-            keep = ~escaped
-            ln = _Lanes(X=np.ascontiguousarray(ln.X[:, :, keep]), eps=np.ascontiguousarray(ln.eps[keep]),
-                        eta=np.ascontiguousarray(ln.eta[keep]), ERR=np.ascontiguousarray(ln.ERR[:, keep]),
-                        alive=ln.alive[keep])
+            ln = ln.kept(~escaped, ln.X, ln.ERR)
             K, ACC, SCR = ln.buffers(nq)
             ERR_now = np.zeros((2 * M + 1, ln.alive.size))
             if not ln.alive.size:

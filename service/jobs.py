@@ -269,8 +269,12 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
     out: dict = {"reasons": {}}
     if req.stability is not None:
         from engine.analysis import analyze
+        from engine.errors import InvalidInput
 
-        stability = bridge.build_stability(req.stability)
+        try:
+            stability = bridge.build_stability(req.stability)
+        except InvalidInput as exc:  # e.g. an MSF positive everywhere: a prediction that does not exist, not a failure
+            return bridge.jsonable({"reasons": {"stability": f"{exc.field}: {exc.reason}"}})
         a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
         per_cluster = [None] * len(pattern.clusters)
         for c in a.cluster_thresholds:
