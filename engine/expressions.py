@@ -32,6 +32,7 @@ MAX_NODES = 400  # tree nodes per expression, after parsing
 MAX_DEPTH = 60  # nesting depth
 MAX_EXPONENT = 16.0  # |c| in x**c; larger powers overflow on any chaotic attractor
 MAX_LITERAL = 1e12  # magnitude of a numeric literal
+MAX_LITERAL_CHARS = 64  # characters of one numeric literal, checked on the text before any conversion
 
 # Whitelisted one-argument functions: name -> name in the math module used by generated code.
 FUNCTIONS = {
@@ -68,8 +69,22 @@ class Expr:
         return to_text(self)
 
 
+class FoldError(InvalidInput):
+    """Constant folding produced a value no kernel can hold (complex, infinite, a division by zero).
+
+    Raised with the field ``model.rhs``; ``parse`` re-raises it with the field of the expression."""
+
+    def __init__(self, reason: str):
+        super().__init__("model.rhs", reason)
+
+
 def num(v: float) -> Expr:
-    return Expr("num", (float(v),))
+    if isinstance(v, complex):
+        raise FoldError(f"a constant part of the expression is complex ({v!r}); kernels are real-valued")
+    v = float(v)
+    if not math.isfinite(v):
+        raise FoldError(f"a constant part of the expression is {v!r} (it overflows double precision)")
+    return Expr("num", (v,))
 
 
 ZERO = num(0.0)
@@ -98,6 +113,11 @@ def parse(text: object, names: set[str] | frozenset[str], field: str = "rhs") ->
         raise InvalidInput(field, "expression is empty")
     if "^" in text:
         raise InvalidInput(field, "'^' is not a power operator; write x**2")
+    # before ast.parse and float(): a 400-digit integer would overflow float() (and one of 4300 digits
+    # is refused by Python's int parser with a message about its own limits)
+    for m in _LITERAL_RE.finditer(text):
+        if len(m.group(0)) > MAX_LITERAL_CHARS:
+            raise InvalidInput(field, f"numeric literal of {len(m.group(0))} characters (at most {MAX_LITERAL_CHARS})")
     try:
         tree = ast.parse(text.strip(), mode="eval")
     except (SyntaxError, ValueError) as exc:
@@ -109,6 +129,11 @@ def parse(text: object, names: set[str] | frozenset[str], field: str = "rhs") ->
         return _convert(tree.body, frozenset(names), field, counter, 0)
     except RecursionError:
         raise InvalidInput(field, "expression nested too deeply") from None
+    except FoldError as exc:
+        raise InvalidInput(field, exc.reason) from None
+
+
+_LITERAL_RE = re.compile(r"(?<![A-Za-z_0-9])[0-9.][0-9_.]*(?:[eE][+-]?[0-9_]*)?")
 
 
 _BINOPS = {ast.Add: "add", ast.Sub: "sub", ast.Mult: "mul", ast.Div: "div"}
@@ -125,8 +150,9 @@ def _convert(node: ast.AST, names: frozenset, field: str, counter: list, depth: 
         v = node.value
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise InvalidInput(field, f"literal {v!r} is not a real number")
-        if not math.isfinite(float(v)) or abs(v) > MAX_LITERAL:
-            raise InvalidInput(field, f"literal {v!r} is out of range (|value| <= {MAX_LITERAL:g})")
+        # abs(v) > MAX_LITERAL first: exact for ints of any size, where float(v) could overflow
+        if abs(v) > MAX_LITERAL or not math.isfinite(v):
+            raise InvalidInput(field, f"literal {v!r:.40} is out of range (|value| <= {MAX_LITERAL:g})")
         return num(float(v))
     if isinstance(node, ast.Name):
         if node.id in CONSTANTS:
@@ -226,7 +252,9 @@ def div(a: Expr, b: Expr) -> Expr:
         return ZERO
     if _is(b, 1.0):
         return a
-    if a.op == "num" and b.op == "num" and b.args[0] != 0.0:
+    if _is(b, 0.0):
+        raise FoldError("division by the constant 0")
+    if a.op == "num" and b.op == "num":
         return num(a.args[0] / b.args[0])
     return Expr("div", (a, b))
 
@@ -239,10 +267,11 @@ def simplify_pow(a: Expr, c: float) -> Expr:
     if a.op == "num":
         try:
             v = a.args[0] ** c
-        except (OverflowError, ZeroDivisionError):
-            v = None
-        if isinstance(v, float) and math.isfinite(v):
-            return num(v)
+        except OverflowError:
+            v = math.inf
+        except ZeroDivisionError:
+            raise FoldError("0 raised to a negative power") from None
+        return num(v)  # FoldError when complex ((-2)**0.5) or infinite
     return Expr("pow", (a, float(c)))
 
 
@@ -343,7 +372,11 @@ def evaluate(e: Expr, env: dict[str, float]) -> float:
 
 
 def to_source(e: Expr, rename: dict[str, str]) -> str:
-    """Python source for the tree; identifiers come from ``rename`` (ours), numbers from ``repr``."""
+    """One-line source of the tree; identifiers come from ``rename`` (ours), numbers from ``repr``.
+
+    Every operand is written once (``x ** 2``, never ``x * x`` with ``x`` spelt twice), so the text is
+    as long as the tree. Used for the canonical text of a model and its cache key; the kernels are
+    written by :func:`emit_program`, which also shares repeated subexpressions."""
     op = e.op
     if op == "num":
         v = e.args[0]
@@ -352,25 +385,97 @@ def to_source(e: Expr, rename: dict[str, str]) -> str:
         return rename[e.args[0]]
     if op == "neg":
         return f"(-{to_source(e.args[0], rename)})"
-    if op in ("add", "sub", "mul", "div"):
-        sym = {"add": "+", "sub": "-", "mul": "*", "div": "/"}[op]
-        return f"({to_source(e.args[0], rename)} {sym} {to_source(e.args[1], rename)})"
+    if op in _SYMBOLS:
+        return f"({to_source(e.args[0], rename)} {_SYMBOLS[op]} {to_source(e.args[1], rename)})"
     if op == "pow":
         a, c = e.args
-        src = to_source(a, rename)
-        if c == 2.0:  # x*x is exact and faster than pow
-            return f"({src} * {src})"
-        if c == 3.0:
-            return f"({src} * {src} * {src})"
-        if c == int(c) and 0 < c <= 16:
-            return f"({src} ** {int(c)})"
-        return f"({src} ** {c!r})"
+        return f"({to_source(a, rename)} ** {_exponent(c)})"
     if op == "sign":
-        src = to_source(e.args[0], rename)
-        return f"(1.0 if {src} > 0.0 else (-1.0 if {src} < 0.0 else 0.0))"
+        return f"sign({to_source(e.args[0], rename)})"
     if op == "call":
         return f"math.{FUNCTIONS[e.args[0]]}({to_source(e.args[1], rename)})"
     raise AssertionError(op)
+
+
+_SYMBOLS = {"add": "+", "sub": "-", "mul": "*", "div": "/"}
+
+
+def _exponent(c: float) -> str:
+    return str(int(c)) if c == int(c) else repr(c)
+
+
+def emit_program(exprs, rename: dict[str, str], prefix: str = "t") -> tuple[list[str], list[str]]:
+    """Straight-line code for several trees at once, each distinct subexpression computed once.
+
+    Returns ``(lines, results)``: assignments ``t0 = ...`` in dependency order, and for each input tree
+    the operand (a temporary, an identifier of ``rename`` or a literal) that holds its value. Integer
+    powers are built by repeated squaring through temporaries (``x**4``: ``t0 = x * x``,
+    ``t1 = t0 * t0``), which is exact for squares and keeps the code linear in the size of the
+    expression DAG: ``((x**2)**2 ...)**2`` at depth 20 is 20 lines, not 2**20 copies of ``x``.
+
+    Identity of subexpressions is structural (two equal subtrees share one temporary, whether they came
+    from one right-hand side or from its derivatives); the walk is memoised on the node objects, so a
+    tree whose subtrees are shared objects is visited once per object, not once per path.
+    """
+    lines: list[str] = []
+    seen: dict[str, str] = {}  # right-hand side text -> temporary holding it
+    memo: dict[int, str] = {}  # id(node) -> operand
+    keep: list = []  # keeps the memoised nodes alive, so that their ids are not reused during the walk
+
+    def temp(rhs: str) -> str:
+        name = seen.get(rhs)
+        if name is None:
+            name = f"{prefix}{len(seen)}"
+            seen[rhs] = name
+            lines.append(f"{name} = {rhs}")
+        return name
+
+    def power(a: str, n: int) -> str:
+        # a**n for an integer n >= 2 by binary powering; every intermediate is a temporary
+        result, base = None, a
+        while True:
+            if n & 1:
+                result = base if result is None else temp(f"{result} * {base}")
+            n >>= 1
+            if not n:
+                return result
+            base = temp(f"{base} * {base}")
+
+    def walk(e: Expr) -> str:
+        got = memo.get(id(e))
+        if got is not None:
+            return got
+        op = e.op
+        if op == "num":
+            v = e.args[0]
+            out = f"({v!r})" if v < 0 else repr(v)
+        elif op == "var":
+            out = rename[e.args[0]]
+        elif op == "neg":
+            out = temp(f"-{walk(e.args[0])}")
+        elif op in _SYMBOLS:
+            out = temp(f"{walk(e.args[0])} {_SYMBOLS[op]} {walk(e.args[1])}")
+        elif op == "pow":
+            a, c = walk(e.args[0]), e.args[1]
+            if c == int(c) and 2 <= abs(c) <= MAX_EXPONENT:
+                out = power(a, int(abs(c)))
+                if c < 0:
+                    out = temp(f"1.0 / {out}")
+            else:
+                out = temp(f"{a} ** {c!r}")
+        elif op == "sign":
+            a = walk(e.args[0])
+            out = temp(f"(1.0 if {a} > 0.0 else (-1.0 if {a} < 0.0 else 0.0))")
+        elif op == "call":
+            out = temp(f"math.{FUNCTIONS[e.args[0]]}({walk(e.args[1])})")
+        else:
+            raise AssertionError(op)
+        memo[id(e)] = out
+        keep.append(e)
+        return out
+
+    results = [walk(e) for e in exprs]
+    return lines, results
 
 
 def to_text(e: Expr) -> str:

@@ -4,43 +4,90 @@ For each (node model structure, coupling Gamma) pair this module writes one Pyth
 cache directory and imports it; the functions in it are numba ``@njit(cache=True)``, so a new process
 loads the machine code from numba's on-disk cache instead of compiling again.
 
-The file is generated from the *validated* expression trees of ``engine.expressions`` (see the note
-there): each right-hand side and Jacobian entry is emitted with our own identifiers (``x0``, ``p0``),
-``repr`` of finite floats and ``math.<whitelisted>`` calls, and Gamma's entries as float literals (so zero
-entries cost nothing). Parameter values stay runtime arguments: changing them never recompiles.
+How a kernel file is made (read :data:`MSF_DRIVER` and :data:`NETWORK_DRIVER` first):
+
+- The drivers (time stepping, lane loops, renormalisation, error sampling) are literal template text,
+  the same for every model. They call a few *point functions* by name.
+- Only the point functions are generated per model, from the *validated* expression trees of
+  ``engine.expressions`` (see the note there): ``f(x, p)`` (the right-hand side F),
+  ``tangent(x, v, sg, p)`` (DF(x) v - sg Gamma v, eq. 10), ``jv`` and ``gv`` (DF v and Gamma v, for maps),
+  and the neighbour sums of the network, which depend on which columns of Gamma are non-zero. Their
+  bodies are straight-line code with every common subexpression computed once
+  (:func:`engine.expressions.emit_program`), so the code grows with the expression DAG, not with its
+  textual expansion; Gamma's entries are float literals, so zero entries cost nothing.
+- A Runge-Kutta method is data: a :class:`Tableau`. :func:`rk_step` turns a tableau into the stage
+  lines of one step, used for the base trajectory and for the tangent vectors alike (the drivers'
+  ``{base_step}``/``{tangent_step}`` holes), and the network driver's low-storage stage loop.
+- Indentation comes from :class:`Emitter`.
+
+State and tangent vectors are tuples inside the kernels (``x = (x0, x1, x2)``): numba keeps them in
+registers, and the tuple helpers (``axpy``, ``lane``...) are emitted for the model's dimension only.
+Parameter values stay runtime arguments: changing them never recompiles.
 
 Layouts (chosen so that the innermost loop runs over independent lanes and vectorises):
-- MSF: base state ``s[DIM]``, tangent vectors ``V[DIM, L]`` for L values of sigma.
+- MSF: base state ``s[DIM]``, tangent vectors ``V[DIM, L]`` for L values of sigma (structure of arrays).
 - network: ``X[n, DIM, L]`` for n = N nodes + M controllers and L lanes (sweep values of eta or epsilon).
 
-Cache directory: ``$SYNCPIN_KERNEL_DIR`` or ``~/.cache/syncpin/kernels``. The file name is a hash of this
-module's own source, the model structure and Gamma, so editing this file invalidates old kernels.
+Cache: ``$SYNCPIN_KERNEL_DIR`` or ``~/.cache/syncpin/kernels``. The file name is a hash of this module's
+own source, the model structure and Gamma, so editing this file invalidates old kernels. The cache is
+bounded (:func:`set_cache_limits`): at most ``memory`` kernel modules stay imported in one process and at
+most ``disk`` kernels (their source and numba's machine code, about 100-200 KB each) stay on disk; both
+evict the least recently used. :func:`prepare` compiles a kernel in a separate process that a caller can
+kill (time limit, cancellation): numba's compiler holds the GIL and cannot be interrupted in-process.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import os
 import re
+import subprocess
 import sys
 import tempfile
 import threading
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from engine import expressions as ex
+from engine.errors import InvalidInput
 
-# No fast-math at all: with FMA contraction LLVM fuses differently in the vectorised lane loop and in its
-# scalar remainder (and in alignment peeling), so a lane's chaotic trajectory would depend on how many
-# lanes share the kernel call; without it every lane is bitwise the same computation as a single run
-# (the service splits sweeps into chunks and relies on this). 'nnan'/'ninf' would also delete the
-# divergence checks. Measured cost of giving up contraction: ~5% on the network kernel.
+# The network kernel: no fast-math at all. With FMA contraction LLVM fuses differently in the vectorised
+# lane loop and in its scalar remainder (and in alignment peeling), so a lane's chaotic trajectory would
+# depend on how many lanes share the kernel call; without it every lane is bitwise the same computation as
+# a single run (the service splits sweeps into chunks and relies on this). 'nnan'/'ninf' would also delete
+# the divergence checks. Measured cost of giving up contraction: ~5% on the network kernel.
 FASTMATH = False
+# The MSF kernel: every fast-math flag except 'nnan'/'ninf' (which would delete the divergence checks).
+# Its lanes are tangent vectors of one shared base trajectory, which is scalar code and the same for any
+# grid; a lane's vector only sees last-bit differences between the vector body and the remainder loop,
+# which a linear equation does not amplify in direction (measured: Lambda differs by <1e-12 relative
+# between a lane run alone and inside an 81-lane grid; see docs/benchmarks-dynamics.md). Worth ~1.6x.
+MSF_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# Characters of the generated point functions above which a model is refused (InvalidInput on
+# ``model.rhs``): numba's compile time grows faster than linearly with straight-line code. The built-in
+# models need 1-3 KB; the service passes its own limit (Settings.max_kernel_source).
+MAX_SOURCE_CHARS = 60_000
+
 _LOCK = threading.Lock()
-_LOADED: dict[str, object] = {}
+_LOADED: "OrderedDict[str, object]" = OrderedDict()
+_LIMITS = {"memory": 64, "disk": 256}
 _SELF_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
+
+
+def set_cache_limits(*, memory: int | None = None, disk: int | None = None) -> None:
+    """Bound the kernel cache: at most ``memory`` imported kernel modules per process, ``disk`` kernels
+    in the cache directory (least recently used evicted first). Defaults 64 and 256."""
+    for name, v in (("memory", memory), ("disk", disk)):
+        if v is not None:
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise InvalidInput(f"kernel_cache_{name}", "must be a positive integer")
+            _LIMITS[name] = v
 
 
 def kernel_dir() -> Path:
@@ -50,315 +97,560 @@ def kernel_dir() -> Path:
     return p
 
 
-def load(model, gamma: np.ndarray):
-    """The compiled kernel module for ``model``'s structure and the coupling matrix ``gamma``."""
+def kernel_key(model, gamma: np.ndarray) -> str:
     gamma = np.asarray(gamma, dtype=np.float64)
     gkey = ",".join(repr(float(v)) for v in gamma.ravel())
-    key = hashlib.sha256(f"{_SELF_HASH}|{model.structure_key}|{gamma.shape}|{gkey}".encode()).hexdigest()[:24]
+    return hashlib.sha256(f"{_SELF_HASH}|{model.structure_key}|{gamma.shape}|{gkey}".encode()).hexdigest()[:24]
+
+
+def _paths(key: str) -> tuple[Path, Path]:
+    d = kernel_dir()
+    return d / f"syncpin_k_{key}.py", d / f"syncpin_k_{key}.ready"
+
+
+def _write_source(model, gamma, path: Path) -> None:
+    if path.exists():
+        return
+    src = generate_source(model, gamma)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(src)
+    os.replace(tmp, path)  # atomic: concurrent workers never import a half-written file
+
+
+def _import(key: str, path: Path):
+    name = f"syncpin_k_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)  # our generated file (see module docstring), not user text
+    return mod
+
+
+def load(model, gamma: np.ndarray):
+    """The compiled kernel module for ``model``'s structure and the coupling matrix ``gamma``.
+
+    Compiles every function in this process when nothing is cached (use :func:`prepare` first to compile
+    in a killable process), then marks the kernel ready on disk. Marks it as recently used in memory and
+    on disk, evicting the least recently used beyond the limits of :func:`set_cache_limits`."""
+    gamma = np.asarray(gamma, dtype=np.float64)
+    key = kernel_key(model, gamma)
     with _LOCK:
         mod = _LOADED.get(key)
         if mod is not None:
+            _LOADED.move_to_end(key)
             return mod
-        path = kernel_dir() / f"syncpin_k_{key}.py"
-        if not path.exists():
-            src = generate_source(model, gamma)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-            with os.fdopen(fd, "w") as fh:
-                fh.write(src)
-            os.replace(tmp, path)  # atomic: concurrent workers never import a half-written file
-        name = f"syncpin_k_{key}"
-        spec = importlib.util.spec_from_file_location(name, path)
-        mod = importlib.util.module_from_spec(spec)
-        sys.modules[name] = mod
-        spec.loader.exec_module(mod)  # our generated file (see module docstring), not user text
+        path, ready = _paths(key)
+        _write_source(model, gamma, path)
+        mod = _import(key, path)
+        if ready.exists():
+            with contextlib.suppress(OSError):
+                os.utime(ready)  # the marker, never the .py: numba's cache index is keyed on its mtime
+        else:
+            warm(mod)
+            ready.write_text("")
+            _prune_disk()
         _LOADED[key] = mod
+        while len(_LOADED) > _LIMITS["memory"]:
+            old, _ = _LOADED.popitem(last=False)
+            sys.modules.pop(f"syncpin_k_{old}", None)
         return mod
 
 
-# --- code generation ---------------------------------------------------------------------------------
+def warm(mod) -> None:
+    """Compile (or load from numba's disk cache) every function of a kernel module, with argument types
+    equal to those of ``engine.msf`` and ``engine.simulate``, so that their first real call does not."""
+    d, npar = mod.DIM, mod.NPAR
+    f8, i8 = np.float64, np.int64
+    mod.rhs(np.zeros(d), np.zeros(npar))
+    mod.msf_run(np.zeros(d), np.zeros(npar), np.zeros(2), np.ones((d, 2)), np.zeros(2), 0.01, 0, 10)
+    X = np.zeros((1, d, 1))
+    z1, zi = np.zeros(1, f8), np.zeros(1, i8)
+    mod.net_run(X, np.zeros((1, npar)), z1, z1, np.zeros(2, i8), zi, z1, zi, 0.01, 0, 0.0, 0, 0, 0,
+                np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), zi, np.zeros_like(X), np.zeros_like(X), X[:0], X[:0],
+                np.zeros_like(X), np.zeros((max(1, d), 1)), z1)
+    finite_lane0(X)
+    accumulate_errors(X, 0, np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), z1)
+    seed_rng(0)
 
 
-def _nonzero(e) -> bool:
-    return not (e.op == "num" and e.args[0] == 0.0)
+class CompileCancelled(Exception):
+    """``prepare`` was asked to stop (``should_stop`` returned true); the compiling process was killed."""
 
 
-def _lin(terms: list[tuple[str, str]]) -> str:
-    """Sum of coef*var products; '0.0' when empty."""
-    if not terms:
-        return "0.0"
-    return " + ".join(f"{c} * {v}" for c, v in terms)
+class CompileTimeout(InvalidInput):
+    """Compiling the kernel took longer than the caller's limit; the compiling process was killed."""
 
 
-def generate_source(model, gamma: np.ndarray) -> str:
-    d = model.dim
-    npar = len(model.param_names)
+def prepare(model, gamma: np.ndarray, *, timeout: float = 120.0, should_stop=None, poll: float = 0.05) -> bool:
+    """Make sure the kernel for (model, gamma) is compiled on disk, compiling it in a child process.
+
+    The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
+    :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
+    (an InvalidInput on ``model``). A child that fails raises InvalidInput on ``model`` without the
+    compiler's internals. Returns True if it compiled, False if the kernel was already on disk. Then
+    :func:`load` imports it from numba's cache."""
+    gamma = np.asarray(gamma, dtype=np.float64)
+    key = kernel_key(model, gamma)
+    path, ready = _paths(key)
+    if key in _LOADED or ready.exists():
+        return False
+    _write_source(model, gamma, path)
+    env = dict(os.environ, SYNCPIN_KERNEL_DIR=str(path.parent))
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    code = "import sys; from engine.kernels import _compile_file; _compile_file(sys.argv[1])"
+    proc = subprocess.Popen([sys.executable, "-c", code, str(path)], env=env, cwd=root,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + timeout
+    try:
+        while True:
+            try:
+                rc = proc.wait(timeout=poll)
+                break
+            except subprocess.TimeoutExpired:
+                pass
+            if should_stop is not None and should_stop():
+                raise CompileCancelled()
+            if time.monotonic() > deadline:
+                raise CompileTimeout("model", f"compiling the kernel for this model took more than {timeout:g} s; "
+                                              "simplify its right-hand sides")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if proc.stderr is not None:
+            proc.stderr.close()
+    if rc != 0:
+        raise InvalidInput("model", "the model's kernel could not be compiled (the expressions are valid, but "
+                                    "numba refused the generated code); simplify the right-hand sides")
+    _prune_disk()
+    return True
+
+
+def _compile_file(path: str) -> None:
+    """Child side of :func:`prepare`: import the kernel file, compile everything, mark it ready."""
+    p = Path(path)
+    key = p.stem[len("syncpin_k_"):]
+    warm(_import(key, p))
+    ready = p.with_suffix(".ready")
+    ready.write_text("")
+
+
+def _prune_disk() -> None:
+    """Keep at most ``disk`` kernels: remove the least recently used (by their ready marker's mtime)."""
+    d = kernel_dir()
+    readies = sorted(d.glob("syncpin_k_*.ready"), key=lambda q: q.stat().st_mtime)
+    excess = len(readies) - _LIMITS["disk"]
+    for r in readies[:max(0, excess)]:
+        stem = r.stem
+        for q in [r, d / f"{stem}.py", *(d / "__pycache__").glob(f"{stem}.*")]:
+            with contextlib.suppress(OSError):
+                q.unlink()
+
+
+def check_source_size(model, limit: int | None = None, field: str = "model.rhs") -> int:
+    """Characters of ``model``'s generated point functions; InvalidInput(field) above ``limit``
+    (default :data:`MAX_SOURCE_CHARS`). Cheap: runs the code generator, compiles nothing."""
+    limit = MAX_SOURCE_CHARS if limit is None else limit
+    ren = _rename(model)
+    exprs = list(model.trees) + [j for row in model.jacobian for j in row]
+    lines, _ = ex.emit_program(exprs, ren)
+    size = sum(len(s) + 1 for s in lines)
+    if size > limit:
+        raise InvalidInput(field, f"the generated kernel code would be {size} characters (limit {limit}): "
+                                  "the right-hand sides and their derivatives have too many distinct terms")
+    return size
+
+
+# --- numerical schemes as data ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Tableau:
+    """An explicit Runge-Kutta method as its Butcher tableau: stage i evaluates the derivative at
+    y + h * sum_j a[i][j] k_j (j < i), the step is y + h * sum_i b[i] k_i."""
+
+    name: str
+    a: tuple[tuple[float, ...], ...]
+    b: tuple[float, ...]
+
+    @property
+    def stages(self) -> int:
+        return len(self.b)
+
+
+RK4 = Tableau("classical RK4", a=((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), b=(1 / 6, 1 / 3, 1 / 3, 1 / 6))
+
+
+def _coef(c: float, h: str) -> str:
+    return h if c == 1.0 else f"{c!r} * {h}"
+
+
+def rk_step(tab: Tableau, y: str, deriv, h: str = "dt", k: str = "k", point: str = "Y") -> list[str]:
+    """Lines of one step of ``tab`` for the tuple variable ``y``: stage points ``Y1..``, derivatives
+    ``k1..`` (``deriv(i, point)`` gives the text of the derivative at stage i), then ``y`` advanced.
+
+    Zero coefficients are left out; the weights are written as multiples of the smallest one, so RK4's
+    update is ``y + h/6 * (k1 + 2 k2 + 2 k3 + k4)`` with exact small integers."""
+    out = []
+    for i in range(tab.stages):
+        terms = [(c, j) for j, c in enumerate(tab.a[i]) if c != 0.0]
+        expr = y
+        for c, j in terms:
+            expr = f"axpy({expr}, {_coef(c, h)}, {k}{j + 1})"
+        out.append(f"{point}{i + 1} = {expr}")
+        out.append(f"{k}{i + 1} = {deriv(i + 1, f'{point}{i + 1}')}")
+    bmin = min(abs(c) for c in tab.b if c != 0.0)
+    acc = None
+    for i, c in enumerate(tab.b):
+        if c == 0.0:
+            continue
+        w = round(c / bmin, 12)
+        if acc is None:
+            acc = f"{k}{i + 1}" if w == 1.0 else f"scale({k}{i + 1}, {w!r})"
+        else:
+            acc = f"add({acc}, {k}{i + 1})" if w == 1.0 else f"axpy({acc}, {w!r}, {k}{i + 1})"
+    out.append(f"{y} = axpy({y}, {_coef(bmin, h)}, {acc})")
+    return out
+
+
+def _low_storage_ok(tab: Tableau) -> bool:
+    return all(all(c == 0.0 for c in tab.a[i][:-1]) for i in range(1, tab.stages))
+
+
+# --- a small emitter ---------------------------------------------------------------------------------
+
+
+class Emitter:
+    """Lines with indentation kept by ``with em.block("for ...:"):``."""
+
+    def __init__(self, indent: int = 0):
+        self.lines: list[str] = []
+        self.level = indent
+
+    def __call__(self, *lines: str) -> "Emitter":
+        pad = "    " * self.level
+        for s in lines:
+            self.lines.extend(pad + t if t else "" for t in s.split("\n"))
+        return self
+
+    @contextlib.contextmanager
+    def block(self, header: str):
+        self(header)
+        self.level += 1
+        try:
+            yield self
+        finally:
+            self.level -= 1
+
+    def text(self) -> str:
+        return "\n".join(self.lines) + "\n"
+
+
+# --- the model-independent drivers (literal template text) -----------------------------------------------
+
+_JIT = '@njit(cache=True, nogil=True, boundscheck=False, fastmath={fm}, error_model="numpy")'
+
+MSF_DRIVER = _JIT + '''
+def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):
+    # Integrates the base trajectory s and L tangent vectors V[:, k] of eq. (10) with sigma = sig[k],
+    # renormalising every `renorm` steps (Benettin) into logacc. Returns 0, or 1 if the base trajectory
+    # became non-finite, or 2 if a tangent vector did.
+    nl = sig.shape[0]
+    x = load(s)
+    for step in range(n_steps):
+{base_step}
+        for k in range(nl):
+            sg = sig[k]
+            v = lane(V, k)
+{tangent_step}
+            set_lane(V, k, v)
+        if (step + 1) % renorm == 0 or step == n_steps - 1:
+            if not finite(x):
+                store(s, x)
+                return 1
+            for k in range(nl):
+                v = lane(V, k)
+                nrm = math.sqrt(dot(v, v))
+                if not math.isfinite(nrm):
+                    return 2
+                if nrm < 1e-300:
+                    # the tangent vector collapsed (e.g. the logistic map at sigma = 1, where the exponent
+                    # is -inf): count a floor of 1e-300 and restart from a unit vector
+                    logacc[k] += -690.7755278982137
+                    set_lane(V, k, UNIT)
+                else:
+                    logacc[k] += math.log(nrm)
+                    set_lane(V, k, scale(v, 1.0 / nrm))
+    store(s, x)
+    return 0
+'''
+
+MSF_FLOW_STEP = rk_step(RK4, "x", lambda i, p: f"f({p}, P)", point="X")
+MSF_TANGENT_STEP = rk_step(RK4, "v", lambda i, p: f"tangent(X{i}, {p}, sg, P)", k="l", point="W")
+MSF_MAP_STEP = ["X1 = x", "x = f(x, P)"]
+MSF_MAP_TANGENT = ["u = jv(X1, v, P)", "v = axpy(u, -sg, gv(u))"]
+
+NETWORK_DRIVER = _JIT + '''
+def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, measure_every, step0,
+            obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, count, K1, K2, K3, K4, T, ACC, SCR):
+    # n_steps of the network (RK4 stages from the tableau, or map iterations), additive noise, errors.
+    # Returns 0, or 1 if the state became non-finite (the step where it was detected is lost).
+    Xf = X.reshape(-1)
+    Tf = T.reshape(-1)
+    k1 = K1.reshape(-1)
+    S = K2.reshape(-1)
+    m = Xf.shape[0]
+    n = X.shape[0]
+    nl = X.shape[2]
+    amp = noise * (math.sqrt(dt) if not DISCRETE else 1.0)
+    for step in range(n_steps):
+{network_step}
+        if amp > 0.0:
+            # additive noise (Sec. IV.C), the same draw in every lane (common random numbers)
+            for i in range(n):
+                for a in range(DIM):
+                    z = amp * np.random.standard_normal()
+                    for l in range(nl):
+                        X[i, a, l] += z
+        # step0: steps already measured before this call, so that the sampling instants of the time
+        # average do not depend on how the run was cut into calls
+        if measure_every > 0 and (step0 + step + 1) % measure_every == 0:
+            accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR)
+            count[0] += 1
+        if (step + 1) % 64 == 0 or step == n_steps - 1:
+            if not finite_lane0(X):
+                return 1
+    return 0
+'''
+
+RHS_FUNCTION = '''@njit(cache=True, error_model="numpy")
+def rhs(s, P):
+    # F(x) at one point (tests, reference)
+    out = np.empty(DIM)
+    store(out, f(load(s), P))
+    return out
+'''
+
+
+def network_step(tab: Tableau) -> list[str]:
+    """The network driver's step for ``tab``: one stage buffer K1 and the running weighted sum S (K2),
+    so the working set is X, T, K1, K2 (it matters once the network no longer fits in L2). Needs a
+    tableau whose stages use only the previous stage (RK4 does)."""
+    if not _low_storage_ok(tab):
+        raise ValueError(f"{tab.name}: the low-storage network step needs a[i][j] = 0 for j < i - 1")
+    bmin = min(abs(c) for c in tab.b if c != 0.0)
+    em = Emitter()
+    for i in range(tab.stages):
+        src = "X" if i == 0 else "T"
+        em(f"net_deriv({src}, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
+        w = round(tab.b[i] / bmin, 12)
+        last = i == tab.stages - 1
+        with em.block("for q in range(m):"):
+            if i == 0:
+                em(f"S[q] = {w!r} * k1[q]" if w != 1.0 else "S[q] = k1[q]")
+            elif not last:
+                em(f"S[q] += {w!r} * k1[q]" if w != 1.0 else "S[q] += k1[q]")
+            if not last:
+                c = tab.a[i + 1][i]
+                em(f"Tf[q] = Xf[q] + {_coef(c, 'dt')} * k1[q]")
+            else:
+                term = "k1[q]" if w == 1.0 else f"{w!r} * k1[q]"
+                em(f"Xf[q] += {_coef(bmin, 'dt')} * (S[q] + {term})")
+    return em.lines
+
+
+# --- code generation: the per-model parts ------------------------------------------------------------
+
+
+def _rename(model) -> dict[str, str]:
     ren = {s: f"x{i}" for i, s in enumerate(model.state)}
     ren.update({p: f"p{i}" for i, p in enumerate(model.param_names)})
-    f_src = [ex.to_source(t, ren) for t in model.trees]
-    j_src = [[ex.to_source(model.jacobian[a][b], ren) if _nonzero(model.jacobian[a][b]) else None
-              for b in range(d)] for a in range(d)]
-    g = [[float(gamma[a, b]) for b in range(d)] for a in range(d)]
-    src_comps = [b for b in range(d) if any(g[a][b] != 0.0 for a in range(d))]
-    qidx = {b: q for q, b in enumerate(src_comps)}
-    nq = max(1, len(src_comps))
+    return ren
 
-    L: list[str] = []
-    w = L.append
-    w("# Generated by engine.kernels from validated expression trees; do not edit.")
+
+def _tuple(items) -> str:
+    items = list(items)
+    return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
+
+
+def _sum(terms: list[str]) -> str:
+    return " + ".join(terms) if terms else "0.0"
+
+
+def _gamma_terms(g, a: int) -> list[str]:
+    """Row a of Gamma v, zero entries left out (Gamma's entries are literals of the kernel)."""
+    return [f"v[{b}]" if g[a][b] == 1.0 else f"{g[a][b]!r} * v[{b}]" for b in range(len(g)) if g[a][b] != 0.0]
+
+
+def _dimension_helpers(em: Emitter, d: int) -> None:
+    """Tuple arithmetic for d-vectors (numba keeps d-tuples in registers)."""
+    r = range(d)
+    # used by the MSF driver (and rhs, which only moves values), so they carry its fast-math flags; LLVM
+    # inlines them
+    inl = f"@njit(cache=True, error_model=\"numpy\", fastmath={MSF_FASTMATH!r})"
+    defs = {
+        "load(a)": _tuple(f"a[{i}]" for i in r),
+        "lane(V, k)": _tuple(f"V[{i}, k]" for i in r),
+        "axpy(y, c, x)": _tuple(f"y[{i}] + c * x[{i}]" for i in r),
+        "add(y, x)": _tuple(f"y[{i}] + x[{i}]" for i in r),
+        "scale(x, c)": _tuple(f"c * x[{i}]" for i in r),
+        "dot(a, b)": " + ".join(f"a[{i}] * b[{i}]" for i in r),
+        "finite(x)": "math.isfinite(" + " + ".join(f"x[{i}]" for i in r) + ")",
+    }
+    for sig, body in defs.items():
+        em(inl, f"def {sig}:", f"    return {body}", "")
+    em(inl, "def store(a, x):", *[f"    a[{i}] = x[{i}]" for i in r], "")
+    em(inl, "def set_lane(V, k, x):", *[f"    V[{i}, k] = x[{i}]" for i in r], "")
+    em(f"UNIT = {_tuple(repr(float(1.0 / np.sqrt(d))) for _ in r)}", "")
+
+
+def _point_function(em: Emitter, header: str, model, exprs, result, uses_params: bool = True) -> None:
+    """A point function: unpack x (and p), the CSE'd program of ``exprs``, then ``result(values)``."""
+    d, npar = model.dim, len(model.param_names)
+    ren = _rename(model)
+    lines, vals = ex.emit_program(exprs, ren)
+    with em.block(header):
+        em(f"{_tuple(f'x{i}' for i in range(d))} = x" if d > 1 else "x0 = x[0]")
+        if uses_params:
+            for k in range(npar):
+                em(f"p{k} = p[{k}]")
+        em(*lines)
+        em(f"return {result(vals)}")
+    em("")
+
+
+def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
+    """The kernel file for ``model`` with coupling ``gamma``: per-model point functions + the drivers."""
+    d = model.dim
+    g = [[float(gamma[a][b]) for b in range(d)] for a in range(d)]
+    ren = _rename(model)
+    jac = [[model.jacobian[a][b] for b in range(d)] for a in range(d)]
+    nz = [[not (e.op == "num" and e.args[0] == 0.0) for e in row] for row in jac]
+    src_comps = [b for b in range(d) if any(g[a][b] != 0.0 for a in range(d))]
+
+    em = Emitter()
+    em("# Generated by engine.kernels from validated expression trees; do not edit.")
     # the comment carries no user text: the model name is reduced to identifier characters and the
     # right-hand sides are re-emitted from the validated trees
     safe_name = re.sub(r"[^A-Za-z0-9_]", "_", str(model.name))[:40]
-    w(f"# model {safe_name}: " + "; ".join(f"f{a} = {f_src[a]}" for a in range(d)))
-    w("import math")
-    w("import numpy as np")
-    w("from numba import njit")
-    w("from engine.kernels import accumulate_errors, finite_lane0")
-    w(f"DIM = {d}")
-    w(f"NPAR = {npar}")
-    w(f"DISCRETE = {bool(model.discrete)}")
-    w("")
-    params_load = lambda ind, expr: [f"{ind}p{k} = {expr(k)}" for k in range(npar)]
+    em(f"# model {safe_name}; Gamma = {g!r}")
+    em("import math", "import numpy as np", "from numba import njit",
+       "from engine.kernels import accumulate_errors, finite_lane0", "")
+    em(f"DIM = {d}", f"NPAR = {len(model.param_names)}", f"DISCRETE = {bool(model.discrete)}", "")
+    _dimension_helpers(em, d)
 
-    def point(ind, names):
-        return [f"{ind}x{a} = {names[a]}" for a in range(d)]
+    # F(x)
+    _point_function(em, "def f(x, p):", model, model.trees, _tuple)
+    # DF(x) v - sg Gamma v (eq. 10): the Jacobian's non-zero entries are lane-invariant, LLVM hoists them
+    flat = [jac[a][b] for a in range(d) for b in range(d) if nz[a][b]]
+    pos = [(a, b) for a in range(d) for b in range(d) if nz[a][b]]
 
-    def f_into(ind, out):
-        return [f"{ind}{out}{a} = {f_src[a]}" for a in range(d)]
-
-    def j_into(ind, out):
-        return [f"{ind}{out}_{a}{b} = {j_src[a][b]}" for a in range(d) for b in range(d) if j_src[a][b]]
-
-    def jv(jn, vn, a):
-        return _lin([(f"{jn}_{a}{b}", f"{vn}{b}") for b in range(d) if j_src[a][b]])
-
-    def gv(vn, a):
-        return _lin([(repr(g[a][b]), f"{vn}{b}") for b in range(d) if g[a][b] != 0.0])
-
-    # ---- F(x) at one point (tests / reference)
-    w("@njit(cache=True, error_model=\"numpy\")")
-    w("def rhs(x, P):")
-    L.extend(params_load("    ", lambda k: f"P[{k}]"))
-    L.extend(point("    ", [f"x[{a}]" for a in range(d)]))
-    L.extend(f_into("    ", "f"))
-    w("    out = np.empty(DIM)")
-    for a in range(d):
-        w(f"    out[{a}] = f{a}")
-    w("    return out")
-    w("")
-
-    # ---- MSF kernel
-    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r}, error_model=\"numpy\")")
-    w("def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):")
-    w("    # Integrates the base trajectory s and L tangent vectors V[:, k] of eq. (10) with sigma = sig[k].")
-    w("    # Returns 0, or 1 if the base trajectory became non-finite, or 2 if a tangent vector did.")
-    L.extend(params_load("    ", lambda k: f"P[{k}]"))
-    w("    nl = sig.shape[0]")
-    w("    h = dt")
-    w("    h2 = 0.5 * dt")
-    w("    h6 = dt / 6.0")
-    for a in range(d):
-        w(f"    s{a} = s[{a}]")
-    w("    for step in range(n_steps):")
-    I = "        "
-    if not model.discrete:
-        L.extend(point(I, [f"s{a}" for a in range(d)]))
-        L.extend(f_into(I, "ka"))
-        L.extend(j_into(I, "J1"))
-        L.extend(point(I, [f"s{a} + h2 * ka{a}" for a in range(d)]))
-        L.extend(f_into(I, "kb"))
-        L.extend(j_into(I, "J2"))
-        L.extend(point(I, [f"s{a} + h2 * kb{a}" for a in range(d)]))
-        L.extend(f_into(I, "kc"))
-        L.extend(j_into(I, "J3"))
-        L.extend(point(I, [f"s{a} + h * kc{a}" for a in range(d)]))
-        L.extend(f_into(I, "kd"))
-        L.extend(j_into(I, "J4"))
-        w(f"{I}for k in range(nl):")
-        I2 = I + "    "
-        w(f"{I2}sg = sig[k]")
+    def jv_result(vals, with_gamma):
+        comps = []
         for a in range(d):
-            w(f"{I2}v{a} = V[{a}, k]")
-        for stage, (jn, inp, nxt, hh) in enumerate(
-            [("J1", "v", "w", "h2"), ("J2", "w", "u", "h2"), ("J3", "u", "y", "h"), ("J4", "y", None, None)], 1
-        ):
-            for a in range(d):
-                w(f"{I2}l{stage}_{a} = {jv(jn, inp, a)} - sg * ({gv(inp, a)})")
-            if nxt:
-                for a in range(d):
-                    w(f"{I2}{nxt}{a} = v{a} + {hh} * l{stage}_{a}")
-        for a in range(d):
-            w(f"{I2}V[{a}, k] = v{a} + h6 * (l1_{a} + 2.0 * l2_{a} + 2.0 * l3_{a} + l4_{a})")
-        for a in range(d):
-            w(f"{I}s{a} = s{a} + h6 * (ka{a} + 2.0 * kb{a} + 2.0 * kc{a} + kd{a})")
+            terms = [f"{vals[q]} * v[{b}]" for q, (aa, b) in enumerate(pos) if aa == a]
+            gterms = _gamma_terms(g, a)
+            comp = _sum(terms)
+            if with_gamma and gterms:
+                comp = f"{comp} - sg * ({_sum(gterms)})"
+            comps.append(comp)
+        return _tuple(comps)
+
+    _point_function(em, "def tangent(x, v, sg, p):", model, flat, lambda vals: jv_result(vals, True))
+    _point_function(em, "def jv(x, v, p):", model, flat, lambda vals: jv_result(vals, False))
+    em("def gv(v):", "    return " + _tuple(_sum(_gamma_terms(g, a)) for a in range(d)), "")
+    # f, jv, gv are strict (the network kernel's lanes must stay bitwise independent); tangent runs only
+    # inside the MSF driver and shares its fast-math flags
+    for name in ("f", "jv", "gv"):
+        em(f"{name} = njit(cache=True, error_model='numpy')({name})")
+    em(f"tangent = njit(cache=True, error_model='numpy', fastmath={MSF_FASTMATH!r})(tangent)", "")
+
+    # the MSF driver, its holes filled with the tableau's stages
+    fill = Emitter(2)
+    fill(*(MSF_MAP_STEP if model.discrete else MSF_FLOW_STEP))
+    tang = Emitter(3)
+    tang(*(MSF_MAP_TANGENT if model.discrete else MSF_TANGENT_STEP))
+    em(MSF_DRIVER.format(fm=repr(MSF_FASTMATH), base_step="\n".join(fill.lines),
+                         tangent_step="\n".join(tang.lines)))
+    em(RHS_FUNCTION)
+    _network_functions(em, model, g, src_comps)
+    step = Emitter(2)
+    if model.discrete:
+        step("net_map(X, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
     else:
-        L.extend(point(I, [f"s{a}" for a in range(d)]))
-        L.extend(f_into(I, "ka"))
-        L.extend(j_into(I, "J1"))
-        w(f"{I}for k in range(nl):")
-        I2 = I + "    "
-        w(f"{I2}sg = sig[k]")
-        for a in range(d):
-            w(f"{I2}v{a} = V[{a}, k]")
-        for a in range(d):
-            w(f"{I2}u{a} = {jv('J1', 'v', a)}")
-        for a in range(d):
-            w(f"{I2}V[{a}, k] = u{a} - sg * ({gv('u', a)})")
-        for a in range(d):
-            w(f"{I}s{a} = ka{a}")
-    fin = " + ".join(f"s{a}" for a in range(d))
-    w(f"{I}if (step + 1) % renorm == 0 or step == n_steps - 1:")
-    w(f"{I}    if not math.isfinite({fin}):")
-    for a in range(d):
-        w(f"{I}        s[{a}] = s{a}")
-    w(f"{I}        return 1")
-    w(f"{I}    for k in range(nl):")
-    w(f"{I}        nrm = math.sqrt(" + " + ".join(f"V[{a}, k] * V[{a}, k]" for a in range(d)) + ")")
-    w(f"{I}        if not math.isfinite(nrm):")
-    w(f"{I}            return 2")
-    w(f"{I}        if nrm < 1e-300:")
-    w(f"{I}            # the tangent vector collapsed (e.g. the logistic map at sigma = 1, where the")
-    w(f"{I}            # exponent is -inf): count a floor of 1e-300 and restart from a unit vector")
-    w(f"{I}            logacc[k] += -690.7755278982137")
-    for a in range(d):
-        w(f"{I}            V[{a}, k] = {float(1.0 / np.sqrt(d))!r}")
-    w(f"{I}        else:")
-    w(f"{I}            logacc[k] += math.log(nrm)")
-    w(f"{I}            inv = 1.0 / nrm")
-    for a in range(d):
-        w(f"{I}            V[{a}, k] *= inv")
-    for a in range(d):
-        w(f"    s[{a}] = s{a}")
-    w("    return 0")
-    w("")
+        step(*network_step(tableau))
+    em(NETWORK_DRIVER.format(fm=repr(FASTMATH), network_step="\n".join(step.lines)))
+    return em.text()
 
-    # ---- network: neighbour sums of the coupled components, then F plus coupling
-    def neighbour_sums(ind, src):
+
+def _network_functions(em: Emitter, model, g, src_comps) -> None:
+    """net_deriv (flows) or net_map (maps): neighbour sums of Gamma's non-zero columns, then F + coupling.
+
+    Per model and Gamma because the neighbour sums are formed only for the components that Gamma reads
+    (one pass over a node's links serves all of them)."""
+    d = model.dim
+    nq = max(1, len(src_comps))
+    qidx = {b: q for q, b in enumerate(src_comps)}
+    xs = _tuple(f"X[i, {a}, l]" for a in range(d))
+
+    def neighbour_sums(src):
         # ACC[q, :] = sum_j A_ij src[j, b_q, :]; four neighbours per pass over the lanes (fewer loop
         # entries and ACC round trips: measured 10-20% faster on the Nepal and 10^4-node sweeps)
-        out = []
-        out.append(f"{ind}for l in range(nl):")
-        for q in range(nq):
-            out.append(f"{ind}    ACC[{q}, l] = 0.0")
-        if src_comps:
-            out.append(f"{ind}kk = indptr[i]")
-            out.append(f"{ind}kend = indptr[i + 1]")
-            out.append(f"{ind}while kk + 4 <= kend:")
+        with em.block("for l in range(nl):"):
+            em(*[f"ACC[{q}, l] = 0.0" for q in range(nq)])
+        if not src_comps:
+            return
+        em("kk = indptr[i]", "kend = indptr[i + 1]")
+        with em.block("while kk + 4 <= kend:"):
             for r in range(4):
-                out.append(f"{ind}    j{r} = indices[kk + {r}]")
-                out.append(f"{ind}    w{r} = data[kk + {r}]")
-            out.append(f"{ind}    for l in range(nl):")
-            for b in src_comps:
-                terms = " + ".join(f"w{r} * {src}[j{r}, {b}, l]" for r in range(4))
-                out.append(f"{ind}        ACC[{qidx[b]}, l] += {terms}")
-            out.append(f"{ind}    kk += 4")
-            out.append(f"{ind}while kk < kend:")
-            out.append(f"{ind}    j = indices[kk]")
-            out.append(f"{ind}    wt = data[kk]")
-            out.append(f"{ind}    for l in range(nl):")
-            for b in src_comps:
-                out.append(f"{ind}        ACC[{qidx[b]}, l] += wt * {src}[j, {b}, l]")
-            out.append(f"{ind}    kk += 1")
-        return out
+                em(f"j{r} = indices[kk + {r}]", f"w{r} = data[kk + {r}]")
+            with em.block("for l in range(nl):"):
+                for b in src_comps:
+                    em(f"ACC[{qidx[b]}, l] += " + " + ".join(f"w{r} * {src}[j{r}, {b}, l]" for r in range(4)))
+            em("kk += 4")
+        with em.block("while kk < kend:"):
+            em("j = indices[kk]", "wt = data[kk]")
+            with em.block("for l in range(nl):"):
+                for b in src_comps:
+                    em(f"ACC[{qidx[b]}, l] += wt * {src}[j, {b}, l]")
+            em("kk += 1")
 
-    def coupling_terms(ind, src, selfvals):
-        # u_b = sum_j A_ij src_j,b + eta (src_pin,b - src_i,b); returns lines defining c{a}
-        out = [f"{ind}e = eps[l]", f"{ind}et = eta[l]"]
-        for b in src_comps:
-            out.append(f"{ind}u{b} = ACC[{qidx[b]}, l] + et * ({src}[c, {b}, l] - {selfvals[b]})")
-        for a in range(d):
-            out.append(f"{ind}c{a} = e * ({gv('u', a)})")
-        return out
+    def coupling(src, own):
+        # u_b = sum_j A_ij src_j,b + eta (src_pin,b - src_i,b); c = eps Gamma u
+        em("e = eps[l]", "et = eta[l]")
+        u = _tuple(f"ACC[{qidx[b]}, l] + et * ({src}[c, {b}, l] - {own(b)})" if b in qidx else "0.0"
+                   for b in range(d))
+        em(f"cu = gv({u})")
 
-    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r}, error_model=\"numpy\")")
+    em(_JIT.format(fm=repr(FASTMATH)))
     if not model.discrete:
-        w("def net_deriv(X, OUT, P, eps, eta, indptr, indices, data, pin, ACC):")
-        w("    # eqs. (3)-(4) with errata 3-4: F(x_i) + eps Gamma (sum_j A_ij x_j + eta (x_pin(i) - x_i))")
-        w("    n = X.shape[0]")
-        w("    nl = X.shape[2]")
-        w("    for i in range(n):")
-        L.extend(neighbour_sums("        ", "X"))
-        w("        c = pin[i]")
-        L.extend(params_load("        ", lambda k: f"P[i, {k}]"))
-        w("        for l in range(nl):")
-        L.extend(point("            ", [f"X[i, {a}, l]" for a in range(d)]))
-        L.extend(coupling_terms("            ", "X", [f"x{b}" for b in range(d)]))
-        for a in range(d):
-            w(f"            OUT[i, {a}, l] = {f_src[a]} + c{a}")
-        w("")
+        with em.block("def net_deriv(X, OUT, P, eps, eta, indptr, indices, data, pin, ACC):"):
+            em("# eqs. (3)-(4) with errata 3-4: F(x_i) + eps Gamma (sum_j A_ij x_j + eta (x_pin(i) - x_i))",
+               "nl = X.shape[2]")
+            with em.block("for i in range(X.shape[0]):"):
+                neighbour_sums("X")
+                em("c = pin[i]", "p = P[i]")
+                with em.block("for l in range(nl):"):
+                    em(f"x = {xs}", "fx = f(x, p)")
+                    coupling("X", lambda b: f"x[{b}]")
+                    em(*[f"OUT[i, {a}, l] = fx[{a}] + e * cu[{a}]" for a in range(d)])
     else:
-        w("def net_map(X, FX, P, eps, eta, indptr, indices, data, pin, ACC):")
-        w("    # coupled maps: x_i <- F(x_i) + eps Gamma (sum_j A_ij F(x_j) + eta (F(x_pin(i)) - F(x_i)))")
-        w("    n = X.shape[0]")
-        w("    nl = X.shape[2]")
-        w("    for i in range(n):")
-        L.extend(params_load("        ", lambda k: f"P[i, {k}]"))
-        w("        for l in range(nl):")
-        L.extend(point("            ", [f"X[i, {a}, l]" for a in range(d)]))
-        for a in range(d):
-            w(f"            FX[i, {a}, l] = {f_src[a]}")
-        w("    for i in range(n):")
-        L.extend(neighbour_sums("        ", "FX"))
-        w("        c = pin[i]")
-        w("        for l in range(nl):")
-        L.extend(coupling_terms("            ", "FX", [f"FX[i, {b}, l]" for b in range(d)]))
-        for a in range(d):
-            w(f"            X[i, {a}, l] = FX[i, {a}, l] + c{a}")
-        w("")
-
-    # ---- driver: n_steps of RK4 (or map iterations), noise, error accumulation
-    w(f"@njit(cache=True, nogil=True, boundscheck=False, fastmath={FASTMATH!r}, error_model=\"numpy\")")
-    w("def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, measure_every, step0,")
-    w("            obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, count, K1, K2, K3, K4, T, ACC, SCR):")
-    w("    # Returns 0, or 1 if the state became non-finite (the step where it was detected is lost).")
-    w("    Xf = X.reshape(-1)")
-    w("    Tf = T.reshape(-1)")
-    w("    k1 = K1.reshape(-1)")
-    w("    k2 = K2.reshape(-1)")
-    w("    k3 = K3.reshape(-1)")
-    w("    k4 = K4.reshape(-1)")
-    w("    m = Xf.shape[0]")
-    w("    n = X.shape[0]")
-    w("    nl = X.shape[2]")
-    w("    amp = noise * (math.sqrt(dt) if not DISCRETE else 1.0)")
-    w("    for step in range(n_steps):")
-    if not model.discrete:
-        # low-storage RK4: one stage buffer K1 and the running sum k2 = K1 + 2 K2 + 2 K3 (K3, K4 unused),
-        # so the working set is X, T, K1, K2: it matters once the network no longer fits in L2
-        w("        net_deriv(X, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
-        w("        for q in range(m):")
-        w("            k2[q] = k1[q]")
-        w("            Tf[q] = Xf[q] + 0.5 * dt * k1[q]")
-        w("        net_deriv(T, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
-        w("        for q in range(m):")
-        w("            k2[q] += 2.0 * k1[q]")
-        w("            Tf[q] = Xf[q] + 0.5 * dt * k1[q]")
-        w("        net_deriv(T, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
-        w("        for q in range(m):")
-        w("            k2[q] += 2.0 * k1[q]")
-        w("            Tf[q] = Xf[q] + dt * k1[q]")
-        w("        net_deriv(T, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
-        w("        for q in range(m):")
-        w("            Xf[q] += dt / 6.0 * (k2[q] + k1[q])")
-    else:
-        w("        net_map(X, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
-    w("        if amp > 0.0:")
-    w("            # additive noise (Sec. IV.C), the same draw in every lane (common random numbers)")
-    w("            for i in range(n):")
-    w("                for a in range(DIM):")
-    w("                    z = amp * np.random.standard_normal()")
-    w("                    for l in range(nl):")
-    w("                        X[i, a, l] += z")
-    w("        # step0: steps already measured before this call, so that the sampling instants of the time")
-    w("        # average do not depend on how the run was cut into calls")
-    w("        if measure_every > 0 and (step0 + step + 1) % measure_every == 0:")
-    w("            accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR)")
-    w("            count[0] += 1")
-    w("        if (step + 1) % 64 == 0 or step == n_steps - 1:")
-    w("            if not finite_lane0(X):")
-    w("                return 1")
-    w("    return 0")
-    w("")
-    return "\n".join(L) + "\n"
+        with em.block("def net_map(X, FX, P, eps, eta, indptr, indices, data, pin, ACC):"):
+            em("# coupled maps: x_i <- F(x_i) + eps Gamma (sum_j A_ij F(x_j) + eta (F(x_pin(i)) - F(x_i)))",
+               "nl = X.shape[2]")
+            with em.block("for i in range(X.shape[0]):"):
+                em("p = P[i]")
+                with em.block("for l in range(nl):"):
+                    em(f"fx = f({xs}, p)", *[f"FX[i, {a}, l] = fx[{a}]" for a in range(d)])
+            with em.block("for i in range(X.shape[0]):"):
+                neighbour_sums("FX")
+                em("c = pin[i]")
+                with em.block("for l in range(nl):"):
+                    coupling("FX", lambda b: f"FX[i, {b}, l]")
+                    em(*[f"X[i, {a}, l] = FX[i, {a}, l] + e * cu[{a}]" for a in range(d)])
+    em("")
 
 
 # --- model-independent helpers (imported by the generated modules) -------------------------------------
@@ -426,3 +718,4 @@ def accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR):
     for i in range(n_nodes):
         for l in range(nl):
             ERR[2 * M, l] += abs(X[i, obs, l] - SCR[l]) * invn
+

@@ -116,8 +116,12 @@ def lyapunov_curve(model: NodeModel, gamma: np.ndarray, sigmas: np.ndarray, *, t
             raise ModelDiverged("model", f"the trajectory of {model.name} diverged (non-finite state); "
                                          "check the parameters and the initial box")
         if status == 2:
-            raise ModelDiverged("model", f"a tangent vector of {model.name} overflowed: Lambda is too large "
-                                         "to measure at these sigma values")
+            # a tangent vector grew by more than 1e308 within one renormalisation interval: either Lambda
+            # is beyond measuring at these sigma, or the trajectory is escaping faster than the state check
+            # (every few steps) sees it; both are a divergence of the model's variational equation
+            raise ModelDiverged("model", f"the variational equation of {model.name} diverged: a tangent vector "
+                                         "overflowed (Lambda too large to measure at these sigma values, or the "
+                                         "trajectory itself escaping)")
 
     run(n_tr)
     batches = np.empty((num_batches, nl))
