@@ -373,7 +373,7 @@ def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):
             for k in range(nl):
                 v = lane(V, k)
                 nrm = math.sqrt(dot(v, v))
-                if not math.isfinite(nrm):
+                if not isfinite(nrm):
                     return 2
                 if nrm < 1e-300:
                     # the tangent vector collapsed (e.g. the logistic map at sigma = 1, where the exponent
@@ -497,10 +497,14 @@ def _dimension_helpers(em: Emitter, d: int) -> None:
         "add(y, x)": _tuple(f"y[{i}] + x[{i}]" for i in r),
         "scale(x, c)": _tuple(f"c * x[{i}]" for i in r),
         "dot(a, b)": " + ".join(f"a[{i}] * b[{i}]" for i in r),
-        "finite(x)": "math.isfinite(" + " + ".join(f"x[{i}]" for i in r) + ")",
     }
     for sig, body in defs.items():
         em(inl, f"def {sig}:", f"    return {body}", "")
+    # the divergence checks are strict functions: under the driver's fast-math flags LLVM may assume
+    # finite values and fold them away
+    strict = "@njit(cache=True, error_model=\"numpy\")"
+    em(strict, "def finite(x):", "    return math.isfinite(" + " + ".join(f"x[{i}]" for i in r) + ")", "")
+    em(strict, "def isfinite(a):", "    return math.isfinite(a)", "")
     em(inl, "def store(a, x):", *[f"    a[{i}] = x[{i}]" for i in r], "")
     em(inl, "def set_lane(V, k, x):", *[f"    V[{i}, k] = x[{i}]" for i in r], "")
     em(f"UNIT = {_tuple(repr(float(1.0 / np.sqrt(d))) for _ in r)}", "")

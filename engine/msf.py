@@ -112,6 +112,12 @@ def lyapunov_curve(model: NodeModel, gamma: np.ndarray, sigmas: np.ndarray, *, t
         if n <= 0:
             return
         status = mod.msf_run(s, P, sig, V, logacc, dt, n, _RENORM_EVERY)
+        # checked here as well: the kernel's own checks end a diverging run early, but under its fast-math
+        # flags LLVM may fold an isfinite test on a value it derived; these arrays are tiny
+        if status == 0 and not np.all(np.isfinite(s)):
+            status = 1
+        elif status == 0 and not np.all(np.isfinite(V)):
+            status = 2
         if status == 1:
             raise ModelDiverged("model", f"the trajectory of {model.name} diverged (non-finite state); "
                                          "check the parameters and the initial box")
