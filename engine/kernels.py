@@ -76,7 +76,7 @@ MAX_SOURCE_CHARS = 60_000
 
 _LOCK = threading.Lock()
 _LOADED: "OrderedDict[str, object]" = OrderedDict()
-_LIMITS = {"memory": 64, "disk": 256}
+_LIMITS = {"memory": 64, "disk": 256}  # see set_cache_limits
 _SELF_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
 
 
@@ -105,17 +105,22 @@ def kernel_key(model, gamma: np.ndarray) -> str:
 
 def _paths(key: str) -> tuple[Path, Path]:
     d = kernel_dir()
-    return d / f"syncpin_k_{key}.py", d / f"syncpin_k_{key}.ready"
+    return d / f"syncpin_k_{key}.py", d / f"syncpin_k_{key}.used"
 
 
-def _write_source(model, gamma, path: Path) -> None:
+def _ready(path: Path, part: str) -> Path:
+    return path.with_suffix(f".{part}.ready")
+
+
+def _write_source(model, gamma, path: Path) -> bool:
     if path.exists():
-        return
+        return False
     src = generate_source(model, gamma)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
         fh.write(src)
     os.replace(tmp, path)  # atomic: concurrent workers never import a half-written file
+    return True
 
 
 def _import(key: str, path: Path):
@@ -130,9 +135,9 @@ def _import(key: str, path: Path):
 def load(model, gamma: np.ndarray):
     """The compiled kernel module for ``model``'s structure and the coupling matrix ``gamma``.
 
-    Compiles every function in this process when nothing is cached (use :func:`prepare` first to compile
-    in a killable process), then marks the kernel ready on disk. Marks it as recently used in memory and
-    on disk, evicting the least recently used beyond the limits of :func:`set_cache_limits`."""
+    Its functions compile (or load from numba's disk cache) at their first call, in this process; use
+    :func:`prepare` first to compile in a killable process. Marks the kernel as recently used in memory
+    and on disk, evicting the least recently used beyond the limits of :func:`set_cache_limits`."""
     gamma = np.asarray(gamma, dtype=np.float64)
     key = kernel_key(model, gamma)
     with _LOCK:
@@ -140,16 +145,12 @@ def load(model, gamma: np.ndarray):
         if mod is not None:
             _LOADED.move_to_end(key)
             return mod
-        path, ready = _paths(key)
-        _write_source(model, gamma, path)
+        path, used = _paths(key)
+        if _write_source(model, gamma, path):
+            _prune_disk(keep=path)
         mod = _import(key, path)
-        if ready.exists():
-            with contextlib.suppress(OSError):
-                os.utime(ready)  # the marker, never the .py: numba's cache index is keyed on its mtime
-        else:
-            warm(mod)
-            ready.write_text("")
-            _prune_disk()
+        with contextlib.suppress(OSError):
+            used.touch()  # the marker, never the .py: numba's cache index is keyed on the .py's mtime
         _LOADED[key] = mod
         while len(_LOADED) > _LIMITS["memory"]:
             old, _ = _LOADED.popitem(last=False)
@@ -157,21 +158,26 @@ def load(model, gamma: np.ndarray):
         return mod
 
 
-def warm(mod) -> None:
-    """Compile (or load from numba's disk cache) every function of a kernel module, with argument types
-    equal to those of ``engine.msf`` and ``engine.simulate``, so that their first real call does not."""
+PARTS = ("msf", "net")  # what warm/prepare compile: the MSF kernel, the network kernel
+
+
+def warm(mod, parts=PARTS) -> None:
+    """Compile (or load from numba's disk cache) the kernel module's functions for ``parts``, with
+    argument types equal to those of ``engine.msf`` (``msf``) and ``engine.simulate`` (``net``), so that
+    their first real call does not."""
     d, npar = mod.DIM, mod.NPAR
     f8, i8 = np.float64, np.int64
-    mod.rhs(np.zeros(d), np.zeros(npar))
-    mod.msf_run(np.zeros(d), np.zeros(npar), np.zeros(2), np.ones((d, 2)), np.zeros(2), 0.01, 0, 10)
-    X = np.zeros((1, d, 1))
-    z1, zi = np.zeros(1, f8), np.zeros(1, i8)
-    mod.net_run(X, np.zeros((1, npar)), z1, z1, np.zeros(2, i8), zi, z1, zi, 0.01, 0, 0.0, 0, 0, 0,
-                np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), zi, np.zeros_like(X), np.zeros_like(X), X[:0], X[:0],
-                np.zeros_like(X), np.zeros((max(1, d), 1)), z1)
-    finite_lane0(X)
-    accumulate_errors(X, 0, np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), z1)
-    seed_rng(0)
+    if "msf" in parts:
+        mod.msf_run(np.zeros(d), np.zeros(npar), np.zeros(2), np.ones((d, 2)), np.zeros(2), 0.01, 0, 10)
+    if "net" in parts:
+        X = np.zeros((1, d, 1))
+        z1, zi = np.zeros(1, f8), np.zeros(1, i8)
+        mod.net_run(X, np.zeros((1, npar)), z1, z1, np.zeros(2, i8), zi, z1, zi, 0.01, 0, 0.0, 0, 0, 0,
+                    np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), zi, np.zeros_like(X), np.zeros_like(X), X[:0],
+                    X[:0], np.zeros_like(X), np.zeros((max(1, d), 1)), z1)
+        finite_lane0(X)
+        accumulate_errors(X, 0, np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), z1)
+        seed_rng(0)
 
 
 class CompileCancelled(Exception):
@@ -182,26 +188,35 @@ class CompileTimeout(InvalidInput):
     """Compiling the kernel took longer than the caller's limit; the compiling process was killed."""
 
 
-def prepare(model, gamma: np.ndarray, *, timeout: float = 120.0, should_stop=None, poll: float = 0.05) -> bool:
-    """Make sure the kernel for (model, gamma) is compiled on disk, compiling it in a child process.
+def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, poll: float = 0.05,
+            nice: int = 0) -> int:
+    """Make sure the kernels of ``pairs`` (an iterable of ``(model, gamma)``) are compiled on disk for
+    ``parts``, compiling the missing ones in one child process. Returns how many it compiled.
 
     The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
     :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
     (an InvalidInput on ``model``). A child that fails raises InvalidInput on ``model`` without the
-    compiler's internals. Returns True if it compiled, False if the kernel was already on disk. Then
-    :func:`load` imports it from numba's cache."""
-    gamma = np.asarray(gamma, dtype=np.float64)
-    key = kernel_key(model, gamma)
-    path, ready = _paths(key)
-    if key in _LOADED or ready.exists():
-        return False
-    _write_source(model, gamma, path)
-    env = dict(os.environ, SYNCPIN_KERNEL_DIR=str(path.parent))
+    compiler's internals. ``nice`` lowers the child's priority (background warm-up). Afterwards
+    :func:`load` imports the kernels from numba's cache."""
+    todo = []
+    for model, gamma in pairs:
+        gamma = np.asarray(gamma, dtype=np.float64)
+        key = kernel_key(model, gamma)
+        path, _ = _paths(key)
+        missing = [p for p in parts if not _ready(path, p).exists()]
+        if missing:
+            if _write_source(model, gamma, path):
+                _prune_disk(keep=path)
+            todo.append(str(path))
+    if not todo:
+        return 0
+    env = dict(os.environ, SYNCPIN_KERNEL_DIR=str(kernel_dir()))
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    code = "import sys; from engine.kernels import _compile_file; _compile_file(sys.argv[1])"
-    proc = subprocess.Popen([sys.executable, "-c", code, str(path)], env=env, cwd=root,
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    code = "import sys; from engine.kernels import _compile_files; _compile_files(sys.argv[1], sys.argv[2:])"
+    proc = subprocess.Popen([sys.executable, "-c", code, ",".join(parts), *todo], env=env, cwd=root,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            preexec_fn=(lambda: os.nice(nice)) if nice else None)
     deadline = time.monotonic() + timeout
     try:
         while True:
@@ -219,34 +234,92 @@ def prepare(model, gamma: np.ndarray, *, timeout: float = 120.0, should_stop=Non
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-        if proc.stderr is not None:
-            proc.stderr.close()
     if rc != 0:
         raise InvalidInput("model", "the model's kernel could not be compiled (the expressions are valid, but "
-                                    "numba refused the generated code); simplify the right-hand sides")
-    _prune_disk()
-    return True
+                                    "the compiler refused the generated code); simplify the right-hand sides")
+    return len(todo)
 
 
-def _compile_file(path: str) -> None:
-    """Child side of :func:`prepare`: import the kernel file, compile everything, mark it ready."""
-    p = Path(path)
-    key = p.stem[len("syncpin_k_"):]
-    warm(_import(key, p))
-    ready = p.with_suffix(".ready")
-    ready.write_text("")
+def _compile_files(parts: str, paths: list[str]) -> None:
+    """Child side of :func:`prepare`: import each kernel file, compile ``parts``, mark them ready."""
+    parts = tuple(parts.split(","))
+    for path in paths:
+        p = Path(path)
+        warm(_import(p.stem[len("syncpin_k_"):], p), parts)
+        for part in parts:
+            _ready(p, part).touch()
 
 
-def _prune_disk() -> None:
-    """Keep at most ``disk`` kernels: remove the least recently used (by their ready marker's mtime)."""
+def _prune_disk(keep: Path | None = None) -> None:
+    """Keep at most ``disk`` kernels in the directory: remove the least recently used (by the mtime of
+    their ``.used`` marker, else of their source) with their markers and numba's cache files."""
     d = kernel_dir()
-    readies = sorted(d.glob("syncpin_k_*.ready"), key=lambda q: q.stat().st_mtime)
-    excess = len(readies) - _LIMITS["disk"]
-    for r in readies[:max(0, excess)]:
-        stem = r.stem
-        for q in [r, d / f"{stem}.py", *(d / "__pycache__").glob(f"{stem}.*")]:
+    sources = list(d.glob("syncpin_k_*.py"))
+    excess = len(sources) - _LIMITS["disk"]
+    if excess <= 0:
+        return
+
+    def last_used(q: Path) -> float:
+        for m in (q.with_suffix(".used"), q):
             with contextlib.suppress(OSError):
-                q.unlink()
+                return m.stat().st_mtime
+        return 0.0
+
+    victims = [q for q in sorted(sources, key=last_used) if q != keep][:excess]
+    for q in victims:
+        stem = q.stem
+        for f in [q, *d.glob(f"{stem}.*"), *(d / "__pycache__").glob(f"{stem}.*")]:
+            with contextlib.suppress(OSError):
+                f.unlink()
+
+
+def builtin_couplings(dim: int, which: str = "single") -> list[np.ndarray]:
+    """The couplings warmed for each built-in model: ``single``, every Gamma with one entry 1 (component
+    b of the sender drives component a: x -> x, x -> y, ...; the paper's couplings are all of this kind);
+    ``diagonal``, only those with a == b; ``none``."""
+    if which not in ("single", "diagonal", "none"):
+        raise InvalidInput("kernel_warm", "must be one of single, diagonal, none")
+    out = []
+    for a in range(dim):
+        for b in range(dim):
+            if which == "single" or (which == "diagonal" and a == b):
+                g = np.zeros((dim, dim))
+                g[a, b] = 1.0
+                out.append(g)
+    return out
+
+
+def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0, should_stop=None) -> int:
+    """Compile (once per kernel directory) and load (in this process) the kernels of every built-in model
+    with each coupling of :func:`builtin_couplings`, so that their first use pays neither. The compiling
+    is done by one low-priority child under a lock in the kernel directory, so that processes starting
+    together compile each kernel once. Returns the number of kernels loaded."""
+    import fcntl
+
+    from engine.models import builtin_models, get_model
+
+    models = [get_model(m["name"]) for m in builtin_models()]
+    pairs = [(m, g) for m in models for g in builtin_couplings(m.dim, which)]
+    if not pairs:
+        return 0
+    with open(kernel_dir() / ".compile.lock", "w") as lock:
+        while True:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if should_stop is not None and should_stop():
+                    raise CompileCancelled() from None
+                time.sleep(0.1)
+        try:
+            prepare(pairs, parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    for m, g in pairs:
+        if should_stop is not None and should_stop():
+            raise CompileCancelled()
+        warm(load(m, g), parts)
+    return len(pairs)
 
 
 def check_source_size(model, limit: int | None = None, field: str = "model.rhs") -> int:

@@ -19,6 +19,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba.core.errors import NumbaError
 
 from engine import kernels
 from engine.errors import InvalidInput
@@ -111,7 +112,13 @@ def lyapunov_curve(model: NodeModel, gamma: np.ndarray, sigmas: np.ndarray, *, t
     def run(n):
         if n <= 0:
             return
-        status = mod.msf_run(s, P, sig, V, logacc, dt, n, _RENORM_EVERY)
+        try:
+            status = mod.msf_run(s, P, sig, V, logacc, dt, n, _RENORM_EVERY)
+        except NumbaError:
+            # the first call compiles; the compiler's message names our generated code, not the user's input
+            raise InvalidInput("model", "the model's kernel could not be compiled (the expressions are valid, "
+                                        "but the compiler refused the generated code); simplify the "
+                                        "right-hand sides") from None
         # checked here as well: the kernel's own checks end a diverging run early, but under its fast-math
         # flags LLVM may fold an isfinite test on a value it derived; these arrays are tiny
         if status == 0 and not np.all(np.isfinite(s)):
