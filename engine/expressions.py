@@ -356,9 +356,10 @@ def evaluate(e: Expr, env: dict[str, float]) -> float:
         return evaluate(e.args[0], env) / b if b != 0.0 else math.copysign(math.inf, evaluate(e.args[0], env))
     if op == "pow":
         try:
-            return float(evaluate(e.args[0], env) ** e.args[1])
+            v = evaluate(e.args[0], env) ** e.args[1]
         except (OverflowError, ZeroDivisionError):
             return math.inf
+        return math.nan if isinstance(v, complex) else float(v)  # a negative base: NaN, as in the kernels
     if op == "sign":
         v = evaluate(e.args[0], env)
         return (v > 0) - (v < 0)

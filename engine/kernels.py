@@ -30,7 +30,7 @@ Layouts (chosen so that the innermost loop runs over independent lanes and vecto
 
 Cache: ``$SYNCPIN_KERNEL_DIR`` or ``~/.cache/syncpin/kernels``. The file name is a hash of this module's
 own source, the model structure and Gamma, so editing this file invalidates old kernels. The cache is
-bounded (:func:`set_cache_limits`): at most ``memory`` kernel modules stay imported in one process and at
+bounded (:func:`configure`): at most ``memory`` kernel modules stay imported in one process and at
 most ``disk`` kernels (their source and numba's machine code, about 100-200 KB each) stay on disk; both
 evict the least recently used. :func:`prepare` compiles a kernel in a separate process that a caller can
 kill (time limit, cancellation): numba's compiler holds the GIL and cannot be interrupted in-process.
@@ -69,6 +69,12 @@ FASTMATH = False
 # which a linear equation does not amplify in direction (measured: Lambda differs by <1e-12 relative
 # between a lane run alone and inside an 81-lane grid; see docs/benchmarks-dynamics.md). Worth ~1.6x.
 MSF_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+def _fm(flags) -> str:
+    """Source text of a fastmath argument, in a fixed order (the kernel file must not depend on set order)."""
+    return repr(flags) if isinstance(flags, bool) else "{" + ", ".join(repr(f) for f in sorted(flags)) + "}"
+
 # Characters of the generated point functions above which a model is refused (InvalidInput on
 # ``model.rhs``): numba's compile time grows faster than linearly with straight-line code. The built-in
 # models need 1-3 KB; the service passes its own limit (Settings.max_kernel_source).
@@ -76,17 +82,19 @@ MAX_SOURCE_CHARS = 60_000
 
 _LOCK = threading.Lock()
 _LOADED: "OrderedDict[str, object]" = OrderedDict()
-_LIMITS = {"memory": 64, "disk": 256}  # see set_cache_limits
+_LIMITS = {"memory": 64, "disk": 256, "max_source": MAX_SOURCE_CHARS}  # see configure()
 _SELF_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
 
 
-def set_cache_limits(*, memory: int | None = None, disk: int | None = None) -> None:
-    """Bound the kernel cache: at most ``memory`` imported kernel modules per process, ``disk`` kernels
-    in the cache directory (least recently used evicted first). Defaults 64 and 256."""
-    for name, v in (("memory", memory), ("disk", disk)):
+def configure(*, memory: int | None = None, disk: int | None = None, max_source: int | None = None) -> None:
+    """Process-wide limits (the service passes its settings at process start): at most ``memory``
+    imported kernel modules per process and ``disk`` kernels in the cache directory, least recently used
+    evicted first (defaults 64 and 256); ``max_source``: characters of generated point functions above
+    which a model is refused (default :data:`MAX_SOURCE_CHARS`)."""
+    for name, v in (("memory", memory), ("disk", disk), ("max_source", max_source)):
         if v is not None:
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise InvalidInput(f"kernel_cache_{name}", "must be a positive integer")
+                raise InvalidInput(name, "must be a positive integer")
             _LIMITS[name] = v
 
 
@@ -137,7 +145,7 @@ def load(model, gamma: np.ndarray):
 
     Its functions compile (or load from numba's disk cache) at their first call, in this process; use
     :func:`prepare` first to compile in a killable process. Marks the kernel as recently used in memory
-    and on disk, evicting the least recently used beyond the limits of :func:`set_cache_limits`."""
+    and on disk, evicting the least recently used beyond the limits of :func:`configure`."""
     gamma = np.asarray(gamma, dtype=np.float64)
     key = kernel_key(model, gamma)
     with _LOCK:
@@ -216,7 +224,7 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
     code = "import sys; from engine.kernels import _compile_files; _compile_files(sys.argv[1], sys.argv[2:])"
     proc = subprocess.Popen([sys.executable, "-c", code, ",".join(parts), *todo], env=env, cwd=root,
                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            preexec_fn=(lambda: os.nice(nice)) if nice else None)
+                            preexec_fn=lambda: _child_setup(nice))
     deadline = time.monotonic() + timeout
     try:
         while True:
@@ -238,6 +246,17 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
         raise InvalidInput("model", "the model's kernel could not be compiled (the expressions are valid, but "
                                     "the compiler refused the generated code); simplify the right-hand sides")
     return len(todo)
+
+
+def _child_setup(nice: int) -> None:
+    # dies with its parent (a pool process killed at its time limit must not leave a compiler running)
+    with contextlib.suppress(Exception):
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    if nice:
+        os.nice(nice)
 
 
 def _compile_files(parts: str, paths: list[str]) -> None:
@@ -324,8 +343,8 @@ def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0,
 
 def check_source_size(model, limit: int | None = None, field: str = "model.rhs") -> int:
     """Characters of ``model``'s generated point functions; InvalidInput(field) above ``limit``
-    (default :data:`MAX_SOURCE_CHARS`). Cheap: runs the code generator, compiles nothing."""
-    limit = MAX_SOURCE_CHARS if limit is None else limit
+    (default: the configured ``max_source``). Cheap: runs the expression emitter, compiles nothing."""
+    limit = _LIMITS["max_source"] if limit is None else limit
     ren = _rename(model)
     exprs = list(model.trees) + [j for row in model.jacobian for j in row]
     lines, _ = ex.emit_program(exprs, ren)
@@ -562,7 +581,7 @@ def _dimension_helpers(em: Emitter, d: int) -> None:
     r = range(d)
     # used by the MSF driver (and rhs, which only moves values), so they carry its fast-math flags; LLVM
     # inlines them
-    inl = f"@njit(cache=True, error_model=\"numpy\", fastmath={MSF_FASTMATH!r})"
+    inl = f"@njit(cache=True, error_model=\"numpy\", fastmath={_fm(MSF_FASTMATH)})"
     defs = {
         "load(a)": _tuple(f"a[{i}]" for i in r),
         "lane(V, k)": _tuple(f"V[{i}, k]" for i in r),
@@ -599,7 +618,9 @@ def _point_function(em: Emitter, header: str, model, exprs, result, uses_params:
 
 
 def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
-    """The kernel file for ``model`` with coupling ``gamma``: per-model point functions + the drivers."""
+    """The kernel file for ``model`` with coupling ``gamma``: per-model point functions + the drivers.
+    Raises InvalidInput on ``model.rhs`` when the point functions would exceed the configured size."""
+    check_source_size(model)
     d = model.dim
     g = [[float(gamma[a][b]) for b in range(d)] for a in range(d)]
     ren = _rename(model)
@@ -642,14 +663,14 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
     # inside the MSF driver and shares its fast-math flags
     for name in ("f", "jv", "gv"):
         em(f"{name} = njit(cache=True, error_model='numpy')({name})")
-    em(f"tangent = njit(cache=True, error_model='numpy', fastmath={MSF_FASTMATH!r})(tangent)", "")
+    em(f"tangent = njit(cache=True, error_model='numpy', fastmath={_fm(MSF_FASTMATH)})(tangent)", "")
 
     # the MSF driver, its holes filled with the tableau's stages
     fill = Emitter(2)
     fill(*(MSF_MAP_STEP if model.discrete else MSF_FLOW_STEP))
     tang = Emitter(3)
     tang(*(MSF_MAP_TANGENT if model.discrete else MSF_TANGENT_STEP))
-    em(MSF_DRIVER.format(fm=repr(MSF_FASTMATH), base_step="\n".join(fill.lines),
+    em(MSF_DRIVER.format(fm=_fm(MSF_FASTMATH), base_step="\n".join(fill.lines),
                          tangent_step="\n".join(tang.lines)))
     em(RHS_FUNCTION)
     _network_functions(em, model, g, src_comps)
@@ -658,7 +679,7 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
         step("net_map(X, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
     else:
         step(*network_step(tableau))
-    em(NETWORK_DRIVER.format(fm=repr(FASTMATH), network_step="\n".join(step.lines)))
+    em(NETWORK_DRIVER.format(fm=_fm(FASTMATH), network_step="\n".join(step.lines)))
     return em.text()
 
 
@@ -701,7 +722,7 @@ def _network_functions(em: Emitter, model, g, src_comps) -> None:
                    for b in range(d))
         em(f"cu = gv({u})")
 
-    em(_JIT.format(fm=repr(FASTMATH)))
+    em(_JIT.format(fm=_fm(FASTMATH)))
     if not model.discrete:
         with em.block("def net_deriv(X, OUT, P, eps, eta, indptr, indices, data, pin, ACC):"):
             em("# eqs. (3)-(4) with errata 3-4: F(x_i) + eps Gamma (sum_j A_ij x_j + eta (x_pin(i) - x_i))",

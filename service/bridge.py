@@ -69,11 +69,57 @@ def build_pattern(network, pattern, field: str = "pattern"):
 
 
 def build_model(model: wire.Model, field: str = "model"):
-    from engine import models
+    from engine import kernels, models
+    from engine.errors import InvalidInput
 
     if model.name == "custom":
-        return models.custom_model(list(model.state), dict(model.params), dict(model.rhs), model.discrete)
+        m = models.custom_model(list(model.state), dict(model.params), dict(model.rhs), model.discrete)
+        try:  # before anything compiles: the size of the code the kernels would be generated from
+            kernels.check_source_size(m, field=f"{field}.rhs")
+        except InvalidInput as exc:
+            raise InvalidInput(exc.field, f"{exc.reason}; the setting MAX_KERNEL_SOURCE raises the limit") from None
+        return m
     return models.get_model(model.name, dict(model.params))
+
+
+def public_error(exc: BaseException) -> str:
+    """What a job error or a 500 body may say about an unexpected exception: its type and message, except
+    for the compiler's (numba, llvmlite), whose messages quote generated code and compiler internals."""
+    mod = type(exc).__module__ or ""
+    if mod.split(".")[0] in ("numba", "llvmlite"):
+        return "the model's kernel could not be compiled; simplify the right-hand sides"
+    return f"{type(exc).__name__}: {exc}"
+
+
+def configure_kernels(settings) -> None:
+    """The kernel cache bounds and the code-size limit of ``settings``, for this process (pool processes and
+    workers call it at start)."""
+    from engine import kernels
+
+    kernels.configure(memory=settings.kernel_cache_memory, disk=settings.kernel_cache_disk,
+                      max_source=settings.max_kernel_source)
+
+
+def warm_kernels(settings, parts, should_stop=None) -> int:
+    """Compile (once per kernel directory, in a child) and load the built-in models' kernels, so that the
+    first MSF or simulation of a built-in model pays neither (``KERNEL_WARM`` chooses the couplings)."""
+    from engine import kernels
+
+    if settings.kernel_warm == "none":
+        return 0
+    return kernels.warm_builtins(parts=parts, which=settings.kernel_warm, should_stop=should_stop)
+
+
+def prepare_kernel(settings, model, coupling, parts, should_stop=None) -> None:
+    """Compile the kernel of (model, coupling) in a killable child under ``KERNEL_COMPILE_TIMEOUT``
+    (engine.kernels.prepare); raises engine.kernels.CompileCancelled when ``should_stop`` turns true."""
+    from engine import kernels
+
+    try:
+        kernels.prepare([(model, coupling)], parts=parts, timeout=settings.kernel_compile_timeout,
+                        should_stop=should_stop)
+    except kernels.CompileTimeout as exc:
+        raise kernels.CompileTimeout(exc.field, f"{exc.reason} (setting KERNEL_COMPILE_TIMEOUT)") from None
 
 
 def coupling_matrix(coupling: list[list[float]], field: str = "coupling"):

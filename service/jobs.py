@@ -33,11 +33,18 @@ def _errors(values) -> list:
     return [_f(v) for v in values]
 
 
-def _inputs(req: wire.SimulationRequest):
+def _inputs(req: wire.SimulationRequest, settings: Settings, should_stop):
+    from engine.kernels import CompileCancelled
+
     network = bridge.build_network(req.network)
     pattern = bridge.build_pattern(network, req.pattern)
     model = bridge.build_model(req.model)
-    return network, pattern, model, bridge.coupling_matrix(req.coupling)
+    coupling = bridge.coupling_matrix(req.coupling)
+    try:  # numba's compiler cannot be interrupted in-process: compile in a child that a DELETE can kill
+        bridge.prepare_kernel(settings, model, coupling, ("net",), should_stop)
+    except CompileCancelled:
+        raise Stop("stopped while compiling") from None
+    return network, pattern, model, coupling
 
 
 def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> float:
@@ -60,9 +67,10 @@ def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fi
 
     try:
         if req.sweep is None:
-            _single(store, cur, req, emitter, should_stop)
+            _single(store, settings, cur, req, emitter, should_stop)
         else:
-            _sweep_task(store, cur, req, emitter, should_stop, int(fields.get("lo", 0)), int(fields.get("hi", 0)))
+            _sweep_task(store, settings, cur, req, emitter, should_stop, int(fields.get("lo", 0)),
+                        int(fields.get("hi", 0)))
     except Exception as exc:
         from engine.simulate import Cancelled
 
@@ -80,10 +88,11 @@ def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fi
         emitter.close()
 
 
-def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop) -> None:
+def _single(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, emitter,
+            should_stop) -> None:
     from engine.simulate import simulate
 
-    network, pattern, model, coupling = _inputs(req)
+    network, pattern, model, coupling = _inputs(req, settings, should_stop)
     horizon = req.t_transient + req.t_measure
     sample_every = req.sample_every or horizon / DEFAULT_SAMPLES
     if model.discrete:
@@ -123,11 +132,11 @@ def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitt
     _succeed(store, cur.job_id, out)
 
 
-def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop, lo: int,
-                hi: int) -> None:
+def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, emitter,
+                should_stop, lo: int, hi: int) -> None:
     from engine.simulate import sweep
 
-    network, pattern, model, coupling = _inputs(req)
+    network, pattern, model, coupling = _inputs(req, settings, should_stop)
     dt = sweep_dt(req, network, pattern, model, coupling)
     channel = f"x:{cur.task}"
     mark = store.mark(cur.job_id, channel)

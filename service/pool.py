@@ -11,6 +11,7 @@ import asyncio
 import multiprocessing as mp
 import os
 import signal
+import threading
 import traceback
 from dataclasses import dataclass
 
@@ -60,6 +61,10 @@ def _child(conn, settings_json: str) -> None:
         import engine.msf  # noqa: F401
     except Exception:
         pass
+    bridge.configure_kernels(settings)
+    # The built-in models' MSF kernels, loaded in the background while requests are served (numba's
+    # compiler lock keeps this and a request's own compile apart).
+    threading.Thread(target=_warm, args=(settings,), name="warm-kernels", daemon=True).start()
     from engine.errors import InvalidInput
 
     while True:
@@ -76,11 +81,20 @@ def _child(conn, settings_json: str) -> None:
         except InvalidInput as exc:
             out = ("invalid", exc.field, exc.reason)
         except Exception as exc:  # noqa: BLE001 - reported to the caller, never a crash of the pool
-            out = ("error", f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=5))
+            out = ("error", bridge.public_error(exc), traceback.format_exc(limit=5))
         try:
             conn.send(out)
         except (EOFError, OSError):
             return
+
+
+def _warm(settings) -> None:
+    from service import bridge
+
+    try:
+        bridge.warm_kernels(settings, parts=("msf",))
+    except Exception:  # noqa: BLE001 - warm-up is an optimisation; a request compiles what it needs
+        traceback.print_exc()
 
 
 class _Proc:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -47,6 +48,19 @@ class Settings(BaseSettings):
     max_msf_time: float = Field(1e5, gt=0, description="num_points x (t_transient + t_measure)")
     default_dt: float = Field(0.01, gt=0, description="dt assumed for limits when a request gives none")
     max_expression_chars: int = Field(2_000, ge=1)
+    max_kernel_source: int = Field(60_000, ge=1, description="characters of the generated per-model kernel code "
+                                   "(right-hand sides and Jacobian, common subexpressions shared); a model above it "
+                                   "is a 422 on model.rhs")
+
+    # Compiled kernels (engine.kernels): bounded LRU caches, a killable compile, warm built-ins.
+    kernel_cache_memory: int = Field(64, ge=1, description="kernel modules kept imported per process (LRU)")
+    kernel_cache_disk: int = Field(256, ge=1, description="kernels kept in the kernel directory (LRU); each "
+                                   "is about 100-200 KB of source and machine code")
+    kernel_compile_timeout: float = Field(60.0, gt=0, description="seconds a worker's kernel compile may take "
+                                          "(in a child process, killed on cancel or timeout)")
+    kernel_warm: Literal["single", "diagonal", "none"] = Field(
+        "single", description="built-in kernels compiled/loaded when pool processes and workers start: every "
+        "built-in model with every one-entry coupling (single), with the diagonal ones only, or none")
 
     # Queue and workers.
     job_ttl: int = Field(7 * 24 * 3600, ge=60, description="seconds a job and its events are kept")

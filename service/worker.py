@@ -52,6 +52,10 @@ class Worker:
             cur.stop, cur.reason = True, "shutdown"
 
     def run(self) -> None:
+        from service import bridge
+
+        bridge.configure_kernels(self.settings)
+        threading.Thread(target=self._warm_kernels, name="warm-kernels", daemon=True).start()
         self.store.ensure_group()
         hb = threading.Thread(target=self._heartbeat_loop, name="heartbeat", daemon=True)
         hb.start()
@@ -74,6 +78,20 @@ class Worker:
                 time.sleep(1.0)
         self.store.forget_worker(self.name)  # a clean stop leaves no stale entry behind
         log.info("worker %s stopped", self.name)
+
+    def _warm_kernels(self) -> None:
+        """The built-in models' network (and MSF, for predictions) kernels, compiled once per kernel
+        directory and loaded here while tasks are already being taken."""
+        from engine.kernels import CompileCancelled
+        from service import bridge
+
+        try:
+            n = bridge.warm_kernels(self.settings, parts=("net", "msf"), should_stop=self.stopping.is_set)
+            log.info("worker %s: %d built-in kernels ready", self.name, n)
+        except CompileCancelled:
+            pass
+        except Exception:  # noqa: BLE001 - warm-up is an optimisation; a task compiles what it needs
+            log.exception("warming the built-in kernels failed")
 
     # ----------------------------------------------------------------------------------- heartbeat
     def _publish_heartbeat(self, store: WorkerStore) -> None:
@@ -169,7 +187,9 @@ class Worker:
                 store.fail(job_id, message=f"{exc.field}: {exc.reason}", attempts=attempts, dead_letter=False)
                 store.ack(entry_id)
                 return
-            message = f"{type(exc).__name__}: {exc}"
+            from service.bridge import public_error
+
+            message = public_error(exc)
             log.exception("task %s/%s failed (attempt %d)", job_id, task, attempts)
             store.record(job_id, last_error=message[:2000])
             if attempts >= self.settings.max_attempts:

@@ -62,6 +62,15 @@ def test_parse_and_evaluate_match_python(text, expected):
         ("x" + " + x" * 300, "nested too deeply"),
         (None, "terms"),  # a balanced sum of 256 terms: shallow, but more nodes than allowed
         ("x" * 3000, "longer than"),
+        # issue 10: constant folding must not hand a complex or infinite number to the compiler
+        ("(-2)**0.5*x", "complex"),
+        ("1e12*" * 30 + "x", "overflows"),
+        ("x/0", "division by the constant 0"),
+        ("x/(1 - 1)", "division by the constant 0"),
+        ("0**-1 + x", "negative power"),
+        # a 400-digit integer overflowed float() before the range check
+        ("1" * 400 + "*x", "numeric literal of 400 characters"),
+        ("0." + "0" * 80 + "1*x", "numeric literal of 83 characters"),
     ],
 )
 def test_refuses_everything_outside_the_grammar(text, why):
