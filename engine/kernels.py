@@ -450,6 +450,9 @@ def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):
     # renormalising every `renorm` steps (Benettin) into logacc. Returns 0, or 1 if the base trajectory
     # became non-finite, or 2 if a tangent vector did.
     nl = sig.shape[0]
+    # growth factors are multiplied up per lane and their log taken only when the product leaves
+    # [1e-200, 1e200] or the call ends: one log per lane per call instead of one per renormalisation
+    prod = np.ones(nl)
     x = load(s)
     for step in range(n_steps):
 {base_step}
@@ -473,8 +476,14 @@ def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):
                     logacc[k] += -690.7755278982137
                     set_lane(V, k, UNIT)
                 else:
-                    logacc[k] += math.log(nrm)
                     set_lane(V, k, scale(v, 1.0 / nrm))
+                    p = prod[k] * nrm
+                    if p > 1e200 or p < 1e-200:
+                        logacc[k] += math.log(p)
+                        p = 1.0
+                    prod[k] = p
+    for k in range(nl):
+        logacc[k] += math.log(prod[k])
     store(s, x)
     return 0
 '''
