@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import math
 import importlib.util
 import os
 import re
@@ -376,7 +377,14 @@ RK4 = Tableau("classical RK4", a=((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), b=(1
 
 
 def _coef(c: float, h: str) -> str:
-    return h if c == 1.0 else f"{c!r} * {h}"
+    """c*h as source; 1/6 is written h / 6.0 (not 0.1666... * h, which rounds differently), as the
+    hand-written RK4 does, so that trajectories do not change with the code generator."""
+    if c == 1.0:
+        return h
+    inv = 1.0 / c
+    if inv == round(inv) and abs(inv) > 1 and math.frexp(inv)[0] != 0.5:
+        return f"{h} / {inv!r}"
+    return f"{c!r} * {h}"
 
 
 def rk_step(tab: Tableau, y: str, deriv, h: str = "dt", k: str = "k", point: str = "Y") -> list[str]:
@@ -450,6 +458,7 @@ def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):
     # renormalising every `renorm` steps (Benettin) into logacc. Returns 0, or 1 if the base trajectory
     # became non-finite, or 2 if a tangent vector did.
     nl = sig.shape[0]
+    pp = params(P)
     # growth factors are multiplied up per lane and their log taken only when the product leaves
     # [1e-200, 1e200] or the call ends: one log per lane per call instead of one per renormalisation
     prod = np.ones(nl)
@@ -488,10 +497,10 @@ def msf_run(s, P, sig, V, logacc, dt, n_steps, renorm):
     return 0
 '''
 
-MSF_FLOW_STEP = rk_step(RK4, "x", lambda i, p: f"f({p}, P)", point="X")
-MSF_TANGENT_STEP = rk_step(RK4, "v", lambda i, p: f"tangent(X{i}, {p}, sg, P)", k="l", point="W")
-MSF_MAP_STEP = ["X1 = x", "x = f(x, P)"]
-MSF_MAP_TANGENT = ["u = jv(X1, v, P)", "v = axpy(u, -sg, gv(u))"]
+MSF_FLOW_STEP = rk_step(RK4, "x", lambda i, p: f"f({p}, pp)", point="X")
+MSF_TANGENT_STEP = rk_step(RK4, "v", lambda i, p: f"tangent(X{i}, {p}, sg, pp)", k="l", point="W")
+MSF_MAP_STEP = ["X1 = x", "x = f(x, pp)"]
+MSF_MAP_TANGENT = ["u = jv(X1, v, pp)", "v = axpy(u, -sg, gv(u))"]
 
 NETWORK_DRIVER = _JIT + '''
 def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, measure_every, step0,
@@ -530,7 +539,7 @@ RHS_FUNCTION = '''@njit(cache=True, error_model="numpy")
 def rhs(s, P):
     # F(x) at one point (tests, reference)
     out = np.empty(DIM)
-    store(out, f(load(s), P))
+    store(out, f(load(s), params(P)))
     return out
 '''
 
@@ -611,6 +620,15 @@ def _dimension_helpers(em: Emitter, d: int) -> None:
     em(f"UNIT = {_tuple(repr(float(1.0 / np.sqrt(d))) for _ in r)}", "")
 
 
+def _param_helpers(em: Emitter, npar: int) -> None:
+    """Parameters as a tuple, read once per node (not once per lane: the lane loop stores to arrays
+    that LLVM cannot prove distinct from P)."""
+    r = range(npar)
+    em("@njit(cache=True, error_model=\"numpy\")", "def params(P):", f"    return {_tuple(f'P[{k}]' for k in r)}", "")
+    em("@njit(cache=True, error_model=\"numpy\")", "def params_row(P, i):",
+       f"    return {_tuple(f'P[i, {k}]' for k in r)}", "")
+
+
 def _point_function(em: Emitter, header: str, model, exprs, result, uses_params: bool = True) -> None:
     """A point function: unpack x (and p), the CSE'd program of ``exprs``, then ``result(values)``."""
     d, npar = model.dim, len(model.param_names)
@@ -647,6 +665,7 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
        "from engine.kernels import accumulate_errors, finite_lane0", "")
     em(f"DIM = {d}", f"NPAR = {len(model.param_names)}", f"DISCRETE = {bool(model.discrete)}", "")
     _dimension_helpers(em, d)
+    _param_helpers(em, len(model.param_names))
 
     # F(x)
     _point_function(em, "def f(x, p):", model, model.trees, _tuple)
@@ -738,7 +757,7 @@ def _network_functions(em: Emitter, model, g, src_comps) -> None:
                "nl = X.shape[2]")
             with em.block("for i in range(X.shape[0]):"):
                 neighbour_sums("X")
-                em("c = pin[i]", "p = P[i]")
+                em("c = pin[i]", "p = params_row(P, i)")
                 with em.block("for l in range(nl):"):
                     em(f"x = {xs}", "fx = f(x, p)")
                     coupling("X", lambda b: f"x[{b}]")
@@ -748,7 +767,7 @@ def _network_functions(em: Emitter, model, g, src_comps) -> None:
             em("# coupled maps: x_i <- F(x_i) + eps Gamma (sum_j A_ij F(x_j) + eta (F(x_pin(i)) - F(x_i)))",
                "nl = X.shape[2]")
             with em.block("for i in range(X.shape[0]):"):
-                em("p = P[i]")
+                em("p = params_row(P, i)")
                 with em.block("for l in range(nl):"):
                     em(f"fx = f({xs}, p)", *[f"FX[i, {a}, l] = fx[{a}]" for a in range(d)])
             with em.block("for i in range(X.shape[0]):"):

@@ -113,8 +113,8 @@ def test_an_rk_method_is_its_tableau():
     assert _run_step(kernels.RK4, h) == pytest.approx(taylor, rel=1e-15)
     assert _run_step(three_eighths, h) == pytest.approx(taylor, rel=1e-15)
     assert _run_step(heun, h) == pytest.approx(1 - h + h**2 / 2, rel=1e-15)
-    # RK4's update uses the exact small integers 1, 2, 2, 1 times h/6
-    assert _step_lines(kernels.RK4)[-1] == "x = axpy(x, 0.16666666666666666 * dt, add(axpy(axpy(k1, 2.0, k2), 2.0, k3), k4))"
+    # RK4's update: the exact small integers 1, 2, 2, 1 times dt / 6.0 (as hand-written RK4 rounds it)
+    assert _step_lines(kernels.RK4)[-1] == "x = axpy(x, dt / 6.0, add(axpy(axpy(k1, 2.0, k2), 2.0, k3), k4))"
     assert any("axpy(axpy(x" in line for line in _step_lines(three_eighths))  # stage 3 uses k1 and k2
 
 
