@@ -42,6 +42,10 @@ def _inputs(req: wire.SimulationRequest, settings: Settings, should_stop):
     coupling = bridge.coupling_matrix(req.coupling)
     try:  # numba's compiler cannot be interrupted in-process: compile in a child that a DELETE can kill
         bridge.prepare_kernel(settings, model, coupling, ("net",), should_stop)
+        st = req.stability
+        if st is not None and st.model is not None:  # the MSF behind the predicted thresholds
+            bridge.prepare_kernel(settings, bridge.build_model(st.model, "stability.model"),
+                                  bridge.coupling_matrix(st.coupling, "stability.coupling"), ("msf",), should_stop)
     except CompileCancelled:
         raise Stop("stopped while compiling") from None
     return network, pattern, model, coupling

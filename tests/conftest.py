@@ -29,6 +29,9 @@ TEST_ENV = {
     "CLAIM_TIMEOUT": "3",
     "HEARTBEAT_INTERVAL": "0.5",
     "LOG_LEVEL": "WARNING",
+    # no background compile of the built-in kernels (minutes of CPU on a fresh kernel directory);
+    # tests/service/test_kernels_service.py turns it on where it is the subject
+    "KERNEL_WARM": "none",
 }
 
 
