@@ -597,9 +597,9 @@ def _gamma_terms(g, a: int) -> list[str]:
 def _dimension_helpers(em: Emitter, d: int) -> None:
     """Tuple arithmetic for d-vectors (numba keeps d-tuples in registers)."""
     r = range(d)
-    # used by the MSF driver (and rhs, which only moves values), so they carry its fast-math flags; LLVM
-    # inlines them
-    inl = f"@njit(cache=True, error_model=\"numpy\", fastmath={_fm(MSF_FASTMATH)})"
+    # used by the MSF driver (and rhs, which only moves values), so they carry its fast-math flags;
+    # inlined by numba itself (no dispatcher or cache file of their own: measured ~25% less cold compile)
+    inl = f"@njit(inline=\"always\", error_model=\"numpy\", fastmath={_fm(MSF_FASTMATH)})"
     defs = {
         "load(a)": _tuple(f"a[{i}]" for i in r),
         "lane(V, k)": _tuple(f"V[{i}, k]" for i in r),
@@ -610,9 +610,9 @@ def _dimension_helpers(em: Emitter, d: int) -> None:
     }
     for sig, body in defs.items():
         em(inl, f"def {sig}:", f"    return {body}", "")
-    # the divergence checks are strict functions: under the driver's fast-math flags LLVM may assume
-    # finite values and fold them away
-    strict = "@njit(cache=True, error_model=\"numpy\")"
+    # the divergence checks end a diverging MSF run early where they fire; inside the fast-math driver LLVM
+    # may still fold them, so engine.msf checks the state and tangent vectors again after every call
+    strict = "@njit(inline=\"always\", error_model=\"numpy\")"
     em(strict, "def finite(x):", "    return math.isfinite(" + " + ".join(f"x[{i}]" for i in r) + ")", "")
     em(strict, "def isfinite(a):", "    return math.isfinite(a)", "")
     em(inl, "def store(a, x):", *[f"    a[{i}] = x[{i}]" for i in r], "")
@@ -624,8 +624,8 @@ def _param_helpers(em: Emitter, npar: int) -> None:
     """Parameters as a tuple, read once per node (not once per lane: the lane loop stores to arrays
     that LLVM cannot prove distinct from P)."""
     r = range(npar)
-    em("@njit(cache=True, error_model=\"numpy\")", "def params(P):", f"    return {_tuple(f'P[{k}]' for k in r)}", "")
-    em("@njit(cache=True, error_model=\"numpy\")", "def params_row(P, i):",
+    em("@njit(inline=\"always\", error_model=\"numpy\")", "def params(P):", f"    return {_tuple(f'P[{k}]' for k in r)}", "")
+    em("@njit(inline=\"always\", error_model=\"numpy\")", "def params_row(P, i):",
        f"    return {_tuple(f'P[i, {k}]' for k in r)}", "")
 
 
