@@ -29,7 +29,8 @@ Layouts (chosen so that the innermost loop runs over independent lanes and vecto
 - network: ``X[n, DIM, L]`` for n = N nodes + M controllers and L lanes (sweep values of eta or epsilon).
 
 Cache: ``$SYNCPIN_KERNEL_DIR`` or ``~/.cache/syncpin/kernels``. The file name is a hash of this module's
-own source, the model structure and Gamma, so editing this file invalidates old kernels. The cache is
+and ``engine.expressions``' source, the model structure and Gamma, so editing the generator invalidates
+old kernels. The cache is
 bounded (:func:`configure`): at most ``memory`` kernel modules stay imported in one process and at
 most ``disk`` kernels (their source and numba's machine code, about 100-200 KB each) stay on disk; both
 evict the least recently used. :func:`prepare` compiles a kernel in a separate process that a caller can
@@ -84,7 +85,8 @@ MAX_SOURCE_CHARS = 60_000
 _LOCK = threading.Lock()
 _LOADED: "OrderedDict[str, object]" = OrderedDict()
 _LIMITS = {"memory": 64, "disk": 256, "max_source": MAX_SOURCE_CHARS}  # see configure()
-_SELF_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
+# the generator is this module and the expression emitter: editing either invalidates old kernel files
+_SELF_HASH = hashlib.sha256(Path(__file__).read_bytes() + Path(ex.__file__).read_bytes()).hexdigest()[:16]
 
 
 def configure(*, memory: int | None = None, disk: int | None = None, max_source: int | None = None) -> None:
