@@ -30,10 +30,9 @@ Layouts (chosen so that the innermost loop runs over independent lanes and vecto
 
 Cache: ``$SYNCPIN_KERNEL_DIR`` or ``~/.cache/syncpin/kernels``. The file name is a hash of this module's
 and ``engine.expressions``' source, the model structure and Gamma, so editing the generator invalidates
-old kernels. The cache is
-bounded (:func:`configure`): at most ``memory`` kernel modules stay imported in one process and at
-most ``disk`` kernels (their source and numba's machine code, about 100-200 KB each) stay on disk; both
-evict the least recently used. :func:`prepare` compiles a kernel in a separate process that a caller can
+old kernels. The cache is bounded (:func:`configure`): at most ``memory`` kernel modules stay imported in
+one process (about 2 MB of RSS each, both parts loaded) and at most ``disk`` kernels stay on disk (source
+and numba's machine code, about 0.4 MB each with both parts); both evict the least recently used. :func:`prepare` compiles a kernel in a separate process that a caller can
 kill (time limit, cancellation): numba's compiler holds the GIL and cannot be interrupted in-process.
 """
 

@@ -55,7 +55,7 @@ class Settings(BaseSettings):
     # Compiled kernels (engine.kernels): bounded LRU caches, a killable compile, warm built-ins.
     kernel_cache_memory: int = Field(64, ge=1, description="kernel modules kept imported per process (LRU)")
     kernel_cache_disk: int = Field(256, ge=1, description="kernels kept in the kernel directory (LRU); each "
-                                   "is about 100-200 KB of source and machine code")
+                                   "is about 0.4 MB of source and machine code (MSF and network parts)")
     kernel_compile_timeout: float = Field(60.0, gt=0, description="seconds a worker's kernel compile may take "
                                           "(in a child process, killed on cancel or timeout)")
     kernel_warm: Literal["single", "diagonal", "none"] = Field(
