@@ -64,17 +64,19 @@ from engine.errors import InvalidInput
 # a single run (the service splits sweeps into chunks and relies on this). 'nnan'/'ninf' would also delete
 # the divergence checks. Measured cost of giving up contraction: ~5% on the network kernel.
 FASTMATH = False
-# The MSF kernel: every fast-math flag except 'nnan'/'ninf' (which would delete the divergence checks).
-# Its lanes are tangent vectors of one shared base trajectory, which is scalar code and the same for any
-# grid; a lane's vector only sees last-bit differences between the vector body and the remainder loop,
-# which a linear equation does not amplify in direction (measured: Lambda differs by <1e-12 relative
-# between a lane run alone and inside an 81-lane grid; see docs/benchmarks-dynamics.md). Worth ~1.6x.
+# The MSF kernel: every fast-math flag except 'nnan'/'ninf' (with them LLVM may assume away the
+# non-finite values that signal divergence; engine.msf re-checks after each call all the same). Its lanes
+# are tangent vectors of one shared base trajectory, which is scalar code and the same for any grid; a
+# lane's vector only sees last-bit differences between the vector body and the remainder loop, which a
+# linear equation does not amplify in direction (measured: Lambda differs by at most 4e-16 relative between
+# a sigma alone and inside an 81-lane grid; docs/benchmarks-dynamics.md). Worth ~1.6x on the MSF curve.
 MSF_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 def _fm(flags) -> str:
     """Source text of a fastmath argument, in a fixed order (the kernel file must not depend on set order)."""
     return repr(flags) if isinstance(flags, bool) else "{" + ", ".join(repr(f) for f in sorted(flags)) + "}"
+
 
 # Characters of the generated point functions above which a model is refused (InvalidInput on
 # ``model.rhs``): numba's compile time grows faster than linearly with straight-line code. The built-in
