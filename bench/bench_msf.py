@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_msf.py            # full
     .venv/bin/python bench/bench_msf.py --quick    # shorter baseline horizon
+    .venv/bin/python bench/bench_msf.py --service  # first /v1/msf of a built-in model, warm-up on and off
 
 Ours: one pass of the generated numba kernel (all 81 sigma share one base trajectory; RK4, dt = 0.01),
 timed after compilation, best of 5; then the whole ``master_stability`` call (grid + the refinement pass
@@ -188,10 +189,69 @@ def compile_times() -> tuple[float, float]:
     return cold, warm
 
 
+def first_call_through_service() -> None:
+    """The first and second POST /v1/msf (Rossler x -> x) of a fresh service, with KERNEL_WARM=diagonal and
+    none, alternated; the kernel directory is filled first (by a service with warm-up), so that both
+    measure loading, not compiling."""
+    import glob
+    import socket
+
+    import httpx
+
+    work = tempfile.mkdtemp()
+    kdir = os.path.join(work, "kernels")
+
+    def start(warm: str):
+        with socket.socket() as sk:
+            sk.bind(("127.0.0.1", 0))
+            port = sk.getsockname()[1]
+        env = dict(os.environ, HOST="127.0.0.1", PORT=str(port), DATA_DIR=os.path.join(work, f"data{port}"),
+                   WORKERS="1", POOL_WORKERS="1", KERNEL_WARM=warm, SYNCPIN_KERNEL_DIR=kdir, LOG_LEVEL="WARNING",
+                   PYTHONPATH=ROOT)
+        proc = subprocess.Popen([sys.executable, "-m", "service"], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        url = f"http://127.0.0.1:{port}"
+        for _ in range(600):
+            try:
+                if httpx.get(url + "/readyz", timeout=2).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                pass
+            time.sleep(0.5)
+        return proc, url
+
+    body = {"model": {"name": "rossler"}, "coupling": [[1, 0, 0], [0, 0, 0], [0, 0, 0]], "num_points": 5,
+            "t_transient": 1, "t_measure": 5}
+    proc, _ = start("diagonal")
+    while len(glob.glob(kdir + "/*.msf.ready")) < 13 or len(glob.glob(kdir + "/*.net.ready")) < 13:
+        time.sleep(2)
+    proc.terminate()
+    proc.wait()
+    print("\nfirst POST /v1/msf of a new service (1 pool process), kernels on disk; Rossler x -> x, 5 sigma")
+    for warm in ("none", "diagonal", "none", "diagonal"):
+        proc, url = start(warm)
+        time.sleep(15)  # the pool's background loading of the built-in kernels
+        times = []
+        for seed in (0, 1):
+            t0 = time.perf_counter()
+            r = httpx.post(url + "/v1/msf", json=dict(body, seed=seed), timeout=120)
+            times.append(time.perf_counter() - t0)
+            assert r.status_code == 200, r.text
+        print(f"KERNEL_WARM={warm:9s} first {times[0]:.3f} s, second {times[1]:.3f} s")
+        proc.terminate()
+        proc.wait()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--service", action="store_true", help="only the first-call measurement through the service")
     args = ap.parse_args()
+    if args.service:
+        ticks = cpu_ticks()
+        first_call_through_service()
+        print(load_note(ticks))
+        return
     ticks = cpu_ticks()
     m = get_model("lorenz")
     lyapunov_curve(m, X_TO_Y, SIGMA, t_transient=1, t_measure=10)
