@@ -19,6 +19,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba.core.errors import NumbaError
 
 from engine import kernels
 from engine import cost
@@ -111,13 +112,29 @@ def lyapunov_curve(model: NodeModel, gamma: np.ndarray, sigmas: np.ndarray, *, t
     def run(n):
         if n <= 0:
             return
-        status = mod.msf_run(s, P, sig, V, logacc, dt, n, _RENORM_EVERY)
+        try:
+            status = mod.msf_run(s, P, sig, V, logacc, dt, n, _RENORM_EVERY)
+        except NumbaError:
+            # the first call compiles; the compiler's message names our generated code, not the user's input
+            raise InvalidInput("model", "the model's kernel could not be compiled (the expressions are valid, "
+                                        "but the compiler refused the generated code); simplify the "
+                                        "right-hand sides") from None
+        # checked here as well: the kernel's own checks end a diverging run early, but under its fast-math
+        # flags LLVM may fold an isfinite test on a value it derived; these arrays are tiny
+        if status == 0 and not np.all(np.isfinite(s)):
+            status = 1
+        elif status == 0 and not np.all(np.isfinite(V)):
+            status = 2
         if status == 1:
             raise ModelDiverged("model", f"the trajectory of {model.name} diverged (non-finite state); "
                                          "check the parameters and the initial box")
         if status == 2:
-            raise ModelDiverged("model", f"a tangent vector of {model.name} overflowed: Lambda is too large "
-                                         "to measure at these sigma values")
+            # a tangent vector grew by more than 1e308 within one renormalisation interval: either Lambda
+            # is beyond measuring at these sigma, or the trajectory is escaping faster than the state check
+            # (every few steps) sees it; both are a divergence of the model's variational equation
+            raise ModelDiverged("model", f"the variational equation of {model.name} diverged: a tangent vector "
+                                         "overflowed (Lambda too large to measure at these sigma values, or the "
+                                         "trajectory itself escaping)")
 
     run(n_tr)
     batches = np.empty((num_batches, nl))
