@@ -193,7 +193,9 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     zero = 1e-12 * float(network.degrees.max())
     sync = _cleaned(modes.synchronous_eigenvalues, zero)
     blocks_b = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero)) for b in modes.transverse_blocks)
-    finest = finest_blocks(network, pattern, blocks_b)
+    # The refinement re-diagonalises each finest block: clean its eigenvalues the same way.
+    finest = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero))
+                   for b in finest_blocks(network, pattern, blocks_b))
     transverse = (np.sort(np.concatenate([b.eigenvalues for b in finest]))[::-1] if finest else np.zeros(0))
     reasons: dict[str, str] = {}
     components = network.num_components

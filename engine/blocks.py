@@ -241,7 +241,15 @@ def _refine(network: Network, pattern: Pattern, groups: tuple, limit: int, opera
         if whole:
             out.append(BlockOperator(g, b, cluster_of))
             continue
-        for q in simultaneous_blocks(b, cluster_of):
+        try:
+            qs = simultaneous_blocks(b, cluster_of)
+        except ArithmeticError:
+            # The split would leave a coupling above VERIFY_TOL: the pattern is admissible only up to a weight
+            # tolerance (network.weight_tolerance), so its finer blocks are only nearly invariant. The
+            # cluster-level group is an exact invariant subspace of B: keep it whole rather than split wrongly.
+            out.append(BlockOperator(g, b, cluster_of) if operators else g)
+            continue
+        for q in qs:
             # each column of q lives on one cluster (simultaneous_blocks builds them cluster by cluster)
             col_cluster = cluster_of[np.argmax(np.abs(q), axis=0)]
             bb = q.T @ b @ q

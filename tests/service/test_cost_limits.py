@@ -63,10 +63,14 @@ def test_what_the_engine_would_refuse_later_is_refused_now(client):
     _refused(r, ["body", "control", "eta"], "MAX_STEPS")
     r = client.post("/v1/simulations", json=_sim(epsilon=1e300, control={"eta": 1.0}))
     _refused(r, ["body", "control", "eta"], "MAX_STEPS")
-    # weights: the same rule through d_max
-    heavy = {"num_nodes": 6, "edges": [[a, b, 1e290] for a, b, *_ in SIX_EDGES]}
+    # weights: the same rule through d_max (1e140 is inside engine.network.WEIGHT_RANGE, so the step decides)
+    heavy = {"num_nodes": 6, "edges": [[a, b, 1e140] for a, b, *_ in SIX_EDGES]}
     r = client.post("/v1/simulations", json=_sim(network=heavy, control={"eta": 1.0}))
     _refused(r, ["body", "control", "eta"], "MAX_STEPS")
+    # beyond the weight range the network itself is refused, naming the first edge
+    heavier = {"num_nodes": 6, "edges": [[a, b, 1e290] for a, b, *_ in SIX_EDGES]}
+    r = client.post("/v1/simulations", json=_sim(network=heavier, control={"eta": 1.0}))
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "network", "edges", 0], r.text
     # samples are counted with the step the engine will take
     r = client.post("/v1/simulations", json=_sim(t_transient=0, t_measure=5000, sample_every=0.01))
     _refused(r, ["body", "sample_every"], "MAX_SAMPLES")
