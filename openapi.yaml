@@ -1370,6 +1370,12 @@ components:
             type: number
           type: array
           title: Eigenvalues
+        complete:
+          type: boolean
+          title: Complete
+          description: 'false for a block too large to diagonalise: then `eigenvalues` are the few nearest
+            0 and the most negative one, all that the thresholds use'
+          default: true
       type: object
       required:
       - clusters

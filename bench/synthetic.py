@@ -28,7 +28,7 @@ import numpy as np
 
 from engine.network import Network, network_from_edges
 
-__all__ = ["PlantedNetwork", "planted_network", "MOTIF_KINDS"]
+__all__ = ["PlantedNetwork", "planted_network", "recursive_tree_network", "MOTIF_KINDS"]
 
 MOTIF_KINDS = ("leaves", "twins", "subtrees", "paths")
 _MOTIF_P = (0.35, 0.20, 0.25, 0.20)
@@ -232,3 +232,35 @@ def planted_network(num_nodes: int, seed: int = 0, *, backbone_fraction: float =
                              np.asarray(wts, dtype=np.float64)])
     net = network_from_edges(num_nodes, edges, field="synthetic")
     return PlantedNetwork(net, tuple(generators), order, counts, seed)
+
+
+def recursive_tree_network(num_nodes: int, seed: int = 0, *, extra_fraction: float = 0.1,
+                           weighted: bool = False) -> Network:
+    """A random recursive tree (node ``i`` links to a uniformly drawn earlier node) plus
+    ``extra_fraction * num_nodes`` random extra links between distinct, not yet linked nodes, seeded.
+
+    The tree makes most of the network hang off a sparse core in pendant trees whose leaves and small
+    branches repeat (its automorphism group is huge: about 10^34868 at 10^6 nodes, seed 0); the extra links
+    make the core a random sparse graph with cycles and long chains. With ``weighted=True`` every link gets
+    a weight from {1, 2, 0.5}, drawn independently (fewer symmetries survive).
+    """
+    if num_nodes < 3:
+        raise ValueError(f"num_nodes must be >= 3, got {num_nodes}")
+    rng = np.random.default_rng(seed)
+    child = np.arange(1, num_nodes, dtype=np.int64)
+    parent = (rng.random(num_nodes - 1) * child).astype(np.int64)
+    extra = int(round(extra_fraction * num_nodes))
+    a = rng.integers(0, num_nodes, size=2 * extra + 16)
+    b = rng.integers(0, num_nodes, size=2 * extra + 16)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = np.concatenate([parent * num_nodes + child, lo * num_nodes + hi])
+    ok = np.concatenate([np.zeros(child.size, dtype=bool), lo != hi])
+    _, first = np.unique(key, return_index=True)  # drop duplicates and links already in the tree
+    unique = np.zeros(key.size, dtype=bool)
+    unique[first] = True
+    chosen = np.flatnonzero(unique & ok)
+    chosen = chosen[np.argsort(chosen)][:extra] - child.size
+    src = np.concatenate([parent, lo[chosen]])
+    dst = np.concatenate([child, hi[chosen]])
+    w = rng.choice(_WEIGHTS, size=src.size, p=_WEIGHT_P) if weighted else np.ones(src.size)
+    return network_from_edges(num_nodes, np.column_stack([src, dst, w]).astype(np.float64), field="synthetic")

@@ -25,6 +25,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
+from engine.hanging_trees import leaf_rounds
+
 __all__ = ["LaplacianSolver", "laplacian_solver", "eigenvalues_nearest_zero"]
 
 
@@ -135,6 +137,21 @@ def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
     return np.asarray(order, dtype=np.int64), np.asarray(core, dtype=np.int64), (rows, cols, vals)
 
 
+def _peel_then_eliminate(adjacency: sp.csr_matrix, max_degree: int):
+    """:func:`_eliminate`, with the hanging trees peeled off first by vectorised rounds
+    (:func:`engine.hanging_trees.leaf_rounds`): eliminating a leaf only drops it and its link (the Schur
+    complement is the Laplacian of the rest), and on tree-heavy networks most vertices go that way, at
+    numpy speed instead of one dict operation at a time."""
+    peeled = leaf_rounds(adjacency.indptr, adjacency.indices)
+    if peeled is None or not peeled[0]:
+        return _eliminate(adjacency, max_degree)
+    rounds, parent, _ = peeled
+    rest = np.flatnonzero(parent < 0)
+    order, core, (rows, cols, vals) = _eliminate(adjacency[rest][:, rest].tocsr(), max_degree)
+    return (np.concatenate(rounds + [rest[order]]), rest[core],
+            (rest[np.asarray(rows, dtype=np.int64)], rest[np.asarray(cols, dtype=np.int64)], vals))
+
+
 def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float = 1e-12) -> LaplacianSolver:
     """A solver for the Laplacian ``K = diag(A 1) - A`` of a weighted network (symmetric A >= 0, zero diagonal).
 
@@ -151,7 +168,7 @@ def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float
     a = sp.csr_matrix(adjacency, dtype=np.float64)
     a.sort_indices()
     m = a.shape[0]
-    eliminated, core, (rows, cols, vals) = _eliminate(a, max_degree)
+    eliminated, core, (rows, cols, vals) = _peel_then_eliminate(a, max_degree)
     position = np.full(m, -1, dtype=np.int64)
     position[core] = np.arange(core.size)
     schur_links = sp.csr_matrix((vals, (position[np.asarray(rows, dtype=np.int64)],

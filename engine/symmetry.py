@@ -33,8 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybliss
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
-from engine.network import Network
+from engine.hanging_trees import HangingForest, prune_hanging_trees
+from engine.network import Network, network_from_edges
 
 __all__ = ["Symmetry", "automorphisms", "decimal_string", "orbits_of", "permutation_from_cycles", "twin_classes",
            "weight_classes"]
@@ -321,7 +323,12 @@ def union_labels(num: int, generators) -> list:
     return [root(x) for x in range(num)]
 
 
-def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmetry:
+#: Networks of at least this many nodes have their hanging trees pruned before the search (below it the
+#: peeling costs more than it saves; ``automorphisms(..., prune=True)`` forces it).
+PRUNE_MIN_NODES = 1000
+
+
+def automorphisms(network: Network, colours: np.ndarray | None = None, *, prune: bool | None = None) -> Symmetry:
     """The automorphism group of the weighted network (paper Sec. II; orbits are the clusters of Fig. 1).
 
     Parameters
@@ -329,6 +336,9 @@ def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmet
     network : Network
     colours : int array of length N, optional
         Nodes of different colours are never mapped onto each other (e.g. to keep nodes fixed).
+    prune : bool, optional
+        Prune the hanging trees first (:mod:`engine.hanging_trees`) and search only the 2-core; by default
+        on networks of at least ``PRUNE_MIN_NODES`` nodes. The answer is the same either way.
 
     Returns
     -------
@@ -343,6 +353,122 @@ def automorphisms(network: Network, colours: np.ndarray | None = None) -> Symmet
         _, colours = np.unique(np.asarray(colours, dtype=np.int64), return_inverse=True)
         colours = colours.ravel()
     wclass = weight_classes(network)
+    if prune is None:
+        prune = n >= PRUNE_MIN_NODES
+    if prune:
+        forest = prune_hanging_trees(n, network.sources, network.targets, wclass, colours)
+        if forest is not None:
+            return _with_hanging_trees(network, forest, wclass)
+    return _search(network, colours, uniform, wclass)
+
+
+def _with_hanging_trees(network: Network, forest: HangingForest, wclass: np.ndarray) -> Symmetry:
+    """Aut of the network from Aut of its coloured 2-core and its hanging forests (engine.hanging_trees)."""
+    n = network.num_nodes
+    core = forest.core
+    index = np.full(n, -1, dtype=np.int64)
+    index[core] = np.arange(core.size)
+    src, dst = network.sources, network.targets
+    keep = (index[src] >= 0) & (index[dst] >= 0)
+    edges = np.column_stack([index[src[keep]], index[dst[keep]], network.weights[keep]])
+    core_net = network_from_edges(core.size, edges, field="network", require_connected=False)
+    core_sym = _search(core_net, forest.core_colour, False, wclass[keep])
+
+    generators = list(forest.generators)
+    core_list = core.tolist()
+    lifted = []
+    for gen in core_sym.generators:
+        image = {}
+        for cyc in gen:
+            for a, b in zip(cyc, cyc[1:] + cyc[:1]):
+                va, vb = core_list[a], core_list[b]
+                image[va] = vb
+                image.update(zip(forest.forest(va), forest.forest(vb)))
+        lifted.append(_cycles_of_map(image))
+    generators = lifted + generators
+    pair_src: list[int] = []
+    pair_dst: list[int] = []
+    for gen in generators:
+        for cyc in gen:
+            pair_src.extend(cyc[:-1])
+            pair_dst.extend(cyc[1:])
+    link = sp.coo_matrix((np.ones(len(pair_src)), (pair_src, pair_dst)), shape=(n, n))
+    _, labels = connected_components(link, directed=False)
+    return Symmetry(core_sym.group_order * forest.order, tuple(generators), _groups(labels), n)
+
+
+def _cycle_automorphisms(network: Network, colours: np.ndarray, wclass: np.ndarray):
+    """Aut of a network that is one cycle (every node of degree 2, connected): the rotations and reflections
+    that preserve the cyclic sequence of node colours and link weight classes, found by string matching
+    (Knuth-Morris-Pratt) in O(N). bliss needs seconds on a ring of 10^5 nodes, as it refines one level per
+    node. Returns (generators as (moved, images) pairs, order), or None when the network is not one cycle."""
+    n = network.num_nodes
+    ptr, ind = network.laplacian.indptr, network.laplacian.indices
+    nbrs = ind[(ind != np.repeat(np.arange(n), np.diff(ptr)))].reshape(n, 2).tolist()
+    seq = [0]
+    prev, cur = -1, 0
+    for _ in range(n - 1):
+        a, b = nbrs[cur]
+        nxt = b if a == prev else a
+        prev, cur = cur, nxt
+        seq.append(cur)
+    if len(set(seq)) != n or cur not in nbrs[0]:
+        return None
+    order_arr = np.asarray(seq, dtype=np.int64)
+    nxt_arr = np.roll(order_arr, -1)
+    lo, hi = np.minimum(order_arr, nxt_arr), np.maximum(order_arr, nxt_arr)
+    link = np.searchsorted(network.sources * n + network.targets, lo * n + hi)
+    tokens = np.empty(2 * n, dtype=np.int64)
+    tokens[0::2] = 2 * colours[order_arr]
+    tokens[1::2] = 2 * wclass[link] + 1
+    t = tokens.tolist()
+
+    def matches(pattern, text):  # start positions of pattern in text (KMP)
+        fail = [0] * len(pattern)
+        k = 0
+        for i in range(1, len(pattern)):
+            while k and pattern[i] != pattern[k]:
+                k = fail[k - 1]
+            if pattern[i] == pattern[k]:
+                k += 1
+            fail[i] = k
+        out = []
+        k = 0
+        for i, c in enumerate(text):
+            while k and c != pattern[k]:
+                k = fail[k - 1]
+            if c == pattern[k]:
+                k += 1
+            if k == len(pattern):
+                out.append(i - k + 1)
+                k = fail[k - 1]
+        return out
+
+    rotations = [p for p in matches(t, t + t[:-1]) if p % 2 == 0 and p < 2 * n]
+    reversed_t = t[::-1]
+    reflections = [(2 * n - 1 - k) % (2 * n) for k in matches(t, reversed_t + reversed_t[:-1]) if k < 2 * n]
+    reflections = [m for m in reflections if m % 2 == 0]
+    gens = []
+    shift = min((p // 2 for p in rotations if p), default=0)
+    positions = np.arange(n)
+    if shift:
+        gens.append((order_arr, order_arr[(positions + shift) % n]))
+    if reflections:
+        image = order_arr[(reflections[0] // 2 - positions) % n]
+        moved = image != order_arr
+        gens.append((order_arr[moved], image[moved]))
+    return gens, len(rotations) + len(reflections)
+
+
+def _search(network: Network, colours: np.ndarray, uniform: bool, wclass: np.ndarray) -> Symmetry:
+    """Twin reduction, then bliss on the quotient (or string matching on a cycle); see the module docstring."""
+    n = network.num_nodes
+    if n > 4 and network.num_edges == n and (np.diff(network.laplacian.indptr) == 3).all():
+        cycle = _cycle_automorphisms(network, colours, wclass)
+        if cycle is not None:
+            qgens, order = cycle
+            generators = [_cycles_of_map(dict(zip(m.tolist(), im.tolist()))) for m, im in qgens]
+            return Symmetry(order, tuple(generators), _groups(np.asarray(union_labels(n, qgens))), n)
     labels, kind = twin_classes(network, None if uniform else colours, wclass)
     src, dst, w = network.sources, network.targets, network.weights
     if not kind:  # no twins: the search runs on the network itself

@@ -290,6 +290,9 @@ class TransverseBlock(_Response):
 
     clusters: list[int]
     eigenvalues: list[float]
+    complete: bool = Field(
+        default=True, description="false for a block too large to diagonalise: then `eigenvalues` are the few "
+                                  "nearest 0 and the most negative one, all that the thresholds use")
 
 
 class BlockThreshold(_Response):
