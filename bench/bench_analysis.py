@@ -22,6 +22,15 @@ and the US grid end to end (read the file + analyse, first call in a fresh proce
 Part 3, synthetic networks from ``bench/synthetic.py`` at N = 10^3, 10^4, 10^5: symmetry (ours, pybliss,
 pynauty up to 10^4), full analysis and its peak memory (peak RSS, ``VmHWM``, of a fresh process).
 
+Part 4, any cluster structure, any size (``--parts 4``; ``--big`` sets the large network's size): the whole
+analysis of a ring of 10^5 nodes and a 300 x 300 torus (one cluster each), and of a random recursive tree
+plus 10 % extra links of 10^6 nodes (``bench/synthetic.py``, seed 0), each in a fresh process with its peak
+RSS, against the engine of commit 6fbc474 (``git archive``, imported by the same workers) in the same run:
+where the baseline cannot finish (one dense cluster of 10^5 nodes) it runs at a size it can (ring 2000,
+torus 50 x 50); the Nepal and US grid rows check the fast paths. Then the search after the reductions on the
+large network, bliss against Traces (``dreadnaut`` from passagemath-nauty, when installed). The networks
+directory can be moved with ``BENCH_NETWORKS``.
+
 Timing: each measurement repeats while it has used less than ``--budget`` seconds, at most 5 times, and
 reports the fastest run (the median for Nepal). Times exclude interpreter start-up and file reading
 (except the end-to-end row).
@@ -55,10 +64,12 @@ BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(BENCH))
+if os.environ.get("BENCH_ENGINE_ROOT"):  # a worker measuring another commit's engine (part 4's baseline)
+    sys.path.insert(0, os.environ["BENCH_ENGINE_ROOT"])
 
 from engine.network import Network, network_from_edges, read_edge_list  # noqa: E402
 
-NETWORKS = (ROOT / ".." / "shared" / "networks").resolve()
+NETWORKS = Path(os.environ.get("BENCH_NETWORKS", ROOT / ".." / "shared" / "networks")).resolve()
 QUICK_NETWORKS = ("karate.edges", "karate_w.edges", "lesmis_w.edges", "dolphins.edges", "uspowergrid.edges")
 NX_MAX_ORDER = 10**6
 SIGMA_C = 8.3
@@ -96,6 +107,19 @@ def load(source: str) -> Network:
     if kind == "nepal":
         from engine.examples import nepal_network
         return nepal_network()
+    if kind == "ring":
+        n = int(rest)
+        return network_from_edges(n, np.column_stack([np.arange(n), (np.arange(n) + 1) % n, np.ones(n)]))
+    if kind == "torus":
+        a = int(rest)
+        idx = np.arange(a * a).reshape(a, a)
+        links = np.concatenate([np.column_stack([idx.ravel(), np.roll(idx, 1, 1).ravel()]),
+                                np.column_stack([idx.ravel(), np.roll(idx, 1, 0).ravel()])])
+        return network_from_edges(a * a, np.column_stack([links, np.ones(len(links))]))
+    if kind == "rrt":
+        from synthetic import recursive_tree_network
+        n, seed = rest.split(":")
+        return recursive_tree_network(int(n), int(seed))
     raise ValueError(f"unknown source {source!r}")
 
 
@@ -255,11 +279,82 @@ def tool_analysis(net: Network):
     from engine.thresholds import Stability
     a = analyze(net, None, Stability.threshold(SIGMA_C), EPSILON)
     return {"clusters": len(a.clusters), "eta_induce": a.eta_induce, "eta_control": a.eta_control,
-            "log10": a.symmetry.log10_group_order}
+            "log10": a.symmetry.log10_group_order, "order": a.symmetry.group_order, "lambda_min": a.lambda_min,
+            "lambda_s2": a.lambda_s2, "complete": all(getattr(b, "complete", True) for b in a.transverse_blocks)}
+
+
+def tool_core_search(net: Network):
+    """Part 4: the search after the reductions, bliss (what automorphisms() runs) against nauty's Traces
+    through dreadnaut (passagemath-nauty's binary, when installed), on the same coloured core quotient."""
+    from engine.hanging_trees import prune_hanging_trees
+    from engine.symmetry import weight_classes
+    n = net.num_nodes
+    wclass = weight_classes(net)
+    t0 = time.perf_counter()
+    forest = prune_hanging_trees(n, net.sources, net.targets, wclass, np.zeros(n, dtype=np.int64))
+    t_prune = time.perf_counter() - t0
+    core = forest.core
+    index = np.full(n, -1)
+    index[core] = np.arange(core.size)
+    keep = (index[net.sources] >= 0) & (index[net.targets] >= 0)
+    cs, ct = index[net.sources[keep]], index[net.targets[keep]]
+    colours = forest.core_colour
+    import pybliss
+    t0 = time.perf_counter()
+    g = pybliss.Graph(core.size)
+    for v in np.flatnonzero(colours).tolist():
+        g.change_color(v, int(colours[v]))
+    for a, b in zip(cs.tolist(), ct.tolist()):
+        g.add_edge(a, b)
+    stats = pybliss.Stats()
+    g.find_automorphisms(stats, lambda _n, _aut: None)
+    t_bliss = time.perf_counter() - t0
+    out = {"prune": t_prune, "core": int(core.size), "core_edges": int(cs.size), "bliss": t_bliss,
+           "bliss_log10": math.log10(int(str(stats.group_size_as_bignum)))}
+    dreadnaut = _dreadnaut()
+    if dreadnaut:
+        import tempfile
+        t0 = time.perf_counter()
+        order = np.lexsort((np.arange(core.size), colours))
+        cells = np.split(order, np.flatnonzero(np.diff(colours[order])) + 1)
+        lines = ["At -a -m", f"n={core.size} g"]  # Traces, no automorphisms or levels printed
+        nbrs = [[] for _ in range(core.size)]
+        for a, b in zip(cs.tolist(), ct.tolist()):
+            nbrs[a].append(b)
+        lines += [" ".join(map(str, nb)) + ";" for nb in nbrs]
+        lines[-1] = lines[-1][:-1] + " ."  # "0." would be read as a number
+        lines.append("f=[" + "|".join(" ".join(map(str, c.tolist())) for c in cells) + "]")
+        lines.append("x q")
+        with tempfile.NamedTemporaryFile("w", suffix=".dre", delete=False) as fh:
+            fh.write("\n".join(lines) + "\n")
+        t_write = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        proc = subprocess.run([dreadnaut], stdin=open(fh.name), capture_output=True, text=True, timeout=600)
+        t_traces = time.perf_counter() - t0
+        os.unlink(fh.name)
+        grp = [ln for ln in proc.stdout.splitlines() if "grpsize" in ln]
+        out.update({"traces_write": t_write, "traces": t_traces, "traces_line": grp[-1].strip() if grp else
+                    proc.stdout[-200:]})
+    return out
+
+
+def _dreadnaut() -> str | None:
+    import shutil
+    found = shutil.which("dreadnaut")
+    if found:
+        return found
+    try:
+        import sage_wheels  # noqa: F401  (passagemath's binaries live beside it)
+    except ImportError:
+        pass
+    for cand in Path(sys.prefix).glob("lib/python*/site-packages/sage_wheels/bin/dreadnaut"):
+        return str(cand)
+    return None
 
 
 TOOLS = {"ours": tool_ours, "cr": tool_cr, "pybliss": tool_pybliss, "pynauty": tool_pynauty,
-         "igraph": tool_igraph, "networkx": tool_networkx, "analysis": tool_analysis}
+         "igraph": tool_igraph, "networkx": tool_networkx, "analysis": tool_analysis,
+         "core_search": tool_core_search}
 
 
 def timed(fn, net, budget: float, max_repeats: int):
@@ -328,7 +423,7 @@ def worker(tool: str, source: str, budget: float, max_repeats: int) -> dict:
             out["labels"] = np.asarray(value).tolist()
         else:
             out[key] = value
-    if tool == "analysis" and not source.startswith("synthetic"):  # where the time goes: the symmetry search alone on the same input
+    if tool == "analysis" and not source.startswith(("synthetic", "ring", "torus", "rrt")):  # where the time goes: the symmetry search alone on the same input
         stimes, _ = timed(tool_ours, net, budget, max_repeats)
         out["symmetry_times"] = stimes
     return out
@@ -346,12 +441,15 @@ def end_to_end(path: str) -> dict:
     return {"import": t1 - t0, "e2e": t2 - t1, "clusters": len(a.clusters)}
 
 
-def run_worker(tool: str, source: str, timeout: float, budget: float, max_repeats: int = 30) -> dict:
+def run_worker(tool: str, source: str, timeout: float, budget: float, max_repeats: int = 30,
+               engine_root: str | None = None) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", tool, "--source", source,
            "--budget", str(budget), "--max-repeats", str(max_repeats)]
+    env = {**os.environ, "PYTHONHASHSEED": "0", "BENCH_TIMEOUT": str(timeout)}
+    if engine_root:
+        env["BENCH_ENGINE_ROOT"] = engine_root
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                              env={**os.environ, "PYTHONHASHSEED": "0", "BENCH_TIMEOUT": str(timeout)})
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         return {"timeout": timeout}
     if proc.returncode != 0:
@@ -653,6 +751,100 @@ def part_synthetic(sizes: list[int], args, mismatches: list[str], verdicts: list
     print(table(head, rows))
 
 
+BASELINE_COMMIT = "6fbc474"  # main before issue 9's item 5: dense transverse blocks, bliss on the twin quotient
+
+
+def baseline_engine() -> str:
+    """A copy of the baseline commit's engine/ (``git archive``), for workers with BENCH_ENGINE_ROOT."""
+    import tempfile
+    root = Path(tempfile.mkdtemp(prefix=f"syncpin-{BASELINE_COMMIT}-"))
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", BASELINE_COMMIT, "engine"], capture_output=True,
+                             check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(root)], input=archive, check=True)
+    return str(root)
+
+
+def part_scale(args, mismatches: list[str], verdicts: list[str]):
+    """Part 4: one large cluster (ring, torus) and the 10^6-node network, each against the baseline commit's
+    engine in the same run; the fast paths (Nepal, US grid) beside them."""
+    old = baseline_engine()
+    grid = NETWORKS / "uspowergrid.edges"
+    n_big = args.big
+    cases = [  # (label, source, run the baseline?, timeout of this row, target (s, GiB or None))
+        ("Nepal grid (median of 200)", "nepal", True, 120, None),
+        ("US power grid (largest component)", f"lcc:{grid}", True, 300, None),
+        ("ring 2,000 (one cluster)", "ring:2000", True, 600, None),
+        ("ring 10^5 (one cluster)", "ring:100000", False, 600, (3.0, 1.0)),
+        ("torus 50x50 (one cluster)", "torus:50", True, 600, None),
+        ("torus 300x300 (one cluster)", "torus:300", False, 600, (10.0, None)),
+        (f"random recursive tree + 10% links, {n_big:,} nodes", f"rrt:{n_big}:0", True, args.timeout_big,
+         (120.0, 8.0)),
+    ]
+    rows = []
+    for label, source, with_old, timeout, target in cases:
+        if source.startswith("lcc:") and not grid.exists():
+            continue
+        repeats = 200 if source == "nepal" else (1 if source.startswith("rrt") else 3)
+        stat = np.median if source == "nepal" else min
+        new = run_worker("analysis", source, timeout, budget=1e9 if source == "nepal" else args.budget,
+                         max_repeats=repeats)
+        base = (run_worker("analysis", source, timeout, budget=1e9 if source == "nepal" else args.budget,
+                           max_repeats=repeats, engine_root=old)
+                if with_old else {"skip": "not run"})
+        agree = "-"
+        if "times" in new and "times" in base:
+            same = (new["order"] == base["order"] and new["clusters"] == base["clusters"]
+                    and math.isclose(new["lambda_min"] or 0, base["lambda_min"] or 0, rel_tol=1e-6, abs_tol=1e-12)
+                    and math.isclose(new["lambda_s2"] or 0, base["lambda_s2"] or 0, rel_tol=1e-6, abs_tol=1e-12))
+            agree = "ok" if same else "MISMATCH"
+            if not same:
+                mismatches.append(f"MISMATCH {label}: new vs {BASELINE_COMMIT}: order/clusters/lambda_min/lambda_s2 "
+                                  f"{new['clusters']}/{new['lambda_min']}/{new['lambda_s2']} vs "
+                                  f"{base['clusters']}/{base['lambda_min']}/{base['lambda_s2']}")
+        t_new = stat(new["times"]) if "times" in new else None
+        rss_new = new.get("rss_peak_kib", float("nan")) / 2**20
+        rss_old = base.get("rss_peak_kib", float("nan")) / 2**20 if "rss_peak_kib" in base else None
+        rows.append([label, str(new.get("n", "-")), str(new.get("clusters", "-")),
+                     f"{new['log10']:.2f}" if "log10" in new else "-",
+                     cell(new, stat), fmt_t(stat(new["cpu_times"])) if "cpu_times" in new else "-",
+                     f"{rss_new:.2f}", cell(base, stat),
+                     fmt_t(stat(base["cpu_times"])) if "cpu_times" in base else "-",
+                     f"{rss_old:.2f}" if rss_old is not None else "-",
+                     ratio(base, t_new, stat) if t_new else "-", str(new.get("complete", "-")), agree])
+        print(f"  scale {label}: new {rows[-1][4]}, {BASELINE_COMMIT} {rows[-1][7]}", file=sys.stderr, flush=True)
+        if target and t_new is not None:
+            t_max, gib = target
+            cpu = stat(new["cpu_times"])
+            met = t_new < t_max and (gib is None or rss_new < gib)
+            verdicts.append(f"{label} under {t_max:g} s" + (f" and {gib:g} GiB" if gib else "") +
+                            f": {'met' if met else 'NOT MET'} (wall {fmt_t(t_new)}, CPU {fmt_t(cpu)}, peak RSS "
+                            f"{rss_new:.2f} GiB; {BASELINE_COMMIT}: {cell(base, stat)})")
+        elif target:
+            verdicts.append(f"{label}: NOT MET (did not finish: {cell(new)})")
+    head = ["network", "N", "clusters M", "log10 \\|Aut\\|", "analysis (new)", "CPU (new)", "peak RSS GiB (new)",
+            f"analysis ({BASELINE_COMMIT})", f"CPU ({BASELINE_COMMIT})", f"peak RSS GiB ({BASELINE_COMMIT})",
+            f"{BASELINE_COMMIT}/new", "blocks complete", "same answer"]
+    print(f"\n## Part 4: any cluster structure, any size (against {BASELINE_COMMIT} in the same run)\n")
+    print(f"`analyze(net, None, Stability.threshold({SIGMA_C}), {EPSILON})` in a fresh process per row (network "
+          f"built inside it; peak RSS is its `VmHWM`); the baseline is `git archive {BASELINE_COMMIT} engine` "
+          "run by the same benchmark. Ring and torus rows of 10^5 nodes are not run on the baseline: it "
+          "diagonalises the one cluster densely (a 10^5 ring: MemoryError after 74.5 GiB). 'same answer': "
+          "group order (exact), clusters, lambda_min and lambda_s2 (relative 1e-6).\n")
+    print(table(head, rows))
+
+    core = run_worker("core_search", f"rrt:{n_big}:0", args.timeout_big, budget=0.0, max_repeats=1)
+    if "times" in core:
+        line = (f"\nThe search after the reductions on the {n_big:,}-node network: hanging trees pruned in "
+                f"{fmt_t(core['prune'])}, core {core['core']:,} nodes / {core['core_edges']:,} links; bliss on the "
+                f"coloured core {fmt_t(core['bliss'])}")
+        if "traces" in core:
+            line += (f"; Traces (dreadnaut `At`) {fmt_t(core['traces'])} plus {fmt_t(core['traces_write'])} to "
+                     f"write its input ({core['traces_line']})")
+        else:
+            line += "; Traces: dreadnaut not installed (passagemath-nauty), not measured"
+        print(line + ".")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="a small subset: 5 networks, N = 10^3 only")
@@ -664,7 +856,9 @@ def main() -> int:
     ap.add_argument("--nepal-repeats", type=int, default=300)
     ap.add_argument("--sizes", type=str, default=None, help="synthetic sizes, e.g. 1000,10000,100000")
     ap.add_argument("--only", type=str, default=None, help="comma-separated file stems (default: all)")
-    ap.add_argument("--parts", type=str, default="1,2,3")
+    ap.add_argument("--parts", type=str, default="1,2,3,4")
+    ap.add_argument("--big", type=int, default=1_000_000, help="nodes of part 4's recursive-tree network")
+    ap.add_argument("--timeout-big", type=float, default=1500.0, help="part 4's timeout for that network (s)")
     ap.add_argument("--blas-threads", type=int, default=None,
                     help="OPENBLAS_NUM_THREADS / OMP_NUM_THREADS for the measuring processes (default: inherit)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
@@ -715,6 +909,8 @@ def main() -> int:
         part_analysis(files, args, verdicts)
     if "3" in parts:
         part_synthetic(sizes, args, mismatches, verdicts)
+    if "4" in parts:
+        part_scale(args, mismatches, verdicts)
     print("\n## Verdicts\n")
     for v in verdicts:
         print(f"- {v}")

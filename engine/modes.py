@@ -14,7 +14,7 @@ block's transverse eigenvalues plus those of its small synchronous part ``S_b' W
 The submatrix is split into its connected components first, so the cost follows the size of the blocks,
 not N^3.
 
-No dense matrix beyond ``dense_limit`` (2000) rows is ever built. A block that cannot be diagonalised in
+No dense matrix beyond ``dense_limit`` (``DENSE_BLOCK_LIMIT``, 1000) rows is ever built. A block that cannot be diagonalised in
 pieces of at most that size (one large cluster: a ring, a torus) gets only the eigenvalues the thresholds
 need, the ones nearest 0 (``lambda_min``, eq. 12 with erratum 7) and the most negative one (bounded MSFs):
 then ``TransverseBlock.complete`` is false (see :func:`_extreme_block_eigenvalues`).
@@ -216,9 +216,10 @@ def _remove_multiset(values: np.ndarray, remove: np.ndarray, tol: float) -> np.n
     return values[keep]
 
 
-#: Blocks up to this many nodes are projected densely onto their Helmert transverse basis; larger ones
-#: go through the component-wise spectrum of their principal submatrix (see module docstring).
-DENSE_BLOCK_LIMIT = 2000
+#: Blocks up to this many nodes are projected densely onto their Helmert transverse basis; larger ones go
+#: through :func:`_large_block_spectrum`. It is also the largest dense matrix ever built for B: at 2000 a
+#: block cost 4 s (the projection and eigvalsh are O(n^3)), at 1000 about 8 times less.
+DENSE_BLOCK_LIMIT = 1000
 
 
 def _helmert(sizes: tuple) -> np.ndarray:

@@ -304,6 +304,19 @@ def _bliss_automorphisms(n: int, src: np.ndarray, dst: np.ndarray, wclass: np.nd
     return gens, _int_from_decimal(str(stats.group_size_as_bignum))
 
 
+def _orbit_labels(num: int, generators) -> np.ndarray:
+    """``union_labels`` of (moved, images) generators; through scipy's connected components when they move
+    many points (the Python union-find costs ~1 us a point, scipy a fixed ~100 us)."""
+    if sum(m.size for m, _ in generators) < 20_000:
+        return np.asarray(union_labels(num, generators))
+    src = np.concatenate([m for m, _ in generators])
+    dst = np.concatenate([im for _, im in generators])
+    _, comp = connected_components(sp.coo_matrix((np.ones(src.size), (src, dst)), shape=(num, num)), directed=False)
+    first = np.full(comp.max() + 1, num)
+    np.minimum.at(first, comp, np.arange(num))
+    return first[comp]
+
+
 def union_labels(num: int, generators) -> list:
     """Orbit of every point (its smallest member) under (moved, images) generators, or the connected
     component of every point under (sources, targets) pairs: union-find, O(num + pairs)."""
@@ -468,7 +481,7 @@ def _search(network: Network, colours: np.ndarray, uniform: bool, wclass: np.nda
         if cycle is not None:
             qgens, order = cycle
             generators = [_cycles_of_map(dict(zip(m.tolist(), im.tolist()))) for m, im in qgens]
-            return Symmetry(order, tuple(generators), _groups(np.asarray(union_labels(n, qgens))), n)
+            return Symmetry(order, tuple(generators), _groups(_orbit_labels(n, qgens)), n)
     labels, kind = twin_classes(network, None if uniform else colours, wclass)
     src, dst, w = network.sources, network.targets, network.weights
     if not kind:  # no twins: the search runs on the network itself
@@ -476,7 +489,7 @@ def _search(network: Network, colours: np.ndarray, uniform: bool, wclass: np.nda
         if not qgens:
             return Symmetry(1, (), tuple((v,) for v in range(n)), n)
         generators = [_cycles_of_map(dict(zip(m.tolist(), im.tolist()))) for m, im in qgens]
-        return Symmetry(order, tuple(generators), _groups(np.asarray(union_labels(n, qgens))), n)
+        return Symmetry(order, tuple(generators), _groups(_orbit_labels(n, qgens)), n)
 
     # Quotient: one representative per twin class, coloured by (colour, class size, kind, internal weight).
     reps = np.flatnonzero(labels == np.arange(n))
@@ -515,5 +528,5 @@ def _search(network: Network, colours: np.ndarray, uniform: bool, wclass: np.nda
             a, b = rep_list[qa], rep_list[qb]
             image.update(zip(members.get(a, (a,)), members.get(b, (b,))))
         generators.append(_cycles_of_map(image))
-    qorbit = np.asarray(union_labels(reps.size, qgens), dtype=np.int64)
+    qorbit = _orbit_labels(reps.size, qgens).astype(np.int64)
     return Symmetry(order, tuple(generators), _groups(qorbit[index[labels]]), n)
