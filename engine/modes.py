@@ -90,7 +90,8 @@ class Modes:
 
     @property
     def transverse_eigenvalues(self) -> np.ndarray:
-        """All eigenvalues of B, descending."""
+        """The eigenvalues of B listed by the blocks, descending: all of them when every block is ``complete``,
+        else at least the extreme ones of each block (all that eqs. 12, 13 and 29 use)."""
         if not self.transverse_blocks:
             return np.zeros(0)
         return np.sort(np.concatenate([b.eigenvalues for b in self.transverse_blocks]))[::-1]

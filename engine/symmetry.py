@@ -336,9 +336,10 @@ def union_labels(num: int, generators) -> list:
     return [root(x) for x in range(num)]
 
 
-#: Networks of at least this many nodes have their hanging trees pruned before the search (below it the
-#: peeling costs more than it saves; ``automorphisms(..., prune=True)`` forces it).
-PRUNE_MIN_NODES = 1000
+#: Networks of at least this many nodes have their hanging trees pruned before the search. Below it the
+#: labelling (a Python loop over the peeled nodes) costs more than the twin quotient's bliss run it saves:
+#: on the US grid (4941 nodes) 15 ms against 9 ms. ``automorphisms(..., prune=True)`` forces it.
+PRUNE_MIN_NODES = 10_000
 
 
 def automorphisms(network: Network, colours: np.ndarray | None = None, *, prune: bool | None = None) -> Symmetry:
