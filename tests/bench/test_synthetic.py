@@ -86,3 +86,17 @@ def test_bad_arguments_are_refused():
         planted_network(5)
     with pytest.raises(ValueError, match="backbone_fraction"):
         planted_network(100, backbone_fraction=1.5)
+
+
+@pytest.mark.parametrize("weighted", [False, True])
+def test_recursive_tree_network_is_seeded_connected_and_has_its_extra_links(weighted):
+    from scipy.sparse.csgraph import connected_components
+
+    from synthetic import recursive_tree_network
+
+    a, b = recursive_tree_network(3000, 4, weighted=weighted), recursive_tree_network(3000, 4, weighted=weighted)
+    assert np.array_equal(a.sources, b.sources) and np.array_equal(a.weights, b.weights)
+    assert not np.array_equal(recursive_tree_network(3000, 5).sources, recursive_tree_network(3000, 4).sources)
+    assert a.num_edges == 2999 + 300  # the tree, plus 10 % distinct extra links
+    assert connected_components(a.adjacency, directed=False)[0] == 1
+    assert set(np.unique(a.weights).tolist()) <= ({1.0, 2.0, 0.5} if weighted else {1.0})
