@@ -22,7 +22,6 @@ runs on the core only.
 from __future__ import annotations
 
 import math
-from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,8 +36,8 @@ class HangingForest:
 
     ``core`` are the core nodes (sorted); ``core_colour[k]`` the colour class of ``core[k]`` (its own
     colour and its forest's class); ``parent[v]`` the node a peeled node hangs from (-1 on the core);
-    ``label[v]`` the canonical class of the subtree rooted at peeled node ``v``; ``children`` per node (peeled
-    children sorted by (label, id)); ``order`` the exact ``prod_v |Aut(F_v)|``; ``generators`` those of
+    ``label[v]`` the canonical class of the subtree rooted at peeled node ``v``; the children of node ``v``
+    are ``child_ids[child_ptr[v]:child_ptr[v + 1]]``, sorted by (label, id); ``order`` the exact ``prod_v |Aut(F_v)|``; ``generators`` those of
     ``prod_v Aut(F_v)`` as tuples of cycles.
     """
 
@@ -46,7 +45,8 @@ class HangingForest:
     core_colour: np.ndarray
     parent: np.ndarray
     label: np.ndarray
-    children: dict
+    child_ptr: list
+    child_ids: list
     order: int
     generators: tuple
 
@@ -54,19 +54,18 @@ class HangingForest:
         """The nodes of the subtree rooted at ``v`` in canonical order (preorder, children by label, id)."""
         out = []
         stack = [v]
-        children = self.children
+        ptr, ids = self.child_ptr, self.child_ids
         while stack:
             x = stack.pop()
             out.append(x)
-            kids = children.get(x)
-            if kids:
-                stack.extend(reversed(kids))
+            if ptr[x + 1] > ptr[x]:
+                stack.extend(reversed(ids[ptr[x]:ptr[x + 1]]))
         return out
 
     def forest(self, v: int) -> list:
         """The nodes hanging from core node ``v`` (without ``v``), in canonical order."""
         out = []
-        for c in self.children.get(v, ()):
+        for c in self.child_ids[self.child_ptr[v]:self.child_ptr[v + 1]]:
             out.extend(self.subtree(c))
         return out
 
@@ -130,57 +129,74 @@ def prune_hanging_trees(n: int, src: np.ndarray, dst: np.ndarray, wclass: np.nda
     up_class = np.full(n, -1, dtype=np.int64)  # weight class of the link to the parent
     up_class[~alive] = wcl[link[~alive]]
     core = np.flatnonzero(alive)
+    peeled = np.concatenate(rounds)
 
-    # Canonical labels, one round at a time (all children of a round's nodes were peeled before it).
+    # Children of every node, grouped by parent (CSR: child_ptr, child_ids), filled in as labels come.
+    count = np.bincount(parent[peeled], minlength=n)
+    child_ptr = np.concatenate([[0], np.cumsum(count)])
+    child_ids = peeled[np.lexsort((peeled, parent[peeled]))]
     label = np.full(n, -1, dtype=np.int64)
-    classes: dict = {}
-    kids: dict = {}  # node -> list of (label, child)
-    order_counts: Counter = Counter()
-    groups_of: dict = {}  # node -> list of lists of children with equal labels (size >= 2)
-
-    def settle(v: int) -> tuple:
-        mine = kids.pop(v, None)
-        if not mine:
-            return ()
-        mine.sort()
-        key = tuple(l for l, _ in mine)
-        ordered = [c for _, c in mine]
-        settled[v] = ordered
-        run = 1
-        for i in range(1, len(mine) + 1):
-            if i < len(mine) and mine[i][0] == mine[i - 1][0]:
-                run += 1
-                continue
-            if run > 1:
-                order_counts[run] += 1
-                groups_of.setdefault(v, []).append(ordered[i - run:i])
-            run = 1
-        return key
-
-    settled: dict = {}
-    col = colours.tolist()
-    for frontier in rounds:
-        fl = frontier.tolist()
-        for v in fl:
-            key = (col[v], int(up_class[v]), settle(v))
-            label[v] = classes.setdefault(key, len(classes))
-        for v, p, l in zip(fl, parent[frontier].tolist(), label[frontier].tolist()):
-            kids.setdefault(p, []).append((l, v))
-    forest_classes: dict = {}
-    core_colour = np.empty(core.size, dtype=np.int64)
-    for k, v in enumerate(core.tolist()):
-        key = (col[v], settle(v))
-        core_colour[k] = forest_classes.setdefault(key, len(forest_classes))
+    factorial_runs: list[np.ndarray] = []
+    groups: list[np.ndarray] = []
+    next_label = 0
+    for frontier in rounds:  # a node peeled in round r has height r: equal subtrees share a round
+        ids, children = _classes(frontier, colours, up_class, label, child_ptr, child_ids, factorial_runs, groups)
+        label[frontier] = next_label + ids
+        next_label += int(ids.max()) + 1
+        child_ptr, child_ids = children
+    ids, _ = _classes(core, colours, np.full(n, -1, dtype=np.int64), label, child_ptr, child_ids,
+                      factorial_runs, groups)
+    core_colour = ids
 
     order = 1
-    for k, count in sorted(order_counts.items()):
-        order *= math.factorial(k) ** count
-    forest = HangingForest(core, core_colour, parent, label, settled, order, ())
+    runs, multiplicity = np.unique(np.concatenate(factorial_runs), return_counts=True) if factorial_runs else ((), ())
+    for k, times in zip(np.asarray(runs).tolist(), np.asarray(multiplicity).tolist()):
+        order *= math.factorial(k) ** times
+    forest = HangingForest(core, core_colour, parent, label, child_ptr.tolist(), child_ids.tolist(), order, ())
     generators = []
-    for v, groups in groups_of.items():
-        for group in groups:
-            blocks = [forest.subtree(c) for c in group]
-            generators.append(tuple(zip(blocks[0], blocks[1])))
-            if len(blocks) > 2:
-                generators.append(tuple(zip(*blocks)))
-    return HangingForest(core, core_colour, parent, label, settled, order, tuple(generators))
+    for group in groups:
+        blocks = [forest.subtree(c) for c in group.tolist()]
+        generators.append(tuple(zip(blocks[0], blocks[1])))
+        if len(blocks) > 2:
+            generators.append(tuple(zip(*blocks)))
+    return HangingForest(core, core_colour, parent, label, forest.child_ptr, forest.child_ids, order,
+                         tuple(generators))
+
+
+def _classes(nodes, colours, up_class, label, child_ptr, child_ids, factorial_runs, groups):
+    """Canonical classes (0, 1, ...) of the rooted subtrees at ``nodes``, whose children are all labelled:
+    equal (colour, weight class up, sorted children's labels) rows, found exactly by ``np.unique`` on one
+    matrix per number of children. Reorders each node's children by (label, id) in ``child_ids``, in place, appends the sizes
+    of its runs of equal children to ``factorial_runs`` and those runs (of two or more) to ``groups``."""
+    k = child_ptr[nodes + 1] - child_ptr[nodes]
+    total = int(k.sum())
+    ids = np.zeros(nodes.size, dtype=np.int64)
+    if total:
+        owner = np.repeat(np.arange(nodes.size), k)
+        pos = np.repeat(child_ptr[nodes], k) + (np.arange(total) - np.repeat(np.cumsum(k) - k, k))
+        kids = child_ids[pos]
+        lab = label[kids]
+        order = np.lexsort((kids, lab, owner))
+        kids, lab = kids[order], lab[order]
+        child_ids[pos] = kids  # pos runs owner by owner, each owner's positions ascending, like kids
+        boundary = np.flatnonzero(np.concatenate([[True], (owner[1:] != owner[:-1]) | (lab[1:] != lab[:-1]),
+                                                  [True]]))
+        sizes = np.diff(boundary)
+        factorial_runs.append(sizes[sizes > 1])
+        for a, b in zip(boundary[:-1][sizes > 1].tolist(), boundary[1:][sizes > 1].tolist()):
+            groups.append(kids[a:b])
+    else:
+        lab = np.zeros(0, dtype=np.int64)
+    offset = 0
+    starts = np.concatenate([[0], np.cumsum(k)])
+    for width in np.unique(k).tolist():
+        rows = np.flatnonzero(k == width)
+        key = np.empty((rows.size, width + 2), dtype=np.int64)
+        key[:, 0] = colours[nodes[rows]]
+        key[:, 1] = up_class[nodes[rows]]
+        if width:
+            key[:, 2:] = lab[starts[rows][:, None] + np.arange(width)]
+        _, inverse = np.unique(key, axis=0, return_inverse=True)
+        ids[rows] = offset + inverse.ravel()
+        offset += int(inverse.max()) + 1
+    return ids, (child_ptr, child_ids)
