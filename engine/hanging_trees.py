@@ -9,7 +9,10 @@ by the isomorphism class of its hanging forest (edge weights and node colours in
 
 where ``Aut(F_v)`` fixes the root ``v``. Isomorphism classes of rooted trees are canonical labels in the
 manner of Aho, Hopcroft and Ullman: a node's label is the class of (its colour, the weight class of the
-link to its parent, the sorted labels of its children), assigned bottom-up, one peeling round at a time.
+link to its parent, the sorted labels of its children), assigned bottom-up, one peeling round at a time:
+a node peeled in round r has height r, so equal subtrees are always labelled in the same round, by one
+exact ``np.unique`` over the rows (colour, weight class, children's labels) of the nodes with the same
+number of children (no hashing, no Python loop over nodes).
 A node whose children fall into groups of equal labels of sizes k_1, k_2, ... contributes
 ``k_1! k_2! ...`` to the order, and for each group a transposition and a k-cycle of the children's whole
 subtrees to the generators. Subtrees with equal labels are mapped onto each other position by position in
