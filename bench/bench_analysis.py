@@ -756,8 +756,11 @@ BASELINE_COMMIT = "6fbc474"  # main before issue 9's item 5: dense transverse bl
 
 def baseline_engine() -> str:
     """A copy of the baseline commit's engine/ (``git archive``), for workers with BENCH_ENGINE_ROOT."""
+    import atexit
+    import shutil
     import tempfile
     root = Path(tempfile.mkdtemp(prefix=f"syncpin-{BASELINE_COMMIT}-"))
+    atexit.register(shutil.rmtree, root, True)
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", BASELINE_COMMIT, "engine"], capture_output=True,
                              check=True).stdout
     subprocess.run(["tar", "-x", "-C", str(root)], input=archive, check=True)
