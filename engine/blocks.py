@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.errors import InvalidInput
 from engine.modes import TransverseBlock, transverse_basis
 from engine.network import Network
 from engine.patterns import Pattern
@@ -227,6 +228,14 @@ def _refine(network: Network, pattern: Pattern, groups: tuple, limit: int, opera
     for g in groups:
         clusters = tuple(int(l) for l in g.clusters)
         sizes = pattern.sizes[list(clusters)]
+        if not g.complete:
+            # a group too large for engine.modes to diagonalise: only its extreme eigenvalues are known
+            if operators:
+                raise InvalidInput("pattern", f"a transverse block of clusters {list(clusters)} has "
+                                   f"{int(sizes.sum() - len(clusters))} modes, beyond the dense bound of "
+                                   "engine.modes (DENSE_BLOCK_LIMIT); its operator cannot be formed")
+            out.append(g)
+            continue
         if len(clusters) == 1:
             one = np.array(clusters, dtype=np.int64)
             for lam in g.eigenvalues.tolist():
