@@ -174,8 +174,9 @@ def test_completeness_flag_on_the_wire(monkeypatch):
     assert len(out["transverse_blocks"][0]["eigenvalues"]) == modes.PARTIAL_BLOCK_COUNT + 1
     monkeypatch.undo()
     out = analysis_json(analyze(ring(30), None, Stability.threshold(8.3), 1.0))
-    assert out["transverse_blocks"][0]["complete"] is True
-    assert len(out["transverse_blocks"][0]["eigenvalues"]) == 29
+    # complete: the finest blocks (engine.blocks) split the one cluster's 29 modes into one block per mode
+    assert all(b["complete"] for b in out["transverse_blocks"])
+    assert sum(len(b["eigenvalues"]) for b in out["transverse_blocks"]) == 29
 
 
 # ---------------------------------------------------------------------------------------- the symmetry search
