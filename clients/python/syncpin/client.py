@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import httpx
 
 from . import wire
-from ._requests import analysis_request, msf_request, simulation_request
+from ._requests import analysis_request, msf_request, patterns_request, simulation_request, thresholds_request
 from ._transport import AsyncTransport, RetryPolicy, SyncTransport
 from .jobs import AsyncJob, Job
 
@@ -21,6 +21,7 @@ __all__ = ["Client", "AsyncClient", "RetryPolicy"]
 
 #: MSF runs integrate a tangent flow for every σ on the grid: give them longer than plain requests.
 MSF_TIMEOUT = 600.0
+THRESHOLDS_TIMEOUT = 600.0  # integrations of the quotient and its blocks: minutes on a big network
 
 
 def _state_of(model: Any, catalogue: dict[str, list[str]] | None) -> list[str] | None:
@@ -117,6 +118,16 @@ class Client:
         return wire.Analysis.model_validate(
             self._transport.request("POST", "/v1/analyses", json=body, idempotent=True, timeout=timeout))
 
+    def patterns(self, network: Any, stability: Any = None, epsilon: float | None = None, *, limit: int = 10,
+                 cursor: str | None = None, factors: Sequence[int] | None = None,
+                 timeout: float | None = None) -> wire.PatternsResponse:
+        """``POST /v1/patterns``: each factor of Aut with its symmetry-induced patterns, ranked by
+        ``eta_induce`` (eq. 12) then the number of controllers; ``limit`` per factor. Pass the response's
+        ``next_cursor`` as ``cursor`` for the next page (None: nothing more)."""
+        body = patterns_request(network, stability, epsilon, limit, cursor, factors)
+        return wire.PatternsResponse.model_validate(
+            self._transport.request("POST", "/v1/patterns", json=body, idempotent=True, timeout=timeout))
+
     def msf(self, model: Any, coupling: Any, sigma_range: Sequence[float] | None = None,
             num_points: int | None = None, t_transient: float | None = None, t_measure: float | None = None,
             seed: int | None = None, *, timeout: float | None = MSF_TIMEOUT) -> wire.MSFResult:
@@ -125,6 +136,20 @@ class Client:
                            num_points=num_points, t_transient=t_transient, t_measure=t_measure, seed=seed)
         return wire.MSFResult.model_validate(
             self._transport.request("POST", "/v1/msf", json=body, idempotent=True, timeout=timeout))
+
+    def thresholds(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
+                   stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
+                   t_measure: float | None = None, seed: int | None = None, decay_rate: float | None = None,
+                   clusters: Sequence[int] | None = None,
+                   timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
+        """``POST /v1/thresholds``: η_induce, η_control and per-cluster η where the largest Lyapunov exponents
+        along the pinned quotient trajectory cross 0 (with error bars), and ``paper`` (eqs. 12, 13, 29).
+        ``clusters``: partial control, only those clusters pinned."""
+        body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
+                                  state=self._state(model, coupling), eta_max=eta_max, t_transient=t_transient,
+                                  t_measure=t_measure, seed=seed, decay_rate=decay_rate, clusters=clusters)
+        return wire.ThresholdsResult.model_validate(
+            self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
 
     # -- simulation ----------------------------------------------------------------------------------
 
@@ -207,6 +232,13 @@ class AsyncClient:
         return wire.Analysis.model_validate(
             await self._transport.request("POST", "/v1/analyses", json=body, idempotent=True, timeout=timeout))
 
+    async def patterns(self, network: Any, stability: Any = None, epsilon: float | None = None, *,
+                       limit: int = 10, cursor: str | None = None, factors: Sequence[int] | None = None,
+                       timeout: float | None = None) -> wire.PatternsResponse:
+        body = patterns_request(network, stability, epsilon, limit, cursor, factors)
+        return wire.PatternsResponse.model_validate(
+            await self._transport.request("POST", "/v1/patterns", json=body, idempotent=True, timeout=timeout))
+
     async def msf(self, model: Any, coupling: Any, sigma_range: Sequence[float] | None = None,
                   num_points: int | None = None, t_transient: float | None = None,
                   t_measure: float | None = None, seed: int | None = None, *,
@@ -215,6 +247,18 @@ class AsyncClient:
                            num_points=num_points, t_transient=t_transient, t_measure=t_measure, seed=seed)
         return wire.MSFResult.model_validate(
             await self._transport.request("POST", "/v1/msf", json=body, idempotent=True, timeout=timeout))
+
+    async def thresholds(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
+                         stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
+                         t_measure: float | None = None, seed: int | None = None,
+                         decay_rate: float | None = None, clusters: Sequence[int] | None = None,
+                         timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
+        body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
+                                  state=await self._state(model, coupling), eta_max=eta_max,
+                                  t_transient=t_transient, t_measure=t_measure, seed=seed, decay_rate=decay_rate,
+                                  clusters=clusters)
+        return wire.ThresholdsResult.model_validate(
+            await self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
 
     async def simulate(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
                        control: Any = None, sweep: Any = None, stability: Any = None, *,

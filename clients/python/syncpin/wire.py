@@ -27,8 +27,12 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
+    "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
+    "TrajectoryPrediction", "Predicted",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
-    "JobStatus", "JobError", "Thresholds", "SimulationResult", "SimulationStatus", "SimulationList",
+    "JobStatus", "JobError", "Thresholds", "Measured", "SeedThresholds", "Spread", "SimulationResult",
+    "SimulationStatus", "SimulationList",
     "SampleEvent", "PointEvent", "ProgressEvent", "ResultEvent", "ErrorEvent", "EndEvent",
     "EVENT_MODELS", "TERMINAL_STATUSES", "parse_event",
     "ModelParameter", "ModelInfo", "ModelsResponse",
@@ -130,12 +134,34 @@ class ClustersPattern(_Request):
 
 
 class EquitablePattern(_Request):
-    """The coarsest admissible (equitable) partition, by colour refinement."""
+    """The coarsest equitable partition (colour refinement): every node of a cluster receives the same weight
+    from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling (that
+    is the trivial one); external equitable partitions that are not equitable are given as ``clusters``."""
 
     kind: Literal["equitable"]
 
 
-Pattern = Annotated[Union[OrbitsPattern, SubgroupPattern, ClustersPattern, EquitablePattern],
+class FactorChoice(_Request):
+    """One factor's pattern: ``clusters`` partition the factor's support (``symmetry.factors[factor]``), e.g.
+    one of the patterns ``POST /v1/patterns`` lists for it."""
+
+    factor: Annotated[int, Field(strict=True, ge=0)]
+    clusters: Annotated[list[Annotated[list[NodeId], Field(min_length=1, max_length=MAX_NODES)]],
+                        Field(min_length=1, max_length=MAX_NODES)]
+
+
+class FactorsPattern(_Request):
+    """A network pattern composed factor by factor: the chosen factors take the given clusters, every other
+    factor its orbits (``rest: "orbits"``) or single nodes (``rest: "trivial"``); nodes no symmetry moves
+    are single nodes. The transverse blocks of different factors decouple, so eta_induce is the largest of
+    the chosen factors' (threshold MSF) and of the other factors' at their orbits."""
+
+    kind: Literal["factors"]
+    choice: Annotated[list[FactorChoice], Field(max_length=MAX_NODES)]
+    rest: Literal["orbits", "trivial"] = "orbits"
+
+
+Pattern = Annotated[Union[OrbitsPattern, SubgroupPattern, ClustersPattern, EquitablePattern, FactorsPattern],
                     Field(discriminator="kind")]
 
 
@@ -229,10 +255,30 @@ class MSFRequest(_Request):
         return r
 
 
-class Control(_Request):
-    """Pinning control of eqs. (3)-(4): one controller per cluster, gain η."""
+Seed = Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)]
+MAX_SEEDS = 64
 
-    eta: NonNegative
+
+class Control(_Request):
+    """Pinning control of eqs. (3)-(4): one controller per cluster, gain η.
+
+    Partial control: ``clusters`` pins only those clusters (indices into the pattern's clusters) at ``eta``;
+    ``eta`` as a list gives each cluster its own gain (0: not pinned). The controllers stay coupled through
+    C (eq. 3). An eta sweep sweeps the common eta of the listed clusters."""
+
+    eta: Union[NonNegative, Annotated[list[NonNegative], Field(min_length=1, max_length=MAX_NODES)]]
+    clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
+        | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> "Control":
+        if isinstance(self.eta, list) and self.clusters is not None:
+            raise ValueError("give one eta per cluster, or eta with clusters, not both")
+        return self
+
+    def largest(self) -> float:
+        """The largest gain: the eta of the step rule and of the cost model."""
+        return max(self.eta) if isinstance(self.eta, list) else self.eta
 
 
 class Sweep(_Request):
@@ -264,12 +310,78 @@ class SimulationRequest(_Request):
     dt: Positive | None = Field(default=None, description="RK4 step; default: the engine's step rule")
     sample_every: Positive | None = Field(
         default=None, description="time between sample events of a single run; default (t_transient + t_measure)/500")
-    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    seed: Seed = 0
+    seeds: Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] | None = Field(
+        default=None, description="run the sweep once per seed (initial conditions, noise, mismatch): points "
+        "stream per seed (their `seed` field) and the measured thresholds are the median over the seeds, "
+        "with `spread` [min, max]; instead of `seed`")
     noise: NonNegative = 0.0
     mismatch: NonNegative = 0.0
+    tolerance: Positive | None = Field(
+        default=None, description="errors below this (units of the observed state component) count as locked; "
+        "default: 0.005 x the attractor's scale measured in the same run (its mean absolute difference)")
+
+    @model_validator(mode="after")
+    def _seeds(self):
+        if self.seeds is None:
+            return self
+        if "seed" in self.model_fields_set:
+            raise ValueError("give `seed` or `seeds`, not both")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ValueError("`seeds` must not repeat a seed")
+        if self.sweep is None and len(self.seeds) > 1:
+            raise ValueError("several `seeds` need a `sweep` (a single run takes one `seed`)")
+        return self
+
+    def seed_list(self) -> list[int]:
+        """The seeds the job runs, in order."""
+        return list(self.seeds) if self.seeds is not None else [self.seed]
 
 
 # -------------------------------------------------------------------------------------------- outputs
+
+class Factor(_Response):
+    """One factor of the geometric decomposition of Aut (MacArthur, Sánchez-García & Anderson 2008): the
+    finest direct product of subgroups with disjoint supports (engine.factors says why it is the finest)."""
+
+    support: list[int] = Field(description="the nodes this factor moves (a union of orbits)")
+    order: str = Field(description="exact order of the factor, as a decimal string")
+    log10_order: float
+    generators: list[list[list[int]]] = Field(description="cycles of moved points, all inside support")
+    orbits: list[list[int]]
+    symmetric: bool = Field(description="the full symmetric group on its support (a class of twins)")
+
+    @field_validator("order", mode="before")
+    @classmethod
+    def _order_str(cls, v: Any) -> str:
+        return str(v)
+
+
+class ThresholdsRequest(_Request):
+    """Body of ``POST /v1/thresholds``: trajectory-aware thresholds (Lyapunov exponents along the pinned
+    quotient trajectory, beyond the paper) beside eqs. (12), (13), (29)."""
+
+    network: Network
+    pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
+    model: Model
+    coupling: Coupling
+    epsilon: Positive
+    stability: Stability | None = Field(
+        default=None, description="for the paper's thresholds and the default eta_max; default: the MSF of "
+                                  "model and coupling (eq. 10)")
+    eta_max: Positive | None = Field(
+        default=None, description="top of the eta grid; default 1.5 x the paper's eta_control + 1")
+    t_transient: NonNegative = 100.0
+    t_measure: Positive = 400.0
+    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    decay_rate: NonNegative = Field(
+        default=0.0, description="thresholds where the largest exponent falls below -decay_rate; 0 is the "
+                                 "stability boundary, ln(1/tolerance)/t_transient predicts a simulation that "
+                                 "reads 'locked' at tolerance x the attractor's scale after t_transient")
+    clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
+        | None = Field(default=None, description="partial control: pin only these clusters (at the eta of the "
+                                                 "grid); default every cluster")
+
 
 class Symmetry(_Response):
     """Automorphism group of the weighted network."""
@@ -278,6 +390,9 @@ class Symmetry(_Response):
     log10_group_order: float
     generators: list[list[list[int]]] = Field(description="each generator as a list of cycles (moved points only)")
     orbits: list[list[int]]
+    factors: list[Factor] = Field(default_factory=list, description=(
+        "the geometric decomposition: Aut is the direct product of these factors; the product of their "
+        "orders is group_order exactly"))
 
     @field_validator("group_order", mode="before")
     @classmethod
@@ -286,7 +401,8 @@ class Symmetry(_Response):
 
 
 class TransverseBlock(_Response):
-    """One block of the actual block structure of B = T'WT (errata 8): the clusters it couples."""
+    """One block of the finest orthogonal simultaneous block decomposition of B = T'WT and the cluster
+    projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending)."""
 
     clusters: list[int]
     eigenvalues: list[float]
@@ -296,6 +412,14 @@ class BlockThreshold(_Response):
     """Per-block control threshold η of eq. (29); null with a reason when there is no finite value."""
 
     clusters: list[int]
+    eta: OptFinite = None
+
+
+class ClusterThreshold(_Response):
+    """Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse block touching
+    the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite value."""
+
+    cluster: int
     eta: OptFinite = None
 
 
@@ -327,7 +451,118 @@ class Analysis(_Response):
     eta_induce_intervals: list[list[OptFinite]] | None = None
     eta_control_intervals: list[list[OptFinite]] | None = None
     block_thresholds: list[BlockThreshold] = Field(default_factory=list)
+    cluster_thresholds: list[ClusterThreshold] = Field(
+        default_factory=list, description="eq. (29) per non-trivial cluster over the finest blocks touching it")
     coupling_residual: float = 0.0
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class PatternsRequest(_Request):
+    """Body of ``POST /v1/patterns``: the symmetry-induced patterns of every factor of Aut, ranked by cost.
+
+    Each page holds patterns ``offset .. offset + limit - 1`` of every listed factor; pass ``next_cursor``
+    back as ``cursor`` for the next page. ``stability`` and ``epsilon`` price the patterns (else null)."""
+
+    network: Network
+    stability: Stability | None = None
+    epsilon: Positive | None = None
+    limit: Annotated[int, Field(strict=True, ge=1, le=1000)] = 10
+    cursor: Annotated[str, Field(strict=True, min_length=1, max_length=64)] | None = None
+    factors: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
+        | None = Field(default=None, description="only these factors (indices into symmetry.factors)")
+
+
+class PatternsEntry(_Response):
+    """One pattern of a factor. ``clusters`` partition the factor's support; the numbers are those of the
+    network pattern in which every node outside the support is a cluster of its own (what
+    ``POST /v1/analyses`` gives for it). The composed pattern's ``eta_induce`` is the largest of its factors'
+    (threshold MSF): the transverse blocks of different factors decouple."""
+
+    clusters: list[list[int]]
+    num_controllers: int = Field(description="clusters on the factor's support (one controller each)")
+    eta_induce: OptFinite = None
+    eta_control: OptFinite = None
+    epsilon_window: list[OptFinite] | None = None
+    structurally_stable: bool | None = None
+    lambda_min: OptFinite = None
+    lambda_s2: OptFinite = None
+    cluster_thresholds: list[ClusterThreshold] = Field(default_factory=list, description=(
+        "eq. (29) per non-trivial cluster (index into clusters), every finest block touching it"))
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class PatternsFactor(_Response):
+    """The page of one factor's ranked patterns (eta_induce, then controllers; null eta_induce last)."""
+
+    index: int
+    support: list[int]
+    order: str
+    enumeration: Literal["set_partitions", "subgroup_lattice", "cyclic_joins"] = Field(description=(
+        "set_partitions: the factor is Sym(support), every set partition (Bell(k)); subgroup_lattice: every "
+        "subgroup's orbit partition; cyclic_joins: cyclic subgroups of the generators and their pairwise "
+        "products, and joins, up to a budget (complete false)"))
+    num_patterns: str | None = Field(default=None, description="exact count (decimal string); null if unknown")
+    complete: bool
+    has_more: bool
+    patterns: list[PatternsEntry]
+
+    @field_validator("order", "num_patterns", mode="before")
+    @classmethod
+    def _count_str(cls, v: Any) -> str | None:
+        return None if v is None else str(v)
+
+
+class PatternsResponse(_Response):
+    """Response of ``POST /v1/patterns``."""
+
+    num_nodes: int
+    group_order: str
+    num_factors: int
+    factors: list[PatternsFactor]
+    limit: int
+    next_cursor: str | None = None
+class ClusterCrossing(_Response):
+    """Trajectory-aware threshold of one non-trivial cluster, with its error bar."""
+
+    cluster: int
+    eta: OptFinite = None
+    error: OptFinite = None
+
+
+class PaperThresholds(_Response):
+    """The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node)."""
+
+    eta_induce: OptFinite = None
+    eta_control: OptFinite = None
+    cluster_thresholds: list[ClusterThreshold] = Field(default_factory=list)
+    sigma_c: OptFinite = Field(default=None, description="the MSF threshold used (null for a bounded MSF)")
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class ThresholdsResult(_Response):
+    """Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the controllers' and
+    the clusters' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13, 29)."""
+
+    eta_induce: OptFinite = None
+    eta_induce_error: OptFinite = None
+    eta_control: OptFinite = None
+    eta_control_error: OptFinite = None
+    cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    eta_induce_upper: OptFinite = Field(default=None, description="end of a bounded stable region (exponents "
+                                        "positive again or divergence above it); null: stable up to eta_max")
+    eta_control_upper: OptFinite = None
+    paper: PaperThresholds
+    eta_grid: list[float] = Field(default_factory=list, description="every eta integrated, ascending")
+    induce_exponent: list[OptFinite] = Field(
+        default_factory=list, description="largest transverse exponent along the quotient trajectory, per eta")
+    control_exponent: list[OptFinite] = Field(
+        default_factory=list, description="largest exponent of all modes along the controllers, per eta")
+    epsilon: float
+    t_transient: float
+    t_measure: float
+    dt: float
+    seed: int
+    decay_rate: float = 0.0
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
@@ -386,18 +621,105 @@ class Thresholds(_Response):
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
+class SeedThresholds(Thresholds):
+    """The thresholds one seed's sweep measured, with the tolerance it used (``Measured.by_seed``)."""
+
+    seed: int
+    tolerance: OptFinite = Field(default=None, description="absolute lock tolerance used (units of the "
+                                 "observed component); null when every value diverged")
+    induce_intervals: list[list[float]] = Field(
+        default_factory=list, description="maximal runs [first, last] of swept values where every cluster is "
+        "locked (a bounded MSF, eq. 10, gives bounded runs)")
+    control_intervals: list[list[float]] = Field(
+        default_factory=list, description="the same for the controllers (eta sweeps)")
+    diverged: list[float] = Field(default_factory=list, description="swept values whose run diverged")
+
+
+class Spread(_Response):
+    """[min, max] over the seeds of each measured threshold (null: not reached within the sweep)."""
+
+    eta_induce: list[OptFinite] | None = None
+    eta_control: list[OptFinite] | None = None
+    epsilon_window: list[list[OptFinite]] | None = None
+    cluster_eta: list[list[OptFinite]] | None = None
+    cluster_epsilon: list[list[OptFinite]] | None = None
+
+
+class Measured(Thresholds):
+    """Measured thresholds of a sweep: the median over the seeds (a threshold not reached in a seed counts
+    as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed's own."""
+
+    tolerance: OptFinite = Field(default=None, description="lock tolerance (median over the seeds; units of "
+                                 "the observed component)")
+    relative_tolerance: OptFinite = Field(default=None, description="the fraction of the attractor's scale "
+                                          "used, or null when the request gave an absolute `tolerance`")
+    seeds: list[int] = Field(default_factory=list)
+    spread: Spread | None = None
+    by_seed: list[SeedThresholds] = Field(default_factory=list)
+    diverged: list[float] = Field(default_factory=list, description="swept values that diverged in some seed")
+
+
+class TrajectoryPrediction(_Response):
+    """engine.trajectory's thresholds on a sweep's range (Lyapunov exponents along the pinned quotient
+    trajectory, beyond the paper), each with its error bar."""
+
+    eta_induce: OptFinite = None
+    eta_induce_error: OptFinite = None
+    eta_control: OptFinite = None
+    eta_control_error: OptFinite = None
+    cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    decay_rate: OptFinite = Field(default=None, description="the exponents asked for are below -decay_rate: "
+                                  "ln(1/relative tolerance)/t_transient of this sweep, 0 with an absolute tolerance")
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class PinnedBlock(_Response):
+    """One finest transverse block under partial control: eigenvalues of B - G on it (G: the gains of the
+    clusters its modes live on), whether eps*|mu| is stable for all, and the smallest common eta on its
+    pinned clusters that makes it so (null with a reason: none pinned, or its unpinned modes stay unstable)."""
+
+    clusters: list[int]
+    pinned: list[bool]
+    eigenvalues: list[float]
+    stable: bool | None = None
+    eta: OptFinite = None
+
+
+class PartialPrediction(_Response):
+    """What partial control (``control.clusters`` or one eta per cluster) does, at the request's gains (an eta
+    sweep: at its largest value): per finest block, per cluster (synchronises or not), and whether the errors
+    to the controllers (D - diag(eta)) decay too (``controlled``)."""
+
+    blocks: list[PinnedBlock]
+    clusters_synchronized: list[bool | None]
+    controller_eigenvalues: list[float] | None = None
+    controlled: bool | None = None
+    reasons: dict[str, str] = Field(default_factory=dict)
+
+
+class Predicted(Thresholds):
+    """Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when the request gives a
+    stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial control."""
+
+    trajectory: TrajectoryPrediction | None = None
+    partial: PartialPrediction | None = None
+
+
 class SimulationResult(_Response):
     """Payload of the ``result`` event and of ``result`` in the job status."""
 
     kind: Literal["simulation", "sweep"]
     parameter: Literal["eta", "epsilon"] | None = None
-    measured: Thresholds | None = None
-    predicted: Thresholds | None = None
+    measured: Measured | None = None
+    predicted: Predicted | None = None
     final_cluster_errors: list[OptFinite] | None = None
     final_controller_errors: list[OptFinite] | None = None
     final_network_error: OptFinite = None
     num_samples: int | None = None
     num_points: int | None = None
+    diverged: bool = Field(default=False, description="a single run whose state diverged: its final errors "
+                           "are null and `reason` says where")
+    reason: str | None = None
 
 
 class SimulationStatus(_Response):
@@ -438,9 +760,15 @@ class PointEvent(_Response):
 
     value: float
     index: int | None = Field(default=None, description="position of the value in the sweep")
-    cluster_errors: list[OptFinite]
-    controller_errors: list[OptFinite]
+    seed: int | None = Field(default=None, description="the seed of this run (a request with `seeds` streams "
+                             "one point per value and seed)")
+    cluster_errors: list[OptFinite] | None = Field(description="null when the run diverged")
+    controller_errors: list[OptFinite] | None = Field(description="null when the run diverged")
     network_error: OptFinite = None
+    scale: OptFinite = Field(default=None, description="the attractor's scale measured in this run: the mean "
+                             "absolute difference of the observed component between two independent points")
+    diverged: bool = False
+    reason: str | None = Field(default=None, description="why the run diverged")
 
 
 class ProgressEvent(_Response):
