@@ -11,9 +11,9 @@ paths:
     get:
       tags:
       - ops
-      summary: Healthz
+      summary: Get Health
       description: 'Liveness: the process answers.'
-      operationId: healthz_healthz_get
+      operationId: getHealth
       responses:
         '200':
           description: Successful Response
@@ -25,9 +25,9 @@ paths:
     get:
       tags:
       - ops
-      summary: Readyz
+      summary: Get Readiness
       description: 'Readiness: Redis answers and the engine pool is up.'
-      operationId: readyz_readyz_get
+      operationId: getReadiness
       responses:
         '200':
           description: Successful Response
@@ -45,7 +45,7 @@ paths:
     get:
       tags:
       - ops
-      summary: Metrics Route
+      summary: Get Metrics
       description: 'Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats,
         pool load.
 
@@ -54,7 +54,7 @@ paths:
         config
 
         sends one with ``authorization: {credentials: <key>}``).'
-      operationId: metrics_route_metrics_get
+      operationId: getMetrics
       responses:
         '200':
           description: Prometheus exposition
@@ -77,7 +77,7 @@ paths:
       - models
       summary: List Models
       description: The built-in node models with their state variables, parameters and defaults.
-      operationId: list_models_v1_models_get
+      operationId: listModels
       responses:
         '200':
           description: Successful Response
@@ -109,7 +109,7 @@ paths:
         of eqs. (12),
 
         (13) and (29) for the given pattern. Body: ``AnalysisRequest``.'
-      operationId: create_analysis_v1_analyses_post
+      operationId: createAnalysis
       requestBody:
         content:
           application/json:
@@ -171,7 +171,7 @@ paths:
         for
 
         the next page. Body: ``PatternsRequest``.'
-      operationId: list_patterns_v1_patterns_post
+      operationId: listPatterns
       requestBody:
         content:
           application/json:
@@ -225,7 +225,7 @@ paths:
       summary: Create Msf
       description: 'The master stability function Λ(σ) of eq. (10), its stable intervals and σ_c. Body:
         ``MSFRequest``.'
-      operationId: create_msf_v1_msf_post
+      operationId: createMsf
       requestBody:
         content:
           application/json:
@@ -286,7 +286,7 @@ paths:
         (13), (29). Runs in the engine pool under ``settings.thresholds_timeout`` (504 beyond it). Body:
 
         ``ThresholdsRequest``.'
-      operationId: create_thresholds_v1_thresholds_post
+      operationId: createThresholds
       requestBody:
         content:
           application/json:
@@ -342,7 +342,7 @@ paths:
         into tasks
 
         that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``.'
-      operationId: create_simulation_v1_simulations_post
+      operationId: createSimulation
       security:
       - {}
       - HTTPBearer: []
@@ -397,7 +397,7 @@ paths:
         API keys, only
 
         the caller''s. Jobs are listed until they expire (JOB_TTL).'
-      operationId: list_simulations_v1_simulations_get
+      operationId: listSimulations
       security:
       - {}
       - HTTPBearer: []
@@ -465,7 +465,7 @@ paths:
       - simulations
       summary: Get Simulation
       description: The job's status, progress, and (when done) result or error.
-      operationId: get_simulation_v1_simulations__job_id__get
+      operationId: getSimulation
       security:
       - {}
       - HTTPBearer: []
@@ -509,7 +509,7 @@ paths:
         and the
 
         running tasks stop within a second; a job that already ended keeps its status.'
-      operationId: cancel_simulation_v1_simulations__job_id__delete
+      operationId: cancelSimulation
       security:
       - {}
       - HTTPBearer: []
@@ -549,11 +549,11 @@ paths:
     get:
       tags:
       - simulations
-      summary: Simulation Events
+      summary: Stream Simulation Events
       description: 'The job''s events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
 
         ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``.'
-      operationId: simulation_events_v1_simulations__job_id__events_get
+      operationId: streamSimulationEvents
       security:
       - {}
       - HTTPBearer: []
@@ -597,6 +597,154 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ValidationErrorResponse'
+  /v1/simulations/{job_id}/points.csv:
+    get:
+      tags:
+      - simulations
+      summary: Get Simulation Points Csv
+      description: 'The sweep''s points as CSV: ``value, seed, cluster_error_0.., controller_error_0..,
+        network_error,
+
+        diverged``, sorted by seed then value (the points streamed so far, while the job runs). The errors
+        are
+
+        time averages over the measuring window, as in the ``point`` events.'
+      operationId: getSimulationPointsCsv
+      security:
+      - {}
+      - HTTPBearer: []
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: one row per sweep point
+          content:
+            text/csv: {}
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '404':
+          description: unknown simulation id
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '409':
+          description: the job has no data of that kind (a sweep has points, a single run samples)
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/simulations/{job_id}/samples.csv:
+    get:
+      tags:
+      - simulations
+      summary: Get Simulation Samples Csv
+      description: 'A single run''s error time series as CSV: ``t, cluster_error_0.., controller_error_0..,
+
+        network_error`` (the samples streamed so far, while the job runs).'
+      operationId: getSimulationSamplesCsv
+      security:
+      - {}
+      - HTTPBearer: []
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: one row per sample
+          content:
+            text/csv: {}
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '404':
+          description: unknown simulation id
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '409':
+          description: the job has no data of that kind (a sweep has points, a single run samples)
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/simulations/{job_id}/plot.{fmt}:
+    get:
+      tags:
+      - simulations
+      summary: Get Simulation Plot
+      description: 'The job drawn by ``syncpin.plot``: a sweep''s cluster and controller errors against
+        eta or epsilon
+
+        with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run''s errors against
+        time.
+
+        While the job runs, what has streamed so far.'
+      operationId: getSimulationPlot
+      security:
+      - {}
+      - HTTPBearer: []
+      parameters:
+      - name: fmt
+        in: path
+        required: true
+        schema:
+          enum:
+          - svg
+          - png
+          type: string
+          title: Fmt
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: a sweep as in Fig. 3(d); a single run as error time series
+          content:
+            image/svg+xml: {}
+            image/png: {}
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '404':
+          description: unknown simulation id
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
 components:
   schemas:
     Analysis:

@@ -13,7 +13,7 @@ import redis.asyncio as aioredis
 from fastapi import FastAPI, Request
 from redis.exceptions import RedisError
 
-from service.api import ROUTERS, handlers
+from service.api import ROUTERS, handlers, web
 from service.api.deps import BODY_MODELS, Runtime
 from service.pool import EnginePool
 from service.settings import Settings, get_settings
@@ -84,11 +84,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                     "eqs. 12, 13, 29), master stability functions, and queued verification simulations "
                     "streamed as server-sent events.",
         lifespan=_lifespan,
+        docs_url=None, redoc_url=None,  # served from local files by service.api.web
+        generate_unique_id_function=operation_id,
     )
     app.state.runtime = rt
     handlers.install(app)
     for router in ROUTERS:
         app.include_router(router)
+    web.install(app)
 
     @app.middleware("http")
     async def _timing(request: Request, call_next):
@@ -101,6 +104,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.openapi = lambda: _openapi(app)
     app.add_middleware(BodyLimit, max_bytes=rt.settings.max_body_bytes)
     return app
+
+
+def operation_id(route) -> str:
+    """The OpenAPI operationId of a route: its function's name in camelCase (``create_analysis`` ->
+    ``createAnalysis``), so that generated clients get human method names."""
+    head, *rest = route.name.split("_")
+    return head + "".join(w.capitalize() for w in rest)
 
 
 @asynccontextmanager

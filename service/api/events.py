@@ -23,7 +23,7 @@ EVENT_ID = re.compile(r"^\d{1,20}-\d{1,20}$")
                              "description": "server-sent events: sample, point, progress, result, error, end"},
                        **NOT_FOUND,
                        422: {"model": strict(wire.ValidationErrorResponse), "description": "malformed Last-Event-ID"}})
-async def simulation_events(job_id: OwnedJob, request: Request, store: StoreDep, settings: SettingsDep,
+async def stream_simulation_events(job_id: OwnedJob, request: Request, store: StoreDep, settings: SettingsDep,
                             last_event_id: Annotated[str | None, Header(alias="Last-Event-ID")] = None):
     """The job's events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
     ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``."""

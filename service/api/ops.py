@@ -18,13 +18,13 @@ Health = strict(wire.Health)
 
 
 @router.get("/healthz", response_model=Health)
-async def healthz():
+async def get_health():
     """Liveness: the process answers."""
     return {"status": "ok", "checks": {}}
 
 
 @router.get("/readyz", response_model=Health, responses={503: {"model": Health, "description": "not ready"}})
-async def readyz(rt: RuntimeDep):
+async def get_readiness(rt: RuntimeDep):
     """Readiness: Redis answers and the engine pool is up."""
     checks = {}
     ok = True
@@ -44,7 +44,7 @@ async def readyz(rt: RuntimeDep):
             responses={200: {"content": {"text/plain": {}}, "description": "Prometheus exposition"},
                        401: {**UNAUTHORIZED[401], "model": None, "content": {"application/json": {
                            "schema": {"$ref": "#/components/schemas/ErrorResponse"}}}}})
-async def metrics_route(rt: RuntimeDep, m: MetricsDep, settings: SettingsDep):
+async def get_metrics(rt: RuntimeDep, m: MetricsDep, settings: SettingsDep):
     """Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats, pool load.
 
     Needs a key when API_KEYS is set, since it names workers and their hosts (a Prometheus scrape config

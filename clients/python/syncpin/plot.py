@@ -1,0 +1,184 @@
+"""Figures of sweeps, single runs and master stability functions (matplotlib: ``pip install syncpin[plot]``).
+
+``sweep(points, result)`` draws the paper's Fig. 3(d)/4(d): the time-averaged cluster errors (solid) and
+controller errors (dashed) of every non-trivial cluster against the swept eta or epsilon, on a log axis,
+with the predicted thresholds (eqs. 12, 13, and eq. 29 per cluster) as vertical lines. ``samples(samples)``
+draws a single run's errors against time; ``msf(result)`` the master stability function Λ(σ) (eq. 10) with
+its stable intervals shaded. Each returns a ``matplotlib.figure.Figure`` (no pyplot state, so it is safe in
+a server thread); ``save(fig, path_or_file, format)`` writes it. The service's ``/plot.svg`` and
+``/plot.png`` routes draw with these same functions.
+
+Inputs are the SDK's wire models or the plain dicts of the JSON they come from.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable, Mapping, Sequence
+
+__all__ = ["sweep", "samples", "msf", "save"]
+
+#: One colour per cluster, cycled (the web app uses the same list: service/web/app.js CLUSTER_COLOURS).
+CLUSTER_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+                   "#bcbd22", "#7f7f7f")
+#: Errors below this are drawn at it: a locked cluster's error is often exactly 0, which a log axis cannot show.
+FLOOR = 1e-12
+
+
+def _figure(width: float = 7.0, height: float = 4.2):
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as exc:  # pragma: no cover - the message is the point
+        raise ImportError("syncpin.plot needs matplotlib: pip install 'syncpin[plot]'") from exc
+    fig = Figure(figsize=(width, height), layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def _get(obj: Any, name: str, default: Any = None) -> Any:
+    if obj is None:
+        return default
+    if isinstance(obj, Mapping):
+        return obj.get(name, default)
+    return getattr(obj, name, default)
+
+
+def _floor(v: Any) -> float:
+    if v is None or not isinstance(v, (int, float)) or math.isnan(v):
+        return math.nan
+    return max(float(v), FLOOR)
+
+
+def _nontrivial(clusters: Sequence[Sequence[int]] | None, width: int) -> list[int]:
+    if clusters is None:
+        return list(range(width))
+    return [k for k, c in enumerate(clusters) if len(c) > 1]
+
+
+def sweep(points: Iterable[Any], result: Any = None, *, clusters: Sequence[Sequence[int]] | None = None,
+          parameter: str | None = None, title: str | None = None):
+    """Fig. 3(d)/4(d): cluster errors (solid) and controller errors (dashed) per non-trivial cluster
+    against the swept value, with predicted thresholds as vertical lines.
+
+    ``points``: the sweep's ``point`` events (any order: they are sorted by value; with several seeds the
+    seeds are averaged per value). ``result``: the ``SimulationResult`` (for ``parameter`` and the
+    ``predicted`` lines), optional. ``clusters``: the pattern's clusters, to draw only non-trivial ones
+    (trivial clusters have no cluster error)."""
+    pts = sorted(points, key=lambda p: _get(p, "value"))
+    parameter = parameter or _get(result, "parameter") or "eta"
+    fig, ax = _figure()
+    by_value: dict[float, list[Any]] = {}
+    for p in pts:
+        by_value.setdefault(float(_get(p, "value")), []).append(p)
+    xs = sorted(by_value)
+    width = max((len(_get(p, "cluster_errors") or []) for p in pts), default=0)
+
+    def mean_of(name: str, k: int) -> list[float]:
+        out = []
+        for x in xs:
+            vals = [_floor((_get(p, name) or [None] * width)[k]) for p in by_value[x]
+                    if k < len(_get(p, name) or [])]
+            vals = [v for v in vals if not math.isnan(v)]
+            out.append(sum(vals) / len(vals) if vals else math.nan)
+        return out
+
+    for n, k in enumerate(_nontrivial(clusters, width)):
+        colour = CLUSTER_COLOURS[n % len(CLUSTER_COLOURS)]
+        ax.plot(xs, mean_of("cluster_errors", k), "-o", ms=3, color=colour, label=f"cluster {k}")
+        ctrl = mean_of("controller_errors", k)
+        if any(not math.isnan(v) for v in ctrl):
+            ax.plot(xs, ctrl, "--", color=colour, alpha=0.7, label=f"controller {k}")
+    diverged = [x for x in xs if all(_get(p, "diverged") for p in by_value[x])]
+    for x in diverged:
+        ax.axvline(x, color="#999999", lw=0.6, ls=":")
+    for x, label, colour in predicted_lines(result, parameter):
+        ax.axvline(x, color=colour, lw=1.2, ls="-.")
+        ax.annotate(label, (x, 1), xycoords=("data", "axes fraction"), rotation=90, va="top", ha="right",
+                    fontsize=8, color=colour)
+    if xs:
+        ax.set_yscale("log")
+    ax.set_xlabel("η (pinning strength)" if parameter == "eta" else "ε (coupling strength)")
+    ax.set_ylabel("time-averaged error")
+    ax.set_title(title or f"verification sweep over {parameter}")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, ncols=2)
+    return fig
+
+
+def predicted_lines(result: Any, parameter: str) -> list[tuple[float, str, str]]:
+    """The vertical lines of a sweep figure: (x, label, colour) for eta_induce, eta_control and each
+    cluster's eq. (29) eta (eta sweeps), or the epsilon window's ends (epsilon sweeps)."""
+    pred = _get(result, "predicted")
+    if pred is None:
+        return []
+    out: list[tuple[float, str, str]] = []
+    if parameter == "eta":
+        for name, colour in (("eta_induce", "#000000"), ("eta_control", "#555555")):
+            v = _get(pred, name)
+            if v is not None:
+                out.append((float(v), f"{name} {v:.4g}", colour))
+        for k, v in enumerate(_get(pred, "cluster_eta") or []):
+            if v is not None:
+                out.append((float(v), f"η cluster {k} {v:.4g}", CLUSTER_COLOURS[k % len(CLUSTER_COLOURS)]))
+    else:
+        window = _get(pred, "epsilon_window") or []
+        for name, v in zip(("ε1", "ε2"), window):
+            if v is not None:
+                out.append((float(v), f"{name} {v:.4g}", "#000000"))
+    return out
+
+
+def samples(samples: Iterable[Any], result: Any = None, *, clusters: Sequence[Sequence[int]] | None = None,
+            title: str | None = None):
+    """A single run: cluster errors (solid), controller errors (dashed) and the network error (grey)
+    against time, on a log axis."""
+    ss = sorted(samples, key=lambda s: _get(s, "t"))
+    fig, ax = _figure()
+    ts = [float(_get(s, "t")) for s in ss]
+    width = max((len(_get(s, "cluster_errors") or []) for s in ss), default=0)
+    for n, k in enumerate(_nontrivial(clusters, width)):
+        colour = CLUSTER_COLOURS[n % len(CLUSTER_COLOURS)]
+        ax.plot(ts, [_floor((_get(s, "cluster_errors") or [])[k]) for s in ss], "-", color=colour,
+                label=f"cluster {k}")
+        ctrl = [_floor(c[k]) if k < len(c) else math.nan for c in (_get(s, "controller_errors") or [] for s in ss)]
+        if any(not math.isnan(v) for v in ctrl):
+            ax.plot(ts, ctrl, "--", color=colour, alpha=0.7, label=f"controller {k}")
+    net = [_floor(_get(s, "network_error")) for s in ss]
+    if any(not math.isnan(v) for v in net):
+        ax.plot(ts, net, "-", color="#999999", lw=0.8, label="network")
+    if ts:
+        ax.set_yscale("log")
+    ax.set_xlabel("t")
+    ax.set_ylabel("error")
+    ax.set_title(title or "single run")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, ncols=2)
+    return fig
+
+
+def msf(result: Any, *, title: str | None = None):
+    """Λ(σ) of eq. (10) with ±stderr, the zero line, the stable intervals shaded and σ_c marked."""
+    sigma = [float(x) for x in _get(result, "sigma") or []]
+    lam = [float(x) for x in _get(result, "exponent") or []]
+    err = [float(x) for x in _get(result, "stderr") or [0.0] * len(sigma)]
+    fig, ax = _figure()
+    hi_sigma = max(sigma) if sigma else 1.0
+    for lo, hi in _get(result, "stable_intervals") or []:
+        ax.axvspan(lo, hi if hi is not None else hi_sigma, color="#2ca02c", alpha=0.15, lw=0)
+    ax.fill_between(sigma, [a - e for a, e in zip(lam, err)], [a + e for a, e in zip(lam, err)],
+                    color="#1f77b4", alpha=0.25, lw=0)
+    ax.plot(sigma, lam, "-o", ms=3, color="#1f77b4", label="Λ(σ)")
+    ax.axhline(0.0, color="#000000", lw=0.8)
+    sc = _get(result, "sigma_c")
+    if sc is not None:
+        ax.axvline(sc, color="#d62728", ls="-.", lw=1.2)
+        ax.annotate(f"σ_c {sc:.4g}", (sc, 1), xycoords=("data", "axes fraction"), rotation=90, va="top",
+                    ha="right", fontsize=8, color="#d62728")
+    ax.set_xlabel("σ")
+    ax.set_ylabel("largest transverse Lyapunov exponent Λ")
+    ax.set_title(title or "master stability function (stable intervals shaded)")
+    return fig
+
+
+def save(fig, target: Any, format: str | None = None, dpi: int = 120) -> None:
+    """Write ``fig`` to a path or binary file; ``format`` 'png' or 'svg' (default: from the path)."""
+    fig.savefig(target, format=format, dpi=dpi, metadata={"Date": None} if (format or str(target)).endswith("svg")
+                else None)

@@ -1,0 +1,101 @@
+"""The web app at ``/`` driven in a real headless Chromium (Debian's ``chromium``, through Playwright) against
+a real ``python -m service`` with real workers. Skipped, saying why, only when no Chromium can be had
+(``scripts/find_chromium.sh``, run by ``make test``, installs it when root).
+
+Expected numbers are the paper's: the Nepal grid of Sec. IV.B has |Aut| = 86400 and eta_induce = 19.67
+(eq. 12 with sigma_c = 8.3, epsilon = 0.3: 8.3/0.3 - 8)."""
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import pytest
+
+playwright = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
+
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+
+def chromium_path() -> str | None:
+    for candidate in (os.environ.get("SYNCPIN_CHROMIUM"), "/usr/bin/chromium", shutil.which("chromium")):
+        if candidate and Path(candidate).exists():
+            return candidate
+    return None
+
+
+@pytest.fixture(scope="module")
+def browser():
+    path = chromium_path()
+    if path is None:
+        pytest.skip("no Chromium: install Debian's 'chromium' package (make test does, as root)")
+    with playwright.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=path, args=ARGS)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@pytest.fixture
+def page(browser, live_service):
+    """A page that records console errors, page errors and every request to another origin."""
+    context = browser.new_context(viewport={"width": 1100, "height": 900}, accept_downloads=True)
+    pg = context.new_page()
+    origin = urlsplit(live_service)
+    problems: dict[str, list[str]] = {"console": [], "foreign": []}
+    pg.on("console", lambda m: problems["console"].append(m.text) if m.type == "error" else None)
+    pg.on("pageerror", lambda e: problems["console"].append(str(e)))
+
+    def on_request(req):
+        u = urlsplit(req.url)
+        if u.scheme in ("data", "blob"):
+            return
+        if (u.scheme, u.hostname, u.port) != (origin.scheme, origin.hostname, origin.port):
+            problems["foreign"].append(req.url)
+
+    pg.on("request", on_request)
+    pg.problems = problems
+    yield pg
+    context.close()
+
+
+def test_nepal_example_shows_the_papers_numbers(page, live_service):
+    page.goto(f"{live_service}/?example=nepal")
+    page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent.length > 0",
+                           timeout=120_000)
+    assert page.text_content("#aut") == "86400"            # Sec. IV.B: |Aut| = 86400
+    assert page.text_content("#eta-induce") == "19.67"     # eq. (12): 8.3/0.3 - 8
+    assert page.locator("#graph circle").count() == 15      # every node drawn (15 < the quotient limit)
+    assert page.locator("#heatmap rect[fill^='rgb']").count() == 25  # C is 5 x 5 (five orbits)
+    DOCS.mkdir(exist_ok=True)
+    page.screenshot(path=str(DOCS / "webapp-analysis.png"), full_page=False)
+    assert page.problems == {"console": [], "foreign": []}
+
+
+def test_sweep_points_arrive_live(page, live_service):
+    page.goto(f"{live_service}/?example=six-node")
+    page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent === '4'",
+                           timeout=120_000)
+    # a short sweep: 3 values, short transient and window, so the workers finish in seconds
+    page.fill("#sweep-from", "0")
+    page.fill("#sweep-to", "10")
+    page.fill("#sweep-num", "3")
+    page.fill("#t-transient", "2")
+    page.fill("#t-measure", "2")
+    page.click("#run")
+    page.wait_for_function("Number(document.querySelector('#sweep-status').dataset.points || 0) >= 1", timeout=180_000)
+    page.wait_for_function("document.querySelector('#sweep-status').textContent.includes('succeeded')",
+                           timeout=180_000)
+    assert page.get_attribute("#sweep-status", "data-points") == "3"
+    # the curves are drawn: one path per non-trivial cluster's errors and its controller's (S1: 2 of 4)
+    assert page.locator("#sweep path").count() >= 2
+    with page.expect_download() as dl:
+        page.click("#dl-csv")
+    lines = Path(dl.value.path()).read_text().splitlines()
+    assert lines[0].startswith("value,seed,cluster_error_0") and len(lines) == 4
+    page.screenshot(path=str(DOCS / "webapp-sweep.png"), full_page=True)
+    assert page.problems == {"console": [], "foreign": []}
