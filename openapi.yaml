@@ -689,32 +689,19 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/HTTPValidationError'
-  /v1/simulations/{job_id}/plot.{fmt}:
+  /v1/simulations/{job_id}/plot.svg:
     get:
       tags:
       - simulations
-      summary: Get Simulation Plot
+      summary: Get Simulation Plot Svg
       description: 'The job drawn by ``syncpin.plot``: a sweep''s cluster and controller errors against
-        eta or epsilon
-
-        with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run''s errors against
-        time.
-
-        While the job runs, what has streamed so far.'
-      operationId: getSimulationPlot
+        eta or epsilon with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run''s
+        errors against time. While the job runs, what has streamed so far.'
+      operationId: getSimulationPlotSvg
       security:
       - {}
       - HTTPBearer: []
       parameters:
-      - name: fmt
-        in: path
-        required: true
-        schema:
-          enum:
-          - svg
-          - png
-          type: string
-          title: Fmt
       - name: job_id
         in: path
         required: true
@@ -723,9 +710,50 @@ paths:
           title: Job Id
       responses:
         '200':
-          description: a sweep as in Fig. 3(d); a single run as error time series
+          description: the figure as SVG
           content:
             image/svg+xml: {}
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '404':
+          description: unknown simulation id
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/simulations/{job_id}/plot.png:
+    get:
+      tags:
+      - simulations
+      summary: Get Simulation Plot Png
+      description: 'The job drawn by ``syncpin.plot``: a sweep''s cluster and controller errors against
+        eta or epsilon with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run''s
+        errors against time. While the job runs, what has streamed so far.'
+      operationId: getSimulationPlotPng
+      security:
+      - {}
+      - HTTPBearer: []
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: the figure as PNG
+          content:
             image/png: {}
         '401':
           description: API keys are set (API_KEYS) and none or an unknown one was sent

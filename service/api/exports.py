@@ -6,8 +6,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-from typing import Literal
-
 import anyio
 from fastapi import APIRouter
 from fastapi.responses import Response
@@ -61,7 +59,7 @@ def _width(events: list[dict], name: str) -> int:
 def points_csv(points: list[dict]) -> str:
     """One row per sweep point, sorted by seed then value: value, seed, each cluster's error, each
     controller's error, the network error, diverged. Empty cells are nulls (a diverged run)."""
-    points = sorted(points, key=lambda p: (p.get("seed") or 0, p.get("index") or 0, p["value"]))
+    points = sorted(points, key=lambda p: (p.get("seed") or 0, p["value"]))
     m, c = _width(points, "cluster_errors"), _width(points, "controller_errors")
     header = (["value", "seed"] + [f"cluster_error_{k}" for k in range(m)]
               + [f"controller_error_{k}" for k in range(c)] + ["network_error", "diverged"])
@@ -133,20 +131,30 @@ def render(kind: str, events: list[dict], result: dict | None, clusters, fmt: st
     return buf.getvalue()
 
 
-@router.get("/v1/simulations/{job_id}/plot.{fmt}", response_class=Response, responses={
-    200: {"content": {"image/svg+xml": {}, "image/png": {}},
-          "description": "a sweep as in Fig. 3(d); a single run as error time series"}, **NOT_FOUND})
-async def get_simulation_plot(job_id: OwnedJob, fmt: Literal["svg", "png"], store: StoreDep):
-    """The job drawn by ``syncpin.plot``: a sweep's cluster and controller errors against eta or epsilon
-    with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run's errors against time.
-    While the job runs, what has streamed so far."""
+async def _plot(job_id: str, store, fmt: str) -> Response:
     h, status = await _job(store, job_id)
     kind = _kind(h)
     events = await _events(store, job_id, "point" if kind == "sweep" else "sample")
-    clusters = _clusters(h)
-    # matplotlib's Agg canvas holds the GIL for much of its work but is not async: off the event loop
-    data = await anyio.to_thread.run_sync(render, kind, events, status.get("result"), clusters, fmt)
+    # matplotlib is not async: draw off the event loop
+    data = await anyio.to_thread.run_sync(render, kind, events, status.get("result"), _clusters(h), fmt)
     return Response(data, media_type=MEDIA[fmt])
+
+
+PLOT_DOC = ("The job drawn by ``syncpin.plot``: a sweep's cluster and controller errors against eta or epsilon "
+            "with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run's errors against "
+            "time. While the job runs, what has streamed so far.")
+
+
+@router.get("/v1/simulations/{job_id}/plot.svg", response_class=Response, description=PLOT_DOC, responses={
+    200: {"content": {"image/svg+xml": {}}, "description": "the figure as SVG"}, **NOT_FOUND})
+async def get_simulation_plot_svg(job_id: OwnedJob, store: StoreDep):
+    return await _plot(job_id, store, "svg")
+
+
+@router.get("/v1/simulations/{job_id}/plot.png", response_class=Response, description=PLOT_DOC, responses={
+    200: {"content": {"image/png": {}}, "description": "the figure as PNG"}, **NOT_FOUND})
+async def get_simulation_plot_png(job_id: OwnedJob, store: StoreDep):
+    return await _plot(job_id, store, "png")
 
 
 def _clusters(h: dict):

@@ -1,9 +1,9 @@
 """``syncpin``: the command line of the SDK.
 
     syncpin analyze NETWORK [--pattern P] [--sigma-c X | --intervals LO:HI,...] [--epsilon E]
-    syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] ...
+    syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] [--plot out.png] ...
     syncpin patterns NETWORK [--top 10] [--sigma-c X] [--epsilon E] [--cursor C] [--factor K]
-    syncpin msf --model lorenz --coupling x->y [--from 0 --to 20 --num 41]
+    syncpin msf --model lorenz --coupling "x->y" [--from 0 --to 20 --num 41] [--plot msf.png]
     syncpin models
 
 NETWORK is an edge-list file (``i j [w]`` per line, 0-based ids, ``#`` comments, as in the shared network
@@ -367,6 +367,8 @@ def cmd_msf(api: Client, args: argparse.Namespace, out: TextIO) -> int:
     r = api.msf(parse_model(args.model, args.param), parse_coupling_arg(args.coupling),
                 sigma_range=[args.sigma_from, args.sigma_to], num_points=args.num,
                 t_transient=args.t_transient, t_measure=args.t_measure)
+    if args.plot:
+        _save_plot(lambda plot: plot.msf(r), args.plot)
     if args.json:
         out.write(r.model_dump_json(indent=2) + "\n")
         return EXIT_OK
@@ -378,6 +380,19 @@ def cmd_msf(api: Client, args: argparse.Namespace, out: TextIO) -> int:
     for key, why in sorted(r.reasons.items()):
         out.write(f"    {key}: {why}\n")
     return EXIT_OK
+
+
+def _save_plot(draw, path: str) -> None:
+    """Draw with syncpin.plot (matplotlib: the ``plot`` extra) and write ``path`` (.png or .svg, by suffix)."""
+    try:
+        from syncpin import plot
+    except ImportError as exc:  # pragma: no cover - syncpin.plot itself imports nothing optional
+        raise errors.InvalidInput("plot", str(exc)) from None
+    try:
+        fig = draw(plot)
+    except ImportError as exc:
+        raise errors.InvalidInput("plot", str(exc)) from None
+    plot.save(fig, path)
 
 
 def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -436,6 +451,8 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
             out.write(format_points(points, args.sweep, analysis.clusters) + "\n\n")
         if result is not None:
             out.write("predicted vs measured:\n" + format_comparison(result, analysis, args.sweep) + "\n")
+    if args.plot and points:
+        _save_plot(lambda plot: plot.sweep(points, result, clusters=analysis.clusters), args.plot)
     if final != "succeeded":
         err.write(f"syncpin: simulation {job.id} {final}" + (f": {message}" if message else "") + "\n")
         return EXIT_JOB
@@ -500,6 +517,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--t-transient", type=float)
     sp.add_argument("--t-measure", type=float)
     sp.add_argument("--json", action="store_true")
+    sp.add_argument("--plot", metavar="FILE", help="also draw the result to FILE (.png or .svg; needs "
+                    "matplotlib: pip install 'syncpin[plot]')")
     service_args(sp)
 
     sp = sub.add_parser("verify", help="simulate a sweep and compare measured with predicted thresholds")
@@ -517,6 +536,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--seed", type=int)
     sp.add_argument("--wait", type=float, default=None, help="give up streaming after this many seconds")
     sp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    sp.add_argument("--plot", metavar="FILE", help="also draw the result to FILE (.png or .svg; needs "
+                    "matplotlib: pip install 'syncpin[plot]')")
     service_args(sp)
     return p
 

@@ -82,7 +82,10 @@ def sweep(points: Iterable[Any], result: Any = None, *, clusters: Sequence[Seque
 
     for n, k in enumerate(_nontrivial(clusters, width)):
         colour = CLUSTER_COLOURS[n % len(CLUSTER_COLOURS)]
-        ax.plot(xs, mean_of("cluster_errors", k), "-o", ms=3, color=colour, label=f"cluster {k}")
+        ys = mean_of("cluster_errors", k)
+        if clusters is None and all(math.isnan(v) or v <= FLOOR for v in ys):
+            continue  # a trivial cluster (one node): its error is 0 throughout
+        ax.plot(xs, ys, "-o", ms=3, color=colour, label=f"cluster {k}")
         ctrl = mean_of("controller_errors", k)
         if any(not math.isnan(v) for v in ctrl):
             ax.plot(xs, ctrl, "--", color=colour, alpha=0.7, label=f"controller {k}")
