@@ -28,6 +28,7 @@ serve: $(VENV)/.installed-runtime
 	$(PY) -m service
 
 test: $(VENV)/.installed-test
+	bash scripts/find_chromium.sh
 	$(PY) -m pytest -q
 
 bench: $(VENV)/.installed-test $(VENV)/.installed-bench

@@ -44,7 +44,10 @@ def svc(tmp_path_factory):
                                           ("POST", "/v1/simulations"), ("GET", "/v1/simulations"),
                                           ("GET", "/v1/simulations/" + "0" * 32),
                                           ("DELETE", "/v1/simulations/" + "0" * 32),
-                                          ("GET", "/v1/simulations/" + "0" * 32 + "/events"), ("GET", "/metrics")])
+                                          ("GET", "/v1/simulations/" + "0" * 32 + "/events"), ("GET", "/metrics"),
+                                          ("POST", "/v1/patterns"), ("POST", "/v1/thresholds"),
+                                          ("GET", "/v1/simulations/" + "0" * 32 + "/points.csv"),
+                                          ("GET", "/v1/simulations/" + "0" * 32 + "/plot.svg")])
 @pytest.mark.parametrize("headers", [{}, bearer("gamma-key"), {"Authorization": "alpha-key"},
                                      {"Authorization": "Basic YWxwaGEta2V5Og=="}, bearer("alpha-key-")])
 def test_no_or_unknown_key_is_401(svc, method, path, headers):
@@ -66,6 +69,7 @@ def test_a_job_is_visible_only_to_the_key_that_created_it(svc):
     assert r.status_code == 202, r.text
     job = r.json()["id"]
     for method, path in [("GET", f"/v1/simulations/{job}"), ("GET", f"/v1/simulations/{job}/events"),
+                         ("GET", f"/v1/simulations/{job}/samples.csv"), ("GET", f"/v1/simulations/{job}/plot.png"),
                          ("DELETE", f"/v1/simulations/{job}")]:
         r = httpx.request(method, svc.url + path, headers=b, timeout=30)
         assert r.status_code == 404, (method, path, r.status_code)

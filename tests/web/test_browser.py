@@ -99,3 +99,62 @@ def test_sweep_points_arrive_live(page, live_service):
     assert lines[0].startswith("value,seed,cluster_error_0") and len(lines) == 4
     page.screenshot(path=str(DOCS / "webapp-sweep.png"), full_page=True)
     assert page.problems == {"console": [], "foreign": []}
+
+
+GRAPHML = """<?xml version="1.0" encoding="UTF-8"?>
+<graphml xmlns="http://graphml.graphdrawing.org/xmlns">
+  <key id="w" for="edge" attr.name="weight" attr.type="double"/>
+  <graph edgedefault="undirected">
+    <node id="a"/><node id="b"/><node id="c"/><node id="d"/>
+    <edge source="a" target="b"><data key="w">1</data></edge>
+    <edge source="b" target="c"><data key="w">1</data></edge>
+    <edge source="c" target="d"><data key="w">1</data></edge>
+    <edge source="d" target="a"><data key="w">2</data></edge>
+  </graph>
+</graphml>
+"""
+# The same 4-cycle with one heavy link, as a symmetric Matrix Market file (one triangle, 1-based).
+MTX = """%%MatrixMarket matrix coordinate real symmetric
+4 4 4
+2 1 1
+3 2 1
+4 3 1
+4 1 2
+"""
+
+
+@pytest.mark.parametrize("name, content", [("cycle.graphml", GRAPHML), ("cycle.mtx", MTX)])
+def test_uploaded_graphml_and_matrix_market_are_read_in_the_page(page, live_service, tmp_path, name, content):
+    # a 4-cycle whose link 0-3 weighs 2: its only non-trivial automorphism is the reflection swapping
+    # 0<->3 and 1<->2, so |Aut| = 2 and the orbits are {0, 3} and {1, 2} (a wrong weight reading gives 8)
+    f = tmp_path / name
+    f.write_text(content)
+    page.goto(live_service + "/")
+    page.set_input_files("#file", str(f))
+    page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent !== ''",
+                           timeout=60_000)
+    assert page.text_content("#aut") == "2"
+    shown = [t.split("  ")[0] for t in page.locator("#clusters .cluster").all_text_contents()]
+    assert shown == ["0: {0, 3}", "1: {1, 2}"]
+    assert page.problems == {"console": [], "foreign": []}
+
+
+def test_a_large_network_is_drawn_as_its_cluster_graph(page, live_service):
+    # a star with 400 leaves: 401 nodes (over the page's limit of 300) in two orbits, hub and leaves
+    page.goto(live_service + "/")
+    page.fill("#edges", "\n".join(f"0 {k}" for k in range(1, 401)))
+    page.click("#analyse")
+    page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent !== ''",
+                           timeout=60_000)
+    assert page.text_content("#graph-title").startswith("Cluster graph (quotient: 2 clusters of 401 nodes)")
+    assert page.locator("#graph circle").count() == 2
+    assert page.problems == {"console": [], "foreign": []}
+
+
+def test_msf_curve_with_stable_intervals(page, live_service):
+    page.goto(live_service + "/")
+    page.fill("#msf-num", "5")
+    page.click("#msf-btn")
+    page.wait_for_function("document.querySelector('#msf-status').textContent.startsWith('σ_c')", timeout=240_000)
+    assert page.locator("#msf path").count() >= 1 and page.locator("#msf circle").count() == 5
+    assert page.problems == {"console": [], "foreign": []}
