@@ -342,7 +342,11 @@ function forceLayout(n, links, W, H, steps = 300) {
       p[1] = Math.min(H - 15, Math.max(15, p[1] + dy / d * Math.min(d, t)));
     });
   }
-  return pos;
+  // fill the drawing area: the repulsion rarely spreads the nodes to the borders by itself
+  const xs = pos.map((p) => p[0]), ys = pos.map((p) => p[1]);
+  const [ax, bx, ay, by] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
+  return pos.map(([x, y]) => [bx > ax ? 20 + (x - ax) / (bx - ax) * (W - 40) : W / 2,
+    by > ay ? 20 + (y - ay) / (by - ay) * (H - 40) : H / 2]);
 }
 
 function drawGraph(a) {

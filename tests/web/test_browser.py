@@ -15,7 +15,9 @@ import pytest
 
 playwright = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
 
-DOCS = Path(__file__).resolve().parents[2] / "docs"
+#: Where the screenshots go: only when SYNCPIN_SCREENSHOTS names a folder (``SYNCPIN_SCREENSHOTS=docs`` renews
+#: the README's), so that a test run leaves the work tree as it was.
+SHOTS = os.environ.get("SYNCPIN_SCREENSHOTS")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run"]
 
@@ -71,8 +73,8 @@ def test_nepal_example_shows_the_papers_numbers(page, live_service):
     assert page.text_content("#eta-induce") == "19.67"     # eq. (12): 8.3/0.3 - 8
     assert page.locator("#graph circle").count() == 15      # every node drawn (15 < the quotient limit)
     assert page.locator("#heatmap rect[fill^='rgb']").count() == 25  # C is 5 x 5 (five orbits)
-    DOCS.mkdir(exist_ok=True)
-    page.screenshot(path=str(DOCS / "webapp-analysis.png"), full_page=False)
+    if SHOTS:
+        page.screenshot(path=str(Path(SHOTS) / "webapp-analysis.png"), full_page=False)
     assert page.problems == {"console": [], "foreign": []}
 
 
@@ -80,24 +82,25 @@ def test_sweep_points_arrive_live(page, live_service):
     page.goto(f"{live_service}/?example=six-node")
     page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent === '4'",
                            timeout=120_000)
-    # a short sweep: 3 values, short transient and window, so the workers finish in seconds
+    # a short sweep: 7 values, short transient and window, so the workers finish in seconds
     page.fill("#sweep-from", "0")
-    page.fill("#sweep-to", "10")
-    page.fill("#sweep-num", "3")
-    page.fill("#t-transient", "2")
-    page.fill("#t-measure", "2")
+    page.fill("#sweep-to", "12")
+    page.fill("#sweep-num", "7")
+    page.fill("#t-transient", "20")
+    page.fill("#t-measure", "20")
     page.click("#run")
     page.wait_for_function("Number(document.querySelector('#sweep-status').dataset.points || 0) >= 1", timeout=180_000)
     page.wait_for_function("document.querySelector('#sweep-status').textContent.includes('succeeded')",
                            timeout=180_000)
-    assert page.get_attribute("#sweep-status", "data-points") == "3"
+    assert page.get_attribute("#sweep-status", "data-points") == "7"
     # the curves are drawn: one path per non-trivial cluster's errors and its controller's (S1: 2 of 4)
     assert page.locator("#sweep path").count() >= 2
     with page.expect_download() as dl:
         page.click("#dl-csv")
     lines = Path(dl.value.path()).read_text().splitlines()
-    assert lines[0].startswith("value,seed,cluster_error_0") and len(lines) == 4
-    page.screenshot(path=str(DOCS / "webapp-sweep.png"), full_page=True)
+    assert lines[0].startswith("value,seed,cluster_error_0") and len(lines) == 1 + 7
+    if SHOTS:
+        page.screenshot(path=str(Path(SHOTS) / "webapp-sweep.png"), full_page=True)
     assert page.problems == {"console": [], "foreign": []}
 
 
