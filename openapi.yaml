@@ -639,6 +639,10 @@ paths:
                 $ref: '#/components/schemas/ErrorResponse'
         '409':
           description: the job has no data of that kind (a sweep has points, a single run samples)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '422':
           description: Validation Error
           content:
@@ -683,6 +687,10 @@ paths:
                 $ref: '#/components/schemas/ErrorResponse'
         '409':
           description: the job has no data of that kind (a sweep has points, a single run samples)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '422':
           description: Validation Error
           content:

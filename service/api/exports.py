@@ -6,16 +6,20 @@ from __future__ import annotations
 import csv
 import io
 import json
+
 import anyio
 from fastapi import APIRouter
 from fastapi.responses import Response
 
 from service.api.deps import REQUIRE_KEY, JobNotFound, OwnedJob, StoreDep
 from service.api.documented import NOT_FOUND, UNAUTHORIZED
+from service.responses import strict
+from syncpin import wire
 
 router = APIRouter(tags=["simulations"], dependencies=[REQUIRE_KEY], responses=UNAUTHORIZED)
 
-NOT_READY = {409: {"description": "the job has no data of that kind (a sweep has points, a single run samples)"}}
+NOT_READY = {409: {"model": strict(wire.ErrorResponse),
+                   "description": "the job has no data of that kind (a sweep has points, a single run samples)"}}
 
 
 async def _events(store, job_id: str, kind: str) -> list[dict]:
@@ -84,9 +88,15 @@ def _pad(values, width: int) -> list:
     return values + [None] * (width - len(values))
 
 
-def _wrong_kind(job_id: str, want: str, got: str) -> Response:
-    return Response(json.dumps({"detail": f"simulation {job_id} is a {got}, which has no {want}"}), status_code=409,
-                    media_type="application/json")
+async def _csv_file(job_id: str, store, kind: str, event: str, to_csv) -> Response:
+    """The job's ``event`` events as CSV by ``to_csv``; a 409 when the job is not of ``kind``."""
+    h, _ = await _job(store, job_id)
+    if _kind(h) != kind:
+        what = {"sweep": "single run", "simulation": "sweep"}[kind]
+        return Response(json.dumps({"detail": f"simulation {job_id} is a {what}, which has no {event}s"}),
+                        status_code=409, media_type="application/json")
+    return Response(to_csv(await _events(store, job_id, event)), media_type="text/csv",
+                    headers={"content-disposition": f'attachment; filename="{job_id}-{event}s.csv"'})
 
 
 @router.get("/v1/simulations/{job_id}/points.csv", response_class=Response, responses={
@@ -95,12 +105,7 @@ async def get_simulation_points_csv(job_id: OwnedJob, store: StoreDep):
     """The sweep's points as CSV: ``value, seed, cluster_error_0.., controller_error_0.., network_error,
     diverged``, sorted by seed then value (the points streamed so far, while the job runs). The errors are
     time averages over the measuring window, as in the ``point`` events."""
-    h, _ = await _job(store, job_id)
-    if _kind(h) != "sweep":
-        return _wrong_kind(job_id, "points", "single run")
-    text = points_csv(await _events(store, job_id, "point"))
-    return Response(text, media_type="text/csv",
-                    headers={"content-disposition": f'attachment; filename="{job_id}-points.csv"'})
+    return await _csv_file(job_id, store, "sweep", "point", points_csv)
 
 
 @router.get("/v1/simulations/{job_id}/samples.csv", response_class=Response, responses={
@@ -108,12 +113,7 @@ async def get_simulation_points_csv(job_id: OwnedJob, store: StoreDep):
 async def get_simulation_samples_csv(job_id: OwnedJob, store: StoreDep):
     """A single run's error time series as CSV: ``t, cluster_error_0.., controller_error_0..,
     network_error`` (the samples streamed so far, while the job runs)."""
-    h, _ = await _job(store, job_id)
-    if _kind(h) != "simulation":
-        return _wrong_kind(job_id, "samples", "sweep")
-    text = samples_csv(await _events(store, job_id, "sample"))
-    return Response(text, media_type="text/csv",
-                    headers={"content-disposition": f'attachment; filename="{job_id}-samples.csv"'})
+    return await _csv_file(job_id, store, "simulation", "sample", samples_csv)
 
 
 MEDIA = {"svg": "image/svg+xml", "png": "image/png"}
