@@ -161,3 +161,21 @@ def test_msf_curve_with_stable_intervals(page, live_service):
     page.wait_for_function("document.querySelector('#msf-status').textContent.startsWith('σ_c')", timeout=240_000)
     assert page.locator("#msf path").count() >= 1 and page.locator("#msf circle").count() == 5
     assert page.problems == {"console": [], "foreign": []}
+
+
+def test_a_pattern_from_the_catalogue_is_analysed(page, live_service):
+    page.goto(f"{live_service}/?example=six-node")
+    page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent === '4'",
+                           timeout=120_000)
+    page.click("#catalogue-btn")
+    page.wait_for_selector(".pattern-row", timeout=120_000)
+    first = page.locator(".pattern-row").first
+    listed_eta = first.text_content().split("η_induce ")[1].split()[0]
+    page.evaluate("document.querySelector('#eta-induce').textContent = ''")
+    first.click()
+    page.wait_for_function("document.querySelector('#eta-induce').textContent !== ''", timeout=60_000)
+    # the catalogue's eta_induce is that of the whole network's pattern (PatternsEntry): the analysis of the
+    # chosen pattern gives the same number
+    assert page.text_content("#eta-induce") == listed_eta
+    assert page.is_checked("input[name=pkind][value=clusters]")
+    assert page.problems == {"console": [], "foreign": []}
