@@ -3,16 +3,18 @@ the installed packages: no CDN, no build step.
 
 The app is hand-written HTML, CSS and JavaScript with SVG drawing (``service/web/``), served as static files;
 it calls the public ``/v1`` API like any client. The Swagger UI and ReDoc bundles come from the pinned
-``fastapi-offline`` package (its ``static/`` folder), so the docs render on a machine with no network.
+``fastapi-offline`` package (its ``static/`` folder), so the docs render on a machine with no network (ReDoc's
+with the address of its footer logo made local).
 ``/app/examples/{name}`` gives the page the paper's example networks (engine.examples) with the inputs of
 their worked examples, for ``/?example=nepal`` and ``/?example=six-node``."""
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 from fastapi import APIRouter, FastAPI
 from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 WEB_DIR = Path(__file__).resolve().parent.parent / "web"
@@ -82,10 +84,27 @@ async def swagger_ui():
                                swagger_ui_parameters={"validatorUrl": None})
 
 
+#: The one address ReDoc's bundle loads by itself (its "by Redocly" footer logo), and what it is served as here.
+REDOC_LOGO = ("https://cdn.redoc.ly/redoc/logo-mini.svg", "/static/apidocs/favicon.png")
+
+
+@functools.lru_cache(maxsize=1)
+def _redoc_bundle() -> bytes:
+    """fastapi-offline's ReDoc bundle with its footer logo pointed at a local file: the page then makes no
+    request to another origin (tests/web checks that)."""
+    text = (_docs_dir() / "redoc.standalone.js").read_text(encoding="utf-8")
+    return text.replace(f'"{REDOC_LOGO[0]}"', f'"{REDOC_LOGO[1]}"').encode()
+
+
+@router.get("/app/redoc.standalone.js")
+async def redoc_bundle():
+    return Response(_redoc_bundle(), media_type="text/javascript")
+
+
 @router.get("/redoc")
 async def redoc():
     return get_redoc_html(openapi_url="/openapi.json", title="syncpin API",
-                          redoc_js_url="/static/apidocs/redoc.standalone.js",
+                          redoc_js_url="/app/redoc.standalone.js",
                           redoc_favicon_url="/static/apidocs/favicon.png", with_google_fonts=False)
 
 

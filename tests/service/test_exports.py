@@ -70,6 +70,6 @@ def test_api_docs_load_only_local_assets(live_service):
         assert refs and all(ref.startswith("/") for ref in refs), refs  # nothing from another origin
         assert "http://" not in r.text.replace(live_service, "") and "https://" not in r.text, page
         for ref in refs:
-            if ref.startswith("/static/"):
+            if ref.startswith("/"):
                 asset = httpx.get(live_service + ref)
-                assert asset.status_code == 200 and len(asset.content) > 1000, ref
+                assert asset.status_code == 200 and len(asset.content) > 100, ref

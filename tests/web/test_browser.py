@@ -179,3 +179,11 @@ def test_a_pattern_from_the_catalogue_is_analysed(page, live_service):
     assert page.text_content("#eta-induce") == listed_eta
     assert page.is_checked("input[name=pkind][value=clusters]")
     assert page.problems == {"console": [], "foreign": []}
+
+
+@pytest.mark.parametrize("path, ready", [("/docs", ".opblock-tag"), ("/redoc", "[data-section-id]")])
+def test_api_docs_render_offline(page, live_service, path, ready):
+    page.goto(live_service + path)
+    page.wait_for_selector(ready, timeout=60_000)  # rendered from the local bundle and /openapi.json
+    assert "createAnalysis" in page.content() or path == "/redoc"
+    assert page.problems["foreign"] == []
