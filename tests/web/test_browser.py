@@ -187,3 +187,31 @@ def test_api_docs_render_offline(page, live_service, path, ready):
     page.wait_for_selector(ready, timeout=60_000)  # rendered from the local bundle and /openapi.json
     assert "createAnalysis" in page.content() or path == "/redoc"
     assert page.problems["foreign"] == []
+
+
+def test_with_api_keys_the_page_sends_the_typed_key(browser, service_factory):
+    # a service with API_KEYS and one worker: the page's calls, the event stream included (read with fetch,
+    # since EventSource cannot send a header), carry the key typed into the page
+    url = service_factory(workers=1, api_keys="webapp-key").url
+    context = browser.new_context()
+    pg = context.new_page()
+    try:
+        pg.goto(url + "/")
+        pg.fill("#edges", "0 1\n1 2\n2 3\n3 0")
+        pg.click("#analyse")
+        pg.wait_for_function("document.querySelector('#status').textContent.startsWith('401')", timeout=60_000)
+        pg.fill("#api-key", "webapp-key")
+        pg.click("#analyse")
+        pg.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent === '8'",
+                             timeout=60_000)  # the 4-cycle: the dihedral group of order 8
+        pg.fill("#sweep-from", "0")
+        pg.fill("#sweep-to", "4")
+        pg.fill("#sweep-num", "2")
+        pg.fill("#t-transient", "1")
+        pg.fill("#t-measure", "1")
+        pg.click("#run")
+        pg.wait_for_function("document.querySelector('#sweep-status').textContent.includes('succeeded')",
+                             timeout=180_000)
+        assert pg.get_attribute("#sweep-status", "data-points") == "2"
+    finally:
+        context.close()
