@@ -3,6 +3,7 @@ the live service."""
 from __future__ import annotations
 
 import io
+import json
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -63,3 +64,9 @@ def test_cli_msf_and_verify_write_plots(live_service, tmp_path):
               "--plot", str(tmp_path / "sweep.svg"), url=live_service)
     assert out.returncode == 0, out.stderr
     assert ET.parse(tmp_path / "sweep.svg").getroot().tag.endswith("svg")
+    out = run("verify", str(six), "--pattern", "0|1,5|2,4|3", "--sigma-c", "8.3", "--epsilon", "1", "--from", "0",
+              "--to", "10", "--num", "3", "--t-transient", "1", "--t-measure", "2", "--json", url=live_service)
+    assert out.returncode == 0, out.stderr
+    # the JSON output is a figure's whole input: points, result (predicted lines), analysis (clusters)
+    labels = [l.get_label() for l in plot.sweep(json.loads(out.stdout)).axes[0].get_lines()]
+    assert [l for l in labels if not l.startswith("_")] == ["cluster 1", "controller 1", "cluster 2", "controller 2"]

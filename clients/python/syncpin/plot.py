@@ -59,9 +59,14 @@ def sweep(points: Iterable[Any], result: Any = None, *, clusters: Sequence[Seque
     against the swept value, with predicted thresholds as vertical lines.
 
     ``points``: the sweep's ``point`` events (any order: they are sorted by value; with several seeds the
-    seeds are averaged per value). ``result``: the ``SimulationResult`` (for ``parameter`` and the
-    ``predicted`` lines), optional. ``clusters``: the pattern's clusters, to draw only non-trivial ones
-    (trivial clusters have no cluster error)."""
+    seeds are averaged per value), or the whole output of ``syncpin verify --json`` (a dict with ``points``,
+    ``result`` and ``analysis``, whose clusters are then used). ``result``: the ``SimulationResult`` (for
+    ``parameter`` and the ``predicted`` lines), optional. ``clusters``: the pattern's clusters, to draw only
+    non-trivial ones (trivial clusters have no cluster error)."""
+    if isinstance(points, Mapping) and "points" in points:
+        result = result if result is not None else points.get("result")
+        clusters = clusters if clusters is not None else _get(points.get("analysis"), "clusters")
+        points = points["points"]
     pts = sorted(points, key=lambda p: _get(p, "value"))
     parameter = parameter or _get(result, "parameter") or "eta"
     fig, ax = _figure()
