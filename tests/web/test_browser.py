@@ -65,6 +65,19 @@ def page(browser, live_service):
     context.close()
 
 
+def run_sweep(pg, *, to: float, num: int, t: float, first_point: bool = False) -> None:
+    """Sweep eta over [0, to] in ``num`` values with transient and window ``t``; wait for the end."""
+    for sel, value in (("#sweep-from", 0), ("#sweep-to", to), ("#sweep-num", num), ("#t-transient", t),
+                       ("#t-measure", t)):
+        pg.fill(sel, str(value))
+    pg.click("#run")
+    if first_point:  # the points arrive one by one, before the job ends
+        pg.wait_for_function("Number(document.querySelector('#sweep-status').dataset.points || 0) >= 1",
+                             timeout=180_000)
+    pg.wait_for_function("document.querySelector('#sweep-status').textContent.includes('succeeded')",
+                         timeout=180_000)
+
+
 def test_nepal_example_shows_the_papers_numbers(page, live_service):
     page.goto(f"{live_service}/?example=nepal")
     page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent.length > 0",
@@ -83,15 +96,7 @@ def test_sweep_points_arrive_live(page, live_service):
     page.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent === '4'",
                            timeout=120_000)
     # a short sweep: 7 values, short transient and window, so the workers finish in seconds
-    page.fill("#sweep-from", "0")
-    page.fill("#sweep-to", "12")
-    page.fill("#sweep-num", "7")
-    page.fill("#t-transient", "20")
-    page.fill("#t-measure", "20")
-    page.click("#run")
-    page.wait_for_function("Number(document.querySelector('#sweep-status').dataset.points || 0) >= 1", timeout=180_000)
-    page.wait_for_function("document.querySelector('#sweep-status').textContent.includes('succeeded')",
-                           timeout=180_000)
+    run_sweep(page, to=12, num=7, t=20, first_point=True)
     assert page.get_attribute("#sweep-status", "data-points") == "7"
     # the curves are drawn: one path per non-trivial cluster's errors and its controller's (S1: 2 of 4)
     assert page.locator("#sweep path").count() >= 2
@@ -204,14 +209,7 @@ def test_with_api_keys_the_page_sends_the_typed_key(browser, service_factory):
         pg.click("#analyse")
         pg.wait_for_function("document.querySelector('#aut') && document.querySelector('#aut').textContent === '8'",
                              timeout=60_000)  # the 4-cycle: the dihedral group of order 8
-        pg.fill("#sweep-from", "0")
-        pg.fill("#sweep-to", "4")
-        pg.fill("#sweep-num", "2")
-        pg.fill("#t-transient", "1")
-        pg.fill("#t-measure", "1")
-        pg.click("#run")
-        pg.wait_for_function("document.querySelector('#sweep-status').textContent.includes('succeeded')",
-                             timeout=180_000)
+        run_sweep(pg, to=4, num=2, t=1)
         assert pg.get_attribute("#sweep-status", "data-points") == "2"
     finally:
         context.close()
