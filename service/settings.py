@@ -57,7 +57,23 @@ class Settings(BaseSettings):
     sweep_chunk: int = Field(4, ge=1, description="sweep values per task")
     sample_flush: float = Field(0.1, gt=0, description="seconds between batched event writes")
     sse_ping: float = Field(10.0, gt=0)
-    sse_block_ms: int = Field(1000, ge=10)
+    sse_block_ms: int = Field(1000, ge=10, description="block time of the event hub's one XREAD")
+    sse_buffer: int = Field(10_000, ge=100, description="events buffered per open stream; a stream further "
+                            "behind reads on from Redis itself")
+
+    # HTTP hygiene (service/http.py): read deadlines and the connection cap uvicorn lacks.
+    header_timeout: float = Field(10.0, gt=0, description="seconds from connecting (or from a keep-alive "
+                                  "request's first byte) to the end of the request headers; then 408, closed")
+    body_timeout: float = Field(30.0, gt=0, description="seconds from the end of the headers to the end "
+                                "of the body; then 408, closed")
+    keep_alive_timeout: float = Field(5.0, gt=0, description="idle seconds before a keep-alive connection "
+                                      "is closed")
+    max_connections: int = Field(2048, ge=1, description="open connections (event streams included); one "
+                                 "more gets a 503 with Retry-After")
+
+    # The embedded Redis (service/embedded.py).
+    redis_stop_timeout: float = Field(10.0, gt=0, description="seconds a stopping redis-server gets to "
+                                      "save before it is killed")
 
 
 @lru_cache(maxsize=1)

@@ -1,0 +1,189 @@
+"""Event streams through the one-XREAD hub (service/streams.py), on real Redis and a real uvicorn.
+
+- The hub alone, in this process, on the embedded Redis: followers that start anywhere in a stream that
+  is being written get exactly the entries after their start, in order, whether they keep up or overflow
+  their buffer; the number of Redis connections does not grow with the followers.
+- 1000 open event streams on one job of a real ``python -m service``: every stream gets every event and its
+  ``end``, while /v1/analyses and GET /v1/simulations/{id} answer 200 (issue 10: at about 100 streams the
+  request pool ran out and they answered 503).
+"""
+from __future__ import annotations
+
+import asyncio
+import random
+import resource
+import time
+import uuid
+
+import httpx
+import pytest
+import redis
+import redis.asyncio as aioredis
+from svc_helpers import read_events, status, submit, wait_for
+
+from service.streams import EventHub, parse_event_id
+
+SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
+S1 = [[0], [1, 5], [2, 4], [3]]
+XY = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
+
+
+def run_body(t_measure: float, samples: int) -> dict:
+    return {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
+            "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10},
+            "t_transient": 0, "t_measure": t_measure, "sample_every": t_measure / samples, "seed": 3}
+
+
+@pytest.mark.parametrize("value, ok", [
+    ("0-0", True), ("1700000000000-5", True), (f"{2**64 - 1}-{2**64 - 1}", True),
+    (f"{2**64}-0", False), (f"0-{2**64}", False), ("99999999999999999999-0", False),
+    ("1-2-3", False), ("-1-0", False), ("abc", False), ("", False), ("1" * 21 + "-0", False),
+])
+def test_parse_event_id_keeps_to_redis_range(value, ok):
+    if ok:
+        ms, seq = parse_event_id(value)
+        assert f"{ms}-{seq}" == value
+    else:
+        with pytest.raises(ValueError):
+            parse_event_id(value)
+
+
+def test_hub_followers_get_exactly_the_entries_after_their_start(redis_url):
+    """60 followers on 3 streams start at random positions while writers append; a tenth of them have a
+    buffer too small to keep up (they overflow and read on from Redis). Each must get exactly the entries
+    after its start, each once, in order, up to ``end``."""
+    prefix = "hub" + uuid.uuid4().hex[:8]
+    streams = [f"{prefix}:job:{k}:events" for k in range(3)]
+    jobs = [f"{prefix}:job:{k}" for k in range(3)]
+    total = 400
+
+    async def run():
+        r = aioredis.Redis.from_url(redis_url)
+        for j in jobs:
+            await r.hset(j, mapping={"status": "running"})
+        hub = EventHub(redis_url, block_ms=200, buffer=100, count=50)
+        await hub.start()
+        written: dict[str, list[str]] = {s: [] for s in streams}
+
+        async def writer(k: int):
+            s = streams[k]
+            for i in range(total):
+                last = i == total - 1
+                async with r.pipeline(transaction=True) as p:  # as the FINISH script: 'end' and ended=1 at once
+                    p.xadd(s, {"event": "end" if last else "sample", "data": str(i)})
+                    if last:
+                        p.hset(jobs[k], "ended", "1")
+                    eid, *_ = await p.execute()
+                written[s].append(eid.decode())
+                if i % 7 == 0:
+                    await asyncio.sleep(random.uniform(0, 0.01))
+
+        async def read_after_for(s):
+            async def read_after(after):
+                got = await r.xread({s: after}, count=50)
+                return [(i.decode(), f[b"event"].decode(), f[b"data"].decode()) for i, f in (got[0][1] if got else [])]
+            return read_after
+
+        async def follower(k: int, delay: float, slow: bool):
+            await asyncio.sleep(delay)
+            s = streams[k]
+            start = random.choice(["0-0"] + written[s][-5:]) if written[s] else "0-0"
+
+            async def ended():
+                return await r.hget(jobs[k], "ended") == b"1"
+
+            got = []
+            async for e in hub.follow(s, jobs[k], start, read_after=await read_after_for(s), ended=ended):
+                got.append(e.id)
+                if slow and len(got) % 10 == 0:
+                    await asyncio.sleep(0.05)  # falls behind: its buffer of 100 overflows
+            return k, start, got
+
+        tasks = [asyncio.create_task(follower(i % 3, 0 if i % 10 == 0 else random.uniform(0, 0.5), i % 10 == 0))
+                 for i in range(60)]
+        writers = [asyncio.create_task(writer(k)) for k in range(3)]
+        await asyncio.gather(*writers)
+        results = await asyncio.wait_for(asyncio.gather(*tasks), 60)
+        clients = len(await r.client_list())
+        followers_left, overflows = hub.followers, hub.overflows
+        await hub.stop()
+        await r.aclose()
+        return written, results, clients, followers_left, overflows
+
+    written, results, clients, followers_left, overflows = asyncio.run(run())
+    assert overflows > 0  # the slow followers did overflow (else that path is untested)
+    for k, start, got in results:
+        ids = written[streams[k]]
+        expected = ids if start == "0-0" else ids[ids.index(start) + 1:]
+        assert got == expected, (k, start, len(got), len(expected))
+    assert followers_left == 0
+    # This process: the test's own connection(s), the hub's reader and control connections, the fixture's
+    # client. Not one per follower (60).
+    assert clients < 15, clients
+
+
+# --------------------------------------------------------------------------------- 1000 streams, live
+
+async def _open_stream(port: int, path: str) -> bytes:
+    """One SSE stream over HTTP/1.0 (no chunked encoding; the server closes after ``end``)."""
+    reader, writer = await asyncio.open_connection("127.0.0.1", port)
+    writer.write(f"GET {path} HTTP/1.0\r\nHost: 127.0.0.1\r\nAccept: text/event-stream\r\n\r\n".encode())
+    await writer.drain()
+    data = await reader.read()
+    writer.close()
+    return data
+
+
+def _ids_and_kinds(raw: bytes) -> tuple[int, list[str], list[str]]:
+    head, _, body = raw.partition(b"\r\n\r\n")
+    code = int(head.split(b" ", 2)[1]) if head.startswith(b"HTTP/") else 0
+    ids, kinds = [], []
+    for line in body.decode(errors="replace").splitlines():
+        if line.startswith("id: "):
+            ids.append(line[4:].strip())
+        elif line.startswith("event: "):
+            kinds.append(line[7:].strip())
+    return code, ids, kinds
+
+
+def test_1000_streams_on_one_job_while_the_api_keeps_answering(service_factory):
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if soft < 2500:  # 1000 client sockets in this process (the service raises its own limit)
+        resource.setrlimit(resource.RLIMIT_NOFILE, (min(4096, hard), hard))
+    svc = service_factory(workers=1)
+    port = int(svc.url.rsplit(":", 1)[1])
+    job = submit(svc.url, run_body(4000.0, samples=100))
+    wait_for(lambda: status(svc.url, job)["status"] == "running", timeout=60)
+    n = 1000
+    analysis = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
+                "stability": {"sigma_c": 8.3}, "epsilon": 1}
+
+    async def run():
+        streams = []
+        for i in range(n):
+            streams.append(asyncio.create_task(_open_stream(port, f"/v1/simulations/{job}/events")))
+            if i % 100 == 99:
+                await asyncio.sleep(0.05)
+        codes = []
+        async with httpx.AsyncClient(base_url=svc.url, timeout=30) as c:
+            while not all(t.done() for t in streams):
+                r1 = await c.post("/v1/analyses", json=analysis)
+                r2 = await c.get(f"/v1/simulations/{job}")
+                codes += [r1.status_code, r2.status_code]
+                await asyncio.sleep(0.05)
+        return await asyncio.gather(*streams), codes
+
+    raws, codes = asyncio.run(asyncio.wait_for(run(), 240))
+    reference = read_events(svc.url, job)
+    ref_ids = [e.id for e in reference]
+    assert reference[-1].event == "end" and reference[-1].data == {"status": "succeeded"}
+    assert codes and set(codes) == {200}, sorted(set(codes))
+    bad = []
+    for raw in raws:
+        code, ids, kinds = _ids_and_kinds(raw)
+        if code != 200 or ids != ref_ids or kinds[-1:] != ["end"]:
+            bad.append((code, len(ids), kinds[-1:]))
+    assert not bad, (len(bad), bad[:5])
+    # The API's Redis connections: its pool (short reads only) and the hub's two; not one per stream.
+    r = redis.Redis.from_url(svc.redis_url)
+    assert len(r.client_list()) < 40
