@@ -12,8 +12,21 @@ paths:
       tags:
       - ops
       summary: Healthz
-      description: 'Liveness: the process answers.'
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
       operationId: healthz_healthz_get
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+    head:
+      tags:
+      - ops
+      summary: Healthz
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
+      operationId: healthz_head
       responses:
         '200':
           description: Successful Response
@@ -271,7 +284,9 @@ paths:
       summary: Simulation Events
       description: 'The job''s events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
 
-        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``.'
+        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``. A Last-Event-ID
+
+        that is not a Redis stream id ``<ms>-<seq>`` with both parts at most 2**64 - 1 is a 422.'
       operationId: simulation_events_v1_simulations__job_id__events_get
       parameters:
       - name: job_id
@@ -302,7 +317,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
         '422':
-          description: malformed Last-Event-ID
+          description: Last-Event-ID is not a stream id (two parts, each at most 2**64 - 1)
           content:
             application/json:
               schema:

@@ -3,7 +3,6 @@
 (``service.pool``). The routes are in ``service.api``, one router per resource."""
 from __future__ import annotations
 
-import json
 import logging
 import time
 from contextlib import asynccontextmanager
@@ -15,61 +14,13 @@ from syncpin import wire
 
 from service.api import ROUTERS, handlers
 from service.api.deps import Runtime
+from service.http import RequestGuard
 from service.pool import EnginePool
 from service.settings import Settings, get_settings
 from service.store import JobStore
+from service.streams import EventHub
 
 log = logging.getLogger("syncpin.service")
-
-
-# ------------------------------------------------------------------------------------------- middleware
-
-class BodyLimit:
-    """Refuse bodies over the limit (413) before they are parsed, by header and by counting bytes."""
-
-    def __init__(self, app, max_bytes: int):
-        self.app = app
-        self.max_bytes = max_bytes
-
-    async def __call__(self, scope, receive, send):
-        if scope["type"] != "http":
-            return await self.app(scope, receive, send)
-        for k, v in scope.get("headers", []):
-            if k == b"content-length":
-                try:
-                    too_big = int(v) > self.max_bytes
-                except ValueError:
-                    too_big = False
-                if too_big:
-                    return await self._reject(send)
-        seen = 0
-        rejected = False
-
-        async def limited():
-            nonlocal seen, rejected
-            message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > self.max_bytes:
-                    rejected = True
-                    raise _TooLarge()
-            return message
-
-        try:
-            return await self.app(scope, limited, send)
-        except _TooLarge:
-            return await self._reject(send)
-
-    async def _reject(self, send):
-        body = json.dumps({"detail": f"request body exceeds the limit of {self.max_bytes} bytes"}).encode()
-        await send({"type": "http.response.start", "status": 413,
-                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]})
-        await send({"type": "http.response.body", "body": body})
-
-
-class _TooLarge(Exception):
-    pass
-
 
 
 # ----------------------------------------------------------------------------------------------- the app
@@ -99,7 +50,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return response
 
     app.openapi = lambda: _openapi(app)
-    app.add_middleware(BodyLimit, max_bytes=rt.settings.max_body_bytes)
+    # Outermost of our middleware, so that it also sees what a cut body makes the inner ones raise.
+    app.add_middleware(RequestGuard, max_bytes=rt.settings.max_body_bytes)
     return app
 
 
@@ -109,9 +61,11 @@ async def _lifespan(app: FastAPI):
 
     rt: Runtime = app.state.runtime
     s = rt.settings
-    url, embedded = resolve_redis_url(s.redis_url, s.data_dir)
+    url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout)
     r = aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
+    rt.hub = EventHub(url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads)
+    await rt.hub.start()
     rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json())
     await rt.pool.start()
     try:
@@ -121,6 +75,7 @@ async def _lifespan(app: FastAPI):
     try:
         yield
     finally:
+        await rt.hub.stop()
         await rt.pool.stop()
         await r.aclose()
         if embedded is not None:

@@ -60,6 +60,8 @@ class Settings(BaseSettings):
     sse_block_ms: int = Field(1000, ge=10, description="block time of the event hub's one XREAD")
     sse_buffer: int = Field(10_000, ge=100, description="events buffered per open stream; a stream further "
                             "behind reads on from Redis itself")
+    sse_pool_reads: int = Field(8, ge=1, description="request-pool connections the event streams' short "
+                                "reads (catch-up, job checks) may use at once")
 
     # HTTP hygiene (service/http.py): read deadlines and the connection cap uvicorn lacks.
     header_timeout: float = Field(10.0, gt=0, description="seconds from connecting (or from a keep-alive "

@@ -100,8 +100,11 @@ class EventHub:
     """
 
     def __init__(self, url: str, *, block_ms: int = 1000, buffer: int = 10_000, count: int = 500,
-                 check_every: float = 5.0):
+                 check_every: float = 5.0, pool_reads: int = 8):
         self.url = url
+        # The followers' short reads share at most this many request-pool connections: 1000 streams that
+        # open at once would otherwise take the whole pool (redis-py: 100, then MaxConnectionsError).
+        self.pool_reads = asyncio.Semaphore(pool_reads)
         self.block_ms = block_ms
         self.buffer = buffer
         self.count = count
@@ -255,7 +258,8 @@ class EventHub:
         sub = self.subscribe(stream, job, after)
         last = parse_event_id(after)
         try:
-            done = await ended()  # asked before the catch-up read: see below
+            async with self.pool_reads:
+                done = await ended()  # asked before the catch-up read: see below
             if done is None:
                 return
             async for e in self._catch_up(read_after, after):
@@ -291,10 +295,10 @@ class EventHub:
             self.overflows += sub.overflows
             self.unsubscribe(sub)
 
-    @staticmethod
-    async def _catch_up(read_after, after: str):
+    async def _catch_up(self, read_after, after: str):
         while True:
-            batch = await read_after(after)
+            async with self.pool_reads:
+                batch = await read_after(after)
             if not batch:
                 return
             for entry_id, event, data in batch:

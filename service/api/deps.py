@@ -14,6 +14,7 @@ from service.metrics import Metrics
 from service.pool import EnginePool, Unprocessable
 from service.settings import Settings
 from service.store import JobStore
+from service.streams import EventHub
 
 
 @dataclass
@@ -22,6 +23,7 @@ class Runtime:
     metrics: Metrics = field(default_factory=Metrics)
     store: JobStore | None = None
     pool: EnginePool | None = None
+    hub: EventHub | None = None  # the event streams' one XREAD (service.streams)
     cache: dict[str, Any] = field(default_factory=dict)
 
 
@@ -41,6 +43,10 @@ def _pool(request: Request) -> EnginePool:
     return runtime(request).pool
 
 
+def _hub(request: Request) -> EventHub:
+    return runtime(request).hub
+
+
 def _metrics(request: Request) -> Metrics:
     return runtime(request).metrics
 
@@ -58,6 +64,7 @@ async def _json_body(request: Request) -> bytes:
 SettingsDep = Annotated[Settings, Depends(_settings)]
 StoreDep = Annotated[JobStore, Depends(_store)]
 PoolDep = Annotated[EnginePool, Depends(_pool)]
+HubDep = Annotated[EventHub, Depends(_hub)]
 MetricsDep = Annotated[Metrics, Depends(_metrics)]
 RuntimeDep = Annotated[Runtime, Depends(runtime)]
 JsonBody = Annotated[bytes, Depends(_json_body)]

@@ -16,9 +16,10 @@ router = APIRouter(tags=["ops"])
 Health = strict(wire.Health)
 
 
+@router.head("/healthz", response_model=Health, operation_id="healthz_head")
 @router.get("/healthz", response_model=Health)
 async def healthz():
-    """Liveness: the process answers."""
+    """Liveness: the process answers (HEAD too, for load balancers that probe with it)."""
     return {"status": "ok", "checks": {}}
 
 
