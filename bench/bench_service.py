@@ -6,8 +6,13 @@
 2. End-to-end overhead of a queued simulation (POST -> worker -> events in Redis -> SSE -> ``end``) against
    calling ``engine.simulate.simulate`` directly with the same arguments, for a job of about 10 s
    (target: under 5 %).
+3. 1000 open event streams on one job: API memory and file descriptors per stream, latency of other
+   endpoints against the same API with no stream open, time for ``end`` to reach every stream.
+4. 300 slow clients against uvicorn's stock h11 protocol and against ``service.http``'s (same trivial app,
+   same run): how many are closed and when, file descriptors, latency of a normal client meanwhile.
 
-Usage: ``.venv/bin/python bench/bench_service.py [--requests 640] [--job-seconds 10] [--skip-sim]``.
+Usage: ``.venv/bin/python bench/bench_service.py [--requests 640] [--job-seconds 10] [--skip-sim]
+[--skip-analyses] [--streams 1000] [--slow-clients 300]``.
 Starts its own ``python -m service`` (embedded Redis in a temp dir) on a free port.
 """
 from __future__ import annotations
@@ -200,6 +205,207 @@ def bench_simulation(job_seconds: float, tmp: str, rounds: int = 3) -> list[tupl
     return rows, t_measure
 
 
+# --------------------------------------------------------------------------- event streams and slow clients
+
+SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
+SIX_S1 = [[0], [1, 5], [2, 4], [3]]
+
+
+def _raise_nofile(n: int) -> None:
+    import resource
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if soft < n:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (min(n, hard), hard))
+
+
+async def _sse_client(port: int, path: str, opened: list) -> tuple[bool, float]:
+    """One event stream over HTTP/1.0 (no chunking); returns (got 'end', monotonic time it closed)."""
+    reader, writer = await asyncio.open_connection("127.0.0.1", port)
+    writer.write(f"GET {path} HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n".encode())
+    await writer.drain()
+    first = await reader.readline()
+    opened.append(first.startswith(b"HTTP/1.1 200") or first.startswith(b"HTTP/1.0 200"))
+    tail = b""
+    while True:
+        chunk = await reader.read(65536)
+        if not chunk:
+            break
+        tail = (tail + chunk)[-4096:]
+    writer.close()
+    return b"event: end" in tail, time.monotonic()
+
+
+async def _probe(url: str, job: str, seconds: float) -> tuple[list[float], dict]:
+    """POST /v1/analyses and GET /v1/simulations/{job}, one after the other, for ``seconds``."""
+    body = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": SIX_S1},
+            "stability": {"sigma_c": 8.3}, "epsilon": 1}
+    lat, codes = [], {}
+    async with httpx.AsyncClient(base_url=url, timeout=30) as c:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            for method, path, kw in (("POST", "/v1/analyses", {"json": body}), ("GET", f"/v1/simulations/{job}", {})):
+                t0 = time.perf_counter()
+                r = await c.request(method, path, **kw)
+                lat.append(time.perf_counter() - t0)
+                codes[r.status_code] = codes.get(r.status_code, 0) + 1
+            await asyncio.sleep(0.02)
+    return lat, codes
+
+
+def bench_streams(n: int, tmp: str) -> list[tuple]:
+    """n open event streams on one running job: the API's memory and fds per stream, the latency of other
+    endpoints against the same API with no stream open, and how fast 'end' reaches every stream."""
+    import psutil
+
+    _raise_nofile(n + 512)
+    svc = Service(1, os.path.join(tmp, "streams"), POOL_WORKERS=1)
+    port = svc.port
+    api = psutil.Process(svc.proc.pid)
+    sim = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": SIX_S1},
+           "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10}, "t_transient": 0,
+           "t_measure": 1e5, "sample_every": 1e5 / 2000, "seed": 1}  # runs for minutes: cancelled below
+    rows = []
+    try:
+        job = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60).json()["id"]
+        lat0, codes0 = asyncio.run(_probe(svc.url, job, 10))
+        rss0, fds0 = api.memory_info().rss, api.num_fds()
+
+        async def with_streams():
+            opened: list = []
+            tasks = [asyncio.create_task(_sse_client(port, f"/v1/simulations/{job}/events", opened))
+                     for _ in range(n)]
+            t0 = time.monotonic()
+            while len(opened) < n and time.monotonic() - t0 < 120:
+                await asyncio.sleep(0.1)
+            open_s = time.monotonic() - t0
+            await asyncio.sleep(2)
+            rss1, fds1 = api.memory_info().rss, api.num_fds()
+            lat1, codes1 = await _probe(svc.url, job, 10)
+            async with httpx.AsyncClient(base_url=svc.url, timeout=30) as c:
+                t_cancel = time.monotonic()
+                await c.delete(f"/v1/simulations/{job}")
+            done = await asyncio.gather(*tasks)
+            return opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done
+
+        opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done = asyncio.run(with_streams())
+    finally:
+        svc.stop()
+    ends = sum(1 for got, _ in done if got)
+    last = max(t for _, t in done) - t_cancel
+    p = lambda xs, q: f"{pct(xs, q) * 1e3:.1f}"  # noqa: E731
+    rows.append(("no stream open", p(lat0, 50), p(lat0, 99), json.dumps(codes0), "-", "-"))
+    rows.append((f"{n} streams open on the job", p(lat1, 50), p(lat1, 99), json.dumps(codes1),
+                 f"{pct(lat1, 99) / pct(lat0, 99):.2f}", "-"))
+    extra = [("streams answered 200", f"{sum(opened)}/{n}", f"opened in {open_s:.1f} s"),
+             ("streams that got `end` after DELETE", f"{ends}/{n}", f"last closed {last * 1e3:.0f} ms after DELETE"),
+             ("API RSS per stream", f"{(rss1 - rss0) / n / 1024:.1f} KiB", f"{rss0 / 2**20:.0f} -> {rss1 / 2**20:.0f} MiB"),
+             ("API file descriptors per stream", f"{(fds1 - fds0) / n:.2f}", f"{fds0} -> {fds1}")]
+    return rows, extra
+
+
+_MINI_SERVER = r"""
+import sys, uvicorn
+from service.http import guarded_protocol
+from service.settings import Settings
+
+async def app(scope, receive, send):
+    if scope["type"] != "http":
+        return
+    await send({"type": "http.response.start", "status": 200, "headers": [(b"content-type", b"text/plain")]})
+    await send({"type": "http.response.body", "body": b"ok"})
+
+which, port = sys.argv[1], int(sys.argv[2])
+http = guarded_protocol(Settings()) if which == "guarded" else "h11"
+uvicorn.run(app, host="127.0.0.1", port=port, http=http, log_level="warning", lifespan="off")
+"""
+
+
+def bench_slow_clients(n: int) -> list[tuple]:
+    """n slow clients (a third silent, a third dribbling header bytes, a third with a body that never
+    completes) against uvicorn's stock h11 protocol and against service.http's, serving the same trivial
+    app in a subprocess; plus the cost of the deadlines on a plain keep-alive request."""
+    import psutil
+
+    from service.settings import Settings
+
+    _raise_nofile(n + 512)
+    header_timeout = Settings().header_timeout
+    rows = []
+    for which in ("h11", "guarded"):
+        port = free_port()
+        proc = subprocess.Popen([sys.executable, "-c", _MINI_SERVER, which, str(port)], cwd=ROOT)
+        try:
+            deadline = time.monotonic() + 30
+            while True:
+                try:
+                    httpx.get(f"http://127.0.0.1:{port}/", timeout=1)
+                    break
+                except httpx.HTTPError:
+                    if time.monotonic() > deadline:
+                        raise
+                    time.sleep(0.1)
+            server = psutil.Process(proc.pid)
+            with httpx.Client(base_url=f"http://127.0.0.1:{port}") as c:  # keep-alive request cost
+                for _ in range(200):
+                    c.get("/")
+                t0 = time.perf_counter()
+                for _ in range(2000):
+                    c.get("/")
+                rate = 2000 / (time.perf_counter() - t0)
+            fds0 = server.num_fds()
+
+            async def slow(kind: str):
+                t0 = time.monotonic()
+                reader, writer = await asyncio.open_connection("127.0.0.1", port)
+                if kind == "trickle":
+                    writer.write(b"GET / HTTP/1.1\r\nHost: x\r\nX-Slow: ")
+                elif kind == "body":
+                    writer.write(b"POST / HTTP/1.1\r\nHost: x\r\ncontent-length: 1000\r\n\r\n{")
+                closed = None
+
+                async def drip():
+                    while kind == "trickle":
+                        await asyncio.sleep(1.0)
+                        writer.write(b"a")
+                dripping = asyncio.create_task(drip())
+                try:
+                    await asyncio.wait_for(reader.read(), header_timeout + 10)
+                    closed = time.monotonic() - t0
+                except (asyncio.TimeoutError, ConnectionError):
+                    pass
+                dripping.cancel()
+                writer.close()
+                return closed
+
+            async def run():
+                t0 = time.monotonic()
+                tasks = [asyncio.create_task(slow(("silent", "trickle", "body")[i % 3])) for i in range(n)]
+                await asyncio.sleep(1.0)
+                peak = server.num_fds()
+                lat, after = [], None
+                async with httpx.AsyncClient(base_url=f"http://127.0.0.1:{port}", timeout=10) as c:
+                    while not all(t.done() for t in tasks):
+                        t1 = time.perf_counter()
+                        await c.get("/")
+                        lat.append(time.perf_counter() - t1)
+                        if after is None and time.monotonic() - t0 > header_timeout + 3:
+                            after = server.num_fds()  # the deadline has passed for every slow client
+                        await asyncio.sleep(0.05)
+                return await asyncio.gather(*tasks), peak, lat, after
+
+            closed, peak, lat, fds1 = asyncio.run(run())
+        finally:
+            proc.terminate()
+            proc.wait(10)
+        shut = [c for c in closed if c is not None]
+        name = "uvicorn h11 (stock)" if which == "h11" else f"service.http (HEADER_TIMEOUT = {header_timeout:g} s)"
+        rows.append((name, f"{len(shut)}/{n}", f"{max(shut):.1f}" if shut else f"> {header_timeout + 10:g}",
+                     f"{fds0} / {peak} / {fds1}", f"{pct(lat, 50) * 1e3:.1f} / {pct(lat, 99) * 1e3:.1f}",
+                     f"{rate:.0f}"))
+    return rows
+
+
 def table(header, rows):
     widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
     line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
@@ -217,6 +423,8 @@ def main() -> None:
     ap.add_argument("--job-seconds", type=float, default=10.0)
     ap.add_argument("--skip-sim", action="store_true")
     ap.add_argument("--skip-analyses", action="store_true")
+    ap.add_argument("--streams", type=int, default=1000, help="open event streams (0: skip)")
+    ap.add_argument("--slow-clients", type=int, default=300, help="slow-header clients (0: skip)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}\n")
     with tempfile.TemporaryDirectory(prefix="syncpin-bench-") as tmp:
@@ -230,6 +438,18 @@ def main() -> None:
             print(f"Queued simulation vs direct engine call (Nepal, Lorenz, eta = 30, t_measure = {t_measure:g}, "
                   f"500 samples, ~{args.job_seconds:g} s job)")
             table(["path", "runs (s)", "best", "overhead"], rows)
+        if args.streams:
+            rows, extra = bench_streams(args.streams, tmp)
+            print(f"{args.streams} open event streams on one running job (6-node Lorenz, 2000 samples); latency of "
+                  "POST /v1/analyses + GET /v1/simulations/{id}, one after the other, 10 s each")
+            table(["API state", "p50 ms", "p99 ms", "statuses", "p99 ratio vs no stream", ""], rows)
+            table(["", "value", "note"], extra)
+        if args.slow_clients:
+            rows = bench_slow_clients(args.slow_clients)
+            print(f"{args.slow_clients} slow clients (1/3 silent, 1/3 one header byte per second, 1/3 body never "
+                  "completed) against a trivial app; GET / on one keep-alive connection meanwhile")
+            table(["protocol", "closed", "last closed (s)", "fds before / peak / after deadline",
+                   "GET p50 / p99 ms", "keep-alive req/s (no slow clients)"], rows)
 
 
 if __name__ == "__main__":

@@ -130,6 +130,8 @@ class GuardedH11Protocol(H11Protocol):
         self._enter("headers")
 
     def data_received(self, data: bytes) -> None:
+        if self.transport.is_closing():  # refused or timed out: what it still sends is not a request
+            return
         super().data_received(data)
         if self.transport.is_closing():
             return

@@ -87,8 +87,9 @@ class Subscription:
 
 @dataclass(eq=False)
 class _Watched:
-    cursor: str
+    cursor: str | None  # the last id the hub has read; None while it is being fixed
     subs: set = field(default_factory=set)
+    ready: asyncio.Event = field(default_factory=asyncio.Event)
 
 
 class EventHub:
@@ -151,17 +152,39 @@ class EventHub:
                 await c.aclose()
 
     # ------------------------------------------------------------------------------- subscriptions
-    def subscribe(self, stream: str | bytes, job: str | bytes, after: str) -> Subscription:
+    async def subscribe(self, stream: str | bytes, job: str | bytes) -> Subscription:
+        """Entries appended to ``stream`` from now on reach the subscription; the caller then reads what is
+        already there itself. A newly watched stream starts at its current last entry (not at the
+        caller's position: the hub would otherwise re-read, and fan out, a long history)."""
         stream = stream.encode() if isinstance(stream, str) else stream
         job = job.encode() if isinstance(job, str) else job
         sub = Subscription(stream, job, self.buffer)
         w = self._watch.get(stream)
-        if w is None:
-            w = self._watch[stream] = _Watched(after)
+        if w is not None:
+            w.subs.add(sub)
+            try:
+                # A follower that arrives while the first one is still asking for the start must not read
+                # the stream before that start is fixed (entries in between would be in neither read).
+                await w.ready.wait()
+            except BaseException:
+                self.unsubscribe(sub)
+                raise
+            return sub
+        w = self._watch[stream] = _Watched(None)
+        w.subs.add(sub)
+        try:
+            # Entries after this id are the hub's to read; the ones up to it, the caller's catch-up.
+            last = await self._control.xrevrange(stream, count=1)
+            w.cursor = last[0][0].decode() if last else "0-0"
+        except BaseException:
+            w.cursor = "0-0"  # for the followers waiting on it: the hub reads from the start, never a gap
+            self.unsubscribe(sub)
+            raise
+        finally:
+            w.ready.set()
             self._changed.set()
             if self._blocked and (self._unblocking is None or self._unblocking.done()):
                 self._unblocking = asyncio.create_task(self._unblock())
-        w.subs.add(sub)
         return sub
 
     def unsubscribe(self, sub: Subscription) -> None:
@@ -191,8 +214,11 @@ class EventHub:
                 self._changed.clear()
                 await self._changed.wait()
                 continue
-            streams = {k: w.cursor for k, w in self._watch.items()}
             self._changed.clear()
+            streams = {k: w.cursor for k, w in self._watch.items() if w.cursor is not None}
+            if not streams:
+                await self._changed.wait()
+                continue
             try:
                 # Asked each time: a reconnection inside redis-py gives the connection a new id.
                 self._reader_id = int(await self._reader.client_id())
@@ -255,8 +281,8 @@ class EventHub:
         including ``end``. ``read_after(id)``: a non-blocking read of the entries after ``id`` as (id,
         event, data) tuples (through the request pool, briefly); ``ended()``: True once the job has ended,
         None when it is gone. Ends early when the job is gone."""
-        sub = self.subscribe(stream, job, after)
         last = parse_event_id(after)
+        sub = await self.subscribe(stream, job)
         try:
             async with self.pool_reads:
                 done = await ended()  # asked before the catch-up read: see below

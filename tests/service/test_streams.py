@@ -117,9 +117,9 @@ def test_hub_followers_get_exactly_the_entries_after_their_start(redis_url):
         expected = ids if start == "0-0" else ids[ids.index(start) + 1:]
         assert got == expected, (k, start, len(got), len(expected))
     assert followers_left == 0
-    # This process: the test's own connection(s), the hub's reader and control connections, the fixture's
-    # client. Not one per follower (60).
-    assert clients < 15, clients
+    # This process' connections: the followers' short reads (at most pool_reads = 8 at once), the three
+    # writers', the hub's reader and control connections, the fixture's. Not one per follower (60).
+    assert clients <= 8 + 3 + 2 + 3, clients
 
 
 # --------------------------------------------------------------------------------- 1000 streams, live
