@@ -279,12 +279,14 @@ def bench_streams(n: int, tmp: str) -> list[tuple]:
             while len(opened) < n and time.monotonic() - t0 < 120:
                 await asyncio.sleep(0.1)
             open_s = time.monotonic() - t0
+            print(f"  {len(opened)} streams open after {open_s:.1f} s", file=sys.stderr)
             await asyncio.sleep(2)
             rss1, fds1 = api.memory_info().rss, api.num_fds()
             lat1, codes1 = await _probe(svc.url, job, 10)
             async with httpx.AsyncClient(base_url=svc.url, timeout=30) as c:
                 t_cancel = time.monotonic()
                 await c.delete(f"/v1/simulations/{job}")
+            print("  cancelled; waiting for every stream's end", file=sys.stderr)
             done = await asyncio.gather(*tasks)
             return opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import redis.asyncio as aioredis
 from redis.exceptions import RedisError
+from sse_starlette import ServerSentEvent
 
 log = logging.getLogger("syncpin.service.streams")
 
@@ -49,16 +50,22 @@ class Entry:
     id: str
     event: str
     data: str
+    sse: bytes  # the text/event-stream encoding, made once: the hub's entries are shared by all followers
+
+
+def entry(entry_id: str, event: str, data: str) -> Entry:
+    ms, _, seq = entry_id.partition("-")
+    return Entry((int(ms), int(seq or 0)), entry_id, event, data,
+                 ServerSentEvent(id=entry_id, event=event, data=data).encode())
 
 
 def _entries(raw) -> list[Entry]:
     out = []
     for entry_id, fields in raw:
         sid = entry_id.decode() if isinstance(entry_id, bytes) else str(entry_id)
-        ms, _, seq = sid.partition("-")
         f = {(k.decode() if isinstance(k, bytes) else k): (v.decode() if isinstance(v, bytes) else v)
              for k, v in fields.items()}
-        out.append(Entry((int(ms), int(seq or 0)), sid, f.get("event", "message"), f.get("data", "{}")))
+        out.append(entry(sid, f.get("event", "message"), f.get("data", "{}")))
     return out
 
 
@@ -97,11 +104,14 @@ class EventHub:
 
     ``url``: the Redis the jobs live in; ``block_ms``: the XREAD block time (``SSE_BLOCK_MS``), which also
     bounds how late a new stream is picked up if an unblock is lost; ``buffer``: entries buffered per
-    follower (``SSE_BUFFER``); ``check_every``: seconds between checks that followed jobs still exist.
+    follower (``SSE_BUFFER``); ``check_every``: seconds between checks that followed jobs still exist;
+    ``count``: entries per read, which ``read_after`` of ``follow`` must use too; ``pool_reads``: request-pool
+    connections the followers' reads may use at once (``SSE_POOL_READS``); ``history``: full catch-up
+    batches kept for followers that read the same history (each ``count`` entries).
     """
 
     def __init__(self, url: str, *, block_ms: int = 1000, buffer: int = 10_000, count: int = 500,
-                 check_every: float = 5.0, pool_reads: int = 8):
+                 check_every: float = 5.0, pool_reads: int = 8, history: int = 32):
         self.url = url
         # The followers' short reads share at most this many request-pool connections: 1000 streams that
         # open at once would otherwise take the whole pool (redis-py: 100, then MaxConnectionsError).
@@ -119,6 +129,9 @@ class EventHub:
         self._unblocking: asyncio.Task | None = None
         self._task: asyncio.Task | None = None
         self._checker: asyncio.Task | None = None
+        self.history = history
+        self._history: collections.OrderedDict[tuple[str, str], list[Entry]] = collections.OrderedDict()
+        self._inflight: dict[tuple[str, str], asyncio.Future] = {}
         self.reads = 0  # XREAD calls made (for tests and metrics)
         self.overflows = 0  # followers that fell more than ``buffer`` behind and read on from Redis
 
@@ -277,10 +290,11 @@ class EventHub:
     async def follow(self, stream: str, job: str, after: str = "0-0", *,
                      read_after: Callable[[str], Awaitable[list[tuple[str, str, str]]]],
                      ended: Callable[[], Awaitable[bool | None]]):
-        """Yield the entries of the stream ``stream`` (of the job hash ``job``) after ``after``, until and
-        including ``end``. ``read_after(id)``: a non-blocking read of the entries after ``id`` as (id,
-        event, data) tuples (through the request pool, briefly); ``ended()``: True once the job has ended,
-        None when it is gone. Ends early when the job is gone."""
+        """Yield the entries of the stream ``stream`` (of the job hash ``job``) after ``after``, in batches
+        (lists, in id order), until and including ``end``. A batch is whatever is at hand: one send per
+        batch rather than per event is what lets 1000 streams keep up. ``read_after(id)``: a non-blocking
+        read of the entries after ``id`` as (id, event, data) tuples (through the request pool, briefly);
+        ``ended()``: True once the job has ended, None when it is gone. Ends early when the job is gone."""
         last = parse_event_id(after)
         sub = await self.subscribe(stream, job)
         try:
@@ -288,20 +302,24 @@ class EventHub:
                 done = await ended()  # asked before the catch-up read: see below
             if done is None:
                 return
-            async for e in self._catch_up(read_after, after):
-                yield e
-                last = e.key
-                if e.event == "end":
+            async for batch in self._catch_up(read_after, stream, after):
+                batch, finished = _upto_end(batch, last)
+                if batch:
+                    yield batch
+                    last = batch[-1].key
+                if finished:
                     return
             if done:
                 return  # 'end' and ended=1 are written in one step: the client has had everything
             while True:
                 if sub.overflow:
                     sub.overflow = False
-                    async for e in self._catch_up(read_after, e_id(last)):
-                        yield e
-                        last = e.key
-                        if e.event == "end":
+                    async for batch in self._catch_up(read_after, stream, e_id(last)):
+                        batch, finished = _upto_end(batch, last)
+                        if batch:
+                            yield batch
+                            last = batch[-1].key
+                        if finished:
                             return
                     continue
                 if not sub.pending:
@@ -310,26 +328,70 @@ class EventHub:
                     sub.ready.clear()
                     await sub.ready.wait()
                     continue
-                e = sub.pending.popleft()
-                if e.key <= last:
-                    continue
-                yield e
-                last = e.key
-                if e.event == "end":
+                pending, sub.pending = sub.pending, collections.deque()
+                batch, finished = _upto_end(pending, last)
+                if batch:
+                    yield batch
+                    last = batch[-1].key
+                if finished:
                     return
         finally:
             self.overflows += sub.overflows
             self.unsubscribe(sub)
 
-    async def _catch_up(self, read_after, after: str):
+    async def _catch_up(self, read_after, stream: str, after: str):
         while True:
-            async with self.pool_reads:
-                batch = await read_after(after)
+            batch = await self._read_shared(read_after, stream, after)
             if not batch:
                 return
-            for entry_id, event, data in batch:
-                yield Entry(parse_event_id(entry_id), entry_id, event, data)
-            after = batch[-1][0]
+            yield batch
+            after = batch[-1].id
+
+    async def _read_shared(self, read_after, stream: str, after: str) -> list[Entry]:
+        """``read_after(after)``, shared by the followers that ask for the same position at the same time
+        (1000 streams opened together all read the same history). A full batch is a slice of an
+        append-only stream that can no longer change, so it is also kept (``history`` batches, LRU)."""
+        key = (stream, after)
+        got = self._history.get(key)
+        if got is not None:
+            self._history.move_to_end(key)
+            return got
+        pending = self._inflight.get(key)
+        if pending is not None:
+            got = await asyncio.shield(pending)
+            if got is not None:
+                return got  # else the read failed for its owner: read ourselves
+        fut = asyncio.get_running_loop().create_future()
+        self._inflight.setdefault(key, fut)
+        got = None
+        try:
+            async with self.pool_reads:
+                raw = await read_after(after)
+            got = [entry(entry_id, event, data) for entry_id, event, data in raw]
+        finally:
+            if self._inflight.get(key) is fut:
+                del self._inflight[key]
+            if not fut.done():
+                fut.set_result(got)  # None if the read failed: the waiters read for themselves
+        if len(got) >= self.count:
+            self._history[key] = got
+            while len(self._history) > self.history:
+                self._history.popitem(last=False)
+        return got
+
+
+def _upto_end(entries, last: tuple[int, int]) -> tuple[list[Entry], bool]:
+    """The entries after ``last`` (dropping what the follower already has), up to and including ``end``;
+    and whether ``end`` was among them."""
+    out = []
+    for e in entries:
+        if e.key <= last:
+            continue
+        out.append(e)
+        last = e.key
+        if e.event == "end":
+            return out, True
+    return out, False
 
 
 def e_id(key: tuple[int, int]) -> str:

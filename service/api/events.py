@@ -40,9 +40,10 @@ async def simulation_events(job_id: JobId, store: StoreDep, hub: HubDep, setting
         raise JobNotFound(job_id)
 
     async def stream():
-        async for e in hub.follow(store.keys.events(job_id), store.keys.job(job_id), start,
-                                  read_after=lambda after: store.events_after(job_id, after),
-                                  ended=lambda: store.ended(job_id)):
-            yield {"id": e.id, "event": e.event, "data": e.data}
+        async for batch in hub.follow(store.keys.events(job_id), store.keys.job(job_id), start,
+                                      read_after=lambda after: store.events_after(job_id, after, count=hub.count),
+                                      ended=lambda: store.ended(job_id)):
+            # One chunk per batch: with 1000 streams, a send per event is what the event loop cannot afford.
+            yield b"".join(e.sse for e in batch)
 
     return EventSourceResponse(stream(), ping=int(settings.sse_ping), send_timeout=30)

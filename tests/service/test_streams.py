@@ -93,9 +93,9 @@ def test_hub_followers_get_exactly_the_entries_after_their_start(redis_url):
                 return await r.hget(jobs[k], "ended") == b"1"
 
             got = []
-            async for e in hub.follow(s, jobs[k], start, read_after=await read_after_for(s), ended=ended):
-                got.append(e.id)
-                if slow and len(got) % 10 == 0:
+            async for batch in hub.follow(s, jobs[k], start, read_after=await read_after_for(s), ended=ended):
+                got += [e.id for e in batch]
+                if slow:
                     await asyncio.sleep(0.05)  # falls behind: its buffer of 100 overflows
             return k, start, got
 
