@@ -253,18 +253,18 @@ async def _probe(url: str, job: str, seconds: float) -> tuple[list[float], dict]
     return lat, codes
 
 
-def bench_streams(n: int, tmp: str) -> list[tuple]:
+def bench_streams(n: int, tmp: str, samples: int) -> list[tuple]:
     """n open event streams on one running job: the API's memory and fds per stream, the latency of other
     endpoints against the same API with no stream open, and how fast 'end' reaches every stream."""
     import psutil
 
     _raise_nofile(n + 512)
-    svc = Service(1, os.path.join(tmp, "streams"), POOL_WORKERS=1)
+    svc = Service(1, os.path.join(tmp, f"streams-{samples}"), POOL_WORKERS=1)
     port = svc.port
     api = psutil.Process(svc.proc.pid)
     sim = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": SIX_S1},
            "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10}, "t_transient": 0,
-           "t_measure": 1e5, "sample_every": 1e5 / 2000, "seed": 1}  # runs for minutes: cancelled below
+           "t_measure": 1e5, "sample_every": 1e5 / samples, "seed": 1}  # ~100 s (idle machine: ~60 s)
     rows = []
     try:
         job = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60).json()["id"]
@@ -294,13 +294,13 @@ def bench_streams(n: int, tmp: str) -> list[tuple]:
     finally:
         svc.stop()
     ends = sum(1 for got, _ in done if got)
-    last = max(t for _, t in done) - t_cancel
+    last = max(t for _, t in done) - t_cancel  # negative: the job had ended by itself before the DELETE
     p = lambda xs, q: f"{pct(xs, q) * 1e3:.1f}"  # noqa: E731
-    rows.append(("no stream open", p(lat0, 50), p(lat0, 99), json.dumps(codes0), "-", "-"))
-    rows.append((f"{n} streams open on the job", p(lat1, 50), p(lat1, 99), json.dumps(codes1),
-                 f"{pct(lat1, 99) / pct(lat0, 99):.2f}", "-"))
+    rows.append((f"{samples} samples: no stream open", p(lat0, 50), p(lat0, 99), json.dumps(codes0), "-"))
+    rows.append((f"{samples} samples: {n} streams open", p(lat1, 50), p(lat1, 99), json.dumps(codes1),
+                 f"{pct(lat1, 99) / pct(lat0, 99):.2f}"))
     extra = [("streams answered 200", f"{sum(opened)}/{n}", f"opened in {open_s:.1f} s"),
-             ("streams that got `end` after DELETE", f"{ends}/{n}", f"last closed {last * 1e3:.0f} ms after DELETE"),
+             ("streams that got `end`", f"{ends}/{n}", f"last closed {last * 1e3:.0f} ms after the DELETE"),
              ("API RSS per stream", f"{(rss1 - rss0) / n / 1024:.1f} KiB", f"{rss0 / 2**20:.0f} -> {rss1 / 2**20:.0f} MiB"),
              ("API file descriptors per stream", f"{(fds1 - fds0) / n:.2f}", f"{fds0} -> {fds1}")]
     return rows, extra
@@ -441,17 +441,27 @@ def main() -> None:
                   f"500 samples, ~{args.job_seconds:g} s job)")
             table(["path", "runs (s)", "best", "overhead"], rows)
         if args.streams:
-            rows, extra = bench_streams(args.streams, tmp)
-            print(f"{args.streams} open event streams on one running job (6-node Lorenz, 2000 samples); latency of "
-                  "POST /v1/analyses + GET /v1/simulations/{id}, one after the other, 10 s each")
-            table(["API state", "p50 ms", "p99 ms", "statuses", "p99 ratio vs no stream", ""], rows)
-            table(["", "value", "note"], extra)
+            from _machine import cpu_ticks, load_note
+
+            for samples in (100, 2000):
+                ticks = cpu_ticks()
+                rows, extra = bench_streams(args.streams, tmp, samples)
+                print(f"{args.streams} open event streams on one running job (6-node Lorenz, t_measure = 1e5, "
+                      f"{samples} samples); latency of POST /v1/analyses + GET /v1/simulations/{{id}}, one after "
+                      "the other, 10 s each")
+                table(["API state", "p50 ms", "p99 ms", "statuses", "p99 ratio vs no stream"], rows)
+                table(["", "value", "note"], extra)
+                print(load_note(ticks), "\n")
         if args.slow_clients:
+            from _machine import cpu_ticks, load_note
+
+            ticks = cpu_ticks()
             rows = bench_slow_clients(args.slow_clients)
             print(f"{args.slow_clients} slow clients (1/3 silent, 1/3 one header byte per second, 1/3 body never "
                   "completed) against a trivial app; GET / on one keep-alive connection meanwhile")
             table(["protocol", "closed", "last closed (s)", "fds before / peak / after deadline",
                    "GET p50 / p99 ms", "keep-alive req/s (no slow clients)"], rows)
+            print(load_note(ticks))
 
 
 if __name__ == "__main__":

@@ -62,6 +62,8 @@ class Settings(BaseSettings):
                             "behind reads on from Redis itself")
     sse_pool_reads: int = Field(8, ge=1, description="request-pool connections the event streams' short "
                                 "reads (catch-up, job checks) may use at once")
+    sse_coalesce: float = Field(0.2, ge=0, le=5, description="seconds the event hub waits after a fan-out "
+                                "before reading again: events of a busy job reach each stream in fewer sends")
 
     # HTTP hygiene (service/http.py): read deadlines and the connection cap uvicorn lacks.
     header_timeout: float = Field(10.0, gt=0, description="seconds from connecting (or from a keep-alive "

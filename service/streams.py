@@ -107,11 +107,13 @@ class EventHub:
     follower (``SSE_BUFFER``); ``check_every``: seconds between checks that followed jobs still exist;
     ``count``: entries per read, which ``read_after`` of ``follow`` must use too; ``pool_reads``: request-pool
     connections the followers' reads may use at once (``SSE_POOL_READS``); ``history``: full catch-up
-    batches kept for followers that read the same history (each ``count`` entries).
+    batches kept for followers that read the same history (each ``count`` entries); ``coalesce``: seconds
+    the hub waits after a fan-out before it reads again (``SSE_COALESCE``), so that a busy stream reaches
+    its followers in fewer, larger sends.
     """
 
     def __init__(self, url: str, *, block_ms: int = 1000, buffer: int = 10_000, count: int = 500,
-                 check_every: float = 5.0, pool_reads: int = 8, history: int = 32):
+                 check_every: float = 5.0, pool_reads: int = 8, history: int = 32, coalesce: float = 0.0):
         self.url = url
         # The followers' short reads share at most this many request-pool connections: 1000 streams that
         # open at once would otherwise take the whole pool (redis-py: 100, then MaxConnectionsError).
@@ -130,6 +132,7 @@ class EventHub:
         self._task: asyncio.Task | None = None
         self._checker: asyncio.Task | None = None
         self.history = history
+        self.coalesce = coalesce
         self._history: collections.OrderedDict[tuple[str, str], list[Entry]] = collections.OrderedDict()
         self._inflight: dict[tuple[str, str], asyncio.Future] = {}
         self.reads = 0  # XREAD calls made (for tests and metrics)
@@ -260,6 +263,11 @@ class EventHub:
                 w.cursor = batch[-1].id
                 for sub in list(w.subs):
                     sub.offer(batch)
+            if got and self.coalesce > 0:
+                # While events flow, every fan-out wakes every follower: waiting a little gathers the next
+                # ones into one wake-up and one send per stream. A quiet stream's next event (its 'end')
+                # is not delayed: the XREAD is then blocked and returns at once.
+                await asyncio.sleep(self.coalesce)
 
     async def _check_jobs(self) -> None:
         """A job that expires (JOB_TTL) while followed ends its followers' streams."""
