@@ -276,11 +276,13 @@ def bench_streams(n: int, tmp: str, samples: int) -> list[tuple]:
             tasks = [asyncio.create_task(_sse_client(port, f"/v1/simulations/{job}/events", opened))
                      for _ in range(n)]
             t0 = time.monotonic()
+            during = asyncio.create_task(_probe(svc.url, job, 10))  # while the streams connect
             while len(opened) < n and time.monotonic() - t0 < 120:
                 await asyncio.sleep(0.1)
             open_s = time.monotonic() - t0
+            lat_open, codes_open = await during
             print(f"  {len(opened)} streams open after {open_s:.1f} s", file=sys.stderr)
-            await asyncio.sleep(2)
+            await asyncio.sleep(10)
             rss1, fds1 = api.memory_info().rss, api.num_fds()
             lat1, codes1 = await _probe(svc.url, job, 10)
             async with httpx.AsyncClient(base_url=svc.url, timeout=30) as c:
@@ -288,17 +290,20 @@ def bench_streams(n: int, tmp: str, samples: int) -> list[tuple]:
                 await c.delete(f"/v1/simulations/{job}")
             print("  cancelled; waiting for every stream's end", file=sys.stderr)
             done = await asyncio.gather(*tasks)
-            return opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done
+            return opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done, lat_open, codes_open
 
-        opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done = asyncio.run(with_streams())
+        (opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done, lat_open,
+         codes_open) = asyncio.run(with_streams())
     finally:
         svc.stop()
     ends = sum(1 for got, _ in done if got)
     last = max(t for _, t in done) - t_cancel  # negative: the job had ended by itself before the DELETE
     p = lambda xs, q: f"{pct(xs, q) * 1e3:.1f}"  # noqa: E731
     rows.append((f"{samples} samples: no stream open", p(lat0, 50), p(lat0, 99), json.dumps(codes0), "-"))
-    rows.append((f"{samples} samples: {n} streams open", p(lat1, 50), p(lat1, 99), json.dumps(codes1),
-                 f"{pct(lat1, 99) / pct(lat0, 99):.2f}"))
+    rows.append((f"{samples} samples: while {n} streams connect", p(lat_open, 50), p(lat_open, 99),
+                 json.dumps(codes_open), f"{pct(lat_open, 99) / pct(lat0, 99):.2f}"))
+    rows.append((f"{samples} samples: {n} streams open (from 10 s after)", p(lat1, 50), p(lat1, 99),
+                 json.dumps(codes1), f"{pct(lat1, 99) / pct(lat0, 99):.2f}"))
     extra = [("streams answered 200", f"{sum(opened)}/{n}", f"opened in {open_s:.1f} s"),
              ("streams that got `end`", f"{ends}/{n}", f"last closed {last * 1e3:.0f} ms after the DELETE"),
              ("API RSS per stream", f"{(rss1 - rss0) / n / 1024:.1f} KiB", f"{rss0 / 2**20:.0f} -> {rss1 / 2**20:.0f} MiB"),

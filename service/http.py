@@ -2,7 +2,9 @@
 
 - ``RequestGuard`` (ASGI middleware): a body over ``MAX_BODY_BYTES`` is a 413, whether it announces its
   length or arrives chunked; a client that disconnects (or is cut by a read deadline) while the app reads
-  its body ends the request quietly instead of as an "Exception in ASGI application".
+  its body ends the request quietly instead of as an "Exception in ASGI application". (FastAPI's own
+  ``max_body_size`` answers a bare "Content Too Large" that names no setting, and does not cover the
+  disconnect.)
 - ``guarded_protocol(settings)``: uvicorn's h11 protocol plus what uvicorn lacks. uvicorn arms no timer
   until a first response has been sent, so a client that connects and never finishes its headers holds a
   socket forever (measured on 6fbc474: 300 slow-header clients, fds 118 -> 418, none closed), and a body
@@ -11,7 +13,8 @@
       request headers;
     * ``BODY_TIMEOUT``: from the end of the headers to the end of the body;
     * ``MAX_CONNECTIONS``: open connections (event streams included) beyond which a new one gets a 503
-      with ``Retry-After`` and is closed at once.
+      with ``Retry-After`` and is closed at once. (uvicorn's ``limit_concurrency`` answers its 503 only
+      once a request's headers have arrived, which a slow client never sends.)
   A deadline answers 408 (when no response has started) and closes the socket. Idle keep-alive
   connections are closed by uvicorn's own ``timeout_keep_alive`` (``KEEP_ALIVE_TIMEOUT``).
 - ``raise_open_file_limit(n)``: each connection is a file descriptor; the soft limit (often 1024) is

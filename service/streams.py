@@ -80,6 +80,10 @@ class Subscription:
     overflows: int = 0
     gone: bool = False  # the job no longer exists (expired)
 
+    def take(self) -> collections.deque:
+        pending, self.pending = self.pending, collections.deque()
+        return pending
+
     def offer(self, batch: list[Entry]) -> None:
         if self.overflow:
             return
@@ -307,42 +311,32 @@ class EventHub:
         sub = await self.subscribe(stream, job)
         try:
             async with self.pool_reads:
-                done = await ended()  # asked before the catch-up read: see below
+                done = await ended()  # asked before the first catch-up read: see below
             if done is None:
                 return
-            async for batch in self._catch_up(read_after, stream, after):
-                batch, finished = _upto_end(batch, last)
-                if batch:
-                    yield batch
-                    last = batch[-1].key
-                if finished:
-                    return
-            if done:
-                return  # 'end' and ended=1 are written in one step: the client has had everything
+            first = True
             while True:
-                if sub.overflow:
+                if first or sub.overflow:  # read from Redis what is there after `last`
                     sub.overflow = False
-                    async for batch in self._catch_up(read_after, stream, e_id(last)):
-                        batch, finished = _upto_end(batch, last)
-                        if batch:
-                            yield batch
-                            last = batch[-1].key
-                        if finished:
-                            return
-                    continue
-                if not sub.pending:
-                    if sub.gone:
-                        return
+                    batches = self._catch_up(read_after, stream, e_id(last))
+                elif sub.pending:  # what the hub has fanned out meanwhile
+                    batches = _one(sub.take())
+                elif sub.gone:
+                    return
+                else:
                     sub.ready.clear()
                     await sub.ready.wait()
                     continue
-                pending, sub.pending = sub.pending, collections.deque()
-                batch, finished = _upto_end(pending, last)
-                if batch:
-                    yield batch
-                    last = batch[-1].key
-                if finished:
-                    return
+                async for batch in batches:
+                    batch, finished = _upto_end(batch, last)
+                    if batch:
+                        yield batch
+                        last = batch[-1].key
+                    if finished:
+                        return
+                if first and done:
+                    return  # 'end' and ended=1 are written in one step: the client has had everything
+                first = False
         finally:
             self.overflows += sub.overflows
             self.unsubscribe(sub)
@@ -386,6 +380,10 @@ class EventHub:
             while len(self._history) > self.history:
                 self._history.popitem(last=False)
         return got
+
+
+async def _one(batch):
+    yield batch
 
 
 def _upto_end(entries, last: tuple[int, int]) -> tuple[list[Entry], bool]:

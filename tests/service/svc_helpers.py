@@ -1,4 +1,5 @@
-"""A minimal text/event-stream reader for the tests (independent of the SDK under test elsewhere)."""
+"""A minimal text/event-stream reader for the tests (independent of the SDK under test elsewhere), and a
+small simulation job for the stream and restart tests."""
 from __future__ import annotations
 
 import json
@@ -63,3 +64,16 @@ def wait_for(pred, timeout: float = 60.0, interval: float = 0.05):
             return v
         time.sleep(interval)
     raise TimeoutError("condition not met in time")
+
+
+# The paper's 6-node network of Fig. 3(a) with pattern S1, Lorenz nodes, x -> y coupling (Gamma[1][0] = 1).
+SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
+S1 = [[0], [1, 5], [2, 4], [3]]
+XY = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
+
+
+def run_body(t_measure: float, samples: int) -> dict:
+    """One controlled run (eta = 10) of ``t_measure`` time units with ``samples`` sample events."""
+    return {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
+            "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10},
+            "t_transient": 0, "t_measure": t_measure, "sample_every": t_measure / samples, "seed": 3}

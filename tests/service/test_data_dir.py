@@ -11,20 +11,9 @@ import signal
 
 import httpx
 import pytest
-from svc_helpers import read_events, status, submit, wait_for
+from svc_helpers import read_events, run_body, status, submit, wait_for
 
 from service.embedded import servers_in
-
-SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
-S1 = [[0], [1, 5], [2, 4], [3]]
-XY = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
-
-
-def run_body(t_measure: float, samples: int) -> dict:
-    return {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
-            "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10},
-            "t_transient": 0, "t_measure": t_measure, "sample_every": t_measure / samples, "seed": 3}
-
 
 def kill9(svc) -> None:
     """kill -9 of the service's process group (API and local workers); the redis-server, a daemon in its

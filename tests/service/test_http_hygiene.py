@@ -12,10 +12,8 @@ import time
 
 import httpx
 import psutil
-from svc_helpers import read_events, submit
+from svc_helpers import S1, SIX_EDGES, read_events, run_body, submit
 
-SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
-S1 = [[0], [1, 5], [2, 4], [3]]
 ANALYSIS = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
             "stability": {"sigma_c": 8.3}, "epsilon": 1}
 JSON = {"content-type": "application/json"}
@@ -64,10 +62,7 @@ def test_last_event_id_beyond_the_range_of_stream_ids_is_422(service_factory):
 
 
 def _ended_job(svc) -> str:
-    body = {**ANALYSIS, "model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]],
-            "control": {"eta": 10}, "t_transient": 0, "t_measure": 10.0, "sample_every": 1.0}
-    body.pop("stability")
-    job = submit(svc.url, body)  # no workers: cancel it, so its stream holds just 'end'
+    job = submit(svc.url, run_body(10.0, samples=10))  # no workers: cancel it, so its stream holds just 'end'
     assert httpx.delete(f"{svc.url}/v1/simulations/{job}", timeout=30).json()["status"] == "cancelled"
     return job
 

@@ -12,27 +12,15 @@ from __future__ import annotations
 import asyncio
 import random
 import resource
-import time
 import uuid
 
 import httpx
 import pytest
 import redis
 import redis.asyncio as aioredis
-from svc_helpers import read_events, status, submit, wait_for
+from svc_helpers import S1, SIX_EDGES, read_events, run_body, status, submit, wait_for
 
 from service.streams import EventHub, parse_event_id
-
-SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
-S1 = [[0], [1, 5], [2, 4], [3]]
-XY = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
-
-
-def run_body(t_measure: float, samples: int) -> dict:
-    return {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
-            "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10},
-            "t_transient": 0, "t_measure": t_measure, "sample_every": t_measure / samples, "seed": 3}
-
 
 @pytest.mark.parametrize("value, ok", [
     ("0-0", True), ("1700000000000-5", True), (f"{2**64 - 1}-{2**64 - 1}", True),
