@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import multiprocessing
 import os
 import signal
 import socket
@@ -236,6 +237,21 @@ async def _sse_client(port: int, path: str, opened: list) -> tuple[bool, float]:
     return b"event: end" in tail, time.monotonic()
 
 
+def _stream_clients(conn, port: int, path: str, n: int) -> None:
+    """In a child process: open n streams, report which answered 200, then (got 'end', closed at)."""
+    _raise_nofile(n + 512)
+
+    async def run():
+        opened: list = []
+        tasks = [asyncio.create_task(_sse_client(port, path, opened)) for _ in range(n)]
+        while len(opened) < n:
+            await asyncio.sleep(0.1)
+        conn.send(opened)
+        return await asyncio.gather(*tasks)
+
+    conn.send(asyncio.run(run()))
+
+
 async def _probe(url: str, job: str, seconds: float) -> tuple[list[float], dict]:
     """POST /v1/analyses and GET /v1/simulations/{job}, one after the other, for ``seconds``."""
     body = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": SIX_S1},
@@ -253,47 +269,47 @@ async def _probe(url: str, job: str, seconds: float) -> tuple[list[float], dict]
     return lat, codes
 
 
-def bench_streams(n: int, tmp: str, samples: int) -> list[tuple]:
+def bench_streams(n: int, tmp: str, samples: int, coalesce: float | None = None) -> list[tuple]:
     """n open event streams on one running job: the API's memory and fds per stream, the latency of other
     endpoints against the same API with no stream open, and how fast 'end' reaches every stream."""
     import psutil
 
     _raise_nofile(n + 512)
-    svc = Service(1, os.path.join(tmp, f"streams-{samples}"), POOL_WORKERS=1)
+    extra_env = {} if coalesce is None else {"SSE_COALESCE": coalesce}
+    svc = Service(1, os.path.join(tmp, f"streams-{samples}-{coalesce}"), POOL_WORKERS=1, **extra_env)
     port = svc.port
     api = psutil.Process(svc.proc.pid)
-    sim = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": SIX_S1},
-           "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10}, "t_transient": 0,
-           "t_measure": 1e5, "sample_every": 1e5 / samples, "seed": 1}  # ~100 s (idle machine: ~60 s)
+    body = nepal_body()
+    sim = {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
+           "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": 2e5,
+           "sample_every": 2e5 / samples, "seed": 1}  # minutes of work: still running when DELETEd below
     rows = []
     try:
         job = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60).json()["id"]
         lat0, codes0 = asyncio.run(_probe(svc.url, job, 10))
         rss0, fds0 = api.memory_info().rss, api.num_fds()
 
-        async def with_streams():
-            opened: list = []
-            tasks = [asyncio.create_task(_sse_client(port, f"/v1/simulations/{job}/events", opened))
-                     for _ in range(n)]
-            t0 = time.monotonic()
-            during = asyncio.create_task(_probe(svc.url, job, 10))  # while the streams connect
-            while len(opened) < n and time.monotonic() - t0 < 120:
-                await asyncio.sleep(0.1)
-            open_s = time.monotonic() - t0
-            lat_open, codes_open = await during
-            print(f"  {len(opened)} streams open after {open_s:.1f} s", file=sys.stderr)
-            await asyncio.sleep(10)
-            rss1, fds1 = api.memory_info().rss, api.num_fds()
-            lat1, codes1 = await _probe(svc.url, job, 10)
-            async with httpx.AsyncClient(base_url=svc.url, timeout=30) as c:
-                t_cancel = time.monotonic()
-                await c.delete(f"/v1/simulations/{job}")
-            print("  cancelled; waiting for every stream's end", file=sys.stderr)
-            done = await asyncio.gather(*tasks)
-            return opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done, lat_open, codes_open
+        # The n stream clients run in a process of their own, so that the latency probe here measures the
+        # API, not a client event loop busy with n sockets.
+        ctx = multiprocessing.get_context("spawn")
+        parent, child = ctx.Pipe()
+        clients = ctx.Process(target=_stream_clients, args=(child, port, f"/v1/simulations/{job}/events", n))
+        clients.start()
+        t0 = time.monotonic()
 
-        (opened, open_s, rss1, fds1, lat1, codes1, t_cancel, done, lat_open,
-         codes_open) = asyncio.run(with_streams())
+        lat_open, codes_open = asyncio.run(_probe(svc.url, job, 10))
+        if not parent.poll(120):
+            raise RuntimeError("the stream clients did not connect")
+        opened = parent.recv()
+        open_s = time.monotonic() - t0
+        print(f"  {sum(opened)} streams open after {open_s:.1f} s", file=sys.stderr)
+        time.sleep(10)
+        rss1, fds1 = api.memory_info().rss, api.num_fds()
+        lat1, codes1 = asyncio.run(_probe(svc.url, job, 10))
+        t_cancel = time.monotonic()
+        httpx.delete(f"{svc.url}/v1/simulations/{job}", timeout=30)
+        done = parent.recv()
+        clients.join(30)
     finally:
         svc.stop()
     ends = sum(1 for got, _ in done if got)
@@ -338,28 +354,37 @@ def bench_slow_clients(n: int) -> list[tuple]:
 
     _raise_nofile(n + 512)
     header_timeout = Settings().header_timeout
-    rows = []
+    servers = {}
     for which in ("h11", "guarded"):
         port = free_port()
-        proc = subprocess.Popen([sys.executable, "-c", _MINI_SERVER, which, str(port)], cwd=ROOT)
-        try:
-            deadline = time.monotonic() + 30
-            while True:
-                try:
-                    httpx.get(f"http://127.0.0.1:{port}/", timeout=1)
-                    break
-                except httpx.HTTPError:
-                    if time.monotonic() > deadline:
-                        raise
-                    time.sleep(0.1)
-            server = psutil.Process(proc.pid)
-            with httpx.Client(base_url=f"http://127.0.0.1:{port}") as c:  # keep-alive request cost
-                for _ in range(200):
+        servers[which] = (port, subprocess.Popen([sys.executable, "-c", _MINI_SERVER, which, str(port)], cwd=ROOT))
+    for which, (port, _) in servers.items():
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                httpx.get(f"http://127.0.0.1:{port}/", timeout=1)
+                break
+            except httpx.HTTPError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.1)
+    # The cost of the deadlines on a plain keep-alive request: rounds alternate between the two servers, so
+    # that a change of machine load hits both; best round of each.
+    rates = {which: [] for which in servers}
+    for _ in range(5):
+        for which, (port, _) in servers.items():
+            with httpx.Client(base_url=f"http://127.0.0.1:{port}") as c:
+                for _ in range(100):
                     c.get("/")
                 t0 = time.perf_counter()
-                for _ in range(2000):
+                for _ in range(1000):
                     c.get("/")
-                rate = 2000 / (time.perf_counter() - t0)
+                rates[which].append(1000 / (time.perf_counter() - t0))
+    rows = []
+    for which, (port, proc) in servers.items():
+        rate = max(rates[which])
+        try:
+            server = psutil.Process(proc.pid)
             fds0 = server.num_fds()
 
             async def slow(kind: str):
@@ -402,6 +427,8 @@ def bench_slow_clients(n: int) -> list[tuple]:
                 return await asyncio.gather(*tasks), peak, lat, after
 
             closed, peak, lat, fds1 = asyncio.run(run())
+            if fds1 is None:  # every slow client was closed before the mark
+                fds1 = server.num_fds()
         finally:
             proc.terminate()
             proc.wait(10)
@@ -431,6 +458,8 @@ def main() -> None:
     ap.add_argument("--skip-sim", action="store_true")
     ap.add_argument("--skip-analyses", action="store_true")
     ap.add_argument("--streams", type=int, default=1000, help="open event streams (0: skip)")
+    ap.add_argument("--stream-samples", default="100,2000", help="samples of the streamed job, one run each")
+    ap.add_argument("--sse-coalesce", type=float, default=None, help="SSE_COALESCE of the API (default: its own)")
     ap.add_argument("--slow-clients", type=int, default=300, help="slow-header clients (0: skip)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}\n")
@@ -448,11 +477,12 @@ def main() -> None:
         if args.streams:
             from _machine import cpu_ticks, load_note
 
-            for samples in (100, 2000):
+            for samples in [int(v) for v in args.stream_samples.split(",") if v]:
                 ticks = cpu_ticks()
-                rows, extra = bench_streams(args.streams, tmp, samples)
-                print(f"{args.streams} open event streams on one running job (6-node Lorenz, t_measure = 1e5, "
-                      f"{samples} samples); latency of POST /v1/analyses + GET /v1/simulations/{{id}}, one after "
+                rows, extra = bench_streams(args.streams, tmp, samples, args.sse_coalesce)
+                coalesce = "" if args.sse_coalesce is None else f", SSE_COALESCE = {args.sse_coalesce:g}"
+                print(f"{args.streams} open event streams on one running job (Nepal, Lorenz, t_measure = 2e5, "
+                      f"{samples} samples{coalesce}); latency of POST /v1/analyses + GET /v1/simulations/{{id}}, one after "
                       "the other, 10 s each")
                 table(["API state", "p50 ms", "p99 ms", "statuses", "p99 ratio vs no stream"], rows)
                 table(["", "value", "note"], extra)
@@ -465,7 +495,7 @@ def main() -> None:
             print(f"{args.slow_clients} slow clients (1/3 silent, 1/3 one header byte per second, 1/3 body never "
                   "completed) against a trivial app; GET / on one keep-alive connection meanwhile")
             table(["protocol", "closed", "last closed (s)", "fds before / peak / after deadline",
-                   "GET p50 / p99 ms", "keep-alive req/s (no slow clients)"], rows)
+                   "GET p50 / p99 ms", "keep-alive req/s (best of 5, no slow clients)"], rows)
             print(load_note(ticks))
 
 
