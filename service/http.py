@@ -178,7 +178,8 @@ class GuardedH11Protocol(H11Protocol):
             return
         setting, limit = (("HEADER_TIMEOUT", self.header_timeout) if phase == "headers"
                           else ("BODY_TIMEOUT", self.body_timeout))
-        if self.cycle is None or self.cycle.response_complete or not self.cycle.response_started:
+        # An unfinished body whose request was already answered (a 404 before the upload ended) is only cut.
+        if phase == "headers" or not self.cycle.response_started:
             self.transport.write(_raw_response(
                 408, "Request Timeout", f"the request {phase} did not arrive within {limit:g} s "
                                         f"(setting {setting})"))
