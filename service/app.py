@@ -4,17 +4,16 @@
 from __future__ import annotations
 
 import logging
-import time
 from contextlib import asynccontextmanager
 
 import redis.asyncio as aioredis
-from fastapi import FastAPI, Request
+from fastapi import FastAPI
 from redis.exceptions import RedisError
 from syncpin import wire
 
 from service.api import ROUTERS, handlers
 from service.api.deps import Runtime
-from service.http import RequestGuard
+from service.http import RequestGuard, ResponseTimer
 from service.pool import EnginePool
 from service.settings import Settings, get_settings
 from service.store import JobStore
@@ -41,13 +40,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for router in ROUTERS:
         app.include_router(router)
 
-    @app.middleware("http")
-    async def _timing(request: Request, call_next):
-        t0 = time.perf_counter()
-        response = await call_next(request)
-        path = getattr(request.scope.get("route"), "path", "unmatched")
-        rt.metrics.latency.labels(request.method, path, str(response.status_code)).observe(time.perf_counter() - t0)
-        return response
+    def _observe(method: str, route: str, status: int, seconds: float) -> None:
+        rt.metrics.latency.labels(method, route, str(status)).observe(seconds)
+
+    # Pure ASGI (not @app.middleware("http")): a BaseHTTPMiddleware passes every chunk of every event
+    # stream through an anyio memory stream, about a fifth of the API's CPU with 1000 streams open.
+    app.add_middleware(ResponseTimer, observe=_observe)
 
     app.openapi = lambda: _openapi(app)
     # Outermost of our middleware, so that it also sees what a cut body makes the inner ones raise.

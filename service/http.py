@@ -26,6 +26,7 @@ import asyncio
 import json
 import logging
 import resource
+import time
 
 import h11
 from uvicorn.protocols.http.h11_impl import H11Protocol
@@ -96,6 +97,30 @@ class RequestGuard:
                     "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()),
                                 (b"connection", b"close")]})
         await send({"type": "http.response.body", "body": body})
+
+
+# ----------------------------------------------------------------------------------- request timing
+
+class ResponseTimer:
+    """Call ``observe(method, route, status, seconds)`` when a response starts (the time to its first
+    byte; for an event stream, the time until it opened). The route is the matched path template."""
+
+    def __init__(self, app, observe):
+        self.app = app
+        self.observe = observe
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        t0 = time.perf_counter()
+
+        async def timed_send(message):
+            if message["type"] == "http.response.start":
+                route = getattr(scope.get("route"), "path", "unmatched")
+                self.observe(scope["method"], route, message["status"], time.perf_counter() - t0)
+            await send(message)
+
+        await self.app(scope, receive, timed_send)
 
 
 # ------------------------------------------------------------------------------- deadlines and the cap
