@@ -3,16 +3,16 @@
 (``service.pool``). The routes are in ``service.api``, one router per resource."""
 from __future__ import annotations
 
+import ipaddress
 import logging
 from contextlib import asynccontextmanager
 
 import redis.asyncio as aioredis
 from fastapi import FastAPI
 from redis.exceptions import RedisError
-from syncpin import wire
 
 from service.api import ROUTERS, handlers
-from service.api.deps import Runtime
+from service.api.deps import BODY_MODELS, Runtime
 from service.http import RequestGuard, ResponseTimer
 from service.pool import EnginePool
 from service.settings import Settings, get_settings
@@ -59,13 +59,17 @@ async def _lifespan(app: FastAPI):
 
     rt: Runtime = app.state.runtime
     s = rt.settings
+    warning = open_access_warning(s)
+    if warning:
+        log.warning(warning)
     url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout)
     r = aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
     rt.hub = EventHub(url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,
                       coalesce=s.sse_coalesce)
     await rt.hub.start()
-    rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json())
+    rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json(), budget=s.admission_budget,
+                         prior=s.admission_prior)
     await rt.pool.start()
     try:
         await rt.store.ensure_group()
@@ -81,20 +85,41 @@ async def _lifespan(app: FastAPI):
             embedded.close()
 
 
+def open_access_warning(settings: Settings) -> str | None:
+    """The startup warning of an open API (no API_KEYS) that listens beyond this machine, or None."""
+    if settings.keys():
+        return None
+    host = settings.host.strip("[]")
+    try:
+        loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = False  # a host name: it may resolve to anything
+    if loopback:
+        return None
+    return (f"API_KEYS is not set and HOST={settings.host} is not a loopback address: anyone who reaches the "
+            "port can read and cancel every job; set API_KEYS to require keys")
+
+
 def _openapi(app: FastAPI) -> dict:
-    """FastAPI's document, plus the request models that the routes parse themselves (``JsonBody``)."""
+    """FastAPI's document, plus the request models that the routes parse themselves (``JsonBody``, registered
+    by ``json_body``)."""
     if app.openapi_schema is None:
         from fastapi.openapi.utils import get_openapi
 
         doc = get_openapi(title=app.title, version=app.version, summary=app.summary,
                           description=app.description, routes=app.routes)
         components = doc.setdefault("components", {}).setdefault("schemas", {})
-        for model in (wire.AnalysisRequest, wire.MSFRequest, wire.SimulationRequest):
+        for model in BODY_MODELS.values():
             js = model.model_json_schema(ref_template="#/components/schemas/{model}")
             for name, sub in js.pop("$defs", {}).items():
                 components.setdefault(name, sub)
             components[model.__name__] = js
         doc["components"]["schemas"] = dict(sorted(components.items()))
+        # The key is optional (API_KEYS may be unset): an empty requirement says "or none".
+        for ops in doc.get("paths", {}).values():
+            for op in ops.values():
+                if isinstance(op, dict) and op.get("security"):
+                    op["security"] = [{}, *op["security"]]
         app.openapi_schema = doc
     return app.openapi_schema
 

@@ -9,13 +9,13 @@ from sse_starlette.sse import EventSourceResponse
 from syncpin import wire
 
 from service import errors
-from service.api.deps import HubDep, JobId, JobNotFound, SettingsDep, StoreDep
-from service.api.documented import NOT_FOUND
+from service.api.deps import REQUIRE_KEY, HubDep, JobNotFound, OwnedJob, SettingsDep, StoreDep
+from service.api.documented import NOT_FOUND, UNAUTHORIZED
 from service.pool import Unprocessable
 from service.responses import strict
 from service.streams import parse_event_id
 
-router = APIRouter(tags=["simulations"])
+router = APIRouter(tags=["simulations"], dependencies=[REQUIRE_KEY], responses=UNAUTHORIZED)
 
 
 @router.get("/v1/simulations/{job_id}/events",
@@ -24,7 +24,7 @@ router = APIRouter(tags=["simulations"])
                        **NOT_FOUND,
                        422: {"model": strict(wire.ValidationErrorResponse),
                              "description": "Last-Event-ID is not a stream id (two parts, each at most 2**64 - 1)"}})
-async def simulation_events(job_id: JobId, store: StoreDep, hub: HubDep, settings: SettingsDep,
+async def simulation_events(job_id: OwnedJob, store: StoreDep, hub: HubDep, settings: SettingsDep,
                             last_event_id: Annotated[str | None, Header(alias="Last-Event-ID")] = None):
     """The job's events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
     ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``. A Last-Event-ID
