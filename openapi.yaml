@@ -11,9 +11,22 @@ paths:
     get:
       tags:
       - ops
-      summary: Get Health
-      description: 'Liveness: the process answers.'
-      operationId: getHealth
+      summary: Healthz
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
+      operationId: healthz_healthz_get
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+    head:
+      tags:
+      - ops
+      summary: Healthz
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
+      operationId: healthz_head
       responses:
         '200':
           description: Successful Response
@@ -25,9 +38,9 @@ paths:
     get:
       tags:
       - ops
-      summary: Get Readiness
+      summary: Readyz
       description: 'Readiness: Redis answers and the engine pool is up.'
-      operationId: getReadiness
+      operationId: readyz_readyz_get
       responses:
         '200':
           description: Successful Response
@@ -45,7 +58,7 @@ paths:
     get:
       tags:
       - ops
-      summary: Get Metrics
+      summary: Metrics Route
       description: 'Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats,
         pool load.
 
@@ -54,7 +67,7 @@ paths:
         config
 
         sends one with ``authorization: {credentials: <key>}``).'
-      operationId: getMetrics
+      operationId: metrics_route_metrics_get
       responses:
         '200':
           description: Prometheus exposition
@@ -77,7 +90,7 @@ paths:
       - models
       summary: List Models
       description: The built-in node models with their state variables, parameters and defaults.
-      operationId: listModels
+      operationId: list_models_v1_models_get
       responses:
         '200':
           description: Successful Response
@@ -109,7 +122,7 @@ paths:
         of eqs. (12),
 
         (13) and (29) for the given pattern. Body: ``AnalysisRequest``.'
-      operationId: createAnalysis
+      operationId: create_analysis_v1_analyses_post
       requestBody:
         content:
           application/json:
@@ -156,68 +169,6 @@ paths:
       security:
       - {}
       - HTTPBearer: []
-  /v1/patterns:
-    post:
-      tags:
-      - analysis
-      summary: List Patterns
-      description: 'For each factor of the geometric decomposition of Aut, its distinct symmetry-induced
-        patterns (the
-
-        orbit partitions of its subgroups) with eta_induce (eq. 12), eta_control (eq. 13), the epsilon
-        window and
-
-        per-cluster eta (eq. 29), ranked by eta_induce then controllers; ``limit`` per factor, ``cursor``
-        for
-
-        the next page. Body: ``PatternsRequest``.'
-      operationId: listPatterns
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/PatternsRequest'
-        required: true
-      responses:
-        '200':
-          description: Successful Response
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/PatternsResponse'
-        '401':
-          description: API keys are set (API_KEYS) and none or an unknown one was sent
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '422':
-          description: 'invalid input: each item names the field'
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ValidationErrorResponse'
-        '413':
-          description: body too large
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '503':
-          description: 'saturated: the expected wait is over the admission budget; retry after Retry-After'
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '504':
-          description: the computation ran out of its time limit; a retry will not help
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-      security:
-      - {}
-      - HTTPBearer: []
   /v1/msf:
     post:
       tags:
@@ -225,7 +176,7 @@ paths:
       summary: Create Msf
       description: 'The master stability function Λ(σ) of eq. (10), its stable intervals and σ_c. Body:
         ``MSFRequest``.'
-      operationId: createMsf
+      operationId: create_msf_v1_msf_post
       requestBody:
         content:
           application/json:
@@ -272,67 +223,6 @@ paths:
       security:
       - {}
       - HTTPBearer: []
-  /v1/thresholds:
-    post:
-      tags:
-      - analysis
-      summary: Create Thresholds
-      description: 'η_induce, η_control and per-cluster η where the largest Lyapunov exponents along the
-        controllers'' and
-
-        the clusters'' pinned trajectories cross 0, each with an error bar, and ``paper``: the same from
-        eqs. (12),
-
-        (13), (29). Runs in the engine pool under ``settings.thresholds_timeout`` (504 beyond it). Body:
-
-        ``ThresholdsRequest``.'
-      operationId: createThresholds
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/ThresholdsRequest'
-        required: true
-      responses:
-        '200':
-          description: Successful Response
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ThresholdsResult'
-        '401':
-          description: API keys are set (API_KEYS) and none or an unknown one was sent
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '422':
-          description: 'invalid input: each item names the field'
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ValidationErrorResponse'
-        '413':
-          description: body too large
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '503':
-          description: 'saturated: the expected wait is over the admission budget; retry after Retry-After'
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '504':
-          description: the computation ran out of its time limit; a retry will not help
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-      security:
-      - {}
-      - HTTPBearer: []
   /v1/simulations:
     post:
       tags:
@@ -342,7 +232,7 @@ paths:
         into tasks
 
         that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``.'
-      operationId: createSimulation
+      operationId: create_simulation_v1_simulations_post
       security:
       - {}
       - HTTPBearer: []
@@ -397,7 +287,7 @@ paths:
         API keys, only
 
         the caller''s. Jobs are listed until they expire (JOB_TTL).'
-      operationId: listSimulations
+      operationId: list_simulations_v1_simulations_get
       security:
       - {}
       - HTTPBearer: []
@@ -465,7 +355,7 @@ paths:
       - simulations
       summary: Get Simulation
       description: The job's status, progress, and (when done) result or error.
-      operationId: getSimulation
+      operationId: get_simulation_v1_simulations__job_id__get
       security:
       - {}
       - HTTPBearer: []
@@ -509,7 +399,7 @@ paths:
         and the
 
         running tasks stop within a second; a job that already ended keeps its status.'
-      operationId: cancelSimulation
+      operationId: cancel_simulation_v1_simulations__job_id__delete
       security:
       - {}
       - HTTPBearer: []
@@ -549,11 +439,13 @@ paths:
     get:
       tags:
       - simulations
-      summary: Stream Simulation Events
+      summary: Simulation Events
       description: 'The job''s events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
 
-        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``.'
-      operationId: streamSimulationEvents
+        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``. A Last-Event-ID
+
+        that is not a Redis stream id ``<ms>-<seq>`` with both parts at most 2**64 - 1 is a 422.'
+      operationId: simulation_events_v1_simulations__job_id__events_get
       security:
       - {}
       - HTTPBearer: []
@@ -592,195 +484,11 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
         '422':
-          description: malformed Last-Event-ID
+          description: Last-Event-ID is not a stream id (two parts, each at most 2**64 - 1)
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ValidationErrorResponse'
-  /v1/simulations/{job_id}/points.csv:
-    get:
-      tags:
-      - simulations
-      summary: Get Simulation Points Csv
-      description: 'The sweep''s points as CSV: ``value, seed, cluster_error_0.., controller_error_0..,
-        network_error,
-
-        diverged``, sorted by seed then value (the points streamed so far, while the job runs). The errors
-        are
-
-        time averages over the measuring window, as in the ``point`` events.'
-      operationId: getSimulationPointsCsv
-      security:
-      - {}
-      - HTTPBearer: []
-      parameters:
-      - name: job_id
-        in: path
-        required: true
-        schema:
-          type: string
-          title: Job Id
-      responses:
-        '200':
-          description: one row per sweep point
-          content:
-            text/csv: {}
-        '401':
-          description: API keys are set (API_KEYS) and none or an unknown one was sent
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '404':
-          description: unknown simulation id
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '409':
-          description: the job has no data of that kind (a sweep has points, a single run samples)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
-  /v1/simulations/{job_id}/samples.csv:
-    get:
-      tags:
-      - simulations
-      summary: Get Simulation Samples Csv
-      description: 'A single run''s error time series as CSV: ``t, cluster_error_0.., controller_error_0..,
-
-        network_error`` (the samples streamed so far, while the job runs).'
-      operationId: getSimulationSamplesCsv
-      security:
-      - {}
-      - HTTPBearer: []
-      parameters:
-      - name: job_id
-        in: path
-        required: true
-        schema:
-          type: string
-          title: Job Id
-      responses:
-        '200':
-          description: one row per sample
-          content:
-            text/csv: {}
-        '401':
-          description: API keys are set (API_KEYS) and none or an unknown one was sent
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '404':
-          description: unknown simulation id
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '409':
-          description: the job has no data of that kind (a sweep has points, a single run samples)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
-  /v1/simulations/{job_id}/plot.svg:
-    get:
-      tags:
-      - simulations
-      summary: Get Simulation Plot Svg
-      description: 'The job drawn by ``syncpin.plot``: a sweep''s cluster and controller errors against
-        eta or epsilon with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run''s
-        errors against time. While the job runs, what has streamed so far.'
-      operationId: getSimulationPlotSvg
-      security:
-      - {}
-      - HTTPBearer: []
-      parameters:
-      - name: job_id
-        in: path
-        required: true
-        schema:
-          type: string
-          title: Job Id
-      responses:
-        '200':
-          description: the figure as SVG
-          content:
-            image/svg+xml: {}
-        '401':
-          description: API keys are set (API_KEYS) and none or an unknown one was sent
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '404':
-          description: unknown simulation id
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
-  /v1/simulations/{job_id}/plot.png:
-    get:
-      tags:
-      - simulations
-      summary: Get Simulation Plot Png
-      description: 'The job drawn by ``syncpin.plot``: a sweep''s cluster and controller errors against
-        eta or epsilon with the predicted thresholds as vertical lines (Fig. 3(d)/4(d)); a single run''s
-        errors against time. While the job runs, what has streamed so far.'
-      operationId: getSimulationPlotPng
-      security:
-      - {}
-      - HTTPBearer: []
-      parameters:
-      - name: job_id
-        in: path
-        required: true
-        schema:
-          type: string
-          title: Job Id
-      responses:
-        '200':
-          description: the figure as PNG
-          content:
-            image/png: {}
-        '401':
-          description: API keys are set (API_KEYS) and none or an unknown one was sent
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '404':
-          description: unknown simulation id
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorResponse'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
 components:
   schemas:
     Analysis:
@@ -791,19 +499,6 @@ components:
         num_edges:
           type: integer
           title: Num Edges
-        num_components:
-          anyOf:
-          - type: integer
-          - type: 'null'
-          title: Num Components
-          description: connected components of the network
-        num_weight_classes:
-          anyOf:
-          - type: integer
-          - type: 'null'
-          title: Num Weight Classes
-          description: weight classes the symmetry search told apart (distinct weights, or classes within
-            network.weight_tolerance)
         symmetry:
           $ref: '#/components/schemas/Symmetry'
         pattern_kind:
@@ -925,12 +620,6 @@ components:
             $ref: '#/components/schemas/BlockThreshold'
           type: array
           title: Block Thresholds
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterThreshold'
-          type: array
-          title: Cluster Thresholds
-          description: eq. (29) per non-trivial cluster over the finest blocks touching it
         coupling_residual:
           type: number
           title: Coupling Residual
@@ -964,7 +653,6 @@ components:
             mapping:
               clusters: '#/components/schemas/ClustersPattern'
               equitable: '#/components/schemas/EquitablePattern'
-              factors: '#/components/schemas/FactorsPattern'
               orbits: '#/components/schemas/OrbitsPattern'
               subgroup: '#/components/schemas/SubgroupPattern'
             propertyName: kind
@@ -973,7 +661,6 @@ components:
           - $ref: '#/components/schemas/SubgroupPattern'
           - $ref: '#/components/schemas/ClustersPattern'
           - $ref: '#/components/schemas/EquitablePattern'
-          - $ref: '#/components/schemas/FactorsPattern'
           title: Pattern
         stability:
           anyOf:
@@ -1010,47 +697,6 @@ components:
       title: BlockThreshold
       description: Per-block control threshold η of eq. (29); null with a reason when there is no finite
         value.
-    ClusterCrossing:
-      properties:
-        cluster:
-          type: integer
-          title: Cluster
-        eta:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta
-        error:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Error
-      additionalProperties: false
-      type: object
-      required:
-      - cluster
-      title: ClusterCrossing
-      description: Trajectory-aware threshold of one non-trivial cluster, with its error bar.
-    ClusterThreshold:
-      properties:
-        cluster:
-          type: integer
-          title: Cluster
-        eta:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta
-      additionalProperties: false
-      type: object
-      required:
-      - cluster
-      title: ClusterThreshold
-      description: 'Eq. (29) per cluster: the pinning strength η that stabilises every finest transverse
-        block touching
-
-        the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite
-        value.'
     ClustersPattern:
       additionalProperties: false
       description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
@@ -1080,52 +726,19 @@ components:
       type: object
     Control:
       additionalProperties: false
-      description: 'Pinning control of eqs. (3)-(4): one controller per cluster, gain η.
-
-
-        Partial control: ``clusters`` pins only those clusters (indices into the pattern''s clusters)
-        at ``eta``;
-
-        ``eta`` as a list gives each cluster its own gain (0: not pinned). The controllers stay coupled
-        through
-
-        C (eq. 3). An eta sweep sweeps the common eta of the listed clusters.'
+      description: 'Pinning control of eqs. (3)-(4): one controller per cluster, gain η.'
       properties:
         eta:
-          anyOf:
-          - minimum: 0
-            type: number
-          - items:
-              minimum: 0
-              type: number
-            maxItems: 1000000
-            minItems: 1
-            type: array
+          minimum: 0
           title: Eta
-        clusters:
-          anyOf:
-          - items:
-              minimum: 0
-              type: integer
-            maxItems: 1000000
-            minItems: 1
-            type: array
-          - type: 'null'
-          default: null
-          title: Clusters
+          type: number
       required:
       - eta
       title: Control
       type: object
     EquitablePattern:
       additionalProperties: false
-      description: 'The coarsest equitable partition (colour refinement): every node of a cluster receives
-        the same weight
-
-        from each cluster, its own included. Not the coarsest admissible partition for Laplacian coupling
-        (that
-
-        is the trivial one); external equitable partitions that are not equitable are given as ``clusters``.'
+      description: The coarsest admissible (equitable) partition, by colour refinement.
       properties:
         kind:
           const: equitable
@@ -1146,120 +759,6 @@ components:
       - detail
       title: ErrorResponse
       description: 4xx/5xx other than 422.
-    Factor:
-      properties:
-        support:
-          items:
-            type: integer
-          type: array
-          title: Support
-          description: the nodes this factor moves (a union of orbits)
-        order:
-          type: string
-          title: Order
-          description: exact order of the factor, as a decimal string
-        log10_order:
-          type: number
-          title: Log10 Order
-        generators:
-          items:
-            items:
-              items:
-                type: integer
-              type: array
-            type: array
-          type: array
-          title: Generators
-          description: cycles of moved points, all inside support
-        orbits:
-          items:
-            items:
-              type: integer
-            type: array
-          type: array
-          title: Orbits
-        symmetric:
-          type: boolean
-          title: Symmetric
-          description: the full symmetric group on its support (a class of twins)
-      additionalProperties: false
-      type: object
-      required:
-      - support
-      - order
-      - log10_order
-      - generators
-      - orbits
-      - symmetric
-      title: Factor
-      description: 'One factor of the geometric decomposition of Aut (MacArthur, Sánchez-García & Anderson
-        2008): the
-
-        finest direct product of subgroups with disjoint supports (engine.factors says why it is the finest).'
-    FactorChoice:
-      additionalProperties: false
-      description: 'One factor''s pattern: ``clusters`` partition the factor''s support (``symmetry.factors[factor]``),
-        e.g.
-
-        one of the patterns ``POST /v1/patterns`` lists for it.'
-      properties:
-        factor:
-          minimum: 0
-          title: Factor
-          type: integer
-        clusters:
-          items:
-            items:
-              exclusiveMaximum: 1000000
-              minimum: 0
-              type: integer
-            maxItems: 1000000
-            minItems: 1
-            type: array
-          maxItems: 1000000
-          minItems: 1
-          title: Clusters
-          type: array
-      required:
-      - factor
-      - clusters
-      title: FactorChoice
-      type: object
-    FactorsPattern:
-      additionalProperties: false
-      description: 'A network pattern composed factor by factor: the chosen factors take the given clusters,
-        every other
-
-        factor its orbits (``rest: "orbits"``) or single nodes (``rest: "trivial"``); nodes no symmetry
-        moves
-
-        are single nodes. The transverse blocks of different factors decouple, so eta_induce is the largest
-        of
-
-        the chosen factors'' (threshold MSF) and of the other factors'' at their orbits.'
-      properties:
-        kind:
-          const: factors
-          title: Kind
-          type: string
-        choice:
-          items:
-            $ref: '#/components/schemas/FactorChoice'
-          maxItems: 1000000
-          title: Choice
-          type: array
-        rest:
-          default: orbits
-          enum:
-          - orbits
-          - trivial
-          title: Rest
-          type: string
-      required:
-      - kind
-      - choice
-      title: FactorsPattern
-      type: object
     HTTPValidationError:
       properties:
         detail:
@@ -1436,90 +935,6 @@ components:
       title: MSFResult
       description: 'Response of ``POST /v1/msf``: Λ(σ) (eq. 10) with its standard error, stable intervals,
         σ_c.'
-    Measured:
-      properties:
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        epsilon_window:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Epsilon Window
-        cluster_eta:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Eta
-        cluster_epsilon:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Epsilon
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-        tolerance:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Tolerance
-          description: lock tolerance (median over the seeds; units of the observed component)
-        relative_tolerance:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Relative Tolerance
-          description: the fraction of the attractor's scale used, or null when the request gave an absolute
-            `tolerance`
-        seeds:
-          items:
-            type: integer
-          type: array
-          title: Seeds
-        spread:
-          anyOf:
-          - $ref: '#/components/schemas/Spread'
-          - type: 'null'
-        by_seed:
-          items:
-            $ref: '#/components/schemas/SeedThresholds'
-          type: array
-          title: By Seed
-        diverged:
-          items:
-            type: number
-          type: array
-          title: Diverged
-          description: swept values that diverged in some seed
-      additionalProperties: false
-      type: object
-      title: Measured
-      description: 'Measured thresholds of a sweep: the median over the seeds (a threshold not reached
-        in a seed counts
-
-        as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed''s own.'
     Model:
       additionalProperties: false
       description: 'A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state,
@@ -1648,23 +1063,8 @@ components:
       title: ModelsResponse
     Network:
       additionalProperties: false
-      description: 'One of ``{num_nodes, edges}`` or ``{adjacency}`` (DESIGN.md §2). W is the Laplacian
+      description: One of ``{num_nodes, edges}`` or ``{adjacency}`` (DESIGN.md §2). W is the Laplacian
         (paper, Sec. II).
-
-
-        Options for real data (all off by default): ``require_connected`` refuses a disconnected network
-
-        (accepted by default: the analysis covers every component); ``parallel_edges`` says what several
-        rows
-
-        for one pair mean; ``self_loops: "drop"`` leaves self-loops out (they do not change a Laplacian);
-
-        ``weight_tolerance`` makes weights within a relative tolerance one weight class for the symmetry
-        search
-
-        and the admissibility checks (sorted weights are split where the relative gap exceeds it, so chains
-
-        of close weights join one class).'
       properties:
         num_nodes:
           anyOf:
@@ -1700,38 +1100,6 @@ components:
           - type: 'null'
           default: null
           title: Adjacency
-        require_connected:
-          default: false
-          description: refuse a disconnected network (the 422 names its components)
-          title: Require Connected
-          type: boolean
-        parallel_edges:
-          default: refuse
-          description: 'several edges for one pair: refuse (naming both), add their weights (parallel
-            lines under Laplacian coupling), or keep the largest'
-          enum:
-          - refuse
-          - sum
-          - max
-          title: Parallel Edges
-          type: string
-        self_loops:
-          default: refuse
-          description: 'self-loops (an [i, i, w] edge or a nonzero adjacency diagonal): refuse, or drop
-            them (a self-loop has no effect on a Laplacian)'
-          enum:
-          - refuse
-          - drop
-          title: Self Loops
-          type: string
-        weight_tolerance:
-          default: 0.0
-          description: 'relative tolerance under which weights count as equal in the symmetry search and
-            the admissibility checks (0: exact); spectra use the weights as given'
-          exclusiveMaximum: 1
-          minimum: 0
-          title: Weight Tolerance
-          type: number
       title: Network
       type: object
     OrbitsPattern:
@@ -1746,482 +1114,6 @@ components:
       - kind
       title: OrbitsPattern
       type: object
-    PaperThresholds:
-      properties:
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterThreshold'
-          type: array
-          title: Cluster Thresholds
-        sigma_c:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Sigma C
-          description: the MSF threshold used (null for a bounded MSF)
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-      additionalProperties: false
-      type: object
-      title: PaperThresholds
-      description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
-    PartialPrediction:
-      properties:
-        blocks:
-          items:
-            $ref: '#/components/schemas/PinnedBlock'
-          type: array
-          title: Blocks
-        clusters_synchronized:
-          items:
-            anyOf:
-            - type: boolean
-            - type: 'null'
-          type: array
-          title: Clusters Synchronized
-        controller_eigenvalues:
-          anyOf:
-          - items:
-              type: number
-            type: array
-          - type: 'null'
-          title: Controller Eigenvalues
-        controlled:
-          anyOf:
-          - type: boolean
-          - type: 'null'
-          title: Controlled
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-      additionalProperties: false
-      type: object
-      required:
-      - blocks
-      - clusters_synchronized
-      title: PartialPrediction
-      description: 'What partial control (``control.clusters`` or one eta per cluster) does, at the request''s
-        gains (an eta
-
-        sweep: at its largest value): per finest block, per cluster (synchronises or not), and whether
-        the errors
-
-        to the controllers (D - diag(eta)) decay too (``controlled``).'
-    PatternsEntry:
-      properties:
-        clusters:
-          items:
-            items:
-              type: integer
-            type: array
-          type: array
-          title: Clusters
-        num_controllers:
-          type: integer
-          title: Num Controllers
-          description: clusters on the factor's support (one controller each)
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        epsilon_window:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Epsilon Window
-        structurally_stable:
-          anyOf:
-          - type: boolean
-          - type: 'null'
-          title: Structurally Stable
-        lambda_min:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Lambda Min
-        lambda_s2:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Lambda S2
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterThreshold'
-          type: array
-          title: Cluster Thresholds
-          description: eq. (29) per non-trivial cluster (index into clusters), every finest block touching
-            it
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-      additionalProperties: false
-      type: object
-      required:
-      - clusters
-      - num_controllers
-      title: PatternsEntry
-      description: 'One pattern of a factor. ``clusters`` partition the factor''s support; the numbers
-        are those of the
-
-        network pattern in which every node outside the support is a cluster of its own (what
-
-        ``POST /v1/analyses`` gives for it). The composed pattern''s ``eta_induce`` is the largest of
-        its factors''
-
-        (threshold MSF): the transverse blocks of different factors decouple.'
-    PatternsFactor:
-      properties:
-        index:
-          type: integer
-          title: Index
-        support:
-          items:
-            type: integer
-          type: array
-          title: Support
-        order:
-          type: string
-          title: Order
-        enumeration:
-          type: string
-          enum:
-          - set_partitions
-          - subgroup_lattice
-          - cyclic_joins
-          title: Enumeration
-          description: 'set_partitions: the factor is Sym(support), every set partition (Bell(k)); subgroup_lattice:
-            every subgroup''s orbit partition; cyclic_joins: cyclic subgroups of the generators and their
-            pairwise products, and joins, up to a budget (complete false)'
-        num_patterns:
-          anyOf:
-          - type: string
-          - type: 'null'
-          title: Num Patterns
-          description: exact count (decimal string); null if unknown
-        complete:
-          type: boolean
-          title: Complete
-        has_more:
-          type: boolean
-          title: Has More
-        patterns:
-          items:
-            $ref: '#/components/schemas/PatternsEntry'
-          type: array
-          title: Patterns
-      additionalProperties: false
-      type: object
-      required:
-      - index
-      - support
-      - order
-      - enumeration
-      - complete
-      - has_more
-      - patterns
-      title: PatternsFactor
-      description: The page of one factor's ranked patterns (eta_induce, then controllers; null eta_induce
-        last).
-    PatternsRequest:
-      additionalProperties: false
-      description: 'Body of ``POST /v1/patterns``: the symmetry-induced patterns of every factor of Aut,
-        ranked by cost.
-
-
-        Each page holds patterns ``offset .. offset + limit - 1`` of every listed factor; pass ``next_cursor``
-
-        back as ``cursor`` for the next page. ``stability`` and ``epsilon`` price the patterns (else null).'
-      properties:
-        network:
-          $ref: '#/components/schemas/Network'
-        stability:
-          anyOf:
-          - $ref: '#/components/schemas/Stability'
-          - type: 'null'
-          default: null
-        epsilon:
-          anyOf:
-          - exclusiveMinimum: 0
-            type: number
-          - type: 'null'
-          default: null
-          title: Epsilon
-        limit:
-          default: 10
-          maximum: 1000
-          minimum: 1
-          title: Limit
-          type: integer
-        cursor:
-          anyOf:
-          - maxLength: 64
-            minLength: 1
-            type: string
-          - type: 'null'
-          default: null
-          title: Cursor
-        factors:
-          anyOf:
-          - items:
-              minimum: 0
-              type: integer
-            maxItems: 1000000
-            minItems: 1
-            type: array
-          - type: 'null'
-          default: null
-          description: only these factors (indices into symmetry.factors)
-          title: Factors
-      required:
-      - network
-      title: PatternsRequest
-      type: object
-    PatternsResponse:
-      properties:
-        num_nodes:
-          type: integer
-          title: Num Nodes
-        group_order:
-          type: string
-          title: Group Order
-        num_factors:
-          type: integer
-          title: Num Factors
-        factors:
-          items:
-            $ref: '#/components/schemas/PatternsFactor'
-          type: array
-          title: Factors
-        limit:
-          type: integer
-          title: Limit
-        next_cursor:
-          anyOf:
-          - type: string
-          - type: 'null'
-          title: Next Cursor
-      additionalProperties: false
-      type: object
-      required:
-      - num_nodes
-      - group_order
-      - num_factors
-      - factors
-      - limit
-      title: PatternsResponse
-      description: Response of ``POST /v1/patterns``.
-    PinnedBlock:
-      properties:
-        clusters:
-          items:
-            type: integer
-          type: array
-          title: Clusters
-        pinned:
-          items:
-            type: boolean
-          type: array
-          title: Pinned
-        eigenvalues:
-          items:
-            type: number
-          type: array
-          title: Eigenvalues
-        stable:
-          anyOf:
-          - type: boolean
-          - type: 'null'
-          title: Stable
-        eta:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta
-      additionalProperties: false
-      type: object
-      required:
-      - clusters
-      - pinned
-      - eigenvalues
-      title: PinnedBlock
-      description: 'One finest transverse block under partial control: eigenvalues of B - G on it (G:
-        the gains of the
-
-        clusters its modes live on), whether eps*|mu| is stable for all, and the smallest common eta on
-        its
-
-        pinned clusters that makes it so (null with a reason: none pinned, or its unpinned modes stay
-        unstable).'
-    Predicted:
-      properties:
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        epsilon_window:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Epsilon Window
-        cluster_eta:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Eta
-        cluster_epsilon:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Epsilon
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-        trajectory:
-          anyOf:
-          - $ref: '#/components/schemas/TrajectoryPrediction'
-          - type: 'null'
-        partial:
-          anyOf:
-          - $ref: '#/components/schemas/PartialPrediction'
-          - type: 'null'
-      additionalProperties: false
-      type: object
-      title: Predicted
-      description: 'Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when
-        the request gives a
-
-        stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial
-        control.'
-    SeedThresholds:
-      properties:
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        epsilon_window:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Epsilon Window
-        cluster_eta:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Eta
-        cluster_epsilon:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Cluster Epsilon
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-        seed:
-          type: integer
-          title: Seed
-        tolerance:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Tolerance
-          description: absolute lock tolerance used (units of the observed component); null when every
-            value diverged
-        induce_intervals:
-          items:
-            items:
-              type: number
-            type: array
-          type: array
-          title: Induce Intervals
-          description: maximal runs [first, last] of swept values where every cluster is locked (a bounded
-            MSF, eq. 10, gives bounded runs)
-        control_intervals:
-          items:
-            items:
-              type: number
-            type: array
-          type: array
-          title: Control Intervals
-          description: the same for the controllers (eta sweeps)
-        diverged:
-          items:
-            type: number
-          type: array
-          title: Diverged
-          description: swept values whose run diverged
-      additionalProperties: false
-      type: object
-      required:
-      - seed
-      title: SeedThresholds
-      description: The thresholds one seed's sweep measured, with the tolerance it used (``Measured.by_seed``).
     SimulationCreated:
       properties:
         id:
@@ -2291,7 +1183,6 @@ components:
             mapping:
               clusters: '#/components/schemas/ClustersPattern'
               equitable: '#/components/schemas/EquitablePattern'
-              factors: '#/components/schemas/FactorsPattern'
               orbits: '#/components/schemas/OrbitsPattern'
               subgroup: '#/components/schemas/SubgroupPattern'
             propertyName: kind
@@ -2300,7 +1191,6 @@ components:
           - $ref: '#/components/schemas/SubgroupPattern'
           - $ref: '#/components/schemas/ClustersPattern'
           - $ref: '#/components/schemas/EquitablePattern'
-          - $ref: '#/components/schemas/FactorsPattern'
           title: Pattern
         model:
           $ref: '#/components/schemas/Model'
@@ -2366,21 +1256,6 @@ components:
           minimum: 0
           title: Seed
           type: integer
-        seeds:
-          anyOf:
-          - items:
-              maximum: 4294967295
-              minimum: 0
-              type: integer
-            maxItems: 64
-            minItems: 1
-            type: array
-          - type: 'null'
-          default: null
-          description: 'run the sweep once per seed (initial conditions, noise, mismatch): points stream
-            per seed (their `seed` field) and the measured thresholds are the median over the seeds, with
-            `spread` [min, max]; instead of `seed`'
-          title: Seeds
         noise:
           default: 0.0
           minimum: 0
@@ -2391,15 +1266,6 @@ components:
           minimum: 0
           title: Mismatch
           type: number
-        tolerance:
-          anyOf:
-          - exclusiveMinimum: 0
-            type: number
-          - type: 'null'
-          default: null
-          description: 'errors below this (units of the observed state component) count as locked; default:
-            0.005 x the attractor''s scale measured in the same run (its mean absolute difference)'
-          title: Tolerance
       required:
       - network
       - model
@@ -2425,11 +1291,11 @@ components:
           title: Parameter
         measured:
           anyOf:
-          - $ref: '#/components/schemas/Measured'
+          - $ref: '#/components/schemas/Thresholds'
           - type: 'null'
         predicted:
           anyOf:
-          - $ref: '#/components/schemas/Predicted'
+          - $ref: '#/components/schemas/Thresholds'
           - type: 'null'
         final_cluster_errors:
           anyOf:
@@ -2464,17 +1330,6 @@ components:
           - type: integer
           - type: 'null'
           title: Num Points
-        diverged:
-          type: boolean
-          title: Diverged
-          description: 'a single run whose state diverged: its final errors are null and `reason` says
-            where'
-          default: false
-        reason:
-          anyOf:
-          - type: string
-          - type: 'null'
-          title: Reason
       additionalProperties: false
       type: object
       required:
@@ -2530,64 +1385,6 @@ components:
       - progress
       title: SimulationStatus
       description: '``GET /v1/simulations/{id}``.'
-    Spread:
-      properties:
-        eta_induce:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Eta Induce
-        eta_control:
-          anyOf:
-          - items:
-              anyOf:
-              - type: number
-              - type: 'null'
-            type: array
-          - type: 'null'
-          title: Eta Control
-        epsilon_window:
-          anyOf:
-          - items:
-              items:
-                anyOf:
-                - type: number
-                - type: 'null'
-              type: array
-            type: array
-          - type: 'null'
-          title: Epsilon Window
-        cluster_eta:
-          anyOf:
-          - items:
-              items:
-                anyOf:
-                - type: number
-                - type: 'null'
-              type: array
-            type: array
-          - type: 'null'
-          title: Cluster Eta
-        cluster_epsilon:
-          anyOf:
-          - items:
-              items:
-                anyOf:
-                - type: number
-                - type: 'null'
-              type: array
-            type: array
-          - type: 'null'
-          title: Cluster Epsilon
-      additionalProperties: false
-      type: object
-      title: Spread
-      description: '[min, max] over the seeds of each measured threshold (null: not reached within the
-        sweep).'
     Stability:
       additionalProperties: false
       description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
@@ -2641,12 +1438,8 @@ components:
       type: object
     SubgroupPattern:
       additionalProperties: false
-      description: 'Orbits of the group generated by ``generators``. Each generator is an image list (``g[i]``
-        is the
-
-        image of node i) or a list of disjoint cycles (``[[0, 5], [1, 4]]``), the form of
-
-        ``Analysis.symmetry.generators``: an analysis''s generators can be sent back as they are.'
+      description: 'Orbits of the group generated by ``generators`` (image lists: ``g[i]`` is the image
+        of node i).'
       properties:
         kind:
           const: subgroup
@@ -2654,26 +1447,14 @@ components:
           type: string
         generators:
           items:
-            anyOf:
-            - items:
-                exclusiveMaximum: 1000000
-                minimum: 0
-                type: integer
-              maxItems: 1000000
-              minItems: 1
-              type: array
-            - items:
-                items:
-                  exclusiveMaximum: 1000000
-                  minimum: 0
-                  type: integer
-                maxItems: 1000000
-                minItems: 1
-                type: array
-              maxItems: 1000000
-              minItems: 1
-              type: array
-          maxItems: 5000000
+            items:
+              exclusiveMaximum: 1000000
+              minimum: 0
+              type: integer
+            maxItems: 1000000
+            minItems: 1
+            type: array
+          maxItems: 1000
           minItems: 1
           title: Generators
           type: array
@@ -2731,13 +1512,6 @@ components:
             type: array
           type: array
           title: Orbits
-        factors:
-          items:
-            $ref: '#/components/schemas/Factor'
-          type: array
-          title: Factors
-          description: 'the geometric decomposition: Aut is the direct product of these factors; the product
-            of their orders is group_order exactly'
       additionalProperties: false
       type: object
       required:
@@ -2747,189 +1521,45 @@ components:
       - orbits
       title: Symmetry
       description: Automorphism group of the weighted network.
-    ThresholdsRequest:
-      additionalProperties: false
-      description: 'Body of ``POST /v1/thresholds``: trajectory-aware thresholds (Lyapunov exponents along
-        the pinned
-
-        quotient trajectory, beyond the paper) beside eqs. (12), (13), (29).'
+    Thresholds:
       properties:
-        network:
-          $ref: '#/components/schemas/Network'
-        pattern:
-          discriminator:
-            mapping:
-              clusters: '#/components/schemas/ClustersPattern'
-              equitable: '#/components/schemas/EquitablePattern'
-              factors: '#/components/schemas/FactorsPattern'
-              orbits: '#/components/schemas/OrbitsPattern'
-              subgroup: '#/components/schemas/SubgroupPattern'
-            propertyName: kind
-          oneOf:
-          - $ref: '#/components/schemas/OrbitsPattern'
-          - $ref: '#/components/schemas/SubgroupPattern'
-          - $ref: '#/components/schemas/ClustersPattern'
-          - $ref: '#/components/schemas/EquitablePattern'
-          - $ref: '#/components/schemas/FactorsPattern'
-          title: Pattern
-        model:
-          $ref: '#/components/schemas/Model'
-        coupling:
-          items:
-            items:
-              type: number
-            maxItems: 32
-            minItems: 1
-            type: array
-          maxItems: 32
-          minItems: 1
-          title: Coupling
-          type: array
-        epsilon:
-          exclusiveMinimum: 0
-          title: Epsilon
-          type: number
-        stability:
+        eta_induce:
           anyOf:
-          - $ref: '#/components/schemas/Stability'
+          - type: number
           - type: 'null'
-          default: null
-          description: 'for the paper''s thresholds and the default eta_max; default: the MSF of model
-            and coupling (eq. 10)'
-        eta_max:
+          title: Eta Induce
+        eta_control:
           anyOf:
-          - exclusiveMinimum: 0
-            type: number
+          - type: number
           - type: 'null'
-          default: null
-          description: top of the eta grid; default 1.5 x the paper's eta_control + 1
-          title: Eta Max
-        t_transient:
-          default: 100.0
-          minimum: 0
-          title: T Transient
-          type: number
-        t_measure:
-          default: 400.0
-          exclusiveMinimum: 0
-          title: T Measure
-          type: number
-        seed:
-          default: 0
-          maximum: 4294967295
-          minimum: 0
-          title: Seed
-          type: integer
-        decay_rate:
-          default: 0.0
-          description: thresholds where the largest exponent falls below -decay_rate; 0 is the stability
-            boundary, ln(1/tolerance)/t_transient predicts a simulation that reads 'locked' at tolerance
-            x the attractor's scale after t_transient
-          minimum: 0
-          title: Decay Rate
-          type: number
-        clusters:
+          title: Eta Control
+        epsilon_window:
           anyOf:
           - items:
-              minimum: 0
-              type: integer
-            maxItems: 1000000
-            minItems: 1
+              anyOf:
+              - type: number
+              - type: 'null'
             type: array
           - type: 'null'
-          default: null
-          description: 'partial control: pin only these clusters (at the eta of the grid); default every
-            cluster'
-          title: Clusters
-      required:
-      - network
-      - model
-      - coupling
-      - epsilon
-      title: ThresholdsRequest
-      type: object
-    ThresholdsResult:
-      properties:
-        eta_induce:
+          title: Epsilon Window
+        cluster_eta:
           anyOf:
-          - type: number
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
           - type: 'null'
-          title: Eta Induce
-        eta_induce_error:
+          title: Cluster Eta
+        cluster_epsilon:
           anyOf:
-          - type: number
+          - items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
           - type: 'null'
-          title: Eta Induce Error
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        eta_control_error:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control Error
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterCrossing'
-          type: array
-          title: Cluster Thresholds
-        eta_induce_upper:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce Upper
-          description: 'end of a bounded stable region (exponents positive again or divergence above it);
-            null: stable up to eta_max'
-        eta_control_upper:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control Upper
-        paper:
-          $ref: '#/components/schemas/PaperThresholds'
-        eta_grid:
-          items:
-            type: number
-          type: array
-          title: Eta Grid
-          description: every eta integrated, ascending
-        induce_exponent:
-          items:
-            anyOf:
-            - type: number
-            - type: 'null'
-          type: array
-          title: Induce Exponent
-          description: largest transverse exponent along the quotient trajectory, per eta
-        control_exponent:
-          items:
-            anyOf:
-            - type: number
-            - type: 'null'
-          type: array
-          title: Control Exponent
-          description: largest exponent of all modes along the controllers, per eta
-        epsilon:
-          type: number
-          title: Epsilon
-        t_transient:
-          type: number
-          title: T Transient
-        t_measure:
-          type: number
-          title: T Measure
-        dt:
-          type: number
-          title: Dt
-        seed:
-          type: integer
-          title: Seed
-        decay_rate:
-          type: number
-          title: Decay Rate
-          default: 0.0
+          title: Cluster Epsilon
         reasons:
           additionalProperties:
             type: string
@@ -2937,65 +1567,15 @@ components:
           title: Reasons
       additionalProperties: false
       type: object
-      required:
-      - paper
-      - epsilon
-      - t_transient
-      - t_measure
-      - dt
-      - seed
-      title: ThresholdsResult
-      description: 'Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the
-        controllers'' and
+      title: Thresholds
+      description: 'Thresholds of a sweep: measured from the simulation or predicted by eqs. (12), (13).
 
-        the clusters'' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13,
-        29).'
-    TrajectoryPrediction:
-      properties:
-        eta_induce:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce
-        eta_induce_error:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Induce Error
-        eta_control:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control
-        eta_control_error:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Eta Control Error
-        cluster_thresholds:
-          items:
-            $ref: '#/components/schemas/ClusterCrossing'
-          type: array
-          title: Cluster Thresholds
-        decay_rate:
-          anyOf:
-          - type: number
-          - type: 'null'
-          title: Decay Rate
-          description: 'the exponents asked for are below -decay_rate: ln(1/relative tolerance)/t_transient
-            of this sweep, 0 with an absolute tolerance'
-        reasons:
-          additionalProperties:
-            type: string
-          type: object
-          title: Reasons
-      additionalProperties: false
-      type: object
-      title: TrajectoryPrediction
-      description: 'engine.trajectory''s thresholds on a sweep''s range (Lyapunov exponents along the
-        pinned quotient
 
-        trajectory, beyond the paper), each with its error bar.'
+        For an eta sweep: ``eta_induce`` (the lowest η from which every cluster stays synchronized) and
+
+        ``eta_control`` (from which the controllers'' pattern is followed); ``cluster_eta`` per cluster.
+
+        For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.'
     TransverseBlock:
       properties:
         clusters:
@@ -3008,22 +1588,13 @@ components:
             type: number
           type: array
           title: Eigenvalues
-        complete:
-          type: boolean
-          title: Complete
-          description: 'false for a block too large to diagonalise: then `eigenvalues` are the few nearest
-            0 and the most negative one, all that the thresholds use'
-          default: true
       additionalProperties: false
       type: object
       required:
       - clusters
       - eigenvalues
       title: TransverseBlock
-      description: 'One block of the finest orthogonal simultaneous block decomposition of B = T''WT and
-        the cluster
-
-        projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending).'
+      description: 'One block of the actual block structure of B = T''WT (errata 8): the clusters it couples.'
     ValidationError:
       properties:
         loc:

@@ -11,9 +11,14 @@
 4. End-to-end overhead of a queued simulation (POST -> worker -> events in Redis -> SSE -> ``end``) against
    calling ``engine.simulate.simulate`` directly with the same arguments, for a job of about 10 s
    (target: under 5 %).
+3. 1000 open event streams on one job: API memory and file descriptors per stream, latency of other
+   endpoints against the same API with no stream open, time for ``end`` to reach every stream.
+4. 300 slow clients against uvicorn's stock h11 protocol and against ``service.http``'s (same trivial app,
+   same run): how many are closed and when, file descriptors, latency of a normal client meanwhile.
 
 Usage: ``.venv/bin/python bench/bench_service.py [--requests 640] [--job-seconds 10] [--skip-analyses]
-[--skip-burst] [--skip-sweep] [--skip-sim]``.
+[--skip-burst] [--skip-sweep] [--skip-sim] [--streams 1000] [--stream-samples 100,2000] [--sse-coalesce S]
+[--slow-clients 300]`` (``--streams 0`` / ``--slow-clients 0`` skip those).
 Starts its own ``python -m service`` (embedded Redis in a temp dir) on a free port.
 """
 from __future__ import annotations
@@ -21,6 +26,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import multiprocessing
 import os
 import signal
 import socket
@@ -337,6 +343,240 @@ def bench_sweep(tmp: str, rounds: int = 3) -> list[tuple]:
     return rows
 
 
+# --------------------------------------------------------------------------- event streams and slow clients
+
+SIX_EDGES = [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0], [0, 3, 0.8], [1, 5], [2, 4]]
+SIX_S1 = [[0], [1, 5], [2, 4], [3]]
+
+
+def _raise_nofile(n: int) -> None:
+    import resource
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if soft < n:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (min(n, hard), hard))
+
+
+async def _sse_client(port: int, path: str, opened: list) -> tuple[bool, float]:
+    """One event stream over HTTP/1.0 (no chunking); returns (got 'end', monotonic time it closed)."""
+    reader, writer = await asyncio.open_connection("127.0.0.1", port)
+    writer.write(f"GET {path} HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n".encode())
+    await writer.drain()
+    first = await reader.readline()
+    opened.append(first.startswith(b"HTTP/1.1 200") or first.startswith(b"HTTP/1.0 200"))
+    tail = b""
+    while True:
+        chunk = await reader.read(65536)
+        if not chunk:
+            break
+        tail = (tail + chunk)[-4096:]
+    writer.close()
+    return b"event: end" in tail, time.monotonic()
+
+
+def _stream_clients(conn, port: int, path: str, n: int) -> None:
+    """In a child process: open n streams, report which answered 200, then (got 'end', closed at)."""
+    _raise_nofile(n + 512)
+
+    async def run():
+        opened: list = []
+        tasks = [asyncio.create_task(_sse_client(port, path, opened)) for _ in range(n)]
+        while len(opened) < n:
+            await asyncio.sleep(0.1)
+        conn.send(opened)
+        return await asyncio.gather(*tasks)
+
+    conn.send(asyncio.run(run()))
+
+
+async def _probe(url: str, job: str, seconds: float) -> tuple[list[float], dict]:
+    """POST /v1/analyses and GET /v1/simulations/{job}, one after the other, for ``seconds``."""
+    body = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": SIX_S1},
+            "stability": {"sigma_c": 8.3}, "epsilon": 1}
+    lat, codes = [], {}
+    async with httpx.AsyncClient(base_url=url, timeout=30) as c:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            for method, path, kw in (("POST", "/v1/analyses", {"json": body}), ("GET", f"/v1/simulations/{job}", {})):
+                t0 = time.perf_counter()
+                r = await c.request(method, path, **kw)
+                lat.append(time.perf_counter() - t0)
+                codes[r.status_code] = codes.get(r.status_code, 0) + 1
+            await asyncio.sleep(0.02)
+    return lat, codes
+
+
+def bench_streams(n: int, tmp: str, samples: int, coalesce: float | None = None) -> list[tuple]:
+    """n open event streams on one running job: the API's memory and fds per stream, the latency of other
+    endpoints against the same API with no stream open, and how fast 'end' reaches every stream."""
+    import psutil
+
+    _raise_nofile(n + 512)
+    extra_env = {} if coalesce is None else {"SSE_COALESCE": coalesce}
+    svc = Service(1, os.path.join(tmp, f"streams-{samples}-{coalesce}"), POOL_WORKERS=1, **extra_env)
+    port = svc.port
+    api = psutil.Process(svc.proc.pid)
+    body = nepal_body()
+    sim = {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
+           "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": 2e5,
+           "sample_every": 2e5 / samples, "seed": 1}  # minutes of work: still running when DELETEd below
+    rows = []
+    try:
+        job = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60).json()["id"]
+        lat0, codes0 = asyncio.run(_probe(svc.url, job, 10))
+        rss0, fds0 = api.memory_info().rss, api.num_fds()
+
+        # The n stream clients run in a process of their own, so that the latency probe here measures the
+        # API, not a client event loop busy with n sockets.
+        ctx = multiprocessing.get_context("spawn")
+        parent, child = ctx.Pipe()
+        clients = ctx.Process(target=_stream_clients, args=(child, port, f"/v1/simulations/{job}/events", n))
+        clients.start()
+        t0 = time.monotonic()
+
+        lat_open, codes_open = asyncio.run(_probe(svc.url, job, 10))
+        if not parent.poll(120):
+            raise RuntimeError("the stream clients did not connect")
+        opened = parent.recv()
+        open_s = time.monotonic() - t0
+        print(f"  {sum(opened)} streams open after {open_s:.1f} s", file=sys.stderr)
+        time.sleep(10)
+        rss1, fds1 = api.memory_info().rss, api.num_fds()
+        lat1, codes1 = asyncio.run(_probe(svc.url, job, 10))
+        t_cancel = time.monotonic()
+        httpx.delete(f"{svc.url}/v1/simulations/{job}", timeout=30)
+        done = parent.recv()
+        clients.join(30)
+    finally:
+        svc.stop()
+    ends = sum(1 for got, _ in done if got)
+    last = max(t for _, t in done) - t_cancel  # negative: the job had ended by itself before the DELETE
+    p = lambda xs, q: f"{pct(xs, q) * 1e3:.1f}"  # noqa: E731
+    rows.append((f"{samples} samples: no stream open", p(lat0, 50), p(lat0, 99), json.dumps(codes0), "-"))
+    rows.append((f"{samples} samples: while {n} streams connect", p(lat_open, 50), p(lat_open, 99),
+                 json.dumps(codes_open), f"{pct(lat_open, 99) / pct(lat0, 99):.2f}"))
+    rows.append((f"{samples} samples: {n} streams open (from 10 s after)", p(lat1, 50), p(lat1, 99),
+                 json.dumps(codes1), f"{pct(lat1, 99) / pct(lat0, 99):.2f}"))
+    extra = [("streams answered 200", f"{sum(opened)}/{n}", f"opened in {open_s:.1f} s"),
+             ("streams that got `end`", f"{ends}/{n}", f"last closed {last * 1e3:.0f} ms after the DELETE"),
+             ("API RSS per stream", f"{(rss1 - rss0) / n / 1024:.1f} KiB", f"{rss0 / 2**20:.0f} -> {rss1 / 2**20:.0f} MiB"),
+             ("API file descriptors per stream", f"{(fds1 - fds0) / n:.2f}", f"{fds0} -> {fds1}")]
+    return rows, extra
+
+
+_MINI_SERVER = r"""
+import sys, uvicorn
+from service.http import guarded_protocol
+from service.settings import Settings
+
+async def app(scope, receive, send):
+    if scope["type"] != "http":
+        return
+    await send({"type": "http.response.start", "status": 200, "headers": [(b"content-type", b"text/plain")]})
+    await send({"type": "http.response.body", "body": b"ok"})
+
+which, port = sys.argv[1], int(sys.argv[2])
+http = guarded_protocol(Settings()) if which == "guarded" else "h11"
+uvicorn.run(app, host="127.0.0.1", port=port, http=http, log_level="warning", lifespan="off")
+"""
+
+
+def bench_slow_clients(n: int) -> list[tuple]:
+    """n slow clients (a third silent, a third dribbling header bytes, a third with a body that never
+    completes) against uvicorn's stock h11 protocol and against service.http's, serving the same trivial
+    app in a subprocess; plus the cost of the deadlines on a plain keep-alive request."""
+    import psutil
+
+    from service.settings import Settings
+
+    _raise_nofile(n + 512)
+    header_timeout = Settings().header_timeout
+    servers = {}
+    for which in ("h11", "guarded"):
+        port = free_port()
+        servers[which] = (port, subprocess.Popen([sys.executable, "-c", _MINI_SERVER, which, str(port)], cwd=ROOT))
+    for which, (port, _) in servers.items():
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                httpx.get(f"http://127.0.0.1:{port}/", timeout=1)
+                break
+            except httpx.HTTPError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.1)
+    # The cost of the deadlines on a plain keep-alive request: rounds alternate between the two servers, so
+    # that a change of machine load hits both; best round of each.
+    rates = {which: [] for which in servers}
+    for _ in range(5):
+        for which, (port, _) in servers.items():
+            with httpx.Client(base_url=f"http://127.0.0.1:{port}") as c:
+                for _ in range(100):
+                    c.get("/")
+                t0 = time.perf_counter()
+                for _ in range(1000):
+                    c.get("/")
+                rates[which].append(1000 / (time.perf_counter() - t0))
+    rows = []
+    for which, (port, proc) in servers.items():
+        rate = max(rates[which])
+        try:
+            server = psutil.Process(proc.pid)
+            fds0 = server.num_fds()
+
+            async def slow(kind: str):
+                t0 = time.monotonic()
+                reader, writer = await asyncio.open_connection("127.0.0.1", port)
+                if kind == "trickle":
+                    writer.write(b"GET / HTTP/1.1\r\nHost: x\r\nX-Slow: ")
+                elif kind == "body":
+                    writer.write(b"POST / HTTP/1.1\r\nHost: x\r\ncontent-length: 1000\r\n\r\n{")
+                closed = None
+
+                async def drip():
+                    while kind == "trickle":
+                        await asyncio.sleep(1.0)
+                        writer.write(b"a")
+                dripping = asyncio.create_task(drip())
+                try:
+                    await asyncio.wait_for(reader.read(), header_timeout + 10)
+                    closed = time.monotonic() - t0
+                except (asyncio.TimeoutError, ConnectionError):
+                    pass
+                dripping.cancel()
+                writer.close()
+                return closed
+
+            async def run():
+                t0 = time.monotonic()
+                tasks = [asyncio.create_task(slow(("silent", "trickle", "body")[i % 3])) for i in range(n)]
+                await asyncio.sleep(1.0)
+                peak = server.num_fds()
+                lat, after = [], None
+                async with httpx.AsyncClient(base_url=f"http://127.0.0.1:{port}", timeout=10) as c:
+                    while not all(t.done() for t in tasks):
+                        t1 = time.perf_counter()
+                        await c.get("/")
+                        lat.append(time.perf_counter() - t1)
+                        if after is None and time.monotonic() - t0 > header_timeout + 3:
+                            after = server.num_fds()  # the deadline has passed for every slow client
+                        await asyncio.sleep(0.05)
+                return await asyncio.gather(*tasks), peak, lat, after
+
+            closed, peak, lat, fds1 = asyncio.run(run())
+            if fds1 is None:  # every slow client was closed before the mark
+                fds1 = server.num_fds()
+        finally:
+            proc.terminate()
+            proc.wait(10)
+        shut = [c for c in closed if c is not None]
+        name = "uvicorn h11 (stock)" if which == "h11" else f"service.http (HEADER_TIMEOUT = {header_timeout:g} s)"
+        rows.append((name, f"{len(shut)}/{n}", f"{max(shut):.1f}" if shut else f"> {header_timeout + 10:g}",
+                     f"{fds0} / {peak} / {fds1}", f"{pct(lat, 50) * 1e3:.1f} / {pct(lat, 99) * 1e3:.1f}",
+                     f"{rate:.0f}"))
+    return rows
+
+
 def table(header, rows):
     widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
     line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
@@ -356,6 +596,10 @@ def main() -> None:
     ap.add_argument("--skip-analyses", action="store_true")
     ap.add_argument("--skip-sweep", action="store_true")
     ap.add_argument("--skip-burst", action="store_true")
+    ap.add_argument("--streams", type=int, default=1000, help="open event streams (0: skip)")
+    ap.add_argument("--stream-samples", default="100,2000", help="samples of the streamed job, one run each")
+    ap.add_argument("--sse-coalesce", type=float, default=None, help="SSE_COALESCE of the API (default: its own)")
+    ap.add_argument("--slow-clients", type=int, default=300, help="slow-header clients (0: skip)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}\n")
     with tempfile.TemporaryDirectory(prefix="syncpin-bench-") as tmp:
@@ -378,6 +622,29 @@ def main() -> None:
             print(f"Queued simulation vs direct engine call (Nepal, Lorenz, eta = 30, t_measure = {t_measure:g}, "
                   f"500 samples, ~{args.job_seconds:g} s job)")
             table(["path", "runs (s)", "best", "overhead"], rows)
+        if args.streams:
+            from _machine import cpu_ticks, load_note
+
+            for samples in [int(v) for v in args.stream_samples.split(",") if v]:
+                ticks = cpu_ticks()
+                rows, extra = bench_streams(args.streams, tmp, samples, args.sse_coalesce)
+                coalesce = "" if args.sse_coalesce is None else f", SSE_COALESCE = {args.sse_coalesce:g}"
+                print(f"{args.streams} open event streams on one running job (Nepal, Lorenz, t_measure = 2e5, "
+                      f"{samples} samples{coalesce}); latency of POST /v1/analyses + GET /v1/simulations/{{id}}, one after "
+                      "the other, 10 s each")
+                table(["API state", "p50 ms", "p99 ms", "statuses", "p99 ratio vs no stream"], rows)
+                table(["", "value", "note"], extra)
+                print(load_note(ticks), "\n")
+        if args.slow_clients:
+            from _machine import cpu_ticks, load_note
+
+            ticks = cpu_ticks()
+            rows = bench_slow_clients(args.slow_clients)
+            print(f"{args.slow_clients} slow clients (1/3 silent, 1/3 one header byte per second, 1/3 body never "
+                  "completed) against a trivial app; GET / on one keep-alive connection meanwhile")
+            table(["protocol", "closed", "last closed (s)", "fds before / peak / after deadline",
+                   "GET p50 / p99 ms", "keep-alive req/s (best of 5, no slow clients)"], rows)
+            print(load_note(ticks))
 
 
 if __name__ == "__main__":

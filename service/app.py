@@ -4,72 +4,22 @@
 from __future__ import annotations
 
 import ipaddress
-import json
 import logging
-import time
 from contextlib import asynccontextmanager
 
 import redis.asyncio as aioredis
-from fastapi import FastAPI, Request
+from fastapi import FastAPI
 from redis.exceptions import RedisError
 
 from service.api import ROUTERS, handlers, web
 from service.api.deps import BODY_MODELS, Runtime
+from service.http import RequestGuard, ResponseTimer
 from service.pool import EnginePool
 from service.settings import Settings, get_settings
 from service.store import JobStore
+from service.streams import EventHub
 
 log = logging.getLogger("syncpin.service")
-
-
-# ------------------------------------------------------------------------------------------- middleware
-
-class BodyLimit:
-    """Refuse bodies over the limit (413) before they are parsed, by header and by counting bytes."""
-
-    def __init__(self, app, max_bytes: int):
-        self.app = app
-        self.max_bytes = max_bytes
-
-    async def __call__(self, scope, receive, send):
-        if scope["type"] != "http":
-            return await self.app(scope, receive, send)
-        for k, v in scope.get("headers", []):
-            if k == b"content-length":
-                try:
-                    too_big = int(v) > self.max_bytes
-                except ValueError:
-                    too_big = False
-                if too_big:
-                    return await self._reject(send)
-        seen = 0
-        rejected = False
-
-        async def limited():
-            nonlocal seen, rejected
-            message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > self.max_bytes:
-                    rejected = True
-                    raise _TooLarge()
-            return message
-
-        try:
-            return await self.app(scope, limited, send)
-        except _TooLarge:
-            return await self._reject(send)
-
-    async def _reject(self, send):
-        body = json.dumps({"detail": f"request body exceeds the limit of {self.max_bytes} bytes"}).encode()
-        await send({"type": "http.response.start", "status": 413,
-                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]})
-        await send({"type": "http.response.body", "body": body})
-
-
-class _TooLarge(Exception):
-    pass
-
 
 
 # ----------------------------------------------------------------------------------------------- the app
@@ -93,16 +43,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.include_router(router)
     web.install(app)
 
-    @app.middleware("http")
-    async def _timing(request: Request, call_next):
-        t0 = time.perf_counter()
-        response = await call_next(request)
-        path = getattr(request.scope.get("route"), "path", "unmatched")
-        rt.metrics.latency.labels(request.method, path, str(response.status_code)).observe(time.perf_counter() - t0)
-        return response
+    def _observe(method: str, route: str, status: int, seconds: float) -> None:
+        rt.metrics.latency.labels(method, route, str(status)).observe(seconds)
+
+    # Pure ASGI (not @app.middleware("http")): a BaseHTTPMiddleware passes every chunk of every event
+    # stream through an anyio memory stream, about a fifth of the API's CPU with 1000 streams open.
+    app.add_middleware(ResponseTimer, observe=_observe)
 
     app.openapi = lambda: _openapi(app)
-    app.add_middleware(BodyLimit, max_bytes=rt.settings.max_body_bytes)
+    # Outermost of our middleware, so that it also sees what a cut body makes the inner ones raise.
+    app.add_middleware(RequestGuard, max_bytes=rt.settings.max_body_bytes)
     return app
 
 
@@ -122,9 +72,12 @@ async def _lifespan(app: FastAPI):
     warning = open_access_warning(s)
     if warning:
         log.warning(warning)
-    url, embedded = resolve_redis_url(s.redis_url, s.data_dir)
+    url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout)
     r = aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
+    rt.hub = EventHub(url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,
+                      coalesce=s.sse_coalesce)
+    await rt.hub.start()
     rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json(), budget=s.admission_budget,
                          prior=s.admission_prior)
     await rt.pool.start()
@@ -135,6 +88,7 @@ async def _lifespan(app: FastAPI):
     try:
         yield
     finally:
+        await rt.hub.stop()
         await rt.pool.stop()
         await r.aclose()
         if embedded is not None:

@@ -17,9 +17,10 @@ router = APIRouter(tags=["ops"])
 Health = strict(wire.Health)
 
 
+@router.head("/healthz", response_model=Health, operation_id="headHealth")
 @router.get("/healthz", response_model=Health)
 async def get_health():
-    """Liveness: the process answers."""
+    """Liveness: the process answers (HEAD too, for load balancers that probe with it)."""
     return {"status": "ok", "checks": {}}
 
 
