@@ -1,12 +1,7 @@
-"""HTTP plumbing shared by :class:`syncpin.Client` and :class:`syncpin.AsyncClient`.
-
-Retries: 429 and 503 mean the service did not act on the request, so they are retried for every method,
-waiting ``Retry-After`` when the service sends it and exponential backoff with jitter otherwise. Failures to
-connect are retried for every method too (nothing was sent). Failures after the request was sent (read
-errors, read timeouts) are retried only for idempotent requests: GET, DELETE and the pure computations
-``POST /v1/analyses`` and ``POST /v1/msf`` -- never for ``POST /v1/simulations``, which would start a
-second job. A 504 (the computation ran out of the service's time limit) is never retried: the same request
-would run out of time again.
+"""HTTP plumbing shared by :class:`syncpin.Client` and :class:`syncpin.AsyncClient`: the thin sync and
+async drivers of the retry flow of :mod:`syncpin._protocol`, which decides what is retried and how long to
+wait (429/503 always, honouring ``Retry-After``; connection failures always; read failures only for
+idempotent requests; a 504 never).
 
 API keys: ``api_key=`` or ``$SYNCPIN_API_KEY`` is sent as ``Authorization: Bearer <key>`` on every request.
 """
@@ -15,18 +10,16 @@ from __future__ import annotations
 
 import asyncio
 import os
-import random
 import time
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, Awaitable, Callable, Generator
 
 import httpx
 
-from . import errors
-from .errors import error_from_response
+from ._protocol import RetryPolicy, Sleep, decode, request_flow
+
+__all__ = ["DEFAULT_URL", "RetryPolicy", "SyncTransport", "AsyncTransport", "default_url"]
 
 DEFAULT_URL = "http://127.0.0.1:8000"
-RETRY_STATUSES = frozenset({429, 503})
 
 
 def default_url() -> str:
@@ -49,26 +42,6 @@ def _user_agent() -> str:
     return f"syncpin-python/{__version__}"
 
 
-@dataclass(frozen=True)
-class RetryPolicy:
-    """How often and how long to retry.
-
-    ``max_retries`` retries after the first attempt; the k-th wait is ``backoff * 2**k`` (capped at
-    ``max_backoff``) with +-25 % jitter, or the server's ``Retry-After`` (capped at ``max_retry_after``).
-    """
-
-    max_retries: int = 4
-    backoff: float = 0.25
-    max_backoff: float = 8.0
-    max_retry_after: float = 60.0
-
-    def delay(self, attempt: int, retry_after: float | None = None) -> float:
-        if retry_after is not None:
-            return min(retry_after, self.max_retry_after)
-        base = min(self.backoff * (2**attempt), self.max_backoff)
-        return base * random.uniform(0.75, 1.25)
-
-
 def _timeout(value: float | httpx.Timeout | None) -> httpx.Timeout:
     if isinstance(value, httpx.Timeout):
         return value
@@ -76,35 +49,46 @@ def _timeout(value: float | httpx.Timeout | None) -> httpx.Timeout:
     return httpx.Timeout(value, connect=min(10.0, value) if value else 10.0)
 
 
-def _decode(response: httpx.Response) -> Any:
-    if not response.content:
-        return None
+def _idempotent(method: str, idempotent: bool | None) -> bool:
+    return method in ("GET", "HEAD", "DELETE", "PUT") if idempotent is None else idempotent
+
+
+def drive(flow: Generator[Any, Any, Any], send: Callable[[], httpx.Response]) -> Any:
+    """Carry out a retry flow's commands with blocking I/O; returns what the flow returns."""
     try:
-        return response.json()
-    except ValueError:
-        return None
+        command = next(flow)
+        while True:
+            if isinstance(command, Sleep):
+                time.sleep(command.seconds)
+                command = flow.send(None)
+                continue
+            try:
+                response = send()
+            except httpx.HTTPError as exc:
+                command = flow.throw(exc)  # the flow decides: retry (its next command) or raise
+            else:
+                command = flow.send(response)
+    except StopIteration as stop:
+        return stop.value
 
 
-def raise_for_status(response: httpx.Response) -> None:
-    if response.status_code < 400:
-        return
-    raise error_from_response(
-        response.status_code, _decode(response), response.text, response.headers.get("retry-after")
-    )
-
-
-def _retryable_exception(exc: Exception, idempotent: bool) -> bool:
-    if isinstance(exc, (httpx.ConnectError, httpx.ConnectTimeout, httpx.PoolTimeout)):
-        return True
-    return idempotent and isinstance(exc, (httpx.ReadError, httpx.ReadTimeout, httpx.RemoteProtocolError, httpx.WriteError))
-
-
-def translate(exc: Exception, url: str) -> errors.SyncpinError:
-    if isinstance(exc, httpx.TimeoutException):
-        return errors.Timeout(f"request to {url} timed out ({type(exc).__name__})")
-    if isinstance(exc, httpx.ConnectError):
-        return errors.ConnectionFailed(f"cannot connect to {url}: {exc}")
-    return errors.TransportError(f"request to {url} failed: {type(exc).__name__}: {exc}")
+async def adrive(flow: Generator[Any, Any, Any], send: Callable[[], Awaitable[httpx.Response]]) -> Any:
+    """:func:`drive` with asyncio."""
+    try:
+        command = next(flow)
+        while True:
+            if isinstance(command, Sleep):
+                await asyncio.sleep(command.seconds)
+                command = flow.send(None)
+                continue
+            try:
+                response = await send()
+            except httpx.HTTPError as exc:
+                command = flow.throw(exc)
+            else:
+                command = flow.send(response)
+    except StopIteration as stop:
+        return stop.value
 
 
 class SyncTransport:
@@ -129,29 +113,9 @@ class SyncTransport:
 
     def request(self, method: str, path: str, *, json: Any = None, idempotent: bool | None = None,
                 timeout: float | None = None) -> Any:
-        if idempotent is None:
-            idempotent = method in ("GET", "HEAD", "DELETE", "PUT")
-        attempt = 0
-        kwargs: dict[str, Any] = {}
-        if timeout is not None:
-            kwargs["timeout"] = _timeout(timeout)
-        while True:
-            try:
-                response = self.http.request(method, path, json=json, **kwargs)
-            except httpx.HTTPError as exc:
-                if attempt < self.retry.max_retries and _retryable_exception(exc, idempotent):
-                    time.sleep(self.retry.delay(attempt))
-                    attempt += 1
-                    continue
-                raise translate(exc, self.base_url + path) from exc
-            if response.status_code in RETRY_STATUSES and attempt < self.retry.max_retries:
-                wait = errors.parse_retry_after(response.headers.get("retry-after"))
-                response.close()
-                time.sleep(self.retry.delay(attempt, wait))
-                attempt += 1
-                continue
-            raise_for_status(response)
-            return _decode(response)
+        kwargs: dict[str, Any] = {} if timeout is None else {"timeout": _timeout(timeout)}
+        flow = request_flow(self.retry, _idempotent(method, idempotent), self.base_url + path)
+        return decode(drive(flow, lambda: self.http.request(method, path, json=json, **kwargs)))
 
     def close(self) -> None:
         if self._owns:
@@ -180,29 +144,9 @@ class AsyncTransport:
 
     async def request(self, method: str, path: str, *, json: Any = None, idempotent: bool | None = None,
                       timeout: float | None = None) -> Any:
-        if idempotent is None:
-            idempotent = method in ("GET", "HEAD", "DELETE", "PUT")
-        attempt = 0
-        kwargs: dict[str, Any] = {}
-        if timeout is not None:
-            kwargs["timeout"] = _timeout(timeout)
-        while True:
-            try:
-                response = await self.http.request(method, path, json=json, **kwargs)
-            except httpx.HTTPError as exc:
-                if attempt < self.retry.max_retries and _retryable_exception(exc, idempotent):
-                    await asyncio.sleep(self.retry.delay(attempt))
-                    attempt += 1
-                    continue
-                raise translate(exc, self.base_url + path) from exc
-            if response.status_code in RETRY_STATUSES and attempt < self.retry.max_retries:
-                wait = errors.parse_retry_after(response.headers.get("retry-after"))
-                await response.aclose()
-                await asyncio.sleep(self.retry.delay(attempt, wait))
-                attempt += 1
-                continue
-            raise_for_status(response)
-            return _decode(response)
+        kwargs: dict[str, Any] = {} if timeout is None else {"timeout": _timeout(timeout)}
+        flow = request_flow(self.retry, _idempotent(method, idempotent), self.base_url + path)
+        return decode(await adrive(flow, lambda: self.http.request(method, path, json=json, **kwargs)))
 
     async def aclose(self) -> None:
         if self._owns:
