@@ -325,3 +325,23 @@ def event_flow(log: EventLog, policy: RetryPolicy, url: str, *, timeout: float |
         log.stats.reconnects += 1
         if failures:
             yield Sleep(policy.delay(failures - 1, retry_after))
+
+
+# ---------------------------------------------------------------------------------------------- polling
+
+def wait_flow(job_id: str, timeout: float | None = None, poll_interval: float = 0.05, max_interval: float = 1.0,
+              clock: Callable[[], float] = time.monotonic
+              ) -> Generator[Command, Any, wire.SimulationStatus]:
+    """Poll a job until it is terminal: yields :class:`Send` (reply: the ``wire.SimulationStatus``) and
+    :class:`Sleep` (growing by 1.5x up to ``max_interval``); returns the terminal status, or raises
+    :class:`syncpin.Timeout` after ``timeout`` seconds (the job keeps running)."""
+    deadline = None if timeout is None else clock() + timeout
+    interval = poll_interval
+    while True:
+        status = yield SEND
+        if status.status in wire.TERMINAL_STATUSES:
+            return status
+        if deadline is not None and clock() >= deadline:
+            raise errors.Timeout(f"simulation {job_id} still {status.status} after {timeout} s")
+        yield Sleep(interval if deadline is None else min(interval, max(0.0, deadline - clock())))
+        interval = min(interval * 1.5, max_interval)

@@ -53,8 +53,10 @@ def _idempotent(method: str, idempotent: bool | None) -> bool:
     return method in ("GET", "HEAD", "DELETE", "PUT") if idempotent is None else idempotent
 
 
-def drive(flow: Generator[Any, Any, Any], send: Callable[[], httpx.Response]) -> Any:
-    """Carry out a retry flow's commands with blocking I/O; returns what the flow returns."""
+def drive(flow: Generator[Any, Any, Any], send: Callable[[], Any]) -> Any:
+    """Carry out the ``Send`` and ``Sleep`` commands of a flow (a request's retries, a job's
+    polling) with blocking I/O: ``send()`` is the request; its ``httpx.HTTPError`` goes to the flow, which
+    retries or raises. Returns what the flow returns."""
     try:
         command = next(flow)
         while True:
@@ -72,7 +74,7 @@ def drive(flow: Generator[Any, Any, Any], send: Callable[[], httpx.Response]) ->
         return stop.value
 
 
-async def adrive(flow: Generator[Any, Any, Any], send: Callable[[], Awaitable[httpx.Response]]) -> Any:
+async def adrive(flow: Generator[Any, Any, Any], send: Callable[[], Awaitable[Any]]) -> Any:
     """:func:`drive` with asyncio."""
     try:
         command = next(flow)

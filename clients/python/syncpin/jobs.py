@@ -27,7 +27,8 @@ import httpx_sse
 
 from . import errors, wire
 from ._protocol import (Connect, Deliver, Event, EventData, EventLog, ReadBody, ReadEvent, Sleep,  # noqa: F401
-                        StreamStats, event_flow)
+                        StreamStats, event_flow, wait_flow)
+from ._transport import adrive, drive
 
 if TYPE_CHECKING:  # pragma: no cover
     from .client import AsyncClient, Client
@@ -111,17 +112,7 @@ class Job(_JobBase):
 
         Raises :class:`syncpin.Timeout` after ``timeout`` seconds (the job keeps running).
         """
-        deadline = None if timeout is None else time.monotonic() + timeout
-        interval = poll_interval
-        while True:
-            st = self.status()
-            if st.status in wire.TERMINAL_STATUSES:
-                return st
-            if deadline is not None and time.monotonic() >= deadline:
-                raise errors.Timeout(f"simulation {self.id} still {st.status} after {timeout} s")
-            sleep = interval if deadline is None else min(interval, max(0.0, deadline - time.monotonic()))
-            time.sleep(sleep)
-            interval = min(interval * 1.5, max_interval)
+        return drive(wait_flow(self.id, timeout, poll_interval, max_interval), self.status)
 
     def result(self, timeout: float | None = None) -> wire.SimulationResult:
         """Wait, then the typed result; :class:`JobFailed` / :class:`JobCancelled` if there is none."""
@@ -197,17 +188,7 @@ class AsyncJob(_JobBase):
 
     async def wait(self, timeout: float | None = None, poll_interval: float = 0.05, max_interval: float = 1.0
                    ) -> wire.SimulationStatus:
-        deadline = None if timeout is None else time.monotonic() + timeout
-        interval = poll_interval
-        while True:
-            st = await self.status()
-            if st.status in wire.TERMINAL_STATUSES:
-                return st
-            if deadline is not None and time.monotonic() >= deadline:
-                raise errors.Timeout(f"simulation {self.id} still {st.status} after {timeout} s")
-            sleep = interval if deadline is None else min(interval, max(0.0, deadline - time.monotonic()))
-            await asyncio.sleep(sleep)
-            interval = min(interval * 1.5, max_interval)
+        return await adrive(wait_flow(self.id, timeout, poll_interval, max_interval), self.status)
 
     async def result(self, timeout: float | None = None) -> wire.SimulationResult:
         st = await self.wait(timeout)
