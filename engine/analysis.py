@@ -13,11 +13,15 @@ and, given the MSF's stable region and the coupling strength, the pinning streng
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
 
+from engine.blocks import finest_blocks
 from engine.control import control_matrix as _control_matrix
 from engine.errors import InvalidInput
 from engine.modes import Modes, TransverseBlock, mode_spectra
@@ -26,7 +30,7 @@ from engine.patterns import Pattern, equitable_pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import Stability, epsilon_intervals, eta_intervals, first_point, subtract
 
-__all__ = ["Analysis", "BlockThreshold", "analyze"]
+__all__ = ["Analysis", "BlockThreshold", "ClusterThreshold", "analyze"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,11 +43,41 @@ class BlockThreshold:
 
 
 @dataclass(frozen=True, eq=False)
+class ClusterThreshold:
+    """Pinning strength that synchronises one cluster: eq. (29) for every finest transverse block touching
+    it at once (for a threshold MSF, the worst of those blocks). None with the reason in ``Analysis.reasons``."""
+
+    cluster: int
+    eta: float | None
+
+
+def _first_etas(magnitudes: list, stability: Stability, epsilon: float) -> list:
+    """``first_point(eta_intervals(m, stability, epsilon))`` for each array of ``magnitudes``.
+
+    A threshold MSF needs only the smallest ``|lambda|`` (eq. 29: ``sigma_c/eps - min |lambda|``, clipped at
+    0); other shapes go through :func:`eta_intervals`, once per distinct set of modes (finest blocks repeat).
+    """
+    if stability.sigma_c is not None:
+        low = stability.sigma_c / epsilon
+        return [max(low - float(np.min(np.abs(m))), 0.0) for m in magnitudes]
+    cache: dict = {}
+    out = []
+    for m in magnitudes:
+        key = np.unique(np.round(np.abs(m), 12)).tobytes()
+        if key not in cache:
+            cache[key] = first_point(eta_intervals(m, stability, epsilon))
+        out.append(cache[key])
+    return out
+
+
+@dataclass(frozen=True, eq=False)
 class Analysis:
     """Result of :func:`analyze`. Attribute names are the wire fields of ``POST /v1/analyses``."""
 
     num_nodes: int
     num_edges: int
+    num_components: int
+    num_weight_classes: int
     symmetry: Symmetry
     pattern: Pattern
     clusters: tuple
@@ -62,6 +96,7 @@ class Analysis:
     eta_induce_intervals: tuple | None
     eta_control_intervals: tuple | None
     block_thresholds: tuple
+    cluster_thresholds: tuple
     coupling_residual: float
     stability: Stability | None
     epsilon: float | None
@@ -83,6 +118,37 @@ def _resolve_pattern(network: Network, pattern, symmetry: Symmetry) -> Pattern:
 
 def _as_tuple(intervals: list) -> tuple:
     return tuple((float(lo), None if hi is None else float(hi)) for lo, hi in intervals)
+
+
+def _quotient_components(network: Network, pattern: Pattern) -> int:
+    """Connected components of the quotient network (one vertex per cluster, linked when some link joins
+    the clusters): the multiplicity of D's zero eigenvalue (D is a scaled quotient Laplacian, eq. 8)."""
+    m = pattern.num_clusters
+    cs, ct = pattern.membership[network.sources], pattern.membership[network.targets]
+    links = sp.csr_matrix((np.ones(cs.size), (cs, ct)), shape=(m, m))
+    return int(connected_components(links, directed=False)[0])
+
+
+def _mode_spectra(network: Network, pattern: Pattern):
+    """mode_spectra, with a solver failure reported against the network input, never as a crash: it
+    happens only for numbers the solvers cannot handle (weights within WEIGHT_RANGE but wildly spread)."""
+    try:
+        modes = mode_spectra(network, pattern)
+    except (np.linalg.LinAlgError, ArithmeticError, spla.ArpackError) as exc:
+        raise InvalidInput(network.field, f"the eigen-solvers failed on this network's weights ({exc}); "
+                                          "weights spread over many orders of magnitude are the usual cause: "
+                                          "rescale them or merge the extreme links") from None
+    finite = math.isfinite(modes.coupling_residual) and bool(np.isfinite(modes.synchronous_eigenvalues).all()) \
+        and all(np.isfinite(b.eigenvalues).all() for b in modes.transverse_blocks)
+    if not finite:
+        raise InvalidInput(network.field, "the spectra overflowed double precision on this network's weights; "
+                                          "rescale them by a common factor")
+    return modes
+
+
+def _cleaned(values: np.ndarray, zero: float) -> np.ndarray:
+    """Eigenvalues with rounding noise around 0 set to exactly 0 (|lambda| <= zero)."""
+    return np.where(np.abs(values) <= zero, 0.0, values)
 
 
 def analyze(network: Network, pattern: Pattern | str | None = None, stability: Stability | None = None,
@@ -109,7 +175,9 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         ``eta_induce = sigma_c/eps - lambda_min`` (eq. 12) and ``eta_control = sigma_c/eps`` (eq. 13) for a
         threshold MSF, clipped at 0 (0 means the pattern is already stable without control). For a bounded
         MSF they are the smallest strengths of ``eta_induce_intervals`` / ``eta_control_intervals``.
-        Every None comes with an entry in ``reasons``.
+        ``transverse_blocks`` are the finest blocks (:mod:`engine.blocks`; ``modes.transverse_blocks`` keeps
+        the cluster-level groups), ``block_thresholds`` eq. (29) for each, ``cluster_thresholds`` eq. (29)
+        per non-trivial cluster over the blocks touching it. Every None comes with an entry in ``reasons``.
     """
     if epsilon is not None:
         if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not np.isfinite(epsilon) \
@@ -119,22 +187,47 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     symmetry = symmetry or automorphisms(network)
     pattern = _resolve_pattern(network, pattern, symmetry)
     c = _control_matrix(network, pattern, sparse=True)
-    modes = mode_spectra(network, pattern)
-    sync = modes.synchronous_eigenvalues
-    transverse = modes.transverse_eigenvalues
+    modes = _mode_spectra(network, pattern)
+    # Rounding noise around 0, relative to the largest weighted degree (no absolute floor: weights may be
+    # tiny, and every eigenvalue scales with them).
+    zero = 1e-12 * float(network.degrees.max())
+    sync = _cleaned(modes.synchronous_eigenvalues, zero)
+    blocks_b = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero)) for b in modes.transverse_blocks)
+    finest = finest_blocks(network, pattern, blocks_b)
+    transverse = (np.sort(np.concatenate([b.eigenvalues for b in finest]))[::-1] if finest else np.zeros(0))
     reasons: dict[str, str] = {}
+    components = network.num_components
+    quotient = _quotient_components(network, pattern) if components > 1 else 1
 
     if transverse.size:
         lambda_min = float(np.min(np.abs(transverse)))
     else:
         lambda_min = None
         reasons["lambda_min"] = "no transverse modes: every cluster has a single node"
-    if pattern.num_clusters > 1:
+    if quotient > 1:
+        lambda_s2 = 0.0  # D's zero eigenvalue has multiplicity `quotient`, whatever the rounding says
+        # (a partial spectrum ends with the most negative eigenvalue, which stays)
+        sync[:quotient if modes.synchronous_complete else min(quotient, sync.size - 1)] = 0.0
+    elif pattern.num_clusters > 1:
         lambda_s2 = float(abs(sync[1]))
     else:
         lambda_s2 = None
         reasons["lambda_s2"] = "one cluster (global synchronization): D has only the zero eigenvalue"
-    if lambda_min is not None and lambda_s2 is not None:
+    if components > 1:
+        # Disconnected: the zero eigenvalue of W (one per component) is shared between D (one per component
+        # of the quotient) and B (the rest), so either lambda_s2 = 0 or lambda_min = 0.
+        structurally_stable = False
+        parts = []
+        if quotient > 1:
+            parts.append(f"D's zero eigenvalue has multiplicity {quotient} (one per component of the quotient "
+                         "network), so lambda_s2 = 0")
+        if components > quotient:
+            parts.append(f"B has {components - quotient} zero eigenvalue(s) (components the pattern maps onto "
+                         "each other), so lambda_min = 0")
+        reasons["structurally_stable"] = (f"the network has {components} components: " + "; ".join(parts)
+                                          + "; separate components never synchronise with each other without "
+                                            "control")
+    elif lambda_min is not None and lambda_s2 is not None:
         structurally_stable = lambda_s2 < lambda_min
     else:
         structurally_stable = None
@@ -144,6 +237,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     eta_induce = eta_control = None
     induce_iv = control_iv = None
     blocks = []
+    per_cluster = []
     if stability is None:
         for key in ("epsilon_window", "eta_induce", "eta_control"):
             reasons[key] = "needs the stability of the node model (sigma_c, stable intervals or a model)"
@@ -152,10 +246,18 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         if lambda_min is None:
             reasons["epsilon_window"] = reasons["lambda_min"]
         else:
-            stable_t = epsilon_intervals(transverse, stability)
-            window = stable_t if lambda_s2 is None else subtract(stable_t, epsilon_intervals(sync[1:], stability))
+            try:
+                stable_t = epsilon_intervals(transverse, stability)
+                window = stable_t if lambda_s2 is None else subtract(stable_t,
+                                                                     epsilon_intervals(sync[1:], stability))
+            except OverflowError as exc:
+                raise InvalidInput("stability", f"{exc}: the stable region's ends are too large for this "
+                                                "network's eigenvalues") from None
             if window:
                 epsilon_window = _as_tuple(window[:1])[0]
+            elif lambda_min == 0:
+                reasons["epsilon_window"] = ("a transverse eigenvalue is 0 (components mapped onto each other): "
+                                             "no coupling strength stabilises that mode without control")
             elif structurally_stable is False:
                 reasons["epsilon_window"] = (
                     f"structurally unstable: |lambda^s_2| = {lambda_s2:.6g} >= lambda_min = {lambda_min:.6g}, "
@@ -164,6 +266,10 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
                 reasons["epsilon_window"] = "no coupling strength stabilises every transverse mode alone"
         if epsilon is None:
             reasons["eta_induce"] = reasons["eta_control"] = "needs the coupling strength epsilon"
+        elif not all(np.isfinite(lo / epsilon) and (hi is None or np.isfinite(hi / epsilon))
+                     for lo, hi in stability.intervals):
+            raise InvalidInput("epsilon", f"the stable region divided by epsilon = {epsilon:g} overflows "
+                                          "double precision: epsilon is too small for this MSF")
         else:
             all_modes = np.concatenate([transverse, sync, [0.0]])
             control_iv = _as_tuple(eta_intervals(all_modes, stability, epsilon))
@@ -181,23 +287,36 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
                         "stable interval of the MSF")
             else:
                 reasons["eta_induce"] = reasons["lambda_min"]
-            for k, b in enumerate(modes.transverse_blocks):
-                eta = first_point(eta_intervals(b.eigenvalues, stability, epsilon))
+            etas = _first_etas([b.eigenvalues for b in finest], stability, epsilon)
+            for k, (b, eta) in enumerate(zip(finest, etas)):
                 blocks.append(BlockThreshold(b.clusters, eta))
                 if eta is None:
                     reasons[f"block_thresholds[{k}]"] = "this block's modes span more than any stable interval"
+            touching: dict[int, list] = {}
+            for b in finest:
+                for l in b.clusters:
+                    touching.setdefault(l, []).append(b.eigenvalues)
+            order = sorted(touching)
+            etas = _first_etas([np.concatenate(touching[l]) for l in order], stability, epsilon)
+            for k, (l, eta) in enumerate(zip(order, etas)):
+                per_cluster.append(ClusterThreshold(l, eta))
+                if eta is None:
+                    reasons[f"cluster_thresholds[{k}]"] = (
+                        "the modes of the blocks touching this cluster span more than any stable interval")
     if stability is None or epsilon is None:
-        reasons["block_thresholds"] = "needs stability and epsilon"
+        reasons["block_thresholds"] = reasons["cluster_thresholds"] = "needs stability and epsilon"
 
     return Analysis(
         num_nodes=network.num_nodes,
         num_edges=network.num_edges,
+        num_components=components,
+        num_weight_classes=network.num_weight_classes,
         symmetry=symmetry,
         pattern=pattern,
         clusters=tuple(tuple(cl.tolist()) for cl in pattern.clusters),
         control_matrix=c,
         modes=modes,
-        transverse_blocks=modes.transverse_blocks,
+        transverse_blocks=finest,
         synchronous_eigenvalues=sync,
         synchronous_eigenvalues_complete=modes.synchronous_complete,
         control_eigenvalues=sync.copy(),  # C = N^(-1/2) D N^(1/2): the same (real) spectrum
@@ -210,6 +329,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         eta_induce_intervals=induce_iv,
         eta_control_intervals=control_iv,
         block_thresholds=tuple(blocks),
+        cluster_thresholds=tuple(per_cluster),
         coupling_residual=modes.coupling_residual,
         stability=stability,
         epsilon=epsilon,

@@ -3,8 +3,17 @@
 A pattern is *admissible* when the cluster-synchronous state is a solution of eq. (1): every node of
 cluster ``l`` receives the same total weight from each other cluster ``m`` (an external equitable
 partition; links inside a cluster cancel in the Laplacian coupling). Orbits of any group of automorphisms
-are admissible; so is the coarsest equitable partition, which can be strictly coarser than the orbits
-(e.g. on the Frucht graph, whose automorphism group is trivial but which is 3-regular).
+are admissible; so is every equitable partition, and ``given_pattern`` accepts any admissible one.
+
+What ``equitable_pattern`` computes, precisely: the coarsest *equitable* partition, in which every node of
+cluster ``l`` also receives the same weight from ``l`` itself (links inside clusters are balanced too). It
+is found by colour refinement and can be strictly coarser than the orbits (the Frucht graph: trivial
+automorphism group, 3-regular, one colour). It is *not* the coarsest admissible partition for Laplacian
+coupling: that one is always the trivial partition (one cluster, global synchronization), since a single
+cluster has no external input to balance. Between the two lie the external equitable partitions that are
+not equitable, for which no canonical coarsest choice exists (Schaub et al., Chaos 26, 094821 (2016)); they
+can only be given explicitly, as ``given_pattern`` clusters (``engine.examples.SCHAUB_CLUSTERS`` is one
+that no symmetry produces either).
 """
 from __future__ import annotations
 
@@ -18,10 +27,10 @@ import scipy.sparse as sp
 
 from engine.errors import InvalidInput
 from engine.network import Network
-from engine.symmetry import Symmetry, automorphisms, orbits_of, _cycles_of_map, _groups
+from engine.symmetry import Symmetry, _groups, automorphisms, union_labels
 
 __all__ = ["Pattern", "orbit_pattern", "subgroup_pattern", "given_pattern", "equitable_pattern",
-           "check_admissible"]
+           "factors_pattern", "check_admissible"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,66 +106,156 @@ def _edge_keys(network: Network) -> np.ndarray:
     return network.sources * network.num_nodes + network.targets
 
 
+def _image_list(gen: list, n: int, f: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(moved, images)`` of a generator given as an image list (``gen[i]`` = image of node i)."""
+    try:
+        p = np.asarray(gen, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInput(f, "must be a list of node ids (the image of each node) or a list of cycles")
+    if p.ndim != 1 or p.size != n:
+        raise InvalidInput(f, f"an image list gives the image of each of the {n} nodes, got {p.size} entries "
+                              "(or give cycles: [[a, b, ...], ...])")
+    if not np.all(np.isfinite(p)) or np.any(p != np.round(p)):
+        raise InvalidInput(f, "images must be integer node ids")
+    p = p.astype(np.int64)
+    if p.min() < 0 or p.max() >= n or np.unique(p).size != n:
+        raise InvalidInput(f, f"is not a permutation of 0..{n - 1} (every node must appear once)")
+    moved = np.flatnonzero(p != np.arange(n))
+    return moved, p[moved]
+
+
+def _cycle_lists(cycles: list, where: list, n: int, field: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(generator, moved, images)`` of many generators given as cycles, all at once (real networks have
+    thousands of generators of a few moved points each: per-generator numpy calls would dominate).
+    ``where[c] = (k, j)``: cycle c is cycle j of generator k."""
+    lengths = np.fromiter(map(len, cycles), dtype=np.int64, count=len(cycles))
+    try:
+        flat = np.asarray(list(itertools.chain.from_iterable(cycles)), dtype=np.float64)
+    except (TypeError, ValueError):
+        flat = None
+    owner = np.repeat(np.arange(len(cycles)), lengths)
+    if flat is None or flat.ndim != 1:
+        for c, cyc in enumerate(cycles):  # name the first cycle that is not a list of numbers
+            try:
+                if np.asarray(cyc, dtype=np.float64).ndim != 1:
+                    raise ValueError
+            except (TypeError, ValueError):
+                k, j = where[c]
+                raise InvalidInput(f"{field}[{k}][{j}]", "a cycle is a list of node ids") from None
+    bad = ~np.isfinite(flat) | (flat != np.round(flat)) | (flat < 0) | (flat >= n)
+    if bad.any():
+        k, j = where[int(owner[np.flatnonzero(bad)[0]])]
+        raise InvalidInput(f"{field}[{k}][{j}]", f"node ids must be integers in 0..{n - 1}")
+    ids = flat.astype(np.int64)
+    starts = np.cumsum(lengths) - lengths
+    following = np.arange(ids.size) + 1
+    nonempty = lengths > 0
+    following[(starts + lengths - 1)[nonempty]] = starts[nonempty]  # each cycle closes on its first point
+    images = ids[following] if ids.size else ids
+    gen = np.asarray([where[c][0] for c in range(len(cycles))], dtype=np.int64)[owner]
+    order = np.lexsort((ids, gen))
+    twice = np.flatnonzero((gen[order][1:] == gen[order][:-1]) & (ids[order][1:] == ids[order][:-1]))
+    if twice.size:
+        second = int(order[twice[0] + 1])
+        k, j = where[int(owner[second])]
+        raise InvalidInput(f"{field}[{k}][{j}]", f"node {int(ids[second])} appears twice: the cycles of a "
+                                                 "permutation are disjoint")
+    keep = ids != images  # cycles of length 1 move nothing
+    return gen[keep], ids[keep], images[keep]
+
+
 def subgroup_pattern(network: Network, generators: Any, *, field: str = "pattern.generators") -> Pattern:
     """Clusters = orbits of the group generated by the given permutations.
 
     Parameters
     ----------
-    generators : sequence of image lists
-        ``generators[k][i]`` is the image of node ``i`` under the k-th permutation.
+    generators : sequence of permutations
+        Each an image list (``generators[k][i]`` is the image of node ``i``) or a list of disjoint cycles
+        (``[[0, 5], [1, 4]]``: the form in which ``Symmetry.generators`` and the API return them).
 
     Raises
     ------
     InvalidInput
         A generator is not a permutation of ``0..N-1``, or is not an automorphism: the error names the
-        first link it maps onto a non-link or onto a link of another weight.
+        first link it maps onto a non-link or onto a link of another weight class (with a
+        ``weight_tolerance`` on the network, weights within it count as equal, as in the symmetry search).
+        Only the links at moved points are checked: O(their degrees), not O(E) per generator.
     """
     n = network.num_nodes
     if not isinstance(generators, (list, tuple, np.ndarray)) or len(generators) == 0:
-        raise InvalidInput(field, "give at least one permutation (a list of image lists)")
-    keys = _edge_keys(network)
-    cycles = []
+        raise InvalidInput(field, "give at least one permutation (an image list or a list of cycles)")
+    parts: list[tuple] = []
+    cycles, where = [], []
     for k, gen in enumerate(generators):
         f = f"{field}[{k}]"
-        try:
-            p = np.asarray(gen, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InvalidInput(f, "must be a list of node ids (the image of each node)")
-        if p.ndim != 1 or p.size != n:
-            raise InvalidInput(f, f"must list the image of each of the {n} nodes, got {p.size} entries")
-        if not np.all(np.isfinite(p)) or np.any(p != np.round(p)):
-            raise InvalidInput(f, "images must be integer node ids")
-        p = p.astype(np.int64)
-        if p.min() < 0 or p.max() >= n or np.unique(p).size != n:
-            raise InvalidInput(f, f"is not a permutation of 0..{n - 1} (every node must appear once)")
-        ps, pt = p[network.sources], p[network.targets]
-        lo, hi = np.minimum(ps, pt), np.maximum(ps, pt)
-        pos = np.searchsorted(keys, lo * n + hi)
-        pos = np.minimum(pos, keys.size - 1)
-        missing = keys[pos] != lo * n + hi
-        wrong = ~missing & (network.weights[pos] != network.weights)
-        bad = np.flatnonzero(missing | wrong)
-        if bad.size:
-            e = int(bad[0])
-            s, t, w = int(network.sources[e]), int(network.targets[e]), float(network.weights[e])
-            if missing[e]:
-                why = f"not an automorphism: it maps the link ({s}, {t}) onto ({lo[e]}, {hi[e]}), which is not a link"
-            else:
-                why = (f"not an automorphism: it maps the link ({s}, {t}) of weight {w:g} onto ({lo[e]}, {hi[e]}) "
-                       f"of weight {network.weights[pos[e]]:g}")
-            raise InvalidInput(f, why)
-        moved = np.flatnonzero(p != np.arange(n))
-        cycles.append(_cycles_of_map(dict(zip(moved.tolist(), p[moved].tolist()))))
-    return _pattern(orbits_of(cycles, n), n, "subgroup")
+        if isinstance(gen, np.ndarray):
+            gen = gen.tolist()
+        if not isinstance(gen, (list, tuple)):
+            raise InvalidInput(f, "must be a list of node ids (the image of each node) or a list of cycles")
+        nested = [isinstance(c, (list, tuple, np.ndarray)) for c in gen]
+        if gen and all(nested):
+            cycles.extend(c.tolist() if isinstance(c, np.ndarray) else c for c in gen)
+            where.extend((k, j) for j in range(len(gen)))
+        elif any(nested):
+            raise InvalidInput(f, "mixes node ids and lists: give an image list or a list of cycles")
+        else:
+            moved, image = _image_list(gen, n, f)
+            parts.append((np.full(moved.size, k, dtype=np.int64), moved, image))
+    if cycles:
+        parts.append(_cycle_lists(cycles, where, n, field))
+    gen = np.concatenate([p[0] for p in parts])
+    moved = np.concatenate([p[1] for p in parts])
+    image = np.concatenate([p[2] for p in parts])
+    order = np.lexsort((moved, gen))
+    gen, moved, image = gen[order], moved[order], image[order]
+    point_key = gen * n + moved
+
+    keys = _edge_keys(network)
+    num_edges = keys.size
+    wclass = network.weight_class
+    ends = np.concatenate([network.sources, network.targets])
+    by_end = np.argsort(ends, kind="stable")
+    start = np.searchsorted(ends[by_end], np.arange(n + 1))
+    counts = start[moved + 1] - start[moved]
+    offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    pair = np.unique(np.repeat(gen, counts) * num_edges + by_end[np.repeat(start[moved], counts) + offsets] % num_edges)
+    pgen, edge = np.divmod(pair, num_edges)  # (generator, link at one of its moved points), in that order
+
+    def mapped(nodes: np.ndarray) -> np.ndarray:
+        key = pgen * n + nodes
+        pos = np.minimum(np.searchsorted(point_key, key), max(point_key.size - 1, 0))
+        return np.where(point_key[pos] == key, image[pos], nodes) if point_key.size else nodes
+
+    ps, pt = mapped(network.sources[edge]), mapped(network.targets[edge])
+    lo, hi = np.minimum(ps, pt), np.maximum(ps, pt)
+    pos = np.minimum(np.searchsorted(keys, lo * n + hi), num_edges - 1)
+    missing = keys[pos] != lo * n + hi
+    bad = np.flatnonzero(missing | (~missing & (wclass[pos] != wclass[edge])))
+    if bad.size:
+        b = int(bad[0])
+        e = int(edge[b])
+        s, t, w = int(network.sources[e]), int(network.targets[e]), float(network.weights[e])
+        if missing[b]:
+            why = f"not an automorphism: it maps the link ({s}, {t}) onto ({lo[b]}, {hi[b]}), which is not a link"
+        else:
+            within = (f" (not within the relative weight_tolerance {network.weight_tolerance:g})"
+                      if network.weight_tolerance else "")
+            why = (f"not an automorphism: it maps the link ({s}, {t}) of weight {w!r} onto "
+                   f"({lo[b]}, {hi[b]}) of weight {float(network.weights[pos[b]])!r}{within}")
+        raise InvalidInput(f"{field}[{int(pgen[b])}]", why)
+    return _pattern(_groups(np.asarray(union_labels(n, [(moved, image)]))), n, "subgroup")
 
 
 def check_admissible(network: Network, pattern: Pattern, *, field: str = "pattern.clusters") -> None:
     """Raise InvalidInput unless every node of each cluster receives the same weight from each other cluster.
 
-    The error names the first node whose input from some cluster differs from its cluster-mates'.
+    The error names the first node whose input from some cluster differs from its cluster-mates'. With a
+    ``weight_tolerance`` on the network the inputs are summed over the weights snapped to their classes
+    (``Network.snapped``): the same notion of "equal weight" as the symmetry search's.
     """
     from engine.control import cluster_indicator
 
+    network = network.snapped()
     u = cluster_indicator(pattern)
     received = (network.adjacency @ u).tocsr()  # received[i, m] = sum_{j in V_m} w_ij
     scale = float(network.weights.max())
@@ -225,11 +324,16 @@ def given_pattern(network: Network, clusters: Any, *, field: str = "pattern.clus
 def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
     """The coarsest equitable partition, by weighted colour refinement.
 
-    Starting from one colour, nodes are split by the total weight they receive from each colour class
-    until nothing splits. The result is admissible and at least as coarse as the orbits (it can be
-    strictly coarser). Sums are compared after rounding to ``decimals`` digits relative to the largest
-    weight, so that ``0.1 + 0.2`` and ``0.3`` count as equal.
+    Starting from one colour, nodes are split by the total weight they receive from each colour class,
+    their own class included, until nothing splits: so links inside a cluster are balanced as well as links
+    between clusters. The result is admissible and at least as coarse as the orbits (it can be strictly
+    coarser), but finer than necessary for Laplacian coupling, which needs only the external balance (module
+    docstring: the coarsest externally balanced partition is the trivial one). Sums are compared after
+    rounding to ``decimals`` digits relative to the largest weight, so that ``0.1 + 0.2`` and ``0.3`` count
+    as equal. With a ``weight_tolerance`` the refinement runs on the weights snapped to their classes
+    (``Network.snapped``).
     """
+    network = network.snapped()
     n = network.num_nodes
     a = network.adjacency
     scale = float(network.weights.max())
@@ -258,4 +362,65 @@ def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
         colours, count = new, new_count
     pattern = _from_labels(colours, "equitable")
     check_admissible(network, pattern, field="pattern")  # guards against a hash collision
+    return pattern
+
+
+def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symmetry: Symmetry | None = None,
+                    field: str = "pattern") -> Pattern:
+    """A network pattern composed factor by factor (:mod:`engine.factors`, :mod:`engine.catalogue`).
+
+    ``choice`` is a list of ``(factor index, clusters)``: each chosen factor's support is split into the
+    given clusters (which must partition it); every other factor keeps its orbits (``rest="orbits"``) or
+    splits into single nodes (``rest="trivial"``); nodes fixed by Aut are single nodes. The composed
+    partition is checked for admissibility, so any admissible partition of a support is accepted, not only
+    the symmetry-induced ones the catalogue lists.
+
+    Thresholds follow from the factors' (proof in :mod:`engine.catalogue`): the link block between clusters
+    of different factors is constant, so their transverse modes decouple and B is the direct sum of the
+    factors' blocks; ``eta_induce`` is the largest of the parts' for a threshold MSF, the intersection of
+    their stable eta ranges in general.
+    """
+    from engine.factors import geometric_factors
+
+    if rest not in ("orbits", "trivial"):
+        raise InvalidInput(f"{field}.rest", f"must be 'orbits' or 'trivial', got {rest!r}")
+    if not isinstance(choice, (list, tuple)):
+        raise InvalidInput(f"{field}.choice", "give a list of {factor, clusters}")
+    n = network.num_nodes
+    symmetry = symmetry or automorphisms(network)
+    factors = geometric_factors(network, symmetry)
+    chosen: dict[int, list] = {}
+    for k, item in enumerate(choice):
+        f = f"{field}.choice[{k}]"
+        try:
+            index, clusters = (item["factor"], item["clusters"]) if isinstance(item, dict) else item
+            clusters = [list(c) for c in clusters]
+        except (KeyError, TypeError, ValueError):
+            raise InvalidInput(f, "each choice is {factor, clusters} or a (factor, clusters) pair")
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < len(factors):
+            raise InvalidInput(f"{f}.factor", f"must be a factor index 0..{len(factors) - 1}, got {index!r}")
+        if int(index) in chosen:
+            raise InvalidInput(f"{f}.factor", f"factor {index} is chosen twice")
+        support = factors[int(index)].support
+        flat = [int(v) for c in clusters for v in c]
+        if sorted(flat) != list(support):
+            extra = sorted(set(flat) - set(support))
+            why = (f"node {extra[0]} is not in the factor's support" if extra else
+                   "the clusters must cover the factor's support once each")
+            raise InvalidInput(f"{f}.clusters", f"{why} ({_describe(np.asarray(support))})")
+        chosen[int(index)] = [list(map(int, c)) for c in clusters]
+    groups: list = []
+    covered = np.zeros(n, dtype=bool)
+    for i, factor in enumerate(factors):
+        if i in chosen:
+            parts = chosen[i]
+        elif rest == "orbits":
+            parts = [list(o) for o in factor.orbits]
+        else:
+            parts = [[v] for v in factor.support]
+        groups.extend(parts)
+        covered[list(factor.support)] = True
+    groups.extend([v] for v in np.flatnonzero(~covered).tolist())
+    pattern = _pattern(groups, n, "factors")
+    check_admissible(network, pattern, field=f"{field}.choice")
     return pattern

@@ -83,8 +83,14 @@ def _intersect(a: list, b: list) -> list:
 
 
 def _distinct(values: np.ndarray) -> np.ndarray:
+    """Distinct magnitudes, to 12 digits relative to the largest (not absolute: every eigenvalue scales
+    with the weights, which may be tiny)."""
     values = np.abs(np.asarray(values, dtype=np.float64))
-    return np.unique(np.round(values, 12))
+    if not values.size:
+        return values
+    top = float(values.max())
+    digits = 12 - math.floor(math.log10(top)) if top > 0 else 12
+    return np.unique(np.round(values, digits))
 
 
 def eta_intervals(magnitudes: np.ndarray, stability: Stability, epsilon: float) -> list:
@@ -105,12 +111,19 @@ def eta_intervals(magnitudes: np.ndarray, stability: Stability, epsilon: float) 
 
 
 def epsilon_intervals(magnitudes: np.ndarray, stability: Stability) -> list:
-    """Coupling strengths ``eps > 0`` for which every mode in ``magnitudes`` is stable without control."""
+    """Coupling strengths ``eps > 0`` for which every mode in ``magnitudes`` is stable without control.
+
+    A zero magnitude is a mode no coupling can stabilise (``sigma = 0`` is outside every open stable
+    interval): the result is then empty. Callers leave out the synchronous manifold's own zero mode;
+    further zeros are disconnected parts (a second zero of D, a zero of B). Raises OverflowError when an
+    end of the window is beyond double precision (a huge stable region over a tiny eigenvalue)."""
     result = [(0.0, None)]
     for a in _distinct(magnitudes):
         if a == 0:
-            continue
+            return []
         allowed = [(lo / a, None if hi is None else hi / a) for lo, hi in stability.intervals]
+        if not all(math.isfinite(lo) and (hi is None or math.isfinite(hi)) for lo, hi in allowed):
+            raise OverflowError(f"the stable region divided by |lambda| = {a:.3g} overflows double precision")
         result = _intersect(result, allowed)
         if not result:
             break

@@ -6,6 +6,11 @@ measured thresholds over all points (and the predicted ones of eqs. 12, 13 when 
 Event keys (channel, seq): ``s:0`` samples (seq = sample number), ``p:0`` progress of a single run (seq = the
 5% step reached), ``x:{task}`` sweep points (seq = position within the task). A rerun of a task after a
 crash produces the same keys, so the EMIT script drops what was already written.
+
+Seeds: a sweep over several seeds is one list of values x seeds points, seed after seed; a task's [lo, hi)
+lies within one seed, and its points carry ``seed`` and ``index`` (the value's position). A diverged value is
+a point with ``diverged: true``, null errors and a ``reason``; the job still succeeds. The engine runs with
+the settings' ``max_steps`` / ``max_samples``, the limits the request was priced with at submission.
 """
 from __future__ import annotations
 
@@ -15,14 +20,13 @@ import time
 
 from syncpin import wire
 
-from service import bridge
+from service import bridge, limits
 from service.responses import strict
 from service.settings import Settings
 from service.store import WorkerStore
 from service.task import Current, Emitter, Stop
 
 PROGRESS_STEPS = 20
-DEFAULT_SAMPLES = 500
 
 
 def _f(x):
@@ -31,6 +35,20 @@ def _f(x):
 
 def _errors(values) -> list:
     return [_f(v) for v in values]
+
+
+def _control_eta(req: wire.SimulationRequest) -> float | list | None:
+    """The pinning gain of the request (one per cluster under partial control); None: no controllers (eq. 1)."""
+    return req.control.eta if req.control is not None else None
+
+
+def _largest_eta(req: wire.SimulationRequest) -> float | None:
+    return req.control.largest() if req.control is not None else None
+
+
+def _clusters(req: wire.SimulationRequest) -> list | None:
+    """The pinned clusters of partial control (None: every cluster, or one eta per cluster)."""
+    return req.control.clusters if req.control is not None else None
 
 
 def _inputs(req: wire.SimulationRequest):
@@ -47,7 +65,7 @@ def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> 
     if req.dt is not None:
         return req.dt
     return sweep_step(network, pattern, model, coupling, parameter=req.sweep.parameter, values=req.sweep.values,
-                      epsilon=req.epsilon, eta=req.control.eta if req.control is not None else None)
+                      epsilon=req.epsilon, eta=_largest_eta(req))
 
 
 def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fields: dict) -> None:
@@ -60,9 +78,10 @@ def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fi
 
     try:
         if req.sweep is None:
-            _single(store, cur, req, emitter, should_stop)
+            _single(store, settings, cur, req, emitter, should_stop)
         else:
-            _sweep_task(store, cur, req, emitter, should_stop, int(fields.get("lo", 0)), int(fields.get("hi", 0)))
+            _sweep_task(store, settings, cur, req, emitter, should_stop, int(fields.get("lo", 0)),
+                        int(fields.get("hi", 0)))
     except Exception as exc:
         from engine.simulate import Cancelled
 
@@ -80,14 +99,13 @@ def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fi
         emitter.close()
 
 
-def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop) -> None:
+def _single(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, emitter,
+            should_stop) -> None:
     from engine.simulate import simulate
 
     network, pattern, model, coupling = _inputs(req)
     horizon = req.t_transient + req.t_measure
-    sample_every = req.sample_every or horizon / DEFAULT_SAMPLES
-    if model.discrete:
-        sample_every = max(1.0, float(round(sample_every)))
+    sample_every = limits.sample_every(req, model.discrete)
     state = {"seq": -1, "step": 0}
 
     def on_sample(t, cluster_errors, controller_errors, network_error):
@@ -102,10 +120,11 @@ def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitt
             emitter.add("p:0", step, "progress", {"fraction": frac}, progress=frac)
 
     t0 = time.perf_counter()
-    result = simulate(network, pattern, model, coupling, req.epsilon, req.control.eta if req.control else None,
+    result = simulate(network, pattern, model, coupling, req.epsilon, _control_eta(req),
                       t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt, sample_every=sample_every,
-                      seed=req.seed, noise=req.noise, mismatch=req.mismatch, on_sample=on_sample,
-                      should_stop=should_stop)
+                      seed=req.seed_list()[0], noise=req.noise, mismatch=req.mismatch, on_sample=on_sample,
+                      should_stop=should_stop, max_steps=settings.max_steps, max_samples=settings.max_samples,
+                      clusters=_clusters(req))
     emitter.flush()
     run = time.perf_counter() - t0
     if cur.stop:
@@ -119,39 +138,47 @@ def _single(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitt
         "final_network_error": _f(result.network_error),
         "num_samples": state["seq"] + 1,
         "predicted": _predicted(req, network, pattern, "eta" if req.control else "epsilon"),
+        "diverged": result.diverged, "reason": result.reason,
     }
     _succeed(store, cur.job_id, out)
 
 
-def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, emitter, should_stop, lo: int,
-                hi: int) -> None:
+def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, emitter,
+                should_stop, lo: int, hi: int) -> None:
     from engine.simulate import sweep
 
     t0 = time.perf_counter()
     network, pattern, model, coupling = _inputs(req)
     dt = sweep_dt(req, network, pattern, model, coupling)
     t_inputs = time.perf_counter() - t0
+    n_values = len(req.sweep.values)
+    seed_pos = lo // n_values
+    seed = req.seed_list()[seed_pos]
+    base = seed_pos * n_values  # lo, hi are positions in the values x seeds list
     channel = f"x:{cur.task}"
     mark = store.mark(cur.job_id, channel)
     done = int(mark) + 1 if mark is not None else 0  # resume: points below the mark are already streamed
     start = lo + done
     if start < hi:
-        values = req.sweep.values[start:hi]
+        values = req.sweep.values[start - base:hi - base]
         state = {"j": done - 1}
 
-        def on_point(value, cluster_errors, controller_errors, network_error):
+        def on_point(p):
             state["j"] += 1
-            index = lo + state["j"]
+            g = lo + state["j"]
             emitter.add(channel, state["j"], "point", {
-                "value": _f(value), "index": index, "cluster_errors": _errors(cluster_errors),
-                "controller_errors": _errors(controller_errors), "network_error": _f(network_error)},
-                point_index=index)
+                "value": _f(p.value), "index": g - base, "seed": seed,
+                "cluster_errors": None if p.diverged else _errors(p.cluster_errors),
+                "controller_errors": None if p.diverged else _errors(p.controller_errors),
+                "network_error": None if p.diverged else _f(p.network_error),
+                "scale": _f(p.scale), "diverged": p.diverged, "reason": p.reason}, point_index=g)
 
         sweep(network, pattern, model, coupling, parameter=req.sweep.parameter, values=values,
               epsilon=req.epsilon if req.sweep.parameter == "eta" else None,
-              eta=(req.control.eta if req.control else None) if req.sweep.parameter == "epsilon" else None,
-              t_transient=req.t_transient, t_measure=req.t_measure, dt=dt, seed=req.seed, noise=req.noise,
-              mismatch=req.mismatch, on_point=on_point, should_stop=should_stop, workers=1)
+              eta=_control_eta(req) if req.sweep.parameter == "epsilon" else None,
+              t_transient=req.t_transient, t_measure=req.t_measure, dt=dt, seed=seed, noise=req.noise,
+              mismatch=req.mismatch, on_point=on_point, should_stop=should_stop, workers=1,
+              max_steps=settings.max_steps, clusters=_clusters(req))
         emitter.flush()
     t_run = time.perf_counter() - t0 - t_inputs
     if cur.stop:
@@ -166,49 +193,132 @@ def _sweep_task(store: WorkerStore, cur: Current, req: wire.SimulationRequest, e
 
 def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest, network, pattern) -> None:
     import numpy as np
-    from engine.simulate import SweepResult, measured_thresholds
+    from engine.simulate import SweepResult, measured_thresholds, seed_summary
 
     points = store.points(cur.job_id)
-    if len(points) != len(req.sweep.values):
-        raise RuntimeError(f"the sweep has {len(points)} of {len(req.sweep.values)} points")
-
-    def arr(name, width):
-        rows = [[np.nan if x is None else x for x in p[name]] for p in points]
-        return np.asarray(rows, dtype=float).reshape(len(points), width)
-
+    seeds = req.seed_list()
+    n_values = len(req.sweep.values)
+    if len(points) != n_values * len(seeds):
+        raise RuntimeError(f"the sweep has {len(points)} of {n_values * len(seeds)} points")
     m = len(pattern.clusters)
-    ctrl_width = len(points[0]["controller_errors"])
-    result = SweepResult(
-        parameter=req.sweep.parameter, values=np.asarray([p["value"] for p in points], dtype=float),
-        cluster_errors=arr("cluster_errors", m), controller_errors=arr("controller_errors", ctrl_width),
-        network_error=np.asarray([np.nan if p["network_error"] is None else p["network_error"] for p in points]),
-        nontrivial=np.flatnonzero(np.asarray([len(c) for c in pattern.clusters]) > 1),
-        epsilon=req.epsilon if req.sweep.parameter == "eta" else None,
-        eta=(req.control.eta if req.control else None) if req.sweep.parameter == "epsilon" else None,
-        dt=0.0,
-    )
-    mt = measured_thresholds(result)
-    measured = {"eta_induce": mt.eta_induce, "eta_control": mt.eta_control,
-                "epsilon_window": list(mt.epsilon_window) if mt.epsilon_window is not None else None}
-    locks = list(mt.cluster_lock)
-    measured["cluster_eta" if req.sweep.parameter == "eta" else "cluster_epsilon"] = locks
-    out = {"kind": "sweep", "parameter": req.sweep.parameter, "measured": bridge.jsonable(measured),
-           "predicted": _predicted(req, network, pattern, req.sweep.parameter), "num_points": len(points)}
+    nontrivial = np.flatnonzero(np.asarray([len(c) for c in pattern.clusters]) > 1)
+    sweep_param = req.sweep.parameter
+    ctrl_width = m if sweep_param == "eta" or req.control is not None else 0  # the controllers are integrated
+
+    def rows(pts, name, width):
+        out = np.full((len(pts), width), np.nan)
+        for r, p in enumerate(pts):
+            if p.get(name) is not None:
+                out[r] = [np.nan if x is None else x for x in p[name]]
+        return out
+
+    per_seed, by_seed, diverged = [], [], set()
+    for seed in seeds:
+        # a point stored before seeds existed has no "seed": it belongs to the only seed
+        pts = sorted((p for p in points if p.get("seed", seeds[0]) == seed), key=lambda p: p["index"])
+        result = SweepResult(
+            parameter=sweep_param, values=np.asarray([p["value"] for p in pts], dtype=float),
+            cluster_errors=rows(pts, "cluster_errors", m), controller_errors=rows(pts, "controller_errors", ctrl_width),
+            network_error=np.asarray([np.nan if p.get("network_error") is None else p["network_error"] for p in pts]),
+            nontrivial=nontrivial, epsilon=req.epsilon if sweep_param == "eta" else None,
+            eta=_largest_eta(req) if sweep_param == "epsilon" else None, dt=0.0,
+            scale=np.asarray([np.nan if p.get("scale") is None else p["scale"] for p in pts]),
+            diverged=np.asarray([bool(p.get("diverged")) for p in pts]),
+        )
+        mt = measured_thresholds(result, req.tolerance)
+        per_seed.append(mt)
+        diverged.update(mt.diverged)
+        one = {"seed": seed, "tolerance": mt.tolerance, "diverged": list(mt.diverged), "reasons": dict(mt.reasons),
+               "induce_intervals": [list(r) for r in mt.induce_intervals],
+               "control_intervals": [list(r) for r in mt.control_intervals]}
+        if sweep_param == "eta":
+            one.update(eta_induce=mt.eta_induce, eta_control=mt.eta_control, cluster_eta=list(mt.cluster_lock))
+        else:
+            one.update(epsilon_window=list(mt.epsilon_window) if mt.epsilon_window else None,
+                       cluster_epsilon=list(mt.cluster_lock))
+        by_seed.append(one)
+    summary = seed_summary(per_seed)
+    locks = "cluster_eta" if sweep_param == "eta" else "cluster_epsilon"
+    spread = {k: v for k, v in summary["spread"].items() if k != "cluster_lock"}
+    spread[locks] = summary["spread"]["cluster_lock"]
+    tols = [t.tolerance for t in per_seed if t.tolerance is not None]
+    measured = {k: v for k, v in summary.items() if k not in ("spread", "cluster_lock")}
+    measured.update({locks: summary["cluster_lock"], "spread": spread, "by_seed": by_seed, "seeds": seeds,
+                     "tolerance": float(np.median(tols)) if tols else None,
+                     "relative_tolerance": per_seed[0].relative, "diverged": sorted(diverged),
+                     "reasons": dict(per_seed[0].reasons) if len(seeds) == 1 else {}})
+    if sweep_param == "eta":
+        measured.setdefault("epsilon_window", None)
+    out = {"kind": "sweep", "parameter": sweep_param, "measured": bridge.jsonable(measured),
+           "predicted": _predicted(req, network, pattern, sweep_param, lambda: cur.stop, per_seed[0].relative),
+           "num_points": len(points)}
     _succeed(store, cur.job_id, out)
 
 
-def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str) -> dict | None:
-    """Thresholds of eqs. (12), (13) (eta) or the window of Sec. III (epsilon), when a stability was given."""
-    if req.stability is None:
+def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, should_stop=None,
+               relative_tolerance: float | None = None) -> dict | None:
+    """Thresholds of eqs. (12), (13), (29) per cluster (eta) or the window of Sec. III (epsilon), when a
+    stability was given; for an eta sweep also ``trajectory``: engine.trajectory's thresholds (Lyapunov
+    exponents along the pinned quotient trajectory) on the swept range, whether or not a stability was given.
+    With a relative lock tolerance they ask for the decay this sweep's transient and tolerance need
+    (engine.trajectory.finite_time_rate), so they predict what the sweep measures; with an absolute one, the
+    stability boundary (decay rate 0)."""
+    sweeping_eta = req.sweep is not None and parameter == "eta" and max(req.sweep.values) > 0
+    if req.stability is None and not sweeping_eta:
         return None
-    from engine.analysis import analyze
+    out: dict = {"reasons": {}}
+    if req.stability is not None:
+        from engine.analysis import analyze
 
-    stability = bridge.build_stability(req.stability)
-    a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
-    out = {"eta_induce": a.eta_induce, "eta_control": a.eta_control,
-           "epsilon_window": list(a.epsilon_window) if a.epsilon_window is not None else None,
-           "reasons": dict(a.reasons)}
+        stability = bridge.build_stability(req.stability)
+        a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
+        per_cluster = [None] * len(pattern.clusters)
+        for c in a.cluster_thresholds:
+            per_cluster[c.cluster] = c.eta
+        out.update({"eta_induce": a.eta_induce, "eta_control": a.eta_control,
+                    "epsilon_window": list(a.epsilon_window) if a.epsilon_window is not None else None,
+                    "reasons": dict(a.reasons)})
+        if parameter == "eta":
+            out["cluster_eta"] = per_cluster
+        partial = _partial_prediction(req, network, pattern, stability)
+        if partial is not None:
+            out["partial"] = partial
+    else:
+        out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
+    if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
+        from engine.trajectory import finite_time_rate, trajectory_thresholds
+
+        rate = (finite_time_rate(req.t_transient, relative_tolerance)
+                if relative_tolerance is not None and req.t_transient > 0 else 0.0)
+        model, coupling = bridge.build_model(req.model), bridge.coupling_matrix(req.coupling)
+        t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
+                                  t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
+                                  seed=req.seed_list()[0], decay_rate=rate, should_stop=should_stop,
+                                  clusters=_clusters(req))
+        out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
+                             "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
+                             "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
     return bridge.jsonable(out)
+
+
+def _partial_prediction(req: wire.SimulationRequest, network, pattern, stability) -> dict | None:
+    """engine.control.predict_partial_control at the request's gains (an eta sweep: its largest value)."""
+    ctl = req.control
+    if ctl is None or (ctl.clusters is None and not isinstance(ctl.eta, list)) or not req.epsilon > 0:
+        return None
+    from engine.control import pinning, predict_partial_control
+
+    eta = max(req.sweep.values) if req.sweep is not None and req.sweep.parameter == "eta" else ctl.eta
+    p = predict_partial_control(network, pattern, pinning(pattern, eta, ctl.clusters), stability, req.epsilon)
+    return {"blocks": [{"clusters": list(b.clusters), "pinned": list(b.pinned), "eigenvalues": b.eigenvalues,
+                        "stable": b.stable, "eta": b.eta} for b in p.blocks],
+            "clusters_synchronized": list(p.clusters_synchronized), "controller_eigenvalues": p.controller_eigenvalues,
+            "controlled": p.controlled, "reasons": p.reasons}
+
+
+#: The trajectory prediction of a sweep averages its exponents over at most this many time units (its
+#: error bars say how well that suffices; the simulation's own t_measure is usually longer than needed).
+TRAJECTORY_MEASURE = 400.0
 
 
 def _succeed(store: WorkerStore, job_id: str, result: dict) -> None:

@@ -2,13 +2,18 @@
 
     syncpin analyze NETWORK [--pattern P] [--sigma-c X | --intervals LO:HI,...] [--epsilon E]
     syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] ...
+    syncpin patterns NETWORK [--top 10] [--sigma-c X] [--epsilon E] [--cursor C] [--factor K]
     syncpin msf --model lorenz --coupling x->y [--from 0 --to 20 --num 41]
     syncpin models
 
-NETWORK is an edge-list file (``i j [w]`` per line, 0-based ids, ``#`` comments, as in the shared network
-files) or a JSON file holding a wire network. The service is ``--url``, else ``$SYNCPIN_URL``, else
+NETWORK is a file read by its extension: ``.mtx`` (Matrix Market), ``.graphml``, ``.gml`` (through
+networkx), ``.json`` (a wire network, a request holding one, or a pandapower net saved by
+``pandapower.to_json``; ``--grid-weight unit|susceptance``), anything else an edge list (``i j [w]`` per
+line, 0-based ids, ``#`` comments). ``--parallel-edges``, ``--self-loops``, ``--weight-tolerance`` and
+``--require-connected`` set the network's options. The service is ``--url``, else ``$SYNCPIN_URL``, else
 http://127.0.0.1:8000; its API key, when it needs one, is ``$SYNCPIN_API_KEY`` (an environment variable
-only, so that the key never shows in the process list). Patterns: ``orbits`` (default), ``equitable``, clusters as ``"0|1,5|2,4|3"`` or JSON
+only, so that the key never shows in the process list). Patterns: ``orbits`` (default), ``equitable``,
+clusters as ``"0|1,5|2,4|3"`` or JSON
 ``[[0],[1,5],[2,4],[3]]``, or a JSON pattern object. ``--one-based`` reads and prints node ids from 1 as the
 paper does. Exit status: 0 success, 1 job failed/cancelled, 2 invalid input, 3 service unreachable or error.
 """
@@ -71,7 +76,12 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
     """
     out = []
     sym = a.symmetry
-    out.append(f"network: {a.num_nodes} nodes, {a.num_edges} links")
+    extra = ""
+    if a.num_components is not None and a.num_components > 1:
+        extra += f", {a.num_components} components"
+    if a.num_weight_classes is not None:
+        extra += f", {a.num_weight_classes} weight class{'es' if a.num_weight_classes != 1 else ''}"
+    out.append(f"network: {a.num_nodes} nodes, {a.num_edges} links{extra}")
     out.append(f"symmetry: |Aut| = {sym.group_order} (log10 {sym.log10_group_order:.3f}), "
                f"{len(sym.generators)} generator(s), {len(sym.orbits)} orbit(s)")
     kind = f" ({a.pattern_kind})" if a.pattern_kind else ""
@@ -238,7 +248,10 @@ def parse_pattern(text: str | None, generators: str | None = None, base: int = 0
     """``orbits``, ``equitable``, ``"0|1,5|2,4|3"``, JSON clusters or a JSON pattern -> wire pattern."""
     if generators:
         gens = json.loads(generators)
-        return {"kind": "subgroup", "generators": [[int(i) - base for i in g] for g in gens]}
+
+        def shift(x: Any) -> Any:  # an image list's ids, or a cycle list's
+            return [shift(v) for v in x] if isinstance(x, list) else int(x) - base
+        return {"kind": "subgroup", "generators": [shift(g) for g in gens]}
     if text is None:
         return None
     t = text.strip()
@@ -307,8 +320,14 @@ def cmd_models(api: Client, args: argparse.Namespace, out: TextIO) -> int:
 
 def _analysis_args(args: argparse.Namespace) -> dict[str, Any]:
     base = 1 if args.one_based else 0
+    network = read_network(args.network, parallel_edges=args.parallel_edges, self_loops=args.self_loops,
+                           weight=args.weight, grid_weight=args.grid_weight)
+    if args.require_connected:
+        network = {**network, "require_connected": True}
+    if args.weight_tolerance is not None:
+        network = {**network, "weight_tolerance": args.weight_tolerance}
     return dict(
-        network=read_network(args.network),
+        network=network,
         pattern=parse_pattern(args.pattern, args.generators, base),
         stability=parse_stability(args.sigma_c, args.intervals),
         epsilon=args.epsilon,
@@ -321,6 +340,44 @@ def cmd_analyze(api: Client, args: argparse.Namespace, out: TextIO) -> int:
         out.write(a.model_dump_json(indent=2) + "\n")
     else:
         out.write(format_analysis(a, base=1 if args.one_based else 0, full=args.full) + "\n")
+    return EXIT_OK
+
+
+def _short(nodes: Sequence[int], base: int, shown: int = 8) -> str:
+    if len(nodes) <= shown:
+        return _nodes(nodes, base)
+    return "{" + ", ".join(str(i + base) for i in nodes[:shown]) + f", ... ({len(nodes)} nodes)}}"
+
+
+def format_patterns(page: wire.PatternsResponse, base: int = 0) -> str:
+    """One row per pattern, factor by factor, cheapest first (eta_induce, then controllers)."""
+    lines = [f"|Aut| = {page.group_order}: {page.num_factors} factors (direct product, disjoint supports)"]
+    for f in page.factors:
+        count = f.num_patterns if f.num_patterns is not None else "?"
+        more = "" if f.complete else ", incomplete"
+        lines.append(f"\nfactor {f.index}: order {f.order} on {_short(f.support, base)}; "
+                     f"{count} patterns ({f.enumeration}{more})")
+        lines.append(f"  {'#':>3}  {'ctrl':>4}  {'eta_induce':>10}  {'eta_control':>11}  {'eps window':>18}  "
+                     f"{'stable':>6}  clusters")
+        for k, p in enumerate(f.patterns):
+            stable = "-" if p.structurally_stable is None else ("yes" if p.structurally_stable else "no")
+            clusters = " ".join(_short(c, base) for c in p.clusters)
+            lines.append(f"  {k:>3}  {p.num_controllers:>4}  {_num(p.eta_induce):>10}  {_num(p.eta_control):>11}  "
+                         f"{_interval(p.epsilon_window):>18}  {stable:>6}  {clusters}")
+        if f.has_more:
+            lines.append("  ...")
+    if page.next_cursor:
+        lines.append(f"\nnext page: --cursor {page.next_cursor}")
+    return "\n".join(lines)
+
+
+def cmd_patterns(api: Client, args: argparse.Namespace, out: TextIO) -> int:
+    page = api.patterns(read_network(args.network), parse_stability(args.sigma_c, args.intervals), args.epsilon,
+                        limit=args.top, cursor=args.cursor, factors=args.factor)
+    if args.json:
+        out.write(page.model_dump_json(indent=2) + "\n")
+    else:
+        out.write(format_patterns(page, base=1 if args.one_based else 0) + "\n")
     return EXIT_OK
 
 
@@ -421,9 +478,22 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--retries", type=int, default=argparse.SUPPRESS, help="retries on 429/503/connection failures")
 
     def network_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("network", help="edge-list file ('i j [w]', 0-based, # comments) or JSON network")
+        sp.add_argument("network", help="network file, read by extension: .mtx (Matrix Market), .graphml, .gml, "
+                                        ".json (wire network or pandapower net), else an edge list ('i j [w]', "
+                                        "0-based, # comments)")
         sp.add_argument("--pattern", help="orbits (default) | equitable | '0|1,5|2,4|3' | JSON clusters/pattern")
-        sp.add_argument("--generators", help="JSON list of permutations (image lists): subgroup pattern")
+        sp.add_argument("--generators", help="JSON list of permutations, each an image list or a list of cycles "
+                                             "(as in an analysis's symmetry.generators): subgroup pattern")
+        sp.add_argument("--require-connected", action="store_true", help="refuse a disconnected network")
+        sp.add_argument("--parallel-edges", choices=["refuse", "sum", "max"], default="refuse",
+                        help="several edges for one pair: refuse (default), sum (parallel lines) or max")
+        sp.add_argument("--self-loops", choices=["refuse", "drop"], default="refuse",
+                        help="self-loops: refuse (default) or drop (no effect on a Laplacian)")
+        sp.add_argument("--weight-tolerance", type=float, default=None,
+                        help="relative tolerance under which weights count as equal in the symmetry search")
+        sp.add_argument("--weight", default="weight", help="edge attribute holding the weight (GraphML, GML)")
+        sp.add_argument("--grid-weight", choices=["unit", "susceptance"], default="unit",
+                        help="weight of a pandapower net's branches (default unit)")
         sp.add_argument("--sigma-c", type=float, help="MSF threshold: Lambda(sigma) < 0 for sigma > sigma_c")
         sp.add_argument("--intervals", help="bounded MSF stable regions, e.g. '0.19:4.61' or '2:inf'")
         sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")
@@ -437,6 +507,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("analyze", help="symmetry, clusters, control network and thresholds of a network")
     network_args(sp)
+    service_args(sp)
+
+    sp = sub.add_parser("patterns", help="each symmetry factor's patterns, cheapest to induce first")
+    sp.add_argument("network", help="edge-list file ('i j [w]', 0-based, # comments) or JSON network")
+    sp.add_argument("--top", type=int, default=10, help="patterns per factor on a page (default 10)")
+    sp.add_argument("--cursor", help="the next page (printed at the end of a page)")
+    sp.add_argument("--factor", type=int, action="append", help="only this factor (repeatable)")
+    sp.add_argument("--sigma-c", type=float, help="MSF threshold: Lambda(sigma) < 0 for sigma > sigma_c")
+    sp.add_argument("--intervals", help="bounded MSF stable regions, e.g. '0.19:4.61' or '2:inf'")
+    sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")
+    sp.add_argument("--one-based", action="store_true", help="node ids in the output from 1")
+    sp.add_argument("--json", action="store_true", help="print JSON instead of a table")
     service_args(sp)
 
     sp = sub.add_parser("msf", help="master stability function of a node model (eq. 10)")
@@ -481,6 +563,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
                 return cmd_models(api, args, out)
             if args.command == "analyze":
                 return cmd_analyze(api, args, out)
+            if args.command == "patterns":
+                return cmd_patterns(api, args, out)
             if args.command == "msf":
                 return cmd_msf(api, args, out)
             if args.command == "verify":

@@ -1,0 +1,445 @@
+"""Trajectory-aware thresholds (beyond the paper): Lyapunov exponents along the pinned quotient trajectory.
+
+Eqs. (12), (13) and (29) linearise about an isolated node's chaotic trajectory (the MSF, eq. 10). In the
+network, a pinned cluster moves on another trajectory, driven by the other clusters and by its controller.
+This module linearises about the trajectories the network actually follows:
+
+- the controllers ``s_l`` (eq. 4): ``ds_l/dt = F(s_l) + eps sum_m c_lm Gamma s_m`` (C of eq. 2);
+- the clusters' synchronous solution ``y_l`` (the quotient dynamics with pinning, eq. 3 on the
+  cluster-synchronous manifold): ``dy_l/dt = F(y_l) + eps sum_m c_lm Gamma y_m + eta eps Gamma (s_l - y_l)``.
+
+Along them, the variational equation of each finest transverse block (:mod:`engine.blocks`; basis vectors
+``a`` on cluster ``l(a)``, coupling ``B_b = Q_b' W Q_b``)::
+
+    d xi_a/dt = DF(y_l(a)) xi_a + eps Gamma sum_a' (B_b)_aa' xi_a' - eta eps Gamma xi_a
+
+and of the synchronous modes about the controllers, ``de_l/dt = DF(s_l) e_l + eps Gamma sum_m c_lm e_m -
+eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
+
+- ``eta_induce``: every transverse block stable along ``y`` (the clusters synchronise internally);
+- ``eta_control``: every transverse block and the synchronous modes stable along ``s`` (the network locks
+  to the controllers; there ``y = s``);
+- ``cluster_thresholds``: for each non-trivial cluster, every block touching it stable along ``y``.
+
+Each threshold is the smallest eta from which the exponent stays below ``-decay_rate`` on the eta grid
+(``decay_rate = 0``, the default: the linear stability boundary). A simulation that starts at the
+attractor's scale and reads "locked" at ``tolerance x scale`` after ``t_transient`` sees a pattern only where
+perturbations decay at least at ``ln(1/tolerance) / t_transient`` (:func:`finite_time_rate`); with that
+``decay_rate`` the thresholds predict what such a run measures (docs/reproduction.md compares both). The grid is
+bracketed and refined around every crossing, and the crossing interpolated linearly, with an error bar of
+half the final bracket or the exponent's statistical uncertainty (batch means) over the slope, whichever is
+larger.
+
+How. The variational equations are integrated as small finite perturbations (``DELTA`` times the size of
+the initial box) renormalised every ``RENORM_TIME`` (Benettin's method), so one run of the generated network
+kernel (:mod:`engine.kernels`, eqs. 3-4 with per-lane eta) integrates the controllers, the quotient, every
+block and every eta lane together: a block's perturbed copy ``z_a = y_l(a) + xi_a`` obeys
+``dz_a/dt = F(z_a) + eps Gamma (sum_m c_lm y_m + sum_a' (B_b)_aa' (z_a' - y_l(a')) + eta (s_l - z_a))``,
+which is linear in the states, i.e. one more row of the kernel's coupling matrix. The discretisation error
+of the linearisation is O(DELTA), far below the exponents' statistical error.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from engine import kernels
+from engine.blocks import block_operators
+from engine.control import control_matrix, pinning
+from engine.errors import InvalidInput
+from engine.modes import transverse_blocks
+from engine.models import NodeModel
+from engine.msf import coupling_matrix
+from engine.network import Network
+from engine.patterns import Pattern
+from engine.simulate import Cancelled, step_size
+
+__all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
+           "finite_time_rate", "DELTA",
+           "RENORM_TIME", "GRID", "REFINE"]
+
+#: Size of the finite perturbations, relative to the largest side of the model's initial box.
+DELTA = 1e-8
+#: Renormalisation interval of the perturbations (time units; every 5 iterations for a map).
+RENORM_TIME = 0.25
+#: Etas of the first pass (evenly spaced on [0, eta_max]); each refinement adds REFINE per bracket.
+GRID = 17
+REFINE = 8
+#: Number of batches for the exponents' standard error (batch means).
+BATCHES = 10
+
+
+@dataclass(frozen=True)
+class ClusterCrossing:
+    """Trajectory-aware threshold of one non-trivial cluster: every finest block touching it stable."""
+
+    cluster: int
+    eta: float | None
+    error: float | None
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryThresholds:
+    """Result of :func:`trajectory_thresholds` (module docstring). ``eta_grid`` holds every eta integrated
+    (sorted); ``induce_exponent`` the largest transverse exponent along the quotient trajectory there,
+    ``control_exponent`` the largest exponent of all modes along the controllers' trajectory, with
+    ``*_stderr`` their standard errors. None values have their reason in ``reasons``."""
+
+    eta_induce: float | None
+    eta_induce_error: float | None
+    eta_control: float | None
+    eta_control_error: float | None
+    cluster_thresholds: tuple
+    eta_induce_upper: float | None  # end of a bounded stable region (None: stable up to eta_max)
+    eta_control_upper: float | None
+    eta_grid: np.ndarray
+    induce_exponent: np.ndarray
+    induce_stderr: np.ndarray
+    control_exponent: np.ndarray
+    control_stderr: np.ndarray
+    epsilon: float
+    t_transient: float
+    t_measure: float
+    dt: float
+    seed: int
+    decay_rate: float = 0.0
+    reasons: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class _System:
+    """The enlarged system integrated by the network kernel: rows of A, pins, and the perturbation groups."""
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    data: np.ndarray
+    pin: np.ndarray
+    num_nodes: int
+    pert: np.ndarray        # perturbed copies, grouped contiguously
+    base: np.ndarray        # the node each copy is a perturbation of
+    starts: np.ndarray      # start of each group in ``pert`` (np.add.reduceat offsets)
+    induce_groups: np.ndarray   # group ids: blocks along y
+    control_groups: np.ndarray  # group ids: blocks along s, and the synchronous modes along s
+    block_clusters: tuple       # clusters touched by each block (same order as induce_groups)
+    d_max: float
+
+
+def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None) -> _System:
+    m = pattern.num_clusters
+    c = np.asarray(control_matrix(network, pattern, sparse=True).toarray())
+    ops = block_operators(network, pattern, transverse_blocks(network, pattern))
+    rows, cols, vals = [], [], []
+    cl, cm = np.nonzero(c)
+
+    def quotient_rows(row0, col0):  # row0 + l: sum_m c_lm x_(col0 + m)
+        rows.append(row0 + cl)
+        cols.append(col0 + cm)
+        vals.append(c[cl, cm])
+
+    s0, y0 = 0, m
+    quotient_rows(s0, s0)  # controllers
+    quotient_rows(y0, y0)  # clusters' synchronous solution
+    pin = [np.arange(m), np.arange(m)]
+    pert, base, starts = [], [], []
+    induce, control = [], []
+    nxt = 2 * m
+
+    def add_blocks(around, group_list):
+        nonlocal nxt
+        for op in ops:
+            k = op.cluster_of.size
+            z = nxt + np.arange(k)
+            home = around + op.cluster_of
+            # sum_m c_lm x_m of the base cluster, plus B_b (z - base)
+            for a in range(k):
+                l = int(op.cluster_of[a])
+                nz = np.flatnonzero(c[l])
+                rows.append(np.full(nz.size, z[a]))
+                cols.append(around + nz)
+                vals.append(c[l, nz])
+            rr, cc = np.meshgrid(np.arange(k), np.arange(k), indexing="ij")
+            rows.append(z[rr.ravel()])
+            cols.append(z[cc.ravel()])
+            vals.append(op.coupling.ravel())
+            rows.append(z[rr.ravel()])
+            cols.append(home[cc.ravel()])
+            vals.append(-op.coupling.ravel())
+            pin.append(op.cluster_of.astype(np.int64))  # pinned to the controller of its cluster
+            group_list.append(len(starts))
+            starts.append(sum(p.size for p in pert))
+            pert.append(z)
+            base.append(home)
+            nxt += k
+
+    add_blocks(y0, induce)
+    add_blocks(s0, control)
+    # the synchronous modes about the controllers: a perturbed copy of the quotient, pinned to s
+    ys = nxt + np.arange(m)
+    quotient_rows(ys[0] if m else nxt, ys[0] if m else nxt)
+    pin.append(np.arange(m))
+    control.append(len(starts))
+    starts.append(sum(p.size for p in pert))
+    pert.append(ys)
+    base.append(np.arange(m))
+    nxt += m
+
+    pin = np.concatenate(pin).astype(np.int64)
+    if pinned is not None:  # partial control: rows of unpinned clusters pin to themselves (no eta term)
+        row_cluster = np.concatenate([np.arange(m), np.arange(m)] + [op.cluster_of for op in ops] * 2
+                                     + [np.arange(m)]).astype(np.int64)
+        free = np.flatnonzero(~pinned[row_cluster])
+        free = free[free >= m]  # the controllers are never pinned
+        pin[free] = free
+    a = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nxt, nxt))
+    a.sum_duplicates()
+    a.sort_indices()
+    lam = max((float(np.max(np.abs(op.block.eigenvalues))) for op in ops), default=0.0)
+    d_max = max(float(np.max(np.abs(network.laplacian.diagonal()))), float(np.max(np.abs(np.diag(c)))), lam)
+    return _System(
+        indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64), data=a.data.astype(np.float64),
+        pin=pin, num_nodes=nxt,
+        pert=np.concatenate(pert).astype(np.int64), base=np.concatenate(base).astype(np.int64),
+        starts=np.asarray(starts, dtype=np.int64), induce_groups=np.asarray(induce, dtype=np.int64),
+        control_groups=np.asarray(control, dtype=np.int64),
+        block_clusters=tuple(op.block.clusters for op in ops), d_max=d_max)
+
+
+def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: float, etas: np.ndarray,
+               dt: float, t_transient: float, t_measure: float, seed: int, should_stop) -> tuple:
+    """Largest Lyapunov exponent of every perturbation group in every eta lane: (mean, stderr), (G, L)."""
+    d, nl, n = model.dim, etas.size, su.num_nodes
+    rng = np.random.default_rng(seed)
+    box = np.array(model.initial, dtype=np.float64)
+    delta = DELTA * max(1.0, float(np.max(box[:, 1] - box[:, 0])))
+    x0 = rng.uniform(box[:, 0], box[:, 1], size=(n, d))
+    X = np.ascontiguousarray(np.repeat(x0[:, :, None], nl, axis=2))
+    groups = su.starts.size
+    sizes = np.diff(np.append(su.starts, su.pert.size))
+    direction = rng.normal(size=(su.pert.size, d))
+    norms = np.sqrt(np.add.reduceat((direction ** 2).sum(axis=1), su.starts))
+    direction *= (delta / np.repeat(norms, sizes))[:, None]
+    X[su.pert] = X[su.base] + direction[:, :, None]
+    P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0))
+    eps = np.full(nl, float(epsilon))
+    eta = np.ascontiguousarray(etas, dtype=np.float64)
+    K1, K2, T = np.empty_like(X), np.empty_like(X), np.empty_like(X)
+    ACC, SCR = np.empty((max(1, d), nl)), np.empty(nl)
+    dummy_i, err, count = np.zeros(2, dtype=np.int64), np.zeros((1, nl)), np.zeros(1, dtype=np.int64)
+    renorm = 5 if model.discrete else max(1, int(round(RENORM_TIME / dt)))
+    n_tr = int(round(t_transient / dt))
+    n_me = max(renorm * BATCHES, int(round(t_measure / dt)))
+    total_intervals = (n_tr + n_me) // renorm
+    first_measured = n_tr // renorm
+    logs = np.zeros((BATCHES, groups, nl))
+    per_batch = max(1, (total_intervals - first_measured) // BATCHES)
+    diverged = np.zeros(nl, dtype=bool)
+    for interval in range(total_intervals):
+        if should_stop is not None and interval % 64 == 0 and should_stop():
+            raise Cancelled()
+        before = X.copy()
+        status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
+                             dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+        if status != 0:
+            # some lane blew up (the kernel checks the sum over all lanes and stops every lane there): that
+            # lane is unstable, its exponent counts as +inf; the others are redone from the saved state with
+            # the diverged lanes replaced by a copy of a finite one (lanes are independent)
+            with np.errstate(over="ignore", invalid="ignore"):
+                bad = ~np.isfinite(X).all(axis=(0, 1)) | (np.abs(np.nan_to_num(X, nan=np.inf)).max(axis=(0, 1))
+                                                          > 1e150)
+            diverged |= bad
+            ok = np.flatnonzero(~diverged)
+            if ok.size == 0 or not bad.any():
+                diverged[:] = True  # not attributable to a lane: every lane is unstable here
+                break
+            X[:] = before
+            X[:, :, diverged] = before[:, :, ok[:1]]
+            status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
+                                 dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+            if status != 0:  # another lane went in the same interval: it is found on the next interval's check
+                X[:] = before
+                X[:, :, diverged] = before[:, :, ok[:1]]
+        diff = X[su.pert] - X[su.base]
+        norm = np.sqrt(np.add.reduceat((diff ** 2).sum(axis=1), su.starts, axis=0))  # (G, L)
+        norm = np.where(norm > 1e-300 * delta, norm, 1e-300 * delta)  # a collapsed perturbation (maps)
+        if interval >= first_measured:
+            b = min(BATCHES - 1, (interval - first_measured) // per_batch)
+            logs[b] += np.log(norm / delta)
+        X[su.pert] = X[su.base] + diff * np.repeat(delta / norm, sizes, axis=0)[:, None, :]
+    counts = np.array([min(per_batch, max(0, (total_intervals - first_measured) - b * per_batch))
+                       if b < BATCHES - 1 else (total_intervals - first_measured) - (BATCHES - 1) * per_batch
+                       for b in range(BATCHES)], dtype=np.float64)
+    tau = renorm * dt
+    rate = logs / np.maximum(counts, 1)[:, None, None] / tau  # (BATCHES, G, L)
+    mean = logs.sum(axis=0) / (counts.sum() * tau)
+    stderr = rate.std(axis=0, ddof=1) / math.sqrt(BATCHES)
+    mean[:, diverged] = np.inf
+    stderr[:, diverged] = 0.0
+    return mean, stderr
+
+
+def default_eta_max(analysis) -> float | None:
+    """Top of the eta grid when the caller gives none: 1.5 x eq. (13)'s eta_control + 1 (the trajectory
+    thresholds measured so far lie within 20 % of eqs. 12-13), or None when eq. (13) has no finite value."""
+    if analysis.eta_control is None:
+        return None
+    return 1.5 * float(analysis.eta_control) + 1.0
+
+
+def finite_time_rate(t_transient: float, tolerance: float) -> float:
+    """The decay rate a perturbation of the attractor's size needs to fall below ``tolerance`` (relative to
+    that size) within ``t_transient``: ``ln(1/tolerance) / t_transient`` (module docstring)."""
+    if not (0 < tolerance < 1) or not t_transient > 0:
+        raise InvalidInput("tolerance", "needs 0 < tolerance < 1 and t_transient > 0")
+    return math.log(1.0 / tolerance) / t_transient
+
+
+def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) -> tuple:
+    """(eta, error, bracket, upper) of the stable run of ``lam < 0`` on the grid: the run that reaches the top
+    of the grid (a threshold MSF: the smallest eta from which ``lam`` stays negative), or else the longest
+    run (a bounded stable region, or divergence above it), whose upper end is ``upper`` (None when the run
+    reaches the top). All None if ``lam`` is never negative. ``bracket`` is the grid interval that holds the
+    lower crossing (None at eta = 0).
+
+    The crossing is interpolated linearly inside the bracket. Near a threshold the exponent is noisy (its
+    standard error ``se`` is a few hundredths), so the error bar is the largest of: half the bracket; the
+    standard error over the slope of a straight-line fit to the exponents within ``window`` of the crossing;
+    and the distance to that fit's root.
+    """
+    negative = lam < 0
+    if not negative.any():
+        return None, None, None, None
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], negative.astype(np.int8), [0]])))
+    runs = list(zip(edges[::2], edges[1::2] - 1))  # (first, last) index of each run of negatives
+    first, last = runs[-1] if negative[-1] else max(runs, key=lambda r: (r[1] - r[0], -r[0]))
+    upper = None
+    if last < lam.size - 1:
+        a, b = float(lam[last]), float(lam[last + 1])
+        f = a / (a - b) if math.isfinite(b) and b - a > 0 else 0.5
+        upper = float(etas[last] + f * (etas[last + 1] - etas[last]))
+    if first == 0:
+        return 0.0, 0.0, None, upper
+    i = int(first - 1)
+    lo, hi = float(etas[i]), float(etas[i + 1])
+    l0, l1 = float(lam[i]), float(lam[i + 1])
+    frac = l0 / (l0 - l1) if math.isfinite(l0) and l0 - l1 > 0 else 1.0
+    eta = lo + frac * (hi - lo)
+    error = 0.5 * (hi - lo)
+    near = (np.abs(etas - eta) <= window) & np.isfinite(lam) & (etas <= etas[last])
+    if near.sum() >= 3:
+        slope, icpt = np.polyfit(etas[near], lam[near], 1)
+        if slope < 0:
+            error = float(max(error, float(np.max(se[near])) / -slope, abs(eta + icpt / slope)))
+    return eta, error, (lo, hi), upper
+
+
+def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
+                          eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seed: int = 0,
+                          grid: int = GRID, refine: int = REFINE, rounds: int = 2, dt: float | None = None,
+                          decay_rate: float = 0.0, should_stop=None, clusters=None) -> TrajectoryThresholds:
+    """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
+    trajectory (module docstring).
+
+    Parameters
+    ----------
+    eta_max : float
+        Upper end of the eta grid (e.g. 1.5 x eq. 13's ``sigma_c / eps``); a threshold above it is None.
+    t_transient, t_measure : float
+        Time discarded, then time averaged, for each exponent (time units; iterations for a map).
+    grid, refine, rounds : int
+        ``grid`` evenly spaced etas on [0, eta_max], then ``rounds`` refinements with ``refine`` etas inside
+        every bracket that holds a crossing. Each round is one kernel run over all its etas as lanes.
+    decay_rate : float
+        The thresholds ask for exponents below ``-decay_rate`` (0: the stability boundary; see
+        :func:`finite_time_rate`). The exponents reported are the raw ones.
+    clusters : list of int, optional
+        Partial control (:func:`engine.control.pinning`): only these clusters are pinned, at the eta of the
+        grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
+    """
+    if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not math.isfinite(epsilon) \
+            or epsilon <= 0:
+        raise InvalidInput("epsilon", f"must be a finite number > 0, got {epsilon!r}")
+    if isinstance(eta_max, bool) or not isinstance(eta_max, (int, float)) or not math.isfinite(eta_max) \
+            or eta_max <= 0:
+        raise InvalidInput("eta_max", f"must be a finite number > 0, got {eta_max!r}")
+    for name, v in (("t_transient", t_transient), ("t_measure", t_measure)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0 \
+                or (name == "t_measure" and v <= 0):
+            raise InvalidInput(name, f"must be a finite number {'> 0' if name == 't_measure' else '>= 0'}")
+    if isinstance(decay_rate, bool) or not isinstance(decay_rate, (int, float)) or not math.isfinite(decay_rate) \
+            or decay_rate < 0:
+        raise InvalidInput("decay_rate", f"must be a finite number >= 0, got {decay_rate!r}")
+    if pattern.nontrivial.size == 0:
+        raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
+    gamma = coupling_matrix(coupling, model.dim)
+    su = _system(network, pattern, None if clusters is None else pinning(pattern, 1.0, clusters,
+                                                                        field="").pinned)
+    mod = kernels.load(model, gamma)
+    if dt is None:
+        dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))
+    etas = np.linspace(0.0, float(eta_max), int(grid))
+    window = float(etas[1] - etas[0]) if etas.size > 1 else float(eta_max)
+    mean, se = _exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, seed, should_stop)
+
+    def curves(mean, se):
+        mean = mean + decay_rate
+        ind = mean[su.induce_groups].max(axis=0)
+        ind_se = se[su.induce_groups].max(axis=0)
+        ctl = mean[su.control_groups].max(axis=0)
+        ctl_se = se[su.control_groups].max(axis=0)
+        per = {}
+        for g, clusters in zip(su.induce_groups.tolist(), su.block_clusters):
+            for l in clusters:
+                per.setdefault(l, []).append(g)
+        cl = {l: (mean[gs].max(axis=0), se[gs].max(axis=0)) for l, gs in sorted(per.items())}
+        return (ind, ind_se), (ctl, ctl_se), cl
+
+    for _ in range(int(rounds)):
+        (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)
+        brackets = set()
+        for lam, s in [(ind, ind_se), (ctl, ctl_se)] + list(cl.values()):
+            _, _, br, _ = _crossing(etas, lam, s, window)
+            if br is not None and br[1] - br[0] > 1e-9 * eta_max:
+                brackets.add(br)
+        if not brackets:
+            break
+        new = np.unique(np.concatenate([np.linspace(lo, hi, int(refine) + 2)[1:-1] for lo, hi in sorted(brackets)]))
+        new = new[~np.isin(new, etas)]
+        if new.size == 0:
+            break
+        m2, s2 = _exponents(su, mod, model, gamma, epsilon, new, dt, t_transient, t_measure, seed, should_stop)
+        order = np.argsort(np.concatenate([etas, new]), kind="stable")
+        etas = np.concatenate([etas, new])[order]
+        mean = np.concatenate([mean, m2], axis=1)[:, order]
+        se = np.concatenate([se, s2], axis=1)[:, order]
+
+    (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)  # shifted by decay_rate: the crossings are at 0
+    reasons = {}
+    def bounded(key, upper):
+        if upper is not None:
+            reasons[key] = (f"stable (exponents below -{decay_rate:g}) only up to eta ~ {upper:.4g}: above it the "
+                            "exponents are positive again or the integration diverges (a bounded stable region)")
+
+    eta_i, err_i, _, up_i = _crossing(etas, ind, ind_se, window)
+    bounded("eta_induce_upper", up_i)
+    if eta_i is None:
+        reasons["eta_induce"] = f"no eta in [0, {eta_max:g}] brings every transverse exponent below -{decay_rate:g}"
+    eta_c, err_c, _, up_c = _crossing(etas, ctl, ctl_se, window)
+    bounded("eta_control_upper", up_c)
+    if eta_c is None:
+        reasons["eta_control"] = (f"no eta in [0, {eta_max:g}] brings every exponent along the controllers' "
+                                  f"trajectory below -{decay_rate:g}")
+    per_cluster = []
+    for k, (l, (lam, s)) in enumerate(cl.items()):
+        eta, err, _, up = _crossing(etas, lam, s, window)
+        per_cluster.append(ClusterCrossing(int(l), eta, err))
+        bounded(f"cluster_thresholds[{k}].upper", up)
+        if eta is None:
+            reasons[f"cluster_thresholds[{k}]"] = f"no eta in [0, {eta_max:g}] stabilises every block touching cluster {l}"
+    return TrajectoryThresholds(
+        eta_induce=eta_i, eta_induce_error=err_i, eta_control=eta_c, eta_control_error=err_c,
+        cluster_thresholds=tuple(per_cluster), eta_induce_upper=up_i, eta_control_upper=up_c, eta_grid=etas, induce_exponent=ind - decay_rate,
+        induce_stderr=ind_se, control_exponent=ctl - decay_rate, control_stderr=ctl_se, decay_rate=float(decay_rate), epsilon=float(epsilon), t_transient=float(t_transient),
+        t_measure=float(t_measure), dt=float(dt), seed=int(seed), reasons=reasons)
