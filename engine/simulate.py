@@ -142,7 +142,9 @@ class MeasuredThresholds:
     trivial cluster is reported as None). A diverged value is never below. ``eta_induce_intervals`` /
     ``eta_control_intervals`` (``epsilon_intervals`` for an epsilon sweep): the maximal runs of consecutive
     swept values where the pattern is induced / controlled, as [first, last] value, which is what a bounded
-    MSF (eq. 10 stable on an interval) gives; ``diverged``: the diverged values.
+    MSF (eq. 10 stable on an interval) gives; ``diverged``: the diverged values. ``reasons``: why each None
+    is None, keyed by the wire's name of the value (``eta_induce``, ``eta_control``, ``epsilon_window[i]``,
+    ``cluster_eta[k]`` / ``cluster_epsilon[k]`` for ``cluster_lock[k]``), plus ``diverged`` / ``tolerance``.
     """
 
     parameter: str
@@ -721,8 +723,11 @@ def measured_thresholds(result: SweepResult, tolerance: float | None = None) -> 
                                "neither induced nor controlled")
     if tol is None:
         reasons["tolerance"] = "every value diverged: no attractor scale to measure the tolerance from"
+        locks = [None] * result.cluster_errors.shape[1]
+        names = ("eta_induce", "eta_control") if result.parameter == "eta" else ("epsilon_window[0]", "epsilon_window[1]")
+        reasons.update(_null_reasons(result, None, locks, **{n: (None, ()) for n in names}))
         return MeasuredThresholds(result.parameter, None, rel, diverged=gone, reasons=reasons,
-                                  cluster_lock=(None,) * result.cluster_errors.shape[1])
+                                  cluster_lock=tuple(locks))
     nt = result.nontrivial
     with np.errstate(invalid="ignore"):
         locks = []
@@ -735,12 +740,45 @@ def measured_thresholds(result: SweepResult, tolerance: float | None = None) -> 
             ctrl = (result.controller_errors.max(axis=1) if result.controller_errors.shape[1]
                     else np.full(vals.size, np.nan))
             control = _stays_below(vals, ctrl, tol) if result.controller_errors.shape[1] else None
+            reasons.update(_null_reasons(result, tol, locks, eta_induce=(induce, all_clusters),
+                                         eta_control=(control, ctrl if result.controller_errors.shape[1] else None)))
             return MeasuredThresholds("eta", tol, rel, eta_induce=induce, eta_control=control,
                                       cluster_lock=tuple(locks), induce_intervals=induced,
                                       control_intervals=_runs_below(vals, ctrl, tol), diverged=gone, reasons=reasons)
         glob = _stays_below(vals, result.network_error, tol)
+    reasons.update(_null_reasons(result, tol, locks, **{"epsilon_window[0]": (induce, all_clusters),
+                                                        "epsilon_window[1]": (glob, result.network_error)}))
     return MeasuredThresholds("epsilon", tol, rel, epsilon_window=(induce, glob), cluster_lock=tuple(locks),
                               induce_intervals=induced, diverged=gone, reasons=reasons)
+
+
+def _null_reasons(result: SweepResult, tol: float | None, locks, **thresholds) -> dict:
+    """Why each None threshold is None, keyed by its name on the wire (``cluster_eta[k]`` /
+    ``cluster_epsilon[k]`` for ``cluster_lock[k]``; ``thresholds`` maps a name to (value, errors))."""
+    top = float(np.max(result.values))
+    nontrivial = set(result.nontrivial.tolist())
+
+    def unlocked(err) -> str:
+        if tol is None:
+            return "every value diverged: no attractor scale to measure the tolerance from"
+        if err is None:
+            return "no controllers in this sweep"
+        last = float(np.asarray(err)[np.argmax(result.values)])
+        if not math.isfinite(last):
+            return f"diverged at the largest swept value, {top:g}"
+        return (f"not synchronized at the largest swept value, {top:g} (error {last:.3g}, tolerance {tol:.3g}): "
+                "beyond the swept range")
+
+    out = {}
+    for k, lock in enumerate(locks):
+        if lock is None:
+            out[f"cluster_{result.parameter}[{k}]"] = (
+                unlocked(result.cluster_errors[:, k]) if k in nontrivial
+                else f"cluster {k} has a single node: nothing to synchronize")
+    for name, (value, err) in thresholds.items():
+        if value is None:
+            out[name] = unlocked(err)
+    return out
 
 
 def _median_inf(xs):

@@ -249,10 +249,38 @@ def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest,
                      "reasons": dict(per_seed[0].reasons) if len(seeds) == 1 else {}})
     if sweep_param == "eta":
         measured.setdefault("epsilon_window", None)
+    _explain_nulls(measured, sweep_param, per_seed)
     out = {"kind": "sweep", "parameter": sweep_param, "measured": bridge.jsonable(measured),
            "predicted": _predicted(req, network, pattern, sweep_param, lambda: cur.stop, per_seed[0].relative),
            "num_points": len(points)}
     _succeed(store, cur.job_id, out)
+
+
+#: the thresholds each kind of sweep measures (wire.Thresholds); the others are null for it
+_MEASURES = {"eta": ("eta_induce", "eta_control", "cluster_eta"), "epsilon": ("epsilon_window", "cluster_epsilon")}
+
+
+def _explain_nulls(thresholds: dict, parameter: str, per_seed: list = ()) -> None:
+    """A reason for every null in ``thresholds`` (measured or predicted; the wire's rule: ``reasons[field]``
+    says why): the seeds' own reasons (over several seeds, how many of them missed it), or that this kind of
+    sweep has no such value."""
+    reasons = thresholds.setdefault("reasons", {})
+    for name in ("eta_induce", "eta_control", "epsilon_window", "cluster_eta", "cluster_epsilon"):
+        value = thresholds.get(name)
+        if value is None:
+            keys = [name]
+        elif isinstance(value, (list, tuple)):
+            keys = [f"{name}[{k}]" for k, v in enumerate(value) if v is None]
+        else:
+            continue
+        for key in keys:
+            if key in reasons:
+                continue
+            why = [m.reasons[key] for m in per_seed if key in m.reasons]
+            if why:
+                reasons[key] = why[0] if len(per_seed) == 1 else f"{len(why)} of {len(per_seed)} seeds: {why[0]}"
+            elif name not in _MEASURES[parameter]:
+                reasons[key] = f"not given for an {parameter} sweep"
 
 
 def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, should_stop=None,
@@ -280,11 +308,19 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
                     "reasons": dict(a.reasons)})
         if parameter == "eta":
             out["cluster_eta"] = per_cluster
+            index = {c.cluster: k for k, c in enumerate(a.cluster_thresholds)}
+            for l, eta in enumerate(per_cluster):
+                if eta is None:
+                    out["reasons"][f"cluster_eta[{l}]"] = (
+                        f"cluster {l} has a single node: nothing to synchronize" if len(pattern.clusters[l]) == 1
+                        else a.reasons.get(f"cluster_thresholds[{index.get(l)}]") or a.reasons.get("cluster_thresholds")
+                        or "eq. (29) gives no finite eta for this cluster")
         partial = _partial_prediction(req, network, pattern, stability)
         if partial is not None:
             out["partial"] = partial
     else:
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
+        out["reasons"]["epsilon_window"] = "the window of Sec. III needs the request's stability"
     if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
         from engine.trajectory import finite_time_rate, trajectory_thresholds
 
@@ -298,6 +334,7 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
         out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
                              "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
                              "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
+    _explain_nulls(out, parameter)
     return bridge.jsonable(out)
 
 
