@@ -2226,6 +2226,9 @@ components:
             type: array
           - type: 'null'
           title: Final Cluster Errors
+          description: 'single run: each cluster''s error (the mean |x_i - xbar_l| over its nodes, on
+            the observed component) time-averaged over the t_measure window after t_transient, not its
+            value at the last instant; 0 for a single-node cluster'
         final_controller_errors:
           anyOf:
           - items:
@@ -2235,11 +2238,15 @@ components:
             type: array
           - type: 'null'
           title: Final Controller Errors
+          description: 'single run: each cluster''s mean |x_i - x_l''| to its controller, time-averaged
+            over the t_measure window like final_cluster_errors'
         final_network_error:
           anyOf:
           - type: number
           - type: 'null'
           title: Final Network Error
+          description: 'single run: the mean |x_i - xbar| over all nodes, time-averaged over the t_measure
+            window'
         num_samples:
           anyOf:
           - type: integer

@@ -3,11 +3,13 @@
     make serve                               # in one terminal
     python clients/python/examples/nepal.py  # in another (--url, or $SYNCPIN_URL)
 
-The paper does not print the adjacency; DESIGN.md errata 6 reconstructs it from eq. (26), B, D and
-|Aut| = 86400 (15 nodes, 62 unweighted links). Prints, next to the paper's values: the symmetry group and
+The paper does not print the adjacency; erratum 6 of docs/paper-notes.md reconstructs it from eq. (26), B,
+D and |Aut| = 86400 (15 nodes, 62 unweighted links; examples/nepal.edges is the same network as a file). Prints, next to the paper's values: the symmetry group and
 clusters V1..V5 (Fig. 4a), the control matrix C (eq. 26), the transverse eigenvalues (eq. 27), the
-thresholds at eps = 0.3 (eqs. 12, 13, 29 and errata 9), the uncontrolled epsilon sweep (Fig. 4b), the
-controlled eta sweep (Fig. 4d), and a control design verified by one controlled run. Paper numbering.
+thresholds at eps = 0.3 (eqs. 12, 13, 29 and erratum 9), the uncontrolled epsilon sweep (Fig. 4b), the
+controlled eta sweep (Fig. 4d), and a control design verified by one controlled run. Paper numbering: nodes
+1..15 and clusters V1..V5 (wire node k and cluster k are printed as k + 1). The errors are time averages over
+the measuring window; the pattern is induced once every cluster is locked, whichever locks last.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import argparse
 import sys
 
 import syncpin
-from syncpin.cli import ProgressBar
+from syncpin.cli import ProgressBar, format_number
 
 LORENZ = {"name": "lorenz", "params": {"sigma": 10, "rho": 35, "beta": 8 / 3}}
 SIGMA_C = 8.3
@@ -24,7 +26,7 @@ EPS = 0.3  # the reference state of Fig. 4(d): no cluster synchronized without c
 
 
 def nepal_edges():
-    """Errata 6: V1 = {1..5}, V2 = {6,7,8}, V3 = {9..13} complete; V2 linked to all of V1 and V3; node 14
+    """Erratum 6 (docs/paper-notes.md): V1 = {1..5}, V2 = {6,7,8}, V3 = {9..13} complete; V2 linked to all of V1 and V3; node 14
     linked to all of V2 and V3; node 15 linked to 14 only (10+3+10+15+15+3+5+1 = 62 links)."""
     v1, v2, v3 = range(1, 6), range(6, 9), range(9, 14)
     edges = set()
@@ -41,7 +43,7 @@ def fmt(x, digits=3):
         return "—"
     if isinstance(x, (list, tuple)):
         return "(" + ", ".join(fmt(v, digits) for v in x) + ")"
-    return f"{x:.{digits}g}"
+    return format_number(x, digits)
 
 
 def table(title, rows):
@@ -75,7 +77,7 @@ def main(argv=None) -> int:
                   f"   {b.clusters}: {fmt(b.eigenvalues)}")
         print(f"synchronous eigenvalues (D, eq. 25): {fmt(a.synchronous_eigenvalues)}")
         per_cluster = {tuple(b.clusters): b.eta for b in a.block_thresholds}
-        table(f"thresholds at eps = {EPS}, sigma_c = {SIGMA_C} (Sec. IV.B, errata 9)", [
+        table(f"thresholds at eps = {EPS}, sigma_c = {SIGMA_C} (Sec. IV.B, erratum 9)", [
             ("lambda_min", 8, a.lambda_min),
             ("eta_induce (eq. 12), 'eta_3'", 20, a.eta_induce),
             ("eta_control (eq. 13), 'eta_4'", 28, a.eta_control),
@@ -113,7 +115,9 @@ def main(argv=None) -> int:
         table(f"Fig. 4(d): eps = {EPS}, controlled", [
             ("V2 locks at eta", 13, ceta[1]),
             ("V3 locks at eta", 15, ceta[2]),
-            ("V1 locks at eta (pattern induced)", 16, ceta[0]),
+            ("V1 locks at eta", 16, ceta[0]),
+            # measured: all three clusters locked from here on, whichever locked last (the paper's V1 at 16)
+            ("pattern induced at eta (V1-V3 locked)", 16, r.measured.eta_induce),
             ("pattern controlled at eta", 29, r.measured.eta_control),
             ("eta_induce predicted (eq. 12)", 20, r.predicted.eta_induce),
             ("eta_control predicted (eq. 13)", 28, r.predicted.eta_control),

@@ -8,7 +8,9 @@ Fig. 3(b); for the patterns S1, S2 and S3 the control matrix C (eqs. 14, 20), th
 synchronous spectra (eqs. 18-19, 22-23), the thresholds eta_1, eta_2 (eqs. 12-13) and the measured ones
 from an eta sweep (Figs. 3d, 3f); the master stability function of the Lorenz oscillator (sigma_c);
 the HR-circuit experiment's thresholds (Sec. IV.C); and finally a control design verified by one
-controlled run. The paper numbers nodes 1..6; the wire uses 0..5 (printed here as the paper does).
+controlled run. The paper numbers nodes 1..6 and clusters V1..; the wire counts both from 0 (printed here as
+the paper does, k + 1). Errors are time averages over the measuring window. The errata cited are those of
+docs/paper-notes.md.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import argparse
 import sys
 
 import syncpin
+from syncpin.cli import format_number
 
 # Fig. 3(a): ring 1..6 (weight 1), shortcuts 1-4 (weight 0.8), 2-6 and 3-5 (weight 1); paper numbering.
 PAPER_EDGES = [(1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (6, 1), (1, 4, 0.8), (2, 6), (3, 5)]
@@ -45,7 +48,7 @@ def fmt(x, digits=3):
         return "yes" if x else "no"
     if isinstance(x, (list, tuple)):
         return "(" + ", ".join(fmt(v, digits) for v in x) + ")"
-    return f"{x:.{digits}g}" if abs(x) >= 1 or x == 0 else f"{x:.{digits}f}"
+    return format_number(x, digits)
 
 
 def table(title, rows):
@@ -78,7 +81,7 @@ def main(argv=None) -> int:
         # ---- MSF of the Lorenz oscillator, x -> y (eq. 10) -------------------------------------------
         msf = api.msf(model=LORENZ, coupling="x->y", sigma_range=[0, 16], num_points=33)
         print(f"MSF (eq. 10), Lorenz x->y: Lambda < 0 for sigma > {fmt(msf.sigma_c, 4)} "
-              f"(paper quotes 8.3 from the literature; DESIGN errata 10); the thresholds below use 8.3")
+              f"(paper quotes 8.3 from the literature; erratum 10 of docs/paper-notes.md); the thresholds below use 8.3")
 
         # ---- Fig. 3(b): no control, epsilon sweep ----------------------------------------------------
         s1 = [[i - 1 for i in c] for c in ([1], [2, 6], [3, 5], [4])]
@@ -107,7 +110,7 @@ def main(argv=None) -> int:
             nontrivial = sum(1 for c in an.clusters if len(c) > 1)
             intertwined = len(an.transverse_blocks) < nontrivial
             print(f"transverse blocks of B: {blocks}"
-                  + ("   <- intertwined: one block couples several clusters (DESIGN errata 8)" if intertwined else ""))
+                  + ("   <- intertwined: one block couples several clusters (erratum 8)" if intertwined else ""))
             job = api.simulate(network=network, pattern=an.clusters, model=LORENZ, coupling="x->y", epsilon=1.0,
                                control=0.0, stability=SIGMA_C,
                                sweep=("eta", syncpin.linspace(0.0, 14.0, int(14 / step) + 1)), seed=1, **horizon)
@@ -135,12 +138,12 @@ def main(argv=None) -> int:
         s3 = designs["S3"][0].clusters
         hr = api.analyze(network=network, pattern=s3, stability={"sigma_c": 9.5}, epsilon=1.53)
         hr_msf = api.msf(model="hindmarsh_rose", coupling="x", sigma_range=[0, 12], num_points=25)
-        table("Sec. IV.C: HR circuits, S3, eps = 1.53, sigma_c = 9.5 (from the circuit, DESIGN errata 11)", [
+        table("Sec. IV.C: HR circuits, S3, eps = 1.53, sigma_c = 9.5 (from the circuit, erratum 11)", [
             ("eta_1 (eq. 12)", 4.4, hr.eta_induce),
             ("eta_2 (eq. 13)", 6.2, hr.eta_control),
         ])
         print(f"  note: the MSF of eq. (30) as printed crosses zero at sigma = {fmt(hr_msf.sigma_c)}, "
-              "not 9.5 (errata 11)")
+              "not 9.5 (erratum 11)")
 
         # ---- A verified control design: S3, eta 20 % above eta_2 ------------------------------------
         an = designs["S3"][0]

@@ -52,13 +52,13 @@ from .errors import (
     TransportError,
     ValidationError,
 )
-from .jobs import AsyncJob, Event, Job
+from .jobs import AsyncJob, Event, Job, sorted_points
 
 __all__ = [
     "__version__", "wire", "Client", "AsyncClient", "Job", "AsyncJob", "Event", "RetryPolicy", "DEFAULT_URL",
     "from_edges", "from_adjacency", "from_networkx", "from_pandapower", "GridNetwork", "read_network",
     "parse_edge_list", "to_wire_network",
-    "parse_coupling", "linspace",
+    "parse_coupling", "linspace", "sorted_points",
     "SyncpinError", "FieldError", "APIError", "BadRequest", "NotFound", "Conflict", "ValidationError",
     "RateLimited", "ServerError", "ServiceUnavailable", "TransportError", "ConnectionFailed", "Timeout",
     "InvalidInput", "JobError", "JobFailed", "JobCancelled", "Unauthorized", "TimeLimitExceeded",

@@ -3,7 +3,7 @@
     syncpin analyze NETWORK [--pattern P] [--sigma-c X | --intervals LO:HI,...] [--epsilon E]
     syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] ...
     syncpin patterns NETWORK [--top 10] [--sigma-c X] [--epsilon E] [--cursor C] [--factor K]
-    syncpin msf --model lorenz --coupling x->y [--from 0 --to 20 --num 41]
+    syncpin msf --model lorenz --coupling 'x->y' [--from 0 --to 20 --num 41]
     syncpin models
 
 NETWORK is a file read by its extension: ``.mtx`` (Matrix Market), ``.graphml``, ``.gml`` (through
@@ -15,13 +15,23 @@ http://127.0.0.1:8000; its API key, when it needs one, is ``$SYNCPIN_API_KEY`` (
 only, so that the key never shows in the process list). Patterns: ``orbits`` (default), ``equitable``,
 clusters as ``"0|1,5|2,4|3"`` or JSON
 ``[[0],[1,5],[2,4],[3]]``, or a JSON pattern object. ``--one-based`` reads and prints node ids from 1 as the
-paper does. Exit status: 0 success, 1 job failed/cancelled, 2 invalid input, 3 service unreachable or error.
+paper does. Quote ``--coupling 'x->y'``: unquoted, the shell reads ``>`` as a redirection.
+
+Output: node ids count from 0, and so do the cluster labels V0, V1, ... (cluster k of the wire's lists is
+Vk); with ``--one-based`` both count from 1 (node k + 1, V(k + 1): the paper's numbering). Every number
+has 4 significant digits (3 in the error columns), plain for 1e-3 <= |x| < 1e5 and scientific outside
+(:func:`format_number`); "—" is a null, whose reason is printed below the table. Sweep points arrive as
+the workers finish them; ``verify`` prints them (table and ``--json``) in the sweep's order. The errors are
+time averages over the measuring window (``--t-measure``, after ``--t-transient``). The paper's errata and
+reference numbers are in docs/paper-notes.md.
+Exit status: 0 success, 1 job failed/cancelled, 2 invalid input, 3 service unreachable or error.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from typing import Any, Sequence, TextIO
@@ -31,32 +41,46 @@ from ._network import read_network
 from ._requests import linspace
 from ._transport import RetryPolicy, default_url
 from .client import Client
+from .jobs import sorted_points
 
 EXIT_OK, EXIT_JOB, EXIT_INPUT, EXIT_SERVICE = 0, 1, 2, 3
 
 
 # ------------------------------------------------------------------------------------------ formatting
 
-def _num(x: float | None, digits: int = 4) -> str:
+def format_number(x: float | None, digits: int = 4) -> str:
+    """The one format of every number the CLI prints: ``digits`` significant digits, trailing zeros
+    dropped, in plain notation for 1e-3 <= |x| < 1e5 and in scientific notation outside (1.03e-3 is
+    "0.00103", 4.57e-4 is "4.57e-04"); a non-zero value never prints as "0". None (no finite value, see
+    ``reasons``) is "—"."""
     if x is None:
         return "—"
     if x == 0:
         return "0"
-    if abs(x) >= 1e5 or abs(x) < 1e-3:
-        return f"{x:.{digits - 1}e}"
-    return f"{x:.{digits}g}" if abs(x) >= 1000 else f"{x:.{digits - 1}f}".rstrip("0").rstrip(".") or "0"
+    if not math.isfinite(x):
+        return str(x)
+    if 1e-3 <= abs(x) < 1e5:
+        text = f"{x:.{max(0, digits - 1 - math.floor(math.log10(abs(x))))}f}"
+        return text.rstrip("0").rstrip(".") if "." in text else text
+    return f"{x:.{digits - 1}e}"
 
 
 def _nodes(nodes: Sequence[int], base: int) -> str:
     return "{" + ", ".join(str(i + base) for i in nodes) + "}"
 
 
-def _cluster_names(ids: Sequence[int]) -> str:
-    return ", ".join(f"V{k + 1}" for k in ids)
+def cluster_label(k: int, base: int = 0) -> str:
+    """The label of cluster ``k`` (its 0-based index on the wire): ``V<k + base>``, counted from the same base
+    as the node ids printed beside it (0, or 1 with ``--one-based``, the paper's V1..Vm)."""
+    return f"V{k + base}"
+
+
+def _cluster_names(ids: Sequence[int], base: int) -> str:
+    return ", ".join(cluster_label(k, base) for k in ids)
 
 
 def _matrix(rows: Sequence[Sequence[float]], indent: str = "    ") -> str:
-    cells = [[_num(v) for v in row] for row in rows]
+    cells = [[format_number(v) for v in row] for row in rows]
     width = max((len(c) for row in cells for c in row), default=1)
     return "\n".join(indent + "  ".join(c.rjust(width) for c in row) for row in cells)
 
@@ -65,7 +89,7 @@ def _interval(iv: Sequence[float | None] | None) -> str:
     if not iv:
         return "—"
     lo, hi = iv[0], iv[1] if len(iv) > 1 else None
-    return f"({_num(lo)}, {'+inf' if hi is None else _num(hi)})"
+    return f"({format_number(lo)}, {'+inf' if hi is None else format_number(hi)})"
 
 
 def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
@@ -95,7 +119,7 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
             out.append(f"    ... ({len(a.clusters) - trivial - shown} more non-trivial; --full lists all)")
             break
         shown += 1
-        out.append(f"    V{k + 1} = {_nodes(cl, base)}" + ("   (trivial)" if len(cl) == 1 else ""))
+        out.append(f"    {cluster_label(k, base)} = {_nodes(cl, base)}" + ("   (trivial)" if len(cl) == 1 else ""))
     if trivial and not full and len(a.clusters) > 12:
         out.append(f"    and {trivial} single-node (trivial) clusters")
     m = len(a.clusters)
@@ -114,20 +138,21 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
             break
         vals = b.eigenvalues if full or len(b.eigenvalues) <= 12 else b.eigenvalues[:12]
         more = "" if len(vals) == len(b.eigenvalues) else f", ... ({len(b.eigenvalues)} in all)"
-        out.append(f"    {_cluster_names(b.clusters)}: " + ", ".join(_num(v) for v in vals) + more)
+        out.append(f"    {_cluster_names(b.clusters, base)}: " + ", ".join(format_number(v) for v in vals) + more)
 
     def spectrum(values: Sequence[float]) -> str:
         if full or len(values) <= 12:
-            return ", ".join(_num(v) for v in values)
-        return ", ".join(_num(v) for v in values[:12]) + f", ... ({len(values)} in all)"
+            return ", ".join(format_number(v) for v in values)
+        return ", ".join(format_number(v) for v in values[:12]) + f", ... ({len(values)} in all)"
 
     out.append("synchronous eigenvalues (D): " + spectrum(a.synchronous_eigenvalues))
     out.append("control eigenvalues (C):     " + spectrum(a.control_eigenvalues))
     stable = {True: "yes", False: "no", None: "—"}[a.structurally_stable]
-    out.append(f"lambda_min = {_num(a.lambda_min)}   |lambda_s2| = {_num(a.lambda_s2)}   "
+    out.append(f"lambda_min = {format_number(a.lambda_min)}   |lambda_s2| = {format_number(a.lambda_s2)}   "
                f"structurally stable: {stable}")
     out.append(f"epsilon window without control: {_interval(a.epsilon_window)}")
-    out.append(f"eta_induce (eq. 12) = {_num(a.eta_induce)}   eta_control (eq. 13) = {_num(a.eta_control)}")
+    out.append(f"eta_induce (eq. 12) = {format_number(a.eta_induce)}   "
+               f"eta_control (eq. 13) = {format_number(a.eta_control)}")
     if a.eta_induce_intervals:
         out.append("eta_induce intervals: " + ", ".join(_interval(iv) for iv in a.eta_induce_intervals))
     if a.eta_control_intervals:
@@ -135,27 +160,31 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
     if a.block_thresholds:
         blocks = a.block_thresholds if full else a.block_thresholds[:20]
         out.append("per-block eta (eq. 29): " + "   ".join(
-            f"{_cluster_names(b.clusters)}: {_num(b.eta)}" for b in blocks)
+            f"{_cluster_names(b.clusters, base)}: {format_number(b.eta)}" for b in blocks)
             + ("" if len(blocks) == len(a.block_thresholds) else f"   ... ({len(a.block_thresholds)} blocks)"))
     for key, why in sorted(a.reasons.items()):
         out.append(f"    {key}: {why}")
     return "\n".join(out)
 
 
-def format_points(points: Sequence[wire.PointEvent], parameter: str, clusters: Sequence[Sequence[int]]) -> str:
-    """The sweep as a table: the cluster errors δx̂_l, controller errors δx̃_l and δx̂_net per value."""
+def format_points(points: Sequence[wire.PointEvent], parameter: str, clusters: Sequence[Sequence[int]],
+                  base: int = 0) -> str:
+    """The sweep as a table, one row per value in the order given: the cluster errors δx̂_l, controller
+    errors δx̃_l and δx̂_net, each time-averaged over the measuring window."""
     m = max((len(p.cluster_errors) for p in points), default=0)
     c = max((len(p.controller_errors) for p in points), default=0)
-    head = [parameter] + [f"dx^V{k + 1}" for k in range(m)] + [f"dx~V{k + 1}" for k in range(c)] + ["dx^net"]
-    rows = [[_num(p.value)] + [_num(v, 3) for v in p.cluster_errors] + [_num(v, 3) for v in p.controller_errors]
-            + [_num(p.network_error, 3)] for p in points]
+    head = ([parameter] + [f"dx^{cluster_label(k, base)}" for k in range(m)]
+            + [f"dx~{cluster_label(k, base)}" for k in range(c)] + ["dx^net"])
+    rows = [[format_number(p.value)] + [format_number(v, 3) for v in p.cluster_errors]
+            + [format_number(v, 3) for v in p.controller_errors] + [format_number(p.network_error, 3)] for p in points]
     widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(head)]
     lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
     lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths)) for r in rows]
     return "\n".join(lines)
 
 
-def format_comparison(result: wire.SimulationResult, analysis: wire.Analysis | None, parameter: str) -> str:
+def format_comparison(result: wire.SimulationResult, analysis: wire.Analysis | None, parameter: str,
+                      base: int = 0) -> str:
     """Predicted (eqs. 12, 13, 29) against measured thresholds."""
     measured = result.measured or wire.Thresholds()
     predicted = result.predicted or wire.Thresholds()
@@ -176,7 +205,7 @@ def format_comparison(result: wire.SimulationResult, analysis: wire.Analysis | N
         for k, v in enumerate(measured.cluster_eta or []):
             if v is None and per_pred.get(k) is None:
                 continue  # a single-node cluster has nothing to synchronize
-            rows.append((f"cluster V{k + 1} locks (eq. 29)", per_pred.get(k), v))
+            rows.append((f"cluster {cluster_label(k, base)} locks (eq. 29)", per_pred.get(k), v))
     else:
         pw = predicted.epsilon_window or (analysis.epsilon_window if analysis else None) or [None, None]
         mw = measured.epsilon_window or [None, None]
@@ -186,11 +215,11 @@ def format_comparison(result: wire.SimulationResult, analysis: wire.Analysis | N
             pc = (predicted.cluster_epsilon or [])
             if v is None and (k >= len(pc) or pc[k] is None):
                 continue
-            rows.append((f"cluster V{k + 1} locks", pc[k] if k < len(pc) else None, v))
+            rows.append((f"cluster {cluster_label(k, base)} locks", pc[k] if k < len(pc) else None, v))
     width = max(len(r[0]) for r in rows)
     lines = [f"{'threshold'.ljust(width)}  {'predicted':>10}  {'measured':>10}"]
     for name, p, mv in rows:
-        lines.append(f"{name.ljust(width)}  {_num(p):>10}  {_num(mv):>10}")
+        lines.append(f"{name.ljust(width)}  {format_number(p):>10}  {format_number(mv):>10}")
     for key, why in sorted({**predicted.reasons, **measured.reasons}.items()):
         lines.append(f"  {key}: {why}")
     return "\n".join(lines)
@@ -312,7 +341,7 @@ def cmd_models(api: Client, args: argparse.Namespace, out: TextIO) -> int:
         out.write("\n")
         return EXIT_OK
     for m in models:
-        params = ", ".join(f"{p.name}={_num(p.default)}" for p in m.params)
+        params = ", ".join(f"{p.name}={format_number(p.default)}" for p in m.params)
         kind = "map" if m.discrete else "flow"
         out.write(f"{m.name:16s} {kind:4s} state ({', '.join(m.state)})  {params}\n")
     return EXIT_OK
@@ -362,7 +391,8 @@ def format_patterns(page: wire.PatternsResponse, base: int = 0) -> str:
         for k, p in enumerate(f.patterns):
             stable = "-" if p.structurally_stable is None else ("yes" if p.structurally_stable else "no")
             clusters = " ".join(_short(c, base) for c in p.clusters)
-            lines.append(f"  {k:>3}  {p.num_controllers:>4}  {_num(p.eta_induce):>10}  {_num(p.eta_control):>11}  "
+            lines.append(f"  {k:>3}  {p.num_controllers:>4}  {format_number(p.eta_induce):>10}  "
+                         f"{format_number(p.eta_control):>11}  "
                          f"{_interval(p.epsilon_window):>18}  {stable:>6}  {clusters}")
         if f.has_more:
             lines.append("  ...")
@@ -390,8 +420,8 @@ def cmd_msf(api: Client, args: argparse.Namespace, out: TextIO) -> int:
         return EXIT_OK
     out.write(f"{'sigma':>8}  {'Lambda':>10}  {'stderr':>8}\n")
     for s, e, se in zip(r.sigma, r.exponent, r.stderr):
-        out.write(f"{_num(s):>8}  {e:>10.4f}  {se:>8.4f}\n")
-    out.write(f"sigma_c = {_num(r.sigma_c)}   stable intervals: "
+        out.write(f"{format_number(s):>8}  {e:>10.4f}  {se:>8.4f}\n")
+    out.write(f"sigma_c = {format_number(r.sigma_c)}   stable intervals: "
               + (", ".join(_interval(iv) for iv in r.stable_intervals) or "none") + "\n")
     for key, why in sorted(r.reasons.items()):
         out.write(f"    {key}: {why}\n")
@@ -424,7 +454,7 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
         for ev in job.events(timeout=args.wait):
             if ev.type == "point":
                 points.append(ev.data)
-                bar.update(done=len(points), note=f"{args.sweep}={_num(ev.data.value)}")
+                bar.update(done=len(points), note=f"{args.sweep}={format_number(ev.data.value)}")
             elif ev.type == "progress":
                 bar.update(fraction=ev.data.fraction)
             elif ev.type == "result":
@@ -441,6 +471,8 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
     bar.close()
     if result is None and final == "succeeded":
         result = job.result()
+    points = sorted_points(points)  # they arrive as the workers finish them; tables and JSON follow the sweep
+    base = 1 if args.one_based else 0
     if args.json:
         json.dump({"analysis": analysis.model_dump(mode="json"), "job": job.id, "status": final,
                    "points": [p.model_dump(mode="json") for p in points],
@@ -449,11 +481,9 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
     else:
         out.write(f"simulation {job.id}: {final}\n")
         if points:
-            # Values may finish out of order (several workers); the table follows the sweep.
-            points.sort(key=lambda p: (p.index if p.index is not None else 0, p.value))
-            out.write(format_points(points, args.sweep, analysis.clusters) + "\n\n")
+            out.write(format_points(points, args.sweep, analysis.clusters, base) + "\n\n")
         if result is not None:
-            out.write("predicted vs measured:\n" + format_comparison(result, analysis, args.sweep) + "\n")
+            out.write("predicted vs measured:\n" + format_comparison(result, analysis, args.sweep, base) + "\n")
     if final != "succeeded":
         err.write(f"syncpin: simulation {job.id} {final}" + (f": {message}" if message else "") + "\n")
         return EXIT_JOB

@@ -640,6 +640,9 @@ class Thresholds(_Response):
     For an eta sweep: ``eta_induce`` (the lowest η from which every cluster stays synchronized) and
     ``eta_control`` (from which the controllers' pattern is followed); ``cluster_eta`` per cluster.
     For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.
+    Every null has its reason: ``reasons["eta_induce"]``, ``reasons["cluster_eta[2]"]`` (cluster 2),
+    ``reasons["epsilon_window[1]"]``, ... (a single-node cluster, no lock up to the largest swept value, a
+    value this kind of sweep does not give).
     """
 
     eta_induce: OptFinite = None
@@ -741,9 +744,16 @@ class SimulationResult(_Response):
     parameter: Literal["eta", "epsilon"] | None = None
     measured: Measured | None = None
     predicted: Predicted | None = None
-    final_cluster_errors: list[OptFinite] | None = None
-    final_controller_errors: list[OptFinite] | None = None
-    final_network_error: OptFinite = None
+    final_cluster_errors: list[OptFinite] | None = Field(
+        default=None, description="single run: each cluster's error (the mean |x_i - xbar_l| over its nodes, on "
+        "the observed component) time-averaged over the t_measure window after t_transient, not its value at "
+        "the last instant; 0 for a single-node cluster")
+    final_controller_errors: list[OptFinite] | None = Field(
+        default=None, description="single run: each cluster's mean |x_i - x_l'| to its controller, time-averaged "
+        "over the t_measure window like final_cluster_errors")
+    final_network_error: OptFinite = Field(
+        default=None, description="single run: the mean |x_i - xbar| over all nodes, time-averaged over the "
+        "t_measure window")
     num_samples: int | None = None
     num_points: int | None = None
     diverged: bool = Field(default=False, description="a single run whose state diverged: its final errors "
@@ -785,10 +795,13 @@ class SampleEvent(_Response):
 
 
 class PointEvent(_Response):
-    """``point``: one sweep value, errors time-averaged over the measuring window."""
+    """``point``: one sweep value, errors time-averaged over the measuring window. Points arrive in the order
+    the workers finish them, which is not the sweep's order when several workers share a sweep: ``index``
+    is the value's place in the sweep (``syncpin.sorted_points`` sorts by it)."""
 
     value: float
-    index: int | None = Field(default=None, description="position of the value in the sweep")
+    index: int | None = Field(default=None, description="position of the value in the sweep's values (0-based); "
+                              "points arrive in the order they finish, not in this order")
     seed: int | None = Field(default=None, description="the seed of this run (a request with `seeds` streams "
                              "one point per value and seed)")
     cluster_errors: list[OptFinite] | None = Field(description="null when the run diverged")
