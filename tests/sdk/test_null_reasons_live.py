@@ -34,3 +34,4 @@ def test_every_null_of_an_eta_and_an_epsilon_sweep_has_a_reason(client):
     assert e.measured.cluster_epsilon[3] is None
     assert unexplained(e.measured) == []
     assert e.predicted is None  # no stability: nothing predicted
+
