@@ -1434,8 +1434,8 @@ components:
       title: ModelsResponse
     Network:
       additionalProperties: false
-      description: 'One of ``{num_nodes, edges}`` or ``{adjacency}`` (DESIGN.md §2). W is the Laplacian
-        (paper, Sec. II).
+      description: 'One of ``{num_nodes, edges}`` or ``{adjacency}``. W is the Laplacian (paper, Sec.
+        II).
 
 
         Options for real data (all off by default): ``require_connected`` refuses a disconnected network
@@ -2810,7 +2810,9 @@ components:
       description: 'One block of the finest orthogonal simultaneous block decomposition of B = T''WT and
         the cluster
 
-        projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending).'
+        projectors (Zhang & Motter 2020; erratum 8 of docs/paper-notes.md):
+
+        the clusters it touches and its eigenvalues (descending).'
     ValidationError:
       properties:
         loc:

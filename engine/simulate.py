@@ -1,4 +1,5 @@
-"""Simulation of the enlarged network, eqs. (3)-(4) with DESIGN.md errata 3-4, and sweeps over eta or epsilon.
+"""Simulation of the enlarged network, eqs. (3)-(4) with errata 3-4 of docs/paper-notes.md, and sweeps over
+eta or epsilon.
 
 State: N network nodes followed by M controllers (one per cluster). For a flow,
 
@@ -17,7 +18,7 @@ the negative real axis (2.78) with a margin; model.dt bounds the node's own dyna
 controller, one draw shared by all lanes of a sweep) and per-node parameter mismatch
 (p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C.
 
-Observables (DESIGN.md §2, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
+Observables (the wire's, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
 trivial clusters), controller errors d~x_l = sum_{i in V_l} <|x_i - x_l'|> / n_l, network error
 d^x_net = sum_i <|x_i - xbar|> / N, on state component ``observable`` (default 0: x), time-averaged over
 ``t_measure`` after ``t_transient``. Beside them each run measures the attractor's scale: the mean absolute

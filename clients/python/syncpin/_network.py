@@ -1,4 +1,4 @@
-"""Conversion of the networks researchers have at hand into the wire network of DESIGN.md §2.
+"""Conversion of the networks researchers have at hand into the wire network (:class:`syncpin.wire.Network`).
 
 Accepted: a wire dict (``{"num_nodes", "edges"}`` or ``{"adjacency"}``), a pydantic wire model, a
 networkx graph or multigraph, a numpy array (square: adjacency; ``(E, 2)``/``(E, 3)``: edge list), a scipy

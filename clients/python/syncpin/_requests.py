@@ -1,6 +1,6 @@
 """Request bodies of the v1 API, built from friendly arguments and checked against the wire models.
 
-The shortcuts accepted here only spell the wire fields of DESIGN.md §2 more briefly; the body sent is
+The shortcuts accepted here only spell the wire fields of :mod:`syncpin.wire` more briefly; the body sent is
 always the wire form, validated by the same pydantic models the service uses (:mod:`syncpin.wire`), so a
 malformed argument fails here with the field named instead of a round trip.
 """

@@ -1,6 +1,6 @@
 """The syncpin clients: :class:`Client` (sync) and :class:`AsyncClient`, with the same methods.
 
-Keyword arguments are named as the wire fields of DESIGN.md §2; each also takes a shorter spelling
+Keyword arguments are named as the wire fields of :mod:`syncpin.wire`; each also takes a shorter spelling
 (a number for ``stability`` means σ_c, ``"orbits"`` for a pattern, a list of clusters, ``"x->y"`` for Γ,
 a number for ``control`` means η, numpy arrays and networkx graphs for ``network``).
 Responses are the typed wire models of :mod:`syncpin.wire`, the same classes the service validates with.
@@ -110,7 +110,8 @@ class Client:
         """``POST /v1/analyses``: symmetry, clusters, control network and thresholds (paper Secs. II-III).
 
         Returns clusters, ``control_matrix`` C (eq. 2), ``transverse_blocks`` (the actual block structure
-        of B, errata 8), the spectra of D and C, λ_min, |λ^s_2|, structural stability, the uncontrolled
+        of B, erratum 8 of docs/paper-notes.md),
+        the spectra of D and C, λ_min, |λ^s_2|, structural stability, the uncontrolled
         ε window, ``eta_induce`` (eq. 12), ``eta_control`` (eq. 13) and per-block η (eq. 29). Thresholds
         need ``stability`` and ``epsilon``.
         """

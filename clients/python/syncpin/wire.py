@@ -1,8 +1,8 @@
-"""The wire models of syncpin's HTTP API (DESIGN.md §2, v1): the one definition of every request,
+"""The wire models of syncpin's HTTP API (v1): the one definition of every request,
 response and event body. The service validates with them and generates ``openapi.yaml`` from them; the
 SDK builds requests and parses responses with them. Pydantic v2 only (no numpy).
 
-Conventions (DESIGN.md §2):
+Conventions:
 
 - node ids are 0-based integers; a network is ``{num_nodes, edges: [[i, j, w?], ...]}`` or
   ``{adjacency: [[...], ...]}``; W is its Laplacian, ``w_ii = -sum_j w_ij`` (paper, Sec. II);
@@ -75,7 +75,7 @@ Edge = Annotated[list[Finite], Field(min_length=2, max_length=3)]
 
 
 class Network(_Request):
-    """One of ``{num_nodes, edges}`` or ``{adjacency}`` (DESIGN.md §2). W is the Laplacian (paper, Sec. II).
+    """One of ``{num_nodes, edges}`` or ``{adjacency}``. W is the Laplacian (paper, Sec. II).
 
     Options for real data (all off by default): ``require_connected`` refuses a disconnected network
     (accepted by default: the analysis covers every component); ``parallel_edges`` says what several rows
@@ -427,7 +427,8 @@ class Symmetry(_Response):
 
 class TransverseBlock(_Response):
     """One block of the finest orthogonal simultaneous block decomposition of B = T'WT and the cluster
-    projectors (Zhang & Motter 2020; errata 8): the clusters it touches and its eigenvalues (descending)."""
+    projectors (Zhang & Motter 2020; erratum 8 of docs/paper-notes.md):
+    the clusters it touches and its eigenvalues (descending)."""
 
     clusters: list[int]
     eigenvalues: list[float]
