@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine.errors import InvalidInput
 from engine.modes import TransverseBlock, transverse_basis
 from engine.network import Network
 from engine.patterns import Pattern
@@ -227,6 +228,14 @@ def _refine(network: Network, pattern: Pattern, groups: tuple, limit: int, opera
     for g in groups:
         clusters = tuple(int(l) for l in g.clusters)
         sizes = pattern.sizes[list(clusters)]
+        if not g.complete:
+            # a group too large for engine.modes to diagonalise: only its extreme eigenvalues are known
+            if operators:
+                raise InvalidInput("pattern", f"a transverse block of clusters {list(clusters)} has "
+                                   f"{int(sizes.sum() - len(clusters))} modes, beyond the dense bound of "
+                                   "engine.modes (DENSE_BLOCK_LIMIT); its operator cannot be formed")
+            out.append(g)
+            continue
         if len(clusters) == 1:
             one = np.array(clusters, dtype=np.int64)
             for lam in g.eigenvalues.tolist():
@@ -241,7 +250,15 @@ def _refine(network: Network, pattern: Pattern, groups: tuple, limit: int, opera
         if whole:
             out.append(BlockOperator(g, b, cluster_of))
             continue
-        for q in simultaneous_blocks(b, cluster_of):
+        try:
+            qs = simultaneous_blocks(b, cluster_of)
+        except ArithmeticError:
+            # The split would leave a coupling above VERIFY_TOL: the pattern is admissible only up to a weight
+            # tolerance (network.weight_tolerance), so its finer blocks are only nearly invariant. The
+            # cluster-level group is an exact invariant subspace of B: keep it whole rather than split wrongly.
+            out.append(BlockOperator(g, b, cluster_of) if operators else g)
+            continue
+        for q in qs:
             # each column of q lives on one cluster (simultaneous_blocks builds them cluster by cluster)
             col_cluster = cluster_of[np.argmax(np.abs(q), axis=0)]
             bb = q.T @ b @ q

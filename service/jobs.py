@@ -51,11 +51,22 @@ def _clusters(req: wire.SimulationRequest) -> list | None:
     return req.control.clusters if req.control is not None else None
 
 
-def _inputs(req: wire.SimulationRequest):
+def _inputs(req: wire.SimulationRequest, settings: Settings, should_stop):
+    from engine.kernels import CompileCancelled
+
     network = bridge.build_network(req.network)
     pattern = bridge.build_pattern(network, req.pattern)
     model = bridge.build_model(req.model)
-    return network, pattern, model, bridge.coupling_matrix(req.coupling)
+    coupling = bridge.coupling_matrix(req.coupling)
+    try:  # numba's compiler cannot be interrupted in-process: compile in a child that a DELETE can kill
+        bridge.prepare_kernel(settings, model, coupling, ("net",), should_stop)
+        st = req.stability
+        if st is not None and st.model is not None:  # the MSF behind the predicted thresholds
+            bridge.prepare_kernel(settings, bridge.build_model(st.model, "stability.model"),
+                                  bridge.coupling_matrix(st.coupling, "stability.coupling"), ("msf",), should_stop)
+    except CompileCancelled:
+        raise Stop("stopped while compiling") from None
+    return network, pattern, model, coupling
 
 
 def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> float:
@@ -103,7 +114,7 @@ def _single(store: WorkerStore, settings: Settings, cur: Current, req: wire.Simu
             should_stop) -> None:
     from engine.simulate import simulate
 
-    network, pattern, model, coupling = _inputs(req)
+    network, pattern, model, coupling = _inputs(req, settings, should_stop)
     horizon = req.t_transient + req.t_measure
     sample_every = limits.sample_every(req, model.discrete)
     state = {"seq": -1, "step": 0}
@@ -148,7 +159,7 @@ def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.
     from engine.simulate import sweep
 
     t0 = time.perf_counter()
-    network, pattern, model, coupling = _inputs(req)
+    network, pattern, model, coupling = _inputs(req, settings, should_stop)
     dt = sweep_dt(req, network, pattern, model, coupling)
     t_inputs = time.perf_counter() - t0
     n_values = len(req.sweep.values)
@@ -297,8 +308,12 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
     out: dict = {"reasons": {}}
     if req.stability is not None:
         from engine.analysis import analyze
+        from engine.errors import InvalidInput
 
-        stability = bridge.build_stability(req.stability)
+        try:
+            stability = bridge.build_stability(req.stability)
+        except InvalidInput as exc:  # e.g. an MSF positive everywhere: a prediction that does not exist, not a failure
+            return bridge.jsonable({"reasons": {"stability": f"{exc.field}: {exc.reason}"}})
         a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
         per_cluster = [None] * len(pattern.clusters)
         for c in a.cluster_thresholds:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -54,7 +55,7 @@ class Settings(BaseSettings):
     max_samples: int = Field(200_000, ge=1, description="samples of one run; the job's engine runs with it")
     max_steps: int = Field(20_000_000, ge=1, description="RK4 steps (t_transient + t_measure) / dt of one run, dt "
                            "from the engine's step rule; the job's engine runs with this limit")
-    max_sim_node_steps: float = Field(1e10, gt=0, description="(nodes + controllers) x steps x sweep values x "
+    max_sim_node_steps: float = Field(2e10, gt=0, description="(nodes + controllers) x steps x sweep values x "
                                       "seeds of one job (engine.cost.simulation_cost)")
     max_job_seconds: float = Field(600.0, gt=0, description="estimated single-core seconds of one simulation "
                                    "job (engine.cost, times COST_FACTOR)")
@@ -66,6 +67,19 @@ class Settings(BaseSettings):
     max_expression_chars: int = Field(2_000, ge=1)
     max_pattern_entries: int = Field(20_000, ge=1, description="patterns on one page of POST /v1/patterns "
                                      "(limit x listed factors; the US grid's 302 factors x 10 is 3020)")
+    max_kernel_source: int = Field(60_000, ge=1, description="characters of the generated per-model kernel code "
+                                   "(right-hand sides and Jacobian, common subexpressions shared); a model above it "
+                                   "is a 422 on model.rhs")
+
+    # Compiled kernels (engine.kernels): bounded LRU caches, a killable compile, warm built-ins.
+    kernel_cache_memory: int = Field(64, ge=1, description="kernel modules kept imported per process (LRU)")
+    kernel_cache_disk: int = Field(256, ge=1, description="kernels kept in the kernel directory (LRU); each "
+                                   "is about 0.4 MB of source and machine code (MSF and network parts)")
+    kernel_compile_timeout: float = Field(60.0, gt=0, description="seconds a worker's kernel compile may take "
+                                          "(in a child process, killed on cancel or timeout)")
+    kernel_warm: Literal["single", "diagonal", "none"] = Field(
+        "single", description="built-in kernels compiled/loaded when pool processes and workers start: every "
+        "built-in model with every one-entry coupling (single), with the diagonal ones only, or none")
 
     # Queue and workers.
     job_ttl: int = Field(7 * 24 * 3600, ge=60, description="seconds a job and its events are kept")
