@@ -35,3 +35,13 @@ def test_every_null_of_an_eta_and_an_epsilon_sweep_has_a_reason(client):
     assert unexplained(e.measured) == []
     assert e.predicted is None  # no stability: nothing predicted
 
+
+
+def test_over_several_seeds_a_null_median_says_how_many_seeds_missed_it(client):
+    job = client.simulate(network=SIX, pattern=S1, model="lorenz", coupling="x->y", epsilon=1.0, control=0.0,
+                          sweep=("eta", [0.0, 2.0]), t_transient=1.0, t_measure=1.0, seeds=[1, 2])
+    r = job.result(timeout=300)
+    assert r.measured.eta_control is None
+    assert unexplained(r.measured) == []
+    assert r.measured.reasons["eta_control"].startswith("2 of 2 seeds: ")
+    assert "single node" in r.measured.reasons["cluster_eta[0]"]
