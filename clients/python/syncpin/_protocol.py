@@ -1,4 +1,5 @@
-"""The SDK's protocol logic, written once and free of I/O: request retries and event-stream resumption.
+"""The SDK's protocol logic, written once and free of I/O: request retries, event-stream resumption and
+job polling.
 
 Following httpx's auth flows (``httpx/_auth.py``), each piece of protocol is a generator that *yields
 commands* (send the request, open the stream, read the next event, hand an event to the caller, sleep)
@@ -20,6 +21,8 @@ time limit) is never retried: the same request would run out of time again.
 Event streams (:func:`event_flow` over an :class:`EventLog`): the log remembers the id of the last event
 handed out and the flow reconnects with ``Last-Event-ID``, so the service resumes right after it; an id
 already handed out is never handed out again, and the flow stops after ``end``.
+
+Polling (:func:`wait_flow`): a job's status until it is terminal, the interval growing by 1.5x.
 """
 
 from __future__ import annotations
