@@ -299,7 +299,7 @@ def main():
     print(f"largest relative change of Lambda(sigma) between a sigma alone and inside the 81-lane grid: {drift:.1e}")
     sc_hand = SIGMA[np.argmax(lam_hand < 0)]
     print(f"first sigma with Lambda < 0 on the grid: engine {SIGMA[np.argmax(mean < 0)]:.2f}, hand-written {sc_hand:.2f}")
-    print(f"\nsigma_c = {r.sigma_c:.3f} +- {r.sigma_c_uncertainty:.3f} (seed 3); paper 8.3, DESIGN.md erratum 10: 8.1-8.2")
+    print(f"\nsigma_c = {r.sigma_c:.3f} +- {r.sigma_c_uncertainty:.3f} (seed 3); paper 8.3, docs/paper-notes.md erratum 10: 8.1-8.2")
     flops = 81 * 110000 * (4 * (2 * 8 + 2 + 3 + 3 * 2) + 3 * 5)  # tangent RK4 per sigma per step, approx.
     print(f"tangent-space arithmetic ~{flops / best / 1e9:.1f} GFlop/s")
     print(f"compilation: cold {cold:.2f} s (empty cache, new process); warm {warm:.2f} s (new process, on-disk cache, "

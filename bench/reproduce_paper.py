@@ -280,7 +280,7 @@ def main():
         summary.append(("Pecora, ε = 0.5", q.split(" ")[0], median(ms, get), b, tget(tr.zero)[0],
                         tget(tr.finite)[0], 0.5))
 
-    # HR experiment (Sec. IV.C): analysis only, sigma_c = 9.5 given (DESIGN.md erratum 11)
+    # HR experiment (Sec. IV.C): analysis only, sigma_c = 9.5 given (docs/paper-notes.md, erratum 11)
     s3 = given_pattern(six, SIX_NODE_PATTERNS["S3"])
     hr = analyze(six, s3, Stability.threshold(9.5), 1.53)
     rows.append(("HR circuits, S3, ε = 1.53 (Sec. IV.C)", "η_induce / η_control", "4.4 / 6.2",
@@ -302,7 +302,7 @@ def main():
         "400, ± the error bar.",
         "",
         f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "
-        "units; paper 8.3, DESIGN.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
+        "units; paper 8.3, docs/paper-notes.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
         "",
         f"| case | quantity | paper (numerical) | predicted, σ_c = 8.3 | predicted, σ_c = {msf.sigma_c:.2f} | "
         f"trajectory (engine.trajectory): decay 0 / finite-time | measured, seed 0 | measured, seeds "

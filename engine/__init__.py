@@ -1,7 +1,8 @@
 """syncpin engine: controlling synchronous patterns in networks of coupled oscillators.
 
 Pure computation over numpy/scipy arrays (no I/O). The method of Lin, Fan, Wang, Ying & Wang,
-"Controlling synchronous patterns in complex networks":
+"Controlling synchronous patterns in complex networks". Docstrings cite the paper's equations, and its
+"erratum N" as numbered in docs/paper-notes.md (with the paper's reference numbers):
 
 >>> import engine
 >>> net = engine.network_from_edges(6, [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 0],

@@ -1,4 +1,4 @@
-"""The control network of a pattern (paper eq. 2 with DESIGN.md erratum 5)."""
+"""The control network of a pattern (paper eq. 2 with docs/paper-notes.md erratum 5)."""
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -2,7 +2,7 @@
 
 ``six_node_network``: Fig. 3(a), a 6-ring with shortcuts 1-4 (weight 0.8), 2-6 and 3-5; W is eq. (17) with
 erratum 1 (entry (2,3) is +1). ``nepal_network``: the Nepal power grid of Sec. IV.B, reconstructed from
-eq. (26), B, D and |Aut| = 86400 (DESIGN.md erratum 6). ``pecora_network``: the 11-node network of Pecora
+eq. (26), B, D and |Aut| = 86400 (docs/paper-notes.md, erratum 6). ``pecora_network``: the 11-node network of Pecora
 et al., Nat. Commun. 5, 4079 (2014), Fig. 1 (as given in Zhang & Motter's SBD examples, SIAM Rev. 2020): the
 complete graph on 11 nodes minus six links, five orbits, two of them intertwined. ``schaub_network``: the
 8-node network of Schaub et al., Chaos 26, 094821 (2016), whose partition {3, 6} / rest (1-based) is external
@@ -44,7 +44,7 @@ def six_node_network() -> Network:
 
 
 def nepal_network() -> Network:
-    """The 15-node, 62-link Nepal power grid (unweighted), as fixed by DESIGN.md erratum 6."""
+    """The 15-node, 62-link Nepal power grid (unweighted), as fixed by docs/paper-notes.md erratum 6."""
     v1, v2, v3 = range(0, 5), range(5, 8), range(8, 13)
     edges = set()
     for group in (v1, v2, v3):

@@ -1,4 +1,4 @@
-"""Whitelisted expression grammar for user-defined node models (DESIGN.md §2, "custom" model).
+"""Whitelisted expression grammar for user-defined node models (syncpin.wire, "custom" model).
 
 A right-hand side such as ``"sigma*(y - x)"`` is turned into a small expression tree of our own
 (:class:`Expr`), then differentiated symbolically (the Jacobian DF of eq. 10) and emitted as Python

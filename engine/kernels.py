@@ -804,7 +804,7 @@ def finite_lane0(X):
 
 @njit(cache=True, nogil=True, boundscheck=False)
 def accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR):
-    """Add the instantaneous errors of DESIGN.md §2 to ERR[2M+1, L] (Sec. IV.B's definitions).
+    """Add the instantaneous errors (cluster, controller, network; syncpin.wire) to ERR[2M+1, L] (Sec. IV.B's definitions).
 
     Row m < M: cluster error sum_{i in V_m} |x_i - xbar_m| / n_m (0 for a trivial cluster);
     row M + m: controller error sum_{i in V_m} |x_i - x_m'| / n_m (0 without controllers);

@@ -4,7 +4,7 @@ With S the N x M matrix of normalised cluster indicators (``S[i, l] = 1/sqrt(n_l
 and T an orthonormal basis of the complement (built cluster by cluster, so that every transverse mode lives
 on one cluster), the coupling matrix becomes ``G = [[B, 0], [0, D]]`` with ``B = T' W T`` and
 ``D = S' W S`` (eqs. 7-8). The paper asserts (Sec. III, eq. 28) that B splits into one block per cluster;
-it need not (DESIGN.md erratum 8): the transverse modes of clusters ``l`` and ``m`` are coupled exactly when
+it need not (docs/paper-notes.md, erratum 8): the transverse modes of clusters ``l`` and ``m`` are coupled exactly when
 the link block ``W[V_l, V_m]`` is neither empty nor uniform. (``T_l' W_lm T_m = 0`` iff ``W_lm`` annihilates
 every vector orthogonal to the all-ones vector, i.e. iff ``W_lm`` is a multiple of the all-ones matrix.)
 Clusters coupled that way are *intertwined* and share one transverse block.

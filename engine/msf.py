@@ -43,7 +43,7 @@ class MSFResult:
     """Lambda(sigma) on a grid (eq. 10), the stable intervals and sigma_c.
 
     stable_intervals: maximal runs with Lambda < 0, ends refined; ``hi=None`` when the run reaches the
-    end of the grid (read as +infinity, DESIGN.md §2). sigma_c: the lower end of that last, unbounded
+    end of the grid (read as +infinity, syncpin.wire). sigma_c: the lower end of that last, unbounded
     interval (Lambda < 0 for sigma > sigma_c), else None. Uncertainties are one-sided half widths.
     """
 

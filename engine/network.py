@@ -429,7 +429,7 @@ def network_from_adjacency(adjacency: Any, *, field: str = "network", require_co
 def read_edge_list(path: str | Path, *, require_connected: bool = False) -> Network:
     """Read a plain edge-list file: ``i j`` or ``i j w`` per line, ``#`` comments, 0-based ids.
 
-    A header comment ``# ... n=<num_nodes> ...`` (as in ``shared/networks/``) fixes the node count, so that
+    A header comment ``# ... n=<num_nodes> ...`` (as in ``examples/*.edges``) fixes the node count, so that
     isolated nodes are counted; without it the count is ``max id + 1``.
     """
     path = Path(path)

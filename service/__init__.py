@@ -1,1 +1,1 @@
-"""syncpin service: the stateless HTTP API over the engine, the Redis queue and the workers (DESIGN.md §1-§2)."""
+"""syncpin service: the stateless HTTP API over the engine, the Redis queue and the workers (docs/architecture.md)."""

@@ -1,4 +1,4 @@
-"""The stateless HTTP API (DESIGN.md §2). Every job, state and event lives in Redis behind the job store
+"""The stateless HTTP API (syncpin.wire). Every job, state and event lives in Redis behind the job store
 (``service.store``), so any replica serves any job and any stream; CPU work runs in a bounded process pool
 (``service.pool``). The routes are in ``service.api``, one router per resource."""
 from __future__ import annotations

@@ -18,7 +18,7 @@ from service.responses import strict
 
 def jsonable(obj: Any) -> Any:
     """numpy arrays/scalars, tuples and frozen dataclasses -> JSON types; non-finite floats -> None
-    (DESIGN.md §2: numbers in responses are always finite)."""
+    (syncpin.wire: numbers in responses are always finite)."""
     if obj is None or isinstance(obj, (bool, str)):
         return obj
     if type(obj) in (list, tuple) and all(type(v) is int for v in obj):  # orbits, cycles: most of a large answer

@@ -1,4 +1,4 @@
-"""Service settings, read from the environment (DESIGN.md §2 "Settings").
+"""Service settings, read from the environment (README, "Configuration").
 
 Every limit on request sizes lives here, so that an operator can tighten or relax them without a code
 change; the wire models only carry parser-level caps.

@@ -1,4 +1,4 @@
-"""Contract suite: the reference numbers of DESIGN.md §4, through the SDK against a live service.
+"""Contract suite: the reference numbers of docs/paper-notes.md, reference numbers, through the SDK against a live service.
 
 Nothing here imports the engine: every number comes over HTTP from ``live_service`` (tests/conftest.py).
 The paper numbers nodes from 1; the wire from 0, so paper node k is wire node k - 1.
@@ -35,7 +35,7 @@ def six_node():
 
 @pytest.fixture(scope="session")
 def nepal():
-    """The Nepal power grid as reconstructed in DESIGN.md errata 6 (15 nodes, 62 unweighted links)."""
+    """The Nepal power grid as reconstructed in docs/paper-notes.md erratum 6 (15 nodes, 62 unweighted links)."""
     v1, v2, v3 = range(1, 6), range(6, 9), range(9, 14)
     edges = set()
 

@@ -1,4 +1,4 @@
-"""The Nepal power grid through the SDK: Sec. IV.B, eqs. (24)-(29), Fig. 4 (network: DESIGN.md errata 6)."""
+"""The Nepal power grid through the SDK: Sec. IV.B, eqs. (24)-(29), Fig. 4 (network: docs/paper-notes.md erratum 6)."""
 
 from __future__ import annotations
 

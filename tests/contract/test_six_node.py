@@ -10,7 +10,7 @@ import pytest
 
 from .conftest import S1_PAPER, S3_PAPER, paper_ids, wire_clusters
 
-LORENZ_SIGMA_C = 8.3  # Sec. IV.A, quoted from the MSF literature (DESIGN.md errata 10)
+LORENZ_SIGMA_C = 8.3  # Sec. IV.A, quoted from the MSF literature (docs/paper-notes.md, erratum 10)
 
 
 def _transverse(a):

@@ -45,7 +45,7 @@ def _same(x, y):
 
 def test_six_node_network_has_exactly_the_papers_patterns():
     # Fig. 3: S1, S2, S3 (subgroups of order 2), the orbits and the trivial pattern; eta_induce from eq. (12)
-    # with sigma_c = 8.3, eps = 1: S1 8.3 - 3 = 5.3 (Sec. IV.A), S3 8.3 - 1.8543 (B of eq. 22, DESIGN.md §4).
+    # with sigma_c = 8.3, eps = 1: S1 8.3 - 3 = 5.3 (Sec. IV.A), S3 8.3 - 1.8543 (B of eq. 22, docs/paper-notes.md, reference numbers).
     net = six_node_network()
     (page,) = pattern_catalogue(net, Stability.threshold(8.3), 1.0, limit=100).factors
     assert page.complete and page.num_patterns == 5 and page.enumeration == "subgroup_lattice"

@@ -1,4 +1,4 @@
-"""The whitelisted grammar of user models (DESIGN.md §2): what it accepts, what it refuses, and that
+"""The whitelisted grammar of user models (syncpin.wire): what it accepts, what it refuses, and that
 its symbolic derivatives are right."""
 
 import math

@@ -11,7 +11,7 @@ from engine.models import NodeModel, builtin_models, custom_model, get_model
 def test_builtins_are_listed_with_their_defaults():
     models = {m["name"]: m for m in builtin_models()}
     assert set(models) == {"lorenz", "rossler", "hindmarsh_rose", "chua", "logistic"}
-    # Sec. IV.A: Lorenz (10, 35, 8/3); eq. (30): HR (1, 3, 1, 5, 6e-3, 4) with I = 3.2 (DESIGN.md §2)
+    # Sec. IV.A: Lorenz (10, 35, 8/3); eq. (30): HR (1, 3, 1, 5, 6e-3, 4) with I = 3.2 (syncpin.wire)
     assert models["lorenz"]["params"] == pytest.approx({"sigma": 10.0, "rho": 35.0, "beta": 8.0 / 3.0})
     assert models["hindmarsh_rose"]["params"] == pytest.approx(
         {"a": 1.0, "b": 3.0, "c": 1.0, "d": 5.0, "r": 0.006, "s": 4.0, "I": 3.2})

@@ -1,4 +1,4 @@
-"""Mode spectra (eqs. 8, 18-19, 22-23, 27-28) and thresholds (eqs. 12, 13, 29): DESIGN.md §4's numbers."""
+"""Mode spectra (eqs. 8, 18-19, 22-23, 27-28) and thresholds (eqs. 12, 13, 29): the reference numbers of docs/paper-notes.md."""
 import numpy as np
 import pytest
 

@@ -15,7 +15,7 @@ X_TO_X = [[1, 0, 0], [0, 0, 0], [0, 0, 0]]
 
 
 def test_lorenz_x_to_y_sigma_c():
-    # Sec. IV.A quotes sigma_c ~ 8.3; DESIGN.md erratum 10: a careful computation gives 8.1-8.2.
+    # Sec. IV.A quotes sigma_c ~ 8.3; docs/paper-notes.md erratum 10: a careful computation gives 8.1-8.2.
     r = master_stability(get_model("lorenz"), X_TO_Y)  # defaults: (0, 20), 81 points, 100 + 1000
     assert 8.0 <= r.sigma_c <= 8.4
     assert r.stable_intervals == ((r.sigma_c, None),)
@@ -57,7 +57,7 @@ def test_logistic_map_closed_form_and_bounded_interval():
 
 def test_rossler_parameters_pass_through():
     # Rossler a = b = 0.2, x -> x coupling: c = 9 gives (0.186, 4.614) (Barahona & Pecora 2002; the
-    # example interval of DESIGN.md §2); c = 7 gives a different interval.
+    # example interval of syncpin.wire); c = 7 gives a different interval.
     opts = dict(sigma_range=(0.0, 6.0), num_points=31, t_transient=200, t_measure=1000)
     r9 = master_stability(get_model("rossler", {"c": 9.0}), X_TO_X, **opts)
     r7 = master_stability(get_model("rossler", {"c": 7.0}), X_TO_X, **opts)
@@ -69,7 +69,7 @@ def test_rossler_parameters_pass_through():
 
 
 def test_hindmarsh_rose_eq30_crosses_near_one():
-    # DESIGN.md erratum 11: the MSF of eq. (30) as printed crosses zero near sigma ~ 1 (x -> x coupling)
+    # docs/paper-notes.md erratum 11: the MSF of eq. (30) as printed crosses zero near sigma ~ 1 (x -> x coupling)
     r = master_stability(get_model("hindmarsh_rose"), X_TO_X, sigma_range=(0, 5), num_points=21,
                          t_transient=100, t_measure=1000)
     assert 0.5 < r.sigma_c < 1.5

@@ -1,4 +1,4 @@
-"""Network input and validation (DESIGN.md §2 "Network"): every refusal names the field and the reason."""
+"""Network input and validation (syncpin.wire "Network"): every refusal names the field and the reason."""
 import numpy as np
 import pytest
 import scipy.sparse as sp

@@ -45,7 +45,7 @@ def test_prediction_pins_only_v2():
 def test_mixed_block_threshold_against_the_helmert_basis():
     # S3 on the 6-node network is one intertwined block of three clusters (erratum 8). Pin only cluster 0:
     # the threshold from the block's own basis must be where B - eta P, built in the Helmert basis of the
-    # whole transverse space, crosses -sigma_c/eps. B's eigenvalues are (-1.85, -3, -4.7) (DESIGN.md §4) and
+    # whole transverse space, crosses -sigma_c/eps. B's eigenvalues are (-1.85, -3, -4.7) (docs/paper-notes.md, reference numbers) and
     # its compression to the unpinned clusters' modes has -3 at the top, so sigma_c/eps must lie between.
     net = six_node_network()
     p = given_pattern(net, SIX_NODE_PATTERNS["S3"])

@@ -1,4 +1,4 @@
-"""Patterns (DESIGN.md §2 "Pattern"): orbits, subgroup orbits, given clusters, coarsest equitable."""
+"""Patterns (syncpin.wire "Pattern"): orbits, subgroup orbits, given clusters, coarsest equitable."""
 import networkx as nx
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Simulation of eqs. (3)-(4) (errata 3-4): the paper's numerical thresholds (DESIGN.md §4), and the
+"""Simulation of eqs. (3)-(4) (errata 3-4): the paper's numerical thresholds (docs/paper-notes.md, reference numbers), and the
 behaviour the service relies on (samples, points, cancellation, seeds, noise, mismatch, bad input).
 
 Horizons: the 6-node sweeps use the paper-like transient 100 / measure 500 (they are cheap); the Nepal
@@ -71,7 +71,7 @@ def test_six_node_epsilon_sweep_window(six):
 
 def test_nepal_eta_sweep(nepal):
     # Fig. 4(d), eps = 0.3: clusters V2, V3, V1 lock at eta ~ 13, 15, 16; controlled at eta ~ 29.
-    # Eqs. (12)-(13) predict eta_induce ~ 20, eta_control ~ 28 (DESIGN.md erratum 9).
+    # Eqs. (12)-(13) predict eta_induce ~ 20, eta_control ~ 28 (docs/paper-notes.md, erratum 9).
     net, pat = nepal
     s = sweep(net, pat, LORENZ, X_TO_Y, parameter="eta", values=np.arange(8.0, 36.01, 1.0), epsilon=0.3,
               t_transient=100, t_measure=200)

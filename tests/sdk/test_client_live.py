@@ -28,7 +28,7 @@ def test_models_lists_the_builtins_with_their_defaults(client):
     lorenz = models["lorenz"]
     assert lorenz.state == ["x", "y", "z"]
     defaults = {p.name: p.default for p in lorenz.params}
-    # DESIGN.md §2: lorenz (sigma, rho, beta) default 10, 35, 8/3 (the paper's Sec. IV.A values).
+    # syncpin.wire: lorenz (sigma, rho, beta) default 10, 35, 8/3 (the paper's Sec. IV.A values).
     assert defaults["sigma"] == pytest.approx(10) and defaults["rho"] == pytest.approx(35)
     assert defaults["beta"] == pytest.approx(8 / 3, rel=1e-3)
     assert models["logistic"].discrete is True

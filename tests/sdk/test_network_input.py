@@ -1,4 +1,4 @@
-"""Conversion of user-side networks to the wire network of DESIGN.md §2 (no service needed)."""
+"""Conversion of user-side networks to the wire network of syncpin.wire (no service needed)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The SDK installs and runs without numpy, numba, pynauty, scipy or networkx (DESIGN.md §1, issue 5)."""
+"""The SDK installs and runs without numpy, numba, pynauty, scipy or networkx (docs/architecture.md, issue 5)."""
 
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
 """The HTTP API over a real uvicorn (``live_service``: real ``python -m service``, embedded Redis, 2 workers).
 
 Expected numbers cite the paper: the 6-node network of Fig. 3(a) with S1 = {1},{2,6},{3,5},{4} has B
-eigenvalues (-3, -5), eta_induce = 5.3 and eta_control = 8.3 at eps = 1, sigma_c = 8.3 (DESIGN.md §4, eqs.
-12-13, 29); the Nepal grid has |Aut| = 86400 (Sec. IV.B, DESIGN.md erratum 6).
+eigenvalues (-3, -5), eta_induce = 5.3 and eta_control = 8.3 at eps = 1, sigma_c = 8.3 (docs/paper-notes.md, reference numbers, eqs.
+12-13, 29); the Nepal grid has |Aut| = 86400 (Sec. IV.B, docs/paper-notes.md erratum 6).
 """
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ def test_models_lists_builtins_with_defaults(client):
     models = {m["name"]: m for m in wire.ModelsResponse.model_validate(r.json()).model_dump()["models"]}
     assert {"lorenz", "rossler", "hindmarsh_rose", "chua", "logistic"} <= set(models)
     lorenz = {p["name"]: p["default"] for p in models["lorenz"]["params"]}
-    assert lorenz == pytest.approx({"sigma": 10, "rho": 35, "beta": 8 / 3})  # DESIGN.md §2 defaults
+    assert lorenz == pytest.approx({"sigma": 10, "rho": 35, "beta": 8 / 3})  # syncpin.wire defaults
     assert models["logistic"]["discrete"] is True
 
 
@@ -59,7 +59,7 @@ def test_analysis_six_node_s1(client):
     a = wire.Analysis.model_validate(r.json())
     assert a.clusters == S1
     eig = sorted(e for b in a.transverse_blocks for e in b.eigenvalues)
-    assert eig == pytest.approx([-5, -3], abs=1e-9)  # DESIGN.md §4, S1: B eigenvalues (-3, -5)
+    assert eig == pytest.approx([-5, -3], abs=1e-9)  # docs/paper-notes.md, reference numbers, S1: B eigenvalues (-3, -5)
     assert a.eta_induce == pytest.approx(5.3, abs=0.01)  # eq. (12): sigma_c/(eps*3) - ... = 5.3
     assert a.eta_control == pytest.approx(8.3, abs=0.01)  # eq. (13)
     assert a.synchronous_eigenvalues == sorted(a.synchronous_eigenvalues, reverse=True)
@@ -109,7 +109,7 @@ def _detail(r) -> list[dict]:
 
 
 def test_422_names_the_field_for_engine_errors(client):
-    # Not admissible: {0, 1} receive different weight from the rest (DESIGN.md §2 "clusters").
+    # Not admissible: {0, 1} receive different weight from the rest (syncpin.wire "clusters").
     body = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters",
                                                                         "clusters": [[0, 1], [2, 3, 4, 5]]}}
     d = _detail(client.post("/v1/analyses", json=body))

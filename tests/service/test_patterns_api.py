@@ -3,7 +3,7 @@
 Expected numbers: Nepal (Sec. IV.B, erratum 6) has |Aut| = 86400 = 5! 3! 5! from the cliques V1, V2, V3,
 whose patterns are all set partitions, Bell(5) = 52 and Bell(3) = 5; the 6-node network of Fig. 3(a) has
 exactly the patterns trivial, S1, S2, S3 and the orbits, with eta_induce 5.3 (S1) and 8.3 - 1.8543 (S3,
-B of eq. 22) at sigma_c = 8.3, eps = 1 (eq. 12, DESIGN.md §4).
+B of eq. 22) at sigma_c = 8.3, eps = 1 (eq. 12, docs/paper-notes.md, reference numbers).
 """
 from __future__ import annotations
 

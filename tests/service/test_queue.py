@@ -88,7 +88,7 @@ def test_single_run_streams_samples_and_result(api, worker_factory, redis_url, p
     st = status(api.url, job)
     assert st["status"] == "succeeded" and st["progress"] == 1.0
     assert st["result"] == events[-2].data
-    # eta = 10 > eta_control = 8.3 (DESIGN.md §4, S1): the controllers hold the pattern, so the
+    # eta = 10 > eta_control = 8.3 (docs/paper-notes.md, reference numbers, S1): the controllers hold the pattern, so the
     # time-averaged controller errors are small next to the uncontrolled network error.
     assert max(st["result"]["final_controller_errors"]) < 0.1 * st["result"]["final_network_error"]
 
@@ -144,7 +144,7 @@ def test_sweep_is_shared_by_workers_and_survives_a_kill(store_api, worker_factor
     assert all(values[p["index"]] == p["value"] for p in points)
     result = events[-2].data
     assert events[-1].data == {"status": "succeeded"} and result["kind"] == "sweep" and result["num_points"] == 12
-    # Predicted by eqs. (12)-(13) at sigma_c = 8.3, eps = 1 (DESIGN.md §4, S1).
+    # Predicted by eqs. (12)-(13) at sigma_c = 8.3, eps = 1 (docs/paper-notes.md, reference numbers, S1).
     assert result["predicted"]["eta_induce"] == pytest.approx(5.3, abs=0.01)
     # Measured: eta = 22 >> eta_control, the controllers hold every cluster (tolerance 0.05 of the engine).
     assert result["measured"]["eta_control"] is not None and result["measured"]["eta_control"] <= 22
