@@ -28,7 +28,7 @@ from engine.modes import Modes, TransverseBlock, mode_spectra
 from engine.network import Network
 from engine.patterns import Pattern, equitable_pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
-from engine.thresholds import Stability, epsilon_intervals, eta_intervals, first_point, subtract
+from engine.thresholds import NEEDS_STABILITY, Stability, epsilon_intervals, eta_intervals, first_point, subtract
 
 __all__ = ["Analysis", "BlockThreshold", "ClusterThreshold", "analyze"]
 
@@ -243,7 +243,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     per_cluster = []
     if stability is None:
         for key in ("epsilon_window", "eta_induce", "eta_control"):
-            reasons[key] = "needs the stability of the node model (sigma_c, stable intervals or a model)"
+            reasons[key] = NEEDS_STABILITY
     else:
         # Uncontrolled window (Sec. III): all transverse modes stable, some synchronous mode not.
         if lambda_min is None:

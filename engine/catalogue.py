@@ -61,7 +61,7 @@ from engine.modes import mode_spectra, transverse_blocks
 from engine.network import Network
 from engine.patterns import _pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
-from engine.thresholds import (Stability, _intersect, epsilon_intervals, eta_intervals, first_point, subtract)
+from engine.thresholds import (NEEDS_STABILITY, Stability, _intersect, epsilon_intervals, eta_intervals, first_point, subtract)
 
 __all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET",
            "BELL_EXACT_LIMIT", "encode_cursor", "decode_cursor"]
@@ -370,7 +370,7 @@ class _Costing:
         thresholds: list = []
         if stability is None:
             for key in ("epsilon_window", "eta_induce", "eta_control"):
-                reasons[key] = "needs the stability of the node model (sigma_c, stable intervals or a model)"
+                reasons[key] = NEEDS_STABILITY
         else:
             if lambda_min is None:
                 reasons["epsilon_window"] = reasons["lambda_min"]

@@ -25,6 +25,9 @@ __all__ = ["Stability", "eta_intervals", "epsilon_intervals", "first_point", "In
 
 Interval = tuple  # (lo: float, hi: float | None)
 
+#: The reason of every threshold that is null because no stability (eq. 10's MSF or its summary) was given.
+NEEDS_STABILITY = "needs the stability of the node model (sigma_c, stable intervals or a model)"
+
 
 @dataclass(frozen=True)
 class Stability:

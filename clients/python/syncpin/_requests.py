@@ -222,18 +222,26 @@ def msf_request(model: Any, coupling: Any, state: Sequence[str] | None, **option
     return validated(wire.MSFRequest, body)
 
 
-def simulation_request(network: Any, model: Any, coupling: Any, epsilon: Any, *, pattern: Any, control: Any,
-                       sweep: Any, stability: Any, state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
-    body = compact(
+def _dynamics_body(network: Any, model: Any, coupling: Any, epsilon: Any, pattern: Any, stability: Any,
+                   state: Sequence[str] | None, options: dict[str, Any]) -> dict[str, Any]:
+    """The fields a simulation and a thresholds request share: the network, its pattern and the dynamics."""
+    return compact(
         network=to_wire_network(network),
         pattern=pattern_body(pattern),
         model=model_body(model),
         coupling=coupling_body(coupling, state),
         epsilon=jsonable(epsilon),
-        sweep=sweep_body(sweep),
         stability=stability_body(stability),
         **{k: jsonable(v) for k, v in options.items()},
     )
+
+
+def simulation_request(network: Any, model: Any, coupling: Any, epsilon: Any, *, pattern: Any, control: Any,
+                       sweep: Any, stability: Any, state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
+    body = _dynamics_body(network, model, coupling, epsilon, pattern, stability, state, options)
+    sweep = sweep_body(sweep)
+    if sweep is not None:
+        body["sweep"] = sweep
     # control=None on the wire means "uncontrolled", which is also the default: send it only when given.
     ctl = control_body(control)
     if ctl is not None:
@@ -243,13 +251,5 @@ def simulation_request(network: Any, model: Any, coupling: Any, epsilon: Any, *,
 
 def thresholds_request(network: Any, model: Any, coupling: Any, epsilon: Any, *, pattern: Any, stability: Any,
                        state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
-    body = compact(
-        network=to_wire_network(network),
-        pattern=pattern_body(pattern),
-        model=model_body(model),
-        coupling=coupling_body(coupling, state),
-        epsilon=jsonable(epsilon),
-        stability=stability_body(stability),
-        **{k: jsonable(v) for k, v in options.items()},
-    )
-    return validated(wire.ThresholdsRequest, body)
+    return validated(wire.ThresholdsRequest,
+                     _dynamics_body(network, model, coupling, epsilon, pattern, stability, state, options))
