@@ -77,3 +77,10 @@ def run_body(t_measure: float, samples: int) -> dict:
     return {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
             "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1, "control": {"eta": 10},
             "t_transient": 0, "t_measure": t_measure, "sample_every": t_measure / samples, "seed": 3}
+
+
+# An MSF that holds an engine process for seconds (2000 grid points x 10 100 time units of eq. 10; about 5 s
+# of one core with the fast-math kernel, docs/benchmarks-dynamics.md), and the limits that let it through.
+LONG_MSF = {"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "num_points": 2000,
+            "t_transient": 100, "t_measure": 10000, "seed": 11}
+BIG = {"max_msf_seconds": 1e4, "max_msf_points": 2001}

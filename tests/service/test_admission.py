@@ -17,10 +17,8 @@ import time
 import httpx
 import pytest
 import syncpin
+from svc_helpers import BIG, LONG_MSF
 
-LONG_MSF = {"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "num_points": 2000,
-            "t_transient": 100, "t_measure": 3300, "seed": 11}  # about 4 s of one core
-BIG = {"max_msf_time": 1e8, "max_msf_points": 2001}
 # Lorenz with a literal unique to this run: no kernel cache anywhere holds it.
 FRESH_MODEL = {"name": "custom", "state": ["x", "y", "z"], "params": {},
                "rhs": {"x": "10*(y - x)", "y": f"x*(35 - z) - y + {time.time_ns() % 10**9}e-18*x",
@@ -68,7 +66,7 @@ def test_a_wait_over_the_budget_is_503_with_retry_after_from_the_estimate(servic
     assert int(r.headers["Retry-After"]) >= 2  # at least the time it has already run
     t.join(120)
     assert box["r"].status_code == 200, box["r"].text
-    # The measured MSF time (about 4 s) now stands for the endpoint; an idle process admits at once.
+    # The measured MSF time (seconds) now stands for the endpoint; an idle process admits at once.
     assert httpx.post(svc.url + "/v1/analyses", json=nepal(), timeout=30).status_code == 200
 
 

@@ -5,11 +5,8 @@ import threading
 import time
 
 import httpx
+from svc_helpers import BIG, LONG_MSF
 
-# About 4 s of one core (2000 grid points x 3400 time units of tangent-space integration, eq. 10).
-LONG_MSF = {"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "num_points": 2000,
-            "t_transient": 100, "t_measure": 3300, "seed": 11}
-BIG = {"max_msf_time": 1e8, "max_msf_points": 2001}
 SMALL = {"network": {"num_nodes": 3, "edges": [[0, 1], [1, 2]]}}
 
 

@@ -133,9 +133,15 @@ def test_sweep_is_shared_by_workers_and_survives_a_kill(store_api, worker_factor
     w1 = worker_factory(redis_url, key_prefix=prefix)
     w2 = worker_factory(redis_url, key_prefix=prefix)
     values = [float(v) for v in range(0, 24, 2)]  # 12 values -> 3 tasks of CHUNK = 4
-    job = submit(api.url, sweep_body(values, t_measure=3000.0))
-    wait_for(lambda: len([k for k in job_hash(redis_url, prefix, job) if k.startswith("task_worker:")]) >= 2,
-             timeout=90)
+    # Tasks long enough (several seconds each) that both workers hold one when w1 is killed; the wait is for
+    # two distinct workers, not two started tasks (a fast worker may start two in a row).
+    job = submit(api.url, sweep_body(values, t_measure=20000.0))
+
+    def workers_holding_tasks() -> set:
+        h = job_hash(redis_url, prefix, job)
+        return {v for k, v in h.items() if k.startswith("task_worker:")}
+
+    wait_for(lambda: len(workers_holding_tasks()) >= 2, timeout=90)
     w1.kill9()
     worker_factory(redis_url, key_prefix=prefix)
     events = read_events(api.url, job, timeout=240)
