@@ -1,10 +1,11 @@
 """Reproduce the numerical results of Lin et al. (Figs. 3b, 3d, 3f, 4b, 4d) with full horizons.
 
-    .venv/bin/python bench/reproduce_paper.py           # ~1 min on 2 cores
-    .venv/bin/python bench/reproduce_paper.py --quick   # coarser grids, shorter measuring time
+    .venv/bin/python bench/reproduce_paper.py --out DIR   # full run into DIR (default ./reproduction-out)
+    .venv/bin/python bench/reproduce_paper.py --quick     # coarser grids, shorter measuring time
+    .venv/bin/python bench/reproduce_paper.py --docs      # replace the committed docs/ figures and table
 
-Writes docs/fig3b.png, docs/fig3d.png, docs/fig3f.png, docs/fig4b.png, docs/fig4d.png, docs/msf_lorenz.png
-and docs/reproduction.md (predicted vs measured thresholds). Predictions come from engine.analysis
+Writes fig3b.png, fig3d.png, fig3f.png, fig4b.png, fig4d.png, msf_lorenz.png and reproduction.md
+(predicted vs measured thresholds) into the output directory; the repository's docs/ only with --docs. Predictions come from engine.analysis
 (eqs. 12, 13, 29 and the epsilon window of Sec. III) with the paper's sigma_c = 8.3 and with the sigma_c
 computed here by engine.msf, and from engine.trajectory (Lyapunov exponents along the pinned quotient
 trajectory, beyond the paper; seed 0, transient 100, measure 400); measurements from engine.simulate sweeps
@@ -139,7 +140,12 @@ def plot_eps(res, pred, title, path, labels, logx=False):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=None, help="directory for the figures and reproduction.md "
+                    "(default: ./reproduction-out; the repository's docs/ only with --docs)")
+    ap.add_argument("--docs", action="store_true", help="write into docs/ (replacing the committed figures)")
     args = ap.parse_args()
+    out = DOCS if args.docs else os.path.abspath(args.out or "reproduction-out")
+    os.makedirs(out, exist_ok=True)
     t_meas = 200.0 if args.quick else 500.0
     step6 = 0.25 if args.quick else 0.1
     opts = dict(t_transient=100.0, t_measure=t_meas)
@@ -157,7 +163,7 @@ def main():
     ax.set_title("MSF of Lorenz (10, 35, 8/3), x→y coupling (eq. 10)", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(os.path.join(DOCS, "msf_lorenz.png"), dpi=120)
+    fig.savefig(os.path.join(out, "msf_lorenz.png"), dpi=120)
     plt.close(fig)
 
     rows = []  # (case, quantity, paper_numeric, predicted_8.3, predicted_ours, measured seed 0, over seeds)
@@ -177,7 +183,7 @@ def main():
     r, ms = run(six, s1, seeds, parameter="epsilon", values=np.arange(1.0, 6.0 + 1e-9, step6), **opts)
     m = ms[0]
     plot_eps(r, [("ε1", aus.epsilon_window[0]), ("ε2", aus.epsilon_window[1])],
-             "Fig. 3(b)-style: 6-node network, no control, S1 clusters", os.path.join(DOCS, "fig3b.png"), lab6(s1))
+             "Fig. 3(b)-style: 6-node network, no control, S1 clusters", os.path.join(out, "fig3b.png"), lab6(s1))
     rows.append(("6-node, no control (Fig. 3b)", "ε window", "(2.6, 4.5)", _fmt(a83.epsilon_window), _fmt(aus.epsilon_window),
                  _fmt(m.epsilon_window), spread(ms, lambda x: x.epsilon_window[0]) + " / " +
                  spread(ms, lambda x: x.epsilon_window[1])))
@@ -191,7 +197,7 @@ def main():
         m = ms[0]
         plot_eta(r, [("η1", aus.eta_induce, ":"), ("η2", aus.eta_control, "--")],
                  f"Fig. 3({fig_name[-1]})-style: 6-node network, {key}, ε = 1 (lines: eqs. 12-13, σ_c = {msf.sigma_c:.2f})",
-                 os.path.join(DOCS, f"{fig_name}.png"), lab6(pat))
+                 os.path.join(out, f"{fig_name}.png"), lab6(pat))
         rows.append((f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})", "η_induce (eq. 12)", paper[0], _fmt(a83.eta_induce),
                      _fmt(aus.eta_induce), _fmt(m.eta_induce), spread(ms, lambda x: x.eta_induce)))
         rows.append((f"6-node {key}, ε = 1 (Fig. 3{fig_name[-1]})", "η_control (eq. 13)", paper[1], _fmt(a83.eta_control),
@@ -223,7 +229,7 @@ def main():
                for b, blk in zip(a83.block_thresholds, a83.transverse_blocks)}
     plot_eps(r, [("ε(V1)", lock_pred.get((0,))), ("ε(V2)", lock_pred.get((1,))), ("ε(V3)", lock_pred.get((2,))),
                  ("ε_global", aus.epsilon_window[1] if aus.epsilon_window else None)],
-             "Fig. 4(b)-style: Nepal power grid, no control", os.path.join(DOCS, "fig4b.png"), labn, logx=True)
+             "Fig. 4(b)-style: Nepal power grid, no control", os.path.join(out, "fig4b.png"), labn, logx=True)
     for l, paper in ((1, "0.4"), (2, "0.8"), (0, "1.1")):
         rows.append(("Nepal, no control (Fig. 4b)", f"ε at which V{l + 1} locks", paper, _fmt(lock_83.get((l,))),
                      _fmt(lock_pred.get((l,))), _fmt(m.cluster_lock[l]), spread(ms, lambda x: x.cluster_lock[l])))
@@ -241,7 +247,7 @@ def main():
     plot_eta(r, [("η(V2)", bt.get((1,)), ":"), ("η(V3)", bt.get((2,)), ":"), ("η_induce", aus.eta_induce, "-."),
                  ("η_control", aus.eta_control, "--")],
              f"Fig. 4(d)-style: Nepal, ε = 0.3 (lines: eqs. 12, 13, 29, σ_c = {msf.sigma_c:.2f})",
-             os.path.join(DOCS, "fig4d.png"), labn)
+             os.path.join(out, "fig4d.png"), labn)
     tr = trajectory(nep, npat, 0.3, aus)
     case = "Nepal, ε = 0.3 (Fig. 4d)"
     for l, paper in ((1, "13 (eq. 29: 14)"), (2, "15 (eq. 29: 19)"), (0, "16")):
@@ -367,7 +373,7 @@ def main():
         "![Fig. 3b](fig3b.png) ![Fig. 3d](fig3d.png) ![Fig. 3f](fig3f.png) ![Fig. 4b](fig4b.png) ![Fig. 4d](fig4d.png)",
         "",
     ]
-    with open(os.path.join(DOCS, "reproduction.md"), "w") as fh:
+    with open(os.path.join(out, "reproduction.md"), "w") as fh:
         fh.write("\n".join(lines))
     print("\n".join(lines))
 
