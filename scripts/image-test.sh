@@ -86,14 +86,19 @@ echo "$ANSWER" | python3 -c 'import json, sys; a = json.load(sys.stdin); assert 
 # workers itself), then anything left, so that no daemon outlives the test.
 in_container() {
     for d in /proc/[0-9]*; do
-        tr '\0' '\n' <"$d/environ" 2>/dev/null | grep -qx "SYNCPIN_IMAGE_TEST=$WORK" && echo "${d#/proc/}"
+        { tr '\0' '\n' <"$d/environ"; } 2>/dev/null | grep -qx "SYNCPIN_IMAGE_TEST=$WORK" && echo "${d#/proc/}"
     done
+    return 0  # a loop ending on a process that is not ours must not stop the script (set -e)
 }
-svc="$(for p in $(in_container); do tr '\0' ' ' <"/proc/$p/cmdline" 2>/dev/null | grep -q '^python -m service $' && echo "$p"; done)"
+svc="$(for p in $(in_container); do { tr '\0' ' ' <"/proc/$p/cmdline"; } 2>/dev/null | grep -q '^python -m service $' && echo "$p"; done; true)"
 [ -n "$svc" ] && kill -TERM $svc 2>/dev/null
 for _ in $(seq 1 40); do [ -z "$(in_container)" ] && break; sleep 0.5; done
 left="$(in_container)"
-[ -n "$left" ] && { echo "image-test: killing what the service left: $left" >&2; kill -KILL $left 2>/dev/null; }
+if [ -n "$left" ]; then
+    echo "image-test: the service left processes after SIGTERM, killing them: $left" >&2
+    tail -5 "$WORK/serve.log" >&2
+    kill -KILL $left 2>/dev/null || true
+fi
 kill -TERM "$RUN_PID" 2>/dev/null || true
 wait "$RUN_PID" 2>/dev/null || true
 echo "image-test: ok"
