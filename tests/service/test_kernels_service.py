@@ -104,6 +104,9 @@ def test_delete_stops_a_job_while_its_kernel_compiles(service_factory, worker_fa
     assert status(api.url, job)["status"] == "cancelled"
 
 
+# 26 cold compiles (13 kernels, two parts each) take 2-4 minutes on an idle 2-core machine and longer on a
+# loaded one: more than the suite's default per-test limit.
+@pytest.mark.timeout(1200)
 def test_pool_and_workers_warm_the_builtin_kernels_at_start(service_factory, tmp_path):
     kdir = tmp_path / "kernels"
     svc = service_factory(workers=1, kernel_warm="diagonal", syncpin_kernel_dir=kdir)
