@@ -13,6 +13,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+import os
 from pathlib import Path
 
 from engine.analysis import analyze
@@ -24,7 +25,10 @@ from engine.patterns import given_pattern
 from engine.symmetry import automorphisms
 from engine.thresholds import Stability
 
-US_GRID = Path("/work/shared/networks/uspowergrid.edges")
+# The benchmark networks directory, as in bench/bench_analysis.py (BENCH_NETWORKS; by default beside the
+# repository): the US grid is not shipped, and its part is skipped when the file is absent.
+US_GRID = Path(os.environ.get("BENCH_NETWORKS", Path(__file__).resolve().parents[2] / "shared" / "networks")) \
+    / "uspowergrid.edges"
 BRUTE_FORCE_ELEMENTS = 16
 #: The baseline analyses every pattern afresh (~0.4 s per pattern on the US grid): at most this many factors.
 BRUTE_FORCE_FACTORS = 12
