@@ -200,6 +200,16 @@ class CompileTimeout(InvalidInput):
     """Compiling the kernel took longer than the caller's limit; the compiling process was killed."""
 
 
+class CompileFailed(InvalidInput):
+    """The compiling process failed. ``reason`` is for the user (no compiler internals); ``output`` is the
+    tail of the child's stderr and ``returncode`` its exit status, for the operator's log."""
+
+    def __init__(self, field: str, reason: str, *, output: str = "", returncode: int | None = None):
+        super().__init__(field, reason)
+        self.output = output
+        self.returncode = returncode
+
+
 def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, poll: float = 0.05,
             nice: int = 0) -> int:
     """Make sure the kernels of ``pairs`` (an iterable of ``(model, gamma)``) are compiled on disk for
@@ -207,8 +217,8 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
 
     The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
     :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
-    (an InvalidInput on ``model``). A child that fails raises InvalidInput on ``model`` without the
-    compiler's internals. ``nice`` lowers the child's priority (background warm-up). Afterwards
+    (an InvalidInput on ``model``). A child that fails raises :class:`CompileFailed` (an InvalidInput on
+    ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``. ``nice`` lowers the child's priority (background warm-up). Afterwards
     :func:`load` imports the kernels from numba's cache."""
     todo = []
     for model, gamma in pairs:
@@ -226,8 +236,10 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     code = "import sys; from engine.kernels import _compile_files; _compile_files(sys.argv[1], sys.argv[2:])"
+    # the child's stderr goes to an unnamed file (a pipe could fill and stall it), read back if it fails
+    errfile = tempfile.TemporaryFile()
     proc = subprocess.Popen([sys.executable, "-c", code, ",".join(parts), *todo], env=env, cwd=root,
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=errfile,
                             preexec_fn=lambda: _child_setup(nice))
     deadline = time.monotonic() + timeout
     try:
@@ -246,9 +258,14 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        errfile.seek(0, os.SEEK_END)
+        errfile.seek(max(0, errfile.tell() - 4000))
+        output = errfile.read().decode(errors="replace")
+        errfile.close()
     if rc != 0:
-        raise InvalidInput("model", "the model's kernel could not be compiled (the expressions are valid, but "
-                                    "the compiler refused the generated code); simplify the right-hand sides")
+        raise CompileFailed("model", "the model's kernel could not be compiled (the expressions are valid, but "
+                                     "the compiler refused the generated code); simplify the right-hand sides",
+                            output=output, returncode=rc)
     return len(todo)
 
 
@@ -316,7 +333,9 @@ def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0,
     """Compile (once per kernel directory) and load (in this process) the kernels of every built-in model
     with each coupling of :func:`builtin_couplings`, so that their first use pays neither. The compiling
     is done by one low-priority child under a lock in the kernel directory, so that processes starting
-    together compile each kernel once. Returns the number of kernels loaded."""
+    together compile each kernel once. If that child fails, each kernel is retried in a child of its own;
+    the ones that still fail raise :class:`CompileFailed` (with the compiler's output) after the others
+    are loaded. Returns the number of kernels loaded."""
     import fcntl
 
     from engine.models import builtin_models, get_model
@@ -335,14 +354,35 @@ def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0,
                     raise CompileCancelled() from None
                 time.sleep(0.1)
         try:
-            prepare(pairs, parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
+            try:
+                prepare(pairs, parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
+            except CompileFailed:
+                # One child compiles them all, so one failure (a kernel the compiler refuses, a child killed
+                # from outside) would leave every kernel cold: retry them one by one, keeping what works.
+                failed = []
+                for pair in pairs:
+                    try:
+                        prepare([pair], parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
+                    except CompileFailed as exc:
+                        failed.append((pair, exc))
+                if failed:
+                    _load_all([p for p in pairs if all(p is not f for f, _ in failed)], parts, should_stop)
+                    (m, _), exc = failed[0]
+                    raise CompileFailed("kernel_warm", f"{len(failed)} of {len(pairs)} built-in kernels could not "
+                                                       f"be compiled, the first for model {m.name!r}",
+                                        output=exc.output, returncode=exc.returncode) from None
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
+    _load_all(pairs, parts, should_stop)
+    return len(pairs)
+
+
+def _load_all(pairs, parts, should_stop=None) -> None:
+    """Load (and compile, if need be, in this process) the kernels of ``pairs`` for ``parts``."""
     for m, g in pairs:
         if should_stop is not None and should_stop():
             raise CompileCancelled()
         warm(load(m, g), parts)
-    return len(pairs)
 
 
 def check_source_size(model, limit: int | None = None, field: str = "model.rhs") -> int:

@@ -6,6 +6,7 @@ Everything here runs in a pool process or a worker, never on the API's event loo
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from typing import Any
 
@@ -111,7 +112,13 @@ def warm_kernels(settings, parts, should_stop=None) -> int:
 
     if settings.kernel_warm == "none":
         return 0
-    return kernels.warm_builtins(parts=parts, which=settings.kernel_warm, should_stop=should_stop)
+    try:
+        return kernels.warm_builtins(parts=parts, which=settings.kernel_warm, should_stop=should_stop)
+    except kernels.CompileFailed as exc:  # the compiler's own words are for the operator, not for users
+        logging.getLogger("syncpin.service.kernels").error(
+            "warming the built-in kernels: %s (compiler exit status %s); its output ends:\n%s", exc.reason,
+            exc.returncode, exc.output)
+        raise
 
 
 def prepare_kernel(settings, model, coupling, parts, should_stop=None) -> None:
@@ -124,6 +131,11 @@ def prepare_kernel(settings, model, coupling, parts, should_stop=None) -> None:
                         should_stop=should_stop)
     except kernels.CompileTimeout as exc:
         raise kernels.CompileTimeout(exc.field, f"{exc.reason} (setting KERNEL_COMPILE_TIMEOUT)") from None
+    except kernels.CompileFailed as exc:
+        logging.getLogger("syncpin.service.kernels").error(
+            "compiling a kernel for model %r failed (exit status %s); the compiler's output ends:\n%s",
+            model.name, exc.returncode, exc.output)
+        raise
 
 
 def coupling_matrix(coupling: list[list[float]], field: str = "coupling"):

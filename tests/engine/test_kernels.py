@@ -197,11 +197,34 @@ print(json.dumps({{"compiled": n, "hits": sum(mod.msf_run.stats.cache_hits.value
     assert len(list(tmp_path.glob("*.msf.ready"))) == 1
 
 
-def test_warm_builtins_then_a_new_process_loads_without_compiling(tmp_path):
-    env = dict(os.environ, SYNCPIN_KERNEL_DIR=str(tmp_path))
-    subprocess.run([sys.executable, "-c", "from engine import kernels; "
-                    "print(kernels.warm_builtins(parts=('msf',), which='diagonal'))"],
-                   cwd=ROOT, env=env, check=True, timeout=900, capture_output=True)
+def test_warm_builtins_then_a_new_process_loads_without_compiling(tmp_path, monkeypatch):
+    monkeypatch.setenv("SYNCPIN_KERNEL_DIR", str(tmp_path))
+    env = dict(os.environ)
+    # One kernel the compiler refuses (its source file spoiled before the warm-up) must not leave the
+    # other twelve cold: they are retried one by one, and the failure carries the compiler's output.
+    warm = """
+import sys
+from engine import kernels
+try:
+    print(kernels.warm_builtins(parts=('msf',), which='diagonal'))
+except kernels.CompileFailed as exc:
+    print("failed", exc.field, exc.returncode, "|", exc.reason, file=sys.stderr)
+    print(exc.output, file=sys.stderr)
+    sys.exit(3)
+"""
+    m = get_model("logistic")
+    spoiled, _ = kernels._paths(kernels.kernel_key(m, np.ones((1, 1))))
+    spoiled.write_text("def msf_run(:\n")
+    out = subprocess.run([sys.executable, "-c", warm], cwd=ROOT, env=env, timeout=900, capture_output=True,
+                         text=True)
+    assert out.returncode == 3, out.stderr
+    assert "failed kernel_warm 1 | 1 of 13 built-in kernels" in out.stderr and "'logistic'" in out.stderr
+    assert "SyntaxError" in out.stderr  # the child's own traceback, for the operator's log
+    assert len(list(tmp_path.glob("*.msf.ready"))) == 12
+    spoiled.unlink()  # the next warm-up compiles only what is missing
+    out = subprocess.run([sys.executable, "-c", warm], cwd=ROOT, env=env, timeout=900, capture_output=True,
+                         text=True)
+    assert out.returncode == 0, out.stderr
     assert len(list(tmp_path.glob("*.msf.ready"))) == 13  # 4 three-variable models x 3 + the logistic map
     code = """
 import numpy as np

@@ -104,19 +104,20 @@ def test_delete_stops_a_job_while_its_kernel_compiles(service_factory, worker_fa
     assert status(api.url, job)["status"] == "cancelled"
 
 
-# 26 cold compiles (13 kernels, two parts each) take 2-4 minutes on an idle 2-core machine and longer on a
-# loaded one: more than the suite's default per-test limit.
+# 26 cold compiles (13 kernels, two parts each) take 1-4 minutes on a 2-core machine, longer on a loaded
+# one: more than the suite's default per-test limit.
 @pytest.mark.timeout(600)
-@pytest.mark.xfail(strict=False, reason="known bug: in 2 of 3 fresh-clone runs the worker never compiled the "
-                   "network kernels of a cold kernel directory (the pool's 13 MSF kernels were ready); "
-                   "not yet understood")
 def test_pool_and_workers_warm_the_builtin_kernels_at_start(service_factory, tmp_path):
     kdir = tmp_path / "kernels"
     svc = service_factory(workers=1, kernel_warm="diagonal", syncpin_kernel_dir=kdir)
     # 4 three-variable built-ins x 3 diagonal couplings + the logistic map; MSF kernels for the pool,
     # network kernels for the worker, compiled once (one process holds the directory's lock)
-    wait_for(lambda: len(list(kdir.glob("*.msf.ready"))) == 13 and len(list(kdir.glob("*.net.ready"))) == 13,
-             timeout=420, interval=1.0)
+    try:
+        wait_for(lambda: len(list(kdir.glob("*.msf.ready"))) == 13 and len(list(kdir.glob("*.net.ready"))) == 13,
+                 timeout=420, interval=1.0)
+    except TimeoutError:  # say what the service saw: its log holds the compiler's output if one failed
+        log = b"".join(p.read_bytes() for p in svc.data_dir.glob("service-*.log")).decode(errors="replace")
+        raise AssertionError(f"kernel dir: {sorted(p.name for p in kdir.iterdir())}\nservice log:\n{log[-6000:]}")
     r = httpx.post(svc.url + "/v1/msf", json={"model": {"name": "rossler"}, "coupling": [[1, 0, 0], [0, 0, 0], [0, 0, 0]],
                                               "num_points": 5, "t_transient": 1, "t_measure": 5}, timeout=120)
     assert r.status_code == 200, r.text
