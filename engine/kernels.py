@@ -188,7 +188,9 @@ def warm(mod, parts=PARTS) -> None:
                     np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), zi, np.zeros_like(X), np.zeros_like(X), X[:0],
                     X[:0], np.zeros_like(X), np.zeros((max(1, d), 1)), z1)
         finite_lane0(X)
-        accumulate_errors(X, 0, np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), z1)
+        # one cluster of one node: an empty cluster would divide by zero, which numba's python error model
+        # raises or not depending on how LLVM placed the division (a warm-up that failed in some processes)
+        accumulate_errors(X, 0, np.array([0, 1], i8), zi, 1, 0, np.zeros((3, 1)), z1)
         seed_rng(0)
 
 
@@ -856,6 +858,8 @@ def accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR):
         s0 = cl_ptr[m]
         s1 = cl_ptr[m + 1]
         nm = s1 - s0
+        if nm == 0:
+            continue
         inv = 1.0 / nm
         if nm > 1:
             for l in range(nl):

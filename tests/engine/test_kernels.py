@@ -252,3 +252,19 @@ def test_msf_lane_alone_equals_lane_in_a_grid():
     for k in (0, 33, 80):
         one, _, _ = lyapunov_curve(m, XY, grid[k:k + 1], t_transient=5, t_measure=20)
         assert one[0] == pytest.approx(many[k], rel=1e-9, abs=1e-12)
+
+
+def test_accumulate_errors_takes_an_empty_cluster_in_every_compilation():
+    # warm() calls it with dummy arguments. With an empty cluster the old code divided by zero, which numba's
+    # python error model raised or not depending on where LLVM put the division: in some processes the
+    # warm-up's child then failed and the network kernels stayed cold (issue 10). The Python function is
+    # the semantics every compilation must keep, so it is what is checked here.
+    X = np.arange(12, dtype=float).reshape(4, 3, 1)
+    ERR, SCR = np.zeros((5, 1)), np.zeros(1)
+    cl_ptr = np.array([0, 0, 4], dtype=np.int64)  # cluster 0 empty, cluster 1 = nodes 0..3
+    with np.errstate(all="raise"):  # a division by zero must not happen at all, whatever the error model
+        kernels.accumulate_errors.py_func(X, 0, cl_ptr, np.arange(4, dtype=np.int64), 4, 0, ERR, SCR)
+    xs = X[:, 0, 0]
+    assert ERR[0, 0] == 0.0 and ERR[1, 0] == pytest.approx(np.abs(xs - xs.mean()).mean())
+    assert ERR[4, 0] == pytest.approx(np.abs(xs - xs.mean()).mean())  # the network error
+    kernels.accumulate_errors(X, 0, cl_ptr, np.arange(4, dtype=np.int64), 4, 0, ERR * 0, SCR)  # compiled: no raise
