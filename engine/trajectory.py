@@ -55,11 +55,10 @@ from engine.models import NodeModel
 from engine.msf import coupling_matrix
 from engine.network import Network
 from engine.patterns import Pattern
-from engine.simulate import Cancelled, step_size
+from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, step_size
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
-           "finite_time_rate", "DELTA",
-           "RENORM_TIME", "GRID", "REFINE"]
+           "finite_time_rate", "DELTA", "RENORM_TIME", "GRID", "REFINE", "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
@@ -70,6 +69,11 @@ GRID = 17
 REFINE = 8
 #: Number of batches for the exponents' standard error (batch means).
 BATCHES = 10
+#: Seeds (random initial conditions and perturbation directions) of a call that names none: the exponents
+#: are averaged over them and the quotient's lock is their median, as a sweep's measured thresholds are.
+DEFAULT_SEEDS = tuple(range(8))
+#: State component on which the quotient's distance to its controllers is read (engine.simulate's default).
+OBSERVABLE = 0
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,21 @@ class ClusterCrossing:
     cluster: int
     eta: float | None
     error: float | None
+
+
+@dataclass(frozen=True)
+class FiniteTime:
+    """The thresholds read at ``decay_rate = ln(1/tolerance) / run_transient`` from the same exponents: what
+    a simulation that reads "locked" at ``tolerance`` x the attractor's scale after ``run_transient``
+    measures (a perturbation of the attractor's size must shrink by ``1/tolerance`` within the transient)."""
+
+    decay_rate: float
+    run_transient: float
+    eta_induce: float | None
+    eta_induce_error: float | None
+    eta_control: float | None
+    eta_control_error: float | None
+    cluster_thresholds: tuple
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +111,10 @@ class TrajectoryThresholds:
     eta_induce_error: float | None
     eta_control: float | None
     eta_control_error: float | None
+    eta_control_exponents: float | None  # where the exponents along the controllers cross alone
+    eta_quotient_lock: float | None      # from which the pinned quotient reaches its controllers (median)
+    eta_quotient_lock_error: float | None
+    quotient_lock_by_seed: tuple         # each seed's (None: not locked at the top of the grid)
     cluster_thresholds: tuple
     eta_induce_upper: float | None  # end of a bounded stable region (None: stable up to eta_max)
     eta_control_upper: float | None
@@ -100,12 +123,16 @@ class TrajectoryThresholds:
     induce_stderr: np.ndarray
     control_exponent: np.ndarray
     control_stderr: np.ndarray
+    quotient_error: np.ndarray  # the quotient's distance to its controllers over their scale (median over seeds)
+    finite_time: "FiniteTime | None"
     epsilon: float
     t_transient: float
     t_measure: float
     dt: float
-    seed: int
+    seed: int  # the first of ``seeds``
+    seeds: tuple
     decay_rate: float = 0.0
+    tolerance: float = RELATIVE_TOLERANCE
     reasons: dict = field(default_factory=dict)
 
 
@@ -125,6 +152,7 @@ class _System:
     control_groups: np.ndarray  # group ids: blocks along s, and the synchronous modes along s
     block_clusters: tuple       # clusters touched by each block (same order as induce_groups)
     d_max: float
+    num_clusters: int           # rows [0, m) are the controllers s, rows [m, 2m) the quotient y
 
 
 def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None) -> _System:
@@ -204,12 +232,15 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
         pert=np.concatenate(pert).astype(np.int64), base=np.concatenate(base).astype(np.int64),
         starts=np.asarray(starts, dtype=np.int64), induce_groups=np.asarray(induce, dtype=np.int64),
         control_groups=np.asarray(control, dtype=np.int64),
-        block_clusters=tuple(op.block.clusters for op in ops), d_max=d_max)
+        block_clusters=tuple(op.block.clusters for op in ops), d_max=d_max, num_clusters=m)
 
 
 def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: float, etas: np.ndarray,
                dt: float, t_transient: float, t_measure: float, seed: int, should_stop) -> tuple:
-    """Largest Lyapunov exponent of every perturbation group in every eta lane: (mean, stderr), (G, L)."""
+    """Largest Lyapunov exponent of every perturbation group in every eta lane: (mean, stderr), (G, L); and
+    the quotient's distance to its controllers relative to their attractor's scale, (L,): the time average
+    over the measuring window of max_l |y_l - s_l| on component OBSERVABLE, over the Gini mean difference
+    of that component of the controllers (as engine.simulate measures a run's controller errors)."""
     d, nl, n = model.dim, etas.size, su.num_nodes
     rng = np.random.default_rng(seed)
     box = np.array(model.initial, dtype=np.float64)
@@ -236,6 +267,10 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     logs = np.zeros((BATCHES, groups, nl))
     per_batch = max(1, (total_intervals - first_measured) // BATCHES)
     diverged = np.zeros(nl, dtype=bool)
+    m, obs = su.num_clusters, OBSERVABLE
+    q_sum = np.zeros((m, nl))
+    scale_every = max(1, (total_intervals - first_measured) // 64)
+    scale_buf = []
     for interval in range(total_intervals):
         if should_stop is not None and interval % 64 == 0 and should_stop():
             raise Cancelled()
@@ -267,6 +302,9 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
         if interval >= first_measured:
             b = min(BATCHES - 1, (interval - first_measured) // per_batch)
             logs[b] += np.log(norm / delta)
+            q_sum += np.abs(X[m:2 * m, obs, :] - X[:m, obs, :])
+            if (interval - first_measured) % scale_every == 0:
+                scale_buf.append(X[:m, obs, :].copy())
         X[su.pert] = X[su.base] + diff * np.repeat(delta / norm, sizes, axis=0)[:, None, :]
     counts = np.array([min(per_batch, max(0, (total_intervals - first_measured) - b * per_batch))
                        if b < BATCHES - 1 else (total_intervals - first_measured) - (BATCHES - 1) * per_batch
@@ -277,7 +315,12 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     stderr = rate.std(axis=0, ddof=1) / math.sqrt(BATCHES)
     mean[:, diverged] = np.inf
     stderr[:, diverged] = 0.0
-    return mean, stderr
+    samples = np.asarray(scale_buf)  # (instants, m, L)
+    scale = np.array([mean_difference(samples[:, :, j]) for j in range(nl)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        quotient = (q_sum / max(1, total_intervals - first_measured)).max(axis=0) / scale
+    quotient[diverged | ~np.isfinite(quotient)] = np.inf
+    return mean, stderr, quotient
 
 
 def default_eta_max(analysis) -> float | None:
@@ -335,10 +378,29 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
     return eta, error, (lo, hi), upper
 
 
+def _locked_from(etas: np.ndarray, locked: np.ndarray) -> float:
+    """The smallest eta of the grid from which every larger one is locked (inf: not locked at the top)."""
+    if locked.size == 0 or not locked[-1]:
+        return math.inf
+    i = locked.size - 1
+    while i > 0 and locked[i - 1]:
+        i -= 1
+    return float(etas[i])
+
+
+def _combine(means, ses) -> tuple:
+    """Exponents averaged over seeds, with the standard error of that average (independent seeds)."""
+    mean = np.mean(means, axis=0)
+    se = np.sqrt(np.sum(np.square(ses), axis=0)) / len(ses)
+    return mean, se
+
+
 def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
-                          eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seed: int = 0,
-                          grid: int = GRID, refine: int = REFINE, rounds: int = 2, dt: float | None = None,
-                          decay_rate: float = 0.0, should_stop=None, clusters=None) -> TrajectoryThresholds:
+                          eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0,
+                          seeds=DEFAULT_SEEDS, grid: int = GRID, refine: int = REFINE, rounds: int = 2,
+                          dt: float | None = None, decay_rate: float = 0.0, tolerance: float = RELATIVE_TOLERANCE,
+                          run_transient: float | None = 100.0, should_stop=None,
+                          clusters=None) -> TrajectoryThresholds:
     """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
     trajectory (module docstring).
 
@@ -348,12 +410,22 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         Upper end of the eta grid (e.g. 1.5 x eq. 13's ``sigma_c / eps``); a threshold above it is None.
     t_transient, t_measure : float
         Time discarded, then time averaged, for each exponent (time units; iterations for a map).
+    seeds : int or sequence of int
+        Random starts (initial conditions of every row, perturbation directions); the exponents are averaged
+        over them, the quotient's lock is their median (default :data:`DEFAULT_SEEDS`, eight).
     grid, refine, rounds : int
         ``grid`` evenly spaced etas on [0, eta_max], then ``rounds`` refinements with ``refine`` etas inside
-        every bracket that holds a crossing. Each round is one kernel run over all its etas as lanes.
+        every bracket that holds a crossing. Each round is one kernel run per seed over all its etas as lanes.
     decay_rate : float
-        The thresholds ask for exponents below ``-decay_rate`` (0: the stability boundary; see
+        The exponent thresholds ask for exponents below ``-decay_rate`` (0: the stability boundary; see
         :func:`finite_time_rate`). The exponents reported are the raw ones.
+    tolerance : float
+        The quotient counts as locked to its controllers where its time-averaged distance to them is below
+        ``tolerance`` x their attractor's scale (engine.simulate's relative lock tolerance, 0.005).
+    run_transient : float or None
+        Also read the thresholds at the finite-time rate ``ln(1/tolerance) / run_transient``
+        (:func:`finite_time_rate`): what a simulation with that transient and lock tolerance measures
+        (``finite_time`` of the result, from the same exponents). None: not read.
     clusters : list of int, optional
         Partial control (:func:`engine.control.pinning`): only these clusters are pinned, at the eta of the
         grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
@@ -371,6 +443,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     if isinstance(decay_rate, bool) or not isinstance(decay_rate, (int, float)) or not math.isfinite(decay_rate) \
             or decay_rate < 0:
         raise InvalidInput("decay_rate", f"must be a finite number >= 0, got {decay_rate!r}")
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0 < tolerance < 1:
+        raise InvalidInput("tolerance", f"must be a number in (0, 1), got {tolerance!r}")
+    seeds = (seeds,) if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool) else tuple(seeds)
+    if not seeds or any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0 for v in seeds) \
+            or len(set(seeds)) != len(seeds):
+        raise InvalidInput("seeds", "must be one or more distinct integers >= 0")
     if pattern.nontrivial.size == 0:
         raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
     gamma = coupling_matrix(coupling, model.dim)
@@ -379,12 +457,22 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     mod = kernels.load(model, gamma)
     if dt is None:
         dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))
+
+    def run(etas):  # every seed over the lanes ``etas``: exponents averaged, quotient distance per seed
+        got = [_exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, int(sd), should_stop)
+               for sd in seeds]
+        mean, se = _combine([g[0] for g in got], [g[1] for g in got])
+        return mean, se, np.array([g[2] for g in got])  # quotient: (S, L)
+
     etas = np.linspace(0.0, float(eta_max), int(grid))
     window = float(etas[1] - etas[0]) if etas.size > 1 else float(eta_max)
-    mean, se = _exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, seed, should_stop)
+    mean, se, quot = run(etas)
 
-    def curves(mean, se):
-        mean = mean + decay_rate
+    rates = [float(decay_rate)] if run_transient is None else [float(decay_rate),
+                                                                finite_time_rate(run_transient, tolerance)]
+
+    def curves(mean, se, rate):
+        mean = mean + rate
         ind = mean[su.induce_groups].max(axis=0)
         ind_se = se[su.induce_groups].max(axis=0)
         ctl = mean[su.control_groups].max(axis=0)
@@ -396,50 +484,103 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         cl = {l: (mean[gs].max(axis=0), se[gs].max(axis=0)) for l, gs in sorted(per.items())}
         return (ind, ind_se), (ctl, ctl_se), cl
 
+    def quotient_locks(etas, quot):  # per seed, and the median (inf: not locked at the top of the grid)
+        per_seed = np.array([_locked_from(etas, q < tolerance) for q in quot])
+        return per_seed, float(np.median(per_seed))
+
     for _ in range(int(rounds)):
-        (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)
         brackets = set()
-        for lam, s in [(ind, ind_se), (ctl, ctl_se)] + list(cl.values()):
-            _, _, br, _ = _crossing(etas, lam, s, window)
-            if br is not None and br[1] - br[0] > 1e-9 * eta_max:
-                brackets.add(br)
+        for rate in rates:
+            (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se, rate)
+            for lam, sd in [(ind, ind_se), (ctl, ctl_se)] + list(cl.values()):
+                _, _, br, _ = _crossing(etas, lam, sd, window)
+                if br is not None and br[1] - br[0] > 1e-9 * eta_max:
+                    brackets.add(br)
+        per_seed, _ = quotient_locks(etas, quot)
+        if np.isfinite(per_seed).any():  # the grid steps below the seeds' middle locks (the median's neighbourhood)
+            k, ordered = len(seeds), np.sort(per_seed)
+            for v in {float(ordered[(k - 1) // 2]), float(ordered[k // 2])}:
+                i = int(np.searchsorted(etas, v))
+                if math.isfinite(v) and 0 < i < etas.size and etas[i] - etas[i - 1] > 1e-9 * eta_max:
+                    brackets.add((float(etas[i - 1]), float(etas[i])))
         if not brackets:
             break
         new = np.unique(np.concatenate([np.linspace(lo, hi, int(refine) + 2)[1:-1] for lo, hi in sorted(brackets)]))
         new = new[~np.isin(new, etas)]
         if new.size == 0:
             break
-        m2, s2 = _exponents(su, mod, model, gamma, epsilon, new, dt, t_transient, t_measure, seed, should_stop)
+        m2, s2, q2 = run(new)
         order = np.argsort(np.concatenate([etas, new]), kind="stable")
         etas = np.concatenate([etas, new])[order]
         mean = np.concatenate([mean, m2], axis=1)[:, order]
         se = np.concatenate([se, s2], axis=1)[:, order]
+        quot = np.concatenate([quot, q2], axis=1)[:, order]
 
-    (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se)  # shifted by decay_rate: the crossings are at 0
     reasons = {}
-    def bounded(key, upper):
-        if upper is not None:
-            reasons[key] = (f"stable (exponents below -{decay_rate:g}) only up to eta ~ {upper:.4g}: above it the "
-                            "exponents are positive again or the integration diverges (a bounded stable region)")
+    per_seed, lock = quotient_locks(etas, quot)
+    finite = per_seed[np.isfinite(per_seed)]
+    if math.isfinite(lock):
+        # the standard error of a median (1.2533 sigma / sqrt(n)), at least half the grid step there
+        i = int(np.searchsorted(etas, lock))
+        step = float(etas[i] - etas[i - 1]) if 0 < i < etas.size else window
+        lock_err = max(0.5 * step, 1.2533 * float(np.std(finite)) / math.sqrt(len(seeds)))
+    else:
+        lock, lock_err = None, None
+        reasons["eta_quotient_lock"] = (f"in {len(seeds) - finite.size} of {len(seeds)} seeds the pinned quotient is "
+                                        f"not within {tolerance:g} x its controllers' scale at eta = {etas[-1]:g}")
 
-    eta_i, err_i, _, up_i = _crossing(etas, ind, ind_se, window)
-    bounded("eta_induce_upper", up_i)
-    if eta_i is None:
-        reasons["eta_induce"] = f"no eta in [0, {eta_max:g}] brings every transverse exponent below -{decay_rate:g}"
-    eta_c, err_c, _, up_c = _crossing(etas, ctl, ctl_se, window)
-    bounded("eta_control_upper", up_c)
-    if eta_c is None:
-        reasons["eta_control"] = (f"no eta in [0, {eta_max:g}] brings every exponent along the controllers' "
-                                  f"trajectory below -{decay_rate:g}")
-    per_cluster = []
-    for k, (l, (lam, s)) in enumerate(cl.items()):
-        eta, err, _, up = _crossing(etas, lam, s, window)
-        per_cluster.append(ClusterCrossing(int(l), eta, err))
-        bounded(f"cluster_thresholds[{k}].upper", up)
-        if eta is None:
-            reasons[f"cluster_thresholds[{k}]"] = f"no eta in [0, {eta_max:g}] stabilises every block touching cluster {l}"
+    def read(rate, prefix=""):
+        """The thresholds where the exponents (shifted by ``rate``) cross 0, with their reasons."""
+        (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se, rate)
+
+        def bounded(key, upper):
+            if upper is not None:
+                reasons[prefix + key] = (f"stable (exponents below -{rate:g}) only up to eta ~ {upper:.4g}: above it "
+                                         "the exponents are positive again or the integration diverges (a bounded "
+                                         "stable region)")
+
+        eta_i, err_i, _, up_i = _crossing(etas, ind, ind_se, window)
+        bounded("eta_induce_upper", up_i)
+        if eta_i is None:
+            reasons[prefix + "eta_induce"] = f"no eta in [0, {eta_max:g}] brings every transverse exponent below -{rate:g}"
+        eta_lin, err_lin, _, up_c = _crossing(etas, ctl, ctl_se, window)
+        bounded("eta_control_upper", up_c)
+        if eta_lin is None:
+            reasons[prefix + "eta_control"] = (f"no eta in [0, {eta_max:g}] brings every exponent along the "
+                                               f"controllers' trajectory below -{rate:g}")
+            eta_c, err_c = None, None
+        elif lock is None:
+            eta_c, err_c = None, None
+            reasons[prefix + "eta_control"] = ("the exponents along the controllers cross at eta ~ "
+                                               f"{eta_lin:.4g}, but {reasons['eta_quotient_lock']}")
+        else:
+            eta_c, err_c = (eta_lin, err_lin) if eta_lin >= lock else (lock, lock_err)
+        per_cluster = []
+        for k, (l, (lam, sd)) in enumerate(cl.items()):
+            eta, err, _, up = _crossing(etas, lam, sd, window)
+            per_cluster.append(ClusterCrossing(int(l), eta, err))
+            bounded(f"cluster_thresholds[{k}].upper", up)
+            if eta is None:
+                reasons[prefix + f"cluster_thresholds[{k}]"] = (f"no eta in [0, {eta_max:g}] stabilises every block "
+                                                                f"touching cluster {l}")
+        return dict(eta_induce=eta_i, eta_induce_error=err_i, eta_control=eta_c, eta_control_error=err_c,
+                    eta_control_exponents=eta_lin, cluster_thresholds=tuple(per_cluster), eta_induce_upper=up_i,
+                    eta_control_upper=up_c), (ind - rate, ind_se, ctl - rate, ctl_se)
+
+    main, (ind, ind_se, ctl, ctl_se) = read(float(decay_rate))
+    finite_time = None
+    if run_transient is not None:
+        ft, _ = read(rates[1], "finite_time.")
+        finite_time = FiniteTime(decay_rate=rates[1], run_transient=float(run_transient), **{
+            k: ft[k] for k in ("eta_induce", "eta_induce_error", "eta_control", "eta_control_error",
+                               "cluster_thresholds")})
+    with np.errstate(invalid="ignore"):
+        quotient_error = np.median(quot, axis=0)
     return TrajectoryThresholds(
-        eta_induce=eta_i, eta_induce_error=err_i, eta_control=eta_c, eta_control_error=err_c,
-        cluster_thresholds=tuple(per_cluster), eta_induce_upper=up_i, eta_control_upper=up_c, eta_grid=etas, induce_exponent=ind - decay_rate,
-        induce_stderr=ind_se, control_exponent=ctl - decay_rate, control_stderr=ctl_se, decay_rate=float(decay_rate), epsilon=float(epsilon), t_transient=float(t_transient),
-        t_measure=float(t_measure), dt=float(dt), seed=int(seed), reasons=reasons)
+        **main, eta_quotient_lock=lock, eta_quotient_lock_error=lock_err,
+        quotient_lock_by_seed=tuple(None if not math.isfinite(v) else float(v) for v in per_seed), eta_grid=etas,
+        induce_exponent=ind, induce_stderr=ind_se, control_exponent=ctl, control_stderr=ctl_se,
+        quotient_error=quotient_error, finite_time=finite_time, decay_rate=float(decay_rate),
+        tolerance=float(tolerance), epsilon=float(epsilon), t_transient=float(t_transient),
+        t_measure=float(t_measure), dt=float(dt), seed=int(seeds[0]), seeds=tuple(int(v) for v in seeds),
+        reasons=reasons)
