@@ -1275,6 +1275,50 @@ components:
       - choice
       title: FactorsPattern
       type: object
+    FiniteTimeThresholds:
+      properties:
+        decay_rate:
+          type: number
+          title: Decay Rate
+        run_transient:
+          type: number
+          title: Run Transient
+        eta_induce:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce
+        eta_induce_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Error
+        eta_control:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control
+        eta_control_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control Error
+        cluster_thresholds:
+          items:
+            $ref: '#/components/schemas/ClusterCrossing'
+          type: array
+          title: Cluster Thresholds
+      additionalProperties: false
+      type: object
+      required:
+      - decay_rate
+      - run_transient
+      title: FiniteTimeThresholds
+      description: 'The thresholds where the exponents fall below -ln(1/tolerance)/run_transient, from
+        the same exponents:
+
+        what a simulation that reads ''locked'' at tolerance x the attractor''s scale after run_transient
+        measures.'
     HTTPValidationError:
       properties:
         detail:
@@ -2837,19 +2881,53 @@ components:
           title: T Measure
           type: number
         seed:
-          default: 0
-          maximum: 4294967295
-          minimum: 0
+          anyOf:
+          - maximum: 4294967295
+            minimum: 0
+            type: integer
+          - type: 'null'
+          default: null
+          description: one random start; instead of `seeds`
           title: Seed
-          type: integer
+        seeds:
+          anyOf:
+          - items:
+              maximum: 4294967295
+              minimum: 0
+              type: integer
+            maxItems: 64
+            minItems: 1
+            type: array
+          - type: 'null'
+          default: null
+          description: 'random starts (initial conditions, perturbation directions): the exponents are
+            averaged over them and the quotient''s lock is their median; default 0..7 (eight), as many
+            seeds as a sweep''s measured median needs'
+          title: Seeds
         decay_rate:
           default: 0.0
           description: thresholds where the largest exponent falls below -decay_rate; 0 is the stability
-            boundary, ln(1/tolerance)/t_transient predicts a simulation that reads 'locked' at tolerance
-            x the attractor's scale after t_transient
+            boundary (`finite_time` reads the rate of a simulation run)
           minimum: 0
           title: Decay Rate
           type: number
+        tolerance:
+          default: 0.005
+          description: 'relative lock tolerance: the quotient counts as locked to its controllers below
+            tolerance x their attractor''s scale (engine.simulate''s default, 0.005)'
+          exclusiveMaximum: 1
+          exclusiveMinimum: 0
+          title: Tolerance
+          type: number
+        run_transient:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: 100.0
+          description: '`finite_time` predicts a simulation with this transient and `tolerance`: the thresholds
+            where the exponents fall below -ln(1/tolerance)/run_transient; null: not read'
+          title: Run Transient
         clusters:
           anyOf:
           - items:
@@ -2887,16 +2965,47 @@ components:
           - type: number
           - type: 'null'
           title: Eta Control
+          description: the larger of eta_control_exponents and eta_quotient_lock
         eta_control_error:
           anyOf:
           - type: number
           - type: 'null'
           title: Eta Control Error
+        eta_control_exponents:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Control Exponents
+          description: where every exponent along the controllers' trajectory falls below -decay_rate
+        eta_quotient_lock:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Quotient Lock
+          description: from which the pinned quotient, integrated from random starts, stays within tolerance
+            of its controllers (median over the seeds)
+        eta_quotient_lock_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Quotient Lock Error
+        quotient_lock_by_seed:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Quotient Lock By Seed
+          description: 'each seed''s quotient lock (null: not locked at the top of the grid)'
         cluster_thresholds:
           items:
             $ref: '#/components/schemas/ClusterCrossing'
           type: array
           title: Cluster Thresholds
+        finite_time:
+          anyOf:
+          - $ref: '#/components/schemas/FiniteTimeThresholds'
+          - type: 'null'
         eta_induce_upper:
           anyOf:
           - type: number
@@ -2933,6 +3042,15 @@ components:
           type: array
           title: Control Exponent
           description: largest exponent of all modes along the controllers, per eta
+        quotient_error:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Quotient Error
+          description: 'the quotient''s time-averaged distance to its controllers over their attractor''s
+            scale, per eta (median over the seeds; null: diverged)'
         epsilon:
           type: number
           title: Epsilon
@@ -2948,10 +3066,20 @@ components:
         seed:
           type: integer
           title: Seed
+          description: the first of `seeds`
+        seeds:
+          items:
+            type: integer
+          type: array
+          title: Seeds
         decay_rate:
           type: number
           title: Decay Rate
           default: 0.0
+        tolerance:
+          type: number
+          title: Tolerance
+          default: 0.005
         reasons:
           additionalProperties:
             type: string

@@ -379,13 +379,14 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
 
 
 def _locked_from(etas: np.ndarray, locked: np.ndarray) -> float:
-    """The smallest eta of the grid from which every larger one is locked (inf: not locked at the top)."""
-    if locked.size == 0 or not locked[-1]:
+    """Where the quotient's locked run starts on the grid: the run that reaches the top of the grid, or else
+    the longest one (a bounded stable region, as :func:`_crossing` reads the exponents); inf: never locked."""
+    if not locked.any():
         return math.inf
-    i = locked.size - 1
-    while i > 0 and locked[i - 1]:
-        i -= 1
-    return float(etas[i])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], locked.astype(np.int8), [0]])))
+    runs = list(zip(edges[::2], edges[1::2] - 1))
+    first, _ = runs[-1] if locked[-1] else max(runs, key=lambda r: (r[1] - r[0], -r[0]))
+    return float(etas[first])
 
 
 def _combine(means, ses) -> tuple:

@@ -232,9 +232,11 @@ def thresholds(body, settings=None) -> bytes:
     if eta_max is None:
         raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
                                       "the top of the eta grid explicitly")
+    seeds = req.seed_list()
     result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
-                                   t_transient=req.t_transient, t_measure=req.t_measure, seed=req.seed,
-                                   decay_rate=req.decay_rate, clusters=req.clusters)
+                                   t_transient=req.t_transient, t_measure=req.t_measure,
+                                   **({} if seeds is None else {"seeds": seeds}), decay_rate=req.decay_rate,
+                                   tolerance=req.tolerance, run_transient=req.run_transient, clusters=req.clusters)
     fields = wire.ThresholdsResult.model_fields
     data = {k: v for k, v in jsonable(result).items() if k in fields}
     data["paper"] = {

@@ -337,6 +337,7 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
         out["reasons"]["epsilon_window"] = "the window of Sec. III needs the request's stability"
     if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
+        from engine.simulate import RELATIVE_TOLERANCE
         from engine.trajectory import finite_time_rate, trajectory_thresholds
 
         rate = (finite_time_rate(req.t_transient, relative_tolerance)
@@ -344,7 +345,8 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
         model, coupling = bridge.build_model(req.model), bridge.coupling_matrix(req.coupling)
         t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
                                   t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
-                                  seed=req.seed_list()[0], decay_rate=rate, should_stop=should_stop,
+                                  seeds=req.seed_list(), decay_rate=rate, run_transient=None,
+                                  tolerance=relative_tolerance or RELATIVE_TOLERANCE, should_stop=should_stop,
                                   clusters=_clusters(req))
         out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
                              "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,

@@ -143,18 +143,25 @@ def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
 
 def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, model) -> None:
     """Trajectory thresholds integrate about 3N nodes (controllers, quotient and every block twice) over
-    ``engine.trajectory.GRID`` eta lanes in their first pass: priced like a simulation of that size at the
-    model's step (the time limit, settings.thresholds_timeout, bounds the refinement rounds)."""
-    from engine.trajectory import GRID  # runs in the engine pool (bridge.thresholds), not on the API's loop
+    ``engine.trajectory.GRID`` eta lanes in their first pass, once per seed: priced like a simulation of
+    that size at the model's step (the time limit, settings.thresholds_timeout, bounds the refinement
+    rounds)."""
+    from engine.trajectory import DEFAULT_SEEDS, GRID  # runs in the engine pool (bridge.thresholds)
 
+    seeds = req.seed_list()
+    nseeds = len(DEFAULT_SEEDS) if seeds is None else len(seeds)
+    if nseeds > s.max_seeds:
+        raise LimitExceeded(["body", "seeds"], f"{nseeds} seeds exceeds the limit of {s.max_seeds} "
+                                               f"{_setting('max_seeds')}")
     loc = ["body", "t_measure"]
     steps = (req.t_transient + req.t_measure) / (1.0 if model.discrete else model.dt)
     if steps > s.max_steps:
         raise LimitExceeded(loc, f"(t_transient + t_measure) / dt = {steps:.3g} steps of dt = {model.dt:g} "
                                  f"exceeds the limit of {s.max_steps} {_setting('max_steps')}")
-    work = 3 * network.num_nodes * steps * GRID
+    work = 3 * network.num_nodes * steps * GRID * nseeds
     if work > s.max_sim_node_steps:
-        raise LimitExceeded(loc, f"about 3 x {network.num_nodes} nodes x {steps:.3g} steps x {GRID} eta lanes = "
+        raise LimitExceeded(loc, f"about 3 x {network.num_nodes} nodes x {steps:.3g} steps x {GRID} eta lanes x "
+                                 f"{nseeds} seeds = "
                                  f"{work:.3g} node-steps exceeds the limit of {s.max_sim_node_steps:.3g} "
                                  f"{_setting('max_sim_node_steps')}")
 

@@ -1,4 +1,6 @@
 """Issue 11 item 2 through the live service: POST /v1/thresholds (trajectory-aware thresholds, short runs)."""
+import math
+
 import pytest
 
 import syncpin.errors
@@ -9,17 +11,22 @@ S1 = [[0], [1, 5], [2, 4], [3]]
 
 def test_s1_thresholds_beside_the_paper(api, six_node):
     """6-node S1, Lorenz x -> y, eps = 1. Measured medians over seeds 0-5 (docs/reproduction.md): eta_induce 4.50,
-    eta_control 8.60; the issue's target is +-0.5, and closer than eqs. (12)-(13)."""
-    r = api.thresholds(six_node, {"name": "lorenz"}, LORENZ_XY, 1.0, pattern=S1, t_transient=50, t_measure=150)
+    eta_control 8.65; the issue's target is +-0.5, and closer than eqs. (12)-(13)."""
+    r = api.thresholds(six_node, {"name": "lorenz"}, LORENZ_XY, 1.0, pattern=S1, t_transient=50, t_measure=150,
+                       seeds=[0, 1, 2, 3])
     assert r.paper.sigma_c == pytest.approx(8.16, abs=0.25)  # MSF of the same model and coupling (eq. 10)
     assert r.paper.eta_induce == pytest.approx(r.paper.sigma_c - 3, abs=1e-9)  # eq. (12), lambda_min = 3
     assert r.paper.eta_control == pytest.approx(r.paper.sigma_c, abs=1e-9)    # eq. (13)
-    assert r.eta_induce == pytest.approx(4.5, abs=0.5)
-    assert r.eta_control == pytest.approx(8.6, abs=0.5)
-    assert abs(r.eta_induce - 4.5) < abs(r.paper.eta_induce - 4.5)
-    assert r.eta_induce_error > 0 and r.eta_control_error > 0
+    for t in (r, r.finite_time):  # the stability boundary, and what a run with transient 100 measures
+        assert t.eta_induce == pytest.approx(4.5, abs=0.5)
+        assert t.eta_control == pytest.approx(8.65, abs=0.5)
+        assert abs(t.eta_induce - 4.5) < abs(r.paper.eta_induce - 4.5)
+        assert t.eta_induce_error > 0 and t.eta_control_error > 0
+    assert r.seeds == [0, 1, 2, 3] and len(r.quotient_lock_by_seed) == 4
+    assert r.eta_control == pytest.approx(max(r.eta_control_exponents, r.eta_quotient_lock))
+    assert r.finite_time.decay_rate == pytest.approx(math.log(1 / 0.005) / 100)  # ln(1/tolerance)/run_transient
     assert [c.cluster for c in r.cluster_thresholds] == [1, 2]
-    assert len(r.eta_grid) == len(r.induce_exponent) == len(r.control_exponent)
+    assert len(r.eta_grid) == len(r.induce_exponent) == len(r.control_exponent) == len(r.quotient_error)
 
 
 def test_given_stability_and_bad_input(api, six_node):
@@ -39,19 +46,20 @@ PECORA_MEDIANS = (5.00, 14.62)
 NEPAL_MEDIANS = (16.00, 29.75)
 
 
-def test_pecora_and_nepal_closer_than_eqs_12_13(api, nepal):
-    """Issue 11 targets through the live service, default times: Pecora's 11-node network at eps = 0.5 (induce
-    within +-0.5) and Nepal at eps = 0.3 (induce: see below); every threshold closer to the measured median
-    than eqs. (12)-(13). (The control targets, +-0.5 and +-1.0, are missed by 0.6 and 1.5 at decay rate 0:
-    docs/reproduction.md says why.)"""
+def test_pecora_and_nepal_within_the_targets_and_closer_than_eqs_12_13(api, nepal):
+    """Issue 11 targets through the live service, default times and seeds (eight): Pecora's 11-node network at
+    eps = 0.5 (both within +-0.5) and Nepal at eps = 0.3 (induce +-1.5, control +-1.0), for the prediction of
+    what these sweeps measure (``finite_time``: their transient 100 and tolerance 0.005); every threshold, at
+    the stability boundary too, closer to the measured median than eqs. (12)-(13)."""
     missing = {(1, 5), (2, 7), (3, 9), (5, 11), (8, 10), (10, 11)}
     pecora = syncpin.from_edges([(i, j) for i in range(1, 12) for j in range(i + 1, 12) if (i, j) not in missing],
                                 one_based=True)
-    # Nepal: the issue's target is +-1.5, which this method misses by a little: it predicts 14.1-14.5 (its
-    # error bar is +-1.2, and the eta grid follows the computed sigma_c) against the median 16.0 (seeds spread
-    # 14.5-17.0). Asserted here: within +-2.0, and closer than eq. (12)'s 19.2.
-    for net, eps, (induce, control), tol in ((pecora, 0.5, PECORA_MEDIANS, 0.5), (nepal, 0.3, NEPAL_MEDIANS, 2.0)):
+    for net, eps, (induce, control), (tol_i, tol_c) in ((pecora, 0.5, PECORA_MEDIANS, (0.5, 0.5)),
+                                                        (nepal, 0.3, NEPAL_MEDIANS, (1.5, 1.0))):
         r = api.thresholds(net, {"name": "lorenz"}, LORENZ_XY, eps)
-        assert r.eta_induce == pytest.approx(induce, abs=tol)
-        assert abs(r.eta_induce - induce) < abs(r.paper.eta_induce - induce)
-        assert abs(r.eta_control - control) < abs(r.paper.eta_control - control)
+        assert r.seeds == list(range(8))
+        assert r.finite_time.eta_induce == pytest.approx(induce, abs=tol_i)
+        assert r.finite_time.eta_control == pytest.approx(control, abs=tol_c)
+        for t in (r, r.finite_time):
+            assert abs(t.eta_induce - induce) < abs(r.paper.eta_induce - induce)
+            assert abs(t.eta_control - control) < abs(r.paper.eta_control - control)

@@ -24,7 +24,7 @@ def test_global_synchrony_exponents_are_the_msf():
     su = _system(net, pattern)
     etas = np.array([0.0, 0.5, 1.0, 2.0])
     eps = 1.0
-    mean, se = _exponents(su, kernels.load(model, LORENZ_XY), model, LORENZ_XY, eps, etas, 0.01, 50.0, 400.0,
+    mean, se, _ = _exponents(su, kernels.load(model, LORENZ_XY), model, LORENZ_XY, eps, etas, 0.01, 50.0, 400.0,
                           3, None)
     msf, msf_se, _ = lyapunov_curve(model, LORENZ_XY, eps * (4.0 + etas), t_transient=50.0, t_measure=400.0,
                                     seed=3)
@@ -84,7 +84,12 @@ def test_decay_rate_moves_every_threshold_up_on_the_same_exponents():
     shifted = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=rate, **kw)
     np.testing.assert_allclose(zero.induce_exponent, shifted.induce_exponent, rtol=0, atol=1e-12)
     assert shifted.eta_induce >= zero.eta_induce and shifted.eta_control >= zero.eta_control
-    assert shifted.eta_control > zero.eta_control  # the control exponent falls steeply: it moves
+    assert shifted.eta_control_exponents > zero.eta_control_exponents  # it falls steeply: it moves
+    # finite_time is the same reading, from the same exponents (no refinement here: the same grid)
+    ft = zero.finite_time
+    assert ft.decay_rate == pytest.approx(rate) and ft.run_transient == 100.0
+    assert (ft.eta_induce, ft.eta_control) == (shifted.eta_induce, shifted.eta_control)
+    assert [c.eta for c in ft.cluster_thresholds] == [c.eta for c in shifted.cluster_thresholds]
     with pytest.raises(InvalidInput) as e:
         trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=-1.0, **kw)
     assert e.value.field == "decay_rate"
@@ -96,8 +101,32 @@ def test_bounded_stable_region_rossler():
     net = six_node_network()
     p = given_pattern(net, SIX_NODE_PATTERNS["S1"])
     r = trajectory_thresholds(net, p, get_model("rossler"), [[1, 0, 0], [0, 0, 0], [0, 0, 0]], 0.1, eta_max=60.0,
-                              t_transient=50.0, t_measure=200.0)
+                              t_transient=50.0, t_measure=200.0, seeds=(0, 1, 2))
     assert r.eta_control == pytest.approx(2.5, abs=1.0)
     assert r.eta_control_upper == pytest.approx(39.5, abs=1.5)
     assert "bounded" in r.reasons["eta_control_upper"]
     assert not np.isfinite(r.control_exponent[-1])  # diverged lanes count as unstable, the others go on
+
+
+def test_control_asks_that_the_pinned_quotient_reaches_its_controllers():
+    # Near the exponents' crossing the controlled state is stable but only weakly attracting: from random
+    # starts the quotient (clusters' synchronous solution, eq. 3 on the manifold) reaches its controllers
+    # later, which is what a simulation measures (docs/reproduction.md). eta_control is the larger of the two.
+    net = six_node_network()
+    p = given_pattern(net, SIX_NODE_PATTERNS["S1"])
+    r = trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=12.0, t_transient=100.0,
+                              t_measure=200.0, seeds=(0, 1, 2, 3), grid=13, refine=6, rounds=1)
+    assert r.seeds == (0, 1, 2, 3) and r.seed == 0 and len(r.quotient_lock_by_seed) == 4
+    assert r.eta_quotient_lock == pytest.approx(float(np.median(r.quotient_lock_by_seed)))
+    assert r.eta_control == max(r.eta_control_exponents, r.eta_quotient_lock)
+    assert r.eta_quotient_lock_error > 0
+    # the reported distances agree with the lock: below the tolerance from the median seed's lock on
+    top = r.eta_grid >= max(r.quotient_lock_by_seed)
+    assert np.all(r.quotient_error[top] < r.tolerance)
+    assert r.quotient_error[0] > r.tolerance  # no control at eta = 0: the quotient is not at its controllers
+    with pytest.raises(InvalidInput) as e:
+        trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=12.0, seeds=(1, 1))
+    assert e.value.field == "seeds"
+    with pytest.raises(InvalidInput) as e:
+        trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=12.0, tolerance=1.5)
+    assert e.value.field == "tolerance"

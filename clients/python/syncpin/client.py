@@ -141,14 +141,18 @@ class Client:
     def thresholds(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
                    stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
                    t_measure: float | None = None, seed: int | None = None, decay_rate: float | None = None,
-                   clusters: Sequence[int] | None = None,
+                   clusters: Sequence[int] | None = None, seeds: Sequence[int] | None = None,
+                   tolerance: float | None = None, run_transient: float | None = None,
                    timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
         """``POST /v1/thresholds``: η_induce, η_control and per-cluster η where the largest Lyapunov exponents
-        along the pinned quotient trajectory cross 0 (with error bars), and ``paper`` (eqs. 12, 13, 29).
-        ``clusters``: partial control, only those clusters pinned."""
+        along the pinned quotient trajectory cross 0 (with error bars; η_control also needs the pinned quotient
+        to reach its controllers), ``finite_time`` (what a run with transient ``run_transient`` and lock
+        ``tolerance`` measures) and ``paper`` (eqs. 12, 13, 29). ``seeds``: the random starts averaged over
+        (default eight); ``clusters``: partial control, only those clusters pinned."""
         body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
                                   state=self._state(model, coupling), eta_max=eta_max, t_transient=t_transient,
-                                  t_measure=t_measure, seed=seed, decay_rate=decay_rate, clusters=clusters)
+                                  t_measure=t_measure, seed=seed, decay_rate=decay_rate, clusters=clusters,
+                                  seeds=seeds, tolerance=tolerance, run_transient=run_transient)
         return wire.ThresholdsResult.model_validate(
             self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
 
@@ -257,9 +261,12 @@ class AsyncClient:
                          stability: Any = None, *, eta_max: float | None = None, t_transient: float | None = None,
                          t_measure: float | None = None, seed: int | None = None,
                          decay_rate: float | None = None, clusters: Sequence[int] | None = None,
+                         seeds: Sequence[int] | None = None, tolerance: float | None = None,
+                         run_transient: float | None = None,
                          timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
         body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
-                                  state=await self._state(model, coupling), eta_max=eta_max,
+                                  state=await self._state(model, coupling), eta_max=eta_max, seeds=seeds,
+                                  tolerance=tolerance, run_transient=run_transient,
                                   t_transient=t_transient, t_measure=t_measure, seed=seed, decay_rate=decay_rate,
                                   clusters=clusters)
         return wire.ThresholdsResult.model_validate(

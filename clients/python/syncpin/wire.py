@@ -398,14 +398,37 @@ class ThresholdsRequest(_Request):
         default=None, description="top of the eta grid; default 1.5 x the paper's eta_control + 1")
     t_transient: NonNegative = 100.0
     t_measure: Positive = 400.0
-    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    seed: Seed | None = Field(default=None, description="one random start; instead of `seeds`")
+    seeds: Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] | None = Field(
+        default=None, description="random starts (initial conditions, perturbation directions): the exponents "
+        "are averaged over them and the quotient's lock is their median; default 0..7 (eight), as many seeds "
+        "as a sweep's measured median needs")
     decay_rate: NonNegative = Field(
         default=0.0, description="thresholds where the largest exponent falls below -decay_rate; 0 is the "
-                                 "stability boundary, ln(1/tolerance)/t_transient predicts a simulation that "
-                                 "reads 'locked' at tolerance x the attractor's scale after t_transient")
+                                 "stability boundary (`finite_time` reads the rate of a simulation run)")
+    tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
+        default=0.005, description="relative lock tolerance: the quotient counts as locked to its controllers "
+        "below tolerance x their attractor's scale (engine.simulate's default, 0.005)")
+    run_transient: Positive | None = Field(
+        default=100.0, description="`finite_time` predicts a simulation with this transient and `tolerance`: "
+        "the thresholds where the exponents fall below -ln(1/tolerance)/run_transient; null: not read")
     clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
         | None = Field(default=None, description="partial control: pin only these clusters (at the eta of the "
                                                  "grid); default every cluster")
+
+    @model_validator(mode="after")
+    def _one_seed_field(self):
+        if self.seed is not None and self.seeds is not None:
+            raise ValueError("give `seed` or `seeds`, not both")
+        if self.seeds is not None and len(set(self.seeds)) != len(self.seeds):
+            raise ValueError("`seeds` must not repeat a seed")
+        return self
+
+    def seed_list(self) -> list[int] | None:
+        """The seeds asked for, in order; None: the engine's default (engine.trajectory.DEFAULT_SEEDS)."""
+        if self.seeds is not None:
+            return list(self.seeds)
+        return [self.seed] if self.seed is not None else None
 
 
 class Symmetry(_Response):
@@ -562,6 +585,19 @@ class ClusterCrossing(_Response):
     error: OptFinite = None
 
 
+class FiniteTimeThresholds(_Response):
+    """The thresholds where the exponents fall below -ln(1/tolerance)/run_transient, from the same exponents:
+    what a simulation that reads 'locked' at tolerance x the attractor's scale after run_transient measures."""
+
+    decay_rate: float
+    run_transient: float
+    eta_induce: OptFinite = None
+    eta_induce_error: OptFinite = None
+    eta_control: OptFinite = None
+    eta_control_error: OptFinite = None
+    cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+
+
 class PaperThresholds(_Response):
     """The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node)."""
 
@@ -578,9 +614,19 @@ class ThresholdsResult(_Response):
 
     eta_induce: OptFinite = None
     eta_induce_error: OptFinite = None
-    eta_control: OptFinite = None
+    eta_control: OptFinite = Field(default=None, description="the larger of eta_control_exponents and "
+                                   "eta_quotient_lock")
     eta_control_error: OptFinite = None
+    eta_control_exponents: OptFinite = Field(default=None, description="where every exponent along the "
+                                             "controllers' trajectory falls below -decay_rate")
+    eta_quotient_lock: OptFinite = Field(default=None, description="from which the pinned quotient, integrated "
+                                         "from random starts, stays within tolerance of its controllers "
+                                         "(median over the seeds)")
+    eta_quotient_lock_error: OptFinite = None
+    quotient_lock_by_seed: list[OptFinite] = Field(default_factory=list, description="each seed's quotient "
+                                                   "lock (null: not locked at the top of the grid)")
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    finite_time: FiniteTimeThresholds | None = None
     eta_induce_upper: OptFinite = Field(default=None, description="end of a bounded stable region (exponents "
                                         "positive again or divergence above it); null: stable up to eta_max")
     eta_control_upper: OptFinite = None
@@ -590,12 +636,17 @@ class ThresholdsResult(_Response):
         default_factory=list, description="largest transverse exponent along the quotient trajectory, per eta")
     control_exponent: list[OptFinite] = Field(
         default_factory=list, description="largest exponent of all modes along the controllers, per eta")
+    quotient_error: list[OptFinite] = Field(
+        default_factory=list, description="the quotient's time-averaged distance to its controllers over their "
+        "attractor's scale, per eta (median over the seeds; null: diverged)")
     epsilon: float
     t_transient: float
     t_measure: float
     dt: float
-    seed: int
+    seed: int = Field(description="the first of `seeds`")
+    seeds: list[int] = Field(default_factory=list)
     decay_rate: float = 0.0
+    tolerance: float = 0.005
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
