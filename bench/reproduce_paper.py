@@ -43,7 +43,7 @@ from engine.trajectory import default_eta_max, finite_time_rate, trajectory_thre
 DOCS = os.path.join(ROOT, "docs")
 X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
 LORENZ = get_model("lorenz")
-TRAJ = dict(t_transient=100.0, t_measure=400.0, seed=0)
+TRAJ = dict(t_transient=100.0, t_measure=400.0)  # and engine.trajectory's eight default seeds
 
 
 def _fmt(v, nd=2):
@@ -69,10 +69,9 @@ class _Both:
     (ln(1/RELATIVE_TOLERANCE)/t_transient), each as ``.zero`` / ``.finite``."""
 
     def __init__(self, net, pat, eps, paper, t_transient):
-        kw = dict(eta_max=default_eta_max(paper), **TRAJ)
-        self.zero = trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps, **kw)
-        self.finite = trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps,
-                                            decay_rate=finite_time_rate(t_transient, RELATIVE_TOLERANCE), **kw)
+        self.zero = trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps, eta_max=default_eta_max(paper),
+                                          tolerance=RELATIVE_TOLERANCE, run_transient=t_transient, **TRAJ)
+        self.finite = self.zero.finite_time  # the same exponents, read at ln(1/tolerance)/t_transient
 
 
 def trajectory(net, pat, eps, paper):
@@ -304,8 +303,9 @@ def main():
         "here by engine.msf, and engine.trajectory: the η where the largest Lyapunov exponents along the pinned "
         "quotient trajectory fall below 0 (decay 0: the stability boundary) and below "
         f"−ln(1/{RELATIVE_TOLERANCE:g})/100 = −{finite_time_rate(100.0, RELATIVE_TOLERANCE):.3f} (finite-time: the "
-        "decay these sweeps need to read 'locked' after their transient of 100), seed 0, transient 100, measure "
-        "400, ± the error bar.",
+        "decay these sweeps need to read 'locked' after their transient of 100), averaged over seeds 0–7, "
+        "transient 100, measure 400, ± the error bar; η_control also needs the pinned quotient to reach its "
+        "controllers (median over the same seeds).",
         "",
         f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "
         "units; paper 8.3, docs/paper-notes.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
@@ -360,15 +360,19 @@ def main():
         "engine.blocks) and for the synchronous modes. At decay 0 they give the stability boundary, which is what "
         "the method asks for; the finite-time column asks for the decay that these sweeps need to read 'locked' "
         "(from the attractor's scale down to the tolerance within the transient), i.e. it predicts the "
-        "measurement protocol, and is what a sweep's `predicted.trajectory` reports. Both beat eqs. (12)-(13) on "
-        "every case. Where a target is missed it is by the control thresholds (and Pecora's η_induce in the "
-        "finite-time column): the measured control threshold sits above the linear one because near it the "
-        "controlled state is only weakly attracting -- the pinned quotient alone, integrated from random initial "
-        "conditions, locks to its controllers at η ≈ 29 on Nepal (seeds 0-3) although its exponent crosses 0 at "
-        "28.2-28.5 (bubbling: the average exponent is negative before every orbit of the attractor is stable). "
-        "The error bars are the largest of half the final bracket, the exponent's standard error over the slope "
-        "of a local fit, and the distance to that fit's root; the single-seed exponents are noisy where the "
-        "curve is flat (Pecora's η_induce: ± 0.9).",
+        "measurement protocol (`finite_time` of `POST /v1/thresholds`, and what a sweep's `predicted.trajectory` "
+        "reports). Both beat eqs. (12)-(13) on every case. Two things made them match the measured medians. "
+        "(1) Seeds: near a threshold the exponents of one random start are noisy where the curve is flat "
+        "(Pecora's η_induce: ± 0.9 with one seed), so they are averaged over eight. (2) The quotient's lock: "
+        "near the control exponents' crossing the controlled state is stable but only weakly attracting "
+        "(bubbling: the average exponent is negative before every orbit of the attractor is stable), so from "
+        "random starts the pinned quotient reaches its controllers only at a larger η -- on Nepal the exponents "
+        "cross at about 28.9 but the quotient locks at about 29.1 (seeds spread 28.7–29.6), on Pecora's network "
+        "13.9 against 14.4. That lock is read from the same integration (the quotient's time-averaged distance "
+        "to its controllers over their attractor's scale, below the lock tolerance) and η_control is the "
+        "larger of the two. The error bars are the largest of half the final bracket, the exponent's standard "
+        "error over the slope of a local fit, and the distance to that fit's root (for the quotient's lock: the "
+        "standard error of the median over the seeds, at least half the grid step).",
         "",
         "![Fig. 3b](fig3b.png) ![Fig. 3d](fig3d.png) ![Fig. 3f](fig3f.png) ![Fig. 4b](fig4b.png) ![Fig. 4d](fig4d.png)",
         "",

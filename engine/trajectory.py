@@ -18,17 +18,27 @@ eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
 
 - ``eta_induce``: every transverse block stable along ``y`` (the clusters synchronise internally);
 - ``eta_control``: every transverse block and the synchronous modes stable along ``s`` (the network locks
-  to the controllers; there ``y = s``);
+  to the controllers; there ``y = s``), and the pinned quotient, integrated from random starts, within
+  ``tolerance`` of its controllers (``eta_quotient_lock``, below);
 - ``cluster_thresholds``: for each non-trivial cluster, every block touching it stable along ``y``.
 
 Each threshold is the smallest eta from which the exponent stays below ``-decay_rate`` on the eta grid
 (``decay_rate = 0``, the default: the linear stability boundary). A simulation that starts at the
 attractor's scale and reads "locked" at ``tolerance x scale`` after ``t_transient`` sees a pattern only where
-perturbations decay at least at ``ln(1/tolerance) / t_transient`` (:func:`finite_time_rate`); with that
-``decay_rate`` the thresholds predict what such a run measures (docs/reproduction.md compares both). The grid is
-bracketed and refined around every crossing, and the crossing interpolated linearly, with an error bar of
-half the final bracket or the exponent's statistical uncertainty (batch means) over the slope, whichever is
-larger.
+perturbations decay at least at ``ln(1/tolerance) / t_transient`` (:func:`finite_time_rate`); read at that
+rate (``run_transient``; the result's ``finite_time``, from the same exponents) the thresholds predict what
+such a run measures (docs/reproduction.md compares both). The grid is bracketed and refined around every
+crossing, and the crossing interpolated linearly, with an error bar of half the final bracket or the
+exponent's statistical uncertainty (batch means) over the slope, whichever is larger.
+
+Seeds and the quotient's lock. The exponents are averaged over several random starts (``seeds``): one start's
+exponent is noisy where its curve is flat. Near the crossing of the control exponents the controlled state is
+stable but only weakly attracting (bubbling: the average exponent is negative before every orbit of the
+attractor is), so from a random start the pinned quotient reaches its controllers only at a larger eta. The
+same integration measures it: the time average over the measuring window of ``max_l |y_l - s_l|`` on one
+component, over the controllers' attractor scale (Gini's mean difference, as engine.simulate measures a
+run), locked below ``tolerance``. ``eta_quotient_lock`` is the median over the seeds of the eta from which it
+stays locked, and ``eta_control`` the larger of it and the exponents' crossing.
 
 How. The variational equations are integrated as small finite perturbations (``DELTA`` times the size of
 the initial box) renormalised every ``RENORM_TIME`` (Benettin's method), so one run of the generated network
