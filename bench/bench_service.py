@@ -406,14 +406,17 @@ async def _probe(url: str, job: str, seconds: float) -> tuple[list[float], dict]
     return lat, codes
 
 
-def bench_streams(n: int, tmp: str, samples: int, coalesce: float | None = None) -> list[tuple]:
+def bench_streams(n: int, tmp: str, samples: int, coalesce: float | None = None,
+                  worker_nice: int | None = None) -> list[tuple]:
     """n open event streams on one running job: the API's memory and fds per stream, the latency of other
     endpoints against the same API with no stream open, and how fast 'end' reaches every stream."""
     import psutil
 
     _raise_nofile(n + 512)
     extra_env = {} if coalesce is None else {"SSE_COALESCE": coalesce}
-    svc = Service(1, os.path.join(tmp, f"streams-{samples}-{coalesce}"), POOL_WORKERS=1, **extra_env)
+    if worker_nice is not None:
+        extra_env["WORKER_NICE"] = worker_nice
+    svc = Service(1, os.path.join(tmp, f"streams-{samples}-{coalesce}-{worker_nice}"), POOL_WORKERS=1, **extra_env)
     port = svc.port
     api = psutil.Process(svc.proc.pid)
     body = nepal_body()
@@ -599,6 +602,8 @@ def main() -> None:
     ap.add_argument("--streams", type=int, default=1000, help="open event streams (0: skip)")
     ap.add_argument("--stream-samples", default="100,2000", help="samples of the streamed job, one run each")
     ap.add_argument("--sse-coalesce", type=float, default=None, help="SSE_COALESCE of the API (default: its own)")
+    ap.add_argument("--worker-nice", default="", help="WORKER_NICE values of the streams runs, e.g. 0,5 (default: "
+                                                       "the service's own)")
     ap.add_argument("--slow-clients", type=int, default=300, help="slow-header clients (0: skip)")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}\n")
@@ -625,10 +630,12 @@ def main() -> None:
         if args.streams:
             from _machine import cpu_ticks, load_note
 
-            for samples in [int(v) for v in args.stream_samples.split(",") if v]:
+            nices = [int(v) for v in args.worker_nice.split(",") if v] or [None]
+            for samples, nice in [(int(v), k) for v in args.stream_samples.split(",") if v for k in nices]:
                 ticks = cpu_ticks()
-                rows, extra = bench_streams(args.streams, tmp, samples, args.sse_coalesce)
+                rows, extra = bench_streams(args.streams, tmp, samples, args.sse_coalesce, nice)
                 coalesce = "" if args.sse_coalesce is None else f", SSE_COALESCE = {args.sse_coalesce:g}"
+                coalesce += "" if nice is None else f", WORKER_NICE = {nice}"
                 print(f"{args.streams} open event streams on one running job (Nepal, Lorenz, t_measure = 2e5, "
                       f"{samples} samples{coalesce}); latency of POST /v1/analyses + GET /v1/simulations/{{id}}, one after "
                       "the other, 10 s each")

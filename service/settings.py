@@ -22,6 +22,9 @@ class Settings(BaseSettings):
     data_dir: Path = Path(".syncpin-data")
     redis_url: str | None = None
     workers: int | None = Field(None, ge=0, le=256, description="local worker processes; None: cores if embedded, 0 with REDIS_URL")
+    worker_nice: int = Field(5, ge=0, le=19, description="niceness of the local workers: they share the machine "
+                             "with the API, whose requests and event streams must not wait behind simulations "
+                             "(python -m service.worker elsewhere is not affected)")
     key_prefix: str = "syncpin"
 
     # Access. Unset: the API is open (a warning at startup when HOST is not a loopback address).
