@@ -3122,11 +3122,24 @@ components:
           - type: number
           - type: 'null'
           title: Eta Control Error
+        eta_quotient_lock:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Quotient Lock
+          description: from which the pinned quotient stays within the sweep's tolerance of its controllers
+            (median over the seeds); eta_control is at least this
         cluster_thresholds:
           items:
             $ref: '#/components/schemas/ClusterCrossing'
           type: array
           title: Cluster Thresholds
+        seeds:
+          items:
+            type: integer
+          type: array
+          title: Seeds
+          description: the sweep's seeds, over which the exponents are averaged
         decay_rate:
           anyOf:
           - type: number

@@ -350,6 +350,7 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
                                   clusters=_clusters(req))
         out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
                              "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
+                             "eta_quotient_lock": t.eta_quotient_lock, "seeds": list(t.seeds),
                              "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
     _explain_nulls(out, parameter)
     return bridge.jsonable(out)

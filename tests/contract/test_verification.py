@@ -86,6 +86,9 @@ def test_eta_sweep_on_the_six_node_network(api, six_node, name, clusters, fig_in
     assert tr.eta_induce == pytest.approx(induce, abs=0.5), tr
     assert tr.eta_control == pytest.approx(control, abs=0.5), tr
     assert abs(tr.eta_induce - induce) < abs(result.predicted.eta_induce - induce)
+    # control also needs the pinned quotient to reach its controllers, read over this sweep's seeds
+    assert tr.seeds == [HORIZON["seed"]]
+    assert tr.eta_quotient_lock is not None and tr.eta_control >= tr.eta_quotient_lock - 1e-9
     assert [c.cluster for c in tr.cluster_thresholds] == [k for k, c in enumerate(clusters) if len(c) > 1]
 
     # Measured against the figure.

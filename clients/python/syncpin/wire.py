@@ -754,7 +754,12 @@ class TrajectoryPrediction(_Response):
     eta_induce_error: OptFinite = None
     eta_control: OptFinite = None
     eta_control_error: OptFinite = None
+    eta_quotient_lock: OptFinite = Field(default=None, description="from which the pinned quotient stays within "
+                                         "the sweep's tolerance of its controllers (median over the seeds); "
+                                         "eta_control is at least this")
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
+    seeds: list[int] = Field(default_factory=list, description="the sweep's seeds, over which the exponents "
+                             "are averaged")
     decay_rate: OptFinite = Field(default=None, description="the exponents asked for are below -decay_rate: "
                                   "ln(1/relative tolerance)/t_transient of this sweep, 0 with an absolute tolerance")
     reasons: dict[str, str] = Field(default_factory=dict)
