@@ -101,12 +101,23 @@ in_container() {
     return 0  # a loop ending on a process that is not ours must not stop the script (set -e)
 }
 svc="$(for p in $(in_container); do { tr '\0' ' ' <"/proc/$p/cmdline"; } 2>/dev/null | grep -q 'python -m service $' && echo "$p"; done; true)"
+# buildah's chroot runtime shows the same command line as the service it runs, and kills the service with
+# SIGKILL when it gets a SIGTERM itself: signal the innermost one only (the one whose parent also matches),
+# as `docker stop` signals the container's PID 1.
+inner=""
+for p in $svc; do
+    pp="$(awk '/^PPid:/ {print $2}' "/proc/$p/status" 2>/dev/null)"
+    for q in $svc; do [ "$pp" = "$q" ] && inner="$p"; done
+done
+[ -n "$inner" ] && svc="$inner"
+echo "stopping the service ($svc) with SIGTERM"
 [ -n "$svc" ] && kill -TERM $svc 2>/dev/null
 for _ in $(seq 1 40); do [ -z "$(in_container)" ] && break; sleep 0.5; done
 left="$(in_container)"
 if [ -n "$left" ]; then
     echo "image-test: the service left processes after SIGTERM, killing them: $left" >&2
-    tail -5 "$WORK/serve.log" >&2
+    for p in $left; do echo "  $p: $({ tr '\0' ' ' <"/proc/$p/cmdline"; } 2>/dev/null)" >&2; done
+    tail -20 "$WORK/serve.log" >&2
     kill -KILL $left 2>/dev/null || true
 fi
 kill -TERM "$RUN_PID" 2>/dev/null || true
