@@ -2459,6 +2459,13 @@ components:
           description: 'errors below this (units of the observed state component) count as locked; default:
             0.005 x the attractor''s scale measured in the same run (its mean absolute difference)'
           title: Tolerance
+        predict_trajectory:
+          default: true
+          description: 'an eta sweep''s result carries engine.trajectory''s thresholds on the swept range
+            (predicted.trajectory), computed after the points: about as much work as the sweep itself
+            (docs/benchmarks-service.md); false skips it'
+          title: Predict Trajectory
+          type: boolean
       required:
       - network
       - model

@@ -255,34 +255,44 @@ def bench_simulation(job_seconds: float, tmp: str, rounds: int = 3) -> list[tupl
     return rows, t_measure
 
 
-def nepal_sweep_body(values) -> dict:
+def nepal_sweep_body(values, predict_trajectory: bool = True) -> dict:
     body = nepal_body()
     return {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
             "epsilon": 0.3, "sweep": {"parameter": "eta", "values": [float(v) for v in values]},
-            "t_transient": 100, "t_measure": 500, "seed": 0}
+            "t_transient": 100, "t_measure": 500, "seed": 0, "predict_trajectory": predict_trajectory}
 
 
-def direct_sweep(values, workers: int) -> float:
+def direct_sweep(values, workers: int, predict_trajectory: bool = False) -> float:
+    """engine.simulate.sweep in this process; with ``predict_trajectory`` also what the job computes after
+    the points (engine.trajectory on the swept range, as service.jobs calls it), so that both paths do the
+    same work."""
     import numpy as np
     from engine.examples import NEPAL_CLUSTERS, nepal_network
     from engine.models import get_model
     from engine.patterns import given_pattern
-    from engine.simulate import sweep
+    from engine.simulate import RELATIVE_TOLERANCE, sweep
+    from engine.trajectory import finite_time_rate, trajectory_thresholds
+    from service.jobs import TRAJECTORY_MEASURE
 
     net = nepal_network()
     pat = given_pattern(net, NEPAL_CLUSTERS)
     t0 = time.perf_counter()
     sweep(net, pat, get_model("lorenz"), np.asarray(XY, float), parameter="eta", values=np.asarray(values),
           epsilon=0.3, t_transient=100, t_measure=500, seed=0, workers=workers)
+    if predict_trajectory:
+        trajectory_thresholds(net, pat, get_model("lorenz"), np.asarray(XY, float), 0.3, eta_max=float(max(values)),
+                              t_transient=100, t_measure=min(500, TRAJECTORY_MEASURE), seeds=[0],
+                              decay_rate=finite_time_rate(100, RELATIVE_TOLERANCE), run_transient=None)
     return time.perf_counter() - t0
 
 
-def queued_sweep(svc: "Service", values) -> tuple[float, list[dict]]:
+def queued_sweep(svc: "Service", values, predict_trajectory: bool = True) -> tuple[float, list[dict]]:
     """POST -> tasks -> workers -> points in Redis -> SSE ``end``; and the workers' own timings per task."""
     import redis
 
     t0 = time.perf_counter()
-    job = httpx.post(svc.url + "/v1/simulations", json=nepal_sweep_body(values), timeout=60).json()["id"]
+    job = httpx.post(svc.url + "/v1/simulations", json=nepal_sweep_body(values, predict_trajectory),
+                     timeout=60).json()["id"]
     with httpx.stream("GET", f"{svc.url}/v1/simulations/{job}/events", timeout=300) as s:
         for line in s.iter_lines():
             if line == "event: end":
@@ -312,29 +322,33 @@ def bench_sweep(tmp: str, rounds: int = 3) -> list[tuple]:
     values = np.linspace(0, 40, 50)
     direct_sweep(values[:2], 1)  # load the kernel in this process
     rows = []
-    layouts = [("tasks per worker (this version)", {}), ("SWEEP_CHUNK=4 (13 tasks, the previous layout)",
-                                                         {"SWEEP_CHUNK": 4})]
+    # (name, service settings, predict_trajectory): the queue's own overhead with the points only, then the
+    # default request (the points, then the trajectory prediction) against the same work in this process
+    layouts = [("tasks per worker (this version), points only", {}, False),
+               ("SWEEP_CHUNK=4 (13 tasks, the previous layout), points only", {"SWEEP_CHUNK": 4}, False),
+               ("tasks per worker (this version), with predicted.trajectory (the default)", {}, True)]
     results = {}
-    for name, env in layouts:
+    for name, env, predict in layouts:
         svc = Service(cores, os.path.join(tmp, "sweep" + str(len(results))), POOL_WORKERS=1, **env)
         try:
             wait_workers(svc, cores)
             for _ in range(2):  # every worker loads the kernel
-                queued_sweep(svc, values[:2 * cores])
+                queued_sweep(svc, values[:2 * cores], predict)
             direct, queued, tasks = [], [], []
             for _ in range(rounds):  # interleaved, so that a change of machine load hits both paths alike
-                direct.append(direct_sweep(values, cores))
-                e2e, timing = queued_sweep(svc, values)
+                direct.append(direct_sweep(values, cores, predict))
+                e2e, timing = queued_sweep(svc, values, predict)
                 queued.append(e2e)
                 tasks.append(timing)
-            results[name] = (direct, queued, tasks)
+            results[name] = (direct, queued, tasks, predict)
         finally:
             svc.stop()
     runs = lambda xs: ", ".join(f"{x:.2f}" for x in xs)  # noqa: E731
-    for name, (direct, queued, tasks) in results.items():
+    for name, (direct, queued, tasks, predict) in results.items():
         ratios = [q / d for q, d in zip(queued, direct)]
         t = tasks[-1]
-        rows.append((f"engine.simulate.sweep, {cores} threads (paired with the row below)", runs(direct),
+        what = "engine.simulate.sweep" + (" + engine.trajectory (the job's prediction)" if predict else "")
+        rows.append((f"{what}, {cores} threads (paired with the row below)", runs(direct),
                      f"{min(direct):.2f}", "-", "-"))
         rows.append((f"queued, {name}: {len(t)} tasks of {'/'.join(str(x['lanes']) for x in t)} values",
                      runs(queued), f"{min(queued):.2f}", f"{statistics.median(ratios):.2f}x (median of pairs)",

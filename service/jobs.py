@@ -336,7 +336,9 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
     else:
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
         out["reasons"]["epsilon_window"] = "the window of Sec. III needs the request's stability"
-    if sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
+    if sweeping_eta and not req.predict_trajectory:
+        out["reasons"]["trajectory"] = "not asked for (predict_trajectory: false)"
+    elif sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
         from engine.simulate import RELATIVE_TOLERANCE
         from engine.trajectory import finite_time_rate, trajectory_thresholds
 

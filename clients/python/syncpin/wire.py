@@ -345,6 +345,10 @@ class SimulationRequest(_Request):
     tolerance: Positive | None = Field(
         default=None, description="errors below this (units of the observed state component) count as locked; "
         "default: 0.005 x the attractor's scale measured in the same run (its mean absolute difference)")
+    predict_trajectory: StrictBool = Field(
+        default=True, description="an eta sweep's result carries engine.trajectory's thresholds on the swept "
+        "range (predicted.trajectory), computed after the points: about as much work as the sweep itself "
+        "(docs/benchmarks-service.md); false skips it")
 
     @model_validator(mode="after")
     def _seeds(self):
