@@ -68,7 +68,8 @@ from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, step_size
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
-           "finite_time_rate", "DELTA", "RENORM_TIME", "GRID", "REFINE", "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime"]
+           "finite_time_rate", "DELTA", "RENORM_TIME", "GRID", "REFINE", "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime",
+           "seed_tuple"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
@@ -124,7 +125,7 @@ class TrajectoryThresholds:
     eta_control_exponents: float | None  # where the exponents along the controllers cross alone
     eta_quotient_lock: float | None      # from which the pinned quotient reaches its controllers (median)
     eta_quotient_lock_error: float | None
-    quotient_lock_by_seed: tuple         # each seed's (None: not locked at the top of the grid)
+    quotient_lock_by_seed: tuple         # each seed's (None: never locked on the grid)
     cluster_thresholds: tuple
     eta_induce_upper: float | None  # end of a bounded stable region (None: stable up to eta_max)
     eta_control_upper: float | None
@@ -349,6 +350,16 @@ def finite_time_rate(t_transient: float, tolerance: float) -> float:
     return math.log(1.0 / tolerance) / t_transient
 
 
+def _stable_run(stable: np.ndarray) -> tuple[int, int] | None:
+    """(first, last) grid index of the stable run that counts: the one that reaches the top of the grid, or
+    else the longest (a bounded stable region; the lowest of equally long ones). None if nothing is stable."""
+    if not stable.any():
+        return None
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], stable.astype(np.int8), [0]])))
+    runs = list(zip(edges[::2], edges[1::2] - 1))
+    return runs[-1] if stable[-1] else max(runs, key=lambda r: (r[1] - r[0], -r[0]))
+
+
 def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) -> tuple:
     """(eta, error, bracket, upper) of the stable run of ``lam < 0`` on the grid: the run that reaches the top
     of the grid (a threshold MSF: the smallest eta from which ``lam`` stays negative), or else the longest
@@ -361,12 +372,10 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
     standard error over the slope of a straight-line fit to the exponents within ``window`` of the crossing;
     and the distance to that fit's root.
     """
-    negative = lam < 0
-    if not negative.any():
+    run = _stable_run(lam < 0)
+    if run is None:
         return None, None, None, None
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], negative.astype(np.int8), [0]])))
-    runs = list(zip(edges[::2], edges[1::2] - 1))  # (first, last) index of each run of negatives
-    first, last = runs[-1] if negative[-1] else max(runs, key=lambda r: (r[1] - r[0], -r[0]))
+    first, last = run
     upper = None
     if last < lam.size - 1:
         a, b = float(lam[last]), float(lam[last + 1])
@@ -388,15 +397,23 @@ def _crossing(etas: np.ndarray, lam: np.ndarray, se: np.ndarray, window: float) 
     return eta, error, (lo, hi), upper
 
 
+def seed_tuple(seeds=None) -> tuple:
+    """The seeds a call runs: ``None`` gives :data:`DEFAULT_SEEDS`, one integer a single seed; InvalidInput
+    on ``seeds`` unless one or more distinct integers >= 0. (The service prices a request with it.)"""
+    if seeds is None:
+        return DEFAULT_SEEDS
+    seeds = (seeds,) if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool) else tuple(seeds)
+    if not seeds or any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0 for v in seeds) \
+            or len(set(seeds)) != len(seeds):
+        raise InvalidInput("seeds", "must be one or more distinct integers >= 0")
+    return seeds
+
+
 def _locked_from(etas: np.ndarray, locked: np.ndarray) -> float:
-    """Where the quotient's locked run starts on the grid: the run that reaches the top of the grid, or else
-    the longest one (a bounded stable region, as :func:`_crossing` reads the exponents); inf: never locked."""
-    if not locked.any():
-        return math.inf
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], locked.astype(np.int8), [0]])))
-    runs = list(zip(edges[::2], edges[1::2] - 1))
-    first, _ = runs[-1] if locked[-1] else max(runs, key=lambda r: (r[1] - r[0], -r[0]))
-    return float(etas[first])
+    """Where the quotient's locked run (:func:`_stable_run`, as the exponents are read) starts on the grid;
+    inf: never locked."""
+    run = _stable_run(locked)
+    return math.inf if run is None else float(etas[run[0]])
 
 
 def _combine(means, ses) -> tuple:
@@ -456,10 +473,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         raise InvalidInput("decay_rate", f"must be a finite number >= 0, got {decay_rate!r}")
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0 < tolerance < 1:
         raise InvalidInput("tolerance", f"must be a number in (0, 1), got {tolerance!r}")
-    seeds = (seeds,) if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool) else tuple(seeds)
-    if not seeds or any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0 for v in seeds) \
-            or len(set(seeds)) != len(seeds):
-        raise InvalidInput("seeds", "must be one or more distinct integers >= 0")
+    seeds = seed_tuple(seeds)
     if pattern.nontrivial.size == 0:
         raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
     gamma = coupling_matrix(coupling, model.dim)
@@ -495,7 +509,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         cl = {l: (mean[gs].max(axis=0), se[gs].max(axis=0)) for l, gs in sorted(per.items())}
         return (ind, ind_se), (ctl, ctl_se), cl
 
-    def quotient_locks(etas, quot):  # per seed, and the median (inf: not locked at the top of the grid)
+    def quotient_locks(etas, quot):  # per seed, and the median (inf: never locked on the grid)
         per_seed = np.array([_locked_from(etas, q < tolerance) for q in quot])
         return per_seed, float(np.median(per_seed))
 

@@ -132,6 +132,11 @@ def sample_every(req: wire.SimulationRequest, discrete: bool) -> float:
     return max(1.0, float(round(every))) if discrete else every
 
 
+def _seeds(count: int, s: Settings, loc: list) -> None:
+    if count > s.max_seeds:
+        raise LimitExceeded(loc, f"{count} seeds exceeds the limit of {s.max_seeds} {_setting('max_seeds')}")
+
+
 def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
     """Sizes of a thresholds request (before the engine builds its inputs)."""
     loc = ["body"]
@@ -146,13 +151,10 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, mod
     ``engine.trajectory.GRID`` eta lanes in their first pass, once per seed: priced like a simulation of
     that size at the model's step (the time limit, settings.thresholds_timeout, bounds the refinement
     rounds)."""
-    from engine.trajectory import DEFAULT_SEEDS, GRID  # runs in the engine pool (bridge.thresholds)
+    from engine.trajectory import GRID, seed_tuple  # runs in the engine pool (bridge.thresholds)
 
-    seeds = req.seed_list()
-    nseeds = len(DEFAULT_SEEDS) if seeds is None else len(seeds)
-    if nseeds > s.max_seeds:
-        raise LimitExceeded(["body", "seeds"], f"{nseeds} seeds exceeds the limit of {s.max_seeds} "
-                                               f"{_setting('max_seeds')}")
+    nseeds = len(seed_tuple(req.seed_list()))  # the seeds that run: the request's, else the engine's default
+    _seeds(nseeds, s, ["body", "seeds"])
     loc = ["body", "t_measure"]
     steps = (req.t_transient + req.t_measure) / (1.0 if model.discrete else model.dt)
     if steps > s.max_steps:
@@ -176,9 +178,8 @@ def check_simulation(req: wire.SimulationRequest, s: Settings) -> None:
     if req.sweep is not None and len(req.sweep.values) > s.max_sweep_points:
         raise LimitExceeded(loc + ["sweep", "values"], f"{len(req.sweep.values)} values exceeds the limit of "
                                                        f"{s.max_sweep_points} {_setting('max_sweep_points')}")
-    if req.seeds is not None and len(req.seeds) > s.max_seeds:
-        raise LimitExceeded(loc + ["seeds"], f"{len(req.seeds)} seeds exceeds the limit of {s.max_seeds} "
-                                             f"{_setting('max_seeds')}")
+    if req.seeds is not None:
+        _seeds(len(req.seeds), s, loc + ["seeds"])
 
 
 def _coupling_loc(req: wire.SimulationRequest) -> list:
