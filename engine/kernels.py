@@ -220,8 +220,9 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
     The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
     :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
     (an InvalidInput on ``model``). A child that fails raises :class:`CompileFailed` (an InvalidInput on
-    ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``. ``nice`` lowers the child's priority (background warm-up). Afterwards
-    :func:`load` imports the kernels from numba's cache."""
+    ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``.
+    ``nice`` lowers the child's priority (background warm-up). Afterwards :func:`load` imports the kernels
+    from numba's cache."""
     todo = []
     for model, gamma in pairs:
         gamma = np.asarray(gamma, dtype=np.float64)
@@ -239,35 +240,32 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     code = "import sys; from engine.kernels import _compile_files; _compile_files(sys.argv[1], sys.argv[2:])"
     # the child's stderr goes to an unnamed file (a pipe could fill and stall it), read back if it fails
-    errfile = tempfile.TemporaryFile()
-    proc = subprocess.Popen([sys.executable, "-c", code, ",".join(parts), *todo], env=env, cwd=root,
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=errfile,
-                            preexec_fn=lambda: _child_setup(nice))
-    deadline = time.monotonic() + timeout
-    try:
-        while True:
-            try:
-                rc = proc.wait(timeout=poll)
-                break
-            except subprocess.TimeoutExpired:
-                pass
-            if should_stop is not None and should_stop():
-                raise CompileCancelled()
-            if time.monotonic() > deadline:
-                raise CompileTimeout("model", f"compiling the kernel for this model took more than {timeout:g} s; "
-                                              "simplify its right-hand sides")
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        errfile.seek(0, os.SEEK_END)
-        errfile.seek(max(0, errfile.tell() - 4000))
-        output = errfile.read().decode(errors="replace")
-        errfile.close()
-    if rc != 0:
-        raise CompileFailed("model", "the model's kernel could not be compiled (the expressions are valid, but "
-                                     "the compiler refused the generated code); simplify the right-hand sides",
-                            output=output, returncode=rc)
+    with tempfile.TemporaryFile() as errfile:
+        proc = subprocess.Popen([sys.executable, "-c", code, ",".join(parts), *todo], env=env, cwd=root,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=errfile,
+                                preexec_fn=lambda: _child_setup(nice))
+        deadline = time.monotonic() + timeout
+        try:
+            while True:
+                try:
+                    rc = proc.wait(timeout=poll)
+                    break
+                except subprocess.TimeoutExpired:
+                    pass
+                if should_stop is not None and should_stop():
+                    raise CompileCancelled()
+                if time.monotonic() > deadline:
+                    raise CompileTimeout("model", f"compiling the kernel for this model took more than {timeout:g} "
+                                                  "s; simplify its right-hand sides")
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        if rc != 0:
+            errfile.seek(max(0, errfile.seek(0, os.SEEK_END) - 4000))
+            raise CompileFailed("model", "the model's kernel could not be compiled (the expressions are valid, "
+                                         "but the compiler refused the generated code); simplify the right-hand "
+                                         "sides", output=errfile.read().decode(errors="replace"), returncode=rc)
     return len(todo)
 
 

@@ -16,6 +16,8 @@ from syncpin import wire
 from service import limits
 from service.responses import strict
 
+log = logging.getLogger("syncpin.service.kernels")  # compiler output: for the operator, never for users
+
 
 def jsonable(obj: Any) -> Any:
     """numpy arrays/scalars, tuples and frozen dataclasses -> JSON types; non-finite floats -> None
@@ -114,10 +116,9 @@ def warm_kernels(settings, parts, should_stop=None) -> int:
         return 0
     try:
         return kernels.warm_builtins(parts=parts, which=settings.kernel_warm, should_stop=should_stop)
-    except kernels.CompileFailed as exc:  # the compiler's own words are for the operator, not for users
-        logging.getLogger("syncpin.service.kernels").error(
-            "warming the built-in kernels: %s (compiler exit status %s); its output ends:\n%s", exc.reason,
-            exc.returncode, exc.output)
+    except kernels.CompileFailed as exc:
+        log.error("warming the built-in kernels: %s (compiler exit status %s); its output ends:\n%s",
+                  exc.reason, exc.returncode, exc.output)
         raise
 
 
@@ -132,9 +133,8 @@ def prepare_kernel(settings, model, coupling, parts, should_stop=None) -> None:
     except kernels.CompileTimeout as exc:
         raise kernels.CompileTimeout(exc.field, f"{exc.reason} (setting KERNEL_COMPILE_TIMEOUT)") from None
     except kernels.CompileFailed as exc:
-        logging.getLogger("syncpin.service.kernels").error(
-            "compiling a kernel for model %r failed (exit status %s); the compiler's output ends:\n%s",
-            model.name, exc.returncode, exc.output)
+        log.error("compiling a kernel for model %r failed (exit status %s); the compiler's output ends:\n%s",
+                  model.name, exc.returncode, exc.output)
         raise
 
 
@@ -212,7 +212,7 @@ def thresholds(body, settings=None) -> bytes:
     from engine.analysis import analyze
     from engine.errors import InvalidInput
     from engine.msf import coupling_matrix as engine_coupling
-    from engine.trajectory import default_eta_max, trajectory_thresholds
+    from engine.trajectory import default_eta_max, seed_tuple, trajectory_thresholds
 
     req = _parse(wire.ThresholdsRequest, body)
     if settings is not None:
@@ -232,10 +232,9 @@ def thresholds(body, settings=None) -> bytes:
     if eta_max is None:
         raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
                                       "the top of the eta grid explicitly")
-    seeds = req.seed_list()
     result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
                                    t_transient=req.t_transient, t_measure=req.t_measure,
-                                   **({} if seeds is None else {"seeds": seeds}), decay_rate=req.decay_rate,
+                                   seeds=seed_tuple(req.seed_list()), decay_rate=req.decay_rate,
                                    tolerance=req.tolerance, run_transient=req.run_transient, clusters=req.clusters)
     fields = wire.ThresholdsResult.model_fields
     data = {k: v for k, v in jsonable(result).items() if k in fields}

@@ -348,6 +348,8 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
         t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
                                   t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
                                   seeds=req.seed_list(), decay_rate=rate, run_transient=None,
+                                  # an absolute tolerance has no scale to be read against in the quotient:
+                                  # its lock is then judged at the default relative one
                                   tolerance=relative_tolerance or RELATIVE_TOLERANCE, should_stop=should_stop,
                                   clusters=_clusters(req))
         out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
