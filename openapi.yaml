@@ -3003,7 +3003,7 @@ components:
             - type: 'null'
           type: array
           title: Quotient Lock By Seed
-          description: 'each seed''s quotient lock (null: not locked at the top of the grid)'
+          description: 'each seed''s quotient lock (null: never locked on the grid)'
         cluster_thresholds:
           items:
             $ref: '#/components/schemas/ClusterCrossing'

@@ -1,6 +1,8 @@
 """An eta sweep's ``predicted.trajectory`` (engine.trajectory on the swept range, issue 11) is computed after
 the points and costs about as much as the sweep (docs/benchmarks-service.md): ``predict_trajectory: false``
 skips it, and says so in the reasons."""
+import pydantic
+import pytest
 from syncpin import wire
 
 from engine.examples import SIX_NODE_PATTERNS, six_node_network
@@ -26,3 +28,20 @@ def test_the_trajectory_prediction_is_on_by_default_and_can_be_skipped():
     off = _predicted(request(predict_trajectory=False), NET, pattern, "eta", relative_tolerance=0.005)
     assert "trajectory" not in off and off["reasons"]["trajectory"] == "not asked for (predict_trajectory: false)"
     assert wire.Predicted.model_validate(off).trajectory is None
+
+
+
+@pytest.mark.parametrize("kind", ["simulation", "thresholds"])
+def test_repeated_seeds_are_refused_on_the_seeds_field(kind):
+    # one Seeds type serves simulation sweeps and thresholds requests: the 422 names `seeds`
+    if kind == "simulation":
+        body = request().model_dump() | {"seeds": [1, 2, 1]}
+        model = wire.SimulationRequest
+    else:
+        body = {"network": {"num_nodes": 6, "edges": EDGES}, "model": {"name": "lorenz"},
+                "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "epsilon": 1.0, "seeds": [1, 2, 1]}
+        model = wire.ThresholdsRequest
+    with pytest.raises(pydantic.ValidationError) as e:
+        model.model_validate(body)
+    (err,) = e.value.errors()
+    assert err["loc"] == ("seeds",) and "must not repeat a seed" in err["msg"]

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
 
 __all__ = [
     "API_VERSION",
@@ -284,6 +284,16 @@ Seed = Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)]
 MAX_SEEDS = 64
 
 
+def _distinct(seeds: list[int]) -> list[int]:
+    if len(set(seeds)) != len(seeds):
+        raise ValueError("`seeds` must not repeat a seed")
+    return seeds
+
+
+#: Several random starts (a simulation sweep's, a thresholds request's): one to MAX_SEEDS, none repeated.
+Seeds = Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS), AfterValidator(_distinct)]
+
+
 class Control(_Request):
     """Pinning control of eqs. (3)-(4): one controller per cluster, gain η.
 
@@ -336,7 +346,7 @@ class SimulationRequest(_Request):
     sample_every: Positive | None = Field(
         default=None, description="time between sample events of a single run; default (t_transient + t_measure)/500")
     seed: Seed = 0
-    seeds: Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] | None = Field(
+    seeds: Seeds | None = Field(
         default=None, description="run the sweep once per seed (initial conditions, noise, mismatch): points "
         "stream per seed (their `seed` field) and the measured thresholds are the median over the seeds, "
         "with `spread` [min, max]; instead of `seed`")
@@ -356,8 +366,6 @@ class SimulationRequest(_Request):
             return self
         if self.seed != 0:  # 0 is the default, which a normalised request (all defaults written) carries
             raise ValueError("give `seed` or `seeds`, not both")
-        if len(set(self.seeds)) != len(self.seeds):
-            raise ValueError("`seeds` must not repeat a seed")
         if self.sweep is None and len(self.seeds) > 1:
             raise ValueError("several `seeds` need a `sweep` (a single run takes one `seed`)")
         return self
@@ -403,7 +411,7 @@ class ThresholdsRequest(_Request):
     t_transient: NonNegative = 100.0
     t_measure: Positive = 400.0
     seed: Seed | None = Field(default=None, description="one random start; instead of `seeds`")
-    seeds: Annotated[list[Seed], Field(min_length=1, max_length=MAX_SEEDS)] | None = Field(
+    seeds: Seeds | None = Field(
         default=None, description="random starts (initial conditions, perturbation directions): the exponents "
         "are averaged over them and the quotient's lock is their median; default 0..7 (eight), as many seeds "
         "as a sweep's measured median needs")
@@ -424,8 +432,6 @@ class ThresholdsRequest(_Request):
     def _one_seed_field(self):
         if self.seed is not None and self.seeds is not None:
             raise ValueError("give `seed` or `seeds`, not both")
-        if self.seeds is not None and len(set(self.seeds)) != len(self.seeds):
-            raise ValueError("`seeds` must not repeat a seed")
         return self
 
     def seed_list(self) -> list[int] | None:
@@ -628,7 +634,7 @@ class ThresholdsResult(_Response):
                                          "(median over the seeds)")
     eta_quotient_lock_error: OptFinite = None
     quotient_lock_by_seed: list[OptFinite] = Field(default_factory=list, description="each seed's quotient "
-                                                   "lock (null: not locked at the top of the grid)")
+                                                   "lock (null: never locked on the grid)")
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
     finite_time: FiniteTimeThresholds | None = None
     eta_induce_upper: OptFinite = Field(default=None, description="end of a bounded stable region (exponents "
