@@ -3,7 +3,7 @@
     .venv/bin/python bench/bench_analysis.py            # full run (several minutes)
     .venv/bin/python bench/bench_analysis.py --quick    # a small subset, to try it
 
-Part 1, symmetry, on every network of ``../shared/networks/`` (read with ``require_connected=False``):
+Part 1, symmetry, on every network of the ``BENCH_NETWORKS`` directory (read with ``require_connected=False``):
 ``engine.symmetry.automorphisms`` against raw pybliss, pynauty, igraph and networkx on the same input, all
 in this run. Every baseline gets the same weight encoding as ours gives bliss (links of the most common
 weight stay plain edges, every other link is subdivided by a vertex coloured by its weight class), but on
@@ -611,7 +611,7 @@ def part_symmetry(files: list[Path], args, mismatches: list[str], verdicts: list
     head = ["network", "N", "E", "w", "log10 \\|Aut\\|", "orbits", "CR cells", "colour refinement", "ours",
             "pybliss", "pynauty", "igraph", "networkx", "pybliss/ours", "pynauty/ours", "igraph/ours",
             "ours CPU", "pybliss CPU", "pybliss/ours CPU", "tools agree"]
-    print("\n## Part 1: automorphism group (symmetry detection) on ../shared/networks\n")
+    print(f"\n## Part 1: automorphism group (symmetry detection) on the networks in {NETWORKS.name}/\n")
     print(table(head, rows))
     print("\nWall time, fastest of up to 30 runs within 2 s; 'CPU': process CPU time of the same runs (what waiting for a "
           "core on the shared machine does not inflate). networkx 'skip': |Aut| > 10^6 automorphisms to "

@@ -1,10 +1,10 @@
 """Benchmark of real-network input (issue 9): subgroup patterns from cycle generators, disconnected networks.
 
-    .venv/bin/python bench/bench_networks.py [--networks DIR]   # DIR: default ../shared/networks
+    .venv/bin/python bench/bench_networks.py [--networks DIR]   # DIR: a directory of edge-list networks (default: networks/ of a shared/ folder beside the checkout)
 
 Part 1: ``engine.patterns.subgroup_pattern`` on the generators an analysis returns (cycles of moved points),
 against the same generators as image lists (one entry per node, the only form accepted before), in this
-run, on every network of ``../shared/networks/``. Both give the orbits of the full group (checked).
+run, on every network of DIR. Both give the orbits of the full group (checked).
 Part 2: ``analyze(net, None, Stability.threshold(8.3), 1.0)`` of the whole network, components and all,
 against the analysis of its largest component alone (what had to be done while disconnected networks were
 refused), in this run.
