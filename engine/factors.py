@@ -198,8 +198,10 @@ def _local_order(network: Network, support: tuple) -> int:
     nodes = np.unique(np.concatenate([s[touch], t[touch]]))
     local = np.full(network.num_nodes, -1)
     local[nodes] = np.arange(nodes.size)
-    # The links of a valid network, relabelled monotonically: still each once with source < target.
-    sub = _build(int(nodes.size), local[s[touch]], local[t[touch]], w[touch].copy(), "network", False)
+    # The links of a valid network, relabelled monotonically: still each once with source < target. The
+    # weights are already snapped to their classes (geometric_factors), so the subgraph compares them exactly.
+    sub = _build(int(nodes.size), local[s[touch]], local[t[touch]], w[touch].copy(), "network",
+                 require_connected=False, weight_tolerance=0.0)
     colours = np.where(inside[nodes], 0, 1 + np.arange(nodes.size))  # boundary nodes: a colour each
     return automorphisms(sub, colours).group_order
 
@@ -208,6 +210,8 @@ def geometric_factors(network: Network, symmetry: Symmetry) -> tuple:
     """The finest geometric decomposition of ``symmetry`` (Aut of ``network``): a tuple of :class:`Factor`
     ordered by smallest support node. See the module docstring for why it is the finest and how the orders
     are exact; raises ``ArithmeticError`` if the orders' product is not ``|Aut|``."""
+    # The symmetry search compares weights by class (a weight tolerance): so do the bad pairs and bliss.
+    network = network.snapped()
     n = network.num_nodes
     if not symmetry.generators:
         return ()
