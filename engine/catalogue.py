@@ -18,6 +18,15 @@ What is enumerated
 - A larger factor: the cyclic subgroups of its generators and of their pairwise products, and joins of
   those up to ``budget`` partitions; ``complete`` is false.
 
+Scoring a partition costs about its factor's support size (a few milliseconds per partition of 50 nodes),
+so one request scores at most ``work`` node-partitions (``partitions x support size``) over all its
+non-symmetric factors. When the lattices hold more, the work is shared by water-filling: each factor gets
+``min(its demand, L)`` with the level ``L`` chosen so the shares add up to ``work``; a factor cut below its
+lattice keeps the first partitions of the same breadth-first closure and is marked ``complete: false``.
+The allocation depends only on the request (the factors listed, ``budget`` and ``work``), so pages of the
+same request are consistent. (netscience, 1589 nodes: three non-symmetric factors of 48, 40 and 16 nodes
+held 4650 partitions, 30 s of scoring; with the default work they score 1328 in about a third of it.)
+
 Why each factor can be costed alone (decoupling)
 -------------------------------------------------
 Let ``V_l`` be an orbit of ``K_i <= H_i`` and ``V_m`` one of ``K_j <= H_j`` with ``i != j``. ``H_i`` fixes
@@ -63,11 +72,14 @@ from engine.patterns import _pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import (NEEDS_STABILITY, Stability, _intersect, epsilon_intervals, eta_intervals, first_point, subtract)
 
-__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET",
+__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
            "BELL_EXACT_LIMIT", "encode_cursor", "decode_cursor"]
 
 #: Largest number of distinct patterns built for one (non-symmetric) factor before it is marked incomplete.
 PATTERN_BUDGET = 2000
+#: Node-partitions (partitions x support size) scored in one request over all non-symmetric factors
+#: (module docstring: the work is shared by water-filling).
+PATTERN_WORK = 40_000
 _BLAS: list = []  # one ThreadpoolController, made on first use (finding the libraries costs ~2 ms)
 
 #: Bell(k) is computed exactly up to this k (the Bell triangle costs O(k^2) big-integer additions).
@@ -278,6 +290,8 @@ def _lattice(factor: Factor, budget: int) -> tuple[list, str, bool]:
         how, exhaustive = "cyclic_joins", False
     trivial = tuple(range(len(support)))
     found = {trivial} | atoms
+    if len(found) > budget:  # the cycle partitions alone are more than the budget
+        return sorted(found)[:budget], how, False
     generators = _irreducible(atoms)
     frontier = list(found)
     complete = exhaustive
@@ -412,8 +426,12 @@ def _local_network(network: Network, support: tuple) -> Network:
                    upper.data[order], sub)
 
 
-def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: list) -> list:
-    """Cost every partition (restricted growth strings over the support) of a non-symmetric factor."""
+def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: list, *,
+                      thresholds: bool = True) -> list:
+    """Cost every partition (restricted growth strings over the support) of a non-symmetric factor.
+
+    ``thresholds=False`` leaves out the per-cluster thresholds (eq. 29 over the finest blocks, a third of
+    the time): the ranking does not use them, so only the page's entries need them."""
     local = _local_network(costing.network, factor.support)
     lap = local.laplacian  # sparse: a factor can move thousands of nodes
     support = np.asarray(factor.support)
@@ -430,7 +448,7 @@ def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: lis
         pattern = _pattern(groups, k, "block")
         blocks = transverse_blocks(local, pattern)
         touching: dict[int, list] = {}
-        for blk in finest_blocks(local, pattern, blocks):
+        for blk in finest_blocks(local, pattern, blocks) if thresholds else ():
             for l in blk.clusters:
                 touching.setdefault(l, []).append(blk.eigenvalues)
         touching = {l: np.concatenate(v) for l, v in touching.items()}
@@ -466,7 +484,7 @@ def _rank_key(p: CataloguePattern, rgs: tuple):
 
 def pattern_catalogue(network: Network, stability: Stability | None = None, epsilon: float | None = None, *,
                       symmetry: Symmetry | None = None, limit: int = 10, offset: int = 0,
-                      factors: list | None = None, budget: int = PATTERN_BUDGET,
+                      factors: list | None = None, budget: int = PATTERN_BUDGET, work: int = PATTERN_WORK,
                       max_entries: int | None = None, entries_note: str = "") -> Catalogue:
     """The symmetry-induced patterns of every factor of Aut(network), ranked by cost (module docstring).
 
@@ -478,6 +496,9 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         Only these factors (indices into the decomposition); default all.
     budget : int
         Most patterns built for one non-symmetric factor; beyond it ``complete`` is false.
+    work : int
+        Most node-partitions (partitions x support size) scored over all non-symmetric factors, shared
+        by water-filling (module docstring); a factor cut by it is ``complete: false``.
     max_entries : int, optional
         Refuse (InvalidInput on ``limit``) a page of more than this many patterns (limit x listed factors);
         ``entries_note`` is appended to the reason (e.g. which setting raises it).
@@ -507,15 +528,41 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         _BLAS.append(ThreadpoolController())
     with _BLAS[0].limit(limits=1, user_api="blas"):
         costing = _Costing(network, symmetry, all_factors, stability, None if epsilon is None else float(epsilon))
-        pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, budget)
+        lattices = _shared_lattices([(i, all_factors[i]) for i in chosen], budget, work)
+        pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, lattices.get(i))
                  for i in chosen]
     more = any(p.has_more for p in pages)
     return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit,
                      encode_cursor(offset + limit) if more else None)
 
 
-def _factor_page(network, costing, i, factor, stability, limit, offset, budget) -> FactorPatterns:
-    """One factor's page of its ranked patterns."""
+def _shared_lattices(factors: list, budget: int, work: int) -> dict:
+    """``{index: (partitions, how, complete)}`` for the non-symmetric factors, their scoring shared out
+    within ``work`` node-partitions by water-filling (module docstring)."""
+    lattices = {i: _lattice(f, budget) for i, f in factors if not f.symmetric}
+    size = {i: len(f.support) for i, f in factors}
+    demand = {i: len(parts) * size[i] for i, (parts, _, _) in lattices.items()}
+    if sum(demand.values()) <= work:
+        return lattices
+    # The level L with sum(min(demand, L)) = work: fill the smallest demands first.
+    left, level = work, 0
+    pending = sorted(demand, key=demand.get)
+    for k, i in enumerate(pending):
+        share = left / (len(pending) - k)
+        if demand[i] > share:
+            level = share
+            break
+        left -= demand[i]
+    for i, d in demand.items():
+        if d > level:
+            cap = max(1, int(level // size[i]))
+            parts, how, _ = _lattice(dict(factors)[i], cap)
+            lattices[i] = (parts, how, False)
+    return lattices
+
+
+def _factor_page(network, costing, i, factor, stability, limit, offset, lattice) -> FactorPatterns:
+    """One factor's page of its ranked patterns (``lattice``: its partitions, for a non-symmetric factor)."""
     k = len(factor.support)
     if factor.symmetric:
         lam = _twin_eigenvalue(network, factor.support)
@@ -540,9 +587,9 @@ def _factor_page(network, costing, i, factor, stability, limit, offset, budget) 
         total = bell(k) if k <= BELL_EXACT_LIMIT else None
         return FactorPatterns(i, factor, "set_partitions", total, True, tuple(patterns[:limit]),
                               len(patterns) > limit)
-    partitions, how, complete = _lattice(factor, budget)
-    scored = _score_partitions(costing, i, factor, partitions)
+    partitions, how, complete = lattice
+    scored = _score_partitions(costing, i, factor, partitions, thresholds=False)
     scored.sort(key=lambda x: _rank_key(x[1], x[0]))
-    page = tuple(p for _, p in scored[offset:offset + limit])
+    page = tuple(p for _, p in _score_partitions(costing, i, factor, [r for r, _ in scored[offset:offset + limit]]))
     return FactorPatterns(i, factor, how, len(scored) if complete else None, complete, page,
                           offset + limit < len(scored))

@@ -294,7 +294,7 @@ def analysis_json(result, as_bytes: bool = False, network=None):
 
 def patterns(body, settings=None) -> bytes:
     """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
-    from engine.catalogue import decode_cursor, pattern_catalogue
+    from engine.catalogue import PATTERN_WORK, decode_cursor, pattern_catalogue
 
     req = _parse(wire.PatternsRequest, body)
     if settings is not None:
@@ -304,6 +304,7 @@ def patterns(body, settings=None) -> bytes:
     stability = build_stability(req.stability)
     cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors,
                             max_entries=settings.max_pattern_entries if settings is not None else None,
+                            work=settings.pattern_work if settings is not None else PATTERN_WORK,
                             entries_note="(setting MAX_PATTERN_ENTRIES raises it)")
     factors = []
     for page in cat.factors:

@@ -233,3 +233,44 @@ def test_small_factors_of_planted_networks_match_brute_force(seed):
     cat = pattern_catalogue(net, None, None, limit=1000, symmetry=sym, factors=small)
     for page in cat.factors:
         assert page.complete and {p.clusters for p in page.patterns} == brute_force_partitions(page.factor)
+
+
+def _stars_of_paths(*arms):
+    # Hub h carries arms[h] paths of two nodes (Sym(arms) on 2 x arms points: not Sym of the support, so its
+    # lattice is scored partition by partition); hubs on a path, each tagged by a tail of its own length.
+    edges, nxt = [(h, h + 1) for h in range(len(arms) - 1)], len(arms)
+    for h, a in enumerate(arms):
+        for _ in range(a):
+            edges += [(h, nxt), (nxt, nxt + 1)]
+            nxt += 2
+        prev = h
+        for _ in range(3 + h):
+            edges.append((prev, nxt))
+            prev, nxt = nxt, nxt + 1
+    return network_from_edges(nxt, edges)
+
+
+def test_scoring_is_shared_out_within_the_work_limit():
+    # Issue 19's all-networks bench: netscience's patterns ran past the 30 s limit (504). The work of one
+    # request is bounded: partitions x support size over the non-symmetric factors, by water-filling.
+    net = _stars_of_paths(4, 5)
+    stab = Stability.threshold(8.3)
+    full = pattern_catalogue(net, stab, 1.0, limit=1000)
+    sizes = [len(p.factor.support) for p in full.factors]
+    demand = [len(p.patterns) * k for p, k in zip(full.factors, sizes)]
+    assert all(p.complete and not p.factor.symmetric for p in full.factors) and len(demand) == 2
+    work = min(demand) + (max(demand) - min(demand)) // 3  # the small factor fits, the large one is cut
+    cut = pattern_catalogue(net, stab, 1.0, limit=1000, work=work)
+    small, large = np.argmin(demand), np.argmax(demand)
+    got = [len(p.patterns) * k for p, k in zip(cut.factors, sizes)]
+    assert cut.factors[small].complete and got[small] == demand[small]
+    assert not cut.factors[large].complete and cut.factors[large].num_patterns is None
+    assert sum(got) <= work and got[large] > work - demand[small] - sizes[large]
+    # A cut factor keeps entries of its lattice, with the same numbers as the uncut catalogue.
+    by_clusters = {p.clusters: p for p in full.factors[large].patterns}
+    def numbers(p):
+        return (p.eta_induce, p.eta_control, p.epsilon_window, p.lambda_min,
+                [(t.cluster, t.eta) for t in p.cluster_thresholds])
+
+    for p in cut.factors[large].patterns:
+        assert numbers(p) == numbers(by_clusters[p.clusters])
