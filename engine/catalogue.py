@@ -18,14 +18,15 @@ What is enumerated
 - A larger factor: the cyclic subgroups of its generators and of their pairwise products, and joins of
   those up to ``budget`` partitions; ``complete`` is false.
 
-Scoring a partition costs about its factor's support size (a few milliseconds per partition of 50 nodes),
-so one request scores at most ``work`` node-partitions (``partitions x support size``) over all its
-non-symmetric factors. When the lattices hold more, the work is shared by water-filling: each factor gets
-``min(its demand, L)`` with the level ``L`` chosen so the shares add up to ``work``; a factor cut below its
-lattice keeps the first partitions of the same breadth-first closure and is marked ``complete: false``.
-The allocation depends only on the request (the factors listed, ``budget`` and ``work``), so pages of the
-same request are consistent. (netscience, 1589 nodes: three non-symmetric factors of 48, 40 and 16 nodes
-held 4650 partitions, 30 s of scoring; with the default work they score 1328 in about a third of it.)
+Scoring a partition costs about the square of its factor's support size (dense eigenproblems: 5 ms per
+partition of 16 nodes or fewer, 9 ms for 48, 0.3 s for 200, on a busy 2-core machine), so one request
+scores at most ``work`` units, ``partitions x max(support size, 16)^2``, over all its non-symmetric factors.
+They are shared by water-filling: factors in increasing size, each capped at an equal share of the units
+left, so what a small factor does not need goes to the larger ones. A factor cut by its cap keeps the first
+partitions of its breadth-first closure and says ``complete: false``. The caps depend only on the request
+(the factors listed, ``budget`` and ``work``), so the pages of one request are consistent. (netscience,
+1589 nodes, 25 non-symmetric factors of up to 204 nodes: its lattices up to ``budget`` took a minute to
+build and score; within the default work, about a fifth of it.)
 
 Why each factor can be costed alone (decoupling)
 -------------------------------------------------
@@ -77,9 +78,9 @@ __all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue
 
 #: Largest number of distinct patterns built for one (non-symmetric) factor before it is marked incomplete.
 PATTERN_BUDGET = 2000
-#: Node-partitions (partitions x support size) scored in one request over all non-symmetric factors
-#: (module docstring: the work is shared by water-filling).
-PATTERN_WORK = 40_000
+#: Work units (partitions x the square of the support size, at least 16) scored in one request over all
+#: non-symmetric factors (module docstring: the work is shared by water-filling).
+PATTERN_WORK = 2_000_000
 _BLAS: list = []  # one ThreadpoolController, made on first use (finding the libraries costs ~2 ms)
 
 #: Bell(k) is computed exactly up to this k (the Bell triangle costs O(k^2) big-integer additions).
@@ -536,28 +537,23 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
                      encode_cursor(offset + limit) if more else None)
 
 
+def _work(support_size: int) -> int:
+    """Work units of scoring one partition of a factor of this size (module docstring): the dense
+    eigenproblems grow like its square, and below 16 nodes the fixed cost per partition dominates."""
+    return max(support_size, 16) ** 2
+
+
 def _shared_lattices(factors: list, budget: int, work: int) -> dict:
-    """``{index: (partitions, how, complete)}`` for the non-symmetric factors, their scoring shared out
-    within ``work`` node-partitions by water-filling (module docstring)."""
-    lattices = {i: _lattice(f, budget) for i, f in factors if not f.symmetric}
-    size = {i: len(f.support) for i, f in factors}
-    demand = {i: len(parts) * size[i] for i, (parts, _, _) in lattices.items()}
-    if sum(demand.values()) <= work:
-        return lattices
-    # The level L with sum(min(demand, L)) = work: fill the smallest demands first.
-    left, level = work, 0
-    pending = sorted(demand, key=demand.get)
-    for k, i in enumerate(pending):
-        share = left / (len(pending) - k)
-        if demand[i] > share:
-            level = share
-            break
-        left -= demand[i]
-    for i, d in demand.items():
-        if d > level:
-            cap = max(1, int(level // size[i]))
-            parts, how, _ = _lattice(dict(factors)[i], cap)
-            lattices[i] = (parts, how, False)
+    """``{index: (partitions, how, complete)}`` for the non-symmetric factors, within ``work`` units over
+    all of them, shared by water-filling (module docstring): the smallest factors first, each taking at
+    most an equal share of what is left, so what a small factor does not need goes to the larger ones."""
+    pending = sorted(((len(f.support), i, f) for i, f in factors if not f.symmetric), key=lambda x: x[:2])
+    lattices, left = {}, work
+    for k, (size, i, f) in enumerate(pending):
+        cap = min(budget, max(1, int(left / (len(pending) - k) // _work(size))))
+        parts, how, complete = _lattice(f, cap)
+        lattices[i] = (parts, how, complete)
+        left -= len(parts) * _work(size)
     return lattices
 
 

@@ -70,9 +70,9 @@ class Settings(BaseSettings):
     max_expression_chars: int = Field(2_000, ge=1)
     max_pattern_entries: int = Field(20_000, ge=1, description="patterns on one page of POST /v1/patterns "
                                      "(limit x listed factors; the US grid's 302 factors x 10 is 3020)")
-    pattern_work: int = Field(40_000, ge=1, description="node-partitions (partitions x support size) POST "
-                              "/v1/patterns scores over its non-symmetric factors; factors cut by it say "
-                              "complete: false (engine.catalogue)")
+    pattern_work: int = Field(2_000_000, ge=1, description="scoring work of POST /v1/patterns over its "
+                              "non-symmetric factors, partitions x support size squared; factors cut by it "
+                              "say complete: false (engine.catalogue)")
     max_kernel_source: int = Field(60_000, ge=1, description="characters of the generated per-model kernel code "
                                    "(right-hand sides and Jacobian, common subexpressions shared); a model above it "
                                    "is a 422 on model.rhs")

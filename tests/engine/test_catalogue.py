@@ -253,19 +253,22 @@ def _stars_of_paths(*arms):
 def test_scoring_is_shared_out_within_the_work_limit():
     # Issue 19's all-networks bench: netscience's patterns ran past the 30 s limit (504). The work of one
     # request is bounded: partitions x support size over the non-symmetric factors, by water-filling.
+    from engine.catalogue import _work
+
     net = _stars_of_paths(4, 5)
     stab = Stability.threshold(8.3)
     full = pattern_catalogue(net, stab, 1.0, limit=1000)
-    sizes = [len(p.factor.support) for p in full.factors]
-    demand = [len(p.patterns) * k for p, k in zip(full.factors, sizes)]
+    unit = [_work(len(p.factor.support)) for p in full.factors]
+    demand = [len(p.patterns) * u for p, u in zip(full.factors, unit)]
     assert all(p.complete and not p.factor.symmetric for p in full.factors) and len(demand) == 2
-    work = min(demand) + (max(demand) - min(demand)) // 3  # the small factor fits, the large one is cut
-    cut = pattern_catalogue(net, stab, 1.0, limit=1000, work=work)
     small, large = np.argmin(demand), np.argmax(demand)
-    got = [len(p.patterns) * k for p, k in zip(cut.factors, sizes)]
+    # The small factor fits in half the work; the large one gets the rest, less than it needs.
+    work = 2 * demand[small] + (demand[large] - demand[small]) // 3
+    cut = pattern_catalogue(net, stab, 1.0, limit=1000, work=work)
+    got = [len(p.patterns) * u for p, u in zip(cut.factors, unit)]
     assert cut.factors[small].complete and got[small] == demand[small]
     assert not cut.factors[large].complete and cut.factors[large].num_patterns is None
-    assert sum(got) <= work and got[large] > work - demand[small] - sizes[large]
+    assert sum(got) <= work and got[large] > work - demand[small] - unit[large]
     # A cut factor keeps entries of its lattice, with the same numbers as the uncut catalogue.
     by_clusters = {p.clusters: p for p in full.factors[large].patterns}
     def numbers(p):
