@@ -1863,6 +1863,13 @@ components:
           - type: boolean
           - type: 'null'
           title: Controlled
+        controller_eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Controller Eta
+          description: the smallest common eta on the pinned clusters from which D - eta P is stable (the
+            synchronous half of eq. 13 under these pins)
         reasons:
           additionalProperties:
             type: string

@@ -16,7 +16,8 @@ geometric decomposition of Aut), ``catalogue`` (each factor's patterns, ranked b
 finest transverse blocks), ``laplacian`` (Laplacian solves and
 the eigenvalues of D nearest 0 for large patterns), ``thresholds`` (eqs. 12, 13, 29),
 ``analysis`` (all of it in one call), ``models``, ``expressions``, ``kernels``, ``msf`` and ``simulate``
-(node dynamics, master stability function, verification simulations).
+(node dynamics, master stability function, verification simulations), ``trajectory`` (thresholds along the
+pinned quotient trajectory) and ``verification`` (a sweep's measured thresholds beside the predicted ones).
 """
 from engine.analysis import Analysis, BlockThreshold, ClusterThreshold, analyze
 from engine.control import control_matrix
@@ -32,12 +33,13 @@ from engine.thresholds import Stability
 from engine.models import NodeModel, builtin_models, custom_model, get_model
 from engine.msf import MSFResult, ModelDiverged, master_stability
 from engine.simulate import (Cancelled, MeasuredThresholds, SimulationResult, SweepResult, measured_thresholds,
-                             simulate, sweep, threshold_report)
+                             simulate, sweep)
+from engine.verification import Experiment, VerificationReport, linear_prediction, predict, verify_sweep
 
 __all__ = [
     "Cancelled", "MSFResult", "MeasuredThresholds", "ModelDiverged", "NodeModel", "SimulationResult",
     "SweepResult", "builtin_models", "custom_model", "get_model", "master_stability", "measured_thresholds",
-    "simulate", "sweep", "threshold_report",
+    "simulate", "sweep", "Experiment", "VerificationReport", "linear_prediction", "predict", "verify_sweep",
     "Analysis", "BlockThreshold", "ClusterThreshold", "InvalidInput", "Modes", "Network", "Pattern", "Stability", "Symmetry",
     "TransverseBlock", "analyze", "automorphisms", "check_admissible", "control_matrix", "equitable_pattern",
     "given_pattern", "mode_spectra", "network_from_adjacency", "network_from_edges", "orbit_pattern",

@@ -137,13 +137,16 @@ class PartialControlPrediction:
     ``clusters_synchronized[l]``: every finest block touching cluster ``l`` is stable (None for a single
     node). ``controller_eigenvalues``: spectrum of ``D - diag(gains)`` (the errors between the clusters'
     synchronous states and their controllers, coupled through C); ``controlled``: every shifted mode,
-    transverse and synchronous, is stable, i.e. the whole network locks onto the controllers."""
+    transverse and synchronous, is stable, i.e. the whole network locks onto the controllers.
+    ``controller_eta``: the smallest common eta on the pinned clusters from which ``D - eta P`` (``P`` the
+    pinned clusters) is stable, the synchronous half of eq. (13) under these pins (None with a reason)."""
 
     blocks: tuple
     clusters_synchronized: tuple
     controller_eigenvalues: np.ndarray | None
     controlled: bool | None
     reasons: dict
+    controller_eta: float | None = None
 
 
 def _all_stable(mu: np.ndarray, stability, epsilon: float) -> bool:
@@ -196,14 +199,25 @@ def predict_partial_control(network: Network, pattern: Pattern, pins: Pinning, s
         if not stable:
             sync_ok[list(op.block.clusters)] = False
     per_cluster = tuple(None if pattern.sizes[l] < 2 else bool(sync_ok[l]) for l in range(pattern.num_clusters))
-    controller = controlled = None
+    controller = controlled = controller_eta = None
     if pattern.num_clusters <= FULL_SPECTRUM_LIMIT:
         d = modes.synchronous_matrix.toarray()
         controller = np.sort(np.linalg.eigvalsh(d - np.diag(gains)))[::-1]
         controlled = bool(_all_stable(controller, stability, epsilon) and all(b.stable for b in blocks))
+        if sigma_c is None:
+            reasons["controller_eta"] = "thresholds of partial control are computed for a threshold MSF"
+        elif not (gains > 0).any():
+            reasons["controller_eta"] = "no cluster is pinned"
+        else:
+            controller_eta = _block_threshold(d, gains > 0, sigma_c / epsilon)
+            if controller_eta is None:
+                reasons["controller_eta"] = ("the unpinned clusters' synchronous modes stay unstable however "
+                                             "strongly the others are pinned: the network never locks onto the "
+                                             "controllers")
     else:
-        reasons["controlled"] = f"more than {FULL_SPECTRUM_LIMIT} clusters: D - diag(gains) is not diagonalised"
-    return PartialControlPrediction(tuple(blocks), per_cluster, controller, controlled, reasons)
+        reasons["controlled"] = reasons["controller_eta"] = (
+            f"more than {FULL_SPECTRUM_LIMIT} clusters: D - diag(gains) is not diagonalised")
+    return PartialControlPrediction(tuple(blocks), per_cluster, controller, controlled, reasons, controller_eta)
 
 
 def _block_threshold(b: np.ndarray, pinned_modes: np.ndarray, target: float) -> float | None:

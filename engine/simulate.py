@@ -59,7 +59,7 @@ from engine.network import Network
 from engine.patterns import Pattern
 
 __all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "SweepPoint", "MeasuredThresholds",
-           "measured_thresholds", "threshold_report", "seed_summary", "Cancelled", "step_size",
+           "measured_thresholds", "Cancelled", "step_size",
            "RELATIVE_TOLERANCE"]
 
 _POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
@@ -781,64 +781,3 @@ def _null_reasons(result: SweepResult, tol: float | None, locks, **thresholds) -
         if value is None:
             out[name] = unlocked(err)
     return out
-
-
-def _median_inf(xs):
-    """Median and (min, max) of thresholds where None means "beyond the swept range" (+inf); None back out."""
-    v = np.array([math.inf if x is None else float(x) for x in xs])
-    if v.size == 0:
-        return None, None
-    med = float(np.median(v))
-    out = (lambda x: None if not math.isfinite(x) else float(x))
-    return out(med), (out(float(v.min())), out(float(v.max())))
-
-
-def seed_summary(per_seed: list[MeasuredThresholds]) -> dict:
-    """Thresholds over several seeds: the median of each (a value never reached counts as beyond the sweep,
-    +inf, so the median of (5, 6, None) is 6) and its ``spread`` [min, max] over the seeds, as plain values:
-    ``{eta_induce, eta_control, epsilon_window, cluster_lock, spread: {same keys}}``."""
-    if not per_seed:
-        raise InvalidInput("seeds", "needs at least one seed")
-    out, spread = {}, {}
-    first = per_seed[0]
-    keys = ["eta_induce", "eta_control"] if first.parameter == "eta" else []
-    for k in keys:
-        out[k], spread[k] = _median_inf([getattr(m, k) for m in per_seed])
-    if first.parameter == "epsilon":
-        ends = [_median_inf([m.epsilon_window[j] if m.epsilon_window else None for m in per_seed]) for j in (0, 1)]
-        out["epsilon_window"] = [ends[0][0], ends[1][0]]
-        spread["epsilon_window"] = [list(ends[0][1]), list(ends[1][1])]
-    locks = [_median_inf([m.cluster_lock[l] for m in per_seed]) for l in range(len(first.cluster_lock))]
-    out["cluster_lock"] = [med for med, _ in locks]
-    spread["cluster_lock"] = [list(sp) for _, sp in locks]
-    out["spread"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in spread.items()}
-    return out
-
-
-def threshold_report(result: SweepResult, analysis=None, tolerance: float | None = None) -> dict:
-    """Measured thresholds beside the analysis' predictions, as plain JSON-ready values.
-
-    ``analysis`` is an ``engine.analysis.Analysis`` of the same network, pattern, stability and epsilon
-    (or None). eta sweep: ``{"measured": {eta_induce, eta_control, cluster_lock}, "predicted": {eta_induce
-    (eq. 12), eta_control (eq. 13), block_thresholds (eq. 29)}}``; epsilon sweep: ``epsilon_window`` and
-    ``cluster_lock`` measured, ``epsilon_window`` (Sec. III) predicted. ``tolerance``: see
-    :func:`measured_thresholds`.
-    """
-    m = measured_thresholds(result, tolerance)
-    locks = [None if v is None else float(v) for v in m.cluster_lock]
-    if result.parameter == "eta":
-        measured = {"eta_induce": m.eta_induce, "eta_control": m.eta_control, "cluster_lock": locks}
-    else:
-        measured = {"epsilon_window": list(m.epsilon_window) if m.epsilon_window else None, "cluster_lock": locks}
-    measured["diverged"] = list(m.diverged)
-    predicted = None
-    if analysis is not None:
-        if result.parameter == "eta":
-            predicted = {
-                "eta_induce": analysis.eta_induce, "eta_control": analysis.eta_control,
-                "block_thresholds": [{"clusters": list(b.clusters), "eta": b.eta} for b in analysis.block_thresholds],
-            }
-        else:
-            w = analysis.epsilon_window
-            predicted = {"epsilon_window": None if w is None else list(w)}
-    return {"tolerance": m.tolerance, "relative_tolerance": m.relative, "measured": measured, "predicted": predicted}

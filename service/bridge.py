@@ -208,11 +208,13 @@ def analysis(body, settings=None) -> bytes:
 
 
 def thresholds(body, settings=None) -> bytes:
-    """``POST /v1/thresholds``: ``engine.trajectory`` beside eqs. (12), (13), (29) of ``engine.analysis``."""
+    """``POST /v1/thresholds``: ``engine.trajectory`` beside eqs. (12), (13), (29) of ``engine.analysis`` (for
+    partial control, ``clusters``, their analogues for the same pins: ``engine.verification.linear_prediction``)."""
     from engine.analysis import analyze
     from engine.errors import InvalidInput
     from engine.msf import coupling_matrix as engine_coupling
     from engine.trajectory import default_eta_max, seed_tuple, trajectory_thresholds
+    from engine.verification import linear_prediction
 
     req = _parse(wire.ThresholdsRequest, body)
     if settings is not None:
@@ -236,12 +238,13 @@ def thresholds(body, settings=None) -> bytes:
                                    t_transient=req.t_transient, t_measure=req.t_measure,
                                    seeds=seed_tuple(req.seed_list()), decay_rate=req.decay_rate,
                                    tolerance=req.tolerance, run_transient=req.run_transient, clusters=req.clusters)
+    linear = linear_prediction(network, paper, req.clusters, field="")  # the same pins as the trajectory
     fields = wire.ThresholdsResult.model_fields
     data = {k: v for k, v in jsonable(result).items() if k in fields}
     data["paper"] = {
-        "eta_induce": paper.eta_induce, "eta_control": paper.eta_control,
-        "cluster_thresholds": jsonable(paper.cluster_thresholds), "sigma_c": stability.sigma_c,
-        "reasons": {k: v for k, v in paper.reasons.items() if k.startswith(("eta_", "cluster_thresholds"))},
+        "eta_induce": linear.eta_induce, "eta_control": linear.eta_control,
+        "cluster_thresholds": jsonable(linear.cluster_thresholds), "sigma_c": stability.sigma_c,
+        "reasons": {k: v for k, v in linear.reasons.items() if k.startswith(("eta_", "cluster_thresholds"))},
     }
     return strict(wire.ThresholdsResult).model_validate(data).model_dump_json().encode()
 

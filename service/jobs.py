@@ -1,7 +1,8 @@
 """What a worker does with one task: build the engine inputs from the stored request, run
 ``engine.simulate.simulate`` (a single run, task 0) or ``engine.simulate.sweep`` (one chunk of values), and
-stream the events through the worker's exactly-once emitter. The last task of a sweep to finish computes the
-measured thresholds over all points (and the predicted ones of eqs. 12, 13 when a stability was given).
+stream the events through the worker's exactly-once emitter. The last task of a sweep to finish reads all
+points back and hands them to ``engine.verification.verify_sweep``, which measures the thresholds and puts
+the predicted ones beside them; this module only serialises the report and validates it against the wire.
 
 Event keys (channel, seq): ``s:0`` samples (seq = sample number), ``p:0`` progress of a single run (seq = the
 5% step reached), ``x:{task}`` sweep points (seq = position within the task). A rerun of a task after a
@@ -113,6 +114,7 @@ def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fi
 def _single(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, emitter,
             should_stop) -> None:
     from engine.simulate import simulate
+    from engine.verification import predict
 
     network, pattern, model, coupling = _inputs(req, settings, should_stop)
     horizon = req.t_transient + req.t_measure
@@ -148,7 +150,7 @@ def _single(store: WorkerStore, settings: Settings, cur: Current, req: wire.Simu
         "final_controller_errors": _errors(result.controller_errors),
         "final_network_error": _f(result.network_error),
         "num_samples": state["seq"] + 1,
-        "predicted": _predicted(req, network, pattern, "eta" if req.control else "epsilon"),
+        "predicted": bridge.jsonable(predict(_experiment(req, network, pattern, model, coupling))),
         "diverged": result.diverged, "reason": result.reason,
     }
     _succeed(store, cur.job_id, out)
@@ -199,185 +201,61 @@ def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.
         {"inputs": t_inputs, "run": t_run, "emit": emitter.spent, "lanes": hi - lo})})
     finished, num_tasks = store.task_done(cur.job_id, cur.task)
     if finished >= num_tasks:
-        _finish_sweep(store, cur, req, network, pattern)
+        _finish_sweep(store, cur, req, network, pattern, model, coupling)
 
 
-def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest, network, pattern) -> None:
-    import numpy as np
-    from engine.simulate import SweepResult, measured_thresholds, seed_summary
+def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest, network, pattern, model,
+                  coupling) -> None:
+    """The last task of a sweep: its points, read back from the store, through engine.verification."""
+    from engine.verification import verify_sweep
 
     points = store.points(cur.job_id)
     seeds = req.seed_list()
-    n_values = len(req.sweep.values)
-    if len(points) != n_values * len(seeds):
-        raise RuntimeError(f"the sweep has {len(points)} of {n_values * len(seeds)} points")
-    m = len(pattern.clusters)
-    nontrivial = np.flatnonzero(np.asarray([len(c) for c in pattern.clusters]) > 1)
-    sweep_param = req.sweep.parameter
-    ctrl_width = m if sweep_param == "eta" or req.control is not None else 0  # the controllers are integrated
-
-    def rows(pts, name, width):
-        out = np.full((len(pts), width), np.nan)
-        for r, p in enumerate(pts):
-            if p.get(name) is not None:
-                out[r] = [np.nan if x is None else x for x in p[name]]
-        return out
-
-    per_seed, by_seed, diverged = [], [], set()
-    for seed in seeds:
-        # a point stored before seeds existed has no "seed": it belongs to the only seed
-        pts = sorted((p for p in points if p.get("seed", seeds[0]) == seed), key=lambda p: p["index"])
-        result = SweepResult(
-            parameter=sweep_param, values=np.asarray([p["value"] for p in pts], dtype=float),
-            cluster_errors=rows(pts, "cluster_errors", m), controller_errors=rows(pts, "controller_errors", ctrl_width),
-            network_error=np.asarray([np.nan if p.get("network_error") is None else p["network_error"] for p in pts]),
-            nontrivial=nontrivial, epsilon=req.epsilon if sweep_param == "eta" else None,
-            eta=_largest_eta(req) if sweep_param == "epsilon" else None, dt=0.0,
-            scale=np.asarray([np.nan if p.get("scale") is None else p["scale"] for p in pts]),
-            diverged=np.asarray([bool(p.get("diverged")) for p in pts]),
-        )
-        mt = measured_thresholds(result, req.tolerance)
-        per_seed.append(mt)
-        diverged.update(mt.diverged)
-        one = {"seed": seed, "tolerance": mt.tolerance, "diverged": list(mt.diverged), "reasons": dict(mt.reasons),
-               "induce_intervals": [list(r) for r in mt.induce_intervals],
-               "control_intervals": [list(r) for r in mt.control_intervals]}
-        if sweep_param == "eta":
-            one.update(eta_induce=mt.eta_induce, eta_control=mt.eta_control, cluster_eta=list(mt.cluster_lock))
-        else:
-            one.update(epsilon_window=list(mt.epsilon_window) if mt.epsilon_window else None,
-                       cluster_epsilon=list(mt.cluster_lock))
-        by_seed.append(one)
-    summary = seed_summary(per_seed)
-    locks = "cluster_eta" if sweep_param == "eta" else "cluster_epsilon"
-    spread = {k: v for k, v in summary["spread"].items() if k != "cluster_lock"}
-    spread[locks] = summary["spread"]["cluster_lock"]
-    tols = [t.tolerance for t in per_seed if t.tolerance is not None]
-    measured = {k: v for k, v in summary.items() if k not in ("spread", "cluster_lock")}
-    measured.update({locks: summary["cluster_lock"], "spread": spread, "by_seed": by_seed, "seeds": seeds,
-                     "tolerance": float(np.median(tols)) if tols else None,
-                     "relative_tolerance": per_seed[0].relative, "diverged": sorted(diverged),
-                     "reasons": dict(per_seed[0].reasons) if len(seeds) == 1 else {}})
-    if sweep_param == "eta":
-        measured.setdefault("epsilon_window", None)
-    _explain_nulls(measured, sweep_param, per_seed)
-    out = {"kind": "sweep", "parameter": sweep_param, "measured": bridge.jsonable(measured),
-           "predicted": _predicted(req, network, pattern, sweep_param, lambda: cur.stop, per_seed[0].relative),
-           "num_points": len(points)}
-    _succeed(store, cur.job_id, out)
+    if len(points) != len(req.sweep.values) * len(seeds):
+        raise RuntimeError(f"the sweep has {len(points)} of {len(req.sweep.values) * len(seeds)} points")
+    by_seed: dict[int, list] = {seed: [] for seed in seeds}
+    for p in points:  # a point stored before seeds existed has no "seed": it belongs to the only seed
+        by_seed[p.get("seed", seeds[0])].append(_sweep_point(p))
+    report = verify_sweep(_experiment(req, network, pattern, model, coupling), by_seed, should_stop=lambda: cur.stop)
+    _succeed(store, cur.job_id, {"kind": "sweep", **bridge.jsonable(report)})
 
 
-#: the thresholds each kind of sweep measures (wire.Thresholds); the others are null for it
-_MEASURES = {"eta": ("eta_induce", "eta_control", "cluster_eta"), "epsilon": ("epsilon_window", "cluster_epsilon")}
+def _sweep_point(p: dict):
+    """A stored ``point`` event as the engine's SweepPoint (a null error: NaN)."""
+    import numpy as np
+    from engine.simulate import SweepPoint
+
+    def array(name):
+        return np.asarray(p.get(name) or [], dtype=float)
+
+    def number(name):
+        return math.nan if p.get(name) is None else float(p[name])
+
+    return SweepPoint(value=float(p["value"]), index=int(p["index"]), cluster_errors=array("cluster_errors"),
+                      controller_errors=array("controller_errors"), network_error=number("network_error"),
+                      scale=number("scale"), diverged=bool(p.get("diverged")), reason=p.get("reason"))
 
 
-def _explain_nulls(thresholds: dict, parameter: str, per_seed: list = ()) -> None:
-    """A reason for every null in ``thresholds`` (measured or predicted; the wire's rule: ``reasons[field]``
-    says why): the seeds' own reasons (over several seeds, how many of them missed it), or that this kind of
-    sweep has no such value."""
-    reasons = thresholds.setdefault("reasons", {})
-    for name in ("eta_induce", "eta_control", "epsilon_window", "cluster_eta", "cluster_epsilon"):
-        value = thresholds.get(name)
-        if value is None:
-            keys = [name]
-        elif isinstance(value, (list, tuple)):
-            keys = [f"{name}[{k}]" for k, v in enumerate(value) if v is None]
-        else:
-            continue
-        for key in keys:
-            if key in reasons:
-                continue
-            why = [m.reasons[key] for m in per_seed if key in m.reasons]
-            if why:
-                reasons[key] = why[0] if len(per_seed) == 1 else f"{len(why)} of {len(per_seed)} seeds: {why[0]}"
-            elif name not in _MEASURES[parameter]:
-                reasons[key] = f"not given for an {parameter} sweep"
+def _experiment(req: wire.SimulationRequest, network, pattern, model, coupling):
+    """The request as engine.verification's Experiment. A stability that gives no prediction (e.g. an MSF
+    positive everywhere) is a reason in the prediction, not a failure of the job."""
+    from engine.errors import InvalidInput
+    from engine.verification import Experiment
 
-
-def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, should_stop=None,
-               relative_tolerance: float | None = None) -> dict | None:
-    """Thresholds of eqs. (12), (13), (29) per cluster (eta) or the window of Sec. III (epsilon), when a
-    stability was given; for an eta sweep also ``trajectory``: engine.trajectory's thresholds (Lyapunov
-    exponents along the pinned quotient trajectory) on the swept range, whether or not a stability was given.
-    With a relative lock tolerance they ask for the decay this sweep's transient and tolerance need
-    (engine.trajectory.finite_time_rate), so they predict what the sweep measures; with an absolute one, the
-    stability boundary (decay rate 0)."""
-    sweeping_eta = req.sweep is not None and parameter == "eta" and max(req.sweep.values) > 0
-    if req.stability is None and not sweeping_eta:
-        return None
-    out: dict = {"reasons": {}}
-    if req.stability is not None:
-        from engine.analysis import analyze
-        from engine.errors import InvalidInput
-
-        try:
-            stability = bridge.build_stability(req.stability)
-        except InvalidInput as exc:  # e.g. an MSF positive everywhere: a prediction that does not exist, not a failure
-            return bridge.jsonable({"reasons": {"stability": f"{exc.field}: {exc.reason}"}})
-        a = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon if req.epsilon > 0 else None)
-        per_cluster = [None] * len(pattern.clusters)
-        for c in a.cluster_thresholds:
-            per_cluster[c.cluster] = c.eta
-        out.update({"eta_induce": a.eta_induce, "eta_control": a.eta_control,
-                    "epsilon_window": list(a.epsilon_window) if a.epsilon_window is not None else None,
-                    "reasons": dict(a.reasons)})
-        if parameter == "eta":
-            out["cluster_eta"] = per_cluster
-            index = {c.cluster: k for k, c in enumerate(a.cluster_thresholds)}
-            for l, eta in enumerate(per_cluster):
-                if eta is None:
-                    out["reasons"][f"cluster_eta[{l}]"] = (
-                        f"cluster {l} has a single node: nothing to synchronize" if len(pattern.clusters[l]) == 1
-                        else a.reasons.get(f"cluster_thresholds[{index.get(l)}]") or a.reasons.get("cluster_thresholds")
-                        or "eq. (29) gives no finite eta for this cluster")
-        partial = _partial_prediction(req, network, pattern, stability)
-        if partial is not None:
-            out["partial"] = partial
-    else:
-        out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
-        out["reasons"]["epsilon_window"] = "the window of Sec. III needs the request's stability"
-    if sweeping_eta and not req.predict_trajectory:
-        out["reasons"]["trajectory"] = "not asked for (predict_trajectory: false)"
-    elif sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
-        from engine.simulate import RELATIVE_TOLERANCE
-        from engine.trajectory import finite_time_rate, trajectory_thresholds
-
-        rate = (finite_time_rate(req.t_transient, relative_tolerance)
-                if relative_tolerance is not None and req.t_transient > 0 else 0.0)
-        model, coupling = bridge.build_model(req.model), bridge.coupling_matrix(req.coupling)
-        t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
-                                  t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
-                                  seeds=req.seed_list(), decay_rate=rate, run_transient=None,
-                                  # an absolute tolerance has no scale to be read against in the quotient:
-                                  # its lock is then judged at the default relative one
-                                  tolerance=relative_tolerance or RELATIVE_TOLERANCE, should_stop=should_stop,
-                                  clusters=_clusters(req))
-        out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
-                             "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
-                             "eta_quotient_lock": t.eta_quotient_lock, "seeds": list(t.seeds),
-                             "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
-    _explain_nulls(out, parameter)
-    return bridge.jsonable(out)
-
-
-def _partial_prediction(req: wire.SimulationRequest, network, pattern, stability) -> dict | None:
-    """engine.control.predict_partial_control at the request's gains (an eta sweep: its largest value)."""
+    stability = reason = None
+    try:
+        stability = bridge.build_stability(req.stability)
+    except InvalidInput as exc:
+        reason = f"{exc.field}: {exc.reason}"
     ctl = req.control
-    if ctl is None or (ctl.clusters is None and not isinstance(ctl.eta, list)) or not req.epsilon > 0:
-        return None
-    from engine.control import pinning, predict_partial_control
-
-    eta = max(req.sweep.values) if req.sweep is not None and req.sweep.parameter == "eta" else ctl.eta
-    p = predict_partial_control(network, pattern, pinning(pattern, eta, ctl.clusters), stability, req.epsilon)
-    return {"blocks": [{"clusters": list(b.clusters), "pinned": list(b.pinned), "eigenvalues": b.eigenvalues,
-                        "stable": b.stable, "eta": b.eta} for b in p.blocks],
-            "clusters_synchronized": list(p.clusters_synchronized), "controller_eigenvalues": p.controller_eigenvalues,
-            "controlled": p.controlled, "reasons": p.reasons}
-
-
-#: The trajectory prediction of a sweep averages its exponents over at most this many time units (its
-#: error bars say how well that suffices; the simulation's own t_measure is usually longer than needed).
-TRAJECTORY_MEASURE = 400.0
+    return Experiment(
+        network=network, pattern=pattern, model=model, coupling=coupling, epsilon=req.epsilon,
+        eta=None if ctl is None else (tuple(ctl.eta) if isinstance(ctl.eta, list) else ctl.eta),
+        clusters=None if ctl is None or ctl.clusters is None else tuple(ctl.clusters),
+        parameter=None if req.sweep is None else req.sweep.parameter,
+        values=() if req.sweep is None else tuple(req.sweep.values), seeds=tuple(req.seed_list()),
+        t_transient=req.t_transient, t_measure=req.t_measure, tolerance=req.tolerance, stability=stability,
+        stability_reason=reason, predict_trajectory=req.predict_trajectory)
 
 
 def _succeed(store: WorkerStore, job_id: str, result: dict) -> None:

@@ -13,8 +13,8 @@ import pytest
 from engine.examples import six_node_network
 from engine.models import get_model
 from engine.patterns import given_pattern
-from engine.simulate import (RELATIVE_TOLERANCE, mean_difference, measured_thresholds, seed_summary, simulate,
-                             sweep)
+from engine.simulate import RELATIVE_TOLERANCE, mean_difference, measured_thresholds, simulate, sweep
+from engine.verification import Experiment, verify_sweep
 
 S1 = [[0], [1, 5], [2, 4], [3]]
 S3 = [[0, 3], [1, 4], [2, 5]]
@@ -50,18 +50,21 @@ def test_hindmarsh_rose_locks_where_its_error_traces_do(six):
     (r = 0.006) converges over a few hundred time units, hence the transient of 1000."""
     hr = get_model("hindmarsh_rose")
     pat = given_pattern(six, S3)
-    per_seed = []
+    values = tuple(np.arange(4.0, 10.01, 0.25))
+    points = {}
     for seed in range(3):
-        r = sweep(six, pat, hr, X_TO_X, parameter="eta", values=np.arange(4.0, 10.01, 0.25), epsilon=0.1,
-                  t_transient=1000, t_measure=500, seed=seed)
-        per_seed.append(measured_thresholds(r))
-        assert per_seed[-1].relative == RELATIVE_TOLERANCE
-        assert per_seed[-1].tolerance == pytest.approx(RELATIVE_TOLERANCE * np.median(r.scale))
-    summary = seed_summary(per_seed)
-    assert 5.5 <= summary["eta_induce"] <= 6.5, summary
-    assert 7.0 <= summary["eta_control"] <= 8.0, summary
-    lo, hi = summary["spread"]["eta_control"]
-    assert lo <= summary["eta_control"] <= hi
+        points[seed] = []
+        r = sweep(six, pat, hr, X_TO_X, parameter="eta", values=values, epsilon=0.1, t_transient=1000,
+                  t_measure=500, seed=seed, on_point=points[seed].append)
+        m = measured_thresholds(r)
+        assert m.relative == RELATIVE_TOLERANCE
+        assert m.tolerance == pytest.approx(RELATIVE_TOLERANCE * np.median(r.scale))
+    summary = verify_sweep(Experiment(six, pat, hr, X_TO_X, 0.1, eta=0.0, parameter="eta", values=values,
+                                      seeds=(0, 1, 2), predict_trajectory=False), points).measured
+    assert 5.5 <= summary.eta_induce <= 6.5, summary
+    assert 7.0 <= summary.eta_control <= 8.0, summary
+    lo, hi = summary.spread.eta_control
+    assert lo <= summary.eta_control <= hi
 
 
 @pytest.mark.parametrize("name, coupling, epsilon, top", [
@@ -115,15 +118,3 @@ def test_an_absolute_tolerance_overrides_the_relative_one(six):
               parameter="eta", values=[0.0, 12.0], epsilon=1.0, t_transient=20, t_measure=20)
     m = measured_thresholds(r, tolerance=1e3)
     assert m.tolerance == 1e3 and m.relative is None and m.eta_control == 0.0
-
-
-def test_seed_summary_median_and_spread():
-    from engine.simulate import MeasuredThresholds
-
-    ms = [MeasuredThresholds("eta", 0.1, eta_induce=v, eta_control=c, cluster_lock=(v, None))
-          for v, c in ((5.0, 8.0), (6.0, None), (4.0, 9.0))]
-    s = seed_summary(ms)
-    assert s["eta_induce"] == 5.0 and s["spread"]["eta_induce"] == [4.0, 6.0]
-    # a threshold never reached counts as beyond the sweep: the median of (8, 9, never) is 9
-    assert s["eta_control"] == 9.0 and s["spread"]["eta_control"] == [8.0, None]
-    assert s["cluster_lock"] == [5.0, None] and s["spread"]["cluster_lock"][1] == [None, None]

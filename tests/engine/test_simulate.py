@@ -236,22 +236,6 @@ def test_divergence_is_a_result(six):
     assert 0 < len(r.times) < 201  # the time series stops where the run diverged
 
 
-def test_threshold_report_puts_measured_beside_predicted(six):
-    from engine.analysis import analyze
-    from engine.simulate import threshold_report
-    from engine.thresholds import Stability
-
-    pat = given_pattern(six, SIX_NODE_PATTERNS["S1"])
-    s = sweep(six, pat, LORENZ, X_TO_Y, parameter="eta", values=np.arange(3.0, 10.01, 1.0), epsilon=1.0,
-              t_transient=50, t_measure=50)
-    rep = threshold_report(s, analyze(six, pat, Stability.threshold(8.3), 1.0))
-    # eqs. (12)-(13) with sigma_c = 8.3, eps = 1, lambda_min = 3 (eq. 18): 5.3 and 8.3
-    assert rep["predicted"]["eta_induce"] == pytest.approx(5.3)
-    assert rep["predicted"]["eta_control"] == pytest.approx(8.3)
-    assert rep["measured"]["eta_control"] == measured_thresholds(s).eta_control
-    assert rep["measured"]["cluster_lock"][0] is None
-
-
 def test_progress_is_reported_and_ends_at_one(six):
     pat = given_pattern(six, SIX_NODE_PATTERNS["S1"])
     seen = []

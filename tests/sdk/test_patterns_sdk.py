@@ -109,3 +109,26 @@ def test_thresholds_route_with_partial_control(client):
     with pytest.raises(syncpin.errors.ValidationError) as exc:
         client.thresholds(nepal_graph(), "lorenz", "x->y", 0.3, stability=8.3, clusters=[7], eta_max=30.0)
     assert exc.value.field == "clusters.0"
+
+
+#: Issue 19 item 4: root 0 -(2)- mids 1, 2, 3, each mid -(1)- two leaves; orbits {0}, {1, 2, 3}, {4..9}.
+TREE = {"num_nodes": 10, "edges": [[0, 1, 2], [0, 2, 2], [0, 3, 2], [1, 4, 1], [1, 5, 1], [2, 6, 1], [2, 7, 1],
+                                   [3, 8, 1], [3, 9, 1]]}
+
+
+def test_paper_and_predicted_follow_the_pins(client):
+    # Pinning only the leaves (cluster 2) at eps = 2.5, sigma_c = 8.16: every cluster pinned, eqs. (12)-(13)
+    # give 2.83 / 3.26; these pins need 4.98 (issue 19 item 4; engine/test_verification.py checks the number
+    # against W - eta G directly), and with root and mids unpinned nothing locks onto the controllers.
+    res = client.thresholds(TREE, "lorenz", "x->y", 2.5, stability=8.16, clusters=[2], eta_max=6.0, seeds=[0],
+                            t_transient=20.0, t_measure=50.0)
+    assert res.paper.eta_induce == pytest.approx(4.98, abs=0.005)
+    assert {c.cluster: c.eta for c in res.paper.cluster_thresholds} == pytest.approx({1: 4.98, 2: 4.98}, abs=0.005)
+    assert res.paper.eta_control is None and "never locks onto the controllers" in res.paper.reasons["eta_control"]
+    job = client.simulate(network=TREE, model="lorenz", coupling="x->y", epsilon=2.5, stability=8.16,
+                          control={"eta": 0.0, "clusters": [2]}, sweep=("eta", [0.0, 6.0]), seed=0,
+                          t_transient=20.0, t_measure=20.0)
+    predicted = job.result(timeout=300).predicted
+    assert predicted.eta_induce == pytest.approx(4.98, abs=0.005)
+    assert predicted.cluster_eta[1:] == pytest.approx([4.98, 4.98], abs=0.005)
+    assert predicted.eta_control is None and predicted.reasons["eta_control"] == res.paper.reasons["eta_control"]

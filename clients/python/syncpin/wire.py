@@ -796,6 +796,9 @@ class PartialPrediction(_Response):
     clusters_synchronized: list[bool | None]
     controller_eigenvalues: list[float] | None = None
     controlled: bool | None = None
+    controller_eta: OptFinite = Field(default=None, description="the smallest common eta on the pinned "
+                                      "clusters from which D - eta P is stable (the synchronous half of eq. 13 "
+                                      "under these pins)")
     reasons: dict[str, str] = Field(default_factory=dict)
 
 

@@ -1,13 +1,11 @@
-"""An eta sweep's ``predicted.trajectory`` (engine.trajectory on the swept range, issue 11) is computed after
-the points and costs about as much as the sweep (docs/benchmarks-service.md): ``predict_trajectory: false``
-skips it, and says so in the reasons."""
+"""The seeds of a simulation sweep and of a thresholds request are one wire type. (Whether an eta sweep's
+``predicted.trajectory`` is computed, ``predict_trajectory``, is tested with the engine's prediction in
+tests/engine/test_verification.py.)"""
 import pydantic
 import pytest
 from syncpin import wire
 
 from engine.examples import SIX_NODE_PATTERNS, six_node_network
-from engine.patterns import given_pattern
-from service.jobs import _predicted
 
 NET = six_node_network()
 EDGES = [[int(a), int(b), float(w)] for a, b, w in zip(NET.sources, NET.targets, NET.weights)]
@@ -19,16 +17,6 @@ def request(**extra) -> wire.SimulationRequest:
         "model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "epsilon": 1.0,
         "control": {"eta": 0.0}, "sweep": {"parameter": "eta", "values": [0.0, 12.0]}, "t_transient": 20.0,
         "t_measure": 60.0, **extra})
-
-
-def test_the_trajectory_prediction_is_on_by_default_and_can_be_skipped():
-    pattern = given_pattern(NET, SIX_NODE_PATTERNS["S1"])
-    on = _predicted(request(), NET, pattern, "eta", relative_tolerance=0.005)
-    assert on["trajectory"]["seeds"] == [0] and on["trajectory"]["eta_control"] is not None
-    off = _predicted(request(predict_trajectory=False), NET, pattern, "eta", relative_tolerance=0.005)
-    assert "trajectory" not in off and off["reasons"]["trajectory"] == "not asked for (predict_trajectory: false)"
-    assert wire.Predicted.model_validate(off).trajectory is None
-
 
 
 @pytest.mark.parametrize("kind", ["simulation", "thresholds"])

@@ -5,7 +5,7 @@ tests/sdk/test_null_reasons_live.py for one seed.)"""
 import numpy as np
 
 from engine.simulate import SweepResult, measured_thresholds
-from service.jobs import _explain_nulls
+from engine.verification import _explain_nulls
 
 
 def _seed(cluster1_at_top):
