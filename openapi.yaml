@@ -1836,7 +1836,15 @@ components:
       additionalProperties: false
       type: object
       title: PaperThresholds
-      description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
+      description: 'The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node). With
+        ``clusters``
+
+        (partial control) their analogues for the same pins (engine.verification.linear_prediction): the
+
+        common eta on the pinned clusters that stabilises every finest block (per cluster: the blocks
+        touching
+
+        it), and for eta_control also D - eta P; a threshold MSF only.'
     PartialPrediction:
       properties:
         blocks:
@@ -2204,7 +2212,9 @@ components:
         the request gives a
 
         stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial
-        control.'
+        control,
+
+        where eta_induce, eta_control and cluster_eta are those of the same pins (as ``PaperThresholds``).'
     SeedThresholds:
       properties:
         eta_induce:

@@ -264,7 +264,7 @@ def nepal_sweep_body(values, predict_trajectory: bool = True) -> dict:
 
 def direct_sweep(values, workers: int, predict_trajectory: bool = False) -> float:
     """engine.simulate.sweep in this process; with ``predict_trajectory`` also what the job computes after
-    the points (engine.trajectory on the swept range, as service.jobs calls it), so that both paths do the
+    the points (engine.trajectory on the swept range, as engine.verification calls it), so that both paths do the
     same work."""
     import numpy as np
     from engine.examples import NEPAL_CLUSTERS, nepal_network
@@ -272,7 +272,7 @@ def direct_sweep(values, workers: int, predict_trajectory: bool = False) -> floa
     from engine.patterns import given_pattern
     from engine.simulate import RELATIVE_TOLERANCE, sweep
     from engine.trajectory import finite_time_rate, trajectory_thresholds
-    from service.jobs import TRAJECTORY_MEASURE
+    from engine.verification import TRAJECTORY_MEASURE
 
     net = nepal_network()
     pat = given_pattern(net, NEPAL_CLUSTERS)

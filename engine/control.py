@@ -169,7 +169,8 @@ def predict_partial_control(network: Network, pattern: Pattern, pins: Pinning, s
     found by bisection (to 1e-9 relative). Thresholds are given for a threshold MSF; for a bounded MSF only
     the stability at the requested gains. The synchronous errors ``s_l - x_l'`` obey ``C - diag(g)``
     (similar to ``D - diag(g)``, ``D = N^(1/2) C N^(-1/2)``): with unpinned clusters they lock only when the
-    pinned ones drag them through C.
+    pinned ones drag them through C; ``controller_eta`` is the common eta on the pinned clusters from which
+    they do (the same bisection as a mixed block's).
     """
     from engine.blocks import block_operators
     from engine.modes import FULL_SPECTRUM_LIMIT, mode_spectra

@@ -37,8 +37,9 @@ from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, MeasuredThresholds, SweepPoint, SweepResult, measured_thresholds
 from engine.thresholds import Stability
 
-__all__ = ["Experiment", "LinearPrediction", "linear_prediction", "TrajectoryPrediction", "Prediction", "predict",
-           "SeedThresholds", "Spread", "Measured", "VerificationReport", "verify_sweep", "TRAJECTORY_MEASURE"]
+__all__ = ["Experiment", "LinearPrediction", "linear_prediction", "Thresholds", "TrajectoryPrediction", "Prediction",
+           "predict", "SeedThresholds", "Spread", "Measured", "VerificationReport", "verify_sweep",
+           "TRAJECTORY_MEASURE"]
 
 #: The trajectory prediction of a sweep averages its exponents over at most this many time units (its
 #: error bars say how well that suffices; the simulation's own t_measure is usually longer than needed).
@@ -203,12 +204,11 @@ class TrajectoryPrediction:
     reasons: dict
 
 
-@dataclass(frozen=True, eq=False)
-class Prediction:
-    """What the theory predicts for an experiment (``syncpin.wire.Predicted``): the linear prediction
-    (:class:`LinearPrediction`; for an eta sweep or a controlled run ``cluster_eta`` per cluster, None for a
-    single-node cluster), ``trajectory`` for an eta sweep, ``partial`` (the prediction at the requested
-    gains, ``engine.control.PartialControlPrediction``) under partial control, and a reason for each None."""
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Thresholds:
+    """The thresholds of a sweep, measured or predicted (``syncpin.wire.Thresholds``): an eta sweep's
+    ``eta_induce``, ``eta_control`` and ``cluster_eta`` per cluster, an epsilon sweep's ``epsilon_window``
+    and ``cluster_epsilon``; ``reasons`` says why each None is None (module docstring)."""
 
     eta_induce: float | None = None
     eta_control: float | None = None
@@ -216,6 +216,15 @@ class Prediction:
     cluster_eta: tuple | None = None
     cluster_epsilon: tuple | None = None
     reasons: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Prediction(Thresholds):
+    """What the theory predicts for an experiment (``syncpin.wire.Predicted``): the linear prediction
+    (:class:`LinearPrediction`; for an eta sweep or a controlled run ``cluster_eta`` per cluster, None for a
+    single-node cluster), ``trajectory`` for an eta sweep, ``partial`` (the prediction at the requested
+    gains, ``engine.control.PartialControlPrediction``) under partial control, and a reason for each None."""
+
     trajectory: TrajectoryPrediction | None = None
     partial: object = None  # engine.control.PartialControlPrediction
 
@@ -330,22 +339,16 @@ def _explain_nulls(thresholds: dict, parameter: str, per_seed: Sequence[Measured
 
 # --- what a sweep measured -----------------------------------------------------------------------------------
 
-@dataclass(frozen=True, eq=False)
-class SeedThresholds:
+@dataclass(frozen=True, eq=False, kw_only=True)
+class SeedThresholds(Thresholds):
     """The thresholds one seed's sweep measured (``engine.simulate.MeasuredThresholds`` under the wire's
     names: ``cluster_eta`` / ``cluster_epsilon`` for its ``cluster_lock``), with the tolerance it used."""
 
     seed: int
     tolerance: float | None
-    eta_induce: float | None = None
-    eta_control: float | None = None
-    epsilon_window: tuple | None = None
-    cluster_eta: tuple | None = None
-    cluster_epsilon: tuple | None = None
     induce_intervals: tuple = ()
     control_intervals: tuple = ()
     diverged: tuple = ()
-    reasons: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -359,19 +362,13 @@ class Spread:
     cluster_epsilon: tuple | None = None
 
 
-@dataclass(frozen=True, eq=False)
-class Measured:
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Measured(Thresholds):
     """A sweep's measured thresholds over its seeds: the median of each (a threshold a seed never reached
     counts as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed's own; ``tolerance`` the
     median of the seeds' absolute lock tolerances, ``relative_tolerance`` the fraction of the attractor's
     scale (None for an absolute tolerance); ``diverged``: the values that diverged in some seed."""
 
-    eta_induce: float | None = None
-    eta_control: float | None = None
-    epsilon_window: tuple | None = None
-    cluster_eta: tuple | None = None
-    cluster_epsilon: tuple | None = None
-    reasons: dict = field(default_factory=dict)
     tolerance: float | None = None
     relative_tolerance: float | None = None
     seeds: tuple = ()

@@ -407,7 +407,8 @@ class ThresholdsRequest(_Request):
         default=None, description="for the paper's thresholds and the default eta_max; default: the MSF of "
                                   "model and coupling (eq. 10)")
     eta_max: Positive | None = Field(
-        default=None, description="top of the eta grid; default 1.5 x the paper's eta_control + 1")
+        default=None, description="top of the eta grid; default 1.5 x eq. (13)'s eta_control (every "
+                                  "cluster pinned) + 1")
     t_transient: NonNegative = 100.0
     t_measure: Positive = 400.0
     seed: Seed | None = Field(default=None, description="one random start; instead of `seeds`")
@@ -609,7 +610,10 @@ class FiniteTimeThresholds(_Response):
 
 
 class PaperThresholds(_Response):
-    """The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node)."""
+    """The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node). With ``clusters``
+    (partial control) their analogues for the same pins (engine.verification.linear_prediction): the
+    common eta on the pinned clusters that stabilises every finest block (per cluster: the blocks touching
+    it), and for eta_control also D - eta P; a threshold MSF only."""
 
     eta_induce: OptFinite = None
     eta_control: OptFinite = None
@@ -804,7 +808,8 @@ class PartialPrediction(_Response):
 
 class Predicted(Thresholds):
     """Predicted thresholds: eqs. (12), (13) and (29) per cluster (``cluster_eta``) when the request gives a
-    stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial control."""
+    stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial control,
+    where eta_induce, eta_control and cluster_eta are those of the same pins (as ``PaperThresholds``)."""
 
     trajectory: TrajectoryPrediction | None = None
     partial: PartialPrediction | None = None
