@@ -131,7 +131,6 @@ def linear_prediction(network: Network, analysis: Analysis, pinned=None, *, fiel
     pins = pinning(pattern, 1.0, list(pinned), field=field)  # thresholds depend on which clusters, not the gain
     if pins.pinned.all():
         return linear_prediction(network, analysis, None)
-    pred = predict_partial_control(network, pattern, pins, a.stability, a.epsilon, modes=a.modes)
     reasons = {k: v for k, v in a.reasons.items()
                if not k.startswith(("eta_induce", "eta_control", "cluster_thresholds", "block_thresholds"))}
     pinned = tuple(int(l) for l in np.flatnonzero(pins.pinned))
@@ -142,10 +141,11 @@ def linear_prediction(network: Network, analysis: Analysis, pinned=None, *, fiel
         reasons.update({"eta_induce": why, "eta_control": why},
                        **{f"cluster_thresholds[{k}]": why for k in range(len(per_cluster))})
         return LinearPrediction(None, None, per_cluster, a.epsilon_window, pinned, reasons)
+    pred = predict_partial_control(network, pattern, pins, a.stability, a.epsilon, modes=a.modes)
     # each finest block: the smallest common eta on the pinned clusters that stabilises it, or why none does
     block_eta, block_why = [], []
     for k, b in enumerate(pred.blocks):
-        if b.eta is not None or any(b.pinned):
+        if any(b.pinned):
             block_eta.append(b.eta)
             block_why.append(pred.reasons.get(f"blocks[{k}].eta"))
         else:

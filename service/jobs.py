@@ -247,11 +247,10 @@ def _experiment(req: wire.SimulationRequest, network, pattern, model, coupling):
         stability = bridge.build_stability(req.stability)
     except InvalidInput as exc:
         reason = f"{exc.field}: {exc.reason}"
-    ctl = req.control
+    eta, clusters = _control_eta(req), _clusters(req)
     return Experiment(
         network=network, pattern=pattern, model=model, coupling=coupling, epsilon=req.epsilon,
-        eta=None if ctl is None else (tuple(ctl.eta) if isinstance(ctl.eta, list) else ctl.eta),
-        clusters=None if ctl is None or ctl.clusters is None else tuple(ctl.clusters),
+        eta=tuple(eta) if isinstance(eta, list) else eta, clusters=None if clusters is None else tuple(clusters),
         parameter=None if req.sweep is None else req.sweep.parameter,
         values=() if req.sweep is None else tuple(req.sweep.values), seeds=tuple(req.seed_list()),
         t_transient=req.t_transient, t_measure=req.t_measure, tolerance=req.tolerance, stability=stability,
