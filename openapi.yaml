@@ -2892,7 +2892,8 @@ components:
             type: number
           - type: 'null'
           default: null
-          description: top of the eta grid; default 1.5 x the paper's eta_control + 1
+          description: top of the eta grid; default 1.5 x eq. (13)'s eta_control (every cluster pinned)
+            + 1
           title: Eta Max
         t_transient:
           default: 100.0
