@@ -23,8 +23,8 @@ field. Pure computation: no I/O, the service reads the points and writes the res
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
 
 import numpy as np
 
