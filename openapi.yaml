@@ -1836,7 +1836,15 @@ components:
       additionalProperties: false
       type: object
       title: PaperThresholds
-      description: The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node).
+      description: 'The same thresholds from eqs. (12), (13) and (29) (the MSF of an isolated node). With
+        ``clusters``
+
+        (partial control) their analogues for the same pins (engine.verification.linear_prediction): the
+
+        common eta on the pinned clusters that stabilises every finest block (per cluster: the blocks
+        touching
+
+        it), and for eta_control also D - eta P; a threshold MSF only.'
     PartialPrediction:
       properties:
         blocks:
@@ -1863,6 +1871,13 @@ components:
           - type: boolean
           - type: 'null'
           title: Controlled
+        controller_eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Controller Eta
+          description: the smallest common eta on the pinned clusters from which D - eta P is stable (the
+            synchronous half of eq. 13 under these pins)
         reasons:
           additionalProperties:
             type: string
@@ -2197,7 +2212,9 @@ components:
         the request gives a
 
         stability, and for an eta sweep ``trajectory`` (engine.trajectory); ``partial`` under partial
-        control.'
+        control,
+
+        where eta_induce, eta_control and cluster_eta are those of the same pins (as ``PaperThresholds``).'
     SeedThresholds:
       properties:
         eta_induce:
@@ -2875,7 +2892,8 @@ components:
             type: number
           - type: 'null'
           default: null
-          description: top of the eta grid; default 1.5 x the paper's eta_control + 1
+          description: top of the eta grid; default 1.5 x eq. (13)'s eta_control (every cluster pinned)
+            + 1
           title: Eta Max
         t_transient:
           default: 100.0
