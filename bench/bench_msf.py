@@ -35,7 +35,7 @@ from numba import njit
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, ROOT)
 
-from engine import kernels  # noqa: E402
+from engine.kernels import cache, codegen  # noqa: E402
 from engine.models import get_model  # noqa: E402
 from engine.msf import lyapunov_curve, master_stability  # noqa: E402
 from _machine import cpu_ticks, load_note  # noqa: E402  (bench/ is on sys.path)
@@ -97,15 +97,15 @@ def hand_run(n_tr: int, n_me: int, dt: float = 0.01) -> tuple[float, np.ndarray]
 
 def strict_kernel(m):
     """Our generator's kernel with the MSF driver compiled without fast-math (bitwise lane independence)."""
-    saved = kernels.MSF_FASTMATH
-    kernels.MSF_FASTMATH = False
+    saved = codegen.MSF_FASTMATH
+    codegen.MSF_FASTMATH = False
     try:
-        src = kernels.generate_source(m, X_TO_Y)
+        src = codegen.generate_source(m, X_TO_Y)
     finally:
-        kernels.MSF_FASTMATH = saved
+        codegen.MSF_FASTMATH = saved
     path = Path(tempfile.mkdtemp()) / "syncpin_k_strict_bench.py"
     path.write_text(src)
-    return kernels._import("strict_bench", path)
+    return cache._import("strict_bench", path)
 
 
 def kernel_run(mod, m, n_tr: int, n_me: int, dt: float = 0.01) -> float:

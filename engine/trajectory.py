@@ -267,9 +267,8 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0))
     eps = np.full(nl, float(epsilon))
     eta = np.ascontiguousarray(etas, dtype=np.float64)
-    K1, K2, T = np.empty_like(X), np.empty_like(X), np.empty_like(X)
-    ACC, SCR = np.empty((max(1, d), nl)), np.empty(nl)
-    dummy_i, err, count = np.zeros(2, dtype=np.int64), np.zeros((1, nl)), np.zeros(1, dtype=np.int64)
+    system = kernels.System(params=P, indptr=su.indptr, indices=su.indices, weights=su.data, pin=su.pin)
+    lanes, unmeasured = kernels.Lanes(X=X, eps=eps, eta=eta), kernels.unmeasured()
     renorm = 5 if model.discrete else max(1, int(round(RENORM_TIME / dt)))
     n_tr = int(round(t_transient / dt))
     n_me = max(renorm * BATCHES, int(round(t_measure / dt)))
@@ -286,8 +285,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
         if should_stop is not None and interval % 64 == 0 and should_stop():
             raise Cancelled()
         before = X.copy()
-        status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
-                             dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+        status = kernels.run_network(mod, system, lanes, unmeasured, dt=dt, n_steps=renorm)
         if status != 0:
             # some lane blew up (the kernel checks the sum over all lanes and stops every lane there): that
             # lane is unstable, its exponent counts as +inf; the others are redone from the saved state with
@@ -302,8 +300,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
                 break
             X[:] = before
             X[:, :, diverged] = before[:, :, ok[:1]]
-            status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
-                                 dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+            status = kernels.run_network(mod, system, lanes, unmeasured, dt=dt, n_steps=renorm)
             if status != 0:  # another lane went in the same interval: it is found on the next interval's check
                 X[:] = before
                 X[:, :, diverged] = before[:, :, ok[:1]]

@@ -1,4 +1,4 @@
-"""The kernel generator (engine.kernels): template drivers + per-model point functions, RK stages from a
+"""The kernels (engine.kernels): the generator's template drivers + per-model point functions, RK stages from a
 tableau, expressions emitted by common subexpressions, a bounded cache, a killable compile."""
 
 import math
@@ -13,6 +13,7 @@ import pytest
 
 from engine import expressions as ex
 from engine import kernels
+from engine.kernels import cache, codegen
 from engine.errors import InvalidInput
 from engine.models import custom_model, get_model
 
@@ -39,9 +40,9 @@ def test_only_point_functions_depend_on_the_model():
     # and neighbour sums.
     a = kernels.generate_source(get_model("lorenz"), XY)
     b = kernels.generate_source(get_model("rossler"), XY)
-    assert kernels.MSF_DRIVER.split("{base_step}")[0].format(fm=kernels._fm(kernels.MSF_FASTMATH)) in a
-    assert kernels.MSF_DRIVER.split("{base_step}")[0].format(fm=kernels._fm(kernels.MSF_FASTMATH)) in b
-    tail = kernels.NETWORK_DRIVER.split("{network_step}")[1]
+    assert codegen.MSF_DRIVER.split("{base_step}")[0].format(fm=codegen._fm(codegen.MSF_FASTMATH)) in a
+    assert codegen.MSF_DRIVER.split("{base_step}")[0].format(fm=codegen._fm(codegen.MSF_FASTMATH)) in b
+    tail = codegen.NETWORK_DRIVER.split("{network_step}")[1]
     assert tail in a and tail in b
 
 
@@ -91,7 +92,7 @@ def test_oversized_kernels_are_refused_naming_the_field():
 
 
 def _step_lines(tab):
-    return kernels.rk_step(tab, "x", lambda i, p: f"f({p})", point="X")
+    return codegen.rk_step(tab, "x", lambda i, p: f"f({p})", point="X")
 
 
 def _run_step(tab, h):
@@ -119,10 +120,10 @@ def test_an_rk_method_is_its_tableau():
 
 
 def test_network_step_comes_from_the_tableau():
-    lines = kernels.network_step(kernels.RK4)
+    lines = codegen.network_step(kernels.RK4)
     assert sum("net_deriv(" in line for line in lines) == 4
     with pytest.raises(ValueError):  # stage 3 of the 3/8 rule needs k1: no low-storage form
-        kernels.network_step(kernels.Tableau("3/8", a=((), (1 / 3,), (-1 / 3, 1.0), (1.0, -1.0, 1.0)),
+        codegen.network_step(kernels.Tableau("3/8", a=((), (1 / 3,), (-1 / 3, 1.0), (1.0, -1.0, 1.0)),
                                              b=(1 / 8, 3 / 8, 3 / 8, 1 / 8)))
 
 
@@ -135,7 +136,7 @@ def test_the_memory_cache_is_lru_bounded(tmp_path, monkeypatch):
         kernels.load(models[0], np.eye(1))  # most recently used
         kernels.load(models[2], np.eye(1))
         keys = [kernels.kernel_key(m, np.eye(1)) for m in models]
-        assert keys[0] in kernels._LOADED and keys[2] in kernels._LOADED and keys[1] not in kernels._LOADED
+        assert keys[0] in cache._LOADED and keys[2] in cache._LOADED and keys[1] not in cache._LOADED
         assert kernels.load(models[0], np.eye(1)) is mods[0]
     finally:
         kernels.configure(memory=64)
@@ -213,7 +214,7 @@ except kernels.CompileFailed as exc:
     sys.exit(3)
 """
     m = get_model("logistic")
-    spoiled, _ = kernels._paths(kernels.kernel_key(m, np.ones((1, 1))))
+    spoiled, _ = cache._paths(kernels.kernel_key(m, np.ones((1, 1))))
     spoiled.write_text("def msf_run(:\n")
     out = subprocess.run([sys.executable, "-c", warm], cwd=ROOT, env=env, timeout=900, capture_output=True,
                          text=True)
@@ -268,3 +269,75 @@ def test_accumulate_errors_takes_an_empty_cluster_in_every_compilation():
     assert ERR[0, 0] == 0.0 and ERR[1, 0] == pytest.approx(np.abs(xs - xs.mean()).mean())
     assert ERR[4, 0] == pytest.approx(np.abs(xs - xs.mean()).mean())  # the network error
     kernels.accumulate_errors(X, 0, cl_ptr, np.arange(4, dtype=np.int64), 4, 0, ERR * 0, SCR)  # compiled: no raise
+
+
+def _linear_network():
+    """u_i' = -k_i u_i on three nodes with weighted links and pins: eqs. (3)-(4) are then linear, and one
+    RK4 step is exactly the degree-4 Taylor polynomial of exp(h J) applied to the state."""
+    m = custom_model(["u"], {"k": 0.7}, {"u": "-k*u"})
+    k = np.array([0.7, 0.9, 0.5])
+    A = np.array([[0.0, 0.4, 0.0], [0.0, 0.0, 0.0], [-0.3, 0.0, 0.0]])  # node 0 hears node 1, node 2 node 0
+    pin = np.array([1, 1, 0], dtype=np.int64)  # node 1 pins to itself (no eta term)
+    return m, k, A, pin
+
+
+def test_run_network_integrates_eqs_3_4_and_adds_the_errors_on_its_instants():
+    m, k, A, pin = _linear_network()
+    mod = kernels.load(m, np.eye(1))
+    rows, cols = np.nonzero(A)
+    system = kernels.System(params=np.ascontiguousarray(k[:, None]), indptr=np.array([0, 1, 1, 2], dtype=np.int64),
+                            indices=cols.astype(np.int64), weights=A[rows, cols], pin=pin)
+    eps, eta = np.array([0.5, 1.0, 0.2]), np.array([0.0, 2.0, 1.5])
+    x0 = np.array([1.0, -2.0, 0.5])
+    X = np.ascontiguousarray(np.repeat(x0[:, None, None], 3, axis=2))
+    cl_ptr, cl_idx = np.array([0, 2, 3], dtype=np.int64), np.array([0, 2, 1], dtype=np.int64)
+    ERR, count = np.zeros((5, 3)), np.zeros(1, dtype=np.int64)
+    # every 2nd step counted from step0 = 1 already measured: after steps 1, 3 and 5 of this call
+    measurement = kernels.Measurement(every=2, step0=1, observable=0, cl_ptr=cl_ptr, cl_idx=cl_idx, n_nodes=3,
+                                      n_ctrl=0, errors=ERR, count=count)
+    dt, n = 0.05, 5
+    status = kernels.run_network(mod, system, kernels.Lanes(X=X, eps=eps, eta=eta), measurement, dt=dt, n_steps=n)
+    assert status == 0 and count[0] == 3
+    pins = np.zeros((3, 3))
+    pins[np.arange(3), pin] = 1.0
+    for lane in range(3):
+        J = -np.diag(k) + eps[lane] * (A + eta[lane] * (pins - np.eye(3)))
+        hJ = dt * J
+        R = sum(np.linalg.matrix_power(hJ, j) / math.factorial(j) for j in range(5))
+        xs = [np.linalg.matrix_power(R, s) @ x0 for s in range(n + 1)]
+        assert X[:, 0, lane] == pytest.approx(xs[n], rel=1e-13)
+        sampled = [xs[s] for s in (1, 3, 5)]
+        cluster0 = sum(np.abs(x[[0, 2]] - x[[0, 2]].mean()).sum() / 2 for x in sampled)
+        network = sum(np.abs(x - x.mean()).sum() / 3 for x in sampled)
+        assert ERR[:, lane] == pytest.approx([cluster0, 0.0, 0.0, 0.0, network], rel=1e-12)
+
+
+def test_the_warm_up_compiles_the_one_signature_every_engine_caller_uses():
+    # numba compiles one version per combination of argument types: a caller whose tuple fields differ in
+    # type from warm()'s would compile again at its first call (seconds) instead of using the warm kernel
+    from engine.examples import SIX_NODE_PATTERNS, six_node_network
+    from engine.patterns import given_pattern
+    from engine.simulate import simulate, sweep
+    from engine.trajectory import trajectory_thresholds
+
+    m, _, _, _ = _linear_network()
+    mod = kernels.load(m, np.eye(1))
+    kernels.warm(mod, ("net",))
+    assert len(mod.net_run.signatures) == 1
+    net = six_node_network()
+    pat = given_pattern(net, SIX_NODE_PATTERNS["S1"])
+    simulate(net, pat, m, np.eye(1), 0.5, 1.0, t_transient=0.1, t_measure=0.2, noise=0.01, mismatch=0.1)
+    sweep(net, pat, m, np.eye(1), parameter="epsilon", values=[0.1, 0.2], t_transient=0.1, t_measure=0.2)
+    trajectory_thresholds(net, pat, m, np.eye(1), 0.5, eta_max=2.0, grid=3, t_transient=0.1, t_measure=1.0,
+                          run_transient=None, seeds=[0])
+    assert len(mod.net_run.signatures) == 1, mod.net_run.signatures
+
+
+def test_a_kernel_file_holds_only_what_its_key_hashes():
+    # the key is the hash of the generated text: two models of one structure (the name differs) share one
+    # kernel, and a different coupling is a different kernel
+    a = custom_model(["u", "v"], {"k": 2.0}, {"u": "v", "v": "-k*u"}, name="first")
+    b = custom_model(["p", "q"], {"c": 5.0}, {"p": "q", "q": "-c*p"}, name="second")
+    assert kernels.generate_source(a, np.eye(2)) == kernels.generate_source(b, np.eye(2))
+    assert kernels.kernel_key(a, np.eye(2)) == kernels.kernel_key(b, np.eye(2))
+    assert kernels.kernel_key(a, np.eye(2)) != kernels.kernel_key(a, np.ones((2, 2)))

@@ -1,8 +1,5 @@
-"""Compiled kernels: the tangent-space integration of eq. (10) and the RK4 step of eqs. (3)-(4).
-
-For each (node model structure, coupling Gamma) pair this module writes one Python source file into a
-cache directory and imports it; the functions in it are numba ``@njit(cache=True)``, so a new process
-loads the machine code from numba's on-disk cache instead of compiling again.
+"""Code generation: the text of a kernel module, the tangent-space integration of eq. (10) and the network
+of eqs. (3)-(4), for one (node model structure, coupling Gamma) pair.
 
 How a kernel file is made (read :data:`MSF_DRIVER` and :data:`NETWORK_DRIVER` first):
 
@@ -17,41 +14,31 @@ How a kernel file is made (read :data:`MSF_DRIVER` and :data:`NETWORK_DRIVER` fi
   textual expansion; Gamma's entries are float literals, so zero entries cost nothing.
 - A Runge-Kutta method is data: a :class:`Tableau`. :func:`rk_step` turns a tableau into the stage
   lines of one step, used for the base trajectory and for the tangent vectors alike (the drivers'
-  ``{base_step}``/``{tangent_step}`` holes), and the network driver's low-storage stage loop.
+  ``{base_step}``/``{tangent_step}`` holes), and :func:`network_step` into the network driver's
+  low-storage stage loop.
 - Indentation comes from :class:`Emitter`.
 
 State and tangent vectors are tuples inside the kernels (``x = (x0, x1, x2)``): numba keeps them in
 registers, and the tuple helpers (``axpy``, ``lane``...) are emitted for the model's dimension only.
-Parameter values stay runtime arguments: changing them never recompiles.
+Parameter values stay runtime arguments: changing them never recompiles. The text holds nothing but what
+the structure of the model and Gamma determine (no model name), so it is its own cache key
+(:func:`engine.kernels.kernel_key`).
 
-Layouts (chosen so that the innermost loop runs over independent lanes and vectorises):
-- MSF: base state ``s[DIM]``, tangent vectors ``V[DIM, L]`` for L values of sigma (structure of arrays).
-- network: ``X[n, DIM, L]`` for n = N nodes + M controllers and L lanes (sweep values of eta or epsilon).
-
-Cache: ``$SYNCPIN_KERNEL_DIR`` or ``~/.cache/syncpin/kernels``. The file name is a hash of this module's
-and ``engine.expressions``' source, the model structure and Gamma, so editing the generator invalidates
-old kernels. The cache is bounded (:func:`configure`): at most ``memory`` kernel modules stay imported in
-one process (about 2 MB of RSS each, both parts loaded) and at most ``disk`` kernels stay on disk (source
-and numba's machine code, about 0.4 MB each with both parts); both evict the least recently used. :func:`prepare` compiles a kernel in a separate process that a caller can
-kill (time limit, cancellation): numba's compiler holds the GIL and cannot be interrupted in-process.
+The entry points of a kernel module:
+- ``msf_run(s, P, sig, V, logacc, dt, n_steps, renorm)``: base state ``s[DIM]``, parameters ``P[NPAR]``,
+  tangent vectors ``V[DIM, L]`` for the L values ``sig`` of sigma (structure of arrays), see
+  :data:`MSF_DRIVER` (called by ``engine.msf``);
+- ``net_run(system, lanes, measurement, dt, n_steps, noise)``: the network, called only through
+  :func:`engine.kernels.runtime.run_network`, whose module documents the three named tuples;
+- ``rhs(s, P)``: F at one point (tests).
+The layouts put the lanes innermost, so that the innermost loop runs over independent lanes and vectorises.
 """
 
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import math
-import importlib.util
-import os
-import re
-import subprocess
-import sys
-import tempfile
-import threading
-import time
-from collections import OrderedDict
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -80,315 +67,21 @@ def _fm(flags) -> str:
 
 # Characters of the generated point functions above which a model is refused (InvalidInput on
 # ``model.rhs``): numba's compile time grows faster than linearly with straight-line code. The built-in
-# models need 1-3 KB; the service passes its own limit (Settings.max_kernel_source).
+# models need 1-3 KB; the service passes its own limit (Settings.max_kernel_source, through
+# engine.kernels.configure).
 MAX_SOURCE_CHARS = 60_000
-
-_LOCK = threading.Lock()
-_LOADED: "OrderedDict[str, object]" = OrderedDict()
-_LIMITS = {"memory": 64, "disk": 256, "max_source": MAX_SOURCE_CHARS}  # see configure()
-# the generator is this module and the expression emitter: editing either invalidates old kernel files
-_SELF_HASH = hashlib.sha256(Path(__file__).read_bytes() + Path(ex.__file__).read_bytes()).hexdigest()[:16]
+_SOURCE_LIMIT = {"chars": MAX_SOURCE_CHARS}
 
 
-def configure(*, memory: int | None = None, disk: int | None = None, max_source: int | None = None) -> None:
-    """Process-wide limits (the service passes its settings at process start): at most ``memory``
-    imported kernel modules per process and ``disk`` kernels in the cache directory, least recently used
-    evicted first (defaults 64 and 256); ``max_source``: characters of generated point functions above
-    which a model is refused (default :data:`MAX_SOURCE_CHARS`)."""
-    for name, v in (("memory", memory), ("disk", disk), ("max_source", max_source)):
-        if v is not None:
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise InvalidInput(name, "must be a positive integer")
-            _LIMITS[name] = v
-
-
-def kernel_dir() -> Path:
-    d = os.environ.get("SYNCPIN_KERNEL_DIR") or os.path.join(os.path.expanduser("~"), ".cache", "syncpin", "kernels")
-    p = Path(d)
-    p.mkdir(parents=True, exist_ok=True)
-    return p
-
-
-def kernel_key(model, gamma: np.ndarray) -> str:
-    gamma = np.asarray(gamma, dtype=np.float64)
-    gkey = ",".join(repr(float(v)) for v in gamma.ravel())
-    return hashlib.sha256(f"{_SELF_HASH}|{model.structure_key}|{gamma.shape}|{gkey}".encode()).hexdigest()[:24]
-
-
-def _paths(key: str) -> tuple[Path, Path]:
-    d = kernel_dir()
-    return d / f"syncpin_k_{key}.py", d / f"syncpin_k_{key}.used"
-
-
-def _ready(path: Path, part: str) -> Path:
-    return path.with_suffix(f".{part}.ready")
-
-
-def _write_source(model, gamma, path: Path) -> bool:
-    if path.exists():
-        return False
-    src = generate_source(model, gamma)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(src)
-    os.replace(tmp, path)  # atomic: concurrent workers never import a half-written file
-    return True
-
-
-def _import(key: str, path: Path):
-    name = f"syncpin_k_{key}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)  # our generated file (see module docstring), not user text
-    return mod
-
-
-def load(model, gamma: np.ndarray):
-    """The compiled kernel module for ``model``'s structure and the coupling matrix ``gamma``.
-
-    Its functions compile (or load from numba's disk cache) at their first call, in this process; use
-    :func:`prepare` first to compile in a killable process. Marks the kernel as recently used in memory
-    and on disk, evicting the least recently used beyond the limits of :func:`configure`."""
-    gamma = np.asarray(gamma, dtype=np.float64)
-    key = kernel_key(model, gamma)
-    with _LOCK:
-        mod = _LOADED.get(key)
-        if mod is not None:
-            _LOADED.move_to_end(key)
-            return mod
-        path, used = _paths(key)
-        if _write_source(model, gamma, path):
-            _prune_disk(keep=path)
-        mod = _import(key, path)
-        with contextlib.suppress(OSError):
-            used.touch()  # the marker, never the .py: numba's cache index is keyed on the .py's mtime
-        _LOADED[key] = mod
-        while len(_LOADED) > _LIMITS["memory"]:
-            old, _ = _LOADED.popitem(last=False)
-            sys.modules.pop(f"syncpin_k_{old}", None)
-        return mod
-
-
-PARTS = ("msf", "net")  # what warm/prepare compile: the MSF kernel, the network kernel
-
-
-def warm(mod, parts=PARTS) -> None:
-    """Compile (or load from numba's disk cache) the kernel module's functions for ``parts``, with
-    argument types equal to those of ``engine.msf`` (``msf``) and ``engine.simulate`` (``net``), so that
-    their first real call does not."""
-    d, npar = mod.DIM, mod.NPAR
-    f8, i8 = np.float64, np.int64
-    if "msf" in parts:
-        mod.msf_run(np.zeros(d), np.zeros(npar), np.zeros(2), np.ones((d, 2)), np.zeros(2), 0.01, 0, 10)
-    if "net" in parts:
-        X = np.zeros((1, d, 1))
-        z1, zi = np.zeros(1, f8), np.zeros(1, i8)
-        mod.net_run(X, np.zeros((1, npar)), z1, z1, np.zeros(2, i8), zi, z1, zi, 0.01, 0, 0.0, 0, 0, 0,
-                    np.zeros(2, i8), zi, 1, 0, np.zeros((3, 1)), zi, np.zeros_like(X), np.zeros_like(X), X[:0],
-                    X[:0], np.zeros_like(X), np.zeros((max(1, d), 1)), z1)
-        finite_lane0(X)
-        # one cluster of one node: an empty cluster would divide by zero, which numba's python error model
-        # raises or not depending on how LLVM placed the division (a warm-up that failed in some processes)
-        accumulate_errors(X, 0, np.array([0, 1], i8), zi, 1, 0, np.zeros((3, 1)), z1)
-        seed_rng(0)
-
-
-class CompileCancelled(Exception):
-    """``prepare`` was asked to stop (``should_stop`` returned true); the compiling process was killed."""
-
-
-class CompileTimeout(InvalidInput):
-    """Compiling the kernel took longer than the caller's limit; the compiling process was killed."""
-
-
-class CompileFailed(InvalidInput):
-    """The compiling process failed. ``reason`` is for the user (no compiler internals); ``output`` is the
-    tail of the child's stderr and ``returncode`` its exit status, for the operator's log."""
-
-    def __init__(self, field: str, reason: str, *, output: str = "", returncode: int | None = None):
-        super().__init__(field, reason)
-        self.output = output
-        self.returncode = returncode
-
-
-def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, poll: float = 0.05,
-            nice: int = 0) -> int:
-    """Make sure the kernels of ``pairs`` (an iterable of ``(model, gamma)``) are compiled on disk for
-    ``parts``, compiling the missing ones in one child process. Returns how many it compiled.
-
-    The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
-    :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
-    (an InvalidInput on ``model``). A child that fails raises :class:`CompileFailed` (an InvalidInput on
-    ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``.
-    ``nice`` lowers the child's priority (background warm-up). Afterwards :func:`load` imports the kernels
-    from numba's cache."""
-    todo = []
-    for model, gamma in pairs:
-        gamma = np.asarray(gamma, dtype=np.float64)
-        key = kernel_key(model, gamma)
-        path, _ = _paths(key)
-        missing = [p for p in parts if not _ready(path, p).exists()]
-        if missing:
-            if _write_source(model, gamma, path):
-                _prune_disk(keep=path)
-            todo.append(str(path))
-    if not todo:
-        return 0
-    env = dict(os.environ, SYNCPIN_KERNEL_DIR=str(kernel_dir()))
-    root = str(Path(__file__).resolve().parent.parent)
-    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    code = "import sys; from engine.kernels import _compile_files; _compile_files(sys.argv[1], sys.argv[2:])"
-    # the child's stderr goes to an unnamed file (a pipe could fill and stall it), read back if it fails
-    with tempfile.TemporaryFile() as errfile:
-        proc = subprocess.Popen([sys.executable, "-c", code, ",".join(parts), *todo], env=env, cwd=root,
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=errfile,
-                                preexec_fn=lambda: _child_setup(nice))
-        deadline = time.monotonic() + timeout
-        try:
-            while True:
-                try:
-                    rc = proc.wait(timeout=poll)
-                    break
-                except subprocess.TimeoutExpired:
-                    pass
-                if should_stop is not None and should_stop():
-                    raise CompileCancelled()
-                if time.monotonic() > deadline:
-                    raise CompileTimeout("model", f"compiling the kernel for this model took more than {timeout:g} "
-                                                  "s; simplify its right-hand sides")
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-        if rc != 0:
-            errfile.seek(max(0, errfile.seek(0, os.SEEK_END) - 4000))
-            raise CompileFailed("model", "the model's kernel could not be compiled (the expressions are valid, "
-                                         "but the compiler refused the generated code); simplify the right-hand "
-                                         "sides", output=errfile.read().decode(errors="replace"), returncode=rc)
-    return len(todo)
-
-
-def _child_setup(nice: int) -> None:
-    # dies with its parent (a pool process killed at its time limit must not leave a compiler running)
-    with contextlib.suppress(Exception):
-        import ctypes
-        import signal
-
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    if nice:
-        os.nice(nice)
-
-
-def _compile_files(parts: str, paths: list[str]) -> None:
-    """Child side of :func:`prepare`: import each kernel file, compile ``parts``, mark them ready."""
-    parts = tuple(parts.split(","))
-    for path in paths:
-        p = Path(path)
-        warm(_import(p.stem[len("syncpin_k_"):], p), parts)
-        for part in parts:
-            _ready(p, part).touch()
-
-
-def _prune_disk(keep: Path | None = None) -> None:
-    """Keep at most ``disk`` kernels in the directory: remove the least recently used (by the mtime of
-    their ``.used`` marker, else of their source) with their markers and numba's cache files."""
-    d = kernel_dir()
-    sources = list(d.glob("syncpin_k_*.py"))
-    excess = len(sources) - _LIMITS["disk"]
-    if excess <= 0:
-        return
-
-    def last_used(q: Path) -> float:
-        for m in (q.with_suffix(".used"), q):
-            with contextlib.suppress(OSError):
-                return m.stat().st_mtime
-        return 0.0
-
-    victims = [q for q in sorted(sources, key=last_used) if q != keep][:excess]
-    for q in victims:
-        stem = q.stem
-        for f in [q, *d.glob(f"{stem}.*"), *(d / "__pycache__").glob(f"{stem}.*")]:
-            with contextlib.suppress(OSError):
-                f.unlink()
-
-
-def builtin_couplings(dim: int, which: str = "single") -> list[np.ndarray]:
-    """The couplings warmed for each built-in model: ``single``, every Gamma with one entry 1 (component
-    b of the sender drives component a: x -> x, x -> y, ...; the paper's couplings are all of this kind);
-    ``diagonal``, only those with a == b; ``none``."""
-    if which not in ("single", "diagonal", "none"):
-        raise InvalidInput("kernel_warm", "must be one of single, diagonal, none")
-    out = []
-    for a in range(dim):
-        for b in range(dim):
-            if which == "single" or (which == "diagonal" and a == b):
-                g = np.zeros((dim, dim))
-                g[a, b] = 1.0
-                out.append(g)
-    return out
-
-
-def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0, should_stop=None) -> int:
-    """Compile (once per kernel directory) and load (in this process) the kernels of every built-in model
-    with each coupling of :func:`builtin_couplings`, so that their first use pays neither. The compiling
-    is done by one low-priority child under a lock in the kernel directory, so that processes starting
-    together compile each kernel once. If that child fails, each kernel is retried in a child of its own;
-    the ones that still fail raise :class:`CompileFailed` (with the compiler's output) after the others
-    are loaded. Returns the number of kernels loaded."""
-    import fcntl
-
-    from engine.models import builtin_models, get_model
-
-    models = [get_model(m["name"]) for m in builtin_models()]
-    pairs = [(m, g) for m in models for g in builtin_couplings(m.dim, which)]
-    if not pairs:
-        return 0
-    with open(kernel_dir() / ".compile.lock", "w") as lock:
-        while True:
-            try:
-                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
-            except BlockingIOError:
-                if should_stop is not None and should_stop():
-                    raise CompileCancelled() from None
-                time.sleep(0.1)
-        try:
-            try:
-                prepare(pairs, parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
-            except CompileFailed:
-                # One child compiles them all, so one failure (a kernel the compiler refuses, a child killed
-                # from outside) would leave every kernel cold: retry them one by one, keeping what works.
-                failed = []
-                for pair in pairs:
-                    try:
-                        prepare([pair], parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
-                    except CompileFailed as exc:
-                        failed.append((pair, exc))
-                if failed:
-                    _load_all([p for p in pairs if all(p is not f for f, _ in failed)], parts, should_stop)
-                    (m, _), exc = failed[0]
-                    raise CompileFailed("kernel_warm", f"{len(failed)} of {len(pairs)} built-in kernels could not "
-                                                       f"be compiled, the first for model {m.name!r}",
-                                        output=exc.output, returncode=exc.returncode) from None
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
-    _load_all(pairs, parts, should_stop)
-    return len(pairs)
-
-
-def _load_all(pairs, parts, should_stop=None) -> None:
-    """Load (and compile, if need be, in this process) the kernels of ``pairs`` for ``parts``."""
-    for m, g in pairs:
-        if should_stop is not None and should_stop():
-            raise CompileCancelled()
-        warm(load(m, g), parts)
+def set_max_source(chars: int) -> None:
+    """The size limit of :func:`check_source_size` for this process (``engine.kernels.configure``)."""
+    _SOURCE_LIMIT["chars"] = chars
 
 
 def check_source_size(model, limit: int | None = None, field: str = "model.rhs") -> int:
     """Characters of ``model``'s generated point functions; InvalidInput(field) above ``limit``
     (default: the configured ``max_source``). Cheap: runs the expression emitter, compiles nothing."""
-    limit = _LIMITS["max_source"] if limit is None else limit
+    limit = _SOURCE_LIMIT["chars"] if limit is None else limit
     ren = _rename(model)
     exprs = list(model.trees) + [j for row in model.jacobian for j in row]
     lines, _ = ex.emit_program(exprs, ren)
@@ -397,7 +90,6 @@ def check_source_size(model, limit: int | None = None, field: str = "model.rhs")
         raise InvalidInput(field, f"the generated kernel code would be {size} characters (limit {limit}): "
                                   "the right-hand sides and their derivatives have too many distinct terms")
     return size
-
 
 # --- numerical schemes as data ---------------------------------------------------------------------------
 
@@ -546,10 +238,25 @@ MSF_MAP_STEP = ["X1 = x", "x = f(x, pp)"]
 MSF_MAP_TANGENT = ["u = jv(X1, v, pp)", "v = axpy(u, -sg, gv(u))"]
 
 NETWORK_DRIVER = _JIT + '''
-def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, measure_every, step0,
-            obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, count, K1, K2, K3, K4, T, ACC, SCR):
+def net_run(system, lanes, measurement, dt, n_steps, noise):
     # n_steps of the network (RK4 stages from the tableau, or map iterations), additive noise, errors.
     # Returns 0, or 1 if the state became non-finite (the step where it was detected is lost).
+    # The arguments: engine.kernels.runtime (System, Lanes, Measurement), called through run_network.
+    X = lanes.X
+    eps = lanes.eps
+    eta = lanes.eta
+    P = system.params
+    indptr = system.indptr
+    indices = system.indices
+    data = system.weights
+    pin = system.pin
+    # the working set: one stage derivative K1, the weighted stage sum K2, the stage point T, neighbour
+    # sums ACC of the NQ components Gamma reads, and scratch for the errors
+    K1 = np.empty_like(X)
+    K2 = np.empty_like(X)
+    T = np.empty_like(X)
+    ACC = np.empty((NQ, X.shape[2]))
+    SCR = np.empty(X.shape[2])
     Xf = X.reshape(-1)
     Tf = T.reshape(-1)
     k1 = K1.reshape(-1)
@@ -569,9 +276,10 @@ def net_run(X, P, eps, eta, indptr, indices, data, pin, dt, n_steps, noise, meas
                         X[i, a, l] += z
         # step0: steps already measured before this call, so that the sampling instants of the time
         # average do not depend on how the run was cut into calls
-        if measure_every > 0 and (step0 + step + 1) % measure_every == 0:
-            accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR)
-            count[0] += 1
+        if measurement.every > 0 and (measurement.step0 + step + 1) % measurement.every == 0:
+            accumulate_errors(X, measurement.observable, measurement.cl_ptr, measurement.cl_idx,
+                              measurement.n_nodes, measurement.n_ctrl, measurement.errors, SCR)
+            measurement.count[0] += 1
         if (step + 1) % 64 == 0 or step == n_steps - 1:
             if not finite_lane0(X):
                 return 1
@@ -699,14 +407,14 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
     src_comps = [b for b in range(d) if any(g[a][b] != 0.0 for a in range(d))]
 
     em = Emitter()
-    em("# Generated by engine.kernels from validated expression trees; do not edit.")
-    # the comment carries no user text: the model name is reduced to identifier characters and the
-    # right-hand sides are re-emitted from the validated trees
-    safe_name = re.sub(r"[^A-Za-z0-9_]", "_", str(model.name))[:40]
-    em(f"# model {safe_name}; Gamma = {g!r}")
+    em("# Generated by engine.kernels.codegen from validated expression trees; do not edit.")
+    # no user text and no model name: the right-hand sides are re-emitted from the validated trees, and
+    # two models of one structure share this file (its text is its cache key)
+    em(f"# Gamma = {g!r}")
     em("import math", "import numpy as np", "from numba import njit",
-       "from engine.kernels import accumulate_errors, finite_lane0", "")
-    em(f"DIM = {d}", f"NPAR = {len(model.param_names)}", f"DISCRETE = {bool(model.discrete)}", "")
+       "from engine.kernels.runtime import accumulate_errors, finite_lane0", "")
+    em(f"DIM = {d}", f"NPAR = {len(model.param_names)}", f"DISCRETE = {bool(model.discrete)}",
+       f"NQ = {max(1, len(src_comps))}", "")
     _dimension_helpers(em, d)
     _param_helpers(em, len(model.param_names))
 
@@ -821,72 +529,4 @@ def _network_functions(em: Emitter, model, g, src_comps) -> None:
                     em(*[f"X[i, {a}, l] = FX[i, {a}, l] + e * cu[{a}]" for a in range(d)])
     em("")
 
-
-# --- model-independent helpers (imported by the generated modules) -------------------------------------
-
-from numba import njit  # noqa: E402
-
-
-@njit(cache=True, nogil=True)
-def seed_rng(seed):
-    """Seed numba's per-thread generator (used for the additive noise)."""
-    np.random.seed(seed)
-
-
-@njit(cache=True, nogil=True, boundscheck=False)
-def finite_lane0(X):
-    # every lane sees every value of every node: summing all of X checks NaN/inf everywhere
-    s = 0.0
-    for v in X.reshape(-1):
-        s += v
-    return np.isfinite(s)
-
-
-@njit(cache=True, nogil=True, boundscheck=False)
-def accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR):
-    """Add the instantaneous errors (cluster, controller, network; syncpin.wire) to ERR[2M+1, L] (Sec. IV.B's definitions).
-
-    Row m < M: cluster error sum_{i in V_m} |x_i - xbar_m| / n_m (0 for a trivial cluster);
-    row M + m: controller error sum_{i in V_m} |x_i - x_m'| / n_m (0 without controllers);
-    row 2M: network error sum_i |x_i - xbar| / N. All on state component ``obs``.
-    """
-    M = cl_ptr.shape[0] - 1
-    nl = X.shape[2]
-    for m in range(M):
-        s0 = cl_ptr[m]
-        s1 = cl_ptr[m + 1]
-        nm = s1 - s0
-        if nm == 0:
-            continue
-        inv = 1.0 / nm
-        if nm > 1:
-            for l in range(nl):
-                SCR[l] = 0.0
-            for q in range(s0, s1):
-                i = cl_idx[q]
-                for l in range(nl):
-                    SCR[l] += X[i, obs, l]
-            for l in range(nl):
-                SCR[l] *= inv
-            for q in range(s0, s1):
-                i = cl_idx[q]
-                for l in range(nl):
-                    ERR[m, l] += abs(X[i, obs, l] - SCR[l]) * inv
-        if n_ctrl > 0:
-            c = n_nodes + m
-            for q in range(s0, s1):
-                i = cl_idx[q]
-                for l in range(nl):
-                    ERR[M + m, l] += abs(X[i, obs, l] - X[c, obs, l]) * inv
-    for l in range(nl):
-        SCR[l] = 0.0
-    for i in range(n_nodes):
-        for l in range(nl):
-            SCR[l] += X[i, obs, l]
-    invn = 1.0 / n_nodes
-    for l in range(nl):
-        SCR[l] *= invn
-    for i in range(n_nodes):
-        for l in range(nl):
-            ERR[2 * M, l] += abs(X[i, obs, l] - SCR[l]) * invn
 
