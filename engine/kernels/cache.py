@@ -64,6 +64,7 @@ def configure(*, memory: int | None = None, disk: int | None = None, max_source:
 
 
 def kernel_dir() -> Path:
+    """The kernel directory (``$SYNCPIN_KERNEL_DIR``, else ``~/.cache/syncpin/kernels``), created if missing."""
     d = os.environ.get("SYNCPIN_KERNEL_DIR") or os.path.join(os.path.expanduser("~"), ".cache", "syncpin", "kernels")
     p = Path(d)
     p.mkdir(parents=True, exist_ok=True)
@@ -74,8 +75,8 @@ def kernel_key(model, gamma: np.ndarray) -> str:
     """The cache key of ``model``'s kernel with coupling ``gamma``: a hash of the generated text
     (:func:`engine.kernels.codegen.generate_source`) and of the runtime helpers it imports, so it changes
     exactly when the compiled code would (not with parameter values, the model's name, or edits to this
-    module). Remembered per (structure, Gamma) in this process; raises InvalidInput on ``model.rhs`` when
-    the code would exceed the configured size."""
+    module). Remembered per (structure, Gamma) in this process; the first time, generating the text raises
+    InvalidInput on ``model.rhs`` when it would exceed the configured size."""
     key, _ = _key_and_source(model, np.asarray(gamma, dtype=np.float64))
     return key
 

@@ -414,7 +414,7 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
     em("import math", "import numpy as np", "from numba import njit",
        "from engine.kernels.runtime import accumulate_errors, finite_lane0", "")
     em(f"DIM = {d}", f"NPAR = {len(model.param_names)}", f"DISCRETE = {bool(model.discrete)}",
-       f"NQ = {max(1, len(src_comps))}", "")
+       f"NQ = {_num_sums(src_comps)}", "")
     _dimension_helpers(em, d)
     _param_helpers(em, len(model.param_names))
 
@@ -462,13 +462,18 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
     return em.text()
 
 
+def _num_sums(src_comps) -> int:
+    """Rows of the neighbour-sum buffer ACC: one per component Gamma reads (one row even for Gamma = 0)."""
+    return max(1, len(src_comps))
+
+
 def _network_functions(em: Emitter, model, g, src_comps) -> None:
     """net_deriv (flows) or net_map (maps): neighbour sums of Gamma's non-zero columns, then F + coupling.
 
     Per model and Gamma because the neighbour sums are formed only for the components that Gamma reads
     (one pass over a node's links serves all of them)."""
     d = model.dim
-    nq = max(1, len(src_comps))
+    nq = _num_sums(src_comps)
     qidx = {b: q for q, b in enumerate(src_comps)}
     xs = _tuple(f"X[i, {a}, l]" for a in range(d))
 

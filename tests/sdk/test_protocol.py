@@ -236,3 +236,38 @@ def test_polling_backs_off_until_terminal_and_times_out():
     clock.now = 1.0
     with pytest.raises(syncpin.Timeout, match="still running after 1.0 s"):
         flow.send(status("running"))
+
+
+# ------------------------------------------------------------------------------------------------ calls
+
+PUBLIC = ("health", "ready", "models", "analyze", "patterns", "msf", "thresholds", "simulate", "simulations")
+
+
+@pytest.mark.parametrize("name", PUBLIC)
+def test_both_clients_have_one_signature_and_docstring_per_method(name):
+    # AsyncClient was a hand copy of Client: without docstrings, and its thresholds() keywords had drifted
+    import inspect
+
+    sync, asynchronous = getattr(syncpin.Client, name), getattr(syncpin.AsyncClient, name)
+    assert inspect.iscoroutinefunction(asynchronous) and not inspect.iscoroutinefunction(sync)
+    a, b = inspect.signature(sync), inspect.signature(asynchronous)
+    assert list(a.parameters.items()) == list(b.parameters.items())
+    assert sync.__doc__ and sync.__doc__ == asynchronous.__doc__
+    assert a.return_annotation is not inspect.Signature.empty
+    if name == "simulate":
+        assert (a.return_annotation, b.return_annotation) == (syncpin.Job, syncpin.AsyncJob)
+    else:
+        assert a.return_annotation is b.return_annotation
+
+
+def test_a_call_asks_for_the_catalogue_only_for_a_coupling_string_it_cannot_read():
+    api = syncpin.Client("http://svc")
+    assert api._msf("lorenz", "x->y").needs_catalogue(None)
+    assert not api._msf("lorenz", "x->y").needs_catalogue({})  # asked already (or it failed): defaults
+    assert not api._msf({"name": "c", "state": ["u", "v"]}, "u->v").needs_catalogue(None)
+    assert not api._msf("lorenz", [[0, 0, 0], [1, 0, 0], [0, 0, 0]]).needs_catalogue(None)
+    # the body reads the string with the catalogue's state names, checked before anything is sent
+    call = api._msf("two", "b->a")
+    assert call.request({"two": ["a", "b"]})["json"]["coupling"] == [[0.0, 1.0], [0.0, 0.0]]
+    with pytest.raises(syncpin.InvalidInput):
+        call.request({"two": ["p", "q"]})

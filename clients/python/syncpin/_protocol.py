@@ -23,6 +23,10 @@ handed out and the flow reconnects with ``Last-Event-ID``, so the service resume
 already handed out is never handed out again, and the flow stops after ``end``.
 
 Polling (:func:`wait_flow`): a job's status until it is terminal, the interval growing by 1.5x.
+
+Calls (:class:`Call`): one request of the API as data -- method, path, body, how to read the answer --
+built once per public method by the shared builders of :class:`syncpin.client.BaseClient` and carried
+out by the sync or async client's one ``_call``.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from __future__ import annotations
 import random
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Generator, Union
+from typing import Any, Callable, Generator, Generic, Sequence, TypeVar, Union
 
 import httpx
 import httpx_sse
@@ -109,6 +113,61 @@ class Deliver:
 
 Command = Union[Send, Sleep, Connect, ReadBody, ReadEvent, Deliver]
 SEND, READ_BODY, READ_EVENT = Send(), ReadBody(), ReadEvent()
+
+
+# ------------------------------------------------------------------------------------------------ calls
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Call(Generic[T]):
+    """One call of the API, without its I/O: send ``method`` ``path`` with the JSON body ``build(state)``
+    (None: no body), then ``read`` the decoded answer into what the public method returns.
+
+    ``state`` is the node model's state names, for coupling strings such as ``"x->y"``: when ``coupling``
+    is such a string and ``model`` does not name its state, the client first asks for its model catalogue
+    (:meth:`needs_catalogue`). ``timeout`` (seconds) replaces the client's read timeout for this call;
+    ``idempotent`` overrides the method's default for retrying read failures (:func:`request_flow`)."""
+
+    method: str
+    path: str
+    read: Callable[[Any], T]
+    build: Callable[[Sequence[str] | None], Any] | None = None
+    model: Any = None
+    coupling: Any = None
+    idempotent: bool | None = None
+    timeout: float | None = None
+
+    def needs_catalogue(self, catalogue: dict[str, list[str]] | None) -> bool:
+        """Whether the body needs state names that only ``GET /v1/models`` can give."""
+        return (catalogue is None and isinstance(self.coupling, str)
+                and not (isinstance(self.model, dict) and self.model.get("state")))
+
+    def request(self, catalogue: dict[str, list[str]] | None) -> dict[str, Any]:
+        """The keyword arguments of the transport's ``request`` (the body built now, checked against its
+        wire model: a bad argument raises :class:`syncpin.InvalidInput` before anything is sent)."""
+        body = None if self.build is None else self.build(state_of(self.model, catalogue))
+        return {"method": self.method, "path": self.path, "json": body, "idempotent": self.idempotent,
+                "timeout": self.timeout}
+
+
+def state_of(model: Any, catalogue: dict[str, list[str]] | None) -> list[str] | None:
+    """The model's state names, for reading coupling strings such as "x->y": its own, else the
+    catalogue's for its name, else None (the default x, y, z)."""
+    if isinstance(model, dict):
+        if model.get("state"):
+            return list(model["state"])
+        name = model.get("name")
+    elif isinstance(model, str):
+        name = model
+    else:
+        name = getattr(model, "name", None)
+        if getattr(model, "state", None):
+            return list(model.state)
+    if catalogue and name in catalogue:
+        return catalogue[name]
+    return None
 
 
 # ---------------------------------------------------------------------------------------------- retries

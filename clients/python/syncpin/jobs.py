@@ -20,7 +20,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
-from typing import TYPE_CHECKING, Any, AsyncIterator, Generator, Iterable, Iterator
+from typing import Any, AsyncIterator, Generator, Iterable, Iterator
 
 import httpx
 import httpx_sse
@@ -28,10 +28,7 @@ import httpx_sse
 from . import errors, wire
 from ._protocol import (Connect, Deliver, Event, EventData, EventLog, ReadBody, ReadEvent, Sleep,  # noqa: F401
                         StreamStats, event_flow, wait_flow)
-from ._transport import adrive, drive
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .client import AsyncClient, Client
+from ._transport import AsyncTransport, SyncTransport, adrive, drive
 
 #: what the drivers hand to the flow instead of raising: it decides between resuming and raising
 STREAM_ERRORS = (httpx.TransportError, httpx_sse.SSEError)
@@ -56,7 +53,8 @@ class _JobBase:
     #: read timeout of the event stream: the service sends keep-alives well within it
     stream_read_timeout: float = 60.0
 
-    def __init__(self, id: str, links: wire.Links | None = None) -> None:
+    def __init__(self, transport: SyncTransport | AsyncTransport, id: str, links: wire.Links | None = None) -> None:
+        self._transport = transport  # the client's: its connection pool, base URL, retry policy and timeouts
         self.id = id
         self.links = links
         self._log = EventLog(id)
@@ -80,28 +78,25 @@ class _JobBase:
         return f"<{type(self).__name__} {self.id}>"
 
     def _flow(self, timeout: float | None) -> Generator[Any, Any, None]:
-        transport = self._client._transport
-        return event_flow(self._log, transport.retry, transport.base_url + self._events_path, timeout=timeout,
-                          read_timeout=self.stream_read_timeout, max_reconnects=self.max_reconnects)
+        return event_flow(self._log, self._transport.retry, self._transport.base_url + self._events_path,
+                          timeout=timeout, read_timeout=self.stream_read_timeout, max_reconnects=self.max_reconnects)
 
     def _stream_timeout(self, command: Connect) -> httpx.Timeout:
-        return httpx.Timeout(command.read_timeout, connect=self._client._transport.timeout.connect)
+        return httpx.Timeout(command.read_timeout, connect=self._transport.timeout.connect)
 
 
 class Job(_JobBase):
     """A simulation on the service (sync). Get one from :meth:`Client.simulate` or :meth:`Client.job`."""
 
-    def __init__(self, client: "Client", id: str, links: wire.Links | None = None) -> None:
-        super().__init__(id, links)
-        self._client = client
+    _transport: SyncTransport
 
     def status(self) -> wire.SimulationStatus:
         """``GET /v1/simulations/{id}``: status, progress, and the result or error once terminal."""
-        return wire.SimulationStatus.model_validate(self._client._transport.request("GET", self._path))
+        return wire.SimulationStatus.model_validate(self._transport.request("GET", self._path))
 
     def cancel(self) -> wire.SimulationStatus:
         """``DELETE /v1/simulations/{id}`` (idempotent): stop the simulation."""
-        body = self._client._transport.request("DELETE", self._path)
+        body = self._transport.request("DELETE", self._path)
         if isinstance(body, dict) and "status" in body and "id" in body:
             return wire.SimulationStatus.model_validate(body)
         return self.status()
@@ -130,7 +125,7 @@ class Job(_JobBase):
         bounds the whole iteration (:class:`syncpin.Timeout`). Sweep points come in the order they
         finish; ``PointEvent.index`` (or :func:`sorted_points`) gives the sweep's order.
         """
-        http = self._client._transport.http
+        http = self._transport.http
         flow = self._flow(timeout)
         with contextlib.ExitStack() as stream:
             response: httpx.Response | None = None
@@ -173,15 +168,13 @@ class Job(_JobBase):
 class AsyncJob(_JobBase):
     """A simulation on the service (async); same methods as :class:`Job`, awaitable."""
 
-    def __init__(self, client: "AsyncClient", id: str, links: wire.Links | None = None) -> None:
-        super().__init__(id, links)
-        self._client = client
+    _transport: AsyncTransport
 
     async def status(self) -> wire.SimulationStatus:
-        return wire.SimulationStatus.model_validate(await self._client._transport.request("GET", self._path))
+        return wire.SimulationStatus.model_validate(await self._transport.request("GET", self._path))
 
     async def cancel(self) -> wire.SimulationStatus:
-        body = await self._client._transport.request("DELETE", self._path)
+        body = await self._transport.request("DELETE", self._path)
         if isinstance(body, dict) and "status" in body and "id" in body:
             return wire.SimulationStatus.model_validate(body)
         return await self.status()
@@ -200,7 +193,7 @@ class AsyncJob(_JobBase):
 
     async def events(self, timeout: float | None = None) -> AsyncIterator[Event]:
         """Like :meth:`Job.events`: typed events until ``end``, resuming with ``Last-Event-ID``."""
-        http = self._client._transport.http
+        http = self._transport.http
         flow = self._flow(timeout)
         async with contextlib.AsyncExitStack() as stream:
             response: httpx.Response | None = None
