@@ -3,11 +3,11 @@
 (``service.pool``). The routes are in ``service.api``, one router per resource."""
 from __future__ import annotations
 
+import asyncio
 import ipaddress
 import logging
 from contextlib import asynccontextmanager
 
-import redis.asyncio as aioredis
 from fastapi import FastAPI
 from redis.exceptions import RedisError
 
@@ -16,16 +16,24 @@ from service.api.deps import BODY_MODELS, Runtime
 from service.http import RequestGuard, ResponseTimer
 from service.pool import EnginePool
 from service.settings import Settings, get_settings
-from service.store import JobStore
+from service.embedded import EmbeddedRedis
+from service.store import JobStore, connect
 from service.streams import EventHub
 
 log = logging.getLogger("syncpin.service")
 
+#: Seconds an API request's Redis command keeps reconnecting before the request is answered 503: a client
+#: retries after Retry-After rather than hold a connection open while Redis restarts.
+API_RECONNECT = 1.0
+
 
 # ----------------------------------------------------------------------------------------------- the app
 
-def create_app(settings: Settings | None = None) -> FastAPI:
-    rt = Runtime(settings or get_settings())
+def create_app(settings: Settings | None = None, embedded: EmbeddedRedis | None = None) -> FastAPI:
+    """The API. ``embedded``: the supervised embedded Redis that ``settings.redis_url`` points to, when the
+    caller (``python -m service``) runs it, for the health checks; without ``redis_url`` the app starts
+    (and supervises) one itself."""
+    rt = Runtime(settings or get_settings(), embedded=embedded)
     app = FastAPI(
         title="syncpin",
         version="1.0.0",
@@ -73,7 +81,10 @@ async def _lifespan(app: FastAPI):
     if warning:
         log.warning(warning)
     url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout)
-    r = aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30)
+    if embedded is not None:
+        rt.embedded = embedded
+        embedded.supervise(s.redis_watch_interval)
+    r = connect(url, retry_seconds=API_RECONNECT, timeout=s.redis_timeout, asyncio=True)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
     rt.hub = EventHub(url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,
                       coalesce=s.sse_coalesce)
@@ -85,14 +96,31 @@ async def _lifespan(app: FastAPI):
         await rt.store.ensure_group()
     except RedisError as exc:
         log.warning("could not create the consumer group: %s", exc)
+    housekeeping = asyncio.create_task(_forget_stale_workers(rt), name="forget-stale-workers")
     try:
         yield
     finally:
+        housekeeping.cancel()
         await rt.hub.stop()
         await rt.pool.stop()
         await r.aclose()
         if embedded is not None:
             embedded.close()
+
+
+async def _forget_stale_workers(rt: Runtime) -> None:
+    """Drop, now and then, the heartbeat entries of workers that died without a clean stop (silent for
+    WORKER_FORGET_AFTER seconds), so that ``/metrics`` only reads."""
+    every = min(60.0, rt.settings.worker_forget_after / 2)
+    while True:
+        try:
+            gone = await rt.store.forget_stale_workers(forget_after=rt.settings.worker_forget_after)
+            if gone:
+                log.info("forgot %d workers silent for over %.0f s: %s", len(gone), rt.settings.worker_forget_after,
+                         ", ".join(gone))
+        except RedisError:
+            pass  # Redis away: next time
+        await asyncio.sleep(every)
 
 
 def open_access_warning(settings: Settings) -> str | None:

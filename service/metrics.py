@@ -1,7 +1,11 @@
-"""The service's Prometheus metrics (``GET /metrics``), one registry per app."""
+"""The service's Prometheus metrics (``GET /metrics``), one registry per app.
+
+They are service-wide (every key's requests and jobs, the workers and their hosts), so only the operator
+sees them (``METRICS_KEY``, or the first of ``API_KEYS``); any other key gets :func:`key_exposition`, the
+counts of its own jobs."""
 from __future__ import annotations
 
-from prometheus_client import CollectorRegistry, Gauge, Histogram
+from prometheus_client import CollectorRegistry, Gauge, Histogram, generate_latest
 
 
 class Metrics:
@@ -20,6 +24,8 @@ class Metrics:
         self.workers_alive = Gauge("syncpin_workers_alive", "workers with a heartbeat in the last 3 claim "
                                                              "timeouts", registry=self.registry)
         self.pool_busy = Gauge("syncpin_pool_busy", "engine pool processes computing", registry=self.registry)
+        self.redis_restarts = Gauge("syncpin_redis_restarts", "restarts of the embedded redis-server by this "
+                                                              "process after it died", registry=self.registry)
         self.pool_wait = Gauge("syncpin_pool_expected_wait_seconds", "expected wait of a new request for an "
                                                                      "engine process", registry=self.registry)
 
@@ -34,3 +40,13 @@ class Metrics:
             self.heartbeat.labels(name).set(age)
             alive += age < 3 * claim_timeout
         self.workers_alive.set(alive)
+
+
+def key_exposition(counts: dict[str, int]) -> bytes:
+    """The metrics of a key that is not the operator's: its own jobs by state."""
+    registry = CollectorRegistry()
+    jobs = Gauge("syncpin_key_jobs", "this key's jobs by state (queued/running: now; terminal: total since "
+                                     "the Redis was created)", ["state"], registry=registry)
+    for state, count in counts.items():
+        jobs.labels(state).set(count)
+    return generate_latest(registry)

@@ -31,6 +31,9 @@ class Settings(BaseSettings):
     api_keys: str | None = Field(None, description="comma-separated keys; when set, every /v1 route and "
                                  "/metrics need 'Authorization: Bearer <key>', and a job is visible only "
                                  "to the key that created it")
+    metrics_key: str | None = Field(None, description="the operator's key: /metrics shows service-wide counts "
+                                    "(queue, workers, every key's jobs) only to it; any other key sees its own "
+                                    "jobs' counts. Unset: the first key of API_KEYS")
 
     # Process pool for analyses and MSFs (never on the event loop).
     pool_workers: int = Field(max(1, os.cpu_count() or 1), ge=1, le=256)
@@ -115,11 +118,27 @@ class Settings(BaseSettings):
     # The embedded Redis (service/embedded.py).
     redis_stop_timeout: float = Field(10.0, gt=0, description="seconds a stopping redis-server gets to "
                                       "save before it is killed")
+    redis_watch_interval: float = Field(0.5, gt=0, le=60, description="seconds between checks that the "
+                                        "embedded redis-server lives; a dead one is restarted on the same data")
+
+    # Connections to Redis (embedded or REDIS_URL), service/store.py.
+    redis_timeout: float = Field(10.0, gt=0, description="seconds to connect to Redis, or to wait for an answer, "
+                                 "before the connection counts as lost")
+    redis_reconnect: float = Field(10.0, ge=0, description="seconds a worker's Redis command keeps reconnecting "
+                                   "(backoff from 0.1 s, doubling up to 1 s) before the worker gives the task "
+                                   "back; an API request waits at most 1 s, then answers 503")
+    worker_forget_after: float = Field(86400.0, gt=0, description="seconds after its last heartbeat that a "
+                                       "worker which did not stop cleanly is dropped from /metrics")
 
 
     def keys(self) -> tuple[str, ...]:
         """The API keys (``API_KEYS`` split at commas, blanks dropped); empty: the API is open."""
         return tuple(k.strip() for k in (self.api_keys or "").split(",") if k.strip())
+
+    def operator_key(self) -> str | None:
+        """The key that sees service-wide metrics: ``METRICS_KEY``, else the first of ``API_KEYS``; None
+        when neither is set (an open service shows them to everyone)."""
+        return (self.metrics_key or "").strip() or next(iter(self.keys()), None)
 
 
 @lru_cache(maxsize=1)

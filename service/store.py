@@ -18,7 +18,8 @@ Layout (``P`` is the key prefix, ``{id}`` a job id):
 - ``P:job:{id}:done``: the set of finished task indices.
 - ``P:jobs`` and ``P:jobs:owner:{owner}``: sorted sets of job ids by creation time (the job list); members
   older than the job TTL are pruned when a job is created.
-- ``P:stats``: job counts by state; ``P:workers``: worker heartbeats; ``P:deadletter``: given-up jobs.
+- ``P:stats``: job counts by state; ``P:stats:owner:{owner}``: the same for the jobs of one API key (what
+  ``/metrics`` shows to that key); ``P:workers``: worker heartbeats; ``P:deadletter``: given-up jobs.
 
 Exactly-once events for the client: every event a task emits carries a (channel, seq) key, where the
 channel names the task and the kind of event and seq grows monotonically within it. The ``EMIT`` script
@@ -35,6 +36,8 @@ import time
 import uuid
 from dataclasses import dataclass
 from typing import Any, Iterable
+
+from redis.exceptions import OutOfMemoryError, RedisError, ResponseError
 
 GROUP = "workers"
 ACTIVE = ("queued", "running")
@@ -80,22 +83,24 @@ end
 return n
 """
 
-# KEYS: job, stats.  ARGV: now, worker.  Returns the status after the call, or 'missing'.
+# KEYS: job, stats[, the owner's stats].  ARGV: now, worker.  Returns the status after the call, or 'missing'.
 START = """
 if redis.call('EXISTS', KEYS[1]) == 0 then return 'missing' end
 local status = redis.call('HGET', KEYS[1], 'status')
 if redis.call('HGET', KEYS[1], 'ended') == '1' then return status end
 if status == 'queued' then
   redis.call('HSET', KEYS[1], 'status', 'running', 'started_at', ARGV[1], 'updated_at', ARGV[1])
-  redis.call('HINCRBY', KEYS[2], 'queued', -1)
-  redis.call('HINCRBY', KEYS[2], 'running', 1)
+  for k = 2, #KEYS do
+    redis.call('HINCRBY', KEYS[k], 'queued', -1)
+    redis.call('HINCRBY', KEYS[k], 'running', 1)
+  end
   status = 'running'
 end
 redis.call('HSET', KEYS[1], 'worker', ARGV[2])
 return status
 """
 
-# KEYS: job, events, stats.  ARGV: status, now, ttl, result_json|'', error_json|'', cancel('1'|'').
+# KEYS: job, events, stats[, the owner's stats].  ARGV: status, now, ttl, result_json|'', error_json|'', cancel('1'|'').
 # Ends the job once: the 'result' or 'error' event, then 'end'. Returns 1, or 0 when it had already ended,
 # or -2 when it is gone.
 FINISH = """
@@ -116,13 +121,84 @@ redis.call('XADD', KEYS[2], '*', 'event', 'end', 'data', '{"status": "' .. new .
 redis.call('HSET', KEYS[1], 'status', new, 'ended', '1', 'updated_at', ARGV[2], 'finished_at', ARGV[2])
 if new == 'succeeded' then redis.call('HSET', KEYS[1], 'progress', '1') end
 if ARGV[6] == '1' then redis.call('HSET', KEYS[1], 'cancel', '1') end
-if old == 'queued' or old == 'running' then redis.call('HINCRBY', KEYS[3], old, -1) end
-redis.call('HINCRBY', KEYS[3], new, 1)
+for k = 3, #KEYS do
+  if old == 'queued' or old == 'running' then redis.call('HINCRBY', KEYS[k], old, -1) end
+  redis.call('HINCRBY', KEYS[k], new, 1)
+end
 local ttl = tonumber(ARGV[3])
 redis.call('EXPIRE', KEYS[1], ttl)
 redis.call('EXPIRE', KEYS[2], ttl)
 return 1
 """
+
+
+# ------------------------------------------------------------------------------------ the connection
+
+#: Backoff between reconnection attempts of a command whose connection failed: 0.1 s, doubling, at most 1 s.
+RETRY_BASE, RETRY_CAP = 0.05, 1.0
+
+
+def retry_policy(seconds: float, *, asyncio: bool = False):
+    """redis-py's ``Retry`` that reconnects with exponential backoff (0.1 s doubling up to 1 s) for about
+    ``seconds`` before the command's ``ConnectionError`` / ``TimeoutError`` is raised."""
+    from redis.backoff import ExponentialBackoff
+
+    if asyncio:
+        from redis.asyncio.retry import Retry
+    else:
+        from redis.retry import Retry
+    retries, waited = 0, 0.0
+    while waited < seconds:
+        retries += 1
+        waited += min(RETRY_CAP, RETRY_BASE * 2 ** retries)
+    return Retry(ExponentialBackoff(cap=RETRY_CAP, base=RETRY_BASE), retries)
+
+
+def connect(url: str, *, retry_seconds: float, timeout: float, asyncio: bool = False):
+    """A client of the Redis at ``url`` (``redis.asyncio`` with ``asyncio``): a command whose connection
+    fails (a Redis restarting, a link cut) reconnects with backoff for ``retry_seconds`` (``retry_policy``);
+    connecting, and waiting for an answer, time out after ``timeout`` seconds, so that a Redis that went
+    silent counts as lost instead of hanging the caller."""
+    if asyncio:
+        import redis.asyncio as aioredis
+
+        return aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30,
+                                       retry=retry_policy(retry_seconds, asyncio=True),
+                                       socket_connect_timeout=timeout, socket_timeout=timeout)
+    import redis
+
+    return redis.Redis.from_url(url, decode_responses=False, health_check_interval=30,
+                                retry=retry_policy(retry_seconds), socket_connect_timeout=timeout,
+                                socket_timeout=timeout)
+
+
+def storage_fault(exc: BaseException) -> str | None:
+    """Why Redis refused a write because it cannot keep it, or None for any other error: ``MISCONF`` (it
+    could not write its AOF or RDB file: a full disk, a directory it may not write) or ``OOM`` (over
+    ``maxmemory``). Only Redis' own words, never the command (a pipeline's error quotes its arguments)."""
+    if not isinstance(exc, ResponseError):
+        return None
+    code = getattr(exc, "status_code", None)
+    text = str(exc.args[0]) if exc.args else ""
+    text = text.split("caused error: ", 1)[-1]  # a pipeline's annotation names the command: not ours to show
+    if isinstance(exc, OutOfMemoryError) or code == "OOM" or text.startswith("OOM "):
+        return "Redis is out of memory (maxmemory): " + text.removeprefix("OOM ").split(". ")[0].rstrip(".")
+    if code == "MISCONF" or text.startswith("MISCONF "):
+        return "Redis cannot write to its disk: " + text.removeprefix("MISCONF ").split(". ")[0].rstrip(".")
+    return None
+
+
+def outage(exc: BaseException) -> str | None:
+    """What went wrong when ``exc`` is the job store failing (not the caller's request): its storage fault,
+    or a lost connection; None for any other error."""
+    fault = storage_fault(exc)
+    if fault is not None:
+        return fault
+    from redis.exceptions import BusyLoadingError, ConnectionError as RedisConnectionError, TimeoutError
+
+    if isinstance(exc, (RedisConnectionError, TimeoutError, BusyLoadingError)):
+        return f"the job store is unreachable ({type(exc).__name__})"
+    return None
 
 
 @dataclass(frozen=True)
@@ -153,6 +229,9 @@ class Keys:
 
     def owner_index(self, owner: str) -> str:
         return f"{self.prefix}:jobs:owner:{owner}"
+
+    def owner_stats(self, owner: str) -> str:
+        return f"{self.prefix}:stats:owner:{owner}"
 
     def job(self, job_id: str) -> str:
         return f"{self.prefix}:job:{job_id}"
@@ -220,14 +299,19 @@ class _Layout:
         self.keys = Keys(prefix)
         self.job_ttl = int(job_ttl)
 
-    def _finish_call(self, job_id: str, *, status: str, result: dict | None = None, error: dict | None = None,
-                     cancel: bool = False) -> dict:
+    def _finish_call(self, job_id: str, *, status: str, owner: str | None, result: dict | None = None,
+                     error: dict | None = None, cancel: bool = False) -> dict:
         """KEYS and ARGV of FINISH (built here only)."""
         k = self.keys
-        return {"keys": [k.job(job_id), k.events(job_id), k.stats],
+        return {"keys": [k.job(job_id), k.events(job_id), k.stats, *self._owner_stats(owner)],
                 "args": [status, repr(time.time()), self.job_ttl,
                          json.dumps(result) if result is not None else "",
                          json.dumps(error) if error is not None else "", "1" if cancel else ""]}
+
+    def _owner_stats(self, owner) -> list[str]:
+        """The owner's job counts, as the optional last key of START and FINISH (none for an open API's jobs)."""
+        owner = decode(owner)
+        return [self.keys.owner_stats(owner)] if owner else []
 
     def _emit_call(self, job_id: str, events: Iterable[tuple]) -> dict:
         """KEYS and ARGV of EMIT for (channel, seq, event, data, point_index, progress) tuples."""
@@ -280,6 +364,8 @@ class JobStore(_Layout):
             p.hset(k.job(job_id), mapping=fields)
             p.expire(k.job(job_id), self.job_ttl)
             p.hincrby(k.stats, "queued", 1)
+            if owner:
+                p.hincrby(k.owner_stats(owner), "queued", 1)
             for idx in (k.index, *([k.owner_index(owner)] if owner else [])):
                 p.zadd(idx, {job_id: now})
                 p.zremrangebyscore(idx, "-inf", now - self.job_ttl)
@@ -309,7 +395,8 @@ class JobStore(_Layout):
 
     async def cancel(self, job_id: str) -> bool:
         """End the job as cancelled (idempotent). False when the job does not exist."""
-        res = await self._finish(**self._finish_call(job_id, status="cancelled", cancel=True))
+        owner = await self.r.hget(self.keys.job(job_id), "owner")
+        res = await self._finish(**self._finish_call(job_id, status="cancelled", owner=owner, cancel=True))
         return int(res) != -2
 
     async def list(self, *, owner: str | None = None, status: str | None = None, limit: int = 50,
@@ -379,28 +466,51 @@ class JobStore(_Layout):
                 continue
         return n
 
-    async def snapshot(self, *, forget_after: float = 86400) -> dict:
-        """For /metrics: queue depth, claimed tasks, job counts by state, heartbeat age of each worker.
-        Workers silent for ``forget_after`` seconds are removed (a clean stop removes itself)."""
+    async def snapshot(self) -> dict:
+        """For /metrics (service-wide): queue depth, claimed tasks, job counts by state, heartbeat age of each
+        worker. Only reads: stale workers are removed by :meth:`forget_stale_workers`."""
         k = self.keys
         length = await self.r.xlen(k.tasks)
-        pending = await self.r.xpending(k.tasks, GROUP)
+        try:
+            pending = await self.r.xpending(k.tasks, GROUP)
+        except ResponseError as exc:  # no consumer group yet (a Redis that came back empty): nothing claimed
+            if "NOGROUP" not in str(exc):
+                raise
+            pending = {}
         npending = int(pending.get("pending", 0)) if isinstance(pending, dict) else 0
         stats = decode_hash(await self.r.hgetall(k.stats))
-        workers = decode_hash(await self.r.hgetall(k.workers))
-        now = time.time()
-        ages = {}
-        for name, raw in workers.items():
-            try:
-                age = now - float(json.loads(raw)["heartbeat"])
-            except Exception:  # noqa: BLE001 - a foreign entry: not a worker of ours
-                continue
-            if age > forget_after:
-                await self.r.hdel(k.workers, name)
-                continue
-            ages[name] = age
-        return {"queue_depth": max(0, length - npending), "pending": npending,
-                "jobs": {st: max(0, int(stats.get(st, 0) or 0)) for st in STATES}, "worker_ages": ages}
+        return {"queue_depth": max(0, length - npending), "pending": npending, "jobs": _counts(stats),
+                "worker_ages": _ages(decode_hash(await self.r.hgetall(k.workers)))}
+
+    async def owner_counts(self, owner: str) -> dict[str, int]:
+        """Job counts by state of one API key's jobs (what ``/metrics`` shows to a key that is not the
+        operator's)."""
+        return _counts(decode_hash(await self.r.hgetall(self.keys.owner_stats(owner))))
+
+    async def forget_stale_workers(self, *, forget_after: float) -> list[str]:
+        """Remove the heartbeat entries of workers silent for ``forget_after`` seconds (a worker that stops
+        cleanly removes its own; one that was killed leaves it). Returns the names removed."""
+        ages = _ages(decode_hash(await self.r.hgetall(self.keys.workers)))
+        stale = [name for name, age in ages.items() if age > forget_after]
+        if stale:
+            await self.r.hdel(self.keys.workers, *stale)
+        return stale
+
+
+def _counts(stats: dict[str, str]) -> dict[str, int]:
+    return {st: max(0, int(stats.get(st, 0) or 0)) for st in STATES}
+
+
+def _ages(workers: dict[str, str]) -> dict[str, float]:
+    """Seconds since each worker's last heartbeat (entries that are not our workers' are skipped)."""
+    now = time.time()
+    ages = {}
+    for name, raw in workers.items():
+        try:
+            ages[name] = now - float(json.loads(raw)["heartbeat"])
+        except Exception:  # noqa: BLE001 - a foreign entry: not a worker of ours
+            continue
+    return ages
 
 
 # -------------------------------------------------------------------------------------- worker side
@@ -481,7 +591,9 @@ class WorkerStore(_Layout):
 
     def start(self, job_id: str, worker: str) -> str:
         """Mark the job running (once); returns its status after the call, or 'missing'."""
-        return decode(self._start(keys=[self.keys.job(job_id), self.keys.stats], args=[repr(time.time()), worker]))
+        owner = self.r.hget(self.keys.job(job_id), "owner")
+        return decode(self._start(keys=[self.keys.job(job_id), self.keys.stats, *self._owner_stats(owner)],
+                                  args=[repr(time.time()), worker]))
 
     def record(self, job_id: str, **fields) -> None:
         """Write bookkeeping fields into the job hash (task owners, stop times, timings, last error)."""
@@ -506,7 +618,8 @@ class WorkerStore(_Layout):
         return int(self._emit(**self._emit_call(job_id, events)))
 
     def finish(self, job_id: str, *, status: str, result: dict | None = None, error: dict | None = None) -> int:
-        return int(self._finish(**self._finish_call(job_id, status=status, result=result, error=error)))
+        owner = self.r.hget(self.keys.job(job_id), "owner")
+        return int(self._finish(**self._finish_call(job_id, status=status, owner=owner, result=result, error=error)))
 
     def fail(self, job_id: str, *, message: str, attempts: int, dead_letter: bool) -> None:
         self.finish(job_id, status="failed",

@@ -8,6 +8,12 @@ cancel flag every ``cancel_poll`` seconds so that a cancellation reaches the sim
 ``claim_timeout``; their events are deduplicated by the EMIT script (see ``service.store``), and a sweep task
 resumes after its last emitted point. A task started more than ``max_attempts`` times, or one that keeps
 raising, dead-letters its job (status ``failed`` with the error).
+
+Redis going away is not the task's failure. Every command reconnects with backoff for ``redis_reconnect``
+seconds (``service.store.connect``), which covers a restart of the embedded server: the task goes on. When
+the store stays unreachable, or refuses writes (a full disk: MISCONF), the worker keeps the task, waits until
+the store writes again, records the reason as the job's ``last_error`` and retries the task like any
+failure: after ``max_attempts`` the job fails with that reason, and it is never left ``running``.
 """
 from __future__ import annotations
 
@@ -20,11 +26,11 @@ import time
 import uuid
 
 import redis
-from redis.exceptions import RedisError
+from redis.exceptions import RedisError, ResponseError
 
 from service import jobs
 from service.settings import Settings, get_settings
-from service.store import WorkerStore
+from service.store import WorkerStore, connect, outage
 from service.task import Current, Stop
 
 log = logging.getLogger("syncpin.worker")
@@ -37,7 +43,8 @@ class Worker:
         if not url:
             raise SystemExit("REDIS_URL is not set: a standalone worker needs the service's Redis "
                              "(python -m service starts local workers itself)")
-        self.store = WorkerStore(redis.Redis.from_url(url, decode_responses=False, health_check_interval=30),
+        self.store = WorkerStore(connect(url, retry_seconds=self.settings.redis_reconnect,
+                                         timeout=self.settings.redis_timeout),
                                  prefix=self.settings.key_prefix, job_ttl=self.settings.job_ttl)
         self.name = name or f"{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
         self.stopping = threading.Event()
@@ -73,11 +80,42 @@ class Worker:
                     entry = self.store.next_task(self.name, block_ms=1000)
                 if entry is not None:
                     self.process(*entry)
+            except ResponseError as exc:
+                if "NOGROUP" in str(exc):  # a Redis that came back empty (REDIS_URL without persistence)
+                    log.warning("the consumer group is gone; creating it again")
+                    self._ignore_outage(self.store.ensure_group)
+                else:
+                    log.warning("redis error: %s; retrying", outage(exc) or exc)
+                    time.sleep(1.0)
             except RedisError as exc:
-                log.warning("redis error: %s; retrying", exc)
+                log.warning("redis error: %s; retrying", outage(exc) or exc)
                 time.sleep(1.0)
-        self.store.forget_worker(self.name)  # a clean stop leaves no stale entry behind
+        self._ignore_outage(self.store.forget_worker, self.name)  # a clean stop leaves no stale entry behind
         log.info("worker %s stopped", self.name)
+
+    @staticmethod
+    def _ignore_outage(call, *args) -> None:
+        try:
+            call(*args)
+        except RedisError as exc:
+            log.warning("redis error: %s", outage(exc) or exc)
+
+    def _await_store(self, job_id: str, reason: str) -> bool:
+        """Wait until the store takes writes again (it is down, or refuses them: a full disk), then record
+        ``reason`` as the job's last error. False when the worker is stopping first (the task stays pending,
+        to be reclaimed)."""
+        delay, said = 0.1, 0.0
+        while not self.stopping.is_set():
+            try:
+                self.store.record(job_id, last_error=reason[:2000])
+                return True
+            except RedisError as exc:
+                if time.monotonic() - said > 30:
+                    said = time.monotonic()
+                    log.warning("job %s waits for the job store: %s", job_id, outage(exc) or exc)
+            self.stopping.wait(delay)
+            delay = min(2.0, delay * 2)
+        return False
 
     def _warm_kernels(self) -> None:
         """The built-in models' network (and MSF, for predictions) kernels, compiled once per kernel
@@ -187,11 +225,18 @@ class Worker:
                 store.fail(job_id, message=f"{exc.field}: {exc.reason}", attempts=attempts, dead_letter=False)
                 store.ack(entry_id)
                 return
-            from service.bridge import public_error
+            down = outage(exc)
+            if down is not None:  # the store failed under the task, not the task itself
+                message = f"the job store failed under the task: {down}"
+                log.warning("task %s/%s stopped (attempt %d): %s", job_id, task, attempts, message)
+                if not self._await_store(job_id, message) or store.claim_owner(entry_id) != self.name:
+                    return  # stopping, or reclaimed meanwhile: the task is pending or someone else's
+            else:
+                from service.bridge import public_error
 
-            message = public_error(exc)
-            log.exception("task %s/%s failed (attempt %d)", job_id, task, attempts)
-            store.record(job_id, last_error=message[:2000])
+                message = public_error(exc)
+                log.exception("task %s/%s failed (attempt %d)", job_id, task, attempts)
+                store.record(job_id, last_error=message[:2000])
             if attempts >= self.settings.max_attempts:
                 store.fail(job_id, message=message, attempts=attempts, dead_letter=True)
                 store.ack(entry_id)

@@ -15,6 +15,7 @@ from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from service import errors
+from service.embedded import EmbeddedRedis
 from service.metrics import Metrics
 from service.pool import EnginePool, Unprocessable
 from service.settings import Settings
@@ -29,6 +30,7 @@ class Runtime:
     store: JobStore | None = None
     pool: EnginePool | None = None
     hub: EventHub | None = None  # the event streams' one XREAD (service.streams)
+    embedded: EmbeddedRedis | None = None  # the supervised embedded Redis, when this process runs it
     cache: dict[str, Any] = field(default_factory=dict)
 
 
@@ -128,17 +130,45 @@ def _caller(request: Request, credentials: Annotated[HTTPAuthorizationCredential
     keys = runtime(request).settings.keys()
     if not keys:
         return None
-    given = credentials.credentials.strip() if credentials is not None else ""
-    # compare_digest against every key: the time taken says nothing about which key came close
-    if not given or not sum(hmac.compare_digest(given.encode(), k.encode()) for k in keys):
+    given = _given(credentials)
+    if not _one_of(given, keys):
         raise Unauthorized()
     return owner_of(given)
+
+
+def _given(credentials: HTTPAuthorizationCredentials | None) -> str:
+    return credentials.credentials.strip() if credentials is not None else ""
+
+
+def _one_of(given: str, keys) -> bool:
+    # compare_digest against every key: the time taken says nothing about which key came close
+    return bool(given) and bool(sum(hmac.compare_digest(given.encode(), k.encode()) for k in keys))
 
 
 Caller = Annotated[str | None, Depends(_caller)]
 """The caller's owner id (None when the API is open). Routers that need a key depend on it."""
 
 REQUIRE_KEY = Depends(_caller)
+
+
+def _metrics_viewer(request: Request,
+                    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]) -> str | None:
+    """Whose counts ``/metrics`` shows: None for the operator (``METRICS_KEY``, else the first of ``API_KEYS``;
+    everyone when neither is set), else the caller's owner id. 401 without a key of either."""
+    settings = runtime(request).settings
+    operator = settings.operator_key()
+    if operator is None:
+        return None
+    given = _given(credentials)
+    if _one_of(given, (operator,)):
+        return None
+    if not _one_of(given, settings.keys()):  # no API_KEYS (only METRICS_KEY): /metrics is the operator's
+        raise Unauthorized()
+    return owner_of(given)
+
+
+MetricsViewer = Annotated[str | None, Depends(_metrics_viewer)]
+"""None: the operator, who sees service-wide metrics; else the owner id whose own job counts are shown."""
 """For ``APIRouter(dependencies=[REQUIRE_KEY])``: every route of the router needs a key (when keys are set)."""
 
 

@@ -16,3 +16,6 @@ TIMED_OUT = {504: {"model": strict(wire.ErrorResponse),
 UNAUTHORIZED = {401: {"model": strict(wire.ErrorResponse),
                       "description": "API keys are set (API_KEYS) and none or an unknown one was sent"}}
 NOT_FOUND = {404: {"model": strict(wire.ErrorResponse), "description": "unknown simulation id"}}
+STORAGE = {507: {"model": strict(wire.ErrorResponse),
+                  "description": "the job store refuses writes for want of disk space or memory (Redis MISCONF / "
+                                 "OOM); the message names the cause"}}

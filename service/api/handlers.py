@@ -1,6 +1,7 @@
 """Exceptions to HTTP answers, in one place: 422 names the field, 404 never says whether a job exists for
 someone else, 503 + Retry-After is saturation (the expected wait for an engine process is over the
-admission budget) or an unavailable job store, 504 is a computation that ran out of its time limit (a retry
+admission budget) or an unavailable job store, 507 is a job store that refuses writes for want of disk
+space or memory (Redis MISCONF / OOM), 504 is a computation that ran out of its time limit (a retry
 would too), 500 is an engine crash."""
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from starlette.routing import Match
 from service import errors, limits
 from service.api.deps import JobNotFound, Unauthorized
 from service.pool import Crashed, EngineError, Saturated, TimedOut, Unprocessable
+from service.store import storage_fault
 
 log = logging.getLogger("syncpin.service")
 MAX_MSG = 300
@@ -99,7 +101,14 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(RedisError)
     async def _redis_down(request: Request, exc: RedisError):
-        return _busy(f"the job store is unavailable ({type(exc).__name__})", settings.retry_after)
+        fault = storage_fault(exc)
+        if fault is not None:  # a retry soon will not help: the operator must make room
+            log.error("job store write refused on %s: %s", request.url.path, fault)
+            return JSONResponse(status_code=507, content={
+                "detail": f"the job store cannot keep this write: {fault}. Nothing was changed; the operator "
+                          f"must free space in DATA_DIR (or Redis memory), then retry"})
+        return _busy(f"the job store is unavailable ({type(exc).__name__}); retry in {settings.retry_after} s",
+                     settings.retry_after)
 
     @app.exception_handler(Crashed)
     async def _crashed(request: Request, exc: Crashed):

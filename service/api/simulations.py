@@ -10,7 +10,7 @@ from syncpin import wire
 
 from service import errors
 from service.api.deps import REQUIRE_KEY, Caller, JobNotFound, JsonBody, OwnedJob, PoolDep, SettingsDep, StoreDep, json_body
-from service.api.documented import UNAUTHORIZED, BUSY, INVALID, TIMED_OUT, NOT_FOUND
+from service.api.documented import UNAUTHORIZED, BUSY, INVALID, TIMED_OUT, NOT_FOUND, STORAGE
 from service.pool import Unprocessable
 from service.responses import strict, validated
 from service.store import links, sweep_chunks
@@ -23,7 +23,7 @@ SINGLE_RUN_UNITS = 20
 
 
 @router.post("/v1/simulations", status_code=202, response_model=strict(wire.SimulationCreated),
-             responses={**INVALID, **BUSY, **TIMED_OUT}, openapi_extra=json_body(wire.SimulationRequest))
+             responses={**INVALID, **BUSY, **TIMED_OUT, **STORAGE}, openapi_extra=json_body(wire.SimulationRequest))
 async def create_simulation(body: JsonBody, pool: PoolDep, store: StoreDep, settings: SettingsDep, caller: Caller):
     """Queue a verification simulation of the enlarged network (eqs. 3-4); a sweep is split into tasks
     that several workers share. Follow it at ``links.events``. Body: ``SimulationRequest``."""
@@ -51,7 +51,7 @@ async def get_simulation(job_id: OwnedJob, store: StoreDep):
     return out
 
 
-@router.delete("/v1/simulations/{job_id}", response_model=Status, responses=NOT_FOUND)
+@router.delete("/v1/simulations/{job_id}", response_model=Status, responses={**NOT_FOUND, **STORAGE})
 async def cancel_simulation(job_id: OwnedJob, store: StoreDep):
     """Cancel the job (idempotent). The stream ends with ``end {status: cancelled}`` at once and the
     running tasks stop within a second; a job that already ended keeps its status."""
