@@ -32,6 +32,7 @@ the ``end`` event.
 from __future__ import annotations
 
 import json
+import re
 import time
 import uuid
 from dataclasses import dataclass
@@ -175,17 +176,29 @@ def connect(url: str, *, retry_seconds: float, timeout: float, asyncio: bool = F
 def storage_fault(exc: BaseException) -> str | None:
     """Why Redis refused a write because it cannot keep it, or None for any other error: ``MISCONF`` (it
     could not write its AOF or RDB file: a full disk, a directory it may not write) or ``OOM`` (over
-    ``maxmemory``). Only Redis' own words, never the command (a pipeline's error quotes its arguments)."""
+    ``maxmemory``). Only Redis' own words, never the command (a pipeline's error quotes its arguments).
+    Inside a script, Redis 6 reports the error as ``Error running script (...): ...: -MISCONF ...``."""
     if not isinstance(exc, ResponseError):
         return None
-    code = getattr(exc, "status_code", None)
     text = str(exc.args[0]) if exc.args else ""
     text = text.split("caused error: ", 1)[-1]  # a pipeline's annotation names the command: not ours to show
-    if isinstance(exc, OutOfMemoryError) or code == "OOM" or text.startswith("OOM "):
-        return "Redis is out of memory (maxmemory): " + text.removeprefix("OOM ").split(". ")[0].rstrip(".")
-    if code == "MISCONF" or text.startswith("MISCONF "):
-        return "Redis cannot write to its disk: " + text.removeprefix("MISCONF ").split(". ")[0].rstrip(".")
-    return None
+    code = getattr(exc, "status_code", None)
+    found = _FAULT.search(text)
+    if isinstance(exc, OutOfMemoryError) or code == "OOM":
+        kind, words = "OOM", found.group(2) if found else text
+    elif code == "MISCONF":
+        kind, words = "MISCONF", found.group(2) if found else text
+    elif found:
+        kind, words = found.groups()
+    else:
+        return None
+    words = words.split(". ")[0].rstrip(".")
+    if kind == "OOM":
+        return f"Redis is out of memory (maxmemory): {words}"
+    return f"Redis cannot write to its disk: {words}"
+
+
+_FAULT = re.compile(r"(?:^|[\s-])(MISCONF|OOM) (.*)", re.S)
 
 
 def outage(exc: BaseException) -> str | None:
