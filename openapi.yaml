@@ -12,7 +12,13 @@ paths:
       tags:
       - ops
       summary: Get Health
-      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it). Always
+        200: a
+
+        restart of this process would not help while Redis is down (it heals itself when embedded); the
+        body says
+
+        ``degraded`` and, in ``checks``, what is.'
       operationId: getHealth
       responses:
         '200':
@@ -25,7 +31,13 @@ paths:
       tags:
       - ops
       summary: Get Health
-      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it). Always
+        200: a
+
+        restart of this process would not help while Redis is down (it heals itself when embedded); the
+        body says
+
+        ``degraded`` and, in ``checks``, what is.'
       operationId: headHealth
       responses:
         '200':
@@ -39,7 +51,10 @@ paths:
       tags:
       - ops
       summary: Get Readiness
-      description: 'Readiness: Redis answers and the engine pool is up.'
+      description: 'Readiness: Redis answers and can write, the embedded redis-server (when this process
+        runs one)
+
+        lives, and the engine pool is up; 503 naming what is not.'
       operationId: getReadiness
       responses:
         '200':
@@ -59,14 +74,15 @@ paths:
       tags:
       - ops
       summary: Get Metrics
-      description: 'Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats,
-        pool load.
+      description: 'Prometheus metrics. To the operator (``METRICS_KEY``, else the first key of ``API_KEYS``;
+        anyone
 
+        when neither is set): request latency, queue depth, jobs by state, worker heartbeats, pool load.
+        To any
 
-        Needs a key when API_KEYS is set, since it names workers and their hosts (a Prometheus scrape
-        config
+        other key: its own jobs by state (``syncpin_key_jobs``), nothing service-wide. Reading them changes
 
-        sends one with ``authorization: {credentials: <key>}``).'
+        nothing (stale workers are dropped by a background task of the app).'
       operationId: getMetrics
       responses:
         '200':
@@ -396,6 +412,13 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+        '507':
+          description: the job store refuses writes for want of disk space or memory (Redis MISCONF /
+            OOM); the message names the cause
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
       requestBody:
         required: true
         content:
@@ -548,6 +571,13 @@ paths:
                 $ref: '#/components/schemas/ErrorResponse'
         '404':
           description: unknown simulation id
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '507':
+          description: the job store refuses writes for want of disk space or memory (Redis MISCONF /
+            OOM); the message names the cause
           content:
             application/json:
               schema:
