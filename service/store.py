@@ -38,7 +38,8 @@ import uuid
 from dataclasses import dataclass
 from typing import Any, Iterable
 
-from redis.exceptions import OutOfMemoryError, RedisError, ResponseError
+from redis.exceptions import BusyLoadingError, OutOfMemoryError, RedisError, ResponseError
+from redis.exceptions import ConnectionError as RedisConnectionError, TimeoutError as RedisTimeoutError
 
 GROUP = "workers"
 ACTIVE = ("queued", "running")
@@ -207,9 +208,7 @@ def outage(exc: BaseException) -> str | None:
     fault = storage_fault(exc)
     if fault is not None:
         return fault
-    from redis.exceptions import BusyLoadingError, ConnectionError as RedisConnectionError, TimeoutError
-
-    if isinstance(exc, (RedisConnectionError, TimeoutError, BusyLoadingError)):
+    if isinstance(exc, (RedisConnectionError, RedisTimeoutError, BusyLoadingError)):
         return f"the job store is unreachable ({type(exc).__name__})"
     return None
 
@@ -354,8 +353,6 @@ class JobStore(_Layout):
         self._finish = redis.register_script(FINISH)
 
     async def ensure_group(self) -> None:
-        from redis.exceptions import RedisError
-
         try:
             await self.r.xgroup_create(self.keys.tasks, GROUP, id="0", mkstream=True)
         except RedisError as exc:
@@ -539,8 +536,6 @@ class WorkerStore(_Layout):
         self._finish = redis.register_script(FINISH)
 
     def ensure_group(self) -> None:
-        from redis.exceptions import RedisError
-
         try:
             self.r.xgroup_create(self.keys.tasks, GROUP, id="0", mkstream=True)
         except RedisError as exc:

@@ -83,7 +83,8 @@ class Worker:
             except ResponseError as exc:
                 if "NOGROUP" in str(exc):  # a Redis that came back empty (REDIS_URL without persistence)
                     log.warning("the consumer group is gone; creating it again")
-                    self._ignore_outage(self.store.ensure_group)
+                    if not self._ignore_outage(self.store.ensure_group):
+                        time.sleep(1.0)
                 else:
                     log.warning("redis error: %s; retrying", outage(exc) or exc)
                     time.sleep(1.0)
@@ -94,11 +95,14 @@ class Worker:
         log.info("worker %s stopped", self.name)
 
     @staticmethod
-    def _ignore_outage(call, *args) -> None:
+    def _ignore_outage(call, *args) -> bool:
+        """Call ``call(*args)``; a Redis error is logged, not raised. True when the call succeeded."""
         try:
             call(*args)
+            return True
         except RedisError as exc:
             log.warning("redis error: %s", outage(exc) or exc)
+            return False
 
     def _await_store(self, job_id: str, reason: str) -> bool:
         """Wait until the store takes writes again (it is down, or refuses them: a full disk), then record

@@ -38,7 +38,8 @@ def test_health_and_ready(client):
     assert client.get("/healthz").json()["status"] == "ok"
     r = client.get("/readyz")
     assert r.status_code == 200
-    assert r.json()["checks"] == {"redis": "ok", "pool": "ok"}
+    # live_service runs the embedded Redis: its supervised redis-server is a check of its own
+    assert r.json()["checks"] == {"redis_server": "ok", "redis": "ok", "pool": "ok"}
 
 
 def test_models_lists_builtins_with_defaults(client):
