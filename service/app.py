@@ -75,7 +75,7 @@ async def _lifespan(app: FastAPI):
     url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout)
     r = aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
-    rt.hub = EventHub(url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,
+    rt.hub = EventHub(rt.store, url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,
                       coalesce=s.sse_coalesce)
     await rt.hub.start()
     rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json(), budget=s.admission_budget,

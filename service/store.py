@@ -177,6 +177,17 @@ def decode_hash(raw: dict) -> dict[str, str]:
     return {decode(k): decode(v) for k, v in raw.items()}
 
 
+def event_entries(raw) -> list[tuple[str, str, str]]:
+    """The (id, event, data) of each entry of a job's event stream, from redis-py's reply to XRANGE or to
+    one stream of an XREAD (a list of (id, fields)). An entry without an ``event`` field is a
+    ``message`` (the SSE default), one without ``data`` an empty object."""
+    out = []
+    for entry_id, fields in raw:
+        f = decode_hash(fields)
+        out.append((decode(entry_id), f.get("event", "message"), f.get("data", "{}")))
+    return out
+
+
 def sweep_chunks(num_values: int, chunk: int, workers: int = 1) -> list[tuple[int, int]]:
     """Value index ranges [lo, hi) of the tasks of a sweep: at most ``chunk`` values per task, and at least
     one task per worker (when there are values enough), in tasks of near-equal size.
@@ -346,15 +357,31 @@ class JobStore(_Layout):
                 return out, None
             hi = f"({got[-1][1]!r}"
 
+    def using(self, redis) -> "JobStore":
+        """The same store over another connection (the event hub's own, for its blocking read)."""
+        return JobStore(redis, prefix=self.keys.prefix, job_ttl=self.job_ttl)
+
     async def events_after(self, job_id: str, after: str, *, count: int = 500, block_ms: int | None = None):
         """Events after the id ``after``, as (id, event, data) tuples; blocks up to ``block_ms`` for one."""
         got = await self.r.xread({self.keys.events(job_id): after}, count=count, block=block_ms)
-        out = []
-        for _key, entries in got or ():
-            for entry_id, fields in entries:
-                f = decode_hash(fields)
-                out.append((decode(entry_id), f.get("event", "message"), f.get("data", "{}")))
-        return out
+        return event_entries(got[0][1]) if got else []
+
+    async def new_events(self, after: dict[str, str], *, count: int, block_ms: int
+                         ) -> dict[str, list[tuple[str, str, str]]]:
+        """One blocking read over several jobs' event streams: for each job id of ``after`` with entries
+        after its id, up to ``count`` of them as (id, event, data). Waits up to ``block_ms`` for the first."""
+        by_stream = {self.keys.events(job_id): job_id for job_id in after}
+        got = await self.r.xread({self.keys.events(j): a for j, a in after.items()}, count=count, block=block_ms)
+        return {by_stream[decode(key)]: event_entries(raw) for key, raw in got or () if raw}
+
+    async def last_event_id(self, job_id: str) -> str:
+        """The id of the job's last event, ``0-0`` before the first."""
+        last = await self.r.xrevrange(self.keys.events(job_id), count=1)
+        return decode(last[0][0]) if last else "0-0"
+
+    async def existing(self, job_ids: list[str]) -> list[bool]:
+        """Whether each job still exists (has not expired), in one round trip."""
+        return [bool(x) for x in await self._pipe(lambda p: [p.exists(self.keys.job(j)) for j in job_ids])]
 
     async def ended(self, job_id: str) -> bool | None:
         """True when the job has ended, False while active, None when it is gone (expired)."""

@@ -1,31 +1,46 @@
-"""Job event streams for SSE: one blocking XREAD per API process, whatever the number of open streams.
+"""Job event streams for SSE: one blocking Redis read per API process, whatever the number of open streams,
+and no stream can hold up another.
 
 A blocking ``XREAD`` occupies its Redis connection until it returns, so a stream that blocks on the
 request pool holds one pool connection for its whole life: at about 100 open streams (redis-py's default
 pool) every other endpoint got a 503 (issue 10, measured on 6fbc474). Here one task, the ``EventHub``,
-does a single blocking ``XREAD`` over every watched job stream on a connection of its own and fans the
-entries out to per-stream buffers; a second connection of its own interrupts that read (``CLIENT
-UNBLOCK``) when a new job stream is to be watched, and checks now and then that watched jobs still exist.
-The request pool is touched only for short, non-blocking reads: a stream's catch-up from its
-``Last-Event-ID`` and its "has the job ended" check.
+does a single blocking read over every followed job's stream on a connection of its own (through
+``JobStore.new_events``, which owns the keys and the decoding), and appends what it reads to that job's
+``Feed``: one shared, bounded list of entries per job, each encoded for SSE once. A stream is a cursor
+into its job's feed, not a copy: the hub never waits for a stream, it only moves the feed's end and wakes
+the streams, so 1000 streams cost one read and one encoding per event.
 
-Exactly-once delivery does not depend on the hub's timing: a follower subscribes *before* it reads the
-stream from its position, so an entry is either in that read or arrives from the hub afterwards; entries
-at or before the follower's last id are dropped (ids are Redis stream ids, totally ordered). A follower
-that falls more than ``SSE_BUFFER`` entries behind is not buffered further; it reads on from Redis itself.
+A stream whose client reads slower than the job writes falls behind the feed's end; once it is more than
+``SSE_BUFFER`` entries behind, the hub cuts it: the stream sends a ``cut`` event (no id, its data says why
+and after which id to resume), ends cleanly, and leaves the feed, which then drops the entries only it
+still needed. The feed thus holds at most ``SSE_BUFFER`` entries behind its end, and a slow client costs
+the others nothing. (On the previous design, a stream that fell behind read on from Redis by itself: with
+1000 streams on a busy job, those private re-reads and re-encodings held the event loop for seconds,
+issue 20.) ``cut`` is not ``end``: the job goes on, and a client that reconnects with ``Last-Event-ID``
+(the SDK does so by itself) resumes exactly after the last event it received.
+
+The history before a stream joins its feed (a new stream, or a ``Last-Event-ID`` further back) is read
+from Redis in batches through the request pool, briefly (at most ``SSE_POOL_READS`` reads at once); the
+streams that ask for the same position at the same time share one read, and full batches are kept a
+while (1000 streams opened together all read the same history). Exactly-once delivery does not depend on
+the hub's timing: a stream reads the history until a short batch, joins the feed at its end, then reads
+once more from its position; an entry is in one of these reads or arrives through the feed afterwards,
+and entries at or before the stream's last id are dropped (ids are Redis stream ids, totally ordered).
 """
 from __future__ import annotations
 
 import asyncio
 import collections
+import json
 import logging
 import re
-from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
 
 import redis.asyncio as aioredis
 from redis.exceptions import RedisError
 from sse_starlette import ServerSentEvent
+
+from service.store import JobStore
 
 log = logging.getLogger("syncpin.service.streams")
 
@@ -47,10 +62,10 @@ def parse_event_id(text: str) -> tuple[int, int]:
 @dataclass(frozen=True, slots=True)
 class Entry:
     key: tuple[int, int]  # the id, parsed, for ordering
-    id: str
+    id: str  # '' for the ``cut`` event, which is no entry of the job's stream
     event: str
     data: str
-    sse: bytes  # the text/event-stream encoding, made once: the hub's entries are shared by all followers
+    sse: bytes  # the text/event-stream encoding, made once: the feed's entries are shared by all streams
 
 
 def entry(entry_id: str, event: str, data: str) -> Entry:
@@ -59,96 +74,135 @@ def entry(entry_id: str, event: str, data: str) -> Entry:
                  ServerSentEvent(id=entry_id, event=event, data=data).encode())
 
 
-def _entries(raw) -> list[Entry]:
-    out = []
-    for entry_id, fields in raw:
-        sid = entry_id.decode() if isinstance(entry_id, bytes) else str(entry_id)
-        f = {(k.decode() if isinstance(k, bytes) else k): (v.decode() if isinstance(v, bytes) else v)
-             for k, v in fields.items()}
-        out.append(entry(sid, f.get("event", "message"), f.get("data", "{}")))
-    return out
+def cut_event(last: tuple[int, int], behind: int, limit: int) -> Entry:
+    """The last event of a stream the hub cut: why, and where to resume. It has no SSE id, so that a
+    client's ``Last-Event-ID`` stays the id of the last entry it received."""
+    resume = e_id(last)
+    data = json.dumps({"reason": f"this stream fell {behind} events behind the job, more than the "
+                                 f"{limit} a stream may lag (setting SSE_BUFFER); the job goes on: reconnect "
+                                 f"with Last-Event-ID {resume} to resume after the last event received",
+                       "last_event_id": resume})
+    return Entry(last, "", "cut", data, ServerSentEvent(event="cut", data=data).encode())
 
 
 @dataclass(eq=False)
-class Subscription:
-    stream: bytes
-    job: bytes
-    limit: int
-    pending: collections.deque = field(default_factory=collections.deque)
+class Follower:
+    """One stream's place in its job's feed: the absolute index of the next entry it has not taken."""
+
+    feed: "Feed"
+    position: int
     ready: asyncio.Event = field(default_factory=asyncio.Event)
-    overflow: bool = False
-    overflows: int = 0
-    gone: bool = False  # the job no longer exists (expired)
-
-    def take(self) -> collections.deque:
-        pending, self.pending = self.pending, collections.deque()
-        return pending
-
-    def offer(self, batch: list[Entry]) -> None:
-        if self.overflow:
-            return
-        if len(self.pending) + len(batch) > self.limit:
-            self.overflows += 1
-            self.overflow = True  # the follower reads on from Redis; buffering more would be unbounded
-            self.pending.clear()
-        else:
-            self.pending.extend(batch)
-        self.ready.set()
+    cut: int | None = None  # set by the hub to how far behind the stream was when it was cut
 
 
 @dataclass(eq=False)
-class _Watched:
-    cursor: str | None  # the last id the hub has read; None while it is being fixed
-    subs: set = field(default_factory=set)
-    ready: asyncio.Event = field(default_factory=asyncio.Event)
+class Feed:
+    """The entries of one job's stream that the hub has read and a follower still needs: ``entries[0]``
+    has the absolute index ``base``. ``cursor`` is the id of the last entry the hub has read (None while
+    the first follower asks Redis for it); ``gone`` is set when the job no longer exists."""
+
+    job: str
+    cursor: str | None = None
+    entries: list = field(default_factory=list)
+    base: int = 0
+    followers: set = field(default_factory=set)
+    started: asyncio.Event = field(default_factory=asyncio.Event)
+    gone: bool = False
+
+    @property
+    def end(self) -> int:
+        return self.base + len(self.entries)
+
+    def join(self) -> Follower:
+        f = Follower(self, self.end)
+        self.followers.add(f)
+        return f
+
+    def take(self, f: Follower) -> list[Entry]:
+        got = self.entries[f.position - self.base:]
+        f.position = self.end
+        return got  # the feed is trimmed at the hub's next append: once per batch, not once per stream
+
+    def append(self, batch: list[Entry], limit: int) -> int:
+        """Add the hub's batch, wake the followers, cut those more than ``limit`` entries behind; returns
+        how many were cut."""
+        self.entries.extend(batch)
+        end, cut = self.end, 0
+        for f in list(self.followers):
+            behind = end - f.position
+            if behind > limit:
+                f.cut = behind
+                self.followers.discard(f)
+                cut += 1
+            f.ready.set()
+        self._trim()
+        return cut
+
+    def end_all(self) -> None:
+        self.gone = True
+        for f in self.followers:
+            f.ready.set()
+
+    def _trim(self) -> None:
+        low = min((f.position for f in self.followers), default=self.end)
+        if low > self.base:
+            del self.entries[:low - self.base]
+            self.base = low
 
 
 class EventHub:
-    """One per API process: a single blocking XREAD over every followed job stream (see the module doc).
+    """One per API process: a single blocking read over every followed job's stream, fanned out through
+    the jobs' feeds (see the module doc).
 
-    ``url``: the Redis the jobs live in; ``block_ms``: the XREAD block time (``SSE_BLOCK_MS``), which also
-    bounds how late a new stream is picked up if an unblock is lost; ``buffer``: entries buffered per
-    follower (``SSE_BUFFER``); ``check_every``: seconds between checks that followed jobs still exist;
-    ``count``: entries per read, which ``read_after`` of ``follow`` must use too; ``pool_reads``: request-pool
-    connections the followers' reads may use at once (``SSE_POOL_READS``); ``history``: full catch-up
-    batches kept for followers that read the same history (each ``count`` entries); ``coalesce``: seconds
-    the hub waits after a fan-out before it reads again (``SSE_COALESCE``), so that a busy stream reaches
-    its followers in fewer, larger sends.
+    ``store``: the job store (the hub reads through it, on connections of its own to ``url``);
+    ``block_ms``: the read's block time (``SSE_BLOCK_MS``), which also bounds how late a new job is picked
+    up if an unblock is lost; ``buffer``: how many entries a stream may lag behind its feed before it is
+    cut (``SSE_BUFFER``); ``check_every``: seconds between checks that followed jobs still exist;
+    ``count``: entries per read; ``pool_reads``: request-pool connections the streams' history reads may
+    use at once (``SSE_POOL_READS``); ``history``: full history batches kept for streams that read the
+    same history; ``coalesce``: seconds the hub waits after a fan-out before it reads again
+    (``SSE_COALESCE``), so that a busy job reaches its streams in fewer, larger sends.
     """
 
-    def __init__(self, url: str, *, block_ms: int = 1000, buffer: int = 10_000, count: int = 500,
-                 check_every: float = 5.0, pool_reads: int = 8, history: int = 32, coalesce: float = 0.0):
+    def __init__(self, store: JobStore, url: str, *, block_ms: int = 1000, buffer: int = 10_000,
+                 count: int = 500, check_every: float = 5.0, pool_reads: int = 8, history: int = 32,
+                 coalesce: float = 0.0):
+        self.store = store
         self.url = url
-        # The followers' short reads share at most this many request-pool connections: 1000 streams that
+        # The streams' short reads share at most this many request-pool connections: 1000 streams that
         # open at once would otherwise take the whole pool (redis-py: 100, then MaxConnectionsError).
         self.pool_reads = asyncio.Semaphore(pool_reads)
         self.block_ms = block_ms
         self.buffer = buffer
         self.count = count
         self.check_every = check_every
-        self._watch: dict[bytes, _Watched] = {}
+        self.history = history
+        self.coalesce = coalesce
+        self._feeds: dict[str, Feed] = {}
         self._changed = asyncio.Event()
-        self._reader: aioredis.Redis | None = None
-        self._control: aioredis.Redis | None = None
+        self._reader: JobStore | None = None  # the hub's blocking read
+        self._control: JobStore | None = None  # unblocking it, and the hub's own short reads
         self._reader_id: int | None = None
         self._blocked = False
         self._unblocking: asyncio.Task | None = None
         self._task: asyncio.Task | None = None
         self._checker: asyncio.Task | None = None
-        self.history = history
-        self.coalesce = coalesce
         self._history: collections.OrderedDict[tuple[str, str], list[Entry]] = collections.OrderedDict()
-        self._inflight: dict[tuple[str, str], asyncio.Future] = {}
-        self.reads = 0  # XREAD calls made (for tests and metrics)
-        self.overflows = 0  # followers that fell more than ``buffer`` behind and read on from Redis
+        self._inflight: dict[tuple[str, str], tuple[asyncio.Future, int]] = {}
+        self._joins = 0  # streams that have joined a feed: a read issued before a join may miss entries
+        self.reads = 0  # blocking reads made (for tests and metrics)
+        self.cuts = 0  # streams cut for falling more than ``buffer`` entries behind
 
     @property
     def followers(self) -> int:
-        return sum(len(w.subs) for w in self._watch.values())
+        return sum(len(f.followers) for f in self._feeds.values())
 
     async def start(self) -> None:
-        self._reader = aioredis.Redis.from_url(self.url, single_connection_client=True, decode_responses=False)
-        self._control = aioredis.Redis.from_url(self.url, single_connection_client=True, decode_responses=False)
+        def connection():
+            return aioredis.Redis.from_url(self.url, single_connection_client=True, decode_responses=False)
+
+        self._reader = self.store.using(connection())
+        self._control = self.store.using(connection())
         self._task = asyncio.create_task(self._run(), name="sse-hub")
         self._checker = asyncio.create_task(self._check_jobs(), name="sse-hub-check")
 
@@ -162,65 +216,56 @@ class EventHub:
                     await t
                 except (asyncio.CancelledError, Exception):  # noqa: BLE001 - shutting down
                     pass
-        for w in self._watch.values():
-            for sub in w.subs:
-                sub.gone = True
-                sub.ready.set()
-        self._watch.clear()
-        for c in (self._reader, self._control):
-            if c is not None:
-                await c.aclose()
+        for feed in self._feeds.values():
+            feed.end_all()
+        self._feeds.clear()
+        for s in (self._reader, self._control):
+            if s is not None:
+                await s.r.aclose()
 
-    # ------------------------------------------------------------------------------- subscriptions
-    async def subscribe(self, stream: str | bytes, job: str | bytes) -> Subscription:
-        """Entries appended to ``stream`` from now on reach the subscription; the caller then reads what is
-        already there itself. A newly watched stream starts at its current last entry (not at the
-        caller's position: the hub would otherwise re-read, and fan out, a long history)."""
-        stream = stream.encode() if isinstance(stream, str) else stream
-        job = job.encode() if isinstance(job, str) else job
-        sub = Subscription(stream, job, self.buffer)
-        w = self._watch.get(stream)
-        if w is not None:
-            w.subs.add(sub)
+    # -------------------------------------------------------------------------------------- feeds
+    async def _join(self, job: str) -> Follower:
+        """A follower at the end of the job's feed: entries the hub reads from now on reach it."""
+        self._joins += 1
+        feed = self._feeds.get(job)
+        if feed is not None:
+            f = feed.join()
             try:
-                # A follower that arrives while the first one is still asking for the start must not read
-                # the stream before that start is fixed (entries in between would be in neither read).
-                await w.ready.wait()
+                # A stream that arrives while the first one is still asking for the start must not read
+                # the history before that start is fixed (entries in between would be in neither read).
+                await feed.started.wait()
             except BaseException:
-                self.unsubscribe(sub)
+                self._leave(f)
                 raise
-            return sub
-        w = self._watch[stream] = _Watched(None)
-        w.subs.add(sub)
+            return f
+        feed = self._feeds[job] = Feed(job)
+        f = feed.join()
         try:
-            # Entries after this id are the hub's to read; the ones up to it, the caller's catch-up.
-            last = await self._control.xrevrange(stream, count=1)
-            w.cursor = last[0][0].decode() if last else "0-0"
+            # Entries after this id are the hub's to read; the ones up to it, the streams' history.
+            feed.cursor = await self._control.last_event_id(job)
         except BaseException:
-            w.cursor = "0-0"  # for the followers waiting on it: the hub reads from the start, never a gap
-            self.unsubscribe(sub)
+            feed.cursor = "0-0"  # for the streams waiting on it: the hub reads from the start, never a gap
+            self._leave(f)
             raise
         finally:
-            w.ready.set()
+            feed.started.set()
             self._changed.set()
             if self._blocked and (self._unblocking is None or self._unblocking.done()):
                 self._unblocking = asyncio.create_task(self._unblock())
-        return sub
+        return f
 
-    def unsubscribe(self, sub: Subscription) -> None:
-        w = self._watch.get(sub.stream)
-        if w is None:
-            return
-        w.subs.discard(sub)
-        if not w.subs:
-            del self._watch[sub.stream]  # the next XREAD leaves it out
+    def _leave(self, f: Follower) -> None:
+        feed = f.feed
+        feed.followers.discard(f)
+        if not feed.followers and self._feeds.get(feed.job) is feed:
+            del self._feeds[feed.job]  # the next read leaves it out
 
     async def _unblock(self) -> None:
         try:
-            for _ in range(3):  # the XREAD may not have reached Redis yet: then nothing is unblocked
+            for _ in range(3):  # the read may not have reached Redis yet: then nothing is unblocked
                 if not self._blocked or self._reader_id is None:
                     return
-                if await self._control.client_unblock(self._reader_id):
+                if await self._control.r.client_unblock(self._reader_id):
                     return
                 await asyncio.sleep(0.005)
         except RedisError as exc:  # the read then ends by its own block time
@@ -230,102 +275,92 @@ class EventHub:
     async def _run(self) -> None:
         backoff = 0.1
         while True:
-            if not self._watch:
-                self._changed.clear()
-                await self._changed.wait()
-                continue
             self._changed.clear()
-            streams = {k: w.cursor for k, w in self._watch.items() if w.cursor is not None}
-            if not streams:
+            after = {job: feed.cursor for job, feed in self._feeds.items() if feed.cursor is not None}
+            if not after:
                 await self._changed.wait()
                 continue
             try:
                 # Asked each time: a reconnection inside redis-py gives the connection a new id.
-                self._reader_id = int(await self._reader.client_id())
+                self._reader_id = int(await self._reader.r.client_id())
                 if self._changed.is_set():
-                    continue  # a stream was added since the dict was built
+                    continue  # a job was added since the dict was built
                 self._blocked = True
                 try:
-                    got = await self._reader.xread(streams, count=self.count, block=self.block_ms)
+                    got = await self._reader.new_events(after, count=self.count, block_ms=self.block_ms)
                 finally:
                     self._blocked = False
                 self.reads += 1
                 backoff = 0.1
             except asyncio.CancelledError:
                 raise
-            except Exception as exc:  # noqa: BLE001 - Redis away: followers wait, the hub retries
+            except Exception as exc:  # noqa: BLE001 - Redis away: streams wait, the hub retries
                 log.warning("event hub read failed (%s: %s); retrying in %.1f s", type(exc).__name__, exc, backoff)
                 await asyncio.sleep(backoff)
                 backoff = min(5.0, backoff * 2)
                 continue
-            for key, raw in got or []:
-                key = key if isinstance(key, bytes) else str(key).encode()
-                w = self._watch.get(key)
-                if w is None or not raw:
+            for job, raw in got.items():
+                feed = self._feeds.get(job)
+                if feed is None:
                     continue
-                batch = _entries(raw)
-                w.cursor = batch[-1].id
-                for sub in list(w.subs):
-                    sub.offer(batch)
+                batch = [entry(*e) for e in raw]
+                feed.cursor = batch[-1].id
+                self.cuts += feed.append(batch, self.buffer)
             if got and self.coalesce > 0:
-                # While events flow, every fan-out wakes every follower: waiting a little gathers the next
-                # ones into one wake-up and one send per stream. A quiet stream's next event (its 'end')
-                # is not delayed: the XREAD is then blocked and returns at once.
+                # While events flow, every fan-out wakes every stream: waiting a little gathers the next
+                # ones into one wake-up and one send per stream. A quiet job's next event (its 'end') is
+                # not delayed: the read is then blocked and returns at once.
                 await asyncio.sleep(self.coalesce)
 
     async def _check_jobs(self) -> None:
-        """A job that expires (JOB_TTL) while followed ends its followers' streams."""
+        """A job that expires (JOB_TTL) while followed ends its streams."""
         while True:
             await asyncio.sleep(self.check_every)
-            watched = list(self._watch.items())
-            if not watched:
+            feeds = list(self._feeds.values())
+            if not feeds:
                 continue
             try:
-                async with self._control.pipeline(transaction=False) as p:
-                    jobs = []
-                    for _stream, w in watched:
-                        job = next(iter(w.subs)).job if w.subs else None
-                        jobs.append(job)
-                        if job is not None:
-                            p.exists(job)
-                    found = iter(await p.execute())
+                found = await self._control.existing([feed.job for feed in feeds])
             except RedisError:
                 continue
-            for (stream, w), job in zip(watched, jobs):
-                if job is None or next(found):
-                    continue
-                for sub in list(w.subs):
-                    sub.gone = True
-                    sub.ready.set()
+            for feed, exists in zip(feeds, found):
+                if not exists:
+                    feed.end_all()
 
     # --------------------------------------------------------------------------------- following
-    async def follow(self, stream: str, job: str, after: str = "0-0", *,
-                     read_after: Callable[[str], Awaitable[list[tuple[str, str, str]]]],
-                     ended: Callable[[], Awaitable[bool | None]]):
-        """Yield the entries of the stream ``stream`` (of the job hash ``job``) after ``after``, in batches
-        (lists, in id order), until and including ``end``. A batch is whatever is at hand: one send per
-        batch rather than per event is what lets 1000 streams keep up. ``read_after(id)``: a non-blocking
-        read of the entries after ``id`` as (id, event, data) tuples (through the request pool, briefly);
-        ``ended()``: True once the job has ended, None when it is gone. Ends early when the job is gone."""
+    async def follow(self, job: str, after: str = "0-0"):
+        """Yield the job's events after the id ``after`` in batches (lists of :class:`Entry`, in id order)
+        until and including ``end``; or, for a stream that fell more than ``buffer`` entries behind, until a
+        last batch of one ``cut`` entry. A batch is whatever is at hand: one send per batch rather than per
+        event is what lets 1000 streams keep up. Ends early when the job is gone (expired)."""
         last = parse_event_id(after)
-        sub = await self.subscribe(stream, job)
-        try:
-            async with self.pool_reads:
-                done = await ended()  # asked before the first catch-up read: see below
-            if done is None:
+        # The history, from Redis, until a short read: the stream is at the job's present.
+        async for batch in self._history_after(job, e_id(last)):
+            batch, finished = _upto_end(batch, last)
+            if batch:
+                yield batch
+                last = batch[-1].key
+            if finished:
                 return
-            first = True
+        f = await self._join(job)
+        joined = self._joins
+        try:
+            # What was written between the last read and the join (once more from Redis), then the feed.
+            reads = self._history_after(job, e_id(last), since=joined)
             while True:
-                if first or sub.overflow:  # read from Redis what is there after `last`
-                    sub.overflow = False
-                    batches = self._catch_up(read_after, stream, e_id(last))
-                elif sub.pending:  # what the hub has fanned out meanwhile
-                    batches = _one(sub.take())
-                elif sub.gone:
+                if reads is not None:
+                    batches = reads
+                    reads = None
+                elif f.cut is not None:
+                    yield [cut_event(last, f.cut, self.buffer)]
+                    return
+                elif f.position < f.feed.end:
+                    batches = _one(f.feed.take(f))
+                elif f.feed.gone:
                     return
                 else:
-                    sub.ready.clear()
-                    await sub.ready.wait()
+                    f.ready.clear()
+                    await f.ready.wait()
                     continue
                 async for batch in batches:
                     batch, finished = _upto_end(batch, last)
@@ -334,44 +369,45 @@ class EventHub:
                         last = batch[-1].key
                     if finished:
                         return
-                if first and done:
-                    return  # 'end' and ended=1 are written in one step: the client has had everything
-                first = False
         finally:
-            self.overflows += sub.overflows
-            self.unsubscribe(sub)
+            self._leave(f)
 
-    async def _catch_up(self, read_after, stream: str, after: str):
+    async def _history_after(self, job: str, after: str, since: int = 0):
+        """Batches of the job's stream after ``after`` from Redis, until a batch shorter than ``count``; read
+        after the ``since``-th join of a feed (see ``_read_shared``)."""
         while True:
-            batch = await self._read_shared(read_after, stream, after)
-            if not batch:
+            batch = await self._read_shared(job, after, since)
+            if batch:
+                yield batch
+                after = batch[-1].id
+            if len(batch) < self.count:
                 return
-            yield batch
-            after = batch[-1].id
 
-    async def _read_shared(self, read_after, stream: str, after: str) -> list[Entry]:
-        """``read_after(after)``, shared by the followers that ask for the same position at the same time
-        (1000 streams opened together all read the same history). A full batch is a slice of an
-        append-only stream that can no longer change, so it is also kept (``history`` batches, LRU)."""
-        key = (stream, after)
+    async def _read_shared(self, job: str, after: str, since: int = 0) -> list[Entry]:
+        """The entries after ``after``, shared by the streams that ask for the same position at the same
+        time. A full batch is a slice of an append-only stream that can no longer change, so it is also
+        kept (``history`` batches, LRU). A stream that has joined its feed reads what was written before
+        the join: it shares only a read issued after the ``since``-th join (an earlier one may lack entries
+        that the feed handed out before the stream joined it)."""
+        key = (job, after)
         got = self._history.get(key)
         if got is not None:
             self._history.move_to_end(key)
             return got
-        pending = self._inflight.get(key)
-        if pending is not None:
+        pending, issued = self._inflight.get(key, (None, 0))
+        if pending is not None and issued >= since:
             got = await asyncio.shield(pending)
             if got is not None:
                 return got  # else the read failed for its owner: read ourselves
         fut = asyncio.get_running_loop().create_future()
-        self._inflight.setdefault(key, fut)
+        self._inflight[key] = (fut, self._joins)
         got = None
         try:
             async with self.pool_reads:
-                raw = await read_after(after)
-            got = [entry(entry_id, event, data) for entry_id, event, data in raw]
+                raw = await self.store.events_after(job, after, count=self.count)
+            got = [entry(*e) for e in raw]
         finally:
-            if self._inflight.get(key) is fut:
+            if self._inflight.get(key, (None,))[0] is fut:
                 del self._inflight[key]
             if not fut.done():
                 fut.set_result(got)  # None if the read failed: the waiters read for themselves
@@ -387,7 +423,7 @@ async def _one(batch):
 
 
 def _upto_end(entries, last: tuple[int, int]) -> tuple[list[Entry], bool]:
-    """The entries after ``last`` (dropping what the follower already has), up to and including ``end``;
+    """The entries after ``last`` (dropping what the stream already has), up to and including ``end``;
     and whether ``end`` was among them."""
     out = []
     for e in entries:

@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import random
 import resource
 import uuid
@@ -20,6 +21,7 @@ import redis
 import redis.asyncio as aioredis
 from svc_helpers import S1, SIX_EDGES, read_events, run_body, status, submit, wait_for
 
+from service.store import JobStore
 from service.streams import EventHub, parse_event_id
 
 @pytest.mark.parametrize("value, ok", [
@@ -37,73 +39,76 @@ def test_parse_event_id_keeps_to_redis_range(value, ok):
 
 
 def test_hub_followers_get_exactly_the_entries_after_their_start(redis_url):
-    """60 followers on 3 streams start at random positions while writers append; a tenth of them have a
-    buffer too small to keep up (they overflow and read on from Redis). Each must get exactly the entries
-    after its start, each once, in order, up to ``end``."""
+    """60 followers on 3 jobs start at random positions while writers append; a tenth of them, there from
+    the start, stop reading for 2 s at their second batch, and fall more than their buffer of 50
+    entries behind: the hub cuts them with a ``cut`` event naming the last id they got, and they resume
+    from it (as a client reconnects with Last-Event-ID). Each must get exactly the entries after its
+    start, each once, in order, up to ``end``."""
     prefix = "hub" + uuid.uuid4().hex[:8]
-    streams = [f"{prefix}:job:{k}:events" for k in range(3)]
-    jobs = [f"{prefix}:job:{k}" for k in range(3)]
+    jobs = [str(k) for k in range(3)]
     total = 400
 
     async def run():
         r = aioredis.Redis.from_url(redis_url)
+        store = JobStore(r, prefix=prefix, job_ttl=3600)
         for j in jobs:
-            await r.hset(j, mapping={"status": "running"})
-        hub = EventHub(redis_url, block_ms=200, buffer=100, count=50)
+            await r.hset(store.keys.job(j), mapping={"status": "running"})
+        hub = EventHub(store, redis_url, block_ms=200, buffer=50, count=50)
         await hub.start()
-        written: dict[str, list[str]] = {s: [] for s in streams}
+        written: dict[str, list[str]] = {j: [] for j in jobs}
 
-        async def writer(k: int):
-            s = streams[k]
+        async def writer(j: str):
             for i in range(total):
                 last = i == total - 1
                 async with r.pipeline(transaction=True) as p:  # as the FINISH script: 'end' and ended=1 at once
-                    p.xadd(s, {"event": "end" if last else "sample", "data": str(i)})
+                    p.xadd(store.keys.events(j), {"event": "end" if last else "sample", "data": str(i)})
                     if last:
-                        p.hset(jobs[k], "ended", "1")
+                        p.hset(store.keys.job(j), "ended", "1")
                     eid, *_ = await p.execute()
-                written[s].append(eid.decode())
-                if i % 7 == 0:
-                    await asyncio.sleep(random.uniform(0, 0.01))
+                written[j].append(eid.decode())
+                await asyncio.sleep(random.uniform(0, 0.01))  # about 100 entries/s (on a busy 2-core machine)
 
-        async def read_after_for(s):
-            async def read_after(after):
-                got = await r.xread({s: after}, count=50)
-                return [(i.decode(), f[b"event"].decode(), f[b"data"].decode()) for i, f in (got[0][1] if got else [])]
-            return read_after
-
-        async def follower(k: int, delay: float, slow: bool):
+        async def follower(j: str, delay: float, slow: bool):
             await asyncio.sleep(delay)
-            s = streams[k]
-            start = random.choice(["0-0"] + written[s][-5:]) if written[s] else "0-0"
+            start = random.choice(["0-0"] + written[j][-5:]) if written[j] else "0-0"
+            got, cuts, after = [], [], start
+            while True:
+                cut = None
+                async for batch in hub.follow(j, after):
+                    if batch[-1].event == "cut":  # the stream's last batch
+                        assert len(batch) == 1 and batch[0].id == ""
+                        cut = json.loads(batch[0].data)
+                        continue
+                    if slow and got and not cuts:  # the first batch is read before it follows the feed
+                        await asyncio.sleep(2.0)  # stops reading: falls more than 50 entries behind
+                    got += [e.id for e in batch]
+                if cut is None:
+                    break  # it ended with 'end'
+                cuts.append(cut)
+                assert cut["last_event_id"] == (got[-1] if got else start)
+                after = cut["last_event_id"]  # what a client's Last-Event-ID would be
+            return j, start, got, cuts
 
-            async def ended():
-                return await r.hget(jobs[k], "ended") == b"1"
-
-            got = []
-            async for batch in hub.follow(s, jobs[k], start, read_after=await read_after_for(s), ended=ended):
-                got += [e.id for e in batch]
-                if slow:
-                    await asyncio.sleep(0.05)  # falls behind: its buffer of 100 overflows
-            return k, start, got
-
-        tasks = [asyncio.create_task(follower(i % 3, 0 if i % 10 == 0 else random.uniform(0, 0.5), i % 10 == 0))
+        tasks = [asyncio.create_task(follower(jobs[i % 3], 0 if i % 10 == 0 else random.uniform(0, 0.5), i % 10 == 0))
                  for i in range(60)]
-        writers = [asyncio.create_task(writer(k)) for k in range(3)]
+        writers = [asyncio.create_task(writer(j)) for j in jobs]
         await asyncio.gather(*writers)
         results = await asyncio.wait_for(asyncio.gather(*tasks), 60)
         clients = len(await r.client_list())
-        followers_left, overflows = hub.followers, hub.overflows
+        followers_left, cuts = hub.followers, hub.cuts
         await hub.stop()
         await r.aclose()
-        return written, results, clients, followers_left, overflows
+        return written, results, clients, followers_left, cuts
 
-    written, results, clients, followers_left, overflows = asyncio.run(run())
-    assert overflows > 0  # the slow followers did overflow (else that path is untested)
-    for k, start, got in results:
-        ids = written[streams[k]]
+    written, results, clients, followers_left, cuts = asyncio.run(run())
+    assert cuts > 0  # the slow followers were cut (else that path is untested)
+    for j, start, got, cut in results:
+        ids = written[j]
         expected = ids if start == "0-0" else ids[ids.index(start) + 1:]
-        assert got == expected, (k, start, len(got), len(expected))
+        assert got == expected, (j, start, len(got), len(expected))
+        assert all("SSE_BUFFER" in c["reason"] for c in cut)
+    assert [len(c) for _j, _s, _g, c in results] == [1 if i % 10 == 0 else 0 for i in range(60)]
+    assert cuts == 6
     assert followers_left == 0
     # This process' connections: the followers' short reads (at most pool_reads = 8 at once), the three
     # writers', the hub's reader and control connections, the fixture's. Not one per follower (60).
