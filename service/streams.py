@@ -92,6 +92,7 @@ class Follower:
     feed: "Feed"
     position: int
     ready: asyncio.Event = field(default_factory=asyncio.Event)
+    waiting: bool = False  # for the feed's next entries; else busy sending (or reading the history)
     cut: int | None = None  # set by the hub to how far behind the stream was when it was cut
 
 
@@ -125,12 +126,14 @@ class Feed:
 
     def append(self, batch: list[Entry], limit: int) -> int:
         """Add the hub's batch, wake the followers, cut those more than ``limit`` entries behind; returns
-        how many were cut."""
+        how many were cut. A follower that waits for entries is not slow, however far behind: it takes
+        them all when it next runs (the event loop was busy); one busy sending is slow only when its
+        client is (the send waits for the socket to drain)."""
         self.entries.extend(batch)
         end, cut = self.end, 0
         for f in list(self.followers):
             behind = end - f.position
-            if behind > limit:
+            if behind > limit and not f.waiting:
                 f.cut = behind
                 self.followers.discard(f)
                 cut += 1
@@ -158,7 +161,7 @@ class EventHub:
     ``block_ms``: the read's block time (``SSE_BLOCK_MS``), which also bounds how late a new job is picked
     up if an unblock is lost; ``buffer``: how many entries a stream may lag behind its feed before it is
     cut (``SSE_BUFFER``); ``check_every``: seconds between checks that followed jobs still exist;
-    ``count``: entries per read; ``pool_reads``: request-pool connections the streams' history reads may
+    ``count``: entries per read (at most ``buffer``); ``pool_reads``: request-pool connections the streams' history reads may
     use at once (``SSE_POOL_READS``); ``history``: full history batches kept for streams that read the
     same history; ``coalesce``: seconds the hub waits after a fan-out before it reads again
     (``SSE_COALESCE``), so that a busy job reaches its streams in fewer, larger sends.
@@ -174,7 +177,9 @@ class EventHub:
         self.pool_reads = asyncio.Semaphore(pool_reads)
         self.block_ms = block_ms
         self.buffer = buffer
-        self.count = count
+        # One read appends at most `count` entries to a feed: a stream that had taken all before is not
+        # cut by the size of one batch.
+        self.count = min(count, buffer)
         self.check_every = check_every
         self.history = history
         self.coalesce = coalesce
@@ -299,17 +304,20 @@ class EventHub:
                 await asyncio.sleep(backoff)
                 backoff = min(5.0, backoff * 2)
                 continue
+            full = False
             for job, raw in got.items():
+                full = full or len(raw) >= self.count
                 feed = self._feeds.get(job)
                 if feed is None:
                     continue
                 batch = [entry(*e) for e in raw]
                 feed.cursor = batch[-1].id
                 self.cuts += feed.append(batch, self.buffer)
-            if got and self.coalesce > 0:
+            if got and self.coalesce > 0 and not full:
                 # While events flow, every fan-out wakes every stream: waiting a little gathers the next
                 # ones into one wake-up and one send per stream. A quiet job's next event (its 'end') is
-                # not delayed: the read is then blocked and returns at once.
+                # not delayed: the read is then blocked and returns at once. After a full batch there is
+                # more to read at once.
                 await asyncio.sleep(self.coalesce)
 
     async def _check_jobs(self) -> None:
@@ -360,7 +368,11 @@ class EventHub:
                     return
                 else:
                     f.ready.clear()
-                    await f.ready.wait()
+                    f.waiting = True
+                    try:
+                        await f.ready.wait()
+                    finally:
+                        f.waiting = False
                     continue
                 async for batch in batches:
                     batch, finished = _upto_end(batch, last)

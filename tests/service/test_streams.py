@@ -13,6 +13,8 @@ import asyncio
 import json
 import random
 import resource
+import socket
+import time
 import uuid
 
 import httpx
@@ -180,3 +182,84 @@ def test_1000_streams_on_one_job_while_the_api_keeps_answering(service_factory):
     # The API's Redis connections: its pool (short reads only) and the hub's two; not one per stream.
     r = redis.Redis.from_url(svc.redis_url)
     assert len(r.client_list()) < 40
+
+
+def test_a_client_that_stops_reading_is_cut_with_a_cut_event_while_the_others_keep_receiving(service_factory):
+    """A real slow client: a raw socket (small receive buffer) that reads the response head, then stops
+    reading for 15 s once the job's samples flow (about 1000 events/s; SSE_BUFFER = 100).
+    Five other streams on the same job keep receiving meanwhile; the slow one, once it reads again, finds the events it was sent (a gap-free start
+    of the job's stream), then a ``cut`` event without id whose data names SSE_BUFFER and the last id it
+    got, and the end of the response; resuming with that Last-Event-ID gives exactly the rest. (On the
+    previous hub a stream that fell behind read on from Redis by itself: never cut, it kept the API
+    serving a backlog it could not take.)"""
+    svc = service_factory(workers=1, sse_buffer=100)
+    port = int(svc.url.rsplit(":", 1)[1])
+    job = submit(svc.url, run_body(6000.0, samples=60000))  # about 60 s, 1000 sample events/s
+    wait_for(lambda: status(svc.url, job)["status"] == "running", timeout=60)
+    path = f"/v1/simulations/{job}/events"
+
+    async def open_raw(rcvbuf: int | None = None):
+        sock = socket.socket()
+        if rcvbuf:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        sock.setblocking(False)
+        await asyncio.get_running_loop().sock_connect(sock, ("127.0.0.1", port))
+        reader, writer = await asyncio.open_connection(sock=sock)
+        writer.write(f"GET {path} HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n".encode())
+        await writer.drain()
+        return reader, writer
+
+    async def normal(received: list):
+        reader, writer = await open_raw()
+        data = b""
+        while chunk := await reader.read(65536):
+            data += chunk
+            received.append((time.monotonic(), len(data)))
+        writer.close()
+        return data
+
+    async def run():
+        counts = [[] for _ in range(5)]
+        others = [asyncio.create_task(normal(c)) for c in counts]
+        # The slow client comes before the samples flow (the job's kernel is compiled first), so that it
+        # follows the job's feed rather than reading the history from Redis.
+        reader, writer = await open_raw(rcvbuf=4096)
+        head = await reader.readuntil(b"\r\n\r\n")
+        # Stop reading on our side too: asyncio would otherwise keep draining the socket into its buffer.
+        writer.transport.pause_reading()
+        for _ in range(1200):
+            if counts[0] and counts[0][-1][1] > 50_000:
+                break
+            await asyncio.sleep(0.1)
+        # 15 s: about 4 MB of events, more than the kernel's buffers of the socket hold (3 MB here); then the
+        # server's send waits, and the stream falls behind the feed. (Not much longer: a send stuck for
+        # 30 s closes the connection without a word.)
+        paused = time.monotonic()
+        await asyncio.sleep(15.0)
+        during = [sum(1 for t, _ in c if paused < t < paused + 15.0) for c in counts]
+        writer.transport.resume_reading()
+        slow = await asyncio.wait_for(reader.read(), 60)
+        writer.close()
+        r = httpx.delete(f"{svc.url}/v1/simulations/{job}", timeout=30)
+        assert r.status_code in (200, 202), r.text
+        return head, slow, during, await asyncio.wait_for(asyncio.gather(*others), 60)
+
+    head, slow, during, others = asyncio.run(run())
+    assert head.startswith(b"HTTP/1.1 200")
+    # The others received data all through (more than one read per second).
+    assert all(n >= 15 for n in during), during
+    reference = [e.id for e in read_events(svc.url, job)]
+    for raw in others:
+        code, ids, kinds = _ids_and_kinds(b"HTTP/1.1 200 OK\r\n\r\n" + raw)
+        assert ids == reference and kinds[-1] == "end" and "cut" not in kinds, (len(ids), kinds[-1:])
+    events = [dict(line.split(": ", 1) for line in block.splitlines() if not line.startswith(":"))
+              for block in slow.decode().replace("\r\n", "\n").split("\n\n")]
+    last = [e for e in events if e][-1]  # (keep-alive comments aside)
+    assert last.get("event") == "cut" and "id" not in last, events[-1]
+    cut = json.loads(last["data"])
+    assert "SSE_BUFFER" in cut["reason"]
+    _code, ids, kinds = _ids_and_kinds(b"HTTP/1.1 200 OK\r\n\r\n" + slow)
+    assert ids == reference[:len(ids)] and 0 < len(ids) < len(reference) - 100  # no gap, and cut well before
+    assert cut["last_event_id"] == ids[-1]
+    rest = [e.id for e in read_events(svc.url, job, last_event_id=cut["last_event_id"])]
+    assert ids + rest == reference
