@@ -11,13 +11,15 @@
 4. End-to-end overhead of a queued simulation (POST -> worker -> events in Redis -> SSE -> ``end``) against
    calling ``engine.simulate.simulate`` directly with the same arguments, for a job of about 10 s
    (target: under 5 %).
-3. 1000 open event streams on one job: API memory and file descriptors per stream, latency of other
-   endpoints against the same API with no stream open, time for ``end`` to reach every stream.
-4. 300 slow clients against uvicorn's stock h11 protocol and against ``service.http``'s (same trivial app,
+5. 1000 open event streams on one job emitting about 10 events/s: latency of /readyz, GET of the job and
+   an analysis on one kept-alive connection, and requests left without a response, against the same API
+   with no stream open in the same run (target: p99 < 1 s, none without a response); API memory and file
+   descriptors per stream; time for ``end`` to reach every stream.
+6. 300 slow clients against uvicorn's stock h11 protocol and against ``service.http``'s (same trivial app,
    same run): how many are closed and when, file descriptors, latency of a normal client meanwhile.
 
 Usage: ``.venv/bin/python bench/bench_service.py [--requests 640] [--job-seconds 10] [--skip-analyses]
-[--skip-burst] [--skip-sweep] [--skip-sim] [--streams 1000] [--stream-samples 100,2000] [--sse-coalesce S]
+[--skip-burst] [--skip-sweep] [--skip-sim] [--streams 1000] [--stream-events 10] [--sse-coalesce S]
 [--slow-clients 300]`` (``--streams 0`` / ``--slow-clients 0`` skip those).
 Starts its own ``python -m service`` (embedded Redis in a temp dir) on a free port.
 """
@@ -403,63 +405,93 @@ def _stream_clients(conn, port: int, path: str, n: int) -> None:
     conn.send(asyncio.run(run()))
 
 
-async def _probe(url: str, job: str, seconds: float) -> tuple[list[float], dict]:
-    """POST /v1/analyses and GET /v1/simulations/{job}, one after the other, for ``seconds``."""
+PROBED = ("GET /readyz", "GET /v1/simulations/{id}", "POST /v1/analyses")
+
+
+async def _probe(url: str, job: str, seconds: float) -> dict[str, dict]:
+    """GET /readyz, GET /v1/simulations/{job} and POST /v1/analyses, one after the other on one kept-alive
+    connection, for ``seconds``: per request, the latencies of the answered ones, their statuses, and how
+    many got no response at all (the connection broke, or nothing came within 30 s)."""
     body = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": SIX_S1},
             "stability": {"sigma_c": 8.3}, "epsilon": 1}
-    lat, codes = [], {}
+    calls = dict(zip(PROBED, (("GET", "/readyz", {}), ("GET", f"/v1/simulations/{job}", {}),
+                              ("POST", "/v1/analyses", {"json": body}))))
+    out = {name: {"lat": [], "codes": {}, "lost": 0} for name in PROBED}
     async with httpx.AsyncClient(base_url=url, timeout=30) as c:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            for method, path, kw in (("POST", "/v1/analyses", {"json": body}), ("GET", f"/v1/simulations/{job}", {})):
+            for name, (method, path, kw) in calls.items():
                 t0 = time.perf_counter()
-                r = await c.request(method, path, **kw)
-                lat.append(time.perf_counter() - t0)
-                codes[r.status_code] = codes.get(r.status_code, 0) + 1
+                try:
+                    r = await c.request(method, path, **kw)
+                except httpx.HTTPError:
+                    out[name]["lost"] += 1
+                    continue
+                out[name]["lat"].append(time.perf_counter() - t0)
+                out[name]["codes"][r.status_code] = out[name]["codes"].get(r.status_code, 0) + 1
             await asyncio.sleep(0.02)
-    return lat, codes
+    return out
 
 
-def bench_streams(n: int, tmp: str, samples: int, coalesce: float | None = None,
-                  worker_nice: int | None = None) -> list[tuple]:
-    """n open event streams on one running job: the API's memory and fds per stream, the latency of other
-    endpoints against the same API with no stream open, and how fast 'end' reaches every stream."""
+def _simulation_rate() -> float:
+    """Time units per second of the streamed job's simulation (Nepal, Lorenz), measured in this process."""
+    direct_simulation(200.0, 1.0)  # compile / load the cached kernel
+    return 2000.0 / min(direct_simulation(2000.0, 4.0) for _ in range(2))
+
+
+def bench_streams(n: int, tmp: str, events_per_s: float, coalesce: float | None = None,
+                  worker_nice: int | None = None) -> tuple[list[tuple], list[tuple]]:
+    """n open event streams on one running job that emits about ``events_per_s`` sample events per second:
+    the latency of /readyz, GET of the job and an analysis, and requests left without a response, against
+    the same API with no stream open, in the same run; the API's memory and fds per stream, and how fast
+    'end' reaches every stream."""
     import psutil
+    import redis
 
     _raise_nofile(n + 512)
     extra_env = {} if coalesce is None else {"SSE_COALESCE": coalesce}
     if worker_nice is not None:
         extra_env["WORKER_NICE"] = worker_nice
-    svc = Service(1, os.path.join(tmp, f"streams-{samples}-{coalesce}-{worker_nice}"), POOL_WORKERS=1, **extra_env)
-    port = svc.port
+    rate = _simulation_rate()
+    svc = Service(1, os.path.join(tmp, f"streams-{events_per_s}-{coalesce}-{worker_nice}"), POOL_WORKERS=1,
+                  **extra_env)
+    port = svc.url.rsplit(":", 1)[1]
     api = psutil.Process(svc.proc.pid)
     body = nepal_body()
+    # Minutes of work (still running when DELETEd below), a sample every 1/events_per_s s of the engine's pace
+    # as measured here (the worker runs niced on a shared machine: the rate is measured below, not assumed).
+    sample_every = rate / events_per_s
     sim = {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
-           "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": 2e5,
-           "sample_every": 2e5 / samples, "seed": 1}  # minutes of work: still running when DELETEd below
-    rows = []
+           "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": sample_every * 100_000,
+           "sample_every": sample_every, "seed": 1}
+    r = redis.Redis.from_url(Path(svc.data_dir, "redis.url").read_text().strip())
     try:
         job = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60).json()["id"]
-        lat0, codes0 = asyncio.run(_probe(svc.url, job, 10))
+        events = f"syncpin:job:{job}:events"
+        deadline = time.monotonic() + 120
+        while r.xlen(events) < 3 and time.monotonic() < deadline:  # the worker has compiled its kernel
+            time.sleep(0.2)
+        base = asyncio.run(_probe(svc.url, job, 10))
         rss0, fds0 = api.memory_info().rss, api.num_fds()
 
         # The n stream clients run in a process of their own, so that the latency probe here measures the
         # API, not a client event loop busy with n sockets.
         ctx = multiprocessing.get_context("spawn")
         parent, child = ctx.Pipe()
-        clients = ctx.Process(target=_stream_clients, args=(child, port, f"/v1/simulations/{job}/events", n))
+        clients = ctx.Process(target=_stream_clients, args=(child, int(port), f"/v1/simulations/{job}/events", n))
         clients.start()
         t0 = time.monotonic()
-
-        lat_open, codes_open = asyncio.run(_probe(svc.url, job, 10))
+        connecting = asyncio.run(_probe(svc.url, job, 10))
         if not parent.poll(120):
             raise RuntimeError("the stream clients did not connect")
         opened = parent.recv()
         open_s = time.monotonic() - t0
         print(f"  {sum(opened)} streams open after {open_s:.1f} s", file=sys.stderr)
-        time.sleep(10)
+        time.sleep(5)
         rss1, fds1 = api.memory_info().rss, api.num_fds()
-        lat1, codes1 = asyncio.run(_probe(svc.url, job, 10))
+        x0, e0 = time.monotonic(), r.xlen(events)
+        steady = asyncio.run(_probe(svc.url, job, 20))
+        measured = (r.xlen(events) - e0) / (time.monotonic() - x0)
         t_cancel = time.monotonic()
         httpx.delete(f"{svc.url}/v1/simulations/{job}", timeout=30)
         done = parent.recv()
@@ -468,13 +500,18 @@ def bench_streams(n: int, tmp: str, samples: int, coalesce: float | None = None,
         svc.stop()
     ends = sum(1 for got, _ in done if got)
     last = max(t for _, t in done) - t_cancel  # negative: the job had ended by itself before the DELETE
-    p = lambda xs, q: f"{pct(xs, q) * 1e3:.1f}"  # noqa: E731
-    rows.append((f"{samples} samples: no stream open", p(lat0, 50), p(lat0, 99), json.dumps(codes0), "-"))
-    rows.append((f"{samples} samples: while {n} streams connect", p(lat_open, 50), p(lat_open, 99),
-                 json.dumps(codes_open), f"{pct(lat_open, 99) / pct(lat0, 99):.2f}"))
-    rows.append((f"{samples} samples: {n} streams open (from 10 s after)", p(lat1, 50), p(lat1, 99),
-                 json.dumps(codes1), f"{pct(lat1, 99) / pct(lat0, 99):.2f}"))
-    extra = [("streams answered 200", f"{sum(opened)}/{n}", f"opened in {open_s:.1f} s"),
+    rows = []
+    for name in PROBED:
+        b99 = pct(base[name]["lat"], 99)
+        for state, got in (("no stream open", base), (f"while {n} streams connect", connecting),
+                           (f"{n} streams open", steady)):
+            g = got[name]
+            rows.append((name, state, f"{pct(g['lat'], 50) * 1e3:.1f}", f"{pct(g['lat'], 99) * 1e3:.1f}",
+                         json.dumps(g["codes"]), str(g["lost"]),
+                         "-" if got is base else f"{pct(g['lat'], 99) / b99:.2f}"))
+    extra = [("job's events per second (measured, XLEN, while the streams were open)", f"{measured:.1f}",
+              f"asked for {events_per_s:g}"),
+             ("streams answered 200", f"{sum(opened)}/{n}", f"opened in {open_s:.1f} s"),
              ("streams that got `end`", f"{ends}/{n}", f"last closed {last * 1e3:.0f} ms after the DELETE"),
              ("API RSS per stream", f"{(rss1 - rss0) / n / 1024:.1f} KiB", f"{rss0 / 2**20:.0f} -> {rss1 / 2**20:.0f} MiB"),
              ("API file descriptors per stream", f"{(fds1 - fds0) / n:.2f}", f"{fds0} -> {fds1}")]
@@ -614,7 +651,8 @@ def main() -> None:
     ap.add_argument("--skip-sweep", action="store_true")
     ap.add_argument("--skip-burst", action="store_true")
     ap.add_argument("--streams", type=int, default=1000, help="open event streams (0: skip)")
-    ap.add_argument("--stream-samples", default="100,2000", help="samples of the streamed job, one run each")
+    ap.add_argument("--stream-events", default="10", help="sample events per second of the streamed job, one "
+                                                           "run each (e.g. 1,10)")
     ap.add_argument("--sse-coalesce", type=float, default=None, help="SSE_COALESCE of the API (default: its own)")
     ap.add_argument("--worker-nice", default="", help="WORKER_NICE values of the streams runs, e.g. 0,5 (default: "
                                                        "the service's own)")
@@ -645,15 +683,17 @@ def main() -> None:
             from _machine import cpu_ticks, load_note
 
             nices = [int(v) for v in args.worker_nice.split(",") if v] or [None]
-            for samples, nice in [(int(v), k) for v in args.stream_samples.split(",") if v for k in nices]:
+            for rate, nice in [(float(v), k) for v in args.stream_events.split(",") if v for k in nices]:
                 ticks = cpu_ticks()
-                rows, extra = bench_streams(args.streams, tmp, samples, args.sse_coalesce, nice)
+                rows, extra = bench_streams(args.streams, tmp, rate, args.sse_coalesce, nice)
                 coalesce = "" if args.sse_coalesce is None else f", SSE_COALESCE = {args.sse_coalesce:g}"
                 coalesce += "" if nice is None else f", WORKER_NICE = {nice}"
-                print(f"{args.streams} open event streams on one running job (Nepal, Lorenz, t_measure = 2e5, "
-                      f"{samples} samples{coalesce}); latency of POST /v1/analyses + GET /v1/simulations/{{id}}, one after "
-                      "the other, 10 s each")
-                table(["API state", "p50 ms", "p99 ms", "statuses", "p99 ratio vs no stream"], rows)
+                print(f"{args.streams} open event streams on one running job (Nepal, Lorenz, about {rate:g} sample "
+                      f"events/s{coalesce}); GET /readyz, GET /v1/simulations/{{id}}, POST /v1/analyses one after "
+                      "the other on one kept-alive connection, 10 s without streams, 10 s while they connect, 20 s "
+                      "with them open")
+                table(["request", "API state", "p50 ms", "p99 ms", "statuses", "no response",
+                       "p99 ratio vs no stream"], rows)
                 table(["", "value", "note"], extra)
                 print(load_note(ticks), "\n")
         if args.slow_clients:

@@ -255,7 +255,7 @@ def test_a_client_that_stops_reading_is_cut_with_a_cut_event_while_the_others_ke
     events = [dict(line.split(": ", 1) for line in block.splitlines() if not line.startswith(":"))
               for block in slow.decode().replace("\r\n", "\n").split("\n\n")]
     last = [e for e in events if e][-1]  # (keep-alive comments aside)
-    assert last.get("event") == "cut" and "id" not in last, events[-1]
+    assert last.get("event") == "cut" and "id" not in last, last
     cut = json.loads(last["data"])
     assert "SSE_BUFFER" in cut["reason"]
     _code, ids, kinds = _ids_and_kinds(b"HTTP/1.1 200 OK\r\n\r\n" + slow)
