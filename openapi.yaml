@@ -565,9 +565,18 @@ paths:
       summary: Stream Simulation Events
       description: 'The job''s events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
 
-        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``. A Last-Event-ID
+        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``. A client
+        that
 
-        that is not a Redis stream id ``<ms>-<seq>`` with both parts at most 2**64 - 1 is a 422.'
+        reads so slowly that it falls more than ``SSE_BUFFER`` events behind the job gets a ``cut`` event
+
+        instead (no id; its data says why and the ``last_event_id`` to resume from) and the stream closes:
+        the
+
+        job goes on, and reconnecting with ``Last-Event-ID`` resumes it. A Last-Event-ID that is not a
+        Redis
+
+        stream id ``<ms>-<seq>`` with both parts at most 2**64 - 1 is a 422.'
       operationId: streamSimulationEvents
       security:
       - {}
@@ -589,7 +598,8 @@ paths:
           title: Last-Event-Id
       responses:
         '200':
-          description: 'server-sent events: sample, point, progress, result, error, end'
+          description: 'server-sent events: sample, point, progress, result, error, end; or, for a client
+            too slow to keep up, a last `cut`'
           content:
             application/json:
               schema: {}

@@ -462,11 +462,16 @@ def bench_streams(n: int, tmp: str, events_per_s: float, coalesce: float | None 
     # as measured here (the worker runs niced on a shared machine: the rate is measured below, not assumed).
     sample_every = rate / events_per_s
     sim = {"network": body["network"], "pattern": body["pattern"], "model": {"name": "lorenz"}, "coupling": XY,
-           "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": sample_every * 100_000,
+           "epsilon": 0.3, "control": {"eta": 30.0}, "t_transient": 0, "t_measure": 2e5,
            "sample_every": sample_every, "seed": 1}
     r = redis.Redis.from_url(Path(svc.data_dir, "redis.url").read_text().strip())
     try:
-        job = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60).json()["id"]
+        created = httpx.post(svc.url + "/v1/simulations", json=sim, timeout=60)
+        if created.status_code != 202:
+            raise RuntimeError(f"the streamed job was refused: {created.status_code} {created.text}")
+        job = created.json()["id"]
+        print(f"  job of {2e5 / rate:.0f} s (engine pace here), a sample every {sample_every:.3g} time units",
+              file=sys.stderr)
         events = f"syncpin:job:{job}:events"
         deadline = time.monotonic() + 120
         while r.xlen(events) < 3 and time.monotonic() < deadline:  # the worker has compiled its kernel

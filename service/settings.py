@@ -95,8 +95,9 @@ class Settings(BaseSettings):
     sample_flush: float = Field(0.1, gt=0, description="seconds between batched event writes")
     sse_ping: float = Field(10.0, gt=0)
     sse_block_ms: int = Field(1000, ge=10, description="block time of the event hub's one XREAD")
-    sse_buffer: int = Field(10_000, ge=100, description="events buffered per open stream; a stream further "
-                            "behind reads on from Redis itself")
+    sse_buffer: int = Field(10_000, ge=100, description="events an open stream may lag behind its job (kept "
+                            "once per job, shared by its streams); a stream further behind is cut with a "
+                            "'cut' event, and resumes by reconnecting with Last-Event-ID")
     sse_pool_reads: int = Field(8, ge=1, description="request-pool connections the event streams' short "
                                 "reads (catch-up, job checks) may use at once")
     sse_coalesce: float = Field(0.2, ge=0, le=5, description="seconds the event hub waits after a fan-out "

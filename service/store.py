@@ -383,15 +383,6 @@ class JobStore(_Layout):
         """Whether each job still exists (has not expired), in one round trip."""
         return [bool(x) for x in await self._pipe(lambda p: [p.exists(self.keys.job(j)) for j in job_ids])]
 
-    async def ended(self, job_id: str) -> bool | None:
-        """True when the job has ended, False while active, None when it is gone (expired)."""
-        ended, = await self.r.hmget(self.keys.job(job_id), ["ended"])
-        if ended == b"1" or ended == "1":
-            return True
-        if ended is None and not await self.r.exists(self.keys.job(job_id)):
-            return None
-        return False
-
     async def exists(self, job_id: str) -> bool:
         return bool(await self.r.exists(self.keys.job(job_id)))
 
