@@ -494,9 +494,11 @@ def bench_streams(n: int, tmp: str, events_per_s: float, coalesce: float | None 
         print(f"  {sum(opened)} streams open after {open_s:.1f} s", file=sys.stderr)
         time.sleep(5)
         rss1, fds1 = api.memory_info().rss, api.num_fds()
-        x0, e0 = time.monotonic(), r.xlen(events)
+        x0, e0, cpu0 = time.monotonic(), r.xlen(events), sum(api.cpu_times()[:2])
         steady = asyncio.run(_probe(svc.url, job, 20))
-        measured = (r.xlen(events) - e0) / (time.monotonic() - x0)
+        wall = time.monotonic() - x0
+        measured = (r.xlen(events) - e0) / wall
+        api_cpu = (sum(api.cpu_times()[:2]) - cpu0) / wall
         t_cancel = time.monotonic()
         httpx.delete(f"{svc.url}/v1/simulations/{job}", timeout=30)
         done = parent.recv()
@@ -516,6 +518,8 @@ def bench_streams(n: int, tmp: str, events_per_s: float, coalesce: float | None 
                          "-" if got is base else f"{pct(g['lat'], 99) / b99:.2f}"))
     extra = [("job's events per second (measured, XLEN, while the streams were open)", f"{measured:.1f}",
               f"asked for {events_per_s:g}"),
+             ("API process CPU while the streams were open", f"{api_cpu * 100:.0f} % of a core",
+              "the event loop and its threads"),
              ("streams answered 200", f"{sum(opened)}/{n}", f"opened in {open_s:.1f} s"),
              ("streams that got `end`", f"{ends}/{n}", f"last closed {last * 1e3:.0f} ms after the DELETE"),
              ("API RSS per stream", f"{(rss1 - rss0) / n / 1024:.1f} KiB", f"{rss0 / 2**20:.0f} -> {rss1 / 2**20:.0f} MiB"),
