@@ -86,7 +86,7 @@ async def _lifespan(app: FastAPI):
         embedded.supervise(s.redis_watch_interval)
     r = connect(url, retry_seconds=API_RECONNECT, timeout=s.redis_timeout, asyncio=True)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
-    rt.hub = EventHub(url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,
+    rt.hub = EventHub(rt.store, url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,
                       coalesce=s.sse_coalesce)
     await rt.hub.start()
     rt.pool = EnginePool(s.pool_workers, s.pool_queue, s.model_dump_json(), budget=s.admission_budget,
