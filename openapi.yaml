@@ -997,7 +997,8 @@ components:
           default: null
         epsilon:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -1108,10 +1109,12 @@ components:
       properties:
         eta:
           anyOf:
-          - minimum: 0
+          - maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           - items:
-              minimum: 0
+              maximum: 1000000000000.0
+              minimum: 0.0
               type: number
             maxItems: 1000000
             minItems: 1
@@ -1120,6 +1123,7 @@ components:
         clusters:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
@@ -1219,6 +1223,7 @@ components:
         one of the patterns ``POST /v1/patterns`` lists for it.'
       properties:
         factor:
+          maximum: 999999
           minimum: 0
           title: Factor
           type: integer
@@ -1385,6 +1390,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -1395,7 +1402,8 @@ components:
           type: array
         sigma_range:
           items:
-            minimum: 0
+            maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           maxItems: 2
           minItems: 2
@@ -1409,12 +1417,14 @@ components:
           type: integer
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 1000.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         seed:
@@ -1599,6 +1609,8 @@ components:
           maxProperties: 64
           patternProperties:
             ^[A-Za-z_][A-Za-z0-9_]*$:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
           propertyNames:
             maxLength: 64
@@ -1737,6 +1749,8 @@ components:
           anyOf:
           - items:
               items:
+                maximum: 1000000000000.0
+                minimum: 0
                 type: number
               maxItems: 3
               minItems: 2
@@ -1750,6 +1764,8 @@ components:
           anyOf:
           - items:
               items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
                 type: number
               maxItems: 1000000
               type: array
@@ -1787,8 +1803,8 @@ components:
           default: 0.0
           description: 'relative tolerance under which weights count as equal in the symmetry search and
             the admissibility checks (0: exact); spectra use the weights as given'
-          exclusiveMaximum: 1
-          minimum: 0
+          exclusiveMaximum: 1.0
+          minimum: 0.0
           title: Weight Tolerance
           type: number
       title: Network
@@ -2027,7 +2043,8 @@ components:
           default: null
         epsilon:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2049,6 +2066,7 @@ components:
         factors:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
@@ -2366,6 +2384,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -2375,7 +2395,8 @@ components:
           title: Coupling
           type: array
         epsilon:
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Epsilon
           type: number
         control:
@@ -2395,17 +2416,20 @@ components:
           default: null
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 500.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         dt:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2413,7 +2437,8 @@ components:
           title: Dt
         sample_every:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2442,17 +2467,20 @@ components:
           title: Seeds
         noise:
           default: 0.0
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Noise
           type: number
         mismatch:
           default: 0.0
-          minimum: 0
+          exclusiveMaximum: 1.0
+          minimum: 0.0
           title: Mismatch
           type: number
         tolerance:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2670,7 +2698,8 @@ components:
       properties:
         sigma_c:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2680,7 +2709,9 @@ components:
           - items:
               items:
                 anyOf:
-                - type: number
+                - maximum: 1000000000000.0
+                  minimum: 0.0
+                  type: number
                 - type: 'null'
               maxItems: 2
               minItems: 2
@@ -2700,6 +2731,8 @@ components:
           anyOf:
           - items:
               items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
                 type: number
               maxItems: 32
               minItems: 1
@@ -2767,7 +2800,8 @@ components:
           type: string
         values:
           items:
-            minimum: 0
+            maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           maxItems: 5000000
           minItems: 1
@@ -2850,6 +2884,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -2859,7 +2895,8 @@ components:
           title: Coupling
           type: array
         epsilon:
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000000.0
           title: Epsilon
           type: number
         stability:
@@ -2871,7 +2908,8 @@ components:
             and coupling (eq. 10)'
         eta_max:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2879,12 +2917,14 @@ components:
           title: Eta Max
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 400.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         seed:
@@ -2915,20 +2955,22 @@ components:
           default: 0.0
           description: thresholds where the largest exponent falls below -decay_rate; 0 is the stability
             boundary (`finite_time` reads the rate of a simulation run)
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Decay Rate
           type: number
         tolerance:
           default: 0.005
           description: 'relative lock tolerance: the quotient counts as locked to its controllers below
             tolerance x their attractor''s scale (engine.simulate''s default, 0.005)'
-          exclusiveMaximum: 1
-          exclusiveMinimum: 0
+          exclusiveMaximum: 1.0
+          exclusiveMinimum: 0.0
           title: Tolerance
           type: number
         run_transient:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: 100.0
@@ -2938,6 +2980,7 @@ components:
         clusters:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000

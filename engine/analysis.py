@@ -269,11 +269,8 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
                 reasons["epsilon_window"] = "no coupling strength stabilises every transverse mode alone"
         if epsilon is None:
             reasons["eta_induce"] = reasons["eta_control"] = "needs the coupling strength epsilon"
-        elif not all(np.isfinite(lo / epsilon) and (hi is None or np.isfinite(hi / epsilon))
-                     for lo, hi in stability.intervals):
-            raise InvalidInput("epsilon", f"the stable region divided by epsilon = {epsilon:g} overflows "
-                                          "double precision: epsilon is too small for this MSF")
         else:
+            stability.check_epsilon(epsilon)
             all_modes = np.concatenate([transverse, sync, [0.0]])
             control_iv = _as_tuple(eta_intervals(all_modes, stability, epsilon))
             eta_control = first_point(list(control_iv))

@@ -36,7 +36,7 @@ from engine.errors import InvalidInput
 
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
-           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes"]
+           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
@@ -170,9 +170,33 @@ def msf_cost(model, *, num_points: int, t_transient: float, t_measure: float, dt
     steps = (t_transient + t_measure) / step
     lanes = int(num_points) + msf_refine_lanes()
     lane_steps = steps * lanes
-    if not lane_steps <= max_lane_steps:
+    if not (lane_steps <= max_lane_steps and math.isfinite(lane_steps)):  # also inf, whatever the limit
         raise InvalidInput("t_measure", f"(num_points + {msf_refine_lanes()} refinement lanes) x (t_transient + "
                                         f"t_measure) / dt = {lane_steps:.3g} lane-steps exceeds the engine's limit "
                                         f"of {max_lane_steps:.3g}")
     return Cost(dt=step, steps=int(round(steps)), units=lanes, dim=model.dim, runs=1, node_steps=lane_steps,
                 seconds=lane_steps * model.dim * SECONDS_PER_TANGENT_STEP)
+
+
+def thresholds_step(network, model, gamma, *, epsilon: float, eta_max: float) -> float:
+    """A step no larger than the one ``engine.trajectory.trajectory_thresholds`` takes: the step rule at the
+    top of its eta grid, with d_max bounded by 2 max|W_ii| (its blocks' eigenvalues are eigenvalues of W,
+    within Gershgorin's [-2 d, 0]; the control matrix's diagonal is at most W's), so that the price is never
+    below the work. No block decomposition is needed."""
+    d = 2.0 * max_degree(network)
+    return step_size(model, d, float(np.linalg.norm(np.asarray(gamma, dtype=float), 2)), epsilon, eta_max)
+
+
+def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
+                    t_measure: float, seeds: int, lanes: int, max_steps: int = MAX_STEPS) -> Cost:
+    """The cost of ``engine.trajectory.trajectory_thresholds``: 2N + M integrated rows (the controllers and the
+    quotient, M each, a perturbed copy of every transverse block along each of them, N - M modes each, and of
+    the quotient along the controllers) x steps of one run (``thresholds_step``) x ``lanes`` eta values x
+    ``seeds``. InvalidInput("t_measure") beyond ``max_steps`` steps of one run, as ``run_steps``."""
+    dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
+    n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
+    units = 2 * network.num_nodes + pattern.num_clusters
+    runs = max(1, int(lanes)) * max(1, int(seeds))
+    node_steps = float(units) * (n_tr + n_me) * runs
+    return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
+                node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)

@@ -73,6 +73,14 @@ class Stability:
             return self.intervals[0][0]
         return None
 
+    def check_epsilon(self, epsilon: float, field: str = "epsilon") -> None:
+        """InvalidInput on ``field`` unless every end of the stable region over epsilon is a finite number:
+        eqs. (12), (13) read the region in units of eta = sigma / epsilon."""
+        if not all(math.isfinite(lo / epsilon) and (hi is None or math.isfinite(hi / epsilon))
+                   for lo, hi in self.intervals):
+            raise InvalidInput(field, f"the stable region divided by epsilon = {epsilon:g} overflows double "
+                                      "precision: epsilon is too small for this MSF")
+
 
 def _intersect(a: list, b: list) -> list:
     out = []

@@ -180,7 +180,11 @@ def stability_from_msf(result):
                                           "range: no coupling strength synchronizes this model")
 
 
-def run_msf_engine(model: wire.Model, coupling, *, sigma_range=(0.0, 20.0), num_points=81, t_transient=100.0,
+#: The sigma grid of an MSF that stands in for a stability (a request's ``{model, coupling}``, or none given).
+DEFAULT_SIGMA_RANGE = (0.0, 20.0)
+
+
+def run_msf_engine(model: wire.Model, coupling, *, sigma_range=DEFAULT_SIGMA_RANGE, num_points=81, t_transient=100.0,
                    t_measure=1000.0, seed=0, field: str = "model"):
     from engine.msf import master_stability
 
@@ -221,8 +225,8 @@ def thresholds(body, settings=None) -> bytes:
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
     gamma = engine_coupling(coupling_matrix(req.coupling), model.dim)
-    if settings is not None:
-        limits.check_thresholds_cost(req, settings, network, model)
+    if settings is not None and req.eta_max is not None:  # priced before the MSF and the analysis
+        limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, req.eta_max)
     if req.stability is not None:
         stability = build_stability(req.stability)
     else:  # the MSF of the same model and coupling (eq. 10)
@@ -232,6 +236,9 @@ def thresholds(body, settings=None) -> bytes:
     if eta_max is None:
         raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
                                       "the top of the eta grid explicitly")
+    if settings is not None and req.eta_max is None:
+        limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, eta_max,
+                                     default=", the default 1.5 x eq. (13)'s eta_control + 1: give a smaller eta_max")
     result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
                                    t_transient=req.t_transient, t_measure=req.t_measure,
                                    seeds=seed_tuple(req.seed_list()), decay_rate=req.decay_rate,
@@ -380,6 +387,12 @@ def plan(body, settings=None) -> dict:
         if req.sweep is not None and req.sweep.parameter == "eta" and isinstance(req.control.eta, list):
             raise InvalidInput("control.eta", "an eta sweep sweeps one common eta: pin some clusters with "
                                               "control.clusters instead of one eta per cluster")
+    if req.stability is not None and req.epsilon > 0:  # the job's prediction (eqs. 12, 13) reads sigma / epsilon
+        from engine.thresholds import Stability
+
+        region = build_stability(req.stability) if req.stability.model is None else \
+            Stability.bounded([DEFAULT_SIGMA_RANGE])  # the MSF's stable region lies within its grid
+        region.check_epsilon(req.epsilon)
     from engine.simulate import check_run_settings  # the engine's own checks (dt for the model, mismatch < 1)
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,

@@ -138,34 +138,55 @@ def _seeds(count: int, s: Settings, loc: list) -> None:
 
 
 def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
-    """Sizes of a thresholds request (before the engine builds its inputs)."""
+    """Sizes of a thresholds request (before the engine builds its inputs), and the price of the MSF that
+    stands in for a stability the request does not give."""
     loc = ["body"]
     n = _network(req.network, s, s.max_nodes, loc + ["network"])
     _pattern(req.pattern, n, s, loc + ["pattern"])
     _model(req.model, s, loc + ["model"])
     _stability(req.stability, s, loc + ["stability"])
+    if req.stability is None:  # bridge.thresholds runs the MSF of model and coupling (bridge.run_msf_engine)
+        _msf_cost(req.model, 81, 100.0, 1000.0, s, loc + ["model"])
 
 
-def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, model) -> None:
-    """Trajectory thresholds integrate about 3N nodes (controllers, quotient and every block twice) over
-    ``engine.trajectory.GRID`` eta lanes in their first pass, once per seed: priced like a simulation of
-    that size at the model's step (the time limit, settings.thresholds_timeout, bounds the refinement
-    rounds)."""
-    from engine.trajectory import GRID, seed_tuple  # runs in the engine pool (bridge.thresholds)
+def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pattern, model, gamma,
+                          eta_max: float, default: str = "") -> None:
+    """Price ``engine.trajectory.trajectory_thresholds`` with ``engine.cost.thresholds_cost`` at this eta_max
+    (the request's, or ``default`` says how it was derived) and refuse it beyond MAX_STEPS,
+    MAX_SIM_NODE_STEPS or THRESHOLDS_TIMEOUT, naming the field that set the price: eta_max or epsilon when
+    they shrank the step, else t_measure. The first pass (GRID etas) and one refined bracket per round
+    (REFINE etas) are priced, once per seed; further brackets are bounded by THRESHOLDS_TIMEOUT."""
+    from engine import cost
+    from engine.trajectory import GRID, REFINE, seed_tuple  # runs in the engine pool (bridge.thresholds)
 
     nseeds = len(seed_tuple(req.seed_list()))  # the seeds that run: the request's, else the engine's default
     _seeds(nseeds, s, ["body", "seeds"])
-    loc = ["body", "t_measure"]
-    steps = (req.t_transient + req.t_measure) / (1.0 if model.discrete else model.dt)
-    if steps > s.max_steps:
-        raise LimitExceeded(loc, f"(t_transient + t_measure) / dt = {steps:.3g} steps of dt = {model.dt:g} "
-                                 f"exceeds the limit of {s.max_steps} {_setting('max_steps')}")
-    work = 3 * network.num_nodes * steps * GRID * nseeds
-    if work > s.max_sim_node_steps:
-        raise LimitExceeded(loc, f"about 3 x {network.num_nodes} nodes x {steps:.3g} steps x {GRID} eta lanes x "
-                                 f"{nseeds} seeds = "
-                                 f"{work:.3g} node-steps exceeds the limit of {s.max_sim_node_steps:.3g} "
-                                 f"{_setting('max_sim_node_steps')}")
+    dt = cost.thresholds_step(network, model, gamma, epsilon=req.epsilon, eta_max=eta_max)
+    d = 2.0 * cost.max_degree(network)
+    if model.discrete or dt >= model.dt:
+        loc, why = ["body", "t_measure"], ""
+    else:
+        loc = ["body", "eta_max" if eta_max >= d else "epsilon"]
+        why = (f" (the step rule dt = min(model.dt, 2/(eps (2 d_max + eta_max) ||Gamma||)) at epsilon = "
+               f"{req.epsilon:g}, eta_max = {eta_max:g}{default})")
+    steps = (req.t_transient + req.t_measure) / dt
+    if not steps <= s.max_steps:
+        shown = f"{steps:.3g}" if math.isfinite(steps) else "too many"
+        raise LimitExceeded(loc, f"(t_transient + t_measure) / dt = {shown} steps of dt = {dt:.3g}{why} exceeds "
+                                 f"the limit of {s.max_steps} {_setting('max_steps')}")
+    lanes = GRID + 2 * REFINE  # trajectory_thresholds' default two rounds
+    c = cost.thresholds_cost(network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max,
+                             t_transient=req.t_transient, t_measure=req.t_measure, seeds=nseeds, lanes=lanes,
+                             max_steps=s.max_steps)
+    size = (f"(2 x {network.num_nodes} nodes + {pattern.num_clusters} clusters) x {c.steps} steps of dt = "
+            f"{c.dt:.3g}{why} x {lanes} eta lanes x {nseeds} seeds")
+    if c.node_steps > s.max_sim_node_steps:
+        raise LimitExceeded(loc, f"{size} = {c.node_steps:.3g} node-steps exceeds the limit of "
+                                 f"{s.max_sim_node_steps:.3g} {_setting('max_sim_node_steps')}")
+    seconds = c.seconds * s.cost_factor
+    if seconds > s.thresholds_timeout:
+        raise LimitExceeded(loc, f"{size}: about {seconds:.3g} s of one core exceeds the time limit of "
+                                 f"{s.thresholds_timeout:g} s {_setting('thresholds_timeout')}")
 
 
 def check_simulation(req: wire.SimulationRequest, s: Settings) -> None:
@@ -213,7 +234,7 @@ def check_simulation_cost(req: wire.SimulationRequest, s: Settings, network, pat
         if req.sample_every is not None and req.sample_every < dt:
             raise LimitExceeded(["body", "sample_every"], f"must be at least the step dt = {dt:.3g} that this run "
                                                           "takes (a sample is taken between steps)")
-        spp = max(1, round(sample_every(req, model.discrete) / dt))
+        spp = max(1, round(min(sample_every(req, model.discrete) / dt, steps)))
         if steps / spp > s.max_samples:
             raise LimitExceeded(["body", "sample_every"], f"{steps / spp:.3g} samples exceeds the limit of "
                                                           f"{s.max_samples} per run {_setting('max_samples')}")

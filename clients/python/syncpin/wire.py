@@ -22,6 +22,7 @@ import math
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 __all__ = [
     "API_VERSION",
@@ -49,10 +50,58 @@ MAX_EXPRESSION = 4_000
 MAX_STATE = 32
 MAX_PARAMS = 64
 
+# Ranges of the numbers a request gives: wide enough for any physical scale, narrow enough that the sums,
+# products and quotients the engine forms from two or three of them (a degree times a gain times a coupling,
+# a time over a step) stay finite in double precision.
+MAX_MAGNITUDE = 1e12
+"""Largest magnitude of a weight, an entry of Gamma, a model parameter, epsilon, eta, sigma, a noise level."""
+MAX_TIME = 1e9
+"""Largest time of a request (t_transient, t_measure, dt, sample_every, run_transient): time units, or
+iterations of a map. The service's cost limits refuse far less (setting MAX_STEPS)."""
+MAX_SEED = 2**32 - 1
+
+
+def _show(x: float) -> str:
+    return str(x) if isinstance(x, int) or float(f"{x:g}") != x else f"{x:g}"
+
+
+def Range(lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False, integer: bool = False):
+    """A number in [lo, hi] (``lo_open``/``hi_open``: that end excluded), an integer when ``integer``.
+
+    Booleans and strings are refused (strict); a number outside the range, infinite, NaN or too large for a
+    double (``1e400``, ``10^400`` for a float) is a 422 whose message names the range, e.g. ``must be a finite
+    number in (0, 1e+12]``. The JSON schema carries the range (minimum/maximum, exclusive where open)."""
+    text = f"{'(' if lo_open else '['}{_show(lo)}, {_show(hi)}{')' if hi_open else ']'}"
+    what = "an integer" if integer else "a finite number"
+
+    def check(v):
+        if not (lo < v if lo_open else lo <= v) or not (v < hi if hi_open else v <= hi):  # NaN fails both
+            raise PydanticCustomError("out_of_range", "must be {what} in {range}", {"what": what, "range": text})
+        return v
+
+    schema = {"exclusiveMinimum" if lo_open else "minimum": lo, "exclusiveMaximum" if hi_open else "maximum": hi}
+    if integer:
+        return Annotated[int, Field(strict=True, json_schema_extra=schema), AfterValidator(check)]
+    return Annotated[float, Field(strict=True, allow_inf_nan=True, json_schema_extra=schema), AfterValidator(check)]
+
+
 Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
 """A finite JSON number (integers accepted, booleans and strings rejected)."""
-Positive = Annotated[float, Field(allow_inf_nan=False, strict=True, gt=0)]
-NonNegative = Annotated[float, Field(allow_inf_nan=False, strict=True, ge=0)]
+
+
+def _listed(lo: float, hi: float):
+    """An entry of a bulk list (an edge, an adjacency row): finite here, its range checked by the list's own
+    validator in one pass (a validator per entry would double the parse of a large network)."""
+    return Annotated[float, Field(allow_inf_nan=False, strict=True, json_schema_extra={"minimum": lo, "maximum": hi})]
+Magnitude = Range(-MAX_MAGNITUDE, MAX_MAGNITUDE)
+"""A signed physical value: an entry of Gamma, a model parameter, an end of a stable interval."""
+Positive = Range(0.0, MAX_MAGNITUDE, lo_open=True)
+NonNegative = Range(0.0, MAX_MAGNITUDE)
+Time = Range(0.0, MAX_TIME)
+PositiveTime = Range(0.0, MAX_TIME, lo_open=True)
+Fraction = Range(0.0, 1.0, hi_open=True)
+Index = Range(0, MAX_NODES - 1, integer=True)
+"""An index into the clusters or the factors of a pattern."""
 NodeId = Annotated[int, Field(strict=True, ge=0, lt=MAX_NODES)]
 Name = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_NAME, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
 Expression = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_EXPRESSION)]
@@ -70,7 +119,7 @@ class _Response(BaseModel):
 
 # --------------------------------------------------------------------------------------------- inputs
 
-Edge = Annotated[list[Finite], Field(min_length=2, max_length=3)]
+Edge = Annotated[list[_listed(0, MAX_MAGNITUDE)], Field(min_length=2, max_length=3)]
 """``[i, j]`` (weight 1) or ``[i, j, w]`` with w > 0; undirected, each pair once."""
 
 
@@ -85,9 +134,9 @@ class Network(_Request):
     of close weights join one class).
     """
 
-    num_nodes: Annotated[int, Field(strict=True, ge=1, le=MAX_NODES)] | None = None
+    num_nodes: Range(1, MAX_NODES, integer=True) | None = None
     edges: Annotated[list[Edge], Field(max_length=MAX_LIST)] | None = None
-    adjacency: Annotated[list[Annotated[list[Finite], Field(max_length=MAX_NODES)]],
+    adjacency: Annotated[list[Annotated[list[_listed(-MAX_MAGNITUDE, MAX_MAGNITUDE)], Field(max_length=MAX_NODES)]],
                          Field(min_length=1, max_length=MAX_NODES)] | None = None
     require_connected: StrictBool = Field(
         default=False, description="refuse a disconnected network (the 422 names its components)")
@@ -97,7 +146,7 @@ class Network(_Request):
     self_loops: Literal["refuse", "drop"] = Field(
         default="refuse", description="self-loops (an [i, i, w] edge or a nonzero adjacency diagonal): refuse, "
                                       "or drop them (a self-loop has no effect on a Laplacian)")
-    weight_tolerance: Annotated[float, Field(allow_inf_nan=False, strict=True, ge=0, lt=1)] = Field(
+    weight_tolerance: Fraction = Field(
         default=0.0, description="relative tolerance under which weights count as equal in the symmetry search "
                                  "and the admissibility checks (0: exact); spectra use the weights as given")
 
@@ -108,11 +157,20 @@ class Network(_Request):
             return edges
         for k, edge in enumerate(edges):
             i, j = edge[0], edge[1]
-            if i != int(i) or j != int(j) or i < 0 or j < 0:
-                raise ValueError(f"edge {k}: node ids must be non-negative integers, got {edge[:2]}")
-            if len(edge) == 3 and not edge[2] > 0:
-                raise ValueError(f"edge {k}: weight must be > 0, got {edge[2]}")
+            if i != int(i) or j != int(j) or not 0 <= i < MAX_NODES or not 0 <= j < MAX_NODES:
+                raise ValueError(f"edge {k}: node ids must be integers in [0, {MAX_NODES - 1}], got {edge[:2]}")
+            if len(edge) == 3 and not 0 < edge[2] <= MAX_MAGNITUDE:
+                raise ValueError(f"edge {k}: weight must be in (0, {MAX_MAGNITUDE:g}], got {edge[2]:g}")
         return edges
+
+    @field_validator("adjacency")
+    @classmethod
+    def _adjacency_range(cls, rows: list[list[float]] | None) -> list[list[float]] | None:
+        for i, row in enumerate(rows or []):
+            if row and not -MAX_MAGNITUDE <= min(row) <= max(row) <= MAX_MAGNITUDE:  # one pass in C per row
+                j = next(j for j, v in enumerate(row) if abs(v) > MAX_MAGNITUDE)
+                raise ValueError(f"entry [{i}][{j}] must be in [{-MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
+        return rows
 
     @model_validator(mode="after")
     def _one_form(self) -> "Network":
@@ -170,7 +228,7 @@ class FactorChoice(_Request):
     """One factor's pattern: ``clusters`` partition the factor's support (``symmetry.factors[factor]``), e.g.
     one of the patterns ``POST /v1/patterns`` lists for it."""
 
-    factor: Annotated[int, Field(strict=True, ge=0)]
+    factor: Index
     clusters: Annotated[list[Annotated[list[NodeId], Field(min_length=1, max_length=MAX_NODES)]],
                         Field(min_length=1, max_length=MAX_NODES)]
 
@@ -198,7 +256,7 @@ class Model(_Request):
     """
 
     name: Name
-    params: Annotated[dict[Name, Finite], Field(max_length=MAX_PARAMS)] = Field(default_factory=dict)
+    params: Annotated[dict[Name, Magnitude], Field(max_length=MAX_PARAMS)] = Field(default_factory=dict)
     state: Annotated[list[Name], Field(min_length=1, max_length=MAX_STATE)] | None = None
     rhs: Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_STATE)] | None = None
     discrete: StrictBool = False
@@ -213,11 +271,11 @@ class Model(_Request):
         return self
 
 
-Coupling = Annotated[list[Annotated[list[Finite], Field(min_length=1, max_length=MAX_STATE)]],
+Coupling = Annotated[list[Annotated[list[Magnitude], Field(min_length=1, max_length=MAX_STATE)]],
                      Field(min_length=1, max_length=MAX_STATE)]
 """Γ with H(x) = Γx; ``Γ[i][j] = 1``: component j of the sender drives component i of the receiver."""
 
-Interval = Annotated[list[Union[Finite, None]], Field(min_length=2, max_length=2)]
+Interval = Annotated[list[Union[NonNegative, None]], Field(min_length=2, max_length=2)]
 """``[lo, hi]`` with ``hi = null`` for +∞."""
 
 
@@ -267,10 +325,10 @@ class MSFRequest(_Request):
     coupling: Coupling
     sigma_range: Annotated[list[NonNegative], Field(min_length=2, max_length=2)] = Field(
         default_factory=lambda: [0.0, 20.0])
-    num_points: Annotated[int, Field(strict=True, ge=2, le=100_000)] = 81
-    t_transient: NonNegative = 100.0
-    t_measure: Positive = 1000.0
-    seed: Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)] = 0
+    num_points: Range(2, 100_000, integer=True) = 81
+    t_transient: Time = 100.0
+    t_measure: PositiveTime = 1000.0
+    seed: Range(0, MAX_SEED, integer=True) = 0
 
     @field_validator("sigma_range")
     @classmethod
@@ -280,7 +338,7 @@ class MSFRequest(_Request):
         return r
 
 
-Seed = Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)]
+Seed = Range(0, MAX_SEED, integer=True)
 MAX_SEEDS = 64
 
 
@@ -302,8 +360,7 @@ class Control(_Request):
     C (eq. 3). An eta sweep sweeps the common eta of the listed clusters."""
 
     eta: Union[NonNegative, Annotated[list[NonNegative], Field(min_length=1, max_length=MAX_NODES)]]
-    clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
-        | None = None
+    clusters: Annotated[list[Index], Field(min_length=1, max_length=MAX_NODES)] | None = None
 
     @model_validator(mode="after")
     def _one_form(self) -> "Control":
@@ -340,10 +397,10 @@ class SimulationRequest(_Request):
     control: Control | None = None
     sweep: Sweep | None = None
     stability: Stability | None = None
-    t_transient: NonNegative = 100.0
-    t_measure: Positive = 500.0
-    dt: Positive | None = Field(default=None, description="RK4 step; default: the engine's step rule")
-    sample_every: Positive | None = Field(
+    t_transient: Time = 100.0
+    t_measure: PositiveTime = 500.0
+    dt: PositiveTime | None = Field(default=None, description="RK4 step; default: the engine's step rule")
+    sample_every: PositiveTime | None = Field(
         default=None, description="time between sample events of a single run; default (t_transient + t_measure)/500")
     seed: Seed = 0
     seeds: Seeds | None = Field(
@@ -351,7 +408,7 @@ class SimulationRequest(_Request):
         "stream per seed (their `seed` field) and the measured thresholds are the median over the seeds, "
         "with `spread` [min, max]; instead of `seed`")
     noise: NonNegative = 0.0
-    mismatch: NonNegative = 0.0
+    mismatch: Fraction = 0.0
     tolerance: Positive | None = Field(
         default=None, description="errors below this (units of the observed state component) count as locked; "
         "default: 0.005 x the attractor's scale measured in the same run (its mean absolute difference)")
@@ -408,8 +465,8 @@ class ThresholdsRequest(_Request):
                                   "model and coupling (eq. 10)")
     eta_max: Positive | None = Field(
         default=None, description="top of the eta grid; default 1.5 x the paper's eta_control + 1")
-    t_transient: NonNegative = 100.0
-    t_measure: Positive = 400.0
+    t_transient: Time = 100.0
+    t_measure: PositiveTime = 400.0
     seed: Seed | None = Field(default=None, description="one random start; instead of `seeds`")
     seeds: Seeds | None = Field(
         default=None, description="random starts (initial conditions, perturbation directions): the exponents "
@@ -418,14 +475,13 @@ class ThresholdsRequest(_Request):
     decay_rate: NonNegative = Field(
         default=0.0, description="thresholds where the largest exponent falls below -decay_rate; 0 is the "
                                  "stability boundary (`finite_time` reads the rate of a simulation run)")
-    tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
+    tolerance: Range(0.0, 1.0, lo_open=True, hi_open=True) = Field(
         default=0.005, description="relative lock tolerance: the quotient counts as locked to its controllers "
         "below tolerance x their attractor's scale (engine.simulate's default, 0.005)")
-    run_transient: Positive | None = Field(
+    run_transient: PositiveTime | None = Field(
         default=100.0, description="`finite_time` predicts a simulation with this transient and `tolerance`: "
         "the thresholds where the exponents fall below -ln(1/tolerance)/run_transient; null: not read")
-    clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
-        | None = Field(default=None, description="partial control: pin only these clusters (at the eta of the "
+    clusters: Annotated[list[Index], Field(min_length=1, max_length=MAX_NODES)] | None = Field(default=None, description="partial control: pin only these clusters (at the eta of the "
                                                  "grid); default every cluster")
 
     @model_validator(mode="after")
@@ -532,10 +588,9 @@ class PatternsRequest(_Request):
     network: Network
     stability: Stability | None = None
     epsilon: Positive | None = None
-    limit: Annotated[int, Field(strict=True, ge=1, le=1000)] = 10
+    limit: Range(1, 1000, integer=True) = 10
     cursor: Annotated[str, Field(strict=True, min_length=1, max_length=64)] | None = None
-    factors: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
-        | None = Field(default=None, description="only these factors (indices into symmetry.factors)")
+    factors: Annotated[list[Index], Field(min_length=1, max_length=MAX_NODES)] | None = Field(default=None, description="only these factors (indices into symmetry.factors)")
 
 
 class PatternsEntry(_Response):
