@@ -342,12 +342,17 @@ def default_eta_max(analysis) -> float | None:
     return 1.5 * float(analysis.eta_control) + 1.0
 
 
-def finite_time_rate(t_transient: float, tolerance: float) -> float:
+def finite_time_rate(t_transient: float, tolerance: float, field: str = "t_transient") -> float:
     """The decay rate a perturbation of the attractor's size needs to fall below ``tolerance`` (relative to
-    that size) within ``t_transient``: ``ln(1/tolerance) / t_transient`` (module docstring)."""
+    that size) within ``t_transient``: ``ln(1/tolerance) / t_transient`` (module docstring). InvalidInput on
+    ``field`` (the transient's name in the caller's request) when that overflows."""
     if not (0 < tolerance < 1) or not t_transient > 0:
         raise InvalidInput("tolerance", "needs 0 < tolerance < 1 and t_transient > 0")
-    return math.log(1.0 / tolerance) / t_transient
+    rate = -math.log(tolerance) / t_transient
+    if not math.isfinite(rate):
+        raise InvalidInput(field, f"ln(1/tolerance) / {field} = {-math.log(tolerance):.3g} / {t_transient:g} "
+                                  f"overflows double precision: {field} is too small")
+    return rate
 
 
 def _stable_run(stable: np.ndarray) -> tuple[int, int] | None:
@@ -489,12 +494,11 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         mean, se = _combine([g[0] for g in got], [g[1] for g in got])
         return mean, se, np.array([g[2] for g in got])  # quotient: (S, L)
 
+    rates = [float(decay_rate)] if run_transient is None else [
+        float(decay_rate), finite_time_rate(run_transient, tolerance, field="run_transient")]
     etas = np.linspace(0.0, float(eta_max), int(grid))
     window = float(etas[1] - etas[0]) if etas.size > 1 else float(eta_max)
     mean, se, quot = run(etas)
-
-    rates = [float(decay_rate)] if run_transient is None else [float(decay_rate),
-                                                                finite_time_rate(run_transient, tolerance)]
 
     def curves(mean, se, rate):
         mean = mean + rate

@@ -5,7 +5,8 @@ from __future__ import annotations
 import re
 
 MAX_MSG = 300
-PATTERN_TAGS = ("orbits", "subgroup", "clusters", "equitable")
+PATTERN_TAGS = ("orbits", "subgroup", "clusters", "equitable", "factors")
+UNION_TAG = re.compile(r"[\[\](),]")
 
 
 def item(loc: list, msg: str, type_: str = "value_error") -> dict:
@@ -20,8 +21,11 @@ def from_pydantic(errors: list[dict], root: tuple = ()) -> list[dict]:
     out = []
     for e in errors[:50]:
         loc = list(root) + list(e.get("loc", ()))
-        # The tag of the pattern union (e.g. 'subgroup') adds no information: the kind is in the body.
-        loc = [x for i, x in enumerate(loc) if not (x in PATTERN_TAGS and i > 0 and loc[i - 1] == "pattern")]
+        # The tag of the pattern union (e.g. 'subgroup') adds no information: the kind is in the body; nor do
+        # the tags pydantic gives the members of other unions ('list[int]', 'function-after[check(), float]'),
+        # which no field or parameter name (an identifier) looks like.
+        loc = [x for i, x in enumerate(loc) if not (x in PATTERN_TAGS and i > 0 and loc[i - 1] == "pattern")
+               and not (isinstance(x, str) and UNION_TAG.search(x))]
         msg = e.get("msg", "invalid")
         if e.get("type") == "json_invalid":
             msg = "the body is not valid JSON"
