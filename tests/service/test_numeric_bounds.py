@@ -350,7 +350,8 @@ MODEL = '"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 
      ["body", "sample_every"], "(0, 1e+09]"),
     ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 1e-300, "stability": {{"sigma_c": 1e308}}}}',
      ["body", "stability", "sigma_c"], "(0, 1e+12]"),
-    ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 1e-300, "stability": {{"sigma_c": 8}}}}',
+    # within the ranges, the prediction's sigma_c / epsilon (eqs. 12, 13) overflows: refused at submission
+    ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 5e-324, "stability": {{"sigma_c": 8}}}}',
      ["body", "epsilon"], "overflows double precision"),
 ])
 def test_the_reported_requests_name_field_and_range(live_service, url, body, loc, says):

@@ -8,6 +8,8 @@ Conventions:
   ``{adjacency: [[...], ...]}``; W is its Laplacian, ``w_ii = -sum_j w_ij`` (paper, Sec. II);
 - every number is finite (NaN/inf are rejected on input and never sent on output); "no finite value" is
   ``null`` and ``reasons[field]`` says why;
+- every number of a request has a range (``Range``: MAX_TIME for times, MAX_MAGNITUDE for the rest), in the
+  JSON schema and in the 422 of a number outside it;
 - eigenvalues are listed in descending order (closest to 0 first);
 - requests are strict: unknown fields are rejected, strings are not numbers, booleans are not numbers.
 
@@ -83,10 +85,6 @@ def Range(lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False,
     if integer:
         return Annotated[int, Field(strict=True, json_schema_extra=schema), AfterValidator(check)]
     return Annotated[float, Field(strict=True, allow_inf_nan=True, json_schema_extra=schema), AfterValidator(check)]
-
-
-Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
-"""A finite JSON number (integers accepted, booleans and strings rejected)."""
 
 
 def _listed(lo: float, hi: float):
