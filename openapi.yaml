@@ -1749,8 +1749,6 @@ components:
           anyOf:
           - items:
               items:
-                maximum: 1000000000000.0
-                minimum: 0
                 type: number
               maxItems: 3
               minItems: 2
@@ -1764,8 +1762,6 @@ components:
           anyOf:
           - items:
               items:
-                maximum: 1000000000000.0
-                minimum: -1000000000000.0
                 type: number
               maxItems: 1000000
               type: array

@@ -58,10 +58,13 @@ def test_a_1000_value_sweep_to_4e4_is_refused_at_submission(client):
 
 
 def test_what_the_engine_would_refuse_later_is_refused_now(client):
-    # Issue 10: eta = 1e300 got a 202, then a failed job "needs 9000...(300 digits) steps".
+    # Issue 10: eta = 1e300 got a 202, then a failed job "needs 9000...(300 digits) steps". It is now out of
+    # eta's range (issue 20); the top of the range still costs too many steps of the step rule.
     r = client.post("/v1/simulations", json=_sim(control={"eta": 1e300}))
+    _refused(r, ["body", "control", "eta"], "[0, 1e+12]")
+    r = client.post("/v1/simulations", json=_sim(control={"eta": 1e12}))
     _refused(r, ["body", "control", "eta"], "MAX_STEPS")
-    r = client.post("/v1/simulations", json=_sim(epsilon=1e300, control={"eta": 1.0}))
+    r = client.post("/v1/simulations", json=_sim(epsilon=1e12, control={"eta": 1.0}))
     _refused(r, ["body", "control", "eta"], "MAX_STEPS")
     # weights: the same rule through d_max (1e140 is inside engine.network.WEIGHT_RANGE, so the step decides)
     heavy = {"num_nodes": 6, "edges": [[a, b, 1e140] for a, b, *_ in SIX_EDGES]}

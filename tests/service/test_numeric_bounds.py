@@ -302,7 +302,8 @@ def schema_numbers(schema: dict, defs: dict, path=()):
 
 def test_the_bodies_cover_every_numeric_field():
     """The bodies above reach every numeric field of every request model (a new field needs a body here),
-    and the JSON schema gives each a range."""
+    and the JSON schema gives each a range (but a network's edges and adjacency, whose weights the engine
+    checks against engine.network.WEIGHT_RANGE: the extremes above show those 422s too)."""
     for url, model in ENDPOINT_MODELS.items():
         schema = model.model_json_schema()
         wanted = set(schema_numbers(schema, schema.get("$defs", {})))
@@ -326,8 +327,15 @@ def test_the_bodies_cover_every_numeric_field():
 
     for url, model in ENDPOINT_MODELS.items():
         schema = model.model_json_schema()
-        unbounded = ranged(schema, schema.get("$defs", {}))
+        defs = dict(schema.get("$defs", {}))
+        network = defs.get("Network")  # its weights: engine.network.WEIGHT_RANGE (README, "Extreme numbers")
+        defs["Network"] = {}
+        unbounded = ranged(schema, defs)
         assert not unbounded, (url, unbounded[:3])
+        if network is not None:
+            assert [p for p in schema_numbers(network, defs) if p[0] not in ("edges", "adjacency")] == [
+                ("num_nodes",), ("weight_tolerance",)] and not ranged({"properties": {
+                    k: network["properties"][k] for k in ("num_nodes", "weight_tolerance")}}, defs)
 
 
 NET = '{"num_nodes": 4, "edges": [[0, 1], [1, 2], [2, 3], [3, 0]]}'

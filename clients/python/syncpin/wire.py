@@ -9,7 +9,8 @@ Conventions:
 - every number is finite (NaN/inf are rejected on input and never sent on output); "no finite value" is
   ``null`` and ``reasons[field]`` says why;
 - every number of a request has a range (``Range``: MAX_TIME for times, MAX_MAGNITUDE for the rest), in the
-  JSON schema and in the 422 of a number outside it;
+  JSON schema and in the 422 of a number outside it; the network's weights are the engine's to check
+  (``engine.network.WEIGHT_RANGE``);
 - eigenvalues are listed in descending order (closest to 0 first);
 - requests are strict: unknown fields are rejected, strings are not numbers, booleans are not numbers.
 
@@ -87,10 +88,12 @@ def Range(lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False,
     return Annotated[float, Field(strict=True, allow_inf_nan=True, json_schema_extra=schema), AfterValidator(check)]
 
 
-def _listed(lo: float, hi: float):
-    """An entry of a bulk list (an edge, an adjacency row): finite here, its range checked by the list's own
-    validator in one pass (a validator per entry would double the parse of a large network)."""
-    return Annotated[float, Field(allow_inf_nan=False, strict=True, json_schema_extra={"minimum": lo, "maximum": hi})]
+Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
+"""A finite JSON number (integers accepted, booleans and strings rejected): an entry of an edge or of an
+adjacency row, whose range the engine checks (``engine.network.WEIGHT_RANGE``, weights and weighted degrees in
+[1e-150, 1e150], a 422 naming the edge)."""
+
+
 Magnitude = Range(-MAX_MAGNITUDE, MAX_MAGNITUDE)
 """A signed physical value: an entry of Gamma, a model parameter, an end of a stable interval."""
 Positive = Range(0.0, MAX_MAGNITUDE, lo_open=True)
@@ -117,7 +120,7 @@ class _Response(BaseModel):
 
 # --------------------------------------------------------------------------------------------- inputs
 
-Edge = Annotated[list[_listed(0, MAX_MAGNITUDE)], Field(min_length=2, max_length=3)]
+Edge = Annotated[list[Finite], Field(min_length=2, max_length=3)]
 """``[i, j]`` (weight 1) or ``[i, j, w]`` with w > 0; undirected, each pair once."""
 
 
@@ -134,7 +137,7 @@ class Network(_Request):
 
     num_nodes: Range(1, MAX_NODES, integer=True) | None = None
     edges: Annotated[list[Edge], Field(max_length=MAX_LIST)] | None = None
-    adjacency: Annotated[list[Annotated[list[_listed(-MAX_MAGNITUDE, MAX_MAGNITUDE)], Field(max_length=MAX_NODES)]],
+    adjacency: Annotated[list[Annotated[list[Finite], Field(max_length=MAX_NODES)]],
                          Field(min_length=1, max_length=MAX_NODES)] | None = None
     require_connected: StrictBool = Field(
         default=False, description="refuse a disconnected network (the 422 names its components)")
@@ -157,18 +160,9 @@ class Network(_Request):
             i, j = edge[0], edge[1]
             if i != int(i) or j != int(j) or not 0 <= i < MAX_NODES or not 0 <= j < MAX_NODES:
                 raise ValueError(f"edge {k}: node ids must be integers in [0, {MAX_NODES - 1}], got {edge[:2]}")
-            if len(edge) == 3 and not 0 < edge[2] <= MAX_MAGNITUDE:
-                raise ValueError(f"edge {k}: weight must be in (0, {MAX_MAGNITUDE:g}], got {edge[2]:g}")
+            if len(edge) == 3 and not edge[2] > 0:
+                raise ValueError(f"edge {k}: weight must be > 0, got {edge[2]}")
         return edges
-
-    @field_validator("adjacency")
-    @classmethod
-    def _adjacency_range(cls, rows: list[list[float]] | None) -> list[list[float]] | None:
-        for i, row in enumerate(rows or []):
-            if row and not -MAX_MAGNITUDE <= min(row) <= max(row) <= MAX_MAGNITUDE:  # one pass in C per row
-                j = next(j for j, v in enumerate(row) if abs(v) > MAX_MAGNITUDE)
-                raise ValueError(f"entry [{i}][{j}] must be in [{-MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
-        return rows
 
     @model_validator(mode="after")
     def _one_form(self) -> "Network":
