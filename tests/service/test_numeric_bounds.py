@@ -73,6 +73,8 @@ BASES = [
 #: One test service with the default limits, made 100 times stricter by COST_FACTOR (see the module
 #: docstring); a high admission budget so that a slow request never turns the next into a 503.
 SERVICE_SETTINGS = {"cost_factor": 100, "admission_budget": 1e6, "workers": 1}
+#: Seconds a request may take (a kernel compile included): more is a request the cost model let through.
+TIMEOUT = 60.0
 
 
 class Raw(str):
@@ -177,7 +179,7 @@ def service(tmp_path_factory):
     except Exception:
         svc.kill()
         raise
-    with httpx.Client(base_url=svc.url, timeout=httpx.Timeout(90.0)) as client:
+    with httpx.Client(base_url=svc.url, timeout=httpx.Timeout(TIMEOUT)) as client:
         client.jobs = []  # accepted simulations, checked at the end of each test
         yield client
     svc.stop()
@@ -240,18 +242,20 @@ def finish(client: httpx.Client, timeout: float = 180.0) -> list[str]:
 
 def test_every_numeric_field_takes_every_extreme(service):
     failures = []
-    for method, url, base, path in CASES:
-        for token in EXTREMES:
-            if method == "GET":
-                body, where = {**base, path[0]: token}, ("query",) + path
-                what = f"GET {url}?{path[0]}={token[:12]}"
-            else:
-                body, where = replaced(base, path, Raw(token)), path
-                what = f"{url} {'.'.join(map(str, path))} = {token[:12]}"
-            try:
-                check(service, send(service, method, url, body), what, where)
-            except AssertionError as exc:
-                failures.append(str(exc)[:400])
+    for method, url, base, path, token in ((*case, token) for case in CASES for token in EXTREMES):
+        if method == "GET":
+            body, where = {**base, path[0]: token}, ("query",) + path
+            what = f"GET {url}?{path[0]}={token[:12]}"
+        else:
+            body, where = replaced(base, path, Raw(token)), path
+            what = f"{url} {'.'.join(map(str, path))} = {token[:12]}"
+        try:
+            check(service, send(service, method, url, body), what, where)
+        except AssertionError as exc:
+            failures.append(str(exc)[:400])
+        except httpx.TimeoutException:  # the engine process is stuck on it: the rest would queue behind
+            failures.append(f"{what}: no answer in {TIMEOUT:g} s")
+            break
     failures += finish(service)
     assert not failures, f"{len(failures)} failures:\n" + "\n".join(failures)
 
