@@ -180,13 +180,20 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pat
                              max_steps=s.max_steps)
     size = (f"(2 x {network.num_nodes} nodes + {pattern.num_clusters} clusters) x {c.steps} steps of dt = "
             f"{c.dt:.3g}{why} x {lanes} eta lanes x {nseeds} seeds")
+    _within(c, size, loc, s, s.thresholds_timeout, "thresholds_timeout")
+
+
+def _within(c, size: str, loc: list, s: Settings, max_seconds: float, setting: str) -> float:
+    """Refuse a job priced by ``engine.cost`` (``c``, described by ``size``) beyond MAX_SIM_NODE_STEPS, or
+    beyond ``max_seconds`` (the setting ``setting``) of estimated time on this machine; returns that time."""
     if c.node_steps > s.max_sim_node_steps:
         raise LimitExceeded(loc, f"{size} = {c.node_steps:.3g} node-steps exceeds the limit of "
                                  f"{s.max_sim_node_steps:.3g} {_setting('max_sim_node_steps')}")
     seconds = c.seconds * s.cost_factor
-    if seconds > s.thresholds_timeout:
-        raise LimitExceeded(loc, f"{size}: about {seconds:.3g} s of one core exceeds the time limit of "
-                                 f"{s.thresholds_timeout:g} s {_setting('thresholds_timeout')}")
+    if seconds > max_seconds:
+        raise LimitExceeded(loc, f"{size}: about {seconds:.3g} s of one core exceeds the limit of "
+                                 f"{max_seconds:g} s {_setting(setting)}")
+    return seconds
 
 
 def check_simulation(req: wire.SimulationRequest, s: Settings) -> None:
@@ -245,13 +252,7 @@ def check_simulation_cost(req: wire.SimulationRequest, s: Settings, network, pat
                              max_steps=s.max_steps, max_samples=s.max_samples)
     size = (f"{c.units} nodes and controllers x {c.steps} steps of dt = {c.dt:.3g}{why} x {c.runs} runs "
             "(sweep values x seeds)")
-    if c.node_steps > s.max_sim_node_steps:
-        raise LimitExceeded(loc, f"{size} = {c.node_steps:.3g} node-steps exceeds the limit of "
-                                 f"{s.max_sim_node_steps:.3g} {_setting('max_sim_node_steps')}")
-    seconds = c.seconds * s.cost_factor
-    if seconds > s.max_job_seconds:
-        raise LimitExceeded(loc, f"{size}: about {seconds:.3g} s of one core exceeds the limit of "
-                                 f"{s.max_job_seconds:g} s {_setting('max_job_seconds')}")
+    seconds = _within(c, size, loc, s, s.max_job_seconds, "max_job_seconds")
     return {"dt": c.dt, "node_steps": c.node_steps, "seconds": seconds}
 
 

@@ -86,3 +86,25 @@ def test_the_estimate_is_the_benchmarks_calibration():
                              t_transient=0.0, t_measure=1000.0)
     assert c.seconds / c.units == pytest.approx(4.6e-3, rel=0.03)
     assert np.isfinite(c.seconds)
+
+
+def test_thresholds_are_priced_at_their_eta_max_never_below_the_work(nepal):
+    """engine.cost.thresholds_cost (issue 18: /v1/thresholds priced by eta_max, seeds and blocks): its rows
+    are exactly the system engine.trajectory integrates, and its step never exceeds the one it takes."""
+    from engine.trajectory import _system, trajectory_thresholds
+
+    net, pat = nepal
+    gamma = np.array(X_TO_Y, dtype=float)
+    assert _system(net, pat).num_nodes == 2 * net.num_nodes + pat.num_clusters
+    for eta_max in (5.0, 1000.0):
+        r = trajectory_thresholds(net, pat, LORENZ, gamma, 0.3, eta_max=eta_max, t_transient=0.5, t_measure=2.5,
+                                  seeds=(0,), rounds=0, run_transient=None)
+        step = cost.thresholds_step(net, LORENZ, gamma, epsilon=0.3, eta_max=eta_max)
+        assert step <= r.dt
+    c = cost.thresholds_cost(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1000.0, t_transient=0.5, t_measure=2.5,
+                             seeds=8, lanes=33)
+    assert c.units == 2 * 15 + 5 and c.runs == 33 * 8 and c.steps == round(3.0 / c.dt)
+    # the step shrinks as eta_max grows: eta_max = 1e6 costs about 1000 times the steps of eta_max = 1e3
+    big = cost.thresholds_cost(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1e6, t_transient=0.5, t_measure=2.5,
+                               seeds=8, lanes=33)
+    assert big.steps > 500 * c.steps
