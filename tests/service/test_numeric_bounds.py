@@ -157,13 +157,15 @@ def variants(base: dict):
 
 
 def _cases():
-    """(method, url, body, path): each numeric field of each endpoint once, in the first body that has it."""
+    """(method, url, body, path): each numeric field of each endpoint (a sweep and a single run apart) once,
+    in the first body that has it."""
     seen, out = set(), []
     for method, url, first in BASES:
         for base in variants(first):
             for path in numeric_leaves(base):
-                if (url, field_key(path)) not in seen:
-                    seen.add((url, field_key(path)))
+                key = (url, "sweep" in base, field_key(path))  # a sweep runs other code than a single run
+                if key not in seen:
+                    seen.add(key)
                     out.append((method, url, base, path))
     return out
 
@@ -365,6 +367,10 @@ MODEL = '"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 
     # within the ranges, the prediction's sigma_c / epsilon (eqs. 12, 13) overflows: refused at submission
     ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 5e-324, "stability": {{"sigma_c": 8}}}}',
      ["body", "epsilon"], "overflows double precision"),
+    # and the decay rate ln(1/0.005) / t_transient of an eta sweep's trajectory prediction
+    ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 1, "t_transient": 5e-324, "control": {{"eta": 1}}, '
+                        f'"sweep": {{"parameter": "eta", "values": [1, 2]}}}}', ["body", "t_transient"],
+     "overflows double precision"),
 ])
 def test_the_reported_requests_name_field_and_range(live_service, url, body, loc, says):
     """The requests of issue 20 that gave a 500 (or a job that failed after its 202), and issue 18's
