@@ -57,7 +57,8 @@ MAX_PARAMS = 64
 # products and quotients the engine forms from two or three of them (a degree times a gain times a coupling,
 # a time over a step) stay finite in double precision.
 MAX_MAGNITUDE = 1e12
-"""Largest magnitude of a weight, an entry of Gamma, a model parameter, epsilon, eta, sigma, a noise level."""
+"""Largest magnitude of an entry of Gamma, a model parameter, epsilon, eta, sigma, a noise level (a network's
+weights are checked by the engine against engine.network.WEIGHT_RANGE)."""
 MAX_TIME = 1e9
 """Largest time of a request (t_transient, t_measure, dt, sample_every, run_transient): time units, or
 iterations of a map. The service's cost limits refuse far less (setting MAX_STEPS)."""
@@ -92,8 +93,6 @@ Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
 """A finite JSON number (integers accepted, booleans and strings rejected): an entry of an edge or of an
 adjacency row, whose range the engine checks (``engine.network.WEIGHT_RANGE``, weights and weighted degrees in
 [1e-150, 1e150], a 422 naming the edge)."""
-
-
 Magnitude = Range(-MAX_MAGNITUDE, MAX_MAGNITUDE)
 """A signed physical value: an entry of Gamma, a model parameter, an end of a stable interval."""
 Positive = Range(0.0, MAX_MAGNITUDE, lo_open=True)
