@@ -1037,7 +1037,8 @@ components:
           default: null
         epsilon:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -1148,10 +1149,12 @@ components:
       properties:
         eta:
           anyOf:
-          - minimum: 0
+          - maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           - items:
-              minimum: 0
+              maximum: 1000000000000.0
+              minimum: 0.0
               type: number
             maxItems: 1000000
             minItems: 1
@@ -1160,6 +1163,7 @@ components:
         clusters:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
@@ -1259,6 +1263,7 @@ components:
         one of the patterns ``POST /v1/patterns`` lists for it.'
       properties:
         factor:
+          maximum: 999999
           minimum: 0
           title: Factor
           type: integer
@@ -1425,6 +1430,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -1435,7 +1442,8 @@ components:
           type: array
         sigma_range:
           items:
-            minimum: 0
+            maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           maxItems: 2
           minItems: 2
@@ -1449,12 +1457,14 @@ components:
           type: integer
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 1000.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         seed:
@@ -1639,6 +1649,8 @@ components:
           maxProperties: 64
           patternProperties:
             ^[A-Za-z_][A-Za-z0-9_]*$:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
           propertyNames:
             maxLength: 64
@@ -1827,8 +1839,8 @@ components:
           default: 0.0
           description: 'relative tolerance under which weights count as equal in the symmetry search and
             the admissibility checks (0: exact); spectra use the weights as given'
-          exclusiveMaximum: 1
-          minimum: 0
+          exclusiveMaximum: 1.0
+          minimum: 0.0
           title: Weight Tolerance
           type: number
       title: Network
@@ -2082,7 +2094,8 @@ components:
           default: null
         epsilon:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2104,6 +2117,7 @@ components:
         factors:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
@@ -2423,6 +2437,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -2432,7 +2448,8 @@ components:
           title: Coupling
           type: array
         epsilon:
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Epsilon
           type: number
         control:
@@ -2452,17 +2469,20 @@ components:
           default: null
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 500.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         dt:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2470,7 +2490,8 @@ components:
           title: Dt
         sample_every:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2499,17 +2520,20 @@ components:
           title: Seeds
         noise:
           default: 0.0
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Noise
           type: number
         mismatch:
           default: 0.0
-          minimum: 0
+          exclusiveMaximum: 1.0
+          minimum: 0.0
           title: Mismatch
           type: number
         tolerance:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2727,7 +2751,8 @@ components:
       properties:
         sigma_c:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2737,7 +2762,9 @@ components:
           - items:
               items:
                 anyOf:
-                - type: number
+                - maximum: 1000000000000.0
+                  minimum: 0.0
+                  type: number
                 - type: 'null'
               maxItems: 2
               minItems: 2
@@ -2757,6 +2784,8 @@ components:
           anyOf:
           - items:
               items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
                 type: number
               maxItems: 32
               minItems: 1
@@ -2824,7 +2853,8 @@ components:
           type: string
         values:
           items:
-            minimum: 0
+            maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           maxItems: 5000000
           minItems: 1
@@ -2907,6 +2937,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -2916,7 +2948,8 @@ components:
           title: Coupling
           type: array
         epsilon:
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000000.0
           title: Epsilon
           type: number
         stability:
@@ -2928,7 +2961,8 @@ components:
             and coupling (eq. 10)'
         eta_max:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2937,12 +2971,14 @@ components:
           title: Eta Max
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 400.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         seed:
@@ -2973,20 +3009,22 @@ components:
           default: 0.0
           description: thresholds where the largest exponent falls below -decay_rate; 0 is the stability
             boundary (`finite_time` reads the rate of a simulation run)
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Decay Rate
           type: number
         tolerance:
           default: 0.005
           description: 'relative lock tolerance: the quotient counts as locked to its controllers below
             tolerance x their attractor''s scale (engine.simulate''s default, 0.005)'
-          exclusiveMaximum: 1
-          exclusiveMinimum: 0
+          exclusiveMaximum: 1.0
+          exclusiveMinimum: 0.0
           title: Tolerance
           type: number
         run_transient:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: 100.0
@@ -2996,6 +3034,7 @@ components:
         clusters:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
