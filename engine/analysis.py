@@ -14,7 +14,7 @@ and, given the MSF's stable region and the coupling strength, the pinning streng
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.sparse as sp
@@ -28,51 +28,16 @@ from engine.modes import Modes, TransverseBlock, mode_spectra
 from engine.network import Network
 from engine.patterns import Pattern, equitable_pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
-from engine.thresholds import NEEDS_STABILITY, Stability, epsilon_intervals, eta_intervals, first_point, subtract
+from engine.thresholds import (BlockThreshold, ClusterThreshold, PatternThresholds, Stability, check_epsilon,
+                               pattern_thresholds)
 
 __all__ = ["Analysis", "BlockThreshold", "ClusterThreshold", "analyze"]
 
 
-@dataclass(frozen=True, eq=False)
-class BlockThreshold:
-    """Pinning strength that synchronises one transverse block (eq. 29), or None with the reason in
-    ``Analysis.reasons``."""
-
-    clusters: tuple
-    eta: float | None
-
-
-@dataclass(frozen=True, eq=False)
-class ClusterThreshold:
-    """Pinning strength that synchronises one cluster: eq. (29) for every finest transverse block touching
-    it at once (for a threshold MSF, the worst of those blocks). None with the reason in ``Analysis.reasons``."""
-
-    cluster: int
-    eta: float | None
-
-
-def _first_etas(magnitudes: list, stability: Stability, epsilon: float) -> list:
-    """``first_point(eta_intervals(m, stability, epsilon))`` for each array of ``magnitudes``.
-
-    A threshold MSF needs only the smallest ``|lambda|`` (eq. 29: ``sigma_c/eps - min |lambda|``, clipped at
-    0); other shapes go through :func:`eta_intervals`, once per distinct set of modes (finest blocks repeat).
-    """
-    if stability.sigma_c is not None:
-        low = stability.sigma_c / epsilon
-        return [max(low - float(np.min(np.abs(m))), 0.0) for m in magnitudes]
-    cache: dict = {}
-    out = []
-    for m in magnitudes:
-        key = np.unique(np.round(np.abs(m), 12)).tobytes()
-        if key not in cache:
-            cache[key] = first_point(eta_intervals(m, stability, epsilon))
-        out.append(cache[key])
-    return out
-
-
-@dataclass(frozen=True, eq=False)
-class Analysis:
-    """Result of :func:`analyze`. Attribute names are the wire fields of ``POST /v1/analyses``."""
+@dataclass(frozen=True, eq=False, kw_only=True)
+class Analysis(PatternThresholds):
+    """Result of :func:`analyze`: the pattern's thresholds (:class:`engine.thresholds.PatternThresholds`)
+    and what they come from. Attribute names are the wire fields of ``POST /v1/analyses``."""
 
     num_nodes: int
     num_edges: int
@@ -87,20 +52,9 @@ class Analysis:
     synchronous_eigenvalues: np.ndarray
     synchronous_eigenvalues_complete: bool
     control_eigenvalues: np.ndarray
-    lambda_min: float | None
-    lambda_s2: float | None
-    structurally_stable: bool | None
-    epsilon_window: tuple | None
-    eta_induce: float | None
-    eta_control: float | None
-    eta_induce_intervals: tuple | None
-    eta_control_intervals: tuple | None
-    block_thresholds: tuple
-    cluster_thresholds: tuple
     coupling_residual: float
     stability: Stability | None
     epsilon: float | None
-    reasons: dict = field(default_factory=dict)
 
 
 def _resolve_pattern(network: Network, pattern, symmetry: Symmetry) -> Pattern:
@@ -114,10 +68,6 @@ def _resolve_pattern(network: Network, pattern, symmetry: Symmetry) -> Pattern:
                                           f"the network has {network.num_nodes}")
         return pattern
     raise InvalidInput("pattern", f"unknown pattern {pattern!r}: use 'orbits', 'equitable' or a Pattern")
-
-
-def _as_tuple(intervals: list) -> tuple:
-    return tuple((float(lo), None if hi is None else float(hi)) for lo, hi in intervals)
 
 
 def _quotient_components(network: Network, pattern: Pattern) -> int:
@@ -179,11 +129,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         the cluster-level groups), ``block_thresholds`` eq. (29) for each, ``cluster_thresholds`` eq. (29)
         per non-trivial cluster over the blocks touching it. Every None comes with an entry in ``reasons``.
     """
-    if epsilon is not None:
-        if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not np.isfinite(epsilon) \
-                or epsilon <= 0:
-            raise InvalidInput("epsilon", f"must be a finite number > 0, got {epsilon!r}")
-        epsilon = float(epsilon)
+    epsilon = check_epsilon(epsilon)
     symmetry = symmetry or automorphisms(network)
     pattern = _resolve_pattern(network, pattern, symmetry)
     c = _control_matrix(network, pattern, sparse=True)
@@ -198,28 +144,16 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     finest = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero), b.complete)
                    for b in finest_blocks(network, pattern, blocks_b))
     transverse = (np.sort(np.concatenate([b.eigenvalues for b in finest]))[::-1] if finest else np.zeros(0))
-    reasons: dict[str, str] = {}
     components = network.num_components
     quotient = _quotient_components(network, pattern) if components > 1 else 1
-
-    if transverse.size:
-        lambda_min = float(np.min(np.abs(transverse)))
-    else:
-        lambda_min = None
-        reasons["lambda_min"] = "no transverse modes: every cluster has a single node"
     if quotient > 1:
-        lambda_s2 = 0.0  # D's zero eigenvalue has multiplicity `quotient`, whatever the rounding says
-        # (a partial spectrum ends with the most negative eigenvalue, which stays)
+        # D's zero eigenvalue has multiplicity `quotient`, whatever the rounding says (a partial spectrum
+        # ends with the most negative eigenvalue, which stays)
         sync[:quotient if modes.synchronous_complete else min(quotient, sync.size - 1)] = 0.0
-    elif pattern.num_clusters > 1:
-        lambda_s2 = float(abs(sync[1]))
-    else:
-        lambda_s2 = None
-        reasons["lambda_s2"] = "one cluster (global synchronization): D has only the zero eigenvalue"
+    disconnected = None
     if components > 1:
         # Disconnected: the zero eigenvalue of W (one per component) is shared between D (one per component
         # of the quotient) and B (the rest), so either lambda_s2 = 0 or lambda_min = 0.
-        structurally_stable = False
         parts = []
         if quotient > 1:
             parts.append(f"D's zero eigenvalue has multiplicity {quotient} (one per component of the quotient "
@@ -227,87 +161,15 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         if components > quotient:
             parts.append(f"B has {components - quotient} zero eigenvalue(s) (components the pattern maps onto "
                          "each other), so lambda_min = 0")
-        reasons["structurally_stable"] = (f"the network has {components} components: " + "; ".join(parts)
-                                          + "; separate components never synchronise with each other without "
-                                            "control")
-    elif lambda_min is not None and lambda_s2 is not None:
-        structurally_stable = lambda_s2 < lambda_min
-    else:
-        structurally_stable = None
-        reasons["structurally_stable"] = reasons.get("lambda_min") or reasons["lambda_s2"]
-
-    epsilon_window = None
-    eta_induce = eta_control = None
-    induce_iv = control_iv = None
-    blocks = []
-    per_cluster = []
-    if stability is None:
-        for key in ("epsilon_window", "eta_induce", "eta_control"):
-            reasons[key] = NEEDS_STABILITY
-    else:
-        # Uncontrolled window (Sec. III): all transverse modes stable, some synchronous mode not.
-        if lambda_min is None:
-            reasons["epsilon_window"] = reasons["lambda_min"]
-        else:
-            try:
-                stable_t = epsilon_intervals(transverse, stability)
-                window = stable_t if lambda_s2 is None else subtract(stable_t,
-                                                                     epsilon_intervals(sync[1:], stability))
-            except OverflowError as exc:
-                raise InvalidInput("stability", f"{exc}: the stable region's ends are too large for this "
-                                                "network's eigenvalues") from None
-            if window:
-                epsilon_window = _as_tuple(window[:1])[0]
-            elif lambda_min == 0:
-                reasons["epsilon_window"] = ("a transverse eigenvalue is 0 (components mapped onto each other): "
-                                             "no coupling strength stabilises that mode without control")
-            elif structurally_stable is False:
-                reasons["epsilon_window"] = (
-                    f"structurally unstable: |lambda^s_2| = {lambda_s2:.6g} >= lambda_min = {lambda_min:.6g}, "
-                    "so the transverse modes stabilise only after the synchronous ones (global sync)")
-            else:
-                reasons["epsilon_window"] = "no coupling strength stabilises every transverse mode alone"
-        if epsilon is None:
-            reasons["eta_induce"] = reasons["eta_control"] = "needs the coupling strength epsilon"
-        elif not all(np.isfinite(lo / epsilon) and (hi is None or np.isfinite(hi / epsilon))
-                     for lo, hi in stability.intervals):
-            raise InvalidInput("epsilon", f"the stable region divided by epsilon = {epsilon:g} overflows "
-                                          "double precision: epsilon is too small for this MSF")
-        else:
-            all_modes = np.concatenate([transverse, sync, [0.0]])
-            control_iv = _as_tuple(eta_intervals(all_modes, stability, epsilon))
-            eta_control = first_point(list(control_iv))
-            if eta_control is None:
-                reasons["eta_control"] = (
-                    f"not controllable at epsilon = {epsilon:g}: the shifted modes span "
-                    f"{epsilon * float(np.max(np.abs(all_modes))):.6g} in sigma, wider than any stable interval")
-            if transverse.size:
-                induce_iv = _as_tuple(eta_intervals(transverse, stability, epsilon))
-                eta_induce = first_point(list(induce_iv))
-                if eta_induce is None:
-                    reasons["eta_induce"] = (
-                        f"not inducible at epsilon = {epsilon:g}: the transverse modes span more than any "
-                        "stable interval of the MSF")
-            else:
-                reasons["eta_induce"] = reasons["lambda_min"]
-            etas = _first_etas([b.eigenvalues for b in finest], stability, epsilon)
-            for k, (b, eta) in enumerate(zip(finest, etas)):
-                blocks.append(BlockThreshold(b.clusters, eta))
-                if eta is None:
-                    reasons[f"block_thresholds[{k}]"] = "this block's modes span more than any stable interval"
-            touching: dict[int, list] = {}
-            for b in finest:
-                for l in b.clusters:
-                    touching.setdefault(l, []).append(b.eigenvalues)
-            order = sorted(touching)
-            etas = _first_etas([np.concatenate(touching[l]) for l in order], stability, epsilon)
-            for k, (l, eta) in enumerate(zip(order, etas)):
-                per_cluster.append(ClusterThreshold(l, eta))
-                if eta is None:
-                    reasons[f"cluster_thresholds[{k}]"] = (
-                        "the modes of the blocks touching this cluster span more than any stable interval")
-    if stability is None or epsilon is None:
-        reasons["block_thresholds"] = reasons["cluster_thresholds"] = "needs stability and epsilon"
+        disconnected = (f"the network has {components} components: " + "; ".join(parts)
+                        + "; separate components never synchronise with each other without control")
+    touching: dict[int, list] = {}
+    for b in finest:
+        for l in b.clusters:
+            touching.setdefault(l, []).append(b.eigenvalues)
+    th = pattern_thresholds(transverse, sync[1:], stability, epsilon, blocks=finest,
+                            clusters={l: np.concatenate(v) for l, v in touching.items()},
+                            disconnected=disconnected)
 
     return Analysis(
         num_nodes=network.num_nodes,
@@ -323,18 +185,8 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         synchronous_eigenvalues=sync,
         synchronous_eigenvalues_complete=modes.synchronous_complete,
         control_eigenvalues=sync.copy(),  # C = N^(-1/2) D N^(1/2): the same (real) spectrum
-        lambda_min=lambda_min,
-        lambda_s2=lambda_s2,
-        structurally_stable=structurally_stable,
-        epsilon_window=epsilon_window,
-        eta_induce=eta_induce,
-        eta_control=eta_control,
-        eta_induce_intervals=induce_iv,
-        eta_control_intervals=control_iv,
-        block_thresholds=tuple(blocks),
-        cluster_thresholds=tuple(per_cluster),
         coupling_residual=modes.coupling_residual,
         stability=stability,
         epsilon=epsilon,
-        reasons=reasons,
+        **{f.name: getattr(th, f.name) for f in fields(PatternThresholds)},
     )

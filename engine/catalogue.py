@@ -43,8 +43,6 @@ controllers (clusters on ``X``), then the restricted growth string of the partit
 """
 from __future__ import annotations
 
-import base64
-import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -53,7 +51,6 @@ import scipy.linalg as la
 import scipy.sparse as sp
 from threadpoolctl import ThreadpoolController
 
-from engine.analysis import ClusterThreshold
 from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
 from engine.factors import Factor, factor_elements, geometric_factors
@@ -61,10 +58,11 @@ from engine.modes import mode_spectra, transverse_blocks
 from engine.network import Network
 from engine.patterns import _pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
-from engine.thresholds import (NEEDS_STABILITY, Stability, _intersect, epsilon_intervals, eta_intervals, first_point, subtract)
+from engine.thresholds import (ClusterThreshold, Stability, check_epsilon, pattern_thresholds, set_thresholds,
+                               shared_modes)
 
 __all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET",
-           "BELL_EXACT_LIMIT", "encode_cursor", "decode_cursor"]
+           "BELL_EXACT_LIMIT"]
 
 #: Largest number of distinct patterns built for one (non-symmetric) factor before it is marked incomplete.
 PATTERN_BUDGET = 2000
@@ -106,29 +104,16 @@ class FactorPatterns:
 
 @dataclass(frozen=True, eq=False)
 class Catalogue:
+    """One page of the catalogue: ``factors`` holds patterns ``offset .. offset + limit - 1`` of each listed
+    factor; ``next_offset`` is where the next page starts while some factor has more (the service turns it
+    into an opaque cursor)."""
+
     symmetry: Symmetry
     num_factors: int  # of the whole decomposition
     factors: tuple  # FactorPatterns, one per requested factor
     offset: int
     limit: int
-    next_cursor: str | None
-
-
-def encode_cursor(offset: int) -> str:
-    return base64.urlsafe_b64encode(f"p1:{offset}".encode()).decode().rstrip("=")
-
-
-def decode_cursor(cursor: str | None, *, field: str = "cursor") -> int:
-    if cursor is None:
-        return 0
-    try:
-        text = base64.urlsafe_b64decode(cursor + "=" * (-len(cursor) % 4)).decode()
-        tag, _, offset = text.partition(":")
-        if tag != "p1" or not offset.isdigit() or len(offset) > 18:
-            raise ValueError
-        return int(offset)
-    except (ValueError, UnicodeDecodeError):
-        raise InvalidInput(field, "not a cursor returned by a previous page (pass next_cursor unchanged)")
+    next_offset: int | None  # where the next page starts; None after the last
 
 
 @lru_cache(maxsize=64)
@@ -337,69 +322,19 @@ class _Costing:
             reduced = [distinct(x) for x in own]
             self.rest = [distinct(np.concatenate([distinct(d0)] + [r for j, r in enumerate(reduced) if j != i]))
                          for i in range(len(factors))]
-        self.rest_eta = [None] * len(factors)
-        self.rest_eps = [None] * len(factors)
-        if stability is not None:
-            for i, rest in enumerate(self.rest):
-                self.rest_eps[i] = epsilon_intervals(rest, stability)
-                if epsilon is not None:
-                    self.rest_eta[i] = eta_intervals(np.concatenate([rest, [0.0]]), stability, epsilon)
+        self.shared = [shared_modes(rest, stability, epsilon) for rest in self.rest]
 
-    def cost(self, i: int, clusters: list, blocks: list, touching: dict,
+    def cost(self, i: int, clusters: list, blocks: list, touching: dict | None,
              extra_sync: np.ndarray) -> CataloguePattern:
         """Numbers of one pattern of factor i: ``blocks`` are its transverse blocks' eigenvalue arrays,
-        ``touching[l]`` the eigenvalues of the finest blocks touching cluster l (non-trivial clusters only),
-        ``extra_sync`` the spectrum of W|U_i."""
-        stability, epsilon = self.stability, self.epsilon
-        reasons: dict[str, str] = {}
-        transverse = np.abs(np.concatenate(blocks)) if blocks else np.zeros(0)
-        extra = np.abs(extra_sync)
-        sync = np.concatenate([self.rest[i], extra])
-        lambda_min = float(transverse.min()) if transverse.size else None
-        if lambda_min is None:
-            reasons["lambda_min"] = "no transverse modes: every cluster has a single node"
-        lambda_s2 = float(sync.min()) if sync.size else None
-        if lambda_s2 is None:
-            reasons["lambda_s2"] = "one cluster (global synchronization): D has only the zero eigenvalue"
-        structurally_stable = None
-        if lambda_min is not None and lambda_s2 is not None:
-            structurally_stable = lambda_s2 < lambda_min
-        else:
-            reasons["structurally_stable"] = reasons.get("lambda_min") or reasons["lambda_s2"]
-        window = eta_induce = eta_control = None
-        thresholds: list = []
-        if stability is None:
-            for key in ("epsilon_window", "eta_induce", "eta_control"):
-                reasons[key] = NEEDS_STABILITY
-        else:
-            if lambda_min is None:
-                reasons["epsilon_window"] = reasons["lambda_min"]
-            else:
-                stable_t = epsilon_intervals(transverse, stability)
-                sync_stable = _intersect(self.rest_eps[i], epsilon_intervals(extra, stability))
-                w = stable_t if lambda_s2 is None else subtract(stable_t, sync_stable)
-                if w:
-                    window = (float(w[0][0]), None if w[0][1] is None else float(w[0][1]))
-                else:
-                    reasons["epsilon_window"] = "no coupling strength stabilises the transverse modes alone"
-            if epsilon is None:
-                reasons["eta_induce"] = reasons["eta_control"] = "needs the coupling strength epsilon"
-            else:
-                own = eta_intervals(np.concatenate([transverse, extra]), stability, epsilon)
-                eta_control = first_point(_intersect(self.rest_eta[i], own))
-                if eta_control is None:
-                    reasons["eta_control"] = f"not controllable at epsilon = {epsilon:g}"
-                if transverse.size:
-                    eta_induce = first_point(eta_intervals(transverse, stability, epsilon))
-                    if eta_induce is None:
-                        reasons["eta_induce"] = f"not inducible at epsilon = {epsilon:g}"
-                else:
-                    reasons["eta_induce"] = reasons["lambda_min"]
-                thresholds = [ClusterThreshold(l, first_point(eta_intervals(np.abs(touching[l]), stability,
-                                                                            epsilon)))
-                              for l in sorted(touching)]
-        return CataloguePattern(tuple(tuple(c) for c in clusters), len(clusters), eta_induce, eta_control,
-                                window, structurally_stable, lambda_min, lambda_s2, tuple(thresholds), reasons)
+        ``touching[l]`` the eigenvalues of the finest blocks touching cluster l (non-trivial clusters only;
+        None: no cluster thresholds), ``extra_sync`` the spectrum of W|U_i."""
+        transverse = np.concatenate(blocks) if blocks else np.zeros(0)
+        th = pattern_thresholds(transverse, extra_sync, self.stability, self.epsilon, clusters=touching,
+                                shared=self.shared[i])
+        return CataloguePattern(tuple(tuple(c) for c in clusters), len(clusters), th.eta_induce, th.eta_control,
+                                th.epsilon_window, th.structurally_stable, th.lambda_min, th.lambda_s2,
+                                th.cluster_thresholds, th.reasons)
 
 
 def _local_network(network: Network, support: tuple) -> Network:
@@ -467,7 +402,7 @@ def _rank_key(p: CataloguePattern, rgs: tuple):
 def pattern_catalogue(network: Network, stability: Stability | None = None, epsilon: float | None = None, *,
                       symmetry: Symmetry | None = None, limit: int = 10, offset: int = 0,
                       factors: list | None = None, budget: int = PATTERN_BUDGET,
-                      max_entries: int | None = None, entries_note: str = "") -> Catalogue:
+                      decomposition: tuple | None = None) -> Catalogue:
     """The symmetry-induced patterns of every factor of Aut(network), ranked by cost (module docstring).
 
     Parameters
@@ -478,17 +413,14 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         Only these factors (indices into the decomposition); default all.
     budget : int
         Most patterns built for one non-symmetric factor; beyond it ``complete`` is false.
-    max_entries : int, optional
-        Refuse (InvalidInput on ``limit``) a page of more than this many patterns (limit x listed factors);
-        ``entries_note`` is appended to the reason (e.g. which setting raises it).
+    symmetry, decomposition : optional
+        ``automorphisms(network)`` and ``geometric_factors(network, symmetry)``, when the caller has them.
     """
     if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
         raise InvalidInput("limit", f"must be an integer >= 1, got {limit!r}")
-    if epsilon is not None and (isinstance(epsilon, bool) or not isinstance(epsilon, (int, float))
-                                or not math.isfinite(epsilon) or epsilon <= 0):
-        raise InvalidInput("epsilon", f"must be a finite number > 0, got {epsilon!r}")
+    epsilon = check_epsilon(epsilon)
     symmetry = symmetry or automorphisms(network)
-    all_factors = geometric_factors(network, symmetry)
+    all_factors = geometric_factors(network, symmetry) if decomposition is None else decomposition
     if factors is None:
         chosen = list(range(len(all_factors)))
     else:
@@ -497,31 +429,26 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
             if isinstance(f, bool) or not isinstance(f, int) or not 0 <= f < len(all_factors):
                 raise InvalidInput(f"factors[{k}]", f"must be a factor index 0..{len(all_factors) - 1}, got {f!r}")
             chosen.append(f)
-    if max_entries is not None and limit * len(chosen) > max_entries:
-        raise InvalidInput("limit", f"{limit} patterns x {len(chosen)} factors = {limit * len(chosen)} exceeds "
-                                    f"the limit of {max_entries} per page: lower limit or list fewer factors"
-                                    + (f" {entries_note}" if entries_note else ""))
     # One BLAS thread: thousands of tiny eigenproblems gain nothing from threads, and on a loaded 2-core
     # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
     if not _BLAS:
         _BLAS.append(ThreadpoolController())
     with _BLAS[0].limit(limits=1, user_api="blas"):
-        costing = _Costing(network, symmetry, all_factors, stability, None if epsilon is None else float(epsilon))
+        costing = _Costing(network, symmetry, all_factors, stability, epsilon)
         pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, budget)
                  for i in chosen]
     more = any(p.has_more for p in pages)
-    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit,
-                     encode_cursor(offset + limit) if more else None)
+    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None)
 
 
 def _factor_page(network, costing, i, factor, stability, limit, offset, budget) -> FactorPatterns:
     """One factor's page of its ranked patterns."""
     k = len(factor.support)
     if factor.symmetric:
+        # Every pattern with m clusters has the same spectra (k - m transverse modes at the one eigenvalue
+        # of the twins, m - 1 more synchronous ones), and each non-trivial cluster the same eq. (29).
         lam = _twin_eigenvalue(network, factor.support)
-        twin_eta = None  # eq. (29) for one cluster of twins: every finest block of it has eigenvalue lam
-        if stability is not None and costing.epsilon is not None:
-            twin_eta = first_point(eta_intervals(np.array([lam]), stability, costing.epsilon))
+        twin_eta, twin_why = set_thresholds([np.array([lam])], stability, costing.epsilon, "cluster_thresholds")
         by_m: dict[int, CataloguePattern] = {}
         patterns = []
         support = np.asarray(factor.support)
@@ -529,14 +456,18 @@ def _factor_page(network, costing, i, factor, stability, limit, offset, budget) 
             labels = np.asarray(rgs)
             clusters = [support[labels == c].tolist() for c in range(m)]
             if m not in by_m:
-                sizes = [len(c) for c in clusters]
-                blocks = [np.full(s - 1, lam) for s in sizes if s > 1]
-                by_m[m] = costing.cost(i, clusters, blocks, [], np.full(m - 1, lam))
+                blocks = [np.full(len(c) - 1, lam) for c in clusters if len(c) > 1]
+                by_m[m] = costing.cost(i, clusters, blocks, {}, np.full(m - 1, lam))
             base = by_m[m]
-            thresholds = tuple(ClusterThreshold(l, twin_eta) for l, c in enumerate(clusters) if len(c) > 1)
+            nontrivial = [l for l, c in enumerate(clusters) if len(c) > 1]
+            thresholds = tuple(ClusterThreshold(l, twin_eta[0]) for l in nontrivial) if twin_eta else ()
+            reasons = base.reasons
+            if twin_eta and twin_eta[0] is None:
+                reasons = {**reasons, **{f"cluster_thresholds[{j}]": twin_why["cluster_thresholds[0]"]
+                                         for j in range(len(nontrivial))}}
             patterns.append(CataloguePattern(tuple(tuple(c) for c in clusters), m, base.eta_induce,
                                              base.eta_control, base.epsilon_window, base.structurally_stable,
-                                             base.lambda_min, base.lambda_s2, thresholds, base.reasons))
+                                             base.lambda_min, base.lambda_s2, thresholds, reasons))
         total = bell(k) if k <= BELL_EXACT_LIMIT else None
         return FactorPatterns(i, factor, "set_partitions", total, True, tuple(patterns[:limit]),
                               len(patterns) > limit)

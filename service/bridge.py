@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from syncpin import wire
 
-from service import limits
+from service import limits, paging
 from service.responses import strict
 
 log = logging.getLogger("syncpin.service.kernels")  # compiler output: for the operator, never for users
@@ -294,17 +294,22 @@ def analysis_json(result, as_bytes: bool = False, network=None):
 
 def patterns(body, settings=None) -> bytes:
     """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
-    from engine.catalogue import decode_cursor, pattern_catalogue
+    from engine.catalogue import pattern_catalogue
+    from engine.factors import geometric_factors
+    from engine.symmetry import automorphisms
 
     req = _parse(wire.PatternsRequest, body)
     if settings is not None:
         limits.check_patterns(req, settings)
     network = build_network(req.network)
-    offset = decode_cursor(req.cursor)
+    offset = paging.decode_cursor(req.cursor)
     stability = build_stability(req.stability)
+    symmetry = automorphisms(network)
+    decomposition = geometric_factors(network, symmetry)
+    if settings is not None:  # before any pattern is costed
+        limits.check_pattern_page(req, settings, len(decomposition))
     cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors,
-                            max_entries=settings.max_pattern_entries if settings is not None else None,
-                            entries_note="(setting MAX_PATTERN_ENTRIES raises it)")
+                            symmetry=symmetry, decomposition=decomposition)
     factors = []
     for page in cat.factors:
         f = page.factor
@@ -317,7 +322,8 @@ def patterns(body, settings=None) -> bytes:
         })
     out = strict(wire.PatternsResponse).model_validate({
         "num_nodes": network.num_nodes, "group_order": cat.symmetry.group_order_decimal,
-        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit, "next_cursor": cat.next_cursor})
+        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit,
+        "next_cursor": paging.encode_cursor(cat.next_offset)})
     return out.model_dump_json().encode()
 
 

@@ -237,3 +237,14 @@ def check_simulation_cost(req: wire.SimulationRequest, s: Settings, network, pat
 def check_patterns(req: wire.PatternsRequest, s: Settings) -> None:
     _network(req.network, s, s.max_nodes, ["body", "network"])
     _stability(req.stability, s, ["body", "stability"])
+
+
+def check_pattern_page(req: wire.PatternsRequest, s: Settings, num_factors: int) -> None:
+    """A page of ``limit`` patterns for each listed factor (``factors``, else all ``num_factors``) holds at
+    most MAX_PATTERN_ENTRIES patterns."""
+    listed = len(req.factors) if req.factors is not None else num_factors
+    entries = req.limit * listed
+    if entries > s.max_pattern_entries:
+        raise LimitExceeded(["body", "limit"], f"{req.limit} patterns x {listed} factors = {entries} exceeds the "
+                                               f"limit of {s.max_pattern_entries} per page: lower limit or list "
+                                               f"fewer factors {_setting('max_pattern_entries')}")

@@ -7,7 +7,7 @@ import pytest
 from bench.bench_patterns import brute_force_partitions
 from bench.synthetic import planted_network
 from engine.analysis import analyze
-from engine.catalogue import bell, decode_cursor, pattern_catalogue
+from engine.catalogue import bell, pattern_catalogue
 from engine.errors import InvalidInput
 from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, six_node_network
 from engine.factors import geometric_factors
@@ -25,16 +25,16 @@ def _network_pattern(net, factor, p):
 
 
 def _all_pages(net, stability, epsilon, limit=7, **kw):
-    """Every factor's whole ranked list, page by page through the cursor."""
+    """Every factor's whole ranked list, page by page through next_offset."""
     out, offset = {}, 0
     while True:
         cat = pattern_catalogue(net, stability, epsilon, limit=limit, offset=offset, **kw)
         for page in cat.factors:
             entry = out.setdefault(page.index, (page, []))
             entry[1].extend(page.patterns)
-        if cat.next_cursor is None:
+        if cat.next_offset is None:
             return out
-        offset = decode_cursor(cat.next_cursor)
+        offset = cat.next_offset
 
 
 def _same(x, y):
@@ -177,7 +177,7 @@ def test_ranking_and_pages_on_a_grid_like_network():
     st = Stability.threshold(8.16)
     first = pattern_catalogue(net, st, 1.0, limit=10)
     assert len(first.factors) == len(geometric_factors(net, automorphisms(net))) > 20
-    second = pattern_catalogue(net, st, 1.0, limit=10, offset=decode_cursor(first.next_cursor))
+    second = pattern_catalogue(net, st, 1.0, limit=10, offset=first.next_offset)
     for a, b in zip(first.factors, second.factors):
         both = a.patterns + b.patterns
         keys = [(p.eta_induce is None, p.eta_induce or 0.0, p.num_controllers) for p in both]
@@ -212,13 +212,6 @@ def test_bad_arguments_name_the_field(kwargs, fld):
     with pytest.raises(InvalidInput) as err:
         pattern_catalogue(nepal_network(), Stability.threshold(8.3), eps, **args)
     assert err.value.field == fld
-
-
-@pytest.mark.parametrize("cursor", ["nonsense", "cDE6LTE", ""])
-def test_bad_cursor(cursor):
-    with pytest.raises(InvalidInput) as err:
-        decode_cursor(cursor)
-    assert err.value.field == "cursor"
 
 
 @pytest.mark.parametrize("seed", range(4))
