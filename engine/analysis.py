@@ -14,6 +14,7 @@ and, given the MSF's stable region and the coupling strength, the pinning streng
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -26,7 +27,7 @@ from engine.control import control_matrix as _control_matrix
 from engine.errors import InvalidInput
 from engine.modes import Modes, TransverseBlock, mode_spectra
 from engine.network import Network
-from engine.patterns import Pattern, equitable_pattern, orbit_pattern
+from engine.patterns import Pattern, build_pattern
 from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import (BlockThreshold, ClusterThreshold, PatternThresholds, Stability, check_epsilon,
                                pattern_thresholds)
@@ -58,16 +59,17 @@ class Analysis(PatternThresholds):
 
 
 def _resolve_pattern(network: Network, pattern, symmetry: Symmetry) -> Pattern:
-    if pattern is None or pattern == "orbits":
-        return orbit_pattern(network, symmetry)
-    if pattern == "equitable":
-        return equitable_pattern(network)
     if isinstance(pattern, Pattern):
         if pattern.membership.size != network.num_nodes:
             raise InvalidInput("pattern", f"the pattern covers {pattern.membership.size} nodes, "
                                           f"the network has {network.num_nodes}")
         return pattern
-    raise InvalidInput("pattern", f"unknown pattern {pattern!r}: use 'orbits', 'equitable' or a Pattern")
+    if pattern is None:
+        pattern = "orbits"
+    if not isinstance(pattern, (str, Mapping)):
+        raise InvalidInput("pattern", f"unknown pattern {pattern!r}: use a kind ('orbits', 'equitable'), "
+                                      "{'kind': ..., **fields} or a Pattern")
+    return build_pattern(network, pattern, symmetry=symmetry)
 
 
 def _quotient_components(network: Network, pattern: Pattern) -> int:
@@ -108,8 +110,9 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
     Parameters
     ----------
     network : Network
-    pattern : Pattern, ``"orbits"`` (default), or ``"equitable"``
-        The clusters to stabilise; see :mod:`engine.patterns` for subgroup orbits and given clusters.
+    pattern : Pattern, a kind (``"orbits"``, the default, or ``"equitable"``) or ``{"kind": ..., **fields}``
+        The clusters to stabilise (:func:`engine.patterns.build_pattern`: a request's pattern as plain data).
+        Built here, the orbits and factor patterns share the automorphism group with the analysis.
     stability : Stability, optional
         Where the MSF of the node model is negative (``Stability.threshold(8.3)`` for Lorenz x -> y).
     epsilon : float, optional

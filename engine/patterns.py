@@ -17,10 +17,11 @@ that no symmetry produces either).
 """
 from __future__ import annotations
 
+import inspect
 import itertools
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -30,7 +31,7 @@ from engine.network import Network
 from engine.symmetry import Symmetry, _groups, automorphisms, union_labels
 
 __all__ = ["Pattern", "orbit_pattern", "subgroup_pattern", "given_pattern", "equitable_pattern",
-           "factors_pattern", "check_admissible"]
+           "factors_pattern", "check_admissible", "PATTERN_BUILDERS", "build_pattern"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +45,9 @@ class Pattern:
     membership : int64[N]
         ``membership[i] = l`` for ``i`` in ``V_l``.
     kind : str
-        How the pattern was obtained: ``"orbits"``, ``"subgroup"``, ``"clusters"`` or ``"equitable"``.
+        How the pattern was obtained: the key of its function in :data:`PATTERN_BUILDERS` (``"orbits"``,
+        ``"subgroup"``, ``"clusters"``, ``"equitable"``, ``"factors"``), which is the ``kind`` of the request
+        pattern it was built from.
     """
 
     clusters: tuple
@@ -424,3 +427,36 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
     pattern = _pattern(groups, n, "factors")
     check_admissible(network, pattern, field=f"{field}.choice")
     return pattern
+
+
+#: The engine function of every pattern kind: the kinds of the request's pattern union (``syncpin.wire``'s
+#: ``PATTERN_MODELS``; a test keeps the two equal). Each is called with the network and the kind's fields as
+#: keywords; a function that takes ``symmetry`` is also given the automorphism group when the caller has it.
+PATTERN_BUILDERS: dict[str, Callable[..., Pattern]] = {
+    "orbits": orbit_pattern,
+    "subgroup": subgroup_pattern,
+    "clusters": given_pattern,
+    "equitable": equitable_pattern,
+    "factors": factors_pattern,
+}
+
+
+def build_pattern(network: Network, spec: str | Mapping, *, symmetry: Symmetry | None = None,
+                  field: str = "pattern") -> Pattern:
+    """The pattern a kind and its fields describe: ``"orbits"``, or a mapping ``{"kind": ..., **fields}``
+    (a request's pattern as plain data, e.g. ``{"kind": "subgroup", "generators": [...]}``), through
+    :data:`PATTERN_BUILDERS`. The functions name their fields under ``pattern`` (``pattern.generators[0]``),
+    the request's paths."""
+    fields = {"kind": spec} if isinstance(spec, str) else dict(spec)
+    kind = fields.pop("kind", None)
+    build = PATTERN_BUILDERS.get(kind) if isinstance(kind, str) else None
+    if build is None:
+        raise InvalidInput(field, f"unknown pattern kind {kind!r}: one of {', '.join(map(repr, PATTERN_BUILDERS))}")
+    signature = inspect.signature(build)
+    if symmetry is not None and "symmetry" in signature.parameters:
+        fields["symmetry"] = symmetry
+    try:
+        signature.bind(network, **fields)
+    except TypeError as exc:  # a missing or unknown field, before any work
+        raise InvalidInput(field, f"a {kind!r} pattern: {exc}") from None
+    return build(network, **fields)

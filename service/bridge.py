@@ -11,6 +11,7 @@ import math
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel
 from syncpin import wire
 
 from service import limits, paging
@@ -60,19 +61,20 @@ def build_network(net: wire.Network, field: str = "network"):
     return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
 
 
-def build_pattern(network, pattern, field: str = "pattern"):
-    from engine import patterns
+def pattern_spec(pattern: wire.Pattern | None) -> dict:
+    """A request's pattern as the engine's plain description (``engine.patterns.build_pattern``): its kind and
+    fields, nested models (a factors pattern's choices) as dicts. Shallow: a pattern can list a million node
+    ids, which are passed on as the parsed lists, not copied."""
+    if pattern is None:
+        return {"kind": "orbits"}
+    return {name: [dict(v) for v in value] if isinstance(value, list) and value and isinstance(value[0], BaseModel)
+            else value for name, value in pattern}
 
-    if pattern is None or pattern.kind == "orbits":
-        return patterns.orbit_pattern(network)
-    if pattern.kind == "equitable":
-        return patterns.equitable_pattern(network)
-    # The engine's default field paths ("pattern.generators", "pattern.clusters") are the request's.
-    if pattern.kind == "subgroup":
-        return patterns.subgroup_pattern(network, pattern.generators)
-    if pattern.kind == "factors":
-        return patterns.factors_pattern(network, [(c.factor, c.clusters) for c in pattern.choice], rest=pattern.rest)
-    return patterns.given_pattern(network, pattern.clusters)
+
+def build_pattern(network, pattern: wire.Pattern | None):
+    from engine.patterns import build_pattern as engine_pattern
+
+    return engine_pattern(network, pattern_spec(pattern))
 
 
 def build_model(model: wire.Model, field: str = "model"):
@@ -199,11 +201,9 @@ def analysis(body, settings=None) -> bytes:
     if settings is not None:
         limits.check_analysis(req, settings)
     network = build_network(req.network)
-    # The orbit pattern is left to analyze(), which needs the group anyway: one search, not two.
-    orbits = req.pattern is None or req.pattern.kind == "orbits"
-    pattern = "orbits" if orbits else build_pattern(network, req.pattern)
     stability = build_stability(req.stability)
-    result = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon)
+    # The pattern is built by analyze(), which needs the group anyway: one search, not two.
+    result = analyze(network, pattern=pattern_spec(req.pattern), stability=stability, epsilon=req.epsilon)
     return analysis_json(result, as_bytes=True, network=network)
 
 

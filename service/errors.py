@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import re
 
+from syncpin import wire
+
 MAX_MSG = 300
-PATTERN_TAGS = ("orbits", "subgroup", "clusters", "equitable")
 
 
 def item(loc: list, msg: str, type_: str = "value_error") -> dict:
@@ -19,9 +20,7 @@ def from_pydantic(errors: list[dict], root: tuple = ()) -> list[dict]:
     """pydantic's errors (from ``ValidationError.errors()`` or FastAPI), without their ``input``."""
     out = []
     for e in errors[:50]:
-        loc = list(root) + list(e.get("loc", ()))
-        # The tag of the pattern union (e.g. 'subgroup') adds no information: the kind is in the body.
-        loc = [x for i, x in enumerate(loc) if not (x in PATTERN_TAGS and i > 0 and loc[i - 1] == "pattern")]
+        loc = list(root) + wire.body_path(e.get("loc", ()))
         msg = e.get("msg", "invalid")
         if e.get("type") == "json_invalid":
             msg = "the body is not valid JSON"

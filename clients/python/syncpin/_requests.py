@@ -42,15 +42,21 @@ def jsonable(value: Any) -> Any:
     return value
 
 
+#: The pattern kinds without fields, which a bare string names (``"orbits"``, ``"equitable"``).
+BARE_PATTERN_KINDS = tuple(kind for kind, model in wire.PATTERN_MODELS.items() if set(model.model_fields) == {"kind"})
+
+
 def pattern_body(pattern: Any) -> dict[str, Any] | None:
-    """``"orbits"``/``"equitable"``, a list of clusters, ``{"kind": ...}`` or a wire model -> wire pattern."""
+    """A kind without fields (``"orbits"``, ``"equitable"``: :data:`BARE_PATTERN_KINDS`), a list of clusters,
+    ``{"kind": ...}`` or a wire model -> wire pattern."""
     if pattern is None:
         return None
     if isinstance(pattern, str):
         kind = pattern.strip().lower()
-        if kind not in ("orbits", "equitable"):
-            raise InvalidInput("pattern", f"unknown pattern {pattern!r}: 'orbits', 'equitable', a list of "
-                                          "clusters or a {'kind': ...} dict")
+        if kind not in BARE_PATTERN_KINDS:
+            named = ", ".join(repr(k) for k in BARE_PATTERN_KINDS)
+            raise InvalidInput("pattern", f"unknown pattern {pattern!r}: {named}, a list of clusters or a "
+                                          "{'kind': ...} dict")
         return {"kind": kind}
     if isinstance(pattern, pydantic.BaseModel):
         return pattern.model_dump(mode="json")
@@ -167,14 +173,10 @@ def linspace(start: float, stop: float, num: int) -> list[float]:
 
 
 def _field(loc: Iterable[Any]) -> str:
-    # Pydantic puts union/discriminator tags in loc ("pattern.clusters.clusters.1"); keep the data path.
-    parts = [str(p) for p in loc]
-    out = []
-    for p in parts:
-        if out and p == out[-1] and not p.isdigit():
-            continue
-        out.append(p)
-    return ".".join(p for p in out if not p.startswith("function-")) or "body"
+    """The dotted body path of a pydantic error location, as the service's 422 names it (``wire.body_path``),
+    without pydantic's validator steps (``function-after[...]``)."""
+    parts = [str(p) for p in wire.body_path(loc)]
+    return ".".join(p for p in parts if not p.startswith("function-")) or "body"
 
 
 def validated(model: type[pydantic.BaseModel], body: dict[str, Any]) -> dict[str, Any]:

@@ -38,7 +38,7 @@ from typing import Any, Sequence, TextIO
 
 from . import __version__, errors, wire
 from ._network import read_network
-from ._requests import linspace
+from ._requests import BARE_PATTERN_KINDS, linspace
 from ._transport import RetryPolicy, default_url
 from .client import Client
 from .jobs import sorted_points
@@ -286,7 +286,7 @@ def parse_pattern(text: str | None, generators: str | None = None, base: int = 0
     if text is None:
         return None
     t = text.strip()
-    if t.lower() in ("orbits", "equitable"):
+    if t.lower() in BARE_PATTERN_KINDS:
         return {"kind": t.lower()}
     if t.startswith("{"):
         return json.loads(t)

@@ -19,13 +19,13 @@ costs, priced with the engine's own step rule) and answers 422 naming the field 
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal, Sequence, Union, get_args
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
 
 __all__ = [
     "API_VERSION",
-    "Network", "Pattern", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
+    "Network", "Pattern", "PATTERN_MODELS", "body_path", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
@@ -188,6 +188,21 @@ class FactorsPattern(_Request):
 
 Pattern = Annotated[Union[OrbitsPattern, SubgroupPattern, ClustersPattern, EquitablePattern, FactorsPattern],
                     Field(discriminator="kind")]
+"""The pattern of a request, told apart by ``kind``: the one list of pattern kinds. A new kind is a model
+here and its engine function (``engine.patterns.PATTERN_BUILDERS``); ``PATTERN_MODELS``, the SDK's
+builders, the service's error paths and the engine's dispatch follow (docs/architecture.md)."""
+
+#: Every pattern kind, by its ``kind`` tag, derived from the union above.
+PATTERN_MODELS: dict[str, type[_Request]] = {
+    get_args(model.model_fields["kind"].annotation)[0]: model for model in get_args(get_args(Pattern)[0])}
+
+
+def body_path(loc: Sequence[Any]) -> list:
+    """A pydantic error location as the path of the field in the request body: without the tag pydantic
+    puts after ``pattern`` for the pattern union (``pattern.factors.choice.0`` -> ``pattern.choice.0``), so
+    that a field has one path whichever layer refuses it (the engine names ``pattern.choice[0]``)."""
+    loc = list(loc)
+    return [x for i, x in enumerate(loc) if not (i > 0 and loc[i - 1] == "pattern" and x in PATTERN_MODELS)]
 
 
 class Model(_Request):
