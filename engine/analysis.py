@@ -103,7 +103,7 @@ def _cleaned(values: np.ndarray, zero: float) -> np.ndarray:
     return np.where(np.abs(values) <= zero, 0.0, values)
 
 
-def analyze(network: Network, pattern: Pattern | str | None = None, stability: Stability | None = None,
+def analyze(network: Network, pattern: Pattern | str | Mapping | None = None, stability: Stability | None = None,
             epsilon: float | None = None, *, symmetry: Symmetry | None = None) -> Analysis:
     """Analyse a synchronization pattern of ``network`` and the control that stabilises it.
 

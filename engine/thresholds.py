@@ -26,7 +26,8 @@ import numpy as np
 from engine.errors import InvalidInput
 
 __all__ = ["Stability", "eta_intervals", "epsilon_intervals", "first_point", "Interval", "PatternThresholds",
-           "BlockThreshold", "ClusterThreshold", "SharedModes", "shared_modes", "pattern_thresholds", "set_thresholds", "check_epsilon"]
+           "BlockThreshold", "ClusterThreshold", "SharedModes", "shared_modes", "pattern_thresholds",
+           "set_thresholds", "check_epsilon"]
 
 Interval = tuple  # (lo: float, hi: float | None)
 

@@ -25,7 +25,8 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, f
 
 __all__ = [
     "API_VERSION",
-    "Network", "Pattern", "PATTERN_MODELS", "body_path", "OrbitsPattern", "SubgroupPattern", "ClustersPattern", "EquitablePattern",
+    "Network", "Pattern", "PATTERN_MODELS", "body_path", "OrbitsPattern", "SubgroupPattern", "ClustersPattern",
+    "EquitablePattern",
     "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
