@@ -17,6 +17,7 @@ that no symmetry produces either).
 """
 from __future__ import annotations
 
+import functools
 import inspect
 import itertools
 from dataclasses import dataclass
@@ -441,6 +442,9 @@ PATTERN_BUILDERS: dict[str, Callable[..., Pattern]] = {
 }
 
 
+_signature = functools.cache(inspect.signature)  # ~10 us a call, on every request otherwise
+
+
 def build_pattern(network: Network, spec: str | Mapping, *, symmetry: Symmetry | None = None,
                   field: str = "pattern") -> Pattern:
     """The pattern a kind and its fields describe: ``"orbits"``, or a mapping ``{"kind": ..., **fields}``
@@ -452,7 +456,7 @@ def build_pattern(network: Network, spec: str | Mapping, *, symmetry: Symmetry |
     build = PATTERN_BUILDERS.get(kind) if isinstance(kind, str) else None
     if build is None:
         raise InvalidInput(field, f"unknown pattern kind {kind!r}: one of {', '.join(map(repr, PATTERN_BUILDERS))}")
-    signature = inspect.signature(build)
+    signature = _signature(build)
     if symmetry is not None and "symmetry" in signature.parameters:
         fields["symmetry"] = symmetry
     try:
