@@ -226,3 +226,28 @@ def test_small_factors_of_planted_networks_match_brute_force(seed):
     cat = pattern_catalogue(net, None, None, limit=1000, symmetry=sym, factors=small)
     for page in cat.factors:
         assert page.complete and {p.clusters for p in page.patterns} == brute_force_partitions(page.factor)
+
+
+@pytest.mark.parametrize("stability", [None, Stability.threshold(8.3), Stability.bounded([(0.2, 4.0)]),
+                                       Stability.bounded([(0.2, 4.0), (5.0, 30.0)])])
+@pytest.mark.parametrize("which", ["six", "nepal", "planted"])
+def test_every_entry_has_the_reasons_of_its_analysis(stability, which):
+    # One threshold function (engine.thresholds.pattern_thresholds) behind both: a null in the catalogue
+    # has the reason analyze() gives for the network pattern, word for word (block thresholds aside: the
+    # catalogue lists per-cluster ones only).
+    net = {"six": six_node_network, "nepal": nepal_network,
+           "planted": lambda: planted_network(60, seed=3).network}[which]()
+    eps = 0.5
+    nulls = 0
+    for page, patterns in _all_pages(net, stability, eps, limit=50).values():
+        for p in patterns[:12]:
+            a = analyze(net, given_pattern(net, _network_pattern(net, page.factor, p)), stability, eps)
+            want = {k: v for k, v in a.reasons.items() if not k.startswith("block_thresholds")}
+            got = dict(p.reasons)
+            if a.lambda_s2 is not None and a.lambda_min is not None and math.isclose(a.lambda_s2, a.lambda_min,
+                                                                                     rel_tol=1e-9):
+                want.pop("epsilon_window", None)  # a degenerate mode: which side wins is rounding
+                got.pop("epsilon_window", None)
+            assert got == want, p.clusters
+            nulls += len(want)
+    assert nulls > 0
