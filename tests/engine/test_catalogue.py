@@ -37,6 +37,19 @@ def _all_pages(net, stability, epsilon, limit=7, **kw):
         offset = cat.next_offset
 
 
+def _entries_and_analyses(which: str, stability, eps: float = 0.5):
+    """The first 12 entries of each factor's ranked list, each with analyze() of its network pattern and
+    whether lambda_s2 and lambda_min tie (a degenerate mode: which side wins is rounding)."""
+    net = {"six": six_node_network, "nepal": nepal_network,
+           "planted": lambda: planted_network(60, seed=3).network}[which]()
+    for page, patterns in _all_pages(net, stability, eps, limit=50).values():
+        for p in patterns[:12]:
+            a = analyze(net, given_pattern(net, _network_pattern(net, page.factor, p)), stability, eps)
+            tie = a.lambda_s2 is not None and a.lambda_min is not None and math.isclose(
+                a.lambda_s2, a.lambda_min, rel_tol=1e-9)
+            yield p, a, tie
+
+
 def _same(x, y):
     if x is None or y is None:
         return x is None and y is None
@@ -85,27 +98,19 @@ def test_nepal_factors_list_every_set_partition():
 def test_every_entry_is_the_analysis_of_its_network_pattern(stability, which):
     # The catalogue costs a factor's pattern from the orbit analysis plus the factor's own blocks (the
     # decoupling of the module docstring); analyze() of the network pattern computes everything afresh.
-    net = {"six": six_node_network, "nepal": nepal_network,
-           "planted": lambda: planted_network(60, seed=3).network}[which]()
-    eps = 0.5
-    pages = _all_pages(net, stability, eps, limit=50)
     checked = 0
-    for page, patterns in pages.values():
-        for p in patterns[:12]:
-            a = analyze(net, given_pattern(net, _network_pattern(net, page.factor, p)), stability, eps)
-            tie = a.lambda_s2 is not None and a.lambda_min is not None and math.isclose(
-                a.lambda_s2, a.lambda_min, rel_tol=1e-9)  # a degenerate mode: which side wins is rounding
-            for name in FIELDS:
-                if tie and name in ("structurally_stable", "epsilon_window"):
-                    continue
-                assert _same(getattr(p, name), getattr(a, name)), (name, p.clusters)
-            # cluster thresholds: eq. (29) over the finest blocks touching each cluster, as analyze() has them
-            want = {a.clusters[t.cluster]: t.eta for t in a.cluster_thresholds}
-            got = {p.clusters[t.cluster]: t.eta for t in p.cluster_thresholds}
-            assert set(got) == set(want)
-            for c in got:
-                assert _same(got[c], want[c]), c
-            checked += 1
+    for p, a, tie in _entries_and_analyses(which, stability):
+        for name in FIELDS:
+            if tie and name in ("structurally_stable", "epsilon_window"):
+                continue
+            assert _same(getattr(p, name), getattr(a, name)), (name, p.clusters)
+        # cluster thresholds: eq. (29) over the finest blocks touching each cluster, as analyze() has them
+        want = {a.clusters[t.cluster]: t.eta for t in a.cluster_thresholds}
+        got = {p.clusters[t.cluster]: t.eta for t in p.cluster_thresholds}
+        assert set(got) == set(want)
+        for c in got:
+            assert _same(got[c], want[c]), c
+        checked += 1
     assert checked > 0
 
 
@@ -235,19 +240,13 @@ def test_every_entry_has_the_reasons_of_its_analysis(stability, which):
     # One threshold function (engine.thresholds.pattern_thresholds) behind both: a null in the catalogue
     # has the reason analyze() gives for the network pattern, word for word (block thresholds aside: the
     # catalogue lists per-cluster ones only).
-    net = {"six": six_node_network, "nepal": nepal_network,
-           "planted": lambda: planted_network(60, seed=3).network}[which]()
-    eps = 0.5
     nulls = 0
-    for page, patterns in _all_pages(net, stability, eps, limit=50).values():
-        for p in patterns[:12]:
-            a = analyze(net, given_pattern(net, _network_pattern(net, page.factor, p)), stability, eps)
-            want = {k: v for k, v in a.reasons.items() if not k.startswith("block_thresholds")}
-            got = dict(p.reasons)
-            if a.lambda_s2 is not None and a.lambda_min is not None and math.isclose(a.lambda_s2, a.lambda_min,
-                                                                                     rel_tol=1e-9):
-                want.pop("epsilon_window", None)  # a degenerate mode: which side wins is rounding
-                got.pop("epsilon_window", None)
-            assert got == want, p.clusters
-            nulls += len(want)
+    for p, a, tie in _entries_and_analyses(which, stability):
+        want = {k: v for k, v in a.reasons.items() if not k.startswith("block_thresholds")}
+        got = dict(p.reasons)
+        if tie:
+            want.pop("epsilon_window", None)
+            got.pop("epsilon_window", None)
+        assert got == want, p.clusters
+        nulls += len(want)
     assert nulls > 0
