@@ -57,3 +57,16 @@ def test_the_engine_names_a_kind_it_cannot_build(pattern, words):
     with pytest.raises(InvalidInput) as err:
         build_pattern(nepal_network(), pattern)
     assert err.value.field == "pattern" and words in err.value.reason
+
+
+def test_a_bad_generator_has_one_location_from_the_sdk_and_the_service(live_service):
+    # A node id of -1 inside a generator: pydantic tries both members of the generator union (image list,
+    # cycles) and names them in its locations; neither layer passes those names on.
+    pattern = {"kind": "subgroup", "generators": [[1, -1]]}
+    with pytest.raises(syncpin.InvalidInput) as err:
+        _requests.analysis_request(NEPAL, pattern, None, None)
+    r = httpx.post(live_service + "/v1/analyses", json={"network": NEPAL, "pattern": pattern}, timeout=60)
+    assert r.status_code == 422, r.text
+    locs = {".".join(map(str, d["loc"][1:])) for d in r.json()["detail"]}
+    assert err.value.field in locs and err.value.field.startswith("pattern.generators.0"), (err.value.field, locs)
+    assert all("[" not in loc for loc in locs), locs

@@ -173,10 +173,8 @@ def linspace(start: float, stop: float, num: int) -> list[float]:
 
 
 def _field(loc: Iterable[Any]) -> str:
-    """The dotted body path of a pydantic error location, as the service's 422 names it (``wire.body_path``),
-    without pydantic's validator steps (``function-after[...]``)."""
-    parts = [str(p) for p in wire.body_path(loc)]
-    return ".".join(p for p in parts if not p.startswith("function-")) or "body"
+    """The dotted body path of a pydantic error location, as the service's 422 names it (``wire.body_path``)."""
+    return ".".join(str(p) for p in wire.body_path(loc)) or "body"
 
 
 def validated(model: type[pydantic.BaseModel], body: dict[str, Any]) -> dict[str, Any]:

@@ -19,6 +19,7 @@ costs, priced with the engine's own step rule) and answers 422 naming the field 
 from __future__ import annotations
 
 import math
+import re
 from typing import Annotated, Any, Literal, Sequence, Union, get_args
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
@@ -198,12 +199,19 @@ PATTERN_MODELS: dict[str, type[_Request]] = {
     get_args(model.model_fields["kind"].annotation)[0]: model for model in get_args(get_args(Pattern)[0])}
 
 
+#: What pydantic names the members of untagged unions and its validator steps in error locations
+#: (``list[constrained-int]``, ``function-after[check(), float]``), which no field name (an identifier) has.
+_UNION_MEMBER = re.compile(r"[\[\](),]")
+
+
 def body_path(loc: Sequence[Any]) -> list:
     """A pydantic error location as the path of the field in the request body: without the tag pydantic
     puts after ``pattern`` for the pattern union (``pattern.factors.choice.0`` -> ``pattern.choice.0``), so
-    that a field has one path whichever layer refuses it (the engine names ``pattern.choice[0]``)."""
+    that a field has one path whichever layer refuses it (the engine names ``pattern.choice[0]``), and
+    without the names of other unions' members and validator steps."""
     loc = list(loc)
-    return [x for i, x in enumerate(loc) if not (i > 0 and loc[i - 1] == "pattern" and x in PATTERN_MODELS)]
+    return [x for i, x in enumerate(loc) if not (i > 0 and loc[i - 1] == "pattern" and x in PATTERN_MODELS)
+            and not (isinstance(x, str) and _UNION_MEMBER.search(x))]
 
 
 class Model(_Request):
