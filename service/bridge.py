@@ -11,9 +11,10 @@ import math
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel
 from syncpin import wire
 
-from service import limits
+from service import limits, paging
 from service.responses import strict
 
 log = logging.getLogger("syncpin.service.kernels")  # compiler output: for the operator, never for users
@@ -60,19 +61,20 @@ def build_network(net: wire.Network, field: str = "network"):
     return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
 
 
-def build_pattern(network, pattern, field: str = "pattern"):
-    from engine import patterns
+def pattern_spec(pattern: wire.Pattern | None) -> dict:
+    """A request's pattern as the engine's plain description (``engine.patterns.build_pattern``): its kind and
+    fields, nested models (a factors pattern's choices) as dicts. Shallow: a pattern can list a million node
+    ids, which are passed on as the parsed lists, not copied."""
+    if pattern is None:
+        return {"kind": "orbits"}
+    return {name: [dict(v) for v in value] if isinstance(value, list) and value and isinstance(value[0], BaseModel)
+            else value for name, value in pattern}
 
-    if pattern is None or pattern.kind == "orbits":
-        return patterns.orbit_pattern(network)
-    if pattern.kind == "equitable":
-        return patterns.equitable_pattern(network)
-    # The engine's default field paths ("pattern.generators", "pattern.clusters") are the request's.
-    if pattern.kind == "subgroup":
-        return patterns.subgroup_pattern(network, pattern.generators)
-    if pattern.kind == "factors":
-        return patterns.factors_pattern(network, [(c.factor, c.clusters) for c in pattern.choice], rest=pattern.rest)
-    return patterns.given_pattern(network, pattern.clusters)
+
+def build_pattern(network, pattern: wire.Pattern | None):
+    from engine.patterns import build_pattern as engine_pattern
+
+    return engine_pattern(network, pattern_spec(pattern))
 
 
 def build_model(model: wire.Model, field: str = "model"):
@@ -203,11 +205,9 @@ def analysis(body, settings=None) -> bytes:
     if settings is not None:
         limits.check_analysis(req, settings)
     network = build_network(req.network)
-    # The orbit pattern is left to analyze(), which needs the group anyway: one search, not two.
-    orbits = req.pattern is None or req.pattern.kind == "orbits"
-    pattern = "orbits" if orbits else build_pattern(network, req.pattern)
     stability = build_stability(req.stability)
-    result = analyze(network, pattern=pattern, stability=stability, epsilon=req.epsilon)
+    # The pattern is built by analyze(), which needs the group anyway: one search, not two.
+    result = analyze(network, pattern=pattern_spec(req.pattern), stability=stability, epsilon=req.epsilon)
     return analysis_json(result, as_bytes=True, network=network)
 
 
@@ -304,18 +304,23 @@ def analysis_json(result, as_bytes: bool = False, network=None):
 
 def patterns(body, settings=None) -> bytes:
     """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
-    from engine.catalogue import PATTERN_WORK, decode_cursor, pattern_catalogue
+    from engine.catalogue import PATTERN_WORK, pattern_catalogue
+    from engine.factors import geometric_factors
+    from engine.symmetry import automorphisms
 
     req = _parse(wire.PatternsRequest, body)
     if settings is not None:
         limits.check_patterns(req, settings)
     network = build_network(req.network)
-    offset = decode_cursor(req.cursor)
+    offset = paging.decode_cursor(req.cursor)
     stability = build_stability(req.stability)
+    symmetry = automorphisms(network)
+    decomposition = geometric_factors(network, symmetry)
+    if settings is not None:  # before any pattern is costed
+        limits.check_pattern_page(req, settings, len(decomposition))
     cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors,
-                            max_entries=settings.max_pattern_entries if settings is not None else None,
-                            work=settings.pattern_work if settings is not None else PATTERN_WORK,
-                            entries_note="(setting MAX_PATTERN_ENTRIES raises it)")
+                            symmetry=symmetry, decomposition=decomposition,
+                            work=settings.pattern_work if settings is not None else PATTERN_WORK)
     factors = []
     for page in cat.factors:
         f = page.factor
@@ -328,7 +333,8 @@ def patterns(body, settings=None) -> bytes:
         })
     out = strict(wire.PatternsResponse).model_validate({
         "num_nodes": network.num_nodes, "group_order": cat.symmetry.group_order_decimal,
-        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit, "next_cursor": cat.next_cursor})
+        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit,
+        "next_cursor": paging.encode_cursor(cat.next_offset)})
     return out.model_dump_json().encode()
 
 

@@ -7,7 +7,7 @@ import pytest
 from bench.bench_patterns import brute_force_partitions
 from bench.synthetic import planted_network
 from engine.analysis import analyze
-from engine.catalogue import bell, decode_cursor, pattern_catalogue
+from engine.catalogue import bell, pattern_catalogue
 from engine.errors import InvalidInput
 from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, six_node_network
 from engine.factors import geometric_factors
@@ -25,16 +25,29 @@ def _network_pattern(net, factor, p):
 
 
 def _all_pages(net, stability, epsilon, limit=7, **kw):
-    """Every factor's whole ranked list, page by page through the cursor."""
+    """Every factor's whole ranked list, page by page through next_offset."""
     out, offset = {}, 0
     while True:
         cat = pattern_catalogue(net, stability, epsilon, limit=limit, offset=offset, **kw)
         for page in cat.factors:
             entry = out.setdefault(page.index, (page, []))
             entry[1].extend(page.patterns)
-        if cat.next_cursor is None:
+        if cat.next_offset is None:
             return out
-        offset = decode_cursor(cat.next_cursor)
+        offset = cat.next_offset
+
+
+def _entries_and_analyses(which: str, stability, eps: float = 0.5):
+    """The first 12 entries of each factor's ranked list, each with analyze() of its network pattern and
+    whether lambda_s2 and lambda_min tie (a degenerate mode: which side wins is rounding)."""
+    net = {"six": six_node_network, "nepal": nepal_network,
+           "planted": lambda: planted_network(60, seed=3).network}[which]()
+    for page, patterns in _all_pages(net, stability, eps, limit=50).values():
+        for p in patterns[:12]:
+            a = analyze(net, given_pattern(net, _network_pattern(net, page.factor, p)), stability, eps)
+            tie = a.lambda_s2 is not None and a.lambda_min is not None and math.isclose(
+                a.lambda_s2, a.lambda_min, rel_tol=1e-9)
+            yield p, a, tie
 
 
 def _same(x, y):
@@ -85,27 +98,19 @@ def test_nepal_factors_list_every_set_partition():
 def test_every_entry_is_the_analysis_of_its_network_pattern(stability, which):
     # The catalogue costs a factor's pattern from the orbit analysis plus the factor's own blocks (the
     # decoupling of the module docstring); analyze() of the network pattern computes everything afresh.
-    net = {"six": six_node_network, "nepal": nepal_network,
-           "planted": lambda: planted_network(60, seed=3).network}[which]()
-    eps = 0.5
-    pages = _all_pages(net, stability, eps, limit=50)
     checked = 0
-    for page, patterns in pages.values():
-        for p in patterns[:12]:
-            a = analyze(net, given_pattern(net, _network_pattern(net, page.factor, p)), stability, eps)
-            tie = a.lambda_s2 is not None and a.lambda_min is not None and math.isclose(
-                a.lambda_s2, a.lambda_min, rel_tol=1e-9)  # a degenerate mode: which side wins is rounding
-            for name in FIELDS:
-                if tie and name in ("structurally_stable", "epsilon_window"):
-                    continue
-                assert _same(getattr(p, name), getattr(a, name)), (name, p.clusters)
-            # cluster thresholds: eq. (29) over the finest blocks touching each cluster, as analyze() has them
-            want = {a.clusters[t.cluster]: t.eta for t in a.cluster_thresholds}
-            got = {p.clusters[t.cluster]: t.eta for t in p.cluster_thresholds}
-            assert set(got) == set(want)
-            for c in got:
-                assert _same(got[c], want[c]), c
-            checked += 1
+    for p, a, tie in _entries_and_analyses(which, stability):
+        for name in FIELDS:
+            if tie and name in ("structurally_stable", "epsilon_window"):
+                continue
+            assert _same(getattr(p, name), getattr(a, name)), (name, p.clusters)
+        # cluster thresholds: eq. (29) over the finest blocks touching each cluster, as analyze() has them
+        want = {a.clusters[t.cluster]: t.eta for t in a.cluster_thresholds}
+        got = {p.clusters[t.cluster]: t.eta for t in p.cluster_thresholds}
+        assert set(got) == set(want)
+        for c in got:
+            assert _same(got[c], want[c]), c
+        checked += 1
     assert checked > 0
 
 
@@ -177,7 +182,7 @@ def test_ranking_and_pages_on_a_grid_like_network():
     st = Stability.threshold(8.16)
     first = pattern_catalogue(net, st, 1.0, limit=10)
     assert len(first.factors) == len(geometric_factors(net, automorphisms(net))) > 20
-    second = pattern_catalogue(net, st, 1.0, limit=10, offset=decode_cursor(first.next_cursor))
+    second = pattern_catalogue(net, st, 1.0, limit=10, offset=first.next_offset)
     for a, b in zip(first.factors, second.factors):
         both = a.patterns + b.patterns
         keys = [(p.eta_induce is None, p.eta_induce or 0.0, p.num_controllers) for p in both]
@@ -212,13 +217,6 @@ def test_bad_arguments_name_the_field(kwargs, fld):
     with pytest.raises(InvalidInput) as err:
         pattern_catalogue(nepal_network(), Stability.threshold(8.3), eps, **args)
     assert err.value.field == fld
-
-
-@pytest.mark.parametrize("cursor", ["nonsense", "cDE6LTE", ""])
-def test_bad_cursor(cursor):
-    with pytest.raises(InvalidInput) as err:
-        decode_cursor(cursor)
-    assert err.value.field == "cursor"
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -277,3 +275,22 @@ def test_scoring_is_shared_out_within_the_work_limit():
 
     for p in cut.factors[large].patterns:
         assert numbers(p) == numbers(by_clusters[p.clusters])
+
+
+@pytest.mark.parametrize("stability", [None, Stability.threshold(8.3), Stability.bounded([(0.2, 4.0)]),
+                                       Stability.bounded([(0.2, 4.0), (5.0, 30.0)])])
+@pytest.mark.parametrize("which", ["six", "nepal", "planted"])
+def test_every_entry_has_the_reasons_of_its_analysis(stability, which):
+    # One threshold function (engine.thresholds.pattern_thresholds) behind both: a null in the catalogue
+    # has the reason analyze() gives for the network pattern, word for word (block thresholds aside: the
+    # catalogue lists per-cluster ones only).
+    nulls = 0
+    for p, a, tie in _entries_and_analyses(which, stability):
+        want = {k: v for k, v in a.reasons.items() if not k.startswith("block_thresholds")}
+        got = dict(p.reasons)
+        if tie:
+            want.pop("epsilon_window", None)
+            got.pop("epsilon_window", None)
+        assert got == want, p.clusters
+        nulls += len(want)
+    assert nulls > 0
