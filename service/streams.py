@@ -354,7 +354,10 @@ class EventHub:
         joined = self._joins
         try:
             # What was written between the last read and the join (once more from Redis), then the feed.
-            reads = self._history_after(job, e_id(last), since=joined)
+            # Entries after the feed's cursor come through the feed: when the stream already has the cursor's
+            # entry (the usual case when streams open together), there is nothing between to read.
+            reads = (self._history_after(job, e_id(last), since=joined)
+                     if parse_event_id(f.feed.cursor) > last else None)
             while True:
                 if reads is not None:
                     batches = reads
