@@ -45,6 +45,7 @@ from service.store import JobStore
 log = logging.getLogger("syncpin.service.streams")
 
 MAX_U64 = 2**64 - 1
+WAKE_SLICE = 50  # streams woken per turn of the event loop (see EventHub._run)
 _EVENT_ID = re.compile(r"(\d{1,20})-(\d{1,20})")
 
 
@@ -124,22 +125,22 @@ class Feed:
         f.position = self.end
         return got  # the feed is trimmed at the hub's next append: once per batch, not once per stream
 
-    def append(self, batch: list[Entry], limit: int) -> int:
-        """Add the hub's batch, wake the followers, cut those more than ``limit`` entries behind; returns
-        how many were cut. A follower that waits for entries is not slow, however far behind: it takes
+    def append(self, batch: list[Entry], limit: int) -> tuple[list[Follower], int]:
+        """Add the hub's batch and cut the followers more than ``limit`` entries behind; returns the
+        followers to wake (the cut ones too) and how many were cut. A follower that waits for entries is not slow, however far behind: it takes
         them all when it next runs (the event loop was busy); one busy sending is slow only when its
         client is (the send waits for the socket to drain)."""
         self.entries.extend(batch)
         end, cut = self.end, 0
-        for f in list(self.followers):
+        woken = list(self.followers)
+        for f in woken:
             behind = end - f.position
             if behind > limit and not f.waiting:
                 f.cut = behind
                 self.followers.discard(f)
                 cut += 1
-            f.ready.set()
         self._trim()
-        return cut
+        return woken, cut
 
     def end_all(self) -> None:
         self.gone = True
@@ -312,7 +313,15 @@ class EventHub:
                     continue
                 batch = [entry(*e) for e in raw]
                 feed.cursor = batch[-1].id
-                self.cuts += feed.append(batch, self.buffer)
+                woken, cut = feed.append(batch, self.buffer)
+                self.cuts += cut
+                # Woken all at once, 1000 streams would send in one turn of the event loop (a few hundred
+                # ms on a busy machine), and every request's every Redis reply would wait for that turn.
+                # In slices, the loop reads its sockets between them.
+                for i in range(0, len(woken), WAKE_SLICE):
+                    for f in woken[i:i + WAKE_SLICE]:
+                        f.ready.set()
+                    await asyncio.sleep(0)
             if got and self.coalesce > 0 and not full:
                 # While events flow, every fan-out wakes every stream: waiting a little gathers the next
                 # ones into one wake-up and one send per stream. A quiet job's next event (its 'end') is
