@@ -357,7 +357,7 @@ class JobStore(_Layout):
                 return out, None
             hi = f"({got[-1][1]!r}"
 
-    def using(self, redis) -> "JobStore":
+    def using(self, redis) -> JobStore:
         """The same store over another connection (the event hub's own, for its blocking read)."""
         return JobStore(redis, prefix=self.keys.prefix, job_ttl=self.job_ttl)
 

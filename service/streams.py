@@ -90,7 +90,7 @@ def cut_event(last: tuple[int, int], behind: int, limit: int) -> Entry:
 class Follower:
     """One stream's place in its job's feed: the absolute index of the next entry it has not taken."""
 
-    feed: "Feed"
+    feed: Feed
     position: int
     ready: asyncio.Event = field(default_factory=asyncio.Event)
     waiting: bool = False  # for the feed's next entries; else busy sending (or reading the history)

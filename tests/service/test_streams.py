@@ -26,6 +26,7 @@ from svc_helpers import S1, SIX_EDGES, read_events, run_body, status, submit, wa
 from service.store import JobStore
 from service.streams import EventHub, parse_event_id
 
+
 @pytest.mark.parametrize("value, ok", [
     ("0-0", True), ("1700000000000-5", True), (f"{2**64 - 1}-{2**64 - 1}", True),
     (f"{2**64}-0", False), (f"0-{2**64}", False), ("99999999999999999999-0", False),
@@ -240,7 +241,7 @@ def test_a_client_that_stops_reading_is_cut_with_a_cut_event_while_the_others_ke
         writer.transport.resume_reading()
         slow = await asyncio.wait_for(reader.read(), 60)
         writer.close()
-        r = httpx.delete(f"{svc.url}/v1/simulations/{job}", timeout=30)
+        r = await asyncio.to_thread(httpx.delete, f"{svc.url}/v1/simulations/{job}", timeout=30)
         assert r.status_code in (200, 202), r.text
         return head, slow, during, await asyncio.wait_for(asyncio.gather(*others), 60)
 
@@ -250,7 +251,7 @@ def test_a_client_that_stops_reading_is_cut_with_a_cut_event_while_the_others_ke
     assert all(n >= 15 for n in during), during
     reference = [e.id for e in read_events(svc.url, job)]
     for raw in others:
-        code, ids, kinds = _ids_and_kinds(b"HTTP/1.1 200 OK\r\n\r\n" + raw)
+        _code, ids, kinds = _ids_and_kinds(b"HTTP/1.1 200 OK\r\n\r\n" + raw)
         assert ids == reference and kinds[-1] == "end" and "cut" not in kinds, (len(ids), kinds[-1:])
     events = [dict(line.split(": ", 1) for line in block.splitlines() if not line.startswith(":"))
               for block in slow.decode().replace("\r\n", "\n").split("\n\n")]
