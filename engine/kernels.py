@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from engine import expressions as ex
-from engine.errors import InvalidInput
+from engine.errors import CompileCancelled, CompileFailed, CompileTimeout, InvalidInput  # noqa: F401 (re-exported)
 
 # The network kernel: no fast-math at all. With FMA contraction LLVM fuses differently in the vectorised
 # lane loop and in its scalar remainder (and in alignment peeling), so a lane's chaotic trajectory would
@@ -194,24 +194,6 @@ def warm(mod, parts=PARTS) -> None:
         seed_rng(0)
 
 
-class CompileCancelled(Exception):
-    """``prepare`` was asked to stop (``should_stop`` returned true); the compiling process was killed."""
-
-
-class CompileTimeout(InvalidInput):
-    """Compiling the kernel took longer than the caller's limit; the compiling process was killed."""
-
-
-class CompileFailed(InvalidInput):
-    """The compiling process failed. ``reason`` is for the user (no compiler internals); ``output`` is the
-    tail of the child's stderr and ``returncode`` its exit status, for the operator's log."""
-
-    def __init__(self, field: str, reason: str, *, output: str = "", returncode: int | None = None):
-        super().__init__(field, reason)
-        self.output = output
-        self.returncode = returncode
-
-
 def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, poll: float = 0.05,
             nice: int = 0) -> int:
     """Make sure the kernels of ``pairs`` (an iterable of ``(model, gamma)``) are compiled on disk for
@@ -219,8 +201,7 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
 
     The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
     :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
-    (an InvalidInput on ``model``). A child that fails raises :class:`CompileFailed` (an InvalidInput on
-    ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``.
+    (a CompileFailed on ``model``). A child that fails raises :class:`CompileFailed` (on ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``.
     ``nice`` lowers the child's priority (background warm-up). Afterwards :func:`load` imports the kernels
     from numba's cache."""
     todo = []

@@ -23,7 +23,7 @@ from numba.core.errors import NumbaError
 
 from engine import kernels
 from engine import cost
-from engine.errors import InvalidInput
+from engine.errors import InvalidInput, ModelDiverged
 from engine.models import NodeModel
 
 __all__ = ["MSFResult", "master_stability", "ModelDiverged", "lyapunov_curve", "coupling_matrix"]
@@ -32,10 +32,6 @@ _REFINE_POINTS = 16  # interior points per bracketed sign change in the refineme
 _RENORM_EVERY = 10  # steps between renormalisations of the tangent vectors
 _CACHE: "OrderedDict[tuple, MSFResult]" = OrderedDict()
 _CACHE_SIZE = 64
-
-
-class ModelDiverged(InvalidInput):
-    """The node model's trajectory (or a tangent vector) became non-finite: reported, never a crash."""
 
 
 @dataclass(frozen=True)
@@ -154,7 +150,7 @@ def master_stability(model: NodeModel, coupling, sigma_range=(0.0, 20.0), num_po
 
     ``coupling`` is Gamma (H(x) = Gamma x). Times are in the model's time units (iterations for a map).
     Results are cached by (model structure and parameters, Gamma, all settings).
-    Raises InvalidInput for bad settings and ModelDiverged (an InvalidInput on ``model``) when the
+    Raises InvalidInput for bad settings and ModelDiverged (on ``model``; engine.errors) when the
     model's trajectory becomes non-finite.
     """
     if not isinstance(model, NodeModel):

@@ -52,7 +52,7 @@ import scipy.sparse as sp
 from engine import cost, kernels
 from engine.control import control_matrix, pinning
 from engine.cost import step_size
-from engine.errors import InvalidInput
+from engine.errors import Cancelled, InvalidInput
 from engine.models import NodeModel
 from engine.msf import coupling_matrix
 from engine.network import Network
@@ -75,10 +75,6 @@ _ESCAPE = 1e6  # a state beyond this multiple of the model's initial box has div
 # 0.26-0.28. On HR, S3, x->x, eps = 0.1 (t = 1000 + 500, seeds 0-4, grid 0.25) the fraction gives induced
 # 5.75-6.25 and controlled 7.25-7.75, where the error traces lock (6.0 and 7.5, issue 11).
 RELATIVE_TOLERANCE = 0.005
-
-
-class Cancelled(Exception):
-    """Raised by simulate/sweep when ``should_stop()`` returned True."""
 
 
 @dataclass(frozen=True)

@@ -157,12 +157,12 @@ def build_stability(stability: wire.Stability | None, field: str = "stability"):
         return Stability.threshold(stability.sigma_c)
     if stability.intervals is not None:
         return Stability.bounded([(lo, hi) for lo, hi in stability.intervals])
-    from engine.errors import InvalidInput
+    from engine.errors import InvalidInput, ModelDiverged
 
     try:
         result = run_msf_engine(stability.model, stability.coupling)
-    except InvalidInput as exc:  # the engine names fields of an MSF request: re-root them under stability
-        raise InvalidInput(f"{field}.{exc.field}", exc.reason) from None
+    except (InvalidInput, ModelDiverged) as exc:  # the engine names fields of an MSF request: re-root them
+        raise type(exc)(f"{field}.{exc.field}", exc.reason) from None
     return stability_from_msf(result)
 
 

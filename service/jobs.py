@@ -239,13 +239,13 @@ def _sweep_point(p: dict):
 def _experiment(req: wire.SimulationRequest, network, pattern, model, coupling):
     """The request as engine.verification's Experiment. A stability that gives no prediction (e.g. an MSF
     positive everywhere) is a reason in the prediction, not a failure of the job."""
-    from engine.errors import InvalidInput
+    from engine.errors import InvalidInput, ModelDiverged
     from engine.verification import Experiment
 
     stability = reason = None
     try:
         stability = bridge.build_stability(req.stability)
-    except InvalidInput as exc:
+    except (InvalidInput, ModelDiverged) as exc:
         reason = f"{exc.field}: {exc.reason}"
     eta, clusters = _control_eta(req), _clusters(req)
     return Experiment(

@@ -23,7 +23,6 @@ from __future__ import annotations
 import asyncio
 import itertools
 import multiprocessing as mp
-import os
 import signal
 import threading
 import traceback
@@ -52,10 +51,12 @@ class TimedOut(Exception):
 
 @dataclass
 class EngineError(Exception):
-    """The engine refused the input (``engine.errors.InvalidInput``)."""
+    """The engine raised one of its own errors (``engine.errors.SyncpinError``); ``branch`` names its class in
+    engine.errors (``InvalidInput``, ``ModelDiverged``, ...), which service/api/handlers.py maps to an answer."""
 
     field: str
     reason: str
+    branch: str = "InvalidInput"
 
 
 class Unprocessable(Exception):
@@ -89,7 +90,7 @@ def _child(conn, settings_json: str) -> None:
     # The built-in models' MSF kernels, loaded in the background while requests are served (numba's
     # compiler lock keeps this and a request's own compile apart).
     threading.Thread(target=_warm, args=(settings,), name="warm-kernels", daemon=True).start()
-    from engine.errors import InvalidInput
+    from engine.errors import SyncpinError
 
     try:
         conn.send(("ready",))
@@ -106,8 +107,9 @@ def _child(conn, settings_json: str) -> None:
             out = ("unprocessable", errors.from_pydantic(exc.errors(include_input=False), root=("body",)))
         except limits.LimitExceeded as exc:
             out = ("unprocessable", [errors.item(exc.loc, exc.msg, "limit_exceeded")])
-        except InvalidInput as exc:
-            out = ("invalid", exc.field, exc.reason)
+        except SyncpinError as exc:  # by its branch of engine.errors (FoldError is an InvalidInput)
+            branch = next(c.__name__ for c in type(exc).__mro__ if c.__module__ == "engine.errors")
+            out = ("invalid", exc.field, exc.reason, branch)
         except Exception as exc:  # noqa: BLE001 - reported to the caller, never a crash of the pool
             out = ("error", bridge.public_error(exc), traceback.format_exc(limit=5))
         try:
@@ -267,11 +269,8 @@ class EnginePool:
         if out[0] == "ok":
             return out[1]
         if out[0] == "invalid":
-            raise EngineError(out[1], out[2])
+            raise EngineError(out[1], out[2], out[3])
         if out[0] == "unprocessable":
             raise Unprocessable(out[1])
         raise Crashed(out[1])
 
-
-def default_size() -> int:
-    return max(1, os.cpu_count() or 1)

@@ -176,14 +176,15 @@ class Worker:
             store.ack(entry_id)
             return
         except Exception as exc:  # noqa: BLE001
-            from engine.errors import InvalidInput
+            from engine.errors import CompileFailed, InvalidInput, ModelDiverged
 
             if cur.lost:
                 return
             if cur.reason == "shutdown" and not store.has_ended(job_id):
                 store.requeue(entry_id, fields, job_id=job_id, refund_attempt=True)
                 return
-            if isinstance(exc, InvalidInput):
+            # The request's own (engine.errors; Cancelled ends as Stop in jobs.run_task): a retry fails again.
+            if isinstance(exc, (InvalidInput, ModelDiverged, CompileFailed)):
                 store.fail(job_id, message=f"{exc.field}: {exc.reason}", attempts=attempts, dead_letter=False)
                 store.ack(entry_id)
                 return

@@ -1,7 +1,15 @@
 """Exceptions to HTTP answers, in one place: 422 names the field, 404 never says whether a job exists for
 someone else, 503 + Retry-After is saturation (the expected wait for an engine process is over the
 admission budget) or an unavailable job store, 504 is a computation that ran out of its time limit (a retry
-would too), 500 is an engine crash."""
+would too), 500 is an engine crash.
+
+The engine's own errors (engine.errors) arrive from the pool as :class:`EngineError` with their branch, and
+:data:`ENGINE_ERRORS` maps each branch once. The wire contract has one status for a request the service
+cannot compute as given, 422, so every branch the caller can act on is a 422 naming the field; the item's
+``type`` tells bad input (``invalid_input``) from a model without a bounded trajectory (``model_diverged``:
+the same request diverges again, and a 5xx would invite retries) and from the kernel compiler
+(``compile_failed``, ``compile_timeout``). A ``Cancelled`` cannot come from the pool (its calls have no
+``should_stop``): if one does, it is the engine's fault, a 500."""
 from __future__ import annotations
 
 import logging
@@ -20,6 +28,16 @@ from service.pool import Crashed, EngineError, Saturated, TimedOut, Unprocessabl
 
 log = logging.getLogger("syncpin.service")
 MAX_MSG = 300
+
+#: engine.errors branch -> the 422 item's ``type`` (None: an engine fault, answered 500).
+ENGINE_ERRORS: dict[str, str | None] = {
+    "InvalidInput": "invalid_input",
+    "ModelDiverged": "model_diverged",
+    "CompileFailed": "compile_failed",
+    "CompileTimeout": "compile_timeout",
+    "Cancelled": None,
+    "CompileCancelled": None,
+}
 
 
 def _422(items: list[dict]) -> JSONResponse:
@@ -82,7 +100,11 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(EngineError)
     async def _engine(request: Request, exc: EngineError):
-        return _422([errors.item(errors.field_loc(exc.field), exc.reason, "invalid_input")])
+        kind = ENGINE_ERRORS.get(exc.branch)
+        if kind is None:
+            log.error("engine %s on %s: %s: %s", exc.branch, request.url.path, exc.field, exc.reason)
+            return JSONResponse(status_code=500, content={"detail": f"internal engine error: {exc.branch}"})
+        return _422([errors.item(errors.field_loc(exc.field), exc.reason, kind)])
 
     @app.exception_handler(Saturated)
     async def _saturated(request: Request, exc: Saturated):

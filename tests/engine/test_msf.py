@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from engine.errors import InvalidInput
+from engine.errors import InvalidInput, SyncpinError
 from engine.models import custom_model, get_model
 from engine.msf import ModelDiverged, master_stability
 
@@ -116,4 +116,5 @@ def test_a_diverging_user_model_is_reported_not_crashed(rhs):
     with pytest.raises(ModelDiverged) as err:
         master_stability(blowup, [[1.0]], num_points=5, t_transient=10, t_measure=10)
     assert err.value.field == "model" and "diverged" in err.value.reason
-    assert isinstance(err.value, InvalidInput)
+    # an algorithmic failure, not bad input: its own branch of engine.errors (issue 21 item 6)
+    assert isinstance(err.value, SyncpinError) and not isinstance(err.value, InvalidInput)
