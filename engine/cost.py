@@ -43,8 +43,9 @@ MAX_SAMPLES = 200_000
 MAX_MSF_LANE_STEPS = 4e9
 SECONDS_PER_COMPONENT_STEP = 1.5e-8
 SECONDS_PER_TANGENT_STEP = 3.3e-9
-# The MSF refines each sign change of Lambda with engine.msf's _REFINE_POINTS more sigma lanes; the cost
-# assumes at most this many sign changes, so that an MSF is priced before its sign changes are known.
+# The MSF (engine.msf) refines each sign change of Lambda with MSF_REFINE_POINTS more sigma lanes; the cost
+# assumes at most MSF_SIGN_CHANGES sign changes, so that an MSF is priced before its sign changes are known.
+MSF_REFINE_POINTS = 16
 MSF_SIGN_CHANGES = 4
 
 
@@ -127,7 +128,7 @@ def sample_steps(steps: int, dt: float, sample_every: float | None, max_samples:
 def simulation_step(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
                     parameter: str | None = None, values=None) -> float:
     """The step rule's dt for a run (``parameter`` None) or for a whole sweep (taken at its largest value)."""
-    from engine.msf import coupling_matrix
+    from engine.models import coupling_matrix
 
     gamma = coupling_matrix(coupling, model.dim)
     eps_max, eta_max, controlled = sweep_extremes(parameter, values, epsilon, eta)
@@ -157,9 +158,7 @@ def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None,
 
 def msf_refine_lanes() -> int:
     """The sigma lanes an MSF may add to refine its sign changes (priced in advance)."""
-    from engine.msf import _REFINE_POINTS
-
-    return MSF_SIGN_CHANGES * _REFINE_POINTS
+    return MSF_SIGN_CHANGES * MSF_REFINE_POINTS
 
 
 def msf_cost(model, *, num_points: int, t_transient: float, t_measure: float, dt: float | None = None,

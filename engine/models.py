@@ -8,6 +8,9 @@ numba kernels (``engine.kernels``). Parameters are runtime values of the kernels
 Maps (``discrete=True``, the logistic map) are iterated as maps: x_{n+1} = F(x_n). In a network of maps
 the coupling acts on the mapped states (the usual coupled-map convention, see ``engine.simulate``), so the
 variational equation of eq. (10) reads dy_{n+1} = (I - sigma*Gamma) DF(s_n) dy_n.
+
+``coupling_matrix`` validates Gamma of eq. (1) (H(x) = Gamma x) against a model's dimension: every layer that
+takes a model takes its coupling (MSF, simulation, cost), so it lives beside the models.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ from __future__ import annotations
 import hashlib
 import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from engine import expressions as ex
 from engine.errors import InvalidInput
@@ -261,3 +266,18 @@ def get_model(name: str, params: dict | None = None) -> NodeModel:
 def builtin_models() -> list[dict]:
     """The built-in models: name, state names, parameters with defaults, rhs, discrete flag, description."""
     return [_builtin(n).describe() for n in _BUILTINS]
+
+
+def coupling_matrix(coupling, dim: int, field: str = "coupling") -> np.ndarray:
+    """Validate Gamma (H(x) = Gamma x; Gamma[i][j] = 1: component j of the sender drives component i)."""
+    try:
+        g = np.asarray(coupling, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInput(field, "must be a square matrix of numbers") from None
+    if g.shape != (dim, dim):
+        raise InvalidInput(field, f"must be {dim}x{dim} for a model with {dim} state variables, got shape {g.shape}")
+    if not np.all(np.isfinite(g)):
+        raise InvalidInput(field, "entries must be finite")
+    if not np.any(g):
+        raise InvalidInput(field, "is all zeros: the nodes would not be coupled")
+    return g

@@ -30,9 +30,8 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 from threadpoolctl import threadpool_limits
 
-from engine.control import DENSE_NETWORK_LIMIT, cluster_indicator
 from engine.laplacian import eigenvalues_nearest_zero
-from engine.network import Network
+from engine.network import DENSE_NETWORK_LIMIT, Network
 from engine.patterns import Pattern
 from engine.symmetry import union_labels
 
@@ -99,7 +98,7 @@ class Modes:
 
 def synchronous_basis(pattern: Pattern) -> sp.csr_matrix:
     """S: the N x M matrix of normalised cluster indicators (an orthonormal basis of the synchronous space)."""
-    return (cluster_indicator(pattern) @ sp.diags(1.0 / np.sqrt(pattern.sizes))).tocsr()
+    return (pattern.cluster_indicator() @ sp.diags(1.0 / np.sqrt(pattern.sizes))).tocsr()
 
 
 def transverse_basis(pattern: Pattern) -> sp.csr_matrix:
@@ -123,7 +122,7 @@ def transverse_basis(pattern: Pattern) -> sp.csr_matrix:
 
 def _dense_synchronous(network: Network, pattern: Pattern) -> tuple:
     """S, W and D = S' W S (eq. 8) as dense arrays, for networks up to DENSE_NETWORK_LIMIT nodes."""
-    s = cluster_indicator(pattern, dense=True) / np.sqrt(pattern.sizes)
+    s = pattern.cluster_indicator(dense=True) / np.sqrt(pattern.sizes)
     w = network.laplacian.toarray()
     d = s.T @ w @ s
     return s, w, (d + d.T) * 0.5  # exact symmetry against rounding

@@ -24,11 +24,11 @@ from numba.core.errors import NumbaError
 from engine import kernels
 from engine import cost
 from engine.errors import InvalidInput, ModelDiverged
-from engine.models import NodeModel
+from engine.models import NodeModel, coupling_matrix  # noqa: F401 (coupling_matrix re-exported)
 
-__all__ = ["MSFResult", "master_stability", "ModelDiverged", "lyapunov_curve", "coupling_matrix"]
+__all__ = ["MSFResult", "master_stability", "ModelDiverged", "lyapunov_curve"]
 
-_REFINE_POINTS = 16  # interior points per bracketed sign change in the refinement pass
+_REFINE_POINTS = cost.MSF_REFINE_POINTS  # interior points per bracketed sign change (priced by engine.cost)
 _RENORM_EVERY = 10  # steps between renormalisations of the tangent vectors
 _CACHE: "OrderedDict[tuple, MSFResult]" = OrderedDict()
 _CACHE_SIZE = 64
@@ -53,21 +53,6 @@ class MSFResult:
     dt: float
     settings: dict
     reasons: dict = field(default_factory=dict)  # why sigma_c (or an uncertainty) is None or only a bound
-
-
-def coupling_matrix(coupling, dim: int, field: str = "coupling") -> np.ndarray:
-    """Validate Gamma (H(x) = Gamma x; Gamma[i][j] = 1: component j of the sender drives component i)."""
-    try:
-        g = np.asarray(coupling, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInput(field, "must be a square matrix of numbers") from None
-    if g.shape != (dim, dim):
-        raise InvalidInput(field, f"must be {dim}x{dim} for a model with {dim} state variables, got shape {g.shape}")
-    if not np.all(np.isfinite(g)):
-        raise InvalidInput(field, "entries must be finite")
-    if not np.any(g):
-        raise InvalidInput(field, "is all zeros: the nodes would not be coupled")
-    return g
 
 
 def _check_pos(v, field, allow_zero=False):

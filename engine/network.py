@@ -38,13 +38,18 @@ from scipy.sparse.csgraph import connected_components
 from engine.errors import InvalidInput
 
 __all__ = ["Network", "network_from_edges", "network_from_adjacency", "read_edge_list", "weight_classes_of",
-           "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS"]
+           "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS", "DENSE_NETWORK_LIMIT"]
 
 #: Weights and weighted degrees must lie in this range (see the module docstring: squares of the entries
 #: must stay finite and normal in the eigen-solvers, with a margin of 1e4).
 WEIGHT_RANGE = (1e-150, 1e150)
 PARALLEL_EDGES = ("refuse", "sum", "max")
 SELF_LOOPS = ("refuse", "drop")
+
+#: Networks up to this many nodes are handled with dense arrays: a sparse matrix operation costs ~50-100 us
+#: of fixed overhead whatever its size, dense products of such sizes cost microseconds (the Nepal analysis
+#: spent 3 of its 6 ms in scipy.sparse before this).
+DENSE_NETWORK_LIMIT = 256
 
 
 @dataclass(frozen=True, eq=False)

@@ -70,6 +70,16 @@ class Pattern:
     def as_lists(self) -> list[list[int]]:
         return [c.tolist() for c in self.clusters]
 
+    def cluster_indicator(self, *, dense: bool = False):
+        """The N x M 0/1 matrix ``U`` with ``u_il = 1`` iff node ``i`` is in cluster ``l`` (eq. 11): CSR, or a
+        dense array with ``dense=True`` (small networks, see ``engine.network.DENSE_NETWORK_LIMIT``)."""
+        n = self.membership.size
+        if dense:
+            u = np.zeros((n, self.num_clusters))
+            u[np.arange(n), self.membership] = 1.0
+            return u
+        return sp.csr_matrix((np.ones(n), (np.arange(n), self.membership)), shape=(n, self.num_clusters))
+
 
 def _pattern(groups: Sequence[Sequence[int]], num_nodes: int, kind: str) -> Pattern:
     """Pattern of a partition given as groups of node ids (any order): clusters sorted, ordered by their
@@ -253,10 +263,8 @@ def check_admissible(network: Network, pattern: Pattern, *, field: str = "patter
     ``weight_tolerance`` on the network the inputs are summed over the weights snapped to their classes
     (``Network.snapped``): the same notion of "equal weight" as the symmetry search's.
     """
-    from engine.control import cluster_indicator
-
     network = network.snapped()
-    u = cluster_indicator(pattern)
+    u = pattern.cluster_indicator()
     received = (network.adjacency @ u).tocsr()  # received[i, m] = sum_{j in V_m} w_ij
     scale = float(network.weights.max())
     tol = 1e-9 * scale * max(1.0, float(network.degrees.max()) / scale)

@@ -50,12 +50,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from engine import cost, kernels
-from engine.control import control_matrix, pinning
+from engine.control import control_matrix
 from engine.cost import step_size
 from engine.errors import Cancelled, InvalidInput
-from engine.models import NodeModel
-from engine.msf import coupling_matrix
+from engine.models import NodeModel, coupling_matrix
 from engine.network import Network
+from engine.partial_control import pinning
 from engine.patterns import Pattern
 
 __all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "SweepPoint", "MeasuredThresholds",
@@ -180,7 +180,7 @@ class _Setup:
 
 
 def _partial(pattern, eta, clusters):
-    """Partial control (:func:`engine.control.pinning`): the lanes' eta, the mask of pinned clusters (all
+    """Partial control (:func:`engine.partial_control.pinning`): the lanes' eta, the mask of pinned clusters (all
     at that eta) or None, and per-cluster gains to fold into the coupling (the lanes' eta then 0) or None."""
     if clusters is None and not isinstance(eta, (list, tuple, np.ndarray)):
         return eta, None, None

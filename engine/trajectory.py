@@ -58,11 +58,12 @@ import scipy.sparse as sp
 
 from engine import kernels
 from engine.blocks import block_operators
-from engine.control import control_matrix, pinning
+from engine.control import control_matrix
+from engine.partial_control import pinning
 from engine.errors import InvalidInput
 from engine.modes import transverse_blocks
 from engine.models import NodeModel
-from engine.msf import coupling_matrix
+from engine.models import coupling_matrix
 from engine.network import Network
 from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, step_size
@@ -455,7 +456,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         (:func:`finite_time_rate`): what a simulation with that transient and lock tolerance measures
         (``finite_time`` of the result, from the same exponents). None: not read.
     clusters : list of int, optional
-        Partial control (:func:`engine.control.pinning`): only these clusters are pinned, at the eta of the
+        Partial control (:func:`engine.partial_control.pinning`): only these clusters are pinned, at the eta of the
         grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
     """
     if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not math.isfinite(epsilon) \

@@ -12,7 +12,7 @@ frozen :class:`VerificationReport` with
 - ``predicted`` (:func:`predict`): the linear prediction about the pattern (:func:`linear_prediction`:
   eqs. 12, 13, 29 with every cluster pinned; under partial control the same thresholds for a common eta on
   the pinned clusters only), what partial control does at the requested gains
-  (``engine.control.predict_partial_control``), and for an eta sweep the thresholds of
+  (``engine.partial_control.predict_partial_control``), and for an eta sweep the thresholds of
   ``engine.trajectory`` (Lyapunov exponents along the pinned quotient trajectory) on the swept range.
 
 Every null comes with its reason, keyed by the value's name on the wire: ``reasons["eta_induce"]``,
@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.analysis import Analysis, ClusterThreshold, analyze
-from engine.control import pinning, predict_partial_control
 from engine.errors import InvalidInput
 from engine.models import NodeModel
 from engine.network import Network
+from engine.partial_control import pinning, predict_partial_control
 from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, MeasuredThresholds, SweepPoint, SweepResult, measured_thresholds
 from engine.thresholds import Stability
@@ -81,7 +81,7 @@ class Experiment:
 
     @property
     def partial(self) -> bool:
-        """Only some clusters are pinned, or each at its own gain (``engine.control.pinning``)."""
+        """Only some clusters are pinned, or each at its own gain (``engine.partial_control.pinning``)."""
         return self.clusters is not None or isinstance(self.eta, (list, tuple, np.ndarray))
 
     def pinned_clusters(self) -> tuple | None:
@@ -103,7 +103,7 @@ class LinearPrediction:
     Every cluster pinned (``pinned`` None): ``eta_induce`` (eq. 12), ``eta_control`` (eq. 13) and
     ``cluster_thresholds`` (eq. 29 per non-trivial cluster), exactly those of ``engine.analysis.analyze``.
     Partial control (``pinned``: the pinned clusters' indices): the same three from the finest blocks of
-    ``engine.control.predict_partial_control`` -- ``eta_induce`` is the largest of the blocks' thresholds
+    ``engine.partial_control.predict_partial_control`` -- ``eta_induce`` is the largest of the blocks' thresholds
     (every cluster synchronises inside), a cluster's threshold the largest over the blocks touching it,
     ``eta_control`` also needs ``D - eta P`` stable (the errors to the controllers decay). A block no pinned
     cluster touches counts 0 when it is stable without control, else it has no threshold. Computed for a
@@ -223,10 +223,10 @@ class Prediction(Thresholds):
     """What the theory predicts for an experiment (``syncpin.wire.Predicted``): the linear prediction
     (:class:`LinearPrediction`; for an eta sweep or a controlled run ``cluster_eta`` per cluster, None for a
     single-node cluster), ``trajectory`` for an eta sweep, ``partial`` (the prediction at the requested
-    gains, ``engine.control.PartialControlPrediction``) under partial control, and a reason for each None."""
+    gains, ``engine.partial_control.PartialControlPrediction``) under partial control, and a reason for each None."""
 
     trajectory: TrajectoryPrediction | None = None
-    partial: object = None  # engine.control.PartialControlPrediction
+    partial: object = None  # engine.partial_control.PartialControlPrediction
 
 
 def predict(experiment: Experiment, *, relative_tolerance: float | None = None,

@@ -14,6 +14,7 @@ import numpy as np
 from syncpin import wire
 
 from service import limits
+from service.inputs import build_model
 from service.responses import strict
 
 log = logging.getLogger("syncpin.service.kernels")  # compiler output: for the operator, never for users
@@ -73,20 +74,6 @@ def build_pattern(network, pattern, field: str = "pattern"):
     if pattern.kind == "factors":
         return patterns.factors_pattern(network, [(c.factor, c.clusters) for c in pattern.choice], rest=pattern.rest)
     return patterns.given_pattern(network, pattern.clusters)
-
-
-def build_model(model: wire.Model, field: str = "model"):
-    from engine import kernels, models
-    from engine.errors import InvalidInput
-
-    if model.name == "custom":
-        m = models.custom_model(list(model.state), dict(model.params), dict(model.rhs), model.discrete)
-        try:  # before anything compiles: the size of the code the kernels would be generated from
-            kernels.check_source_size(m, field=f"{field}.rhs")
-        except InvalidInput as exc:
-            raise InvalidInput(exc.field, f"{exc.reason}; the setting MAX_KERNEL_SOURCE raises the limit") from None
-        return m
-    return models.get_model(model.name, dict(model.params))
 
 
 def public_error(exc: BaseException) -> str:
@@ -212,7 +199,7 @@ def thresholds(body, settings=None) -> bytes:
     partial control, ``clusters``, their analogues for the same pins: ``engine.verification.linear_prediction``)."""
     from engine.analysis import analyze
     from engine.errors import InvalidInput
-    from engine.msf import coupling_matrix as engine_coupling
+    from engine.models import coupling_matrix as engine_coupling
     from engine.trajectory import default_eta_max, seed_tuple, trajectory_thresholds
     from engine.verification import linear_prediction
 
@@ -358,7 +345,7 @@ def plan(body, settings=None) -> dict:
     """Validate a simulation request in the engine before it is queued (so bad input is a 422 now, not a
     failed job later): the body, the limits, network, pattern, model and Γ's shape. Returns the normalised
     request (defaults filled in) and the number of sweep values."""
-    from engine.msf import coupling_matrix as engine_coupling
+    from engine.models import coupling_matrix as engine_coupling
 
     req = _parse(wire.SimulationRequest, body)
     if settings is not None:
@@ -377,7 +364,7 @@ def plan(body, settings=None) -> dict:
         engine_coupling(coupling_matrix(req.stability.coupling, "stability.coupling"), sm.dim,
                         field="stability.coupling")
     if req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list)):
-        from engine.control import pinning  # partial control: cluster indices and per-cluster gains now
+        from engine.partial_control import pinning  # partial control: cluster indices and per-cluster gains now
         from engine.errors import InvalidInput
 
         pinning(pattern, req.control.eta, req.control.clusters)

@@ -81,7 +81,7 @@ def _msf_cost(model: wire.Model, num_points: int, t_transient: float, t_measure:
     from engine import cost
     from engine.errors import InvalidInput
 
-    from service.bridge import build_model
+    from service.inputs import build_model
 
     if num_points > s.max_msf_points:
         raise LimitExceeded(loc + ["num_points"], f"{num_points} exceeds the limit of {s.max_msf_points} "

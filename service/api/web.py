@@ -6,7 +6,7 @@ it calls the public ``/v1`` API like any client. The Swagger UI and ReDoc bundle
 ``fastapi-offline`` package (its ``static/`` folder), so the docs render on a machine with no network (ReDoc's
 with the address of its footer logo made local).
 ``/app/examples/{name}`` gives the page the paper's example networks (engine.examples) with the inputs of
-their worked examples, for ``/?example=nepal`` and ``/?example=six-node``."""
+their worked examples (service.inputs.example_network), for ``/?example=nepal`` and ``/?example=six-node``."""
 from __future__ import annotations
 
 import functools
@@ -41,13 +41,10 @@ def example(name: str) -> dict | None:
     spec = EXAMPLES.get(name)
     if spec is None:
         return None
-    from engine import examples
+    from service.inputs import example_network
 
-    net = getattr(examples, spec["builder"])()
-    edges = [[int(i), int(j), float(w)] for i, j, w in zip(net.sources, net.targets, net.weights)]
     out = {k: v for k, v in spec.items() if k != "builder"}
-    out.update(name=name, network={"num_nodes": int(net.num_nodes), "edges": edges},
-               model={"name": "lorenz"}, coupling=X_TO_Y)
+    out.update(name=name, network=example_network(spec["builder"]), model={"name": "lorenz"}, coupling=X_TO_Y)
     return out
 
 

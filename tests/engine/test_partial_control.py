@@ -1,4 +1,4 @@
-"""Partial control: pinning only some clusters, or each with its own eta (engine.control, engine.simulate).
+"""Partial control: pinning only some clusters, or each with its own eta (engine.partial_control, engine.simulate).
 
 Nepal at eps = 0.3 with sigma_c = 8.3 (Sec. IV.B): V2's transverse eigenvalue is -14, so eq. (29) gives
 8.3/0.3 - 14 = 13.67 for V2; V1 (-8) and V3 (-9) need 19.67 and 18.67.
@@ -6,7 +6,7 @@ Nepal at eps = 0.3 with sigma_c = 8.3 (Sec. IV.B): V2's transverse eigenvalue is
 import numpy as np
 import pytest
 
-from engine.control import _block_threshold, pinning, predict_partial_control
+from engine.partial_control import _block_threshold, pinning, predict_partial_control
 from engine.errors import InvalidInput
 from engine.examples import SIX_NODE_PATTERNS, nepal_network, six_node_network
 from engine.models import get_model

@@ -15,9 +15,8 @@ and Matrix Market / GraphML / GML files are accepted when those packages are pre
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
 from . import wire
+from ._version import __version__
 from ._network import (
     GridNetwork,
     from_adjacency,

@@ -16,6 +16,7 @@ from typing import Any, Awaitable, Callable, Generator
 import httpx
 
 from ._protocol import RetryPolicy, Sleep, decode, request_flow
+from ._version import __version__
 
 __all__ = ["DEFAULT_URL", "RetryPolicy", "SyncTransport", "AsyncTransport", "default_url"]
 
@@ -37,8 +38,6 @@ def default_headers(headers: dict[str, str] | None, api_key: str | None) -> dict
 
 
 def _user_agent() -> str:
-    from . import __version__
-
     return f"syncpin-python/{__version__}"
 
 

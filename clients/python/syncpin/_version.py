@@ -1,0 +1,3 @@
+"""The SDK's version, on its own so that every module can read it without importing the package."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,35 @@
+"""Engine inputs built from wire models, for the modules that need them before any engine work runs (the
+limits price a model's kernel, the web page shows the paper's example networks). Kept apart from
+service/bridge.py, which imports the limits: this module imports neither.
+
+Everything here imports the engine lazily: the API process loads it only when a route needs it.
+"""
+from __future__ import annotations
+
+from syncpin import wire
+
+
+def build_model(model: wire.Model, field: str = "model"):
+    """The engine's NodeModel of a wire model; a custom model whose generated code would exceed the size
+    limit is an InvalidInput on ``<field>.rhs`` naming the setting MAX_KERNEL_SOURCE."""
+    from engine import kernels, models
+    from engine.errors import InvalidInput
+
+    if model.name == "custom":
+        m = models.custom_model(list(model.state), dict(model.params), dict(model.rhs), model.discrete)
+        try:  # before anything compiles: the size of the code the kernels would be generated from
+            kernels.check_source_size(m, field=f"{field}.rhs")
+        except InvalidInput as exc:
+            raise InvalidInput(exc.field, f"{exc.reason}; the setting MAX_KERNEL_SOURCE raises the limit") from None
+        return m
+    return models.get_model(model.name, dict(model.params))
+
+
+def example_network(builder: str) -> dict:
+    """The wire network (``{num_nodes, edges}``) of one of the paper's worked networks, by the name of its
+    builder in ``engine.examples`` (``six_node_network``, ``nepal_network``)."""
+    from engine import examples
+
+    net = getattr(examples, builder)()
+    edges = [[int(i), int(j), float(w)] for i, j, w in zip(net.sources, net.targets, net.weights)]
+    return {"num_nodes": int(net.num_nodes), "edges": edges}
