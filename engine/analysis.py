@@ -21,6 +21,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
+from engine import _validate as check
 from engine.blocks import finest_blocks
 from engine.control import control_matrix as _control_matrix
 from engine.errors import InvalidInput
@@ -180,10 +181,7 @@ def analyze(network: Network, pattern: Pattern | str | None = None, stability: S
         per non-trivial cluster over the blocks touching it. Every None comes with an entry in ``reasons``.
     """
     if epsilon is not None:
-        if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not np.isfinite(epsilon) \
-                or epsilon <= 0:
-            raise InvalidInput("epsilon", f"must be a finite number > 0, got {epsilon!r}")
-        epsilon = float(epsilon)
+        epsilon = check.positive("epsilon", epsilon)
     symmetry = symmetry or automorphisms(network)
     pattern = _resolve_pattern(network, pattern, symmetry)
     c = _control_matrix(network, pattern, sparse=True)

@@ -54,7 +54,6 @@ controllers (clusters on ``X``), then the restricted growth string of the partit
 from __future__ import annotations
 
 import base64
-import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -63,6 +62,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 from threadpoolctl import ThreadpoolController
 
+from engine import _validate as check
 from engine.analysis import ClusterThreshold
 from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
@@ -504,11 +504,9 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         Refuse (InvalidInput on ``limit``) a page of more than this many patterns (limit x listed factors);
         ``entries_note`` is appended to the reason (e.g. which setting raises it).
     """
-    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
-        raise InvalidInput("limit", f"must be an integer >= 1, got {limit!r}")
-    if epsilon is not None and (isinstance(epsilon, bool) or not isinstance(epsilon, (int, float))
-                                or not math.isfinite(epsilon) or epsilon <= 0):
-        raise InvalidInput("epsilon", f"must be a finite number > 0, got {epsilon!r}")
+    check.integer("limit", limit, lo=1)
+    if epsilon is not None:
+        check.positive("epsilon", epsilon)
     symmetry = symmetry or automorphisms(network)
     all_factors = geometric_factors(network, symmetry)
     if factors is None:
@@ -516,9 +514,7 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
     else:
         chosen = []
         for k, f in enumerate(factors):
-            if isinstance(f, bool) or not isinstance(f, int) or not 0 <= f < len(all_factors):
-                raise InvalidInput(f"factors[{k}]", f"must be a factor index 0..{len(all_factors) - 1}, got {f!r}")
-            chosen.append(f)
+            chosen.append(check.index(f"factors[{k}]", f, len(all_factors), "factor"))
     if max_entries is not None and limit * len(chosen) > max_entries:
         raise InvalidInput("limit", f"{limit} patterns x {len(chosen)} factors = {limit * len(chosen)} exceeds "
                                     f"the limit of {max_entries} per page: lower limit or list fewer factors"

@@ -55,6 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
+from engine import _validate as check
 from engine import expressions as ex
 from engine.errors import CompileCancelled, CompileFailed, CompileTimeout, InvalidInput  # noqa: F401 (re-exported)
 
@@ -97,9 +98,7 @@ def configure(*, memory: int | None = None, disk: int | None = None, max_source:
     which a model is refused (default :data:`MAX_SOURCE_CHARS`)."""
     for name, v in (("memory", memory), ("disk", disk), ("max_source", max_source)):
         if v is not None:
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise InvalidInput(name, "must be a positive integer")
-            _LIMITS[name] = v
+            _LIMITS[name] = check.integer(name, v, lo=1)
 
 
 def kernel_dir() -> Path:
@@ -201,7 +200,8 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
 
     The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
     :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
-    (a CompileFailed on ``model``). A child that fails raises :class:`CompileFailed` (on ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``.
+    (a CompileFailed on ``model``). A child that fails raises :class:`CompileFailed` (on ``model``) without
+    the compiler's internals in its reason, with the child's stderr in ``output``.
     ``nice`` lowers the child's priority (background warm-up). Afterwards :func:`load` imports the kernels
     from numba's cache."""
     todo = []

@@ -16,11 +16,11 @@ takes a model takes its coupling (MSF, simulation, cost), so it lives beside the
 from __future__ import annotations
 
 import hashlib
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine import _validate as check
 from engine import expressions as ex
 from engine.errors import InvalidInput
 
@@ -118,12 +118,7 @@ def _rename(state, param_names) -> dict[str, str]:
 
 
 def _finite(v, fieldname: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InvalidInput(fieldname, "must be a number")
-    v = float(v)
-    if not math.isfinite(v):
-        raise InvalidInput(fieldname, "must be finite")
-    return v
+    return check.finite(fieldname, v)
 
 
 def custom_model(

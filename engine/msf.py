@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba.core.errors import NumbaError
 
+from engine import _validate as check
 from engine import kernels
 from engine import cost
 from engine.errors import InvalidInput, ModelDiverged
@@ -53,14 +54,6 @@ class MSFResult:
     dt: float
     settings: dict
     reasons: dict = field(default_factory=dict)  # why sigma_c (or an uncertainty) is None or only a bound
-
-
-def _check_pos(v, field, allow_zero=False):
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
-        raise InvalidInput(field, "must be a finite number")
-    if v < 0 or (v == 0 and not allow_zero):
-        raise InvalidInput(field, "must be positive" if not allow_zero else "must be >= 0")
-    return float(v)
 
 
 def _initial_state(model: NodeModel, rng) -> np.ndarray:
@@ -147,12 +140,11 @@ def master_stability(model: NodeModel, coupling, sigma_range=(0.0, 20.0), num_po
         raise InvalidInput("sigma_range", "must be two numbers [lo, hi]") from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
         raise InvalidInput("sigma_range", "must be two finite numbers with lo < hi")
-    if isinstance(num_points, bool) or not isinstance(num_points, (int, np.integer)) or not 2 <= num_points <= 2001:
-        raise InvalidInput("num_points", "must be an integer between 2 and 2001")
-    t_transient = _check_pos(t_transient, "t_transient", allow_zero=True)
-    t_measure = _check_pos(t_measure, "t_measure")
+    num_points = check.integer("num_points", num_points, lo=2, hi=2001)
+    t_transient = check.nonnegative("t_transient", t_transient)
+    t_measure = check.positive("t_measure", t_measure)
     if dt is not None:
-        dt = _check_pos(dt, "dt")
+        dt = check.positive("dt", dt)
         if dt > 0.1:
             raise InvalidInput("dt", "must be at most 0.1 for RK4 on a chaotic flow")
     if not isinstance(num_batches, int) or not 2 <= num_batches <= 100:

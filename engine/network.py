@@ -35,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from engine import _validate as check
 from engine.errors import InvalidInput
 
 __all__ = ["Network", "network_from_edges", "network_from_adjacency", "read_edge_list", "weight_classes_of",
@@ -222,11 +223,8 @@ def _check_options(field: str, parallel_edges: str, self_loops: str, weight_tole
                                                       f"got {parallel_edges!r}")
     if self_loops not in SELF_LOOPS:
         raise InvalidInput(f"{field}.self_loops", f"must be one of {', '.join(SELF_LOOPS)}, got {self_loops!r}")
-    if isinstance(weight_tolerance, bool) or not isinstance(weight_tolerance, (int, float, np.floating)) \
-            or not np.isfinite(weight_tolerance) or not 0 <= weight_tolerance < 1:
-        raise InvalidInput(f"{field}.weight_tolerance", "must be a relative tolerance, a number with "
-                                                        f"0 <= t < 1, got {weight_tolerance!r}")
-    return float(weight_tolerance)
+    return check.finite(f"{field}.weight_tolerance", weight_tolerance, lo=0.0, hi=1.0, hi_open=True,
+                        subject="a relative tolerance")
 
 
 def _check_weight_range(weights: np.ndarray, field_of) -> None:
@@ -288,9 +286,7 @@ def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
         weighted degrees outside ``WEIGHT_RANGE``, no edges, or (with ``require_connected``) a
         disconnected network.
     """
-    if isinstance(num_nodes, bool) or not isinstance(num_nodes, (int, np.integer)):
-        raise InvalidInput(f"{field}.num_nodes", "must be an integer")
-    num_nodes = int(num_nodes)
+    num_nodes = check.integer(f"{field}.num_nodes", num_nodes)
     if num_nodes < 2:
         raise InvalidInput(f"{field}.num_nodes", f"a network needs at least 2 nodes, got {num_nodes}")
     weight_tolerance = _check_options(field, parallel_edges, self_loops, weight_tolerance)

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine import _validate as check
 from engine.blocks import block_operators
 from engine.errors import InvalidInput
 from engine.modes import FULL_SPECTRUM_LIMIT, mode_spectra
@@ -40,20 +41,14 @@ def pinning(pattern: Pattern, eta, clusters=None, *, field: str = "control") -> 
     def at(name):
         return f"{field}.{name}" if field else name
 
-    def number(v, f):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v) \
-                or v < 0:
-            raise InvalidInput(f, f"must be a finite number >= 0, got {v!r}")
-        return float(v)
-
     if isinstance(eta, (list, tuple, np.ndarray)):
         if clusters is not None:
             raise InvalidInput(at("clusters"), "give either one eta per cluster or eta with clusters, not both")
         if len(eta) != m:
             raise InvalidInput(at("eta"), f"one value per cluster: the pattern has {m} clusters, got {len(eta)}")
-        gains = np.array([number(v, at(f"eta[{k}]")) for k, v in enumerate(eta)])
+        gains = np.array([check.nonnegative(at(f"eta[{k}]"), v) for k, v in enumerate(eta)])
         return Pinning(gains, None)
-    value = number(eta, at("eta"))
+    value = check.nonnegative(at("eta"), eta)
     if clusters is None:
         return Pinning(np.full(m, value), value)
     if not isinstance(clusters, (list, tuple, np.ndarray)):
@@ -61,8 +56,7 @@ def pinning(pattern: Pattern, eta, clusters=None, *, field: str = "control") -> 
     gains = np.zeros(m)
     seen: set = set()
     for k, l in enumerate(clusters):
-        if isinstance(l, bool) or not isinstance(l, (int, np.integer)) or not 0 <= l < m:
-            raise InvalidInput(at(f"clusters[{k}]"), f"must be a cluster index 0..{m - 1}, got {l!r}")
+        l = check.index(at(f"clusters[{k}]"), l, m, "cluster")
         if int(l) in seen:
             raise InvalidInput(at(f"clusters[{k}]"), f"cluster {l} is listed twice")
         seen.add(int(l))

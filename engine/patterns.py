@@ -25,6 +25,7 @@ from typing import Any, Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from engine import _validate as check
 from engine.errors import InvalidInput
 from engine.network import Network
 from engine.symmetry import Symmetry, _groups, automorphisms, union_labels
@@ -405,8 +406,7 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
             clusters = [list(c) for c in clusters]
         except (KeyError, TypeError, ValueError):
             raise InvalidInput(f, "each choice is {factor, clusters} or a (factor, clusters) pair")
-        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < len(factors):
-            raise InvalidInput(f"{f}.factor", f"must be a factor index 0..{len(factors) - 1}, got {index!r}")
+        index = check.index(f"{f}.factor", index, len(factors), "factor")
         if int(index) in chosen:
             raise InvalidInput(f"{f}.factor", f"factor {index} is chosen twice")
         support = factors[int(index)].support

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from engine import _validate as check
 from engine import cost, kernels
 from engine.control import control_matrix
 from engine.cost import step_size
@@ -246,9 +247,9 @@ def _lanes(parameter: str, vals: np.ndarray, epsilon, eta):
     if parameter == "eta":
         if epsilon is None:
             raise InvalidInput("epsilon", "an eta sweep needs a fixed epsilon")
-        epsilon = _num(epsilon, "epsilon", lo=0.0)
+        epsilon = check.nonnegative("epsilon", epsilon)
         return np.full(vals.size, epsilon), vals, True
-    eta = _num(eta, "eta", lo=0.0, allow_none=True)
+    eta = None if eta is None else check.nonnegative("eta", eta)
     return vals, np.full(vals.size, eta or 0.0), eta is not None
 
 
@@ -260,36 +261,23 @@ def sweep_step(network: Network, pattern: Pattern, model: NodeModel, coupling, *
                                 values=values)
 
 
-def _num(v, fieldname, *, lo=None, allow_none=False, strict=False):
-    if v is None and allow_none:
-        return None
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
-        raise InvalidInput(fieldname, "must be a finite number")
-    v = float(v)
-    if lo is not None and (v < lo or (strict and v == lo)):
-        raise InvalidInput(fieldname, f"must be {'>' if strict else '>='} {lo:g}")
-    return v
-
-
 def _common(t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model):
-    t_transient = _num(t_transient, "t_transient", lo=0.0)
-    t_measure = _num(t_measure, "t_measure", lo=0.0, strict=True)
-    dt = _num(dt, "dt", lo=0.0, strict=True, allow_none=True)
+    t_transient = check.nonnegative("t_transient", t_transient)
+    t_measure = check.positive("t_measure", t_measure)
+    dt = None if dt is None else check.positive("dt", dt)
     if dt is not None:
         if model.discrete and dt != 1.0:
             raise InvalidInput("dt", "a map advances one iteration per step: dt must be 1 or omitted")
         if not model.discrete and dt > 0.1:
             raise InvalidInput("dt", "must be at most 0.1 for RK4 on a chaotic flow")
-    sample_every = _num(sample_every, "sample_every", lo=0.0, strict=True, allow_none=True)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InvalidInput("seed", "must be a non-negative integer")
-    noise = _num(noise, "noise", lo=0.0)
-    mismatch = _num(mismatch, "mismatch", lo=0.0)
+    sample_every = None if sample_every is None else check.positive("sample_every", sample_every)
+    seed = check.integer("seed", seed, lo=0)
+    noise = check.nonnegative("noise", noise)
+    mismatch = check.nonnegative("mismatch", mismatch)
     if mismatch >= 1.0:
         raise InvalidInput("mismatch", "must be below 1 (relative spread of the parameters)")
-    if isinstance(observable, bool) or not isinstance(observable, (int, np.integer)) or not 0 <= observable < model.dim:
-        raise InvalidInput("observable", f"must be a state index in 0..{model.dim - 1}")
-    return t_transient, t_measure, dt, sample_every, int(seed), noise, mismatch, int(observable)
+    observable = check.index("observable", observable, model.dim, "state")
+    return t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable
 
 
 def _check_stop(should_stop, cancel_event):
@@ -500,9 +488,9 @@ def simulate(network: Network, pattern: Pattern, model: NodeModel, coupling, eps
     """
     t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable = _common(
         t_transient, t_measure, dt, sample_every, seed, noise, mismatch, observable, model)
-    epsilon = _num(epsilon, "epsilon", lo=0.0)
+    epsilon = check.nonnegative("epsilon", epsilon)
     eta, pinned, gains = _partial(pattern, eta, clusters)
-    eta = _num(eta, "eta", lo=0.0, allow_none=True)
+    eta = None if eta is None else check.nonnegative("eta", eta)
     su = _setup(network, pattern, model, coupling, controlled=eta is not None, pinned=pinned, gains=gains)
     if dt is None and gains is not None:  # folded gains: the step rule at the largest (engine.cost's eta)
         dt = step_size(model, su.d_max, su.gamma_norm, epsilon, float(gains.max()))
@@ -574,8 +562,7 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
         dt = step_size(model, su.d_max, su.gamma_norm, float(np.max(eps_all)),
                        (float(np.max(eta_all)) if gains is None else float(gains.max())) if controlled else 0.0)
     workers = (os.cpu_count() or 1) if workers is None else workers
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise InvalidInput("workers", "must be >= 1")
+    workers = check.integer("workers", workers, lo=1)
     P = vals.size
     if lanes is None:
         # fewer, wider groups vectorise better (8 doubles per AVX-512 register); more groups stream
@@ -585,8 +572,7 @@ def sweep(network: Network, pattern: Pattern, model: NodeModel, coupling, *, par
         steps = (t_transient + t_measure) / dt
         if (su.n_nodes + su.n_ctrl) * model.dim * P * steps * cost.SECONDS_PER_COMPONENT_STEP / workers > 5.0:
             lanes = min(lanes, 8)
-    if isinstance(lanes, bool) or not isinstance(lanes, (int, np.integer)) or lanes < 1:
-        raise InvalidInput("lanes", "must be a positive integer")
+    lanes = check.integer("lanes", lanes, lo=1)
     groups = [np.arange(s, min(P, s + lanes)) for s in range(0, P, lanes)]
     M = su.num_clusters
     out = np.zeros((P, 2 * M + 1))
@@ -699,7 +685,7 @@ def lock_tolerance(result, tolerance: float | None = None) -> tuple[float | None
     when given (units of the observed component), else RELATIVE_TOLERANCE x the attractor's scale measured in
     the same run (the median over the sweep's finite values). None when every value diverged."""
     if tolerance is not None:
-        return _num(tolerance, "tolerance", lo=0.0, strict=True), None
+        return check.positive("tolerance", tolerance), None
     scale = np.atleast_1d(np.asarray(result.scale, dtype=np.float64))
     scale = scale[np.isfinite(scale)]
     if scale.size == 0:

@@ -19,6 +19,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from engine import _validate as check
 from engine.errors import InvalidInput
 
 __all__ = ["Stability", "eta_intervals", "epsilon_intervals", "first_point", "Interval"]
@@ -38,10 +39,7 @@ class Stability:
     @classmethod
     def threshold(cls, sigma_c: float, *, field: str = "stability.sigma_c") -> "Stability":
         """Stable for every ``sigma > sigma_c``."""
-        if isinstance(sigma_c, bool) or not isinstance(sigma_c, (int, float)) or not math.isfinite(sigma_c) \
-                or sigma_c < 0:
-            raise InvalidInput(field, f"sigma_c must be a finite number >= 0, got {sigma_c!r}")
-        return cls(((float(sigma_c), None),))
+        return cls(((check.nonnegative(field, sigma_c, subject="sigma_c"), None),))
 
     @classmethod
     def bounded(cls, intervals: Iterable[Sequence], *, field: str = "stability.intervals") -> "Stability":
@@ -52,12 +50,9 @@ class Stability:
             if len(iv) != 2:
                 raise InvalidInput(f, "an interval is [lo, hi] (hi may be null for +infinity)")
             lo, hi = iv
-            if isinstance(lo, bool) or not isinstance(lo, (int, float)) or not math.isfinite(lo) or lo < 0:
-                raise InvalidInput(f, f"lower end must be a finite number >= 0, got {lo!r}")
-            if hi is not None and (isinstance(hi, bool) or not isinstance(hi, (int, float))
-                                   or not math.isfinite(hi) or hi <= lo):
-                raise InvalidInput(f, f"upper end must be a finite number > {lo} or null, got {hi!r}")
-            out.append((float(lo), None if hi is None else float(hi)))
+            lo = check.nonnegative(f, lo, subject="lower end")
+            hi = None if hi is None else check.finite(f, hi, lo=lo, lo_open=True, subject="upper end (or null)")
+            out.append((lo, hi))
         if not out:
             raise InvalidInput(field, "give at least one stable interval")
         out.sort()

@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from engine import _validate as check
 from engine import kernels
 from engine.blocks import block_operators
 from engine.control import control_matrix
@@ -459,21 +460,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         Partial control (:func:`engine.partial_control.pinning`): only these clusters are pinned, at the eta of the
         grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
     """
-    if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not math.isfinite(epsilon) \
-            or epsilon <= 0:
-        raise InvalidInput("epsilon", f"must be a finite number > 0, got {epsilon!r}")
-    if isinstance(eta_max, bool) or not isinstance(eta_max, (int, float)) or not math.isfinite(eta_max) \
-            or eta_max <= 0:
-        raise InvalidInput("eta_max", f"must be a finite number > 0, got {eta_max!r}")
-    for name, v in (("t_transient", t_transient), ("t_measure", t_measure)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0 \
-                or (name == "t_measure" and v <= 0):
-            raise InvalidInput(name, f"must be a finite number {'> 0' if name == 't_measure' else '>= 0'}")
-    if isinstance(decay_rate, bool) or not isinstance(decay_rate, (int, float)) or not math.isfinite(decay_rate) \
-            or decay_rate < 0:
-        raise InvalidInput("decay_rate", f"must be a finite number >= 0, got {decay_rate!r}")
-    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0 < tolerance < 1:
-        raise InvalidInput("tolerance", f"must be a number in (0, 1), got {tolerance!r}")
+    check.positive("epsilon", epsilon)
+    check.positive("eta_max", eta_max)
+    check.nonnegative("t_transient", t_transient)
+    check.positive("t_measure", t_measure)
+    check.nonnegative("decay_rate", decay_rate)
+    check.finite("tolerance", tolerance, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
     seeds = seed_tuple(seeds)
     if pattern.nontrivial.size == 0:
         raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")

@@ -11,8 +11,9 @@ free of numpy and numba).
 - ``syncpin`` imports neither the engine nor the service.
 - No module reaches itself through imports: no cycles, lazy or not.
 
-Imports under ``if TYPE_CHECKING:`` do not run and are not counted. ``from pkg import name`` is an edge to ``pkg.name`` when that is a module, else to ``pkg``; importing a
-submodule is not counted as importing its package's ``__init__`` (which would make every package one cycle).
+Imports under ``if TYPE_CHECKING:`` do not run and are not counted. ``from pkg import name`` is an edge to
+``pkg.name`` when that is a module, else to ``pkg``; importing a submodule is not counted as importing its
+package's ``__init__`` (which would make every package one cycle).
 """
 from __future__ import annotations
 
