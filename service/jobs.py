@@ -8,9 +8,9 @@ Event keys (channel, seq): ``s:0`` samples (seq = sample number), ``p:0`` progre
 5% step reached), ``x:{task}`` sweep points (seq = position within the task). A rerun of a task after a
 crash produces the same keys, so the EMIT script drops what was already written.
 
-Seeds: a sweep over several seeds is one list of values x seeds points, seed after seed; a task's [lo, hi)
-lies within one seed, and its points carry ``seed`` and ``index`` (the value's position). A diverged value is
-a point with ``diverged: true``, null errors and a ``reason``; the job still succeeds. The engine runs with
+Seeds: a sweep over several seeds is one list of values x seeds points, seed after seed (service/sweeps.py
+numbers them and cuts the tasks); a task's [lo, hi) lies within one seed, and its points carry ``seed`` and
+``index`` (the value's position). A diverged value is a point with ``diverged: true``, null errors and a ``reason``; the job still succeeds. The engine runs with
 the settings' ``max_steps`` / ``max_samples``, the limits the request was priced with at submission.
 """
 from __future__ import annotations
@@ -25,7 +25,8 @@ from service import bridge, limits
 from service.responses import strict
 from service.settings import Settings
 from service.store import WorkerStore
-from service.task import Current, Emitter, Stop
+from service.sweeps import task_seed
+from service.task import Current, EventWriter, Stop
 
 PROGRESS_STEPS = 20
 
@@ -83,7 +84,7 @@ def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> 
 def run_task(store: WorkerStore, settings: Settings, cur: Current, job: dict, fields: dict) -> None:
     """Run one task of the job ``job`` (its decoded hash) to its end; raises :class:`Stop` when stopped."""
     req = wire.SimulationRequest.model_validate_json(job["request"])
-    emitter = Emitter(store, cur, settings.sample_flush)
+    emitter = EventWriter(store, cur, settings.sample_flush)
 
     def should_stop() -> bool:
         return cur.stop
@@ -164,10 +165,8 @@ def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.
     network, pattern, model, coupling = _inputs(req, settings, should_stop)
     dt = sweep_dt(req, network, pattern, model, coupling)
     t_inputs = time.perf_counter() - t0
-    n_values = len(req.sweep.values)
-    seed_pos = lo // n_values
+    seed_pos, base = task_seed(lo, len(req.sweep.values))  # lo, hi: positions in the values x seeds list
     seed = req.seed_list()[seed_pos]
-    base = seed_pos * n_values  # lo, hi are positions in the values x seeds list
     channel = f"x:{cur.task}"
     mark = store.mark(cur.job_id, channel)
     done = int(mark) + 1 if mark is not None else 0  # resume: points below the mark are already streamed

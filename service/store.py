@@ -177,25 +177,6 @@ def decode_hash(raw: dict) -> dict[str, str]:
     return {decode(k): decode(v) for k, v in raw.items()}
 
 
-def sweep_chunks(num_values: int, chunk: int, workers: int = 1) -> list[tuple[int, int]]:
-    """Value index ranges [lo, hi) of the tasks of a sweep: at most ``chunk`` values per task, and at least
-    one task per worker (when there are values enough), in tasks of near-equal size.
-
-    A task's values are the lanes of one kernel call, whose time grows far slower than its lane count (at
-    Nepal size, 25 lanes take about as long as 4), so few wide tasks beat many narrow ones; one per worker
-    keeps every worker busy."""
-    if num_values <= 0:
-        return []
-    tasks = max(-(-num_values // max(1, chunk)), min(num_values, max(1, workers)))
-    base, extra = divmod(num_values, tasks)
-    out, lo = [], 0
-    for k in range(tasks):
-        hi = lo + base + (k < extra)
-        out.append((lo, hi))
-        lo = hi
-    return out
-
-
 def links(job_id: str) -> dict:
     return {"self": f"/v1/simulations/{job_id}", "events": f"/v1/simulations/{job_id}/events"}
 

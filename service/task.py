@@ -5,7 +5,7 @@ thread and the task code (``service.jobs``), which import this module and not ea
 - :class:`Current`: the running task and its stop flag, set by the heartbeat thread (cancel, claim lost,
   job expired), by a shutdown signal or by the event writer, and polled by the simulation through
   ``should_stop``.
-- :class:`Emitter`: the task's batched, exactly-once event writer.
+- :class:`EventWriter`: the task's batched, exactly-once event writer.
 """
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ class Current:
         self.reason = self.reason or reason
 
 
-class Emitter:
+class EventWriter:
     """Buffers a task's events and writes them in batches through the store's EMIT (exactly once).
 
     A writer thread flushes the buffer every ``flush_every`` seconds, so the simulation (whose kernels

@@ -13,7 +13,8 @@ from service.api.deps import REQUIRE_KEY, Caller, JobNotFound, JsonBody, OwnedJo
 from service.api.documented import UNAUTHORIZED, BUSY, INVALID, TIMED_OUT, NOT_FOUND
 from service.pool import Unprocessable
 from service.responses import strict, validated
-from service.store import links, sweep_chunks
+from service.store import links
+from service.sweeps import sweep_tasks
 
 router = APIRouter(tags=["simulations"], dependencies=[REQUIRE_KEY], responses=UNAUTHORIZED)
 Status = strict(wire.SimulationStatus)
@@ -31,10 +32,7 @@ async def create_simulation(body: JsonBody, pool: PoolDep, store: StoreDep, sett
     n_values = int(plan["num_values"])
     n_seeds = int(plan.get("num_seeds") or 1)
     workers = await store.live_workers(max_age=3 * settings.heartbeat_interval) if n_values else 0
-    # a sweep over several seeds is one list of n_values x n_seeds points, seed after seed (point g is value
-    # g % n_values of seed g // n_values); no task straddles two seeds
-    chunks = [(k * n_values + lo, k * n_values + hi) for k in range(n_seeds)
-              for lo, hi in sweep_chunks(n_values, settings.sweep_chunk, workers)] if n_values else [(0, 0)]
+    chunks = sweep_tasks(n_values, n_seeds, settings.sweep_chunk, workers)
     job_id = await store.enqueue(
         request=plan["request"], kind="sweep" if n_values else "simulation",
         chunks=chunks, total_units=n_values * n_seeds if n_values else SINGLE_RUN_UNITS, owner=caller)

@@ -64,10 +64,10 @@ def test_events_are_checked_against_their_strict_models_before_they_are_written(
     import redis
 
     from service.store import WorkerStore
-    from service.task import Current, Emitter
+    from service.task import Current, EventWriter
 
     store = WorkerStore(redis.Redis.from_url(redis_url), prefix="seam-ev", job_ttl=60)
-    emitter = Emitter(store, Current("0" * 32, "0-0", 0), flush_every=10)
+    emitter = EventWriter(store, Current("0" * 32, "0-0", 0), flush_every=10)
     try:
         emitter.add("x:0", 0, "point", {"value": 1.0, "index": 0, "cluster_errors": [0.1], "controller_errors": [],
                                         "network_error": 0.2})

@@ -1,4 +1,4 @@
-"""How a sweep is cut into tasks (``service.store.sweep_chunks``), and that a live service cuts it by its
+"""How a sweep is cut into tasks (``service.sweeps.sweep_chunks``), and that a live service cuts it by its
 live workers: few wide tasks (a task's values are the lanes of one kernel call, whose time grows far slower
 than its lane count), at least one per worker."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 import redis
 from svc_helpers import read_events, wait_for
 
-from service.store import sweep_chunks
+from service.sweeps import sweep_chunks, sweep_tasks, task_seed
 
 
 @pytest.mark.parametrize("n, chunk, workers, sizes", [
@@ -23,6 +23,22 @@ def test_sweep_chunks(n, chunk, workers, sizes):
     ranges = sweep_chunks(n, chunk, workers)
     assert [hi - lo for lo, hi in ranges] == sizes
     assert ranges[0][0] == 0 and ranges[-1][1] == n and all(a[1] == b[0] for a, b in zip(ranges, ranges[1:]))
+
+
+@pytest.mark.parametrize("n_values, n_seeds, chunk, workers", [(10, 3, 4, 2), (7, 1, 32, 8), (5, 4, 2, 0)])
+def test_the_route_and_the_worker_number_the_points_alike(n_values, n_seeds, chunk, workers):
+    """The tasks the route queues (sweep_tasks) cover the values x seeds list once, none straddles two seeds,
+    and the worker (task_seed) reads each point back as the same (seed, value) pair."""
+    tasks = sweep_tasks(n_values, n_seeds, chunk, workers)
+    assert tasks[0][0] == 0 and tasks[-1][1] == n_values * n_seeds
+    assert all(a[1] == b[0] for a, b in zip(tasks, tasks[1:]))
+    pairs = []
+    for lo, hi in tasks:
+        seed_pos, base = task_seed(lo, n_values)
+        assert (hi - 1) // n_values == seed_pos  # one seed per task
+        pairs += [(seed_pos, g - base) for g in range(lo, hi)]
+    assert pairs == [(s, v) for s in range(n_seeds) for v in range(n_values)]
+    assert sweep_tasks(0, 1, chunk, workers) == [(0, 0)]  # a single run is one task
 
 
 def test_a_sweep_gets_one_task_per_live_worker(service_factory, worker_factory, redis_url):

@@ -974,11 +974,3 @@ class ErrorResponse(_Response):
 class Health(_Response):
     status: str
     checks: dict[str, str] = Field(default_factory=dict)
-
-
-def finite_or_none(x: Any) -> float | None:
-    """A float for the wire: finite, or None (non-finite numbers are never sent)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
