@@ -34,7 +34,10 @@ def finite(field: str, value, *, lo: float | None = None, hi: float | None = Non
            hi_open: bool = False, subject: str = "") -> float:
     """``value`` as a float: a real number, finite, within ``[lo, hi]`` (ends excluded with ``lo_open`` /
     ``hi_open``; None: unbounded). ``subject`` starts the reason (``"lower end must be ..."``)."""
-    ok = not isinstance(value, bool) and isinstance(value, _REAL) and math.isfinite(value)
+    try:  # an int beyond a float's range (10**400) is not finite either, and must not raise OverflowError
+        ok = not isinstance(value, bool) and isinstance(value, _REAL) and math.isfinite(value)
+    except OverflowError:
+        ok = False
     if ok:
         v = float(value)
         ok = (lo is None or v > lo or (v == lo and not lo_open)) and (hi is None or v < hi or (v == hi and not hi_open))
