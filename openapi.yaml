@@ -12,7 +12,13 @@ paths:
       tags:
       - ops
       summary: Get Health
-      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it). Always
+        200: a
+
+        restart of this process would not help while Redis is down (it heals itself when embedded); the
+        body says
+
+        ``degraded`` and, in ``checks``, what is.'
       operationId: getHealth
       responses:
         '200':
@@ -25,7 +31,13 @@ paths:
       tags:
       - ops
       summary: Get Health
-      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it).'
+      description: 'Liveness: the process answers (HEAD too, for load balancers that probe with it). Always
+        200: a
+
+        restart of this process would not help while Redis is down (it heals itself when embedded); the
+        body says
+
+        ``degraded`` and, in ``checks``, what is.'
       operationId: headHealth
       responses:
         '200':
@@ -39,7 +51,10 @@ paths:
       tags:
       - ops
       summary: Get Readiness
-      description: 'Readiness: Redis answers and the engine pool is up.'
+      description: 'Readiness: Redis answers and can write, the embedded redis-server (when this process
+        runs one)
+
+        lives, and the engine pool is up; 503 naming what is not.'
       operationId: getReadiness
       responses:
         '200':
@@ -59,14 +74,15 @@ paths:
       tags:
       - ops
       summary: Get Metrics
-      description: 'Prometheus metrics: request latency, queue depth, jobs by state, worker heartbeats,
-        pool load.
+      description: 'Prometheus metrics. To the operator (``METRICS_KEY``, else the first key of ``API_KEYS``;
+        anyone
 
+        when neither is set): request latency, queue depth, jobs by state, worker heartbeats, pool load.
+        To any
 
-        Needs a key when API_KEYS is set, since it names workers and their hosts (a Prometheus scrape
-        config
+        other key: its own jobs by state (``syncpin_key_jobs``), nothing service-wide. Reading them changes
 
-        sends one with ``authorization: {credentials: <key>}``).'
+        nothing (stale workers are dropped by a background task of the app).'
       operationId: getMetrics
       responses:
         '200':
@@ -396,6 +412,13 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+        '507':
+          description: the job store refuses writes for want of disk space or memory (Redis MISCONF /
+            OOM); the message names the cause
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
       requestBody:
         required: true
         content:
@@ -552,6 +575,13 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorResponse'
+        '507':
+          description: the job store refuses writes for want of disk space or memory (Redis MISCONF /
+            OOM); the message names the cause
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
         '422':
           description: Validation Error
           content:
@@ -565,9 +595,18 @@ paths:
       summary: Stream Simulation Events
       description: 'The job''s events as ``text/event-stream``; ids are Redis stream ids. Reconnect with
 
-        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``. A Last-Event-ID
+        ``Last-Event-ID`` to get exactly the events after it. The stream closes after ``end``. A client
+        that
 
-        that is not a Redis stream id ``<ms>-<seq>`` with both parts at most 2**64 - 1 is a 422.'
+        reads so slowly that it falls more than ``SSE_BUFFER`` events behind the job gets a ``cut`` event
+
+        instead (no id; its data says why and the ``last_event_id`` to resume from) and the stream closes:
+        the
+
+        job goes on, and reconnecting with ``Last-Event-ID`` resumes it. A Last-Event-ID that is not a
+        Redis
+
+        stream id ``<ms>-<seq>`` with both parts at most 2**64 - 1 is a 422.'
       operationId: streamSimulationEvents
       security:
       - {}
@@ -589,7 +628,8 @@ paths:
           title: Last-Event-Id
       responses:
         '200':
-          description: 'server-sent events: sample, point, progress, result, error, end'
+          description: 'server-sent events: sample, point, progress, result, error, end; or, for a client
+            too slow to keep up, a last `cut`'
           content:
             application/json:
               schema: {}
@@ -997,7 +1037,8 @@ components:
           default: null
         epsilon:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -1108,10 +1149,12 @@ components:
       properties:
         eta:
           anyOf:
-          - minimum: 0
+          - maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           - items:
-              minimum: 0
+              maximum: 1000000000000.0
+              minimum: 0.0
               type: number
             maxItems: 1000000
             minItems: 1
@@ -1120,6 +1163,7 @@ components:
         clusters:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
@@ -1219,6 +1263,7 @@ components:
         one of the patterns ``POST /v1/patterns`` lists for it.'
       properties:
         factor:
+          maximum: 999999
           minimum: 0
           title: Factor
           type: integer
@@ -1385,6 +1430,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -1395,7 +1442,8 @@ components:
           type: array
         sigma_range:
           items:
-            minimum: 0
+            maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           maxItems: 2
           minItems: 2
@@ -1409,12 +1457,14 @@ components:
           type: integer
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 1000.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         seed:
@@ -1599,6 +1649,8 @@ components:
           maxProperties: 64
           patternProperties:
             ^[A-Za-z_][A-Za-z0-9_]*$:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
           propertyNames:
             maxLength: 64
@@ -1787,8 +1839,8 @@ components:
           default: 0.0
           description: 'relative tolerance under which weights count as equal in the symmetry search and
             the admissibility checks (0: exact); spectra use the weights as given'
-          exclusiveMaximum: 1
-          minimum: 0
+          exclusiveMaximum: 1.0
+          minimum: 0.0
           title: Weight Tolerance
           type: number
       title: Network
@@ -2042,7 +2094,8 @@ components:
           default: null
         epsilon:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2064,6 +2117,7 @@ components:
         factors:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
@@ -2383,6 +2437,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -2392,7 +2448,8 @@ components:
           title: Coupling
           type: array
         epsilon:
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Epsilon
           type: number
         control:
@@ -2412,17 +2469,20 @@ components:
           default: null
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 500.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         dt:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2430,7 +2490,8 @@ components:
           title: Dt
         sample_every:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2459,17 +2520,20 @@ components:
           title: Seeds
         noise:
           default: 0.0
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Noise
           type: number
         mismatch:
           default: 0.0
-          minimum: 0
+          exclusiveMaximum: 1.0
+          minimum: 0.0
           title: Mismatch
           type: number
         tolerance:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2687,7 +2751,8 @@ components:
       properties:
         sigma_c:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2697,7 +2762,9 @@ components:
           - items:
               items:
                 anyOf:
-                - type: number
+                - maximum: 1000000000000.0
+                  minimum: 0.0
+                  type: number
                 - type: 'null'
               maxItems: 2
               minItems: 2
@@ -2717,6 +2784,8 @@ components:
           anyOf:
           - items:
               items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
                 type: number
               maxItems: 32
               minItems: 1
@@ -2784,7 +2853,8 @@ components:
           type: string
         values:
           items:
-            minimum: 0
+            maximum: 1000000000000.0
+            minimum: 0.0
             type: number
           maxItems: 5000000
           minItems: 1
@@ -2867,6 +2937,8 @@ components:
         coupling:
           items:
             items:
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
               type: number
             maxItems: 32
             minItems: 1
@@ -2876,7 +2948,8 @@ components:
           title: Coupling
           type: array
         epsilon:
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000000.0
           title: Epsilon
           type: number
         stability:
@@ -2888,7 +2961,8 @@ components:
             and coupling (eq. 10)'
         eta_max:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000000.0
             type: number
           - type: 'null'
           default: null
@@ -2897,12 +2971,14 @@ components:
           title: Eta Max
         t_transient:
           default: 100.0
-          minimum: 0
+          maximum: 1000000000.0
+          minimum: 0.0
           title: T Transient
           type: number
         t_measure:
           default: 400.0
-          exclusiveMinimum: 0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
           title: T Measure
           type: number
         seed:
@@ -2933,20 +3009,22 @@ components:
           default: 0.0
           description: thresholds where the largest exponent falls below -decay_rate; 0 is the stability
             boundary (`finite_time` reads the rate of a simulation run)
-          minimum: 0
+          maximum: 1000000000000.0
+          minimum: 0.0
           title: Decay Rate
           type: number
         tolerance:
           default: 0.005
           description: 'relative lock tolerance: the quotient counts as locked to its controllers below
             tolerance x their attractor''s scale (engine.simulate''s default, 0.005)'
-          exclusiveMaximum: 1
-          exclusiveMinimum: 0
+          exclusiveMaximum: 1.0
+          exclusiveMinimum: 0.0
           title: Tolerance
           type: number
         run_transient:
           anyOf:
-          - exclusiveMinimum: 0
+          - exclusiveMinimum: 0.0
+            maximum: 1000000000.0
             type: number
           - type: 'null'
           default: 100.0
@@ -2956,6 +3034,7 @@ components:
         clusters:
           anyOf:
           - items:
+              maximum: 999999
               minimum: 0
               type: integer
             maxItems: 1000000
