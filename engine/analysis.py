@@ -22,6 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
+from engine import _validate as check
 from engine.blocks import finest_blocks
 from engine.control import control_matrix as _control_matrix
 from engine.errors import InvalidInput
@@ -29,7 +30,7 @@ from engine.modes import Modes, TransverseBlock, mode_spectra
 from engine.network import Network
 from engine.patterns import Pattern, build_pattern
 from engine.symmetry import Symmetry, automorphisms
-from engine.thresholds import (BlockThreshold, ClusterThreshold, PatternThresholds, Stability, check_epsilon,
+from engine.thresholds import (BlockThreshold, ClusterThreshold, PatternThresholds, Stability,
                                pattern_thresholds)
 
 __all__ = ["Analysis", "BlockThreshold", "ClusterThreshold", "analyze"]
@@ -132,7 +133,8 @@ def analyze(network: Network, pattern: Pattern | str | Mapping | None = None, st
         the cluster-level groups), ``block_thresholds`` eq. (29) for each, ``cluster_thresholds`` eq. (29)
         per non-trivial cluster over the blocks touching it. Every None comes with an entry in ``reasons``.
     """
-    epsilon = check_epsilon(epsilon)
+    if epsilon is not None:
+        epsilon = check.positive("epsilon", epsilon)
     symmetry = symmetry or automorphisms(network)
     pattern = _resolve_pattern(network, pattern, symmetry)
     c = _control_matrix(network, pattern, sparse=True)

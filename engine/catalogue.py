@@ -61,6 +61,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 from threadpoolctl import ThreadpoolController
 
+from engine import _validate as check
 from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
 from engine.factors import Factor, factor_elements, geometric_factors
@@ -68,7 +69,7 @@ from engine.modes import mode_spectra, transverse_blocks
 from engine.network import Network
 from engine.patterns import _pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
-from engine.thresholds import (ClusterThreshold, Stability, check_epsilon, pattern_thresholds, set_thresholds,
+from engine.thresholds import (ClusterThreshold, Stability, pattern_thresholds, set_thresholds,
                                shared_modes)
 
 __all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
@@ -438,9 +439,8 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
     symmetry, decomposition : optional
         ``automorphisms(network)`` and ``geometric_factors(network, symmetry)``, when the caller has them.
     """
-    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
-        raise InvalidInput("limit", f"must be an integer >= 1, got {limit!r}")
-    epsilon = check_epsilon(epsilon)
+    check.integer("limit", limit, lo=1)
+    epsilon = None if epsilon is None else check.positive("epsilon", epsilon)
     symmetry = symmetry or automorphisms(network)
     all_factors = geometric_factors(network, symmetry) if decomposition is None else decomposition
     if factors is None:
@@ -448,9 +448,7 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
     else:
         chosen = []
         for k, f in enumerate(factors):
-            if isinstance(f, bool) or not isinstance(f, int) or not 0 <= f < len(all_factors):
-                raise InvalidInput(f"factors[{k}]", f"must be a factor index 0..{len(all_factors) - 1}, got {f!r}")
-            chosen.append(f)
+            chosen.append(check.index(f"factors[{k}]", f, len(all_factors), "factor"))
     # One BLAS thread: thousands of tiny eigenproblems gain nothing from threads, and on a loaded 2-core
     # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
     if not _BLAS:

@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from engine import _validate as check
 from engine.errors import InvalidInput
 from engine.network import Network
 from engine.symmetry import Symmetry, _groups, automorphisms, union_labels
@@ -73,6 +74,16 @@ class Pattern:
 
     def as_lists(self) -> list[list[int]]:
         return [c.tolist() for c in self.clusters]
+
+    def cluster_indicator(self, *, dense: bool = False):
+        """The N x M 0/1 matrix ``U`` with ``u_il = 1`` iff node ``i`` is in cluster ``l`` (eq. 11): CSR, or a
+        dense array with ``dense=True`` (small networks, see ``engine.network.DENSE_NETWORK_LIMIT``)."""
+        n = self.membership.size
+        if dense:
+            u = np.zeros((n, self.num_clusters))
+            u[np.arange(n), self.membership] = 1.0
+            return u
+        return sp.csr_matrix((np.ones(n), (np.arange(n), self.membership)), shape=(n, self.num_clusters))
 
 
 def _pattern(groups: Sequence[Sequence[int]], num_nodes: int, kind: str) -> Pattern:
@@ -257,10 +268,8 @@ def check_admissible(network: Network, pattern: Pattern, *, field: str = "patter
     ``weight_tolerance`` on the network the inputs are summed over the weights snapped to their classes
     (``Network.snapped``): the same notion of "equal weight" as the symmetry search's.
     """
-    from engine.control import cluster_indicator
-
     network = network.snapped()
-    u = cluster_indicator(pattern)
+    u = pattern.cluster_indicator()
     received = (network.adjacency @ u).tocsr()  # received[i, m] = sum_{j in V_m} w_ij
     scale = float(network.weights.max())
     tol = 1e-9 * scale * max(1.0, float(network.degrees.max()) / scale)
@@ -401,8 +410,7 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
             clusters = [list(c) for c in clusters]
         except (KeyError, TypeError, ValueError):
             raise InvalidInput(f, "each choice is {factor, clusters} or a (factor, clusters) pair")
-        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < len(factors):
-            raise InvalidInput(f"{f}.factor", f"must be a factor index 0..{len(factors) - 1}, got {index!r}")
+        index = check.index(f"{f}.factor", index, len(factors), "factor")
         if int(index) in chosen:
             raise InvalidInput(f"{f}.factor", f"factor {index} is chosen twice")
         support = factors[int(index)].support

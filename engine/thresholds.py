@@ -23,11 +23,12 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from engine import _validate as check
 from engine.errors import InvalidInput
 
 __all__ = ["Stability", "eta_intervals", "epsilon_intervals", "first_point", "Interval", "PatternThresholds",
            "BlockThreshold", "ClusterThreshold", "SharedModes", "shared_modes", "pattern_thresholds",
-           "set_thresholds", "check_epsilon"]
+           "set_thresholds"]
 
 Interval = tuple  # (lo: float, hi: float | None)
 
@@ -44,10 +45,7 @@ class Stability:
     @classmethod
     def threshold(cls, sigma_c: float, *, field: str = "stability.sigma_c") -> "Stability":
         """Stable for every ``sigma > sigma_c``."""
-        if isinstance(sigma_c, bool) or not isinstance(sigma_c, (int, float)) or not math.isfinite(sigma_c) \
-                or sigma_c < 0:
-            raise InvalidInput(field, f"sigma_c must be a finite number >= 0, got {sigma_c!r}")
-        return cls(((float(sigma_c), None),))
+        return cls(((check.nonnegative(field, sigma_c, subject="sigma_c"), None),))
 
     @classmethod
     def bounded(cls, intervals: Iterable[Sequence], *, field: str = "stability.intervals") -> "Stability":
@@ -58,12 +56,9 @@ class Stability:
             if len(iv) != 2:
                 raise InvalidInput(f, "an interval is [lo, hi] (hi may be null for +infinity)")
             lo, hi = iv
-            if isinstance(lo, bool) or not isinstance(lo, (int, float)) or not math.isfinite(lo) or lo < 0:
-                raise InvalidInput(f, f"lower end must be a finite number >= 0, got {lo!r}")
-            if hi is not None and (isinstance(hi, bool) or not isinstance(hi, (int, float))
-                                   or not math.isfinite(hi) or hi <= lo):
-                raise InvalidInput(f, f"upper end must be a finite number > {lo} or null, got {hi!r}")
-            out.append((float(lo), None if hi is None else float(hi)))
+            lo = check.nonnegative(f, lo, subject="lower end")
+            hi = None if hi is None else check.finite(f, hi, lo=lo, lo_open=True, subject="upper end (or null)")
+            out.append((lo, hi))
         if not out:
             raise InvalidInput(field, "give at least one stable interval")
         out.sort()
@@ -167,16 +162,6 @@ def subtract(a: list, b: list) -> list:
 def first_point(intervals: list) -> float | None:
     """The infimum of a union of intervals (the threshold), or None when it is empty."""
     return float(intervals[0][0]) if intervals else None
-
-
-def check_epsilon(epsilon, *, field: str = "epsilon") -> float | None:
-    """``epsilon`` as a float (None stays None); InvalidInput unless it is a finite number > 0."""
-    if epsilon is None:
-        return None
-    if isinstance(epsilon, bool) or not isinstance(epsilon, (int, float)) or not math.isfinite(epsilon) \
-            or epsilon <= 0:
-        raise InvalidInput(field, f"must be a finite number > 0, got {epsilon!r}")
-    return float(epsilon)
 
 
 def _epsilon_intervals(magnitudes: np.ndarray, stability: Stability) -> list:

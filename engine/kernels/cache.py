@@ -34,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.errors import InvalidInput
+from engine import _validate as check
+from engine.errors import CompileCancelled, CompileFailed, CompileTimeout, InvalidInput  # noqa: F401 (re-exported)
 from engine.kernels import codegen, runtime
 
 
@@ -54,8 +55,8 @@ def configure(*, memory: int | None = None, disk: int | None = None, max_source:
     evicted first (defaults 64 and 256); ``max_source``: characters of generated point functions above
     which a model is refused (default :data:`engine.kernels.codegen.MAX_SOURCE_CHARS`)."""
     for name, v in (("memory", memory), ("disk", disk), ("max_source", max_source)):
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
-            raise InvalidInput(name, "must be a positive integer")
+        if v is not None:
+            check.integer(name, v, lo=1)
     for name, v in (("memory", memory), ("disk", disk)):
         if v is not None:
             _LIMITS[name] = v
@@ -177,24 +178,6 @@ def warm(mod, parts=PARTS) -> None:
         runtime.seed_rng(0)
 
 
-class CompileCancelled(Exception):
-    """``prepare`` was asked to stop (``should_stop`` returned true); the compiling process was killed."""
-
-
-class CompileTimeout(InvalidInput):
-    """Compiling the kernel took longer than the caller's limit; the compiling process was killed."""
-
-
-class CompileFailed(InvalidInput):
-    """The compiling process failed. ``reason`` is for the user (no compiler internals); ``output`` is the
-    tail of the child's stderr and ``returncode`` its exit status, for the operator's log."""
-
-    def __init__(self, field: str, reason: str, *, output: str = "", returncode: int | None = None):
-        super().__init__(field, reason)
-        self.output = output
-        self.returncode = returncode
-
-
 def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, poll: float = 0.05,
             nice: int = 0) -> int:
     """Make sure the kernels of ``pairs`` (an iterable of ``(model, gamma)``) are compiled on disk for
@@ -202,8 +185,8 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
 
     The child can be killed: ``should_stop()`` (polled every ``poll`` s) true kills it and raises
     :class:`CompileCancelled`; running past ``timeout`` seconds kills it and raises :class:`CompileTimeout`
-    (an InvalidInput on ``model``). A child that fails raises :class:`CompileFailed` (an InvalidInput on
-    ``model``) without the compiler's internals in its reason, with the child's stderr in ``output``.
+    (a CompileFailed on ``model``). A child that fails raises :class:`CompileFailed` (on ``model``) without
+    the compiler's internals in its reason, with the child's stderr in ``output``.
     ``nice`` lowers the child's priority (background warm-up). Afterwards :func:`load` imports the kernels
     from numba's cache."""
     todo = []
