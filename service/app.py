@@ -72,7 +72,7 @@ async def _lifespan(app: FastAPI):
     warning = open_access_warning(s)
     if warning:
         log.warning(warning)
-    url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout)
+    url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout, **s.embedded_tcp())
     r = aioredis.Redis.from_url(url, decode_responses=False, health_check_interval=30)
     rt.store = JobStore(r, prefix=s.key_prefix, job_ttl=s.job_ttl)
     rt.hub = EventHub(url, block_ms=s.sse_block_ms, buffer=s.sse_buffer, pool_reads=s.sse_pool_reads,

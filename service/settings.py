@@ -115,7 +115,21 @@ class Settings(BaseSettings):
     # The embedded Redis (service/embedded.py).
     redis_stop_timeout: float = Field(10.0, gt=0, description="seconds a stopping redis-server gets to "
                                       "save before it is killed")
+    redis_bind: str | None = Field(None, description="addresses (space-separated, e.g. 0.0.0.0) on which the "
+                                   "embedded Redis also listens over TCP, for workers on other hosts; it then "
+                                   "requires REDIS_PASSWORD. Unset: its unix socket only")
+    redis_port: int = Field(6379, ge=1, le=65535, description="TCP port of the embedded Redis (with REDIS_BIND)")
+    # Letters, digits and ._~- only: the password goes verbatim into redis.conf and into redis:// URLs.
+    redis_password: str | None = Field(None, min_length=16, max_length=512, pattern=r"^[A-Za-z0-9._~-]+$",
+                                       description="password of the embedded Redis when it listens on TCP "
+                                       "(16 to 512 of A-Z a-z 0-9 . _ ~ -); unset: one is generated once and "
+                                       "kept in DATA_DIR/redis.password")
 
+
+    def embedded_tcp(self) -> dict:
+        """How the embedded Redis listens (``EmbeddedRedis`` keywords): REDIS_BIND, REDIS_PORT, REDIS_PASSWORD."""
+        return {"bind": self.redis_bind.strip() if self.redis_bind and self.redis_bind.strip() else None,
+                "port": self.redis_port, "password": self.redis_password}
 
     def keys(self) -> tuple[str, ...]:
         """The API keys (``API_KEYS`` split at commas, blanks dropped); empty: the API is open."""

@@ -20,9 +20,10 @@ import time
 import uuid
 
 import redis
-from redis.exceptions import RedisError
+from redis.exceptions import AuthenticationError, RedisError
 
 from service import jobs
+from service.embedded import redacted
 from service.settings import Settings, get_settings
 from service.store import WorkerStore
 from service.task import Current, Stop
@@ -37,6 +38,7 @@ class Worker:
         if not url:
             raise SystemExit("REDIS_URL is not set: a standalone worker needs the service's Redis "
                              "(python -m service starts local workers itself)")
+        self.url = url
         self.store = WorkerStore(redis.Redis.from_url(url, decode_responses=False, health_check_interval=30),
                                  prefix=self.settings.key_prefix, job_ttl=self.settings.job_ttl)
         self.name = name or f"{socket.gethostname()}-{os.getpid()}-{uuid.uuid4().hex[:6]}"
@@ -56,7 +58,8 @@ class Worker:
 
         bridge.configure_kernels(self.settings)
         threading.Thread(target=self._warm_kernels, name="warm-kernels", daemon=True).start()
-        self.store.ensure_group()
+        if not self._wait_for_redis():
+            return
         hb = threading.Thread(target=self._heartbeat_loop, name="heartbeat", daemon=True)
         hb.start()
         log.info("worker %s started", self.name)
@@ -78,6 +81,22 @@ class Worker:
                 time.sleep(1.0)
         self.store.forget_worker(self.name)  # a clean stop leaves no stale entry behind
         log.info("worker %s stopped", self.name)
+
+    def _wait_for_redis(self) -> bool:
+        """Create the consumer group, waiting (with backoff) for a Redis on another host or in another
+        container that is not up yet. Refused credentials are a configuration error: exit with one line."""
+        delay = 0.5
+        while not self.stopping.is_set():
+            try:
+                self.store.ensure_group()
+                return True
+            except AuthenticationError as exc:
+                raise SystemExit(f"REDIS_URL={redacted(self.url)}: Redis refused the password ({exc})") from None
+            except RedisError as exc:
+                log.warning("Redis at %s is not reachable (%s); retrying in %.1f s", redacted(self.url), exc, delay)
+                self.stopping.wait(delay)
+                delay = min(2 * delay, 10.0)
+        return False
 
     def _warm_kernels(self) -> None:
         """The built-in models' network (and MSF, for predictions) kernels, compiled once per kernel

@@ -1,0 +1,64 @@
+"""``python -m service.redis_host``: the embedded Redis alone, for workers and API replicas on other hosts.
+
+The usual Redis host is the service itself (``REDIS_BIND=0.0.0.0 python -m service``: its embedded Redis
+also listens on TCP); this runs the same server (``service.embedded``: ``DATA_DIR``, AOF, one server per
+directory, password) without an API, on a host of its own. It needs ``REDIS_BIND`` and runs until
+SIGTERM or SIGINT, when the server saves and stops.
+
+``python -m service.redis_host --url`` prints the ``REDIS_URL`` that workers on other hosts use for the
+Redis of this ``DATA_DIR`` (with the password, kept in ``DATA_DIR/redis.password``), and nothing else::
+
+    REDIS_URL="$(ssh redis-host 'cd /srv/syncpin && python -m service.redis_host --url')" python -m service.worker
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import sys
+import threading
+
+from service.embedded import DataDirBusy, EmbeddedRedis, RedisStartFailed, redacted, remote_url
+from service.settings import Settings
+
+log = logging.getLogger("syncpin.redis_host")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m service.redis_host", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--url", action="store_true", help="print the REDIS_URL for other hosts and exit")
+    args = parser.parse_args(argv)
+    settings = Settings()
+    tcp = settings.embedded_tcp()
+    if not tcp["bind"]:
+        sys.exit("REDIS_BIND is not set: say which addresses the Redis listens on for other hosts "
+                 "(e.g. REDIS_BIND=0.0.0.0)")
+    if args.url:
+        try:
+            password = (settings.data_dir / "redis.password").read_text().strip()
+        except FileNotFoundError:
+            sys.exit(f"{settings.data_dir / 'redis.password'} does not exist: start the Redis of this DATA_DIR "
+                     "with REDIS_BIND once (python -m service, or python -m service.redis_host)")
+        print(remote_url(tcp["bind"], tcp["port"], tcp["password"] or password))
+        return
+    logging.basicConfig(level=os.environ.get("LOG_LEVEL", "INFO").upper(),
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    try:
+        server = EmbeddedRedis(settings.data_dir, stop_timeout=settings.redis_stop_timeout, **tcp)
+    except (DataDirBusy, RedisStartFailed) as exc:
+        sys.exit(str(exc))
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    log.info("Redis (pid %d) on %s port %d, data in %s; other hosts use REDIS_URL=%s (the password is in %s)",
+             server.pid, server.bind, server.port, server.data_dir, redacted(server.remote_url),
+             server.data_dir / "redis.password")
+    try:
+        stop.wait()
+    finally:
+        server.close()
+
+
+if __name__ == "__main__":
+    main()
