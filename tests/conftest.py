@@ -6,6 +6,7 @@
   embedded Redis in a temp DATA_DIR, 2 local workers), started once per session.
 - ``service_factory`` / ``worker_factory``: start more API or worker processes against a given Redis
   (for kill -9 and restart tests); all are stopped at the end of the test.
+- ``process_env``: the environment for processes a test starts itself (e.g. in a network namespace).
 """
 from __future__ import annotations
 
@@ -149,6 +150,13 @@ class WorkerProcess:
     def stop(self) -> None:
         stop_process(self.proc)
         self.log.close()
+
+
+@pytest.fixture(scope="session")
+def process_env():
+    """``process_env(**settings)``: the environment of a service or worker process a test starts in its own
+    way (the suite's TEST_ENV, this checkout on PYTHONPATH, no inherited REDIS_URL/DATA_DIR/...)."""
+    return _env
 
 
 @pytest.fixture(scope="session")
