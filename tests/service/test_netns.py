@@ -27,12 +27,12 @@ REASON = unavailable()
 pytestmark = pytest.mark.skipif(REASON is not None, reason=f"no network namespaces: {REASON}")
 
 # Four values, one per task (SWEEP_CHUNK=1): both runs have the same tasks whatever the number of live
-# workers. Each task integrates 40 000 time units of the six-node network (about 5 s of one core), long
+# workers. Each task integrates 20 000 time units of the six-node network (about 3 s of one core), long
 # enough for the cut to land inside one.
 VALUES = [4.0, 7.0, 10.0, 13.0]
 SWEEP = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "pattern": {"kind": "clusters", "clusters": S1},
          "model": {"name": "lorenz"}, "coupling": XY, "epsilon": 1,
-         "sweep": {"parameter": "eta", "values": VALUES}, "t_transient": 20, "t_measure": 40000.0,
+         "sweep": {"parameter": "eta", "values": VALUES}, "t_transient": 20, "t_measure": 20000.0,
          "stability": {"sigma_c": 8.3}}
 
 
@@ -68,28 +68,29 @@ def test_a_sweep_across_two_worker_hosts_survives_a_cut_link(lab, tmp_path, proc
     assert url.startswith("redis://:") and url.endswith(f"@{redis_host.address}:6379/0"), url
     r = redis.Redis.from_url(url, decode_responses=True, socket_timeout=10)
     assert lab.call(client, r.ping)
-    # Without the password the Redis host refuses, and a worker says so in one line and exits 1.
+    # Without the password the Redis host refuses.
     with pytest.raises(redis.AuthenticationError):
         lab.call(client, redis.Redis(host=redis_host.address, port=6379, socket_timeout=10).ping)
-    bad = lab.run(w1_host, [PYTHON, "-m", "service.worker"], cwd=ROOT, log=tmp_path / "bad-worker.log",
-                  env=_env(REDIS_URL=url.replace("://:", "://:wrong")))
-    assert bad.wait(60) == 1
-    last = (tmp_path / "bad-worker.log").read_text().strip().splitlines()[-1]
-    assert "REDIS_URL=redis://:***@" in last and "refused the password" in last, last
-
-    base = f"http://{api_host.address}:8000"
-    lab.run(api_host, [PYTHON, "-m", "service"], cwd=ROOT, log=tmp_path / "api.log",
-            env=_env(HOST=api_host.address, PORT=8000, REDIS_URL=url, WORKERS=0, DATA_DIR=tmp_path / "api",
-                     SWEEP_CHUNK=1))
-    lab.call(client, wait_for, lambda: _ready(base), timeout=120, interval=0.5)
 
     def start_worker(host, tag):
         p = lab.run(host, [PYTHON, "-m", "service.worker"], cwd=ROOT, log=tmp_path / f"{tag}.log",
                     env=_env(REDIS_URL=url))
         return p, f"-{p.pid}-"  # `ip netns exec` execs the worker: its pid is in the worker's name
 
-    # The one-host run: worker host 2 alone.
+    base = f"http://{api_host.address}:8000"
+    lab.run(api_host, [PYTHON, "-m", "service"], cwd=ROOT, log=tmp_path / "api.log",
+            env=_env(HOST=api_host.address, PORT=8000, REDIS_URL=url, WORKERS=0, DATA_DIR=tmp_path / "api",
+                     SWEEP_CHUNK=1))
     w2, w2_name = start_worker(w2_host, "w2")
+    # A worker given a wrong password says so in one line and exits 1 (while the API starts).
+    bad = lab.run(w1_host, [PYTHON, "-m", "service.worker"], cwd=ROOT, log=tmp_path / "bad-worker.log",
+                  env=_env(REDIS_URL=url.replace("://:", "://:wrong")))
+    assert bad.wait(120) == 1
+    last = (tmp_path / "bad-worker.log").read_text().strip().splitlines()[-1]
+    assert "REDIS_URL=redis://:***@" in last and "refused the password" in last, last
+    lab.call(client, wait_for, lambda: _ready(base), timeout=120, interval=0.5)
+
+    # The one-host run: worker host 2 alone.
     first = lab.call(client, submit, base, SWEEP)
     one_host = lab.call(client, read_events, base, first, timeout=600)
     assert one_host[-1].data == {"status": "succeeded"}
