@@ -7,8 +7,9 @@ core. The sweep is the Nepal network of Sec. IV.B (15 nodes, Lorenz, x -> y coup
 eta, ``SWEEP_CHUNK=16`` (four tasks, the same layout on one host and on two), without the trajectory
 prediction (which one worker computes after the points). Runs alternate one host, two hosts, two, one, ...
 (``--pairs``), each timed from the POST to the ``end`` event; the ratio is the median one-host time over
-the median two-host time. Target: >= 1.6x on a 2-core machine. The machine's load during the run is
-printed too: on a shared machine the other core is not always free.
+the median two-host time. Target: >= 1.6x on a 2-core machine. "Worker cores used" (the workers' CPU
+seconds per wall second) and the machine's load are printed too: on a shared machine a pinned worker gets
+only its share of its core, and the ratio says as much about the other users as about the service.
 
 Usage: ``.venv/bin/python bench/bench_scaleout.py [--pairs 2] [--t-measure 1500] [--quick]``. Needs root
 and ``ip`` (iproute2); exits 0 with a message otherwise.
@@ -150,10 +151,13 @@ def main(argv: list[str] | None = None) -> int:
         print()
         print(f"Nepal 64-value eta sweep, t_measure {args.t_measure:g}, SWEEP_CHUNK=16 (4 tasks); worker hosts "
               "pinned to one core each (taskset)")
-        print("| worker hosts | runs | median wall (s) | speed-up |")
-        print("|---|---|---|---|")
-        print(f"| 1 (CPU 0) | {sum(h == 1 for h, *_ in rows)} | {one:.1f} | 1.00x (baseline) |")
-        print(f"| 2 (CPU 0, CPU 1) | {sum(h == 2 for h, *_ in rows)} | {two:.1f} | {one / two:.2f}x |")
+        def cores(n):  # worker CPU seconds per wall second: how much of its core(s) the sweep got
+            return statistics.median(sum(c.values()) / w for h, w, c, _ in rows if h == n)
+
+        print("| worker hosts | runs | median wall (s) | worker cores used | speed-up |")
+        print("|---|---|---|---|---|")
+        print(f"| 1 (CPU 0) | {sum(h == 1 for h, *_ in rows)} | {one:.1f} | {cores(1):.2f} | 1.00x (baseline) |")
+        print(f"| 2 (CPU 0, CPU 1) | {sum(h == 2 for h, *_ in rows)} | {two:.1f} | {cores(2):.2f} | {one / two:.2f}x |")
         print(f"target >= 1.6x: {'met' if one / two >= 1.6 else 'NOT met'}; 1-min load average {load0:.1f} at "
               f"the start; {note}")
         return 0
