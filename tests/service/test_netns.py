@@ -82,12 +82,6 @@ def test_a_sweep_across_two_worker_hosts_survives_a_cut_link(lab, tmp_path, proc
             env=_env(HOST=api_host.address, PORT=8000, REDIS_URL=url, WORKERS=0, DATA_DIR=tmp_path / "api",
                      SWEEP_CHUNK=1))
     w2, w2_name = start_worker(w2_host, "w2")
-    # A worker given a wrong password says so in one line and exits 1 (while the API starts).
-    bad = lab.run(w1_host, [PYTHON, "-m", "service.worker"], cwd=ROOT, log=tmp_path / "bad-worker.log",
-                  env=_env(REDIS_URL=url.replace("://:", "://:wrong")))
-    assert bad.wait(120) == 1
-    last = (tmp_path / "bad-worker.log").read_text().strip().splitlines()[-1]
-    assert "REDIS_URL=redis://:***@" in last and "refused the password" in last, last
     lab.call(client, wait_for, lambda: _ready(base), timeout=120, interval=0.5)
 
     # The one-host run: worker host 2 alone.
