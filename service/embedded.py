@@ -18,7 +18,8 @@ later, saved its stale snapshot over the newer data (issue 10: 35 keys against 1
 
 For workers on other hosts it also listens on TCP (``REDIS_BIND``, ``REDIS_PORT``), and then always with a
 password: ``REDIS_PASSWORD``, or one generated once and kept in ``DATA_DIR/redis.password`` (mode 0600), so
-that the URL remote workers were given stays valid across restarts. The unix socket then needs it too.
+that the URL remote workers were given stays valid across restarts (``DATA_DIR/redis.remote-url`` holds
+that URL, for ``python -m service.redis_host --url``). The unix socket then needs the password too.
 """
 from __future__ import annotations
 
@@ -64,7 +65,7 @@ def _write_private(path: Path, text: str) -> None:
 def tcp_password(data_dir: str | Path, password: str | None = None) -> str:
     """The embedded Redis' TCP password: ``password`` (REDIS_PASSWORD) when given, else the one kept in
     ``DATA_DIR/redis.password``, generated (256 random bits) the first time. Either way it is (re)written
-    there, for ``python -m service.redis_host --url``."""
+    there, so that the next start keeps it."""
     path = Path(data_dir) / "redis.password"
     if not password:
         try:
@@ -169,6 +170,11 @@ class EmbeddedRedis:
             self._lockfile.close()
             raise
         _write_private(self.data_dir / "redis.url", self.url + "\n")
+        remote = self.data_dir / "redis.remote-url"  # for `python -m service.redis_host --url`
+        if self.remote_url:
+            _write_private(remote, self.remote_url + "\n")
+        else:
+            remote.unlink(missing_ok=True)
         (self.data_dir / "redis.pid").write_text(f"{self.pid}\n")  # to clean up after a kill -9 of the service
 
     def _adopt(self) -> bool:

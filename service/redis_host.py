@@ -6,7 +6,8 @@ directory, password) without an API, on a host of its own. It needs ``REDIS_BIND
 SIGTERM or SIGINT, when the server saves and stops.
 
 ``python -m service.redis_host --url`` prints the ``REDIS_URL`` that workers on other hosts use for the
-Redis of this ``DATA_DIR`` (with the password, kept in ``DATA_DIR/redis.password``), and nothing else::
+Redis of this ``DATA_DIR`` (with its password; written by the server's last start with ``REDIS_BIND``,
+into ``DATA_DIR/redis.remote-url``, mode 0600), and nothing else::
 
     REDIS_URL="$(ssh redis-host 'cd /srv/syncpin && python -m service.redis_host --url')" python -m service.worker
 """
@@ -19,7 +20,7 @@ import signal
 import sys
 import threading
 
-from service.embedded import DataDirBusy, EmbeddedRedis, RedisStartFailed, redacted, remote_url
+from service.embedded import DataDirBusy, EmbeddedRedis, RedisStartFailed, redacted
 from service.settings import Settings
 
 log = logging.getLogger("syncpin.redis_host")
@@ -30,18 +31,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--url", action="store_true", help="print the REDIS_URL for other hosts and exit")
     args = parser.parse_args(argv)
     settings = Settings()
+    if args.url:
+        try:
+            print((settings.data_dir / "redis.remote-url").read_text().strip())
+        except FileNotFoundError:
+            sys.exit(f"{settings.data_dir / 'redis.remote-url'} does not exist: the Redis of DATA_DIR={settings.data_dir} "
+                     "has not listened on TCP yet (start it with REDIS_BIND: python -m service, or "
+                     "python -m service.redis_host)")
+        return
     tcp = settings.embedded_tcp()
     if not tcp["bind"]:
         sys.exit("REDIS_BIND is not set: say which addresses the Redis listens on for other hosts "
                  "(e.g. REDIS_BIND=0.0.0.0)")
-    if args.url:
-        try:
-            password = (settings.data_dir / "redis.password").read_text().strip()
-        except FileNotFoundError:
-            sys.exit(f"{settings.data_dir / 'redis.password'} does not exist: start the Redis of this DATA_DIR "
-                     "with REDIS_BIND once (python -m service, or python -m service.redis_host)")
-        print(remote_url(tcp["bind"], tcp["port"], tcp["password"] or password))
-        return
     logging.basicConfig(level=os.environ.get("LOG_LEVEL", "INFO").upper(),
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:

@@ -142,8 +142,11 @@ class Lab:
             fd = os.open(f"/run/netns/{host.ns}", os.O_RDONLY)
 
             def enter() -> None:
-                if ctypes.CDLL(None, use_errno=True).setns(fd, CLONE_NEWNET) != 0:
-                    raise OSError(ctypes.get_errno(), f"setns into {host.ns}")
+                try:
+                    if ctypes.CDLL(None, use_errno=True).setns(fd, CLONE_NEWNET) != 0:
+                        raise OSError(ctypes.get_errno(), f"setns into {host.ns}")
+                finally:
+                    os.close(fd)
 
             self._threads[host.name] = concurrent.futures.ThreadPoolExecutor(1, initializer=enter)
         return self._threads[host.name].submit(fn, *args, **kwargs).result()

@@ -91,8 +91,14 @@ def test_a_sweep_across_two_worker_hosts_survives_a_cut_link(lab, tmp_path, proc
     reference = {e.data["index"]: _bits(e.data) for e in one_host if e.event == "point"}
     assert sorted(reference) == list(range(len(VALUES)))
 
-    # The same sweep on two hosts; host 1 is cut off while it runs a task.
+    def beats(name: str) -> bool:
+        """The worker's heartbeat is in Redis and fresh."""
+        mine = [json.loads(v) for k, v in lab.call(client, r.hgetall, "syncpin:workers").items() if name in k]
+        return bool(mine) and time.time() - mine[0]["heartbeat"] < 5
+
+    # The same sweep on two hosts (host 1 up before it is submitted); host 1 is cut off while it runs a task.
     w1, w1_name = start_worker(w1_host, "w1")
+    wait_for(lambda: beats(w1_name), timeout=120, interval=0.5)
     job = lab.call(client, submit, base, SWEEP)
     key = f"syncpin:job:{job}"
 
@@ -125,12 +131,8 @@ def test_a_sweep_across_two_worker_hosts_survives_a_cut_link(lab, tmp_path, proc
     assert lab.call(client, status, base, job)["result"]["measured"] == \
         lab.call(client, status, base, first)["result"]["measured"]
 
-    # Host 1 rejoins: once its connections recover, its heartbeat is fresh again and it takes new tasks.
-    def beats_again():
-        beat = lab.call(client, r.hgetall, "syncpin:workers")
-        mine = [json.loads(v) for k, v in beat.items() if w1_name in k]
-        return mine and time.time() - mine[0]["heartbeat"] < 5
-    wait_for(beats_again, timeout=300, interval=0.5)
+    # Host 1 rejoins: once its connections recover, its heartbeat is fresh again.
+    wait_for(lambda: beats(w1_name), timeout=300, interval=0.5)
     assert w1.poll() is None and w2.poll() is None
     print(f"reclaimed {reclaimed_after:.1f} s after the cut")
 

@@ -5,6 +5,7 @@ Real redis-servers and real service and worker processes; the cross-host run its
 """
 from __future__ import annotations
 
+import os
 import shutil
 import socket
 import subprocess
@@ -34,7 +35,7 @@ def test_on_tcp_the_embedded_redis_needs_its_password_which_is_kept_private(tmp_
         pw_file = tmp_path / "data" / "redis.password"
         password = pw_file.read_text().strip()
         assert len(password) == 64 and int(password, 16) >= 0  # 256 random bits, hex
-        for f in (pw_file, tmp_path / "data" / "redis.url"):  # both hold the password
+        for f in (pw_file, tmp_path / "data" / "redis.url", tmp_path / "data" / "redis.remote-url"):  # all hold it
             assert f.stat().st_mode & 0o777 == 0o600, f
         with pytest.raises(redis.AuthenticationError):
             redis.Redis(host="127.0.0.1", port=port, socket_timeout=5).ping()
@@ -42,6 +43,9 @@ def test_on_tcp_the_embedded_redis_needs_its_password_which_is_kept_private(tmp_
             redis.Redis(host="127.0.0.1", port=port, password="not-" + password, socket_timeout=5).ping()
         assert redis.Redis.from_url(server.remote_url, socket_timeout=5).ping()
         assert server.remote_url == f"redis://:{password}@127.0.0.1:{port}/0"
+        url = subprocess.run([sys.executable, "-m", "service.redis_host", "--url"], cwd=ROOT, capture_output=True,
+                             text=True, env={**os.environ, "DATA_DIR": str(tmp_path / "data")}, check=True).stdout
+        assert url == server.remote_url + "\n"  # what an operator hands to the other hosts
         redis.Redis.from_url(server.url).set("kept", "1")  # the unix socket needs it too (server.url has it)
     finally:
         server.close()
@@ -57,7 +61,6 @@ def test_on_tcp_the_embedded_redis_needs_its_password_which_is_kept_private(tmp_
 def test_a_server_left_running_that_listens_otherwise_is_replaced(service_factory, tmp_path):
     """After a kill -9, the next start adopts the redis-server left running only when it listens as the
     settings now say; one started without TCP is stopped (it saves) and a new one listens on TCP."""
-    import os
     import signal
 
     data = tmp_path / "data"
@@ -104,9 +107,9 @@ def test_a_worker_with_a_wrong_password_says_so_in_one_line(tmp_path, process_en
 
 # ---------------------------------------------------------------------------------------------- TLS
 
-def _tls_redis(tmp_path: Path, password: str):
-    """A plain redis-server on TLS only, with a self-signed certificate for 127.0.0.1; skipped where
-    redis-server or openssl is missing, or redis-server was built without TLS."""
+def _tls_redis(tmp_path: Path, password: str) -> tuple[list, str]:
+    """The command line of a plain redis-server on TLS only, with a self-signed certificate for 127.0.0.1,
+    and its URL; skipped where redis-server or openssl is missing."""
     binary, openssl = shutil.which("redis-server"), shutil.which("openssl")
     if not binary or not openssl:
         pytest.skip("redis-server and openssl are needed for the TLS test")
@@ -115,39 +118,43 @@ def _tls_redis(tmp_path: Path, password: str):
                     "-addext", "subjectAltName=IP:127.0.0.1", "-keyout", key, "-out", cert],
                    check=True, capture_output=True)
     port = free_port()
-    proc = subprocess.Popen([binary, "--port", "0", "--tls-port", str(port), "--bind", "127.0.0.1",
-                             "--tls-cert-file", cert, "--tls-key-file", key, "--tls-ca-cert-file", cert,
-                             "--tls-auth-clients", "no", "--requirepass", password, "--save", "", "--appendonly",
-                             "no", "--dir", tmp_path], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    url = f"rediss://:{password}@127.0.0.1:{port}/0?ssl_ca_certs={cert}"
-    deadline = time.monotonic() + 10
-    while True:
-        try:
-            redis.Redis.from_url(url, socket_timeout=2).ping()
-            return proc, url
-        except redis.ConnectionError:
-            if proc.poll() is not None:
-                out = proc.stdout.read()
-                if "TLS" in out or "tls" in out:
-                    pytest.skip(f"this redis-server has no TLS: {out.strip().splitlines()[-1]}")
-                raise
-            if time.monotonic() > deadline:
-                proc.kill()
-                raise
+    argv = [binary, "--port", "0", "--tls-port", str(port), "--bind", "127.0.0.1", "--tls-cert-file", cert,
+            "--tls-key-file", key, "--tls-ca-cert-file", cert, "--tls-auth-clients", "no", "--requirepass", password,
+            "--save", "", "--appendonly", "no", "--dir", tmp_path]
+    return argv, f"rediss://:{password}@127.0.0.1:{port}/0?ssl_ca_certs={cert}"
 
 
-def test_a_job_runs_over_tls_with_a_password(service_factory, worker_factory, tmp_path):
+def test_a_worker_waits_for_a_tls_redis_and_runs_a_job_over_it(service_factory, worker_factory, tmp_path):
+    """The worker starts before its Redis (another host, another container) and waits for it, logging the
+    URL without the password; then a job runs over rediss:// with a password."""
     password = "tls-test-password-0123456789"
-    proc, url = _tls_redis(tmp_path, password)
+    argv, url = _tls_redis(tmp_path, password)
+    worker = worker_factory(url, log_level="INFO")
+    time.sleep(3)  # the worker finds no Redis and waits
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        with pytest.raises(redis.ConnectionError):  # no TLS: the server does not talk plain RESP
-            redis.Redis(host="127.0.0.1", port=int(url.split(":")[3].split("/")[0]), password=password,
-                        socket_timeout=2).ping()
+        deadline = time.monotonic() + 10
+        while True:
+            try:
+                redis.Redis.from_url(url, socket_timeout=2).ping()
+                break
+            except redis.ConnectionError:
+                if proc.poll() is not None:
+                    pytest.skip(f"this redis-server did not start with TLS: {proc.stdout.read().strip()[-300:]}")
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.1)
+        port = int(url.split(":")[3].split("/")[0])
+        with pytest.raises(redis.ConnectionError):  # no plain RESP on the TLS port
+            redis.Redis(host="127.0.0.1", port=port, password=password, socket_timeout=2).ping()
         api = service_factory(redis_url=url, workers=0)
-        worker_factory(url)
         events = read_events(api.url, submit(api.url, run_body(20.0, samples=20)), timeout=180)
         assert events[-1].data == {"status": "succeeded"}
         assert sum(e.event == "sample" for e in events) == 21  # t = 0, 1, ..., 20
+        assert worker.proc.poll() is None
+        log = Path(worker.log.name).read_text()
+        assert f"Redis at rediss://:***@127.0.0.1:{port}/0" in log and "is not reachable" in log, log[-2000:]
+        assert password not in log
     finally:
         proc.terminate()
         proc.wait(10)
