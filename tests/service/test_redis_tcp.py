@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 import redis
-from svc_helpers import read_events, run_body, submit
+from svc_helpers import read_events, run_body, submit, wait_for
 
 from service.embedded import EmbeddedRedis, servers_in
 
@@ -129,8 +129,12 @@ def test_a_worker_waits_for_a_tls_redis_and_runs_a_job_over_it(service_factory, 
     URL without the password; then a job runs over rediss:// with a password."""
     password = "tls-test-password-0123456789"
     argv, url = _tls_redis(tmp_path, password)
+    port = int(url.split(":")[3].split("/")[0])
     worker = worker_factory(url, log_level="INFO")
-    time.sleep(3)  # the worker finds no Redis and waits
+    log = Path(worker.log.name)
+    # It finds no Redis and waits, naming the URL without its password.
+    wait_for(lambda: f"Redis at rediss://:***@127.0.0.1:{port}/0" in log.read_text(), timeout=120, interval=0.2)
+    assert "is not reachable" in log.read_text() and worker.proc.poll() is None
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         deadline = time.monotonic() + 10
@@ -144,7 +148,6 @@ def test_a_worker_waits_for_a_tls_redis_and_runs_a_job_over_it(service_factory, 
                 if time.monotonic() > deadline:
                     raise
                 time.sleep(0.1)
-        port = int(url.split(":")[3].split("/")[0])
         with pytest.raises(redis.ConnectionError):  # no plain RESP on the TLS port
             redis.Redis(host="127.0.0.1", port=port, password=password, socket_timeout=2).ping()
         api = service_factory(redis_url=url, workers=0)
@@ -152,9 +155,7 @@ def test_a_worker_waits_for_a_tls_redis_and_runs_a_job_over_it(service_factory, 
         assert events[-1].data == {"status": "succeeded"}
         assert sum(e.event == "sample" for e in events) == 21  # t = 0, 1, ..., 20
         assert worker.proc.poll() is None
-        log = Path(worker.log.name).read_text()
-        assert f"Redis at rediss://:***@127.0.0.1:{port}/0" in log and "is not reachable" in log, log[-2000:]
-        assert password not in log
+        assert password not in log.read_text()
     finally:
         proc.terminate()
         proc.wait(10)
