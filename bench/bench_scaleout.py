@@ -11,7 +11,11 @@ the median two-host time. Target: >= 1.6x on a 2-core machine. "Worker cores use
 seconds per wall second) and the machine's load are printed too: on a shared machine a pinned worker gets
 only its share of its core, and the ratio says as much about the other users as about the service.
 
-Usage: ``.venv/bin/python bench/bench_scaleout.py [--pairs 2] [--t-measure 1500] [--quick]``. Needs root
+The fixed part of a job (request, planning, task start, the thresholds after the points, the stream) does
+not shrink with more hosts: it is measured once at the end, as the same sweep with ``t_measure`` 10 on two
+hosts, and printed beside the ratio (Amdahl: the longer the sweep, the closer the ratio gets to 2).
+
+Usage: ``.venv/bin/python bench/bench_scaleout.py [--pairs 2] [--t-measure 6000] [--quick]``. Needs root
 and ``ip`` (iproute2); exits 0 with a message otherwise.
 """
 from __future__ import annotations
@@ -57,7 +61,7 @@ def env(**extra) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pairs", type=int, default=2, help="one-host/two-host pairs, alternating")
-    ap.add_argument("--t-measure", type=float, default=1500.0, help="time units per sweep value")
+    ap.add_argument("--t-measure", type=float, default=6000.0, help="time units per sweep value")
     ap.add_argument("--quick", action="store_true", help="one pair of a short sweep")
     args = ap.parse_args(argv)
     if args.quick:
@@ -145,6 +149,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {hosts} host(s): {wall:7.1f} s  worker CPU s: "
                   + ", ".join(f"{k} {v:.1f}" for k, v in cpu.items()) + f"  (1-min load {rows[-1][3]:.1f})",
                   flush=True)
+        if w2 is None:
+            w2 = start_w2()
+        fixed, _ = timed(10.0)
         note = load_note(ticks)
         one = statistics.median(w for h, w, _, _ in rows if h == 1)
         two = statistics.median(w for h, w, _, _ in rows if h == 2)
@@ -158,6 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         print("|---|---|---|---|---|")
         print(f"| 1 (CPU 0) | {sum(h == 1 for h, *_ in rows)} | {one:.1f} | {cores(1):.2f} | 1.00x (baseline) |")
         print(f"| 2 (CPU 0, CPU 1) | {sum(h == 2 for h, *_ in rows)} | {two:.1f} | {cores(2):.2f} | {one / two:.2f}x |")
+        print(f"fixed part of a job (the same sweep, t_measure 10, two hosts): {fixed:.1f} s")
         print(f"target >= 1.6x: {'met' if one / two >= 1.6 else 'NOT met'}; 1-min load average {load0:.1f} at "
               f"the start; {note}")
         return 0
