@@ -18,6 +18,16 @@ What is enumerated
 - A larger factor: the cyclic subgroups of its generators and of their pairwise products, and joins of
   those up to ``budget`` partitions; ``complete`` is false.
 
+Scoring a partition costs about the square of its factor's support size (dense eigenproblems: 5 ms per
+partition of 16 nodes or fewer, 9 ms for 48, 0.3 s for 200, on a busy 2-core machine), so one request
+scores at most ``work`` units, ``partitions x max(support size, 16)^2``, over all its non-symmetric factors.
+They are shared by water-filling: factors in increasing size, each capped at an equal share of the units
+left, so what a small factor does not need goes to the larger ones. A factor cut by its cap keeps the first
+partitions of its breadth-first closure and says ``complete: false``. The caps depend only on the request
+(the factors listed, ``budget`` and ``work``), so the pages of one request are consistent. (netscience,
+1589 nodes, 25 non-symmetric factors of up to 204 nodes: its lattices up to ``budget`` took a minute to
+build and score; within the default work, about a fifth of it.)
+
 Why each factor can be costed alone (decoupling)
 -------------------------------------------------
 Let ``V_l`` be an orbit of ``K_i <= H_i`` and ``V_m`` one of ``K_j <= H_j`` with ``i != j``. ``H_i`` fixes
@@ -63,11 +73,14 @@ from engine.patterns import _pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import (NEEDS_STABILITY, Stability, _intersect, epsilon_intervals, eta_intervals, first_point, subtract)
 
-__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET",
+__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
            "BELL_EXACT_LIMIT", "encode_cursor", "decode_cursor"]
 
 #: Largest number of distinct patterns built for one (non-symmetric) factor before it is marked incomplete.
 PATTERN_BUDGET = 2000
+#: Work units (partitions x the square of the support size, at least 16) scored in one request over all
+#: non-symmetric factors (module docstring: the work is shared by water-filling).
+PATTERN_WORK = 2_000_000
 _BLAS: list = []  # one ThreadpoolController, made on first use (finding the libraries costs ~2 ms)
 
 #: Bell(k) is computed exactly up to this k (the Bell triangle costs O(k^2) big-integer additions).
@@ -278,6 +291,8 @@ def _lattice(factor: Factor, budget: int) -> tuple[list, str, bool]:
         how, exhaustive = "cyclic_joins", False
     trivial = tuple(range(len(support)))
     found = {trivial} | atoms
+    if len(found) > budget:  # the cycle partitions alone are more than the budget
+        return sorted(found)[:budget], how, False
     generators = _irreducible(atoms)
     frontier = list(found)
     complete = exhaustive
@@ -412,8 +427,12 @@ def _local_network(network: Network, support: tuple) -> Network:
                    upper.data[order], sub)
 
 
-def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: list) -> list:
-    """Cost every partition (restricted growth strings over the support) of a non-symmetric factor."""
+def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: list, *,
+                      thresholds: bool = True) -> list:
+    """Cost every partition (restricted growth strings over the support) of a non-symmetric factor.
+
+    ``thresholds=False`` leaves out the per-cluster thresholds (eq. 29 over the finest blocks, a third of
+    the time): the ranking does not use them, so only the page's entries need them."""
     local = _local_network(costing.network, factor.support)
     lap = local.laplacian  # sparse: a factor can move thousands of nodes
     support = np.asarray(factor.support)
@@ -430,7 +449,7 @@ def _score_partitions(costing: _Costing, i: int, factor: Factor, partitions: lis
         pattern = _pattern(groups, k, "block")
         blocks = transverse_blocks(local, pattern)
         touching: dict[int, list] = {}
-        for blk in finest_blocks(local, pattern, blocks):
+        for blk in finest_blocks(local, pattern, blocks) if thresholds else ():
             for l in blk.clusters:
                 touching.setdefault(l, []).append(blk.eigenvalues)
         touching = {l: np.concatenate(v) for l, v in touching.items()}
@@ -466,7 +485,7 @@ def _rank_key(p: CataloguePattern, rgs: tuple):
 
 def pattern_catalogue(network: Network, stability: Stability | None = None, epsilon: float | None = None, *,
                       symmetry: Symmetry | None = None, limit: int = 10, offset: int = 0,
-                      factors: list | None = None, budget: int = PATTERN_BUDGET,
+                      factors: list | None = None, budget: int = PATTERN_BUDGET, work: int = PATTERN_WORK,
                       max_entries: int | None = None, entries_note: str = "") -> Catalogue:
     """The symmetry-induced patterns of every factor of Aut(network), ranked by cost (module docstring).
 
@@ -478,6 +497,9 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         Only these factors (indices into the decomposition); default all.
     budget : int
         Most patterns built for one non-symmetric factor; beyond it ``complete`` is false.
+    work : int
+        Most node-partitions (partitions x support size) scored over all non-symmetric factors, shared
+        by water-filling (module docstring); a factor cut by it is ``complete: false``.
     max_entries : int, optional
         Refuse (InvalidInput on ``limit``) a page of more than this many patterns (limit x listed factors);
         ``entries_note`` is appended to the reason (e.g. which setting raises it).
@@ -507,15 +529,36 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         _BLAS.append(ThreadpoolController())
     with _BLAS[0].limit(limits=1, user_api="blas"):
         costing = _Costing(network, symmetry, all_factors, stability, None if epsilon is None else float(epsilon))
-        pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, budget)
+        lattices = _shared_lattices([(i, all_factors[i]) for i in chosen], budget, work)
+        pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, lattices.get(i))
                  for i in chosen]
     more = any(p.has_more for p in pages)
     return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit,
                      encode_cursor(offset + limit) if more else None)
 
 
-def _factor_page(network, costing, i, factor, stability, limit, offset, budget) -> FactorPatterns:
-    """One factor's page of its ranked patterns."""
+def _work(support_size: int) -> int:
+    """Work units of scoring one partition of a factor of this size (module docstring): the dense
+    eigenproblems grow like its square, and below 16 nodes the fixed cost per partition dominates."""
+    return max(support_size, 16) ** 2
+
+
+def _shared_lattices(factors: list, budget: int, work: int) -> dict:
+    """``{index: (partitions, how, complete)}`` for the non-symmetric factors, within ``work`` units over
+    all of them, shared by water-filling (module docstring): the smallest factors first, each taking at
+    most an equal share of what is left, so what a small factor does not need goes to the larger ones."""
+    pending = sorted(((len(f.support), i, f) for i, f in factors if not f.symmetric), key=lambda x: x[:2])
+    lattices, left = {}, work
+    for k, (size, i, f) in enumerate(pending):
+        cap = min(budget, max(1, int(left / (len(pending) - k) // _work(size))))
+        parts, how, complete = _lattice(f, cap)
+        lattices[i] = (parts, how, complete)
+        left -= len(parts) * _work(size)
+    return lattices
+
+
+def _factor_page(network, costing, i, factor, stability, limit, offset, lattice) -> FactorPatterns:
+    """One factor's page of its ranked patterns (``lattice``: its partitions, for a non-symmetric factor)."""
     k = len(factor.support)
     if factor.symmetric:
         lam = _twin_eigenvalue(network, factor.support)
@@ -540,9 +583,9 @@ def _factor_page(network, costing, i, factor, stability, limit, offset, budget) 
         total = bell(k) if k <= BELL_EXACT_LIMIT else None
         return FactorPatterns(i, factor, "set_partitions", total, True, tuple(patterns[:limit]),
                               len(patterns) > limit)
-    partitions, how, complete = _lattice(factor, budget)
-    scored = _score_partitions(costing, i, factor, partitions)
+    partitions, how, complete = lattice
+    scored = _score_partitions(costing, i, factor, partitions, thresholds=False)
     scored.sort(key=lambda x: _rank_key(x[1], x[0]))
-    page = tuple(p for _, p in scored[offset:offset + limit])
+    page = tuple(p for _, p in _score_partitions(costing, i, factor, [r for r, _ in scored[offset:offset + limit]]))
     return FactorPatterns(i, factor, how, len(scored) if complete else None, complete, page,
                           offset + limit < len(scored))

@@ -59,7 +59,7 @@ from engine.network import Network
 from engine.patterns import Pattern
 
 __all__ = ["simulate", "sweep", "SimulationResult", "SweepResult", "SweepPoint", "MeasuredThresholds",
-           "measured_thresholds", "threshold_report", "seed_summary", "Cancelled", "step_size",
+           "measured_thresholds", "Cancelled", "step_size",
            "RELATIVE_TOLERANCE"]
 
 _POLL_WALL = 0.05  # target wall time of one kernel call; should_stop is polled between calls
@@ -334,11 +334,9 @@ class _Lanes:
                       eta=np.ascontiguousarray(self.eta[keep]), ERR=np.ascontiguousarray(ERR[:, keep]),
                       alive=self.alive[keep])
 
-    def buffers(self, nq):
-        nl = self.X.shape[2]
-        K = [np.empty_like(self.X) for _ in range(3)]
-        # K3, K4: unused by the low-storage RK4 (kernels.py)
-        return [K[0], K[1], K[1][:0], K[1][:0], K[2]], np.empty((nq, nl)), np.empty(nl)
+    def kernel_lanes(self) -> kernels.Lanes:
+        """These lanes as the network kernel takes them (engine.kernels.runtime)."""
+        return kernels.Lanes(X=self.X, eps=self.eps, eta=self.eta)
 
 
 def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure, dt, sample_every, seed,
@@ -364,15 +362,14 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         u = rng.uniform(-1.0, 1.0, size=(su.n_nodes, P.shape[1]))
         P[: su.n_nodes] *= 1.0 + mismatch * u
     P = np.ascontiguousarray(P)
+    system = kernels.System(params=P, indptr=su.indptr, indices=su.indices, weights=su.data, pin=su.pin)
     kernels.seed_rng(seed + 7919)
     M = su.num_clusters
     ln = _Lanes(X=np.ascontiguousarray(np.repeat(x0[:, :, None], nl0, axis=2)), eps=np.ascontiguousarray(eps),
                 eta=np.ascontiguousarray(eta), ERR=np.zeros((2 * M + 1, nl0)), alive=np.arange(nl0))
-    nq = max(1, d)
-    K, ACC, SCR = ln.buffers(nq)
+    SCR = np.empty(nl0)  # accumulate_errors' scratch, for any number of lanes up to nl0
     ERR_now = np.zeros((2 * M + 1, nl0))
     count = np.zeros(1, dtype=np.int64)
-    zero_count = np.zeros(1, dtype=np.int64)
     obs = observable
     measure_every = 1 if model.discrete else max(1, int(round(0.05 / dt)))
     samples_t, samples = [], []
@@ -413,13 +410,10 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         measuring = step >= n_tr
         X_before, ERR_before, count_before = ln.X.copy(), ln.ERR.copy(), count.copy()
         t0 = time.perf_counter()
-        status = su.mod.net_run(
-            ln.X, P, ln.eps, ln.eta, su.indptr, su.indices, su.data, su.pin, dt, k, noise,
-            measure_every if measuring else 0, step - n_tr if measuring else 0, obs, su.cl_ptr, su.cl_idx,
-            su.n_nodes, su.n_ctrl,
-            ln.ERR if measuring else ERR_now, count if measuring else zero_count, K[0], K[1], K[2], K[3], K[4],
-            ACC, SCR,
-        )
+        measurement = kernels.Measurement(
+            every=measure_every, step0=step - n_tr, observable=obs, cl_ptr=su.cl_ptr, cl_idx=su.cl_idx,
+            n_nodes=su.n_nodes, n_ctrl=su.n_ctrl, errors=ln.ERR, count=count) if measuring else kernels.unmeasured()
+        status = kernels.run_network(su.mod, system, ln.kernel_lanes(), measurement, dt=dt, n_steps=k, noise=noise)
         wall = time.perf_counter() - t0
         if status != 0:
             # a lane whose values no longer sum to a finite number diverged; the others did not see it (lanes
@@ -434,7 +428,6 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
             final[:, :, ln.alive[bad]] = X_before[:, :, bad]
             ln = ln.kept(~bad, X_before, ERR_before)
             count[:] = count_before
-            K, ACC, SCR = ln.buffers(nq)
             ERR_now = np.zeros((2 * M + 1, ln.alive.size))
             continue
         step += k
@@ -445,7 +438,6 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
             diverged_at[ln.alive[escaped]] = step * dt
             final[:, :, ln.alive[escaped]] = ln.X[:, :, escaped]
             ln = ln.kept(~escaped, ln.X, ln.ERR)
-            K, ACC, SCR = ln.buffers(nq)
             ERR_now = np.zeros((2 * M + 1, ln.alive.size))
             if not ln.alive.size:
                 break
@@ -781,64 +773,3 @@ def _null_reasons(result: SweepResult, tol: float | None, locks, **thresholds) -
         if value is None:
             out[name] = unlocked(err)
     return out
-
-
-def _median_inf(xs):
-    """Median and (min, max) of thresholds where None means "beyond the swept range" (+inf); None back out."""
-    v = np.array([math.inf if x is None else float(x) for x in xs])
-    if v.size == 0:
-        return None, None
-    med = float(np.median(v))
-    out = (lambda x: None if not math.isfinite(x) else float(x))
-    return out(med), (out(float(v.min())), out(float(v.max())))
-
-
-def seed_summary(per_seed: list[MeasuredThresholds]) -> dict:
-    """Thresholds over several seeds: the median of each (a value never reached counts as beyond the sweep,
-    +inf, so the median of (5, 6, None) is 6) and its ``spread`` [min, max] over the seeds, as plain values:
-    ``{eta_induce, eta_control, epsilon_window, cluster_lock, spread: {same keys}}``."""
-    if not per_seed:
-        raise InvalidInput("seeds", "needs at least one seed")
-    out, spread = {}, {}
-    first = per_seed[0]
-    keys = ["eta_induce", "eta_control"] if first.parameter == "eta" else []
-    for k in keys:
-        out[k], spread[k] = _median_inf([getattr(m, k) for m in per_seed])
-    if first.parameter == "epsilon":
-        ends = [_median_inf([m.epsilon_window[j] if m.epsilon_window else None for m in per_seed]) for j in (0, 1)]
-        out["epsilon_window"] = [ends[0][0], ends[1][0]]
-        spread["epsilon_window"] = [list(ends[0][1]), list(ends[1][1])]
-    locks = [_median_inf([m.cluster_lock[l] for m in per_seed]) for l in range(len(first.cluster_lock))]
-    out["cluster_lock"] = [med for med, _ in locks]
-    spread["cluster_lock"] = [list(sp) for _, sp in locks]
-    out["spread"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in spread.items()}
-    return out
-
-
-def threshold_report(result: SweepResult, analysis=None, tolerance: float | None = None) -> dict:
-    """Measured thresholds beside the analysis' predictions, as plain JSON-ready values.
-
-    ``analysis`` is an ``engine.analysis.Analysis`` of the same network, pattern, stability and epsilon
-    (or None). eta sweep: ``{"measured": {eta_induce, eta_control, cluster_lock}, "predicted": {eta_induce
-    (eq. 12), eta_control (eq. 13), block_thresholds (eq. 29)}}``; epsilon sweep: ``epsilon_window`` and
-    ``cluster_lock`` measured, ``epsilon_window`` (Sec. III) predicted. ``tolerance``: see
-    :func:`measured_thresholds`.
-    """
-    m = measured_thresholds(result, tolerance)
-    locks = [None if v is None else float(v) for v in m.cluster_lock]
-    if result.parameter == "eta":
-        measured = {"eta_induce": m.eta_induce, "eta_control": m.eta_control, "cluster_lock": locks}
-    else:
-        measured = {"epsilon_window": list(m.epsilon_window) if m.epsilon_window else None, "cluster_lock": locks}
-    measured["diverged"] = list(m.diverged)
-    predicted = None
-    if analysis is not None:
-        if result.parameter == "eta":
-            predicted = {
-                "eta_induce": analysis.eta_induce, "eta_control": analysis.eta_control,
-                "block_thresholds": [{"clusters": list(b.clusters), "eta": b.eta} for b in analysis.block_thresholds],
-            }
-        else:
-            w = analysis.epsilon_window
-            predicted = {"epsilon_window": None if w is None else list(w)}
-    return {"tolerance": m.tolerance, "relative_tolerance": m.relative, "measured": measured, "predicted": predicted}

@@ -267,9 +267,8 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0))
     eps = np.full(nl, float(epsilon))
     eta = np.ascontiguousarray(etas, dtype=np.float64)
-    K1, K2, T = np.empty_like(X), np.empty_like(X), np.empty_like(X)
-    ACC, SCR = np.empty((max(1, d), nl)), np.empty(nl)
-    dummy_i, err, count = np.zeros(2, dtype=np.int64), np.zeros((1, nl)), np.zeros(1, dtype=np.int64)
+    system = kernels.System(params=P, indptr=su.indptr, indices=su.indices, weights=su.data, pin=su.pin)
+    lanes, unmeasured = kernels.Lanes(X=X, eps=eps, eta=eta), kernels.unmeasured()
     renorm = 5 if model.discrete else max(1, int(round(RENORM_TIME / dt)))
     n_tr = int(round(t_transient / dt))
     n_me = max(renorm * BATCHES, int(round(t_measure / dt)))
@@ -286,8 +285,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
         if should_stop is not None and interval % 64 == 0 and should_stop():
             raise Cancelled()
         before = X.copy()
-        status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
-                             dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+        status = kernels.run_network(mod, system, lanes, unmeasured, dt=dt, n_steps=renorm)
         if status != 0:
             # some lane blew up (the kernel checks the sum over all lanes and stops every lane there): that
             # lane is unstable, its exponent counts as +inf; the others are redone from the saved state with
@@ -302,8 +300,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
                 break
             X[:] = before
             X[:, :, diverged] = before[:, :, ok[:1]]
-            status = mod.net_run(X, P, eps, eta, su.indptr, su.indices, su.data, su.pin, dt, renorm, 0.0, 0, 0, 0,
-                                 dummy_i, dummy_i[:1], n, 0, err, count, K1, K2, X[:0], X[:0], T, ACC, SCR)
+            status = kernels.run_network(mod, system, lanes, unmeasured, dt=dt, n_steps=renorm)
             if status != 0:  # another lane went in the same interval: it is found on the next interval's check
                 X[:] = before
                 X[:, :, diverged] = before[:, :, ok[:1]]
@@ -342,12 +339,17 @@ def default_eta_max(analysis) -> float | None:
     return 1.5 * float(analysis.eta_control) + 1.0
 
 
-def finite_time_rate(t_transient: float, tolerance: float) -> float:
+def finite_time_rate(t_transient: float, tolerance: float, field: str = "t_transient") -> float:
     """The decay rate a perturbation of the attractor's size needs to fall below ``tolerance`` (relative to
-    that size) within ``t_transient``: ``ln(1/tolerance) / t_transient`` (module docstring)."""
+    that size) within ``t_transient``: ``ln(1/tolerance) / t_transient`` (module docstring). InvalidInput on
+    ``field`` (the transient's name in the caller's request) when that overflows."""
     if not (0 < tolerance < 1) or not t_transient > 0:
         raise InvalidInput("tolerance", "needs 0 < tolerance < 1 and t_transient > 0")
-    return math.log(1.0 / tolerance) / t_transient
+    rate = -math.log(tolerance) / t_transient
+    if not math.isfinite(rate):
+        raise InvalidInput(field, f"ln(1/tolerance) / {field} = {-math.log(tolerance):.3g} / {t_transient:g} "
+                                  f"overflows double precision: {field} is too small")
+    return rate
 
 
 def _stable_run(stable: np.ndarray) -> tuple[int, int] | None:
@@ -489,12 +491,11 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         mean, se = _combine([g[0] for g in got], [g[1] for g in got])
         return mean, se, np.array([g[2] for g in got])  # quotient: (S, L)
 
+    rates = [float(decay_rate)] if run_transient is None else [
+        float(decay_rate), finite_time_rate(run_transient, tolerance, field="run_transient")]
     etas = np.linspace(0.0, float(eta_max), int(grid))
     window = float(etas[1] - etas[0]) if etas.size > 1 else float(eta_max)
     mean, se, quot = run(etas)
-
-    rates = [float(decay_rate)] if run_transient is None else [float(decay_rate),
-                                                                finite_time_rate(run_transient, tolerance)]
 
     def curves(mean, se, rate):
         mean = mean + rate

@@ -49,6 +49,7 @@ def main(argv: list[str] | None = None) -> None:
         server = EmbeddedRedis(settings.data_dir, stop_timeout=settings.redis_stop_timeout, **tcp)
     except (DataDirBusy, RedisStartFailed) as exc:
         sys.exit(str(exc))
+    server.supervise(settings.redis_watch_interval)  # a redis-server that dies is started again on its data
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
