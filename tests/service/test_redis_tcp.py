@@ -58,6 +58,29 @@ def test_on_tcp_the_embedded_redis_needs_its_password_which_is_kept_private(tmp_
         again.close()
 
 
+def test_a_restarted_server_listens_on_tcp_with_the_same_password(tmp_path):
+    """Supervision (EmbeddedRedis.supervise) restarts a killed server as it was configured: on TCP, with
+    the same password, on the same data."""
+    import os
+    import signal
+
+    port = free_port()
+    server = EmbeddedRedis(tmp_path / "data", bind="127.0.0.1", port=port)
+    try:
+        server.supervise(0.2)
+        client = redis.Redis.from_url(server.remote_url, socket_timeout=5)
+        client.set("kept", "1")
+        time.sleep(1.5)  # appendfsync everysec: the AOF has it
+        old = server.pid
+        os.kill(old, signal.SIGKILL)
+        wait_for(lambda: server.pid != old and server.alive(), timeout=60, interval=0.1)
+        assert redis.Redis.from_url(server.remote_url, socket_timeout=5).get("kept") == b"1"
+        with pytest.raises(redis.AuthenticationError):
+            redis.Redis(host="127.0.0.1", port=port, socket_timeout=5).ping()
+    finally:
+        server.close()
+
+
 def test_a_server_left_running_that_listens_otherwise_is_replaced(service_factory, tmp_path):
     """After a kill -9, the next start adopts the redis-server left running only when it listens as the
     settings now say; one started without TCP is stopped (it saves) and a new one listens on TCP."""
