@@ -106,8 +106,11 @@ def test_a_sweep_across_two_worker_hosts_survives_a_cut_link(lab, tmp_path, proc
         h = lab.call(client, r.hgetall, key)
         return {int(k.split(":")[1]): v for k, v in h.items() if k.startswith("task_worker:")}
 
-    held = wait_for(lambda: (lambda t: t if any(w1_name in v for v in t.values())
-                             and any(w2_name in v for v in t.values()) else None)(holders()), timeout=300)
+    def both_hold() -> dict | None:
+        t = holders()
+        return t if any(w1_name in v for v in t.values()) and any(w2_name in v for v in t.values()) else None
+
+    held = wait_for(both_hold, timeout=300)
     cut_task = next(k for k, v in held.items() if w1_name in v)
     lab.cut(w1_host)
     cut_at = time.monotonic()
