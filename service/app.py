@@ -80,7 +80,7 @@ async def _lifespan(app: FastAPI):
     warning = open_access_warning(s)
     if warning:
         log.warning(warning)
-    url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout)
+    url, embedded = resolve_redis_url(s.redis_url, s.data_dir, s.redis_stop_timeout, **s.embedded_tcp())
     if embedded is not None:
         rt.embedded = embedded
         embedded.supervise(s.redis_watch_interval)
