@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.optimize import brentq
 
 from engine import kernels
 from engine.blocks import block_operators
@@ -68,7 +69,7 @@ from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, step_size
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
-           "finite_time_rate", "DELTA", "RENORM_TIME", "GRID", "REFINE", "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime",
+           "finite_time_rate", "window_factor", "LOCK_TRANSIENT", "DELTA", "RENORM_TIME", "GRID", "REFINE", "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime",
            "seed_tuple"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
@@ -83,6 +84,9 @@ BATCHES = 10
 #: Seeds (random initial conditions and perturbation directions) of a call that names none: the exponents
 #: are averaged over them and the quotient's lock is their median, as a sweep's measured thresholds are.
 DEFAULT_SEEDS = tuple(range(8))
+#: The locks of the stability boundary are read after this many times the exponents' transient (module
+#: docstring): long enough for the slow phase locking of a weakly contracting quotient (Rossler: 100 -> 1000).
+LOCK_TRANSIENT = 10.0
 #: State component on which the quotient's distance to its controllers is read (engine.simulate's default).
 OBSERVABLE = 0
 
@@ -94,16 +98,22 @@ class ClusterCrossing:
     cluster: int
     eta: float | None
     error: float | None
+    #: its blocks are stable at eta = 0, along the uncontrolled trajectory (eta is then 0; Fig. 4(b))
+    synchronized_without_control: bool = False
 
 
 @dataclass(frozen=True)
 class FiniteTime:
-    """The thresholds read at ``decay_rate = ln(1/tolerance) / run_transient`` from the same exponents: what
-    a simulation that reads "locked" at ``tolerance`` x the attractor's scale after ``run_transient``
-    measures (a perturbation of the attractor's size must shrink by ``1/tolerance`` within the transient)."""
+    """The thresholds a simulation measures that reads "locked" where its errors, averaged over a measuring
+    window ``run_measure`` after a transient ``run_transient``, are below ``tolerance`` x the attractor's
+    scale: the exponents read at ``decay_rate`` = :func:`finite_time_rate`, guarded by the locks read after
+    the integration's own transient (``eta_quotient_lock``, ``eta_burst_lock``: not asymptotically)."""
 
     decay_rate: float
     run_transient: float
+    run_measure: float
+    eta_quotient_lock: float | None
+    eta_burst_lock: float | None
     eta_induce: float | None
     eta_induce_error: float | None
     eta_control: float | None
@@ -120,12 +130,16 @@ class TrajectoryThresholds:
 
     eta_induce: float | None
     eta_induce_error: float | None
+    eta_induce_exponents: float | None   # where the transverse exponents along the quotient cross alone
     eta_control: float | None
     eta_control_error: float | None
     eta_control_exponents: float | None  # where the exponents along the controllers cross alone
-    eta_quotient_lock: float | None      # from which the pinned quotient reaches its controllers (median)
+    eta_quotient_lock: float | None      # from which the pinned quotient converges to its controllers (median)
     eta_quotient_lock_error: float | None
     quotient_lock_by_seed: tuple         # each seed's (None: never locked on the grid)
+    eta_burst_lock: float | None         # from which the blocks' finite copies converge to the quotient (median)
+    eta_burst_lock_error: float | None
+    burst_lock_by_seed: tuple
     cluster_thresholds: tuple
     eta_induce_upper: float | None  # end of a bounded stable region (None: stable up to eta_max)
     eta_control_upper: float | None
@@ -135,6 +149,7 @@ class TrajectoryThresholds:
     control_exponent: np.ndarray
     control_stderr: np.ndarray
     quotient_error: np.ndarray  # the quotient's distance to its controllers over their scale (median over seeds)
+    burst_error: np.ndarray     # the bursts' distance to the quotient over its scale (median over seeds)
     finite_time: "FiniteTime | None"
     epsilon: float
     t_transient: float
@@ -162,6 +177,8 @@ class _System:
     induce_groups: np.ndarray   # group ids: blocks along y
     control_groups: np.ndarray  # group ids: blocks along s, and the synchronous modes along s
     block_clusters: tuple       # clusters touched by each block (same order as induce_groups)
+    burst: np.ndarray           # finite copies of the blocks along y (never renormalised: the bursts)
+    burst_base: np.ndarray      # the quotient row each burst row is a copy of
     d_max: float
     num_clusters: int           # rows [0, m) are the controllers s, rows [m, 2m) the quotient y
 
@@ -186,7 +203,11 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
     induce, control = [], []
     nxt = 2 * m
 
+    burst, burst_base = [], []
+
     def add_blocks(around, group_list):
+        """One copy of every block about the rows ``around`` (s or y); ``group_list`` None: the finite,
+        never renormalised copies along y that measure the bursts (module docstring)."""
         nonlocal nxt
         for op in ops:
             k = op.cluster_of.size
@@ -207,10 +228,14 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
             cols.append(home[cc.ravel()])
             vals.append(-op.coupling.ravel())
             pin.append(op.cluster_of.astype(np.int64))  # pinned to the controller of its cluster
-            group_list.append(len(starts))
-            starts.append(sum(p.size for p in pert))
-            pert.append(z)
-            base.append(home)
+            if group_list is None:
+                burst.append(z)
+                burst_base.append(home)
+            else:
+                group_list.append(len(starts))
+                starts.append(sum(p.size for p in pert))
+                pert.append(z)
+                base.append(home)
             nxt += k
 
     add_blocks(y0, induce)
@@ -224,11 +249,12 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
     pert.append(ys)
     base.append(np.arange(m))
     nxt += m
+    add_blocks(y0, None)
 
     pin = np.concatenate(pin).astype(np.int64)
     if pinned is not None:  # partial control: rows of unpinned clusters pin to themselves (no eta term)
         row_cluster = np.concatenate([np.arange(m), np.arange(m)] + [op.cluster_of for op in ops] * 2
-                                     + [np.arange(m)]).astype(np.int64)
+                                     + [np.arange(m)] + [op.cluster_of for op in ops]).astype(np.int64)
         free = np.flatnonzero(~pinned[row_cluster])
         free = free[free >= m]  # the controllers are never pinned
         pin[free] = free
@@ -243,15 +269,44 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
         pert=np.concatenate(pert).astype(np.int64), base=np.concatenate(base).astype(np.int64),
         starts=np.asarray(starts, dtype=np.int64), induce_groups=np.asarray(induce, dtype=np.int64),
         control_groups=np.asarray(control, dtype=np.int64),
-        block_clusters=tuple(op.block.clusters for op in ops), d_max=d_max, num_clusters=m)
+        block_clusters=tuple(op.block.clusters for op in ops),
+        burst=np.concatenate(burst).astype(np.int64), burst_base=np.concatenate(burst_base).astype(np.int64),
+        d_max=d_max, num_clusters=m)
+
+
+def _lock_system(su: _System) -> _System:
+    """The controllers, the quotient and the bursts of ``su`` alone (no perturbation groups): the long run
+    that reads the locks asymptotically (module docstring)."""
+    m = su.num_clusters
+    keep = np.concatenate([np.arange(2 * m), su.burst])
+    new = np.full(su.num_nodes, -1, dtype=np.int64)
+    new[keep] = np.arange(keep.size)
+    a = sp.csr_matrix((su.data, su.indices, su.indptr), shape=(su.num_nodes, su.num_nodes))[keep][:, keep]
+    a.sort_indices()
+    empty = np.zeros(0, dtype=np.int64)
+    return _System(indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64),
+                   data=a.data.astype(np.float64), pin=new[su.pin[keep]], num_nodes=keep.size, pert=empty,
+                   base=empty, starts=empty, induce_groups=empty, control_groups=empty, block_clusters=(),
+                   burst=new[su.burst], burst_base=su.burst_base, d_max=su.d_max, num_clusters=m)
+
+
+@dataclass(frozen=True, eq=False)
+class _Distances:
+    """What one seed's integration measures of the finite errors over the measuring window, relative to the
+    attractor's scale, per eta lane (L,): ``quotient``, the largest over clusters of the time-averaged
+    ``|y_l - s_l|``; ``burst``, the largest over the burst rows of the time-averaged ``|z_a - y_l(a)|`` (both
+    on component OBSERVABLE; inf: diverged)."""
+
+    quotient: np.ndarray
+    burst: np.ndarray
 
 
 def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: float, etas: np.ndarray,
                dt: float, t_transient: float, t_measure: float, seed: int, should_stop) -> tuple:
     """Largest Lyapunov exponent of every perturbation group in every eta lane: (mean, stderr), (G, L); and
-    the quotient's distance to its controllers relative to their attractor's scale, (L,): the time average
-    over the measuring window of max_l |y_l - s_l| on component OBSERVABLE, over the Gini mean difference
-    of that component of the controllers (as engine.simulate measures a run's controller errors)."""
+    the finite errors (:class:`_Distances`): the quotient's distance to its controllers over the Gini mean
+    difference of the controllers' component OBSERVABLE (as engine.simulate measures a run's controller
+    errors), and the bursts' distance to the quotient over the quotient's."""
     d, nl, n = model.dim, etas.size, su.num_nodes
     rng = np.random.default_rng(seed)
     box = np.array(model.initial, dtype=np.float64)
@@ -260,10 +315,11 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     X = np.ascontiguousarray(np.repeat(x0[:, :, None], nl, axis=2))
     groups = su.starts.size
     sizes = np.diff(np.append(su.starts, su.pert.size))
-    direction = rng.normal(size=(su.pert.size, d))
-    norms = np.sqrt(np.add.reduceat((direction ** 2).sum(axis=1), su.starts))
-    direction *= (delta / np.repeat(norms, sizes))[:, None]
-    X[su.pert] = X[su.base] + direction[:, :, None]
+    if groups:
+        direction = rng.normal(size=(su.pert.size, d))
+        norms = np.sqrt(np.add.reduceat((direction ** 2).sum(axis=1), su.starts))
+        direction *= (delta / np.repeat(norms, sizes))[:, None]
+        X[su.pert] = X[su.base] + direction[:, :, None]
     P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0))
     eps = np.full(nl, float(epsilon))
     eta = np.ascontiguousarray(etas, dtype=np.float64)
@@ -280,8 +336,9 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     diverged = np.zeros(nl, dtype=bool)
     m, obs = su.num_clusters, OBSERVABLE
     q_sum = np.zeros((m, nl))
+    b_sum = np.zeros((su.burst.size, nl))
     scale_every = max(1, (total_intervals - first_measured) // 64)
-    scale_buf = []
+    scale_buf, y_buf = [], []
     for interval in range(total_intervals):
         if should_stop is not None and interval % 64 == 0 and should_stop():
             raise Cancelled()
@@ -307,16 +364,21 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
             if status != 0:  # another lane went in the same interval: it is found on the next interval's check
                 X[:] = before
                 X[:, :, diverged] = before[:, :, ok[:1]]
-        diff = X[su.pert] - X[su.base]
-        norm = np.sqrt(np.add.reduceat((diff ** 2).sum(axis=1), su.starts, axis=0))  # (G, L)
-        norm = np.where(norm > 1e-300 * delta, norm, 1e-300 * delta)  # a collapsed perturbation (maps)
+        if groups:
+            diff = X[su.pert] - X[su.base]
+            norm = np.sqrt(np.add.reduceat((diff ** 2).sum(axis=1), su.starts, axis=0))  # (G, L)
+            norm = np.where(norm > 1e-300 * delta, norm, 1e-300 * delta)  # a collapsed perturbation (maps)
         if interval >= first_measured:
-            b = min(BATCHES - 1, (interval - first_measured) // per_batch)
-            logs[b] += np.log(norm / delta)
+            if groups:
+                b = min(BATCHES - 1, (interval - first_measured) // per_batch)
+                logs[b] += np.log(norm / delta)
             q_sum += np.abs(X[m:2 * m, obs, :] - X[:m, obs, :])
+            b_sum += np.abs(X[su.burst, obs, :] - X[su.burst_base, obs, :])
             if (interval - first_measured) % scale_every == 0:
                 scale_buf.append(X[:m, obs, :].copy())
-        X[su.pert] = X[su.base] + diff * np.repeat(delta / norm, sizes, axis=0)[:, None, :]
+                y_buf.append(X[m:2 * m, obs, :].copy())
+        if groups:
+            X[su.pert] = X[su.base] + diff * np.repeat(delta / norm, sizes, axis=0)[:, None, :]
     counts = np.array([min(per_batch, max(0, (total_intervals - first_measured) - b * per_batch))
                        if b < BATCHES - 1 else (total_intervals - first_measured) - (BATCHES - 1) * per_batch
                        for b in range(BATCHES)], dtype=np.float64)
@@ -326,12 +388,16 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     stderr = rate.std(axis=0, ddof=1) / math.sqrt(BATCHES)
     mean[:, diverged] = np.inf
     stderr[:, diverged] = 0.0
-    samples = np.asarray(scale_buf)  # (instants, m, L)
-    scale = np.array([mean_difference(samples[:, :, j]) for j in range(nl)])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        quotient = (q_sum / max(1, total_intervals - first_measured)).max(axis=0) / scale
-    quotient[diverged | ~np.isfinite(quotient)] = np.inf
-    return mean, stderr, quotient
+
+    def relative(sums, buf):  # (L,): the largest row's time average over the scale of the rows in ``buf``
+        samples = np.asarray(buf)  # (instants, m, L)
+        scale = np.array([mean_difference(samples[:, :, j]) for j in range(nl)])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = (sums / max(1, total_intervals - first_measured)).max(axis=0, initial=0.0) / scale
+        out[diverged | ~np.isfinite(out)] = np.inf
+        return out
+
+    return mean, stderr, _Distances(relative(q_sum, scale_buf), relative(b_sum, y_buf))
 
 
 def default_eta_max(analysis) -> float | None:
@@ -342,12 +408,47 @@ def default_eta_max(analysis) -> float | None:
     return 1.5 * float(analysis.eta_control) + 1.0
 
 
-def finite_time_rate(t_transient: float, tolerance: float) -> float:
-    """The decay rate a perturbation of the attractor's size needs to fall below ``tolerance`` (relative to
-    that size) within ``t_transient``: ``ln(1/tolerance) / t_transient`` (module docstring)."""
-    if not (0 < tolerance < 1) or not t_transient > 0:
-        raise InvalidInput("tolerance", "needs 0 < tolerance < 1 and t_transient > 0")
-    return math.log(1.0 / tolerance) / t_transient
+def window_factor(exponent, t_transient: float, t_measure: float):
+    """What is left of an error that decays at ``exponent`` < 0 from 1, averaged over the measuring window
+    ``[t_transient, t_transient + t_measure]`` as a sweep averages it (module docstring)::
+
+        e^{lambda t_transient} (1 - e^{lambda t_measure}) / (-lambda t_measure)
+
+    (``e^{lambda t_transient}`` for ``t_measure = 0``); 0 where ``exponent`` is not negative (no decay to
+    allow for). Elementwise on arrays."""
+    lam = np.minimum(np.asarray(exponent, dtype=np.float64), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        x = -lam * t_measure
+        average = np.where(x > 0, -np.expm1(-x) / np.where(x > 0, x, 1.0), 1.0)
+        out = np.exp(lam * t_transient) * average
+    return np.where(lam < 0, out, 0.0)
+
+
+def finite_time_rate(t_transient: float, tolerance: float, t_measure: float = 0.0) -> float:
+    """The decay rate ``r`` a perturbation of the attractor's size needs for a run to read "locked": its
+    relative size ``e^{-r t}``, averaged over the measuring window ``[t_transient, t_transient + t_measure]``
+    as a sweep averages its errors, is ``tolerance`` (module docstring)::
+
+        e^{-r t_transient} (1 - e^{-r t_measure}) / (r t_measure) = tolerance
+
+    ``t_measure = 0`` reads the error at the end of the transient: ``r = ln(1/tolerance) / t_transient``."""
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0 < tolerance < 1:
+        raise InvalidInput("tolerance", f"must be a number in (0, 1), got {tolerance!r}")
+    for name, v in (("run_transient", t_transient), ("run_measure", t_measure)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise InvalidInput(name, f"must be a finite number >= 0, got {v!r}")
+    if not t_transient + t_measure > 0:
+        raise InvalidInput("run_transient", "the run's transient and measuring window cannot both be 0")
+    if t_measure == 0:
+        return math.log(1.0 / tolerance) / t_transient
+
+    def excess(r):  # ln(window-averaged relative error) - ln(tolerance): decreasing in r, positive at r = 0
+        return math.log(float(window_factor(-r, t_transient, t_measure))) - math.log(tolerance)
+
+    # the window average is below e^{-r t_transient} and below 1 / (r t_measure): either bound brackets the root
+    hi = 2.0 * min(math.log(1.0 / tolerance) / t_transient if t_transient > 0 else math.inf,
+                   1.0 / (tolerance * t_measure))
+    return float(brentq(excess, 1e-12 * hi, hi, xtol=1e-12 * hi, rtol=1e-10))
 
 
 def _stable_run(stable: np.ndarray) -> tuple[int, int] | None:
@@ -427,7 +528,8 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
                           eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0,
                           seeds=DEFAULT_SEEDS, grid: int = GRID, refine: int = REFINE, rounds: int = 2,
                           dt: float | None = None, decay_rate: float = 0.0, tolerance: float = RELATIVE_TOLERANCE,
-                          run_transient: float | None = 100.0, should_stop=None,
+                          run_transient: float | None = 100.0, run_measure: float = 500.0,
+                          lock_transient: float | None = None, should_stop=None,
                           clusters=None) -> TrajectoryThresholds:
     """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
     trajectory (module docstring).
@@ -450,10 +552,16 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     tolerance : float
         The quotient counts as locked to its controllers where its time-averaged distance to them is below
         ``tolerance`` x their attractor's scale (engine.simulate's relative lock tolerance, 0.005).
-    run_transient : float or None
-        Also read the thresholds at the finite-time rate ``ln(1/tolerance) / run_transient``
-        (:func:`finite_time_rate`): what a simulation with that transient and lock tolerance measures
-        (``finite_time`` of the result, from the same exponents). None: not read.
+    run_transient, run_measure : float or None, float
+        Also read the thresholds at the finite-time rate :func:`finite_time_rate` of a run with this
+        transient and measuring window (engine.simulate's defaults, 100 and 500): what such a simulation
+        measures at lock tolerance ``tolerance`` (``finite_time`` of the result, from the same exponents; its
+        locks are read after ``t_transient``, so give ``t_transient = run_transient`` to predict a run).
+        None: not read.
+    lock_transient : float, optional
+        The transient after which the locks are read for the stability boundary (module docstring; default
+        :data:`LOCK_TRANSIENT` x ``t_transient``); not above ``t_transient``: no second run, the locks of
+        the boundary are those after ``t_transient``.
     clusters : list of int, optional
         Partial control (:func:`engine.control.pinning`): only these clusters are pinned, at the eta of the
         grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
@@ -474,6 +582,10 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0 < tolerance < 1:
         raise InvalidInput("tolerance", f"must be a number in (0, 1), got {tolerance!r}")
     seeds = seed_tuple(seeds)
+    lock_transient = LOCK_TRANSIENT * float(t_transient) if lock_transient is None else lock_transient
+    if isinstance(lock_transient, bool) or not isinstance(lock_transient, (int, float)) \
+            or not math.isfinite(lock_transient) or lock_transient < 0:
+        raise InvalidInput("lock_transient", f"must be a finite number >= 0, got {lock_transient!r}")
     if pattern.nontrivial.size == 0:
         raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
     gamma = coupling_matrix(coupling, model.dim)
@@ -483,18 +595,22 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     if dt is None:
         dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))
 
-    def run(etas):  # every seed over the lanes ``etas``: exponents averaged, quotient distance per seed
+    def run(etas):  # every seed over the lanes ``etas``: exponents averaged, the finite errors per seed (S, ..., L)
         got = [_exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, int(sd), should_stop)
                for sd in seeds]
         mean, se = _combine([g[0] for g in got], [g[1] for g in got])
-        return mean, se, np.array([g[2] for g in got])  # quotient: (S, L)
+        return mean, se, {k: np.array([getattr(g[2], k) for g in got]) for k in _Distances.__dataclass_fields__}
 
     etas = np.linspace(0.0, float(eta_max), int(grid))
     window = float(etas[1] - etas[0]) if etas.size > 1 else float(eta_max)
-    mean, se, quot = run(etas)
+    mean, se, dist = run(etas)
 
-    rates = [float(decay_rate)] if run_transient is None else [float(decay_rate),
-                                                                finite_time_rate(run_transient, tolerance)]
+    finite_rate = None if run_transient is None else finite_time_rate(run_transient, tolerance, run_measure)
+    rates = [float(decay_rate)] + ([] if finite_rate is None else [finite_rate])
+    # the locks read: (distance, asymptotic) -- asymptotic for the boundary, after t_transient for finite_time
+    kinds = [(what, True) for what in ("quotient", "burst")]
+    if finite_rate is not None:
+        kinds += [(what, False) for what in ("quotient", "burst")]
 
     def curves(mean, se, rate):
         mean = mean + rate
@@ -509,8 +625,11 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         cl = {l: (mean[gs].max(axis=0), se[gs].max(axis=0)) for l, gs in sorted(per.items())}
         return (ind, ind_se), (ctl, ctl_se), cl
 
-    def quotient_locks(etas, quot):  # per seed, and the median (inf: never locked on the grid)
-        per_seed = np.array([_locked_from(etas, q < tolerance) for q in quot])
+    def locks(etas, dist, what, long=None):  # per seed, and the median (inf: never locked on the grid)
+        locked = dist[what] < tolerance
+        if long is not None:  # asymptotically: locked after the integration's transient, or after the long one
+            locked |= long[what] < tolerance
+        per_seed = np.array([_locked_from(etas, row) for row in locked])
         return per_seed, float(np.median(per_seed))
 
     for _ in range(int(rounds)):
@@ -521,41 +640,62 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
                 _, _, br, _ = _crossing(etas, lam, sd, window)
                 if br is not None and br[1] - br[0] > 1e-9 * eta_max:
                     brackets.add(br)
-        per_seed, _ = quotient_locks(etas, quot)
-        if np.isfinite(per_seed).any():  # the grid steps below the seeds' middle locks (the median's neighbourhood)
-            k, ordered = len(seeds), np.sort(per_seed)
-            for v in {float(ordered[(k - 1) // 2]), float(ordered[k // 2])}:
-                i = int(np.searchsorted(etas, v))
-                if math.isfinite(v) and 0 < i < etas.size and etas[i] - etas[i - 1] > 1e-9 * eta_max:
-                    brackets.add((float(etas[i - 1]), float(etas[i])))
+        for what in ("quotient", "burst"):  # around the locks after t_transient (the long run comes after)
+            per_seed, _ = locks(etas, dist, what)
+            if np.isfinite(per_seed).any():  # the grid steps below the seeds' middle locks (the median's neighbourhood)
+                k, ordered = len(seeds), np.sort(per_seed)
+                for v in {float(ordered[(k - 1) // 2]), float(ordered[k // 2])}:
+                    i = int(np.searchsorted(etas, v))
+                    if math.isfinite(v) and 0 < i < etas.size and etas[i] - etas[i - 1] > 1e-9 * eta_max:
+                        brackets.add((float(etas[i - 1]), float(etas[i])))
         if not brackets:
             break
         new = np.unique(np.concatenate([np.linspace(lo, hi, int(refine) + 2)[1:-1] for lo, hi in sorted(brackets)]))
         new = new[~np.isin(new, etas)]
         if new.size == 0:
             break
-        m2, s2, q2 = run(new)
+        m2, s2, d2 = run(new)
         order = np.argsort(np.concatenate([etas, new]), kind="stable")
         etas = np.concatenate([etas, new])[order]
         mean = np.concatenate([mean, m2], axis=1)[:, order]
         se = np.concatenate([se, s2], axis=1)[:, order]
-        quot = np.concatenate([quot, q2], axis=1)[:, order]
+        dist = {k: np.concatenate([dist[k], d2[k]], axis=-1)[..., order] for k in dist}
 
+    # the locks read asymptotically: a second run of the controllers, the quotient and the bursts alone, read
+    # after ``lock_transient``, in the lanes where some exponent is negative (elsewhere nothing can lock)
+    long = {k: np.full_like(v, np.inf) for k, v in dist.items()}
+    (ind0, _), (ctl0, _), _ = curves(mean, se, 0.0)
+    lanes = np.flatnonzero((ind0 < 0) | (ctl0 < 0))
+    if lanes.size and lock_transient > t_transient:
+        lsu = _lock_system(su)
+        got = [_exponents(lsu, mod, model, gamma, epsilon, etas[lanes], dt, lock_transient, t_measure, int(sd),
+                          should_stop)[2] for sd in seeds]
+        for k in long:
+            long[k][:, lanes] = np.array([getattr(g, k) for g in got])
     reasons = {}
-    per_seed, lock = quotient_locks(etas, quot)
-    finite = per_seed[np.isfinite(per_seed)]
-    if math.isfinite(lock):
-        # the standard error of a median (1.2533 sigma / sqrt(n)), at least half the grid step there
-        i = int(np.searchsorted(etas, lock))
-        step = float(etas[i] - etas[i - 1]) if 0 < i < etas.size else window
-        lock_err = max(0.5 * step, 1.2533 * float(np.std(finite)) / math.sqrt(len(seeds)))
-    else:
-        lock, lock_err = None, None
-        reasons["eta_quotient_lock"] = (f"in {len(seeds) - finite.size} of {len(seeds)} seeds the pinned quotient is "
-                                        f"not within {tolerance:g} x its controllers' scale at eta = {etas[-1]:g}")
+    read_locks = {}
+    for what, asymptotic in kinds:
+        per_seed, lock = locks(etas, dist, what, long if asymptotic else None)
+        finite = per_seed[np.isfinite(per_seed)]
+        key = ("" if asymptotic else "finite_time.") + f"eta_{what}_lock"
+        if math.isfinite(lock):
+            # the standard error of a median (1.2533 sigma / sqrt(n)), at least half the grid step there
+            i = int(np.searchsorted(etas, lock))
+            step = float(etas[i] - etas[i - 1]) if 0 < i < etas.size else window
+            lock_err = max(0.5 * step, 1.2533 * float(np.std(finite)) / math.sqrt(len(seeds)))
+        else:
+            lock, lock_err = None, None
+            subject = ("the pinned quotient is" if what == "quotient" else
+                       "the blocks' finite copies along the pinned quotient (bursts) are")
+            target = "its controllers'" if what == "quotient" else "the quotient's"
+            after = lock_transient if asymptotic else t_transient
+            reasons[key] = (f"in {len(seeds) - finite.size} of {len(seeds)} seeds {subject} not within {tolerance:g} x "
+                            f"{target} scale after {after:g} time units at eta = {etas[-1]:g}")
+        read_locks[(what, asymptotic)] = (lock, lock_err, per_seed, key)
 
-    def read(rate, prefix=""):
-        """The thresholds where the exponents (shifted by ``rate``) cross 0, with their reasons."""
+    def read(rate, asymptotic, prefix=""):
+        """The thresholds where the exponents (shifted by ``rate``) cross 0, guarded by the locks, with their
+        reasons."""
         (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se, rate)
 
         def bounded(key, upper):
@@ -564,48 +704,70 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
                                          "the exponents are positive again or the integration diverges (a bounded "
                                          "stable region)")
 
-        eta_i, err_i, _, up_i = _crossing(etas, ind, ind_se, window)
+        def guarded(name, crossing, what, no_crossing):
+            """The larger of the exponents' crossing and the lock of ``what``, or None with its reason."""
+            eta, err = crossing
+            lock, lock_err, _, lock_key = read_locks[(what, asymptotic)]
+            if eta is None:
+                reasons[prefix + name] = no_crossing
+                return None, None
+            if lock is None:
+                reasons[prefix + name] = f"the exponents cross at eta ~ {eta:.4g}, but {reasons[lock_key]}"
+                return None, None
+            return (eta, err) if eta >= lock else (lock, lock_err)
+
+        eta_x, err_x, _, up_i = _crossing(etas, ind, ind_se, window)
         bounded("eta_induce_upper", up_i)
-        if eta_i is None:
-            reasons[prefix + "eta_induce"] = f"no eta in [0, {eta_max:g}] brings every transverse exponent below -{rate:g}"
+        eta_i, err_i = guarded("eta_induce", (eta_x, err_x), "burst",
+                               f"no eta in [0, {eta_max:g}] brings every transverse exponent below -{rate:g}")
         eta_lin, err_lin, _, up_c = _crossing(etas, ctl, ctl_se, window)
         bounded("eta_control_upper", up_c)
-        if eta_lin is None:
-            reasons[prefix + "eta_control"] = (f"no eta in [0, {eta_max:g}] brings every exponent along the "
-                                               f"controllers' trajectory below -{rate:g}")
-            eta_c, err_c = None, None
-        elif lock is None:
-            eta_c, err_c = None, None
-            reasons[prefix + "eta_control"] = ("the exponents along the controllers cross at eta ~ "
-                                               f"{eta_lin:.4g}, but {reasons['eta_quotient_lock']}")
-        else:
-            eta_c, err_c = (eta_lin, err_lin) if eta_lin >= lock else (lock, lock_err)
+        eta_c, err_c = guarded("eta_control", (eta_lin, err_lin), "quotient",
+                               f"no eta in [0, {eta_max:g}] brings every exponent along the controllers' "
+                               f"trajectory below -{rate:g}")
         per_cluster = []
         for k, (l, (lam, sd)) in enumerate(cl.items()):
             eta, err, _, up = _crossing(etas, lam, sd, window)
+            if etas[0] == 0 and lam[0] < 0:
+                # its own blocks are stable along the uncontrolled trajectory: synchronised without control,
+                # as the uncontrolled network shows it (Fig. 4(b)), whatever pinning does to it above
+                if eta is not None and eta > 0:
+                    reasons[prefix + f"cluster_thresholds[{k}].synchronized_without_control"] = (
+                        f"cluster {l} is synchronised at eta = 0 (every block touching it stable along the "
+                        f"uncontrolled trajectory); pinned, its blocks are stable again from eta ~ {eta:.4g}")
+                per_cluster.append(ClusterCrossing(int(l), 0.0, 0.0, synchronized_without_control=True))
+                continue
             per_cluster.append(ClusterCrossing(int(l), eta, err))
             bounded(f"cluster_thresholds[{k}].upper", up)
             if eta is None:
                 reasons[prefix + f"cluster_thresholds[{k}]"] = (f"no eta in [0, {eta_max:g}] stabilises every block "
                                                                 f"touching cluster {l}")
-        return dict(eta_induce=eta_i, eta_induce_error=err_i, eta_control=eta_c, eta_control_error=err_c,
-                    eta_control_exponents=eta_lin, cluster_thresholds=tuple(per_cluster), eta_induce_upper=up_i,
-                    eta_control_upper=up_c), (ind - rate, ind_se, ctl - rate, ctl_se)
+        return dict(eta_induce=eta_i, eta_induce_error=err_i, eta_induce_exponents=eta_x, eta_control=eta_c,
+                    eta_control_error=err_c, eta_control_exponents=eta_lin, cluster_thresholds=tuple(per_cluster),
+                    eta_induce_upper=up_i, eta_control_upper=up_c), (ind - rate, ind_se, ctl - rate, ctl_se)
 
-    main, (ind, ind_se, ctl, ctl_se) = read(float(decay_rate))
+    main, (ind, ind_se, ctl, ctl_se) = read(float(decay_rate), True)
     finite_time = None
-    if run_transient is not None:
-        ft, _ = read(rates[1], "finite_time.")
-        finite_time = FiniteTime(decay_rate=rates[1], run_transient=float(run_transient), **{
-            k: ft[k] for k in ("eta_induce", "eta_induce_error", "eta_control", "eta_control_error",
-                               "cluster_thresholds")})
+    if finite_rate is not None:
+        ft, _ = read(finite_rate, False, "finite_time.")
+        finite_time = FiniteTime(
+            decay_rate=finite_rate, run_transient=float(run_transient), run_measure=float(run_measure),
+            eta_quotient_lock=read_locks[("quotient", False)][0], eta_burst_lock=read_locks[("burst", False)][0],
+            **{k: ft[k] for k in ("eta_induce", "eta_induce_error", "eta_control", "eta_control_error",
+                                  "cluster_thresholds")})
     with np.errstate(invalid="ignore"):
-        quotient_error = np.median(quot, axis=0)
+        quotient_error, burst_error = np.median(dist["quotient"], axis=0), np.median(dist["burst"], axis=0)
+    q_lock, q_err, q_seeds, _ = read_locks[("quotient", True)]
+    b_lock, b_err, b_seeds, _ = read_locks[("burst", True)]
+
+    def by_seed(per_seed):
+        return tuple(None if not math.isfinite(v) else float(v) for v in per_seed)
+
     return TrajectoryThresholds(
-        **main, eta_quotient_lock=lock, eta_quotient_lock_error=lock_err,
-        quotient_lock_by_seed=tuple(None if not math.isfinite(v) else float(v) for v in per_seed), eta_grid=etas,
+        **main, eta_quotient_lock=q_lock, eta_quotient_lock_error=q_err, quotient_lock_by_seed=by_seed(q_seeds),
+        eta_burst_lock=b_lock, eta_burst_lock_error=b_err, burst_lock_by_seed=by_seed(b_seeds), eta_grid=etas,
         induce_exponent=ind, induce_stderr=ind_se, control_exponent=ctl, control_stderr=ctl_se,
-        quotient_error=quotient_error, finite_time=finite_time, decay_rate=float(decay_rate),
+        quotient_error=quotient_error, burst_error=burst_error, finite_time=finite_time, decay_rate=float(decay_rate),
         tolerance=float(tolerance), epsilon=float(epsilon), t_transient=float(t_transient),
         t_measure=float(t_measure), dt=float(dt), seed=int(seeds[0]), seeds=tuple(int(v) for v in seeds),
         reasons=reasons)
