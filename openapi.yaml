@@ -1040,6 +1040,12 @@ components:
           - type: number
           - type: 'null'
           title: Error
+        synchronized_without_control:
+          type: boolean
+          title: Synchronized Without Control
+          description: 'every block touching it is stable at eta = 0, along the uncontrolled trajectory
+            (eta is then 0, as the uncontrolled network shows it: Fig. 4(b))'
+          default: false
       additionalProperties: false
       type: object
       required:
@@ -1280,9 +1286,25 @@ components:
         decay_rate:
           type: number
           title: Decay Rate
+          description: r with e^{-r run_transient} (1 - e^{-r run_measure}) / (r run_measure) = tolerance
         run_transient:
           type: number
           title: Run Transient
+        run_measure:
+          type: number
+          title: Run Measure
+        eta_quotient_lock:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Quotient Lock
+          description: the quotient's lock after t_transient
+        eta_burst_lock:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Burst Lock
+          description: the bursts' lock after t_transient
         eta_induce:
           anyOf:
           - type: number
@@ -1313,12 +1335,18 @@ components:
       required:
       - decay_rate
       - run_transient
+      - run_measure
       title: FiniteTimeThresholds
-      description: 'The thresholds where the exponents fall below -ln(1/tolerance)/run_transient, from
-        the same exponents:
+      description: 'What a simulation measures that reads ''locked'' where its errors, averaged over run_measure
+        after
 
-        what a simulation that reads ''locked'' at tolerance x the attractor''s scale after run_transient
-        measures.'
+        run_transient, are below tolerance x the attractor''s scale: the same exponents read at the decay
+        rate
+
+        that leaves an error of the attractor''s size at tolerance, averaged over that window, guarded
+        by the
+
+        locks read after the integration''s own t_transient.'
     HTTPValidationError:
       properties:
         detail:
@@ -2932,9 +2960,27 @@ components:
             type: number
           - type: 'null'
           default: 100.0
-          description: '`finite_time` predicts a simulation with this transient and `tolerance`: the thresholds
-            where the exponents fall below -ln(1/tolerance)/run_transient; null: not read'
+          description: '`finite_time` predicts a simulation with this transient, measuring window `run_measure`
+            and `tolerance`: the thresholds where an error decaying at the exponent, averaged over the
+            window, falls below tolerance; null: not read'
           title: Run Transient
+        run_measure:
+          default: 500.0
+          description: 'the measuring window of the simulation `finite_time` predicts (a sweep''s t_measure;
+            0: its error read at the end of the transient)'
+          minimum: 0
+          title: Run Measure
+          type: number
+        lock_transient:
+          anyOf:
+          - minimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          description: 'the locks of the stability boundary are read after this transient, in a second
+            run of the controllers, the quotient and the bursts; default 10 x t_transient; at most t_transient:
+            no second run'
+          title: Lock Transient
         clusters:
           anyOf:
           - items:
@@ -2962,11 +3008,18 @@ components:
           - type: number
           - type: 'null'
           title: Eta Induce
+          description: the larger of eta_induce_exponents and eta_burst_lock
         eta_induce_error:
           anyOf:
           - type: number
           - type: 'null'
           title: Eta Induce Error
+        eta_induce_exponents:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Induce Exponents
+          description: where every transverse exponent along the pinned quotient falls below -decay_rate
         eta_control:
           anyOf:
           - type: number
@@ -2990,7 +3043,7 @@ components:
           - type: 'null'
           title: Eta Quotient Lock
           description: from which the pinned quotient, integrated from random starts, stays within tolerance
-            of its controllers (median over the seeds)
+            of its controllers after t_transient or after lock_transient (median over the seeds)
         eta_quotient_lock_error:
           anyOf:
           - type: number
@@ -3004,6 +3057,25 @@ components:
           type: array
           title: Quotient Lock By Seed
           description: 'each seed''s quotient lock (null: never locked on the grid)'
+        eta_burst_lock:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Burst Lock
+          description: from which the blocks' finite copies along the pinned quotient (the bursts), from
+            random starts, stay within tolerance of the quotient, read as eta_quotient_lock
+        eta_burst_lock_error:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Burst Lock Error
+        burst_lock_by_seed:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Burst Lock By Seed
         cluster_thresholds:
           items:
             $ref: '#/components/schemas/ClusterCrossing'
@@ -3058,6 +3130,15 @@ components:
           title: Quotient Error
           description: 'the quotient''s time-averaged distance to its controllers over their attractor''s
             scale, per eta (median over the seeds; null: diverged)'
+        burst_error:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Burst Error
+          description: 'the bursts'' time-averaged distance to the quotient over its attractor''s scale,
+            per eta (median over the seeds; null: diverged)'
         epsilon:
           type: number
           title: Epsilon
@@ -3136,6 +3217,13 @@ components:
           title: Eta Quotient Lock
           description: from which the pinned quotient stays within the sweep's tolerance of its controllers
             (median over the seeds); eta_control is at least this
+        eta_burst_lock:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta Burst Lock
+          description: from which the blocks' finite copies along the pinned quotient stay within the
+            sweep's tolerance of it (median over the seeds); eta_induce is at least this
         cluster_thresholds:
           items:
             $ref: '#/components/schemas/ClusterCrossing'
@@ -3152,8 +3240,9 @@ components:
           - type: number
           - type: 'null'
           title: Decay Rate
-          description: 'the exponents asked for are below -decay_rate: ln(1/relative tolerance)/t_transient
-            of this sweep, 0 with an absolute tolerance'
+          description: 'the exponents asked for are below -decay_rate: the rate that leaves an error of
+            the attractor''s size at the relative tolerance, averaged over this sweep''s measuring window
+            after its transient; 0 (the stability boundary) with an absolute tolerance'
         reasons:
           additionalProperties:
             type: string

@@ -66,17 +66,23 @@ def _pm(v, e):
 
 class _Both:
     """engine.trajectory at decay rate 0 (the stability boundary) and at the finite-time rate of these sweeps
-    (ln(1/RELATIVE_TOLERANCE)/t_transient), each as ``.zero`` / ``.finite``."""
+    (engine.trajectory.finite_time_rate of their transient, measuring window and tolerance), each as
+    ``.zero`` / ``.finite``."""
 
-    def __init__(self, net, pat, eps, paper, t_transient):
+    def __init__(self, net, pat, eps, paper, t_transient, t_measure):
         self.zero = trajectory_thresholds(net, pat, LORENZ, X_TO_Y, eps, eta_max=default_eta_max(paper),
-                                          tolerance=RELATIVE_TOLERANCE, run_transient=t_transient, **TRAJ)
-        self.finite = self.zero.finite_time  # the same exponents, read at ln(1/tolerance)/t_transient
+                                          tolerance=RELATIVE_TOLERANCE, run_transient=t_transient,
+                                          run_measure=t_measure, **TRAJ)
+        self.finite = self.zero.finite_time  # the same exponents, read at the sweeps' window-averaged rate
+
+
+#: The sweeps' protocol (main sets the measuring window: 500, or 200 with --quick).
+SWEEP = {"t_transient": 100.0, "t_measure": 500.0}
 
 
 def trajectory(net, pat, eps, paper):
     """engine.trajectory on the same case, its grid up to default_eta_max (1.5 x eq. 13 + 1)."""
-    return _Both(net, pat, eps, paper, 100.0)
+    return _Both(net, pat, eps, paper, SWEEP["t_transient"], SWEEP["t_measure"])
 
 
 def _pm2(both, get):
@@ -146,6 +152,7 @@ def main():
     out = DOCS if args.docs else os.path.abspath(args.out or "reproduction-out")
     os.makedirs(out, exist_ok=True)
     t_meas = 200.0 if args.quick else 500.0
+    SWEEP["t_measure"] = t_meas
     step6 = 0.25 if args.quick else 0.1
     opts = dict(t_transient=100.0, t_measure=t_meas)
     seeds = [0] if args.quick else list(range(6))
@@ -302,10 +309,12 @@ def main():
         "default). Predictions are engine.analysis with the paper's σ_c = 8.3 and with the σ_c computed "
         "here by engine.msf, and engine.trajectory: the η where the largest Lyapunov exponents along the pinned "
         "quotient trajectory fall below 0 (decay 0: the stability boundary) and below "
-        f"−ln(1/{RELATIVE_TOLERANCE:g})/100 = −{finite_time_rate(100.0, RELATIVE_TOLERANCE):.3f} (finite-time: the "
-        "decay these sweeps need to read 'locked' after their transient of 100), averaged over seeds 0–7, "
-        "transient 100, measure 400, ± the error bar; η_control also needs the pinned quotient to reach its "
-        "controllers (median over the same seeds).",
+        f"−{finite_time_rate(100.0, RELATIVE_TOLERANCE, t_meas):.3f} (finite-time: the decay at which an error of "
+        f"the attractor's size, averaged over these sweeps' window of {t_meas:g} after their transient of 100, is "
+        f"{RELATIVE_TOLERANCE:g}: e^(−r·100)(1 − e^(−r·{t_meas:g}))/(r·{t_meas:g}) = {RELATIVE_TOLERANCE:g}), "
+        "averaged over seeds 0–7, transient 100, measure 400, ± the error bar; η_control also needs the pinned "
+        "quotient to reach its controllers, η_induce the bursts along it to die out (medians over the same "
+        "seeds; for decay 0 read after a transient of 1000, for finite-time after 100).",
         "",
         f"MSF: σ_c = {msf.sigma_c:.3f} ± {msf.sigma_c_uncertainty:.3f} (81 points in [0, 20], 100 + 1000 time "
         "units; paper 8.3, docs/paper-notes.md erratum 10: 8.1–8.2). ![MSF](msf_lorenz.png)",
@@ -358,10 +367,10 @@ def main():
         "η sweep). They linearise about the trajectories the network follows -- the controllers and the clusters' "
         "pinned quotient dynamics -- instead of an isolated node's, block by block (the finest blocks of "
         "engine.blocks) and for the synchronous modes. At decay 0 they give the stability boundary, which is what "
-        "the method asks for; the finite-time column asks for the decay that these sweeps need to read 'locked' "
-        "(from the attractor's scale down to the tolerance within the transient), i.e. it predicts the "
-        "measurement protocol (`finite_time` of `POST /v1/thresholds`, and what a sweep's `predicted.trajectory` "
-        "reports). Both beat eqs. (12)-(13) on every case. Two things made them match the measured medians. "
+        "the method asks for; the finite-time column asks for the decay that these sweeps need to read 'locked', "
+        "i.e. it predicts the measurement protocol (`finite_time` of `POST /v1/thresholds`, and what a sweep's "
+        "`predicted.trajectory` reports). Both beat eqs. (12)-(13) on every case. Two things made them match the "
+        "measured medians. "
         "(1) Seeds: near a threshold the exponents of one random start are noisy where the curve is flat "
         "(Pecora's η_induce: ± 0.9 with one seed), so they are averaged over eight. (2) The quotient's lock: "
         "near the control exponents' crossing the controlled state is stable but only weakly attracting "
@@ -373,6 +382,28 @@ def main():
         "larger of the two. The error bars are the largest of half the final bracket, the exponent's standard "
         "error over the slope of a local fit, and the distance to that fit's root (for the quotient's lock: the "
         "standard error of the median over the seeds, at least half the grid step).",
+        "",
+        "The finite-time criterion (issue 19). A sweep starts at random (errors of the attractor's scale), "
+        "integrates a transient t_tr, then averages each error over a measuring window t_me and reads 'locked' "
+        "below the tolerance × the scale. An error that decays at the exponent λ < 0, e^(λt) relative to the "
+        "scale, averages over [t_tr, t_tr + t_me] to (1/t_me)∫ e^(λt) dt = e^(λ t_tr)(1 − e^(λ t_me))/(−λ t_me), "
+        "which increases with λ; the sweep reads 'locked' where λ < −r with e^(−r t_tr)(1 − e^(−r t_me))/(r t_me) "
+        "= tolerance (engine.trajectory.finite_time_rate). The earlier rate ln(1/tolerance)/t_tr read the error "
+        "at the end of the transient only, which asks for twice the decay with t_tr = 100, t_me = 500 (0.053 "
+        "against 0.027) and overshot slowly contracting nodes: on Rössler (0.2, 0.2, 9), x→x, the 6-node network, "
+        "S2 {1,4},{2,3},{5,6}, ε = 0.05, the sweep (transient 100, window 500, seeds 1–5, grid 0.25) measures "
+        "η_induce 2.75, η_control 5.25 (medians; measured 2026-12-19), which the end-of-transient rate put at "
+        "4.72 / 6.58 and the window-averaged one at 3.4 / 5.3 (the contract suite asserts ±0.75). The same case "
+        "shows why the boundary's locks are read after a long transient: its quotient locks to the controllers "
+        "on its own slow time scale (sweeps with transient 1000 lock at 4.0, with 3000 at 4.25, where the "
+        "exponents cross at 4.0), so read after the exponents' transient of 100 the lock gave η_control 5.27; "
+        "read after 1000 it gives 4.0. The bursts guard η_induce as the quotient's lock guards η_control: finite "
+        "copies of every block along the pinned quotient, started at random and never renormalised, follow the "
+        "nonlinear transverse dynamics with its intermittent bursts (Nepal, ε = 0.5: the exponents cross at "
+        "about 6.9, but errors of 1e-3 to 1e-1 persist in sweeps up to η = 7.25–7.5, which lock at 7.25–7.75, "
+        "seeds 1–3). Per cluster, a cluster whose blocks are stable at η = 0 along the uncontrolled trajectory is "
+        "synchronised without control (η 0), as the uncontrolled network shows it (Fig. 4(b)): Nepal's V2 at "
+        "ε = 0.5, synchronised in those sweeps at every η from 0, was given 1.2 before.",
         "",
         "![Fig. 3b](fig3b.png) ![Fig. 3d](fig3d.png) ![Fig. 3f](fig3f.png) ![Fig. 4b](fig4b.png) ![Fig. 4d](fig4d.png)",
         "",

@@ -16,29 +16,56 @@ Along them, the variational equation of each finest transverse block (:mod:`engi
 and of the synchronous modes about the controllers, ``de_l/dt = DF(s_l) e_l + eps Gamma sum_m c_lm e_m -
 eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
 
-- ``eta_induce``: every transverse block stable along ``y`` (the clusters synchronise internally);
+- ``eta_induce``: every transverse block stable along ``y`` (the clusters synchronise internally), and the
+  bursts died out (``eta_burst_lock``, below);
 - ``eta_control``: every transverse block and the synchronous modes stable along ``s`` (the network locks
   to the controllers; there ``y = s``), and the pinned quotient, integrated from random starts, within
   ``tolerance`` of its controllers (``eta_quotient_lock``, below);
-- ``cluster_thresholds``: for each non-trivial cluster, every block touching it stable along ``y``.
+- ``cluster_thresholds``: for each non-trivial cluster, every block touching it stable along ``y``; a
+  cluster whose blocks are stable at eta = 0, along the uncontrolled trajectory, is synchronised without
+  control (eta 0, ``synchronized_without_control``), as the uncontrolled network shows it (Fig. 4(b)), even
+  where pinning destabilises it for a while above 0.
 
 Each threshold is the smallest eta from which the exponent stays below ``-decay_rate`` on the eta grid
-(``decay_rate = 0``, the default: the linear stability boundary). A simulation that starts at the
-attractor's scale and reads "locked" at ``tolerance x scale`` after ``t_transient`` sees a pattern only where
-perturbations decay at least at ``ln(1/tolerance) / t_transient`` (:func:`finite_time_rate`); read at that
-rate (``run_transient``; the result's ``finite_time``, from the same exponents) the thresholds predict what
-such a run measures (docs/reproduction.md compares both). The grid is bracketed and refined around every
-crossing, and the crossing interpolated linearly, with an error bar of half the final bracket or the
+(``decay_rate = 0``, the default: the linear stability boundary). The grid is bracketed and refined around
+every crossing, and the crossing interpolated linearly, with an error bar of half the final bracket or the
 exponent's statistical uncertainty (batch means) over the slope, whichever is larger.
 
-Seeds and the quotient's lock. The exponents are averaged over several random starts (``seeds``): one start's
-exponent is noisy where its curve is flat. Near the crossing of the control exponents the controlled state is
-stable but only weakly attracting (bubbling: the average exponent is negative before every orbit of the
-attractor is), so from a random start the pinned quotient reaches its controllers only at a larger eta. The
-same integration measures it: the time average over the measuring window of ``max_l |y_l - s_l|`` on one
-component, over the controllers' attractor scale (Gini's mean difference, as engine.simulate measures a
-run), locked below ``tolerance``. ``eta_quotient_lock`` is the median over the seeds of the eta from which it
-stays locked, and ``eta_control`` the larger of it and the exponents' crossing.
+The finite-time criterion (``finite_time``: what a simulation measures). A sweep starts at random, i.e. with
+errors of the attractor's scale, integrates ``run_transient``, then averages each error over a measuring
+window ``run_measure`` and reads "locked" where that average is below ``tolerance`` x the scale. An error
+that decays at the exponent ``lambda < 0``, ``e^{lambda t}`` relative to the scale, averages over the window
+``[t_tr, t_tr + t_me]`` to::
+
+    (1/t_me) int_{t_tr}^{t_tr + t_me} e^{lambda t} dt = e^{lambda t_tr} (1 - e^{lambda t_me}) / (-lambda t_me)
+
+(:func:`window_factor`), which increases with ``lambda``; so the run reads "locked" where ``lambda`` is below
+``-r``, the root of ``e^{-r t_tr} (1 - e^{-r t_me}) / (r t_me) = tolerance`` (:func:`finite_time_rate`, solved
+with Brent's method; ``t_me = 0`` gives ``ln(1/tolerance) / t_tr``). Reading the error at the end of the
+transient alone asks for too fast a decay when the window is long (Rossler, t_tr 100, t_me 500: r = 0.027
+against ln(200)/100 = 0.053), which overshoots the measured thresholds of slowly contracting nodes most.
+``finite_time`` holds the thresholds read at ``r`` from the same exponents, each guarded by its lock read
+after the integration's own ``t_transient`` (docs/reproduction.md compares both readings with sweeps).
+
+Seeds, locks and bursts. The exponents are averaged over several random starts (``seeds``): one start's
+exponent is noisy where its curve is flat. Near a crossing of the exponents the synchronous state is stable
+but only weakly attracting (bubbling: the average exponent is negative before every orbit of the attractor
+is), so from a random start the finite errors die out only at a larger eta. The same integration measures
+them, each as the time average over the measuring window on one component over an attractor's scale (Gini's
+mean difference, as engine.simulate measures a run), locked below ``tolerance``:
+
+- the quotient lock (control): ``max_l |y_l - s_l|`` over the controllers' scale;
+- the bursts (induce): finite copies of every block along ``y``, started at random (a transverse error of
+  the attractor's size) and never renormalised, so they follow the nonlinear transverse dynamics with its
+  intermittent bursts; ``max_a |z_a - y_l(a)|`` over the quotient's scale.
+
+Each lock is the median over the seeds of the eta from which it stays locked, and the threshold the larger of
+it and the exponents' crossing. For the stability boundary the locks are read asymptotically: a weakly
+contracting quotient (Rossler's phase) locks on the time scale of its own contraction, far beyond the
+exponents' transient, so a second run of the controllers, the quotient and the bursts alone (about a third
+of the rows) in the lanes where some exponent is negative reads them after ``lock_transient`` (default
+:data:`LOCK_TRANSIENT` = 10 x ``t_transient``); a lane counts as locked after either transient. The
+finite-time reading keeps the locks after ``t_transient``.
 
 How. The variational equations are integrated as small finite perturbations (``DELTA`` times the size of
 the initial box) renormalised every ``RENORM_TIME`` (Benettin's method), so one run of the generated network
@@ -181,6 +208,9 @@ class _System:
     burst_base: np.ndarray      # the quotient row each burst row is a copy of
     d_max: float
     num_clusters: int           # rows [0, m) are the controllers s, rows [m, 2m) the quotient y
+    #: (indicator E (K x perturbed rows), keep mask): perturbations projected on zero-sum vectors per row set
+    #: (the uncontrolled run's cluster-transverse subspaces); None: not projected
+    project: tuple | None = None
 
 
 def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None) -> _System:
@@ -301,6 +331,51 @@ class _Distances:
     burst: np.ndarray
 
 
+def _projected(su: _System, v: np.ndarray) -> np.ndarray:
+    """``v`` (perturbed rows, ...) on the system's projection subspace (``su.project``), or as it is: zero
+    outside the kept rows, and zero sum over each row set (their means removed). Applied at every
+    renormalisation, it keeps round-off from leaking into unstable directions outside the subspace."""
+    if su.project is None:
+        return v
+    ind, keep = su.project
+    flat = v.reshape(v.shape[0], -1)
+    means = (ind @ flat) / np.asarray(ind.sum(axis=1)).reshape(-1, 1)
+    return ((flat - ind.T @ means) * keep[:, None]).reshape(v.shape)
+
+
+def _uncontrolled_system(network: Network, pattern: Pattern, block_clusters: tuple) -> tuple:
+    """The uncontrolled network (eq. 1) and, per non-trivial cluster ``l``, a perturbed copy of it whose
+    perturbations live on the transverse vectors (zero sum per cluster) of the clusters of every block touching
+    ``l``: along a trajectory on which those clusters are synchronised these blocks' space is invariant, and
+    its exponent says whether ``l`` stays synchronised without control. Returns (system, the cluster of each
+    group)."""
+    n = network.num_nodes
+    w = network.laplacian.tocsr()
+    owners = [l for l in range(pattern.num_clusters) if len(pattern.clusters[l]) > 1]
+    copies = len(owners)
+    a = sp.block_diag([w] * (copies + 1), format="csr")
+    a.sort_indices()
+    rows, cols, keep = [], [], np.zeros(copies * n)
+    for g, l in enumerate(owners):
+        involved = sorted({c for cl in block_clusters if l in cl for c in cl} | {l})
+        for c in involved:
+            nodes = g * n + np.asarray(pattern.clusters[c], dtype=np.int64)
+            rows.append(np.full(nodes.size, len(rows)))
+            cols.append(nodes)
+            keep[nodes] = 1.0
+    ind = sp.csr_matrix((np.ones(sum(c.size for c in cols)), (np.concatenate(rows), np.concatenate(cols))),
+                        shape=(len(rows), copies * n))
+    pert = n + np.arange(copies * n, dtype=np.int64)
+    empty = np.zeros(0, dtype=np.int64)
+    su = _System(indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64),
+                 data=a.data.astype(np.float64), pin=np.arange((copies + 1) * n, dtype=np.int64),
+                 num_nodes=(copies + 1) * n, pert=pert, base=np.tile(np.arange(n, dtype=np.int64), copies),
+                 starts=np.arange(copies, dtype=np.int64) * n, induce_groups=np.arange(copies), control_groups=empty,
+                 block_clusters=(), burst=empty, burst_base=empty,
+                 d_max=float(np.max(np.abs(w.diagonal()))), num_clusters=0, project=(ind, keep))
+    return su, owners
+
+
 def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: float, etas: np.ndarray,
                dt: float, t_transient: float, t_measure: float, seed: int, should_stop) -> tuple:
     """Largest Lyapunov exponent of every perturbation group in every eta lane: (mean, stderr), (G, L); and
@@ -316,7 +391,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     groups = su.starts.size
     sizes = np.diff(np.append(su.starts, su.pert.size))
     if groups:
-        direction = rng.normal(size=(su.pert.size, d))
+        direction = _projected(su, rng.normal(size=(su.pert.size, d)))
         norms = np.sqrt(np.add.reduceat((direction ** 2).sum(axis=1), su.starts))
         direction *= (delta / np.repeat(norms, sizes))[:, None]
         X[su.pert] = X[su.base] + direction[:, :, None]
@@ -365,7 +440,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
                 X[:] = before
                 X[:, :, diverged] = before[:, :, ok[:1]]
         if groups:
-            diff = X[su.pert] - X[su.base]
+            diff = _projected(su, X[su.pert] - X[su.base])
             norm = np.sqrt(np.add.reduceat((diff ** 2).sum(axis=1), su.starts, axis=0))  # (G, L)
             norm = np.where(norm > 1e-300 * delta, norm, 1e-300 * delta)  # a collapsed perturbation (maps)
         if interval >= first_measured:
@@ -672,6 +747,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
                           should_stop)[2] for sd in seeds]
         for k in long:
             long[k][:, lanes] = np.array([getattr(g, k) for g in got])
+    # each cluster's blocks along the uncontrolled network's own trajectory (eta = 0, one lane)
+    usu, owners = _uncontrolled_system(network, pattern, su.block_clusters)
+    got = [_exponents(usu, mod, model, gamma, epsilon, np.zeros(1), dt, t_transient, t_measure, int(sd), should_stop)
+           for sd in seeds]
+    free_mean, _ = _combine([g[0] for g in got], [g[1] for g in got])
+    uncontrolled = {l: float(free_mean[g, 0]) for g, l in enumerate(owners)}
     reasons = {}
     read_locks = {}
     for what, asymptotic in kinds:
@@ -688,7 +769,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
             subject = ("the pinned quotient is" if what == "quotient" else
                        "the blocks' finite copies along the pinned quotient (bursts) are")
             target = "its controllers'" if what == "quotient" else "the quotient's"
-            after = lock_transient if asymptotic else t_transient
+            after = lock_transient if asymptotic and lock_transient > t_transient else t_transient
             reasons[key] = (f"in {len(seeds) - finite.size} of {len(seeds)} seeds {subject} not within {tolerance:g} x "
                             f"{target} scale after {after:g} time units at eta = {etas[-1]:g}")
         read_locks[(what, asymptotic)] = (lock, lock_err, per_seed, key)
@@ -728,13 +809,14 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         per_cluster = []
         for k, (l, (lam, sd)) in enumerate(cl.items()):
             eta, err, _, up = _crossing(etas, lam, sd, window)
-            if etas[0] == 0 and lam[0] < 0:
-                # its own blocks are stable along the uncontrolled trajectory: synchronised without control,
-                # as the uncontrolled network shows it (Fig. 4(b)), whatever pinning does to it above
-                if eta is not None and eta > 0:
-                    reasons[prefix + f"cluster_thresholds[{k}].synchronized_without_control"] = (
-                        f"cluster {l} is synchronised at eta = 0 (every block touching it stable along the "
-                        f"uncontrolled trajectory); pinned, its blocks are stable again from eta ~ {eta:.4g}")
+            if uncontrolled.get(l, math.inf) < -rate:
+                # its own blocks are stable along the uncontrolled network's trajectory: synchronised without
+                # control, as the uncontrolled network shows it (Fig. 4(b)), whatever the quotient says
+                reasons[prefix + f"cluster_thresholds[{k}].synchronized_without_control"] = (
+                    f"cluster {l} is synchronised at eta = 0: the blocks touching it have exponent "
+                    f"{uncontrolled[l]:.3g} along the uncontrolled network's trajectory"
+                    + ("" if eta is None or eta == 0 else f" (along the pinned quotient they are stable from eta "
+                                                         f"~ {eta:.4g})"))
                 per_cluster.append(ClusterCrossing(int(l), 0.0, 0.0, synchronized_without_control=True))
                 continue
             per_cluster.append(ClusterCrossing(int(l), eta, err))

@@ -235,7 +235,9 @@ def thresholds(body, settings=None) -> bytes:
     result = trajectory_thresholds(network, pattern, model, gamma, req.epsilon, eta_max=eta_max,
                                    t_transient=req.t_transient, t_measure=req.t_measure,
                                    seeds=seed_tuple(req.seed_list()), decay_rate=req.decay_rate,
-                                   tolerance=req.tolerance, run_transient=req.run_transient, clusters=req.clusters)
+                                   tolerance=req.tolerance, run_transient=req.run_transient,
+                                   run_measure=req.run_measure, lock_transient=req.lock_transient,
+                                   clusters=req.clusters)
     fields = wire.ThresholdsResult.model_fields
     data = {k: v for k, v in jsonable(result).items() if k in fields}
     data["paper"] = {

@@ -299,9 +299,9 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
     """Thresholds of eqs. (12), (13), (29) per cluster (eta) or the window of Sec. III (epsilon), when a
     stability was given; for an eta sweep also ``trajectory``: engine.trajectory's thresholds (Lyapunov
     exponents along the pinned quotient trajectory) on the swept range, whether or not a stability was given.
-    With a relative lock tolerance they ask for the decay this sweep's transient and tolerance need
-    (engine.trajectory.finite_time_rate), so they predict what the sweep measures; with an absolute one, the
-    stability boundary (decay rate 0)."""
+    With a relative lock tolerance they are the ``finite_time`` reading for this sweep's transient, measuring
+    window and tolerance (engine.trajectory.finite_time_rate), so they predict what the sweep measures; with
+    an absolute one, the stability boundary (decay rate 0)."""
     sweeping_eta = req.sweep is not None and parameter == "eta" and max(req.sweep.values) > 0
     if req.stability is None and not sweeping_eta:
         return None
@@ -340,22 +340,29 @@ def _predicted(req: wire.SimulationRequest, network, pattern, parameter: str, sh
         out["reasons"]["trajectory"] = "not asked for (predict_trajectory: false)"
     elif sweeping_eta and len(pattern.nontrivial) and req.epsilon > 0:
         from engine.simulate import RELATIVE_TOLERANCE
-        from engine.trajectory import finite_time_rate, trajectory_thresholds
+        from engine.trajectory import trajectory_thresholds
 
-        rate = (finite_time_rate(req.t_transient, relative_tolerance)
-                if relative_tolerance is not None and req.t_transient > 0 else 0.0)
+        relative = relative_tolerance is not None and req.t_transient + req.t_measure > 0
         model, coupling = bridge.build_model(req.model), bridge.coupling_matrix(req.coupling)
         t = trajectory_thresholds(network, pattern, model, coupling, req.epsilon, eta_max=max(req.sweep.values),
                                   t_transient=req.t_transient, t_measure=min(req.t_measure, TRAJECTORY_MEASURE),
-                                  seeds=req.seed_list(), decay_rate=rate, run_transient=None,
+                                  seeds=req.seed_list(), run_transient=req.t_transient if relative else None,
+                                  run_measure=req.t_measure,
+                                  # the sweep reads its locks after its transient: no longer run for them
+                                  lock_transient=req.t_transient,
                                   # an absolute tolerance has no scale to be read against in the quotient:
                                   # its lock is then judged at the default relative one
                                   tolerance=relative_tolerance or RELATIVE_TOLERANCE, should_stop=should_stop,
                                   clusters=_clusters(req))
-        out["trajectory"] = {"eta_induce": t.eta_induce, "eta_induce_error": t.eta_induce_error, "decay_rate": rate,
-                             "eta_control": t.eta_control, "eta_control_error": t.eta_control_error,
-                             "eta_quotient_lock": t.eta_quotient_lock, "seeds": list(t.seeds),
-                             "cluster_thresholds": t.cluster_thresholds, "reasons": dict(t.reasons)}
+        # with a relative tolerance what this sweep measures (finite_time), else the stability boundary
+        read = t.finite_time if relative else t
+        reasons = {k.removeprefix("finite_time."): v for k, v in t.reasons.items()
+                   if k.startswith("finite_time.") == relative}
+        out["trajectory"] = {"eta_induce": read.eta_induce, "eta_induce_error": read.eta_induce_error,
+                             "decay_rate": read.decay_rate, "eta_control": read.eta_control,
+                             "eta_control_error": read.eta_control_error, "eta_quotient_lock": read.eta_quotient_lock,
+                             "eta_burst_lock": read.eta_burst_lock, "seeds": list(t.seeds),
+                             "cluster_thresholds": read.cluster_thresholds, "reasons": reasons}
     _explain_nulls(out, parameter)
     return bridge.jsonable(out)
 

@@ -147,11 +147,11 @@ def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
 
 
 def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, model) -> None:
-    """Trajectory thresholds integrate about 3N nodes (controllers, quotient and every block twice) over
-    ``engine.trajectory.GRID`` eta lanes in their first pass, once per seed: priced like a simulation of
-    that size at the model's step (the time limit, settings.thresholds_timeout, bounds the refinement
-    rounds)."""
-    from engine.trajectory import GRID, seed_tuple  # runs in the engine pool (bridge.thresholds)
+    """Trajectory thresholds integrate about 4N nodes (controllers, quotient, every block twice, the bursts)
+    over ``engine.trajectory.GRID`` eta lanes in their first pass, once per seed, then about 2N (controllers,
+    quotient, bursts) over ``lock_transient + t_measure``: priced like simulations of those sizes at the
+    model's step (the time limit, settings.thresholds_timeout, bounds the refinement rounds)."""
+    from engine.trajectory import GRID, LOCK_TRANSIENT, seed_tuple  # runs in the engine pool (bridge.thresholds)
 
     nseeds = len(seed_tuple(req.seed_list()))  # the seeds that run: the request's, else the engine's default
     _seeds(nseeds, s, ["body", "seeds"])
@@ -160,10 +160,16 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, mod
     if steps > s.max_steps:
         raise LimitExceeded(loc, f"(t_transient + t_measure) / dt = {steps:.3g} steps of dt = {model.dt:g} "
                                  f"exceeds the limit of {s.max_steps} {_setting('max_steps')}")
-    work = 3 * network.num_nodes * steps * GRID * nseeds
+    lock_transient = LOCK_TRANSIENT * req.t_transient if req.lock_transient is None else req.lock_transient
+    lock_steps = ((lock_transient + req.t_measure) / (1.0 if model.discrete else model.dt)
+                  if lock_transient > req.t_transient else 0.0)
+    if lock_steps > s.max_steps:
+        raise LimitExceeded(["body", "lock_transient"], f"(lock_transient + t_measure) / dt = {lock_steps:.3g} "
+                            f"steps of dt = {model.dt:g} exceeds the limit of {s.max_steps} {_setting('max_steps')}")
+    work = network.num_nodes * (4 * steps + 2 * lock_steps) * GRID * nseeds
     if work > s.max_sim_node_steps:
-        raise LimitExceeded(loc, f"about 3 x {network.num_nodes} nodes x {steps:.3g} steps x {GRID} eta lanes x "
-                                 f"{nseeds} seeds = "
+        raise LimitExceeded(loc, f"about {network.num_nodes} nodes x (4 x {steps:.3g} + 2 x {lock_steps:.3g} "
+                                 f"steps) x {GRID} eta lanes x {nseeds} seeds = "
                                  f"{work:.3g} node-steps exceeds the limit of {s.max_sim_node_steps:.3g} "
                                  f"{_setting('max_sim_node_steps')}")
 

@@ -6,6 +6,8 @@ The paper numbers nodes from 1; the wire from 0, so paper node k is wire node k 
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 import syncpin
@@ -59,3 +61,16 @@ def nepal():
 S1_PAPER = [[1], [2, 6], [3, 5], [4]]        # reflection symmetry S1, Sec. IV.A
 S3_PAPER = [[1, 4], [2, 5], [3, 6]]          # 180-degree rotation S3, Sec. IV.A
 NEPAL_PAPER = [[1, 2, 3, 4, 5], [6, 7, 8], [9, 10, 11, 12, 13], [14], [15]]
+
+
+def window_rate(t_transient, t_measure, tolerance):
+    """The decay rate r at which an error of the attractor's size, averaged over the measuring window after the
+    transient, is tolerance: e^{-r t_tr} (1 - e^{-r t_me}) / (r t_me) = tolerance (bisection, independent of
+    the engine's root finder)."""
+    def avg(r):
+        return math.exp(-r * t_transient) * -math.expm1(-r * t_measure) / (r * t_measure)
+    lo, hi = 1e-9, 10.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if avg(mid) > tolerance else (lo, mid)
+    return 0.5 * (lo + hi)

@@ -1,11 +1,12 @@
 """Issue 11 item 2 through the live service: POST /v1/thresholds (trajectory-aware thresholds, short runs)."""
-import math
-
 import pytest
 
 import syncpin.errors
 
+from .conftest import window_rate
+
 LORENZ_XY = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]
+X_TO_X = [[1, 0, 0], [0, 0, 0], [0, 0, 0]]
 S1 = [[0], [1, 5], [2, 4], [3]]
 
 
@@ -24,7 +25,10 @@ def test_s1_thresholds_beside_the_paper(api, six_node):
         assert t.eta_induce_error > 0 and t.eta_control_error > 0
     assert r.seeds == [0, 1, 2, 3] and len(r.quotient_lock_by_seed) == 4
     assert r.eta_control == pytest.approx(max(r.eta_control_exponents, r.eta_quotient_lock))
-    assert r.finite_time.decay_rate == pytest.approx(math.log(1 / 0.005) / 100)  # ln(1/tolerance)/run_transient
+    assert r.eta_induce == pytest.approx(max(r.eta_induce_exponents, r.eta_burst_lock))
+    # the window-averaged criterion for the default run: transient 100, measuring window 500, tolerance 0.005
+    assert r.finite_time.run_measure == 500
+    assert r.finite_time.decay_rate == pytest.approx(window_rate(100, 500, 0.005), rel=1e-6)
     assert [c.cluster for c in r.cluster_thresholds] == [1, 2]
     assert len(r.eta_grid) == len(r.induce_exponent) == len(r.control_exponent) == len(r.quotient_error)
 
@@ -63,3 +67,42 @@ def test_pecora_and_nepal_within_the_targets_and_closer_than_eqs_12_13(api, nepa
         for t in (r, r.finite_time):
             assert abs(t.eta_induce - induce) < abs(r.paper.eta_induce - induce)
             assert abs(t.eta_control - control) < abs(r.paper.eta_control - control)
+
+
+# Issue 19: syncpin's own sweeps, measured with engine.simulate (2026-12-19): Rossler (0.2, 0.2, 9), x -> x, the
+# 6-node network, S2 {1,4},{2,3},{5,6} (wire {0,3},{1,2},{4,5}), eps = 0.05, eta grid 0.25, seeds 1-5, relative
+# tolerance 0.005. Transient 100, window 500: eta_induce 2.75, eta_control 5.25 (medians; per seed 2.5-3.5,
+# 4.25-5.5). Transient 1000, window 500: 2.0 / 4.0; transient 3000, window 1000: 2.25 / 4.25 (the long-run lock).
+ROSSLER = {"name": "rossler", "params": {"a": 0.2, "b": 0.2, "c": 9.0}}
+S2 = [[0, 3], [1, 2], [4, 5]]
+
+
+def test_rossler_s2_finite_time_and_boundary(api, six_node):
+    """Issue 19 items 2-3: ``finite_time`` (transient 100, window 500: the sweep's protocol) within +-0.75 of the
+    sweep's 2.75 / 5.25, where the rate ln(1/tol)/transient gave 4.72 / 6.58; the decay-0 eta_control within
+    +-0.5 of the long-run lock 4.0-4.25 (it gave 5.27, the lock after a transient of 100), eta_induce of the
+    long-run 2.0-2.25."""
+    r = api.thresholds(six_node, ROSSLER, X_TO_X, 0.05, pattern=S2, run_transient=100, run_measure=500)
+    assert r.paper.eta_control == pytest.approx(r.paper.sigma_c / 0.05)  # eq. (13)
+    assert r.finite_time.eta_induce == pytest.approx(2.75, abs=0.75), r.finite_time
+    assert r.finite_time.eta_control == pytest.approx(5.25, abs=0.75), r.finite_time
+    assert 4.0 - 0.5 <= r.eta_control <= 4.25 + 0.5, (r.eta_control, r.eta_control_exponents, r.eta_quotient_lock)
+    assert 2.0 - 0.5 <= r.eta_induce <= 2.25 + 0.5, (r.eta_induce, r.eta_induce_exponents, r.eta_burst_lock)
+    # the boundary's lock is the asymptotic one: below the lock after the exponents' transient of 100
+    assert r.eta_quotient_lock < r.finite_time.eta_quotient_lock
+
+
+# Issue 19 items 6-7: Nepal, eps = 0.5, Lorenz x -> y. Sweeps (engine.simulate, 2026-12-19, transient 100, window
+# 500, grid 0.25, seeds 1-3): the pattern is induced at 7.5, 7.25, 7.75 (V1 last; errors of 1e-3 to 1e-1 up to
+# 7.25, bursts below the tolerance above); V2 is synchronised at every eta from 0 (errors ~1e-13), as in the
+# uncontrolled network of Fig. 4(b), where V2 locks at eps ~ 0.4.
+def test_nepal_bursts_guard_eta_induce_and_v2_is_synchronised_without_control(api, nepal):
+    r = api.thresholds(nepal, {"name": "lorenz"}, LORENZ_XY, 0.5, pattern=[[0, 1, 2, 3, 4], [5, 6, 7],
+                                                                           [8, 9, 10, 11, 12], [13], [14]])
+    assert r.eta_induce_exponents < 7.1  # the exponents alone cross at about 6.9-7.0
+    assert r.eta_induce == pytest.approx(7.5, abs=0.5), (r.eta_induce, r.eta_burst_lock)
+    assert r.eta_induce == pytest.approx(r.eta_burst_lock)
+    v2 = next(c for c in r.cluster_thresholds if c.cluster == 1)
+    assert v2.eta == 0 and v2.synchronized_without_control
+    v1 = next(c for c in r.cluster_thresholds if c.cluster == 0)
+    assert v1.eta > 5 and not v1.synchronized_without_control

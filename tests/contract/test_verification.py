@@ -17,7 +17,6 @@ scatter over seeds 1..6 (measured 2026-12-13 with the engine of that day) sets t
 
 from __future__ import annotations
 
-import math
 import time
 
 import pytest
@@ -25,7 +24,7 @@ import pytest
 import syncpin
 from syncpin import wire
 
-from .conftest import S1_PAPER, S3_PAPER, wire_clusters
+from .conftest import S1_PAPER, S3_PAPER, window_rate, wire_clusters
 
 LORENZ = {"name": "lorenz", "params": {"sigma": 10, "rho": 35, "beta": 8 / 3}}  # Sec. IV.A
 X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]]  # H([x, y, z]) = [0, x, 0]
@@ -82,7 +81,8 @@ def test_eta_sweep_on_the_six_node_network(api, six_node, name, clusters, fig_in
     # within the issue's +-0.5 of the measured medians, and closer to them than eq. (12).
     tr = result.predicted.trajectory
     induce, control = MEDIANS[name]
-    assert tr.decay_rate == pytest.approx(math.log(1 / result.measured.relative_tolerance) / HORIZON["t_transient"])
+    assert tr.decay_rate == pytest.approx(window_rate(HORIZON["t_transient"], HORIZON["t_measure"],
+                                                      result.measured.relative_tolerance), rel=1e-6)
     assert tr.eta_induce == pytest.approx(induce, abs=0.5), tr
     assert tr.eta_control == pytest.approx(control, abs=0.5), tr
     assert abs(tr.eta_induce - induce) < abs(result.predicted.eta_induce - induce)

@@ -3,12 +3,12 @@ import numpy as np
 import pytest
 
 from engine.errors import InvalidInput
-from engine.examples import SIX_NODE_PATTERNS, six_node_network
+from engine.examples import NEPAL_CLUSTERS, SIX_NODE_PATTERNS, nepal_network, six_node_network
 from engine.models import get_model
 from engine.msf import lyapunov_curve
 from engine.network import network_from_edges
 from engine.patterns import given_pattern, orbit_pattern
-from engine.trajectory import _exponents, _system, finite_time_rate, trajectory_thresholds
+from engine.trajectory import _exponents, _system, finite_time_rate, trajectory_thresholds, window_factor
 from engine import kernels
 
 LORENZ_XY = np.array([[0.0, 0, 0], [1, 0, 0], [0, 0, 0]])
@@ -87,7 +87,7 @@ def test_decay_rate_moves_every_threshold_up_on_the_same_exponents():
     assert shifted.eta_control_exponents > zero.eta_control_exponents  # it falls steeply: it moves
     # finite_time is the same reading, from the same exponents (no refinement here: the same grid)
     ft = zero.finite_time
-    assert ft.decay_rate == pytest.approx(rate) and ft.run_transient == 100.0
+    assert ft.decay_rate == pytest.approx(finite_time_rate(100.0, 0.005, 500.0)) and ft.run_transient == 100.0
     assert (ft.eta_induce, ft.eta_control) == (shifted.eta_induce, shifted.eta_control)
     assert [c.eta for c in ft.cluster_thresholds] == [c.eta for c in shifted.cluster_thresholds]
     with pytest.raises(InvalidInput) as e:
@@ -120,13 +120,50 @@ def test_control_asks_that_the_pinned_quotient_reaches_its_controllers():
     assert r.eta_quotient_lock == pytest.approx(float(np.median(r.quotient_lock_by_seed)))
     assert r.eta_control == max(r.eta_control_exponents, r.eta_quotient_lock)
     assert r.eta_quotient_lock_error > 0
-    # the reported distances agree with the lock: below the tolerance from the median seed's lock on
-    top = r.eta_grid >= max(r.quotient_lock_by_seed)
-    assert np.all(r.quotient_error[top] < r.tolerance)
-    assert r.quotient_error[0] > r.tolerance  # no control at eta = 0: the quotient is not at its controllers
+    assert r.quotient_error[-1] < r.tolerance < r.quotient_error[0]  # no control at eta = 0: not at the controllers
+    # the bursts (finite copies of the blocks along the quotient) guard eta_induce the same way
+    assert r.eta_induce == max(r.eta_induce_exponents, r.eta_burst_lock) and len(r.burst_lock_by_seed) == 4
+    assert r.burst_error[-1] < r.tolerance < r.burst_error[0]
     with pytest.raises(InvalidInput) as e:
         trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=12.0, seeds=(1, 1))
     assert e.value.field == "seeds"
     with pytest.raises(InvalidInput) as e:
         trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 1.0, eta_max=12.0, tolerance=1.5)
     assert e.value.field == "tolerance"
+
+
+def test_the_finite_time_rate_averages_the_error_over_the_measuring_window():
+    # A sweep averages each error over its measuring window: an error e^{lambda t} of the attractor's size
+    # averages over [t_tr, t_tr + t_me] to e^{lambda t_tr} (1 - e^{lambda t_me}) / (-lambda t_me) (module
+    # docstring); the rate is where that is the tolerance. Transient 100, window 500, tolerance 0.005.
+    r = finite_time_rate(100.0, 0.005, 500.0)
+    assert float(window_factor(-r, 100.0, 500.0)) == pytest.approx(0.005, rel=1e-9)
+    t = np.linspace(100.0, 600.0, 200001)  # the same average by quadrature
+    assert np.trapezoid(np.exp(-r * t), t) / 500.0 == pytest.approx(0.005, rel=1e-6)
+    assert r == pytest.approx(0.02697, abs=1e-4) and r < finite_time_rate(100.0, 0.005) == np.log(200) / 100
+    assert finite_time_rate(100.0, 0.005, 1e-6) == pytest.approx(np.log(200) / 100, rel=1e-6)  # no window
+    assert float(window_factor(0.01, 100.0, 500.0)) == 0.0  # nothing decays
+    for kw, field in ((dict(t_transient=-1.0, tolerance=0.005, t_measure=1.0), "run_transient"),
+                      (dict(t_transient=1.0, tolerance=0.005, t_measure=float("nan")), "run_measure"),
+                      (dict(t_transient=0.0, tolerance=0.005, t_measure=0.0), "run_transient"),
+                      (dict(t_transient=1.0, tolerance=1.0), "tolerance")):
+        with pytest.raises(InvalidInput) as e:
+            finite_time_rate(**kw)
+        assert e.value.field == field
+
+
+def test_a_cluster_stable_without_control_is_synchronised_at_eta_zero():
+    # Issue 19 item 7, Fig. 4(b): uncontrolled, Nepal's V2 locks at eps ~ 0.4 (measured 0.35), so at eps = 0.5 it
+    # is synchronised at eta = 0 (sweeps, 2026-12-19: V2 errors ~1e-13 at every eta from 0). Along the pinned
+    # quotient (V1, V3 synchronised too) its blocks are unstable at small eta; along the uncontrolled network's
+    # own trajectory (V1, V3 not synchronised) they are stable: its threshold is 0. V1 and V3 need control.
+    net = nepal_network()
+    p = given_pattern(net, NEPAL_CLUSTERS)
+    r = trajectory_thresholds(net, p, get_model("lorenz"), LORENZ_XY, 0.5, eta_max=10.0, t_transient=50.0,
+                              t_measure=100.0, seeds=(0, 1), grid=11, rounds=0, lock_transient=0.0)
+    by = {c.cluster: c for c in r.cluster_thresholds}
+    assert by[1].eta == 0 and by[1].synchronized_without_control
+    assert "uncontrolled" in r.reasons["cluster_thresholds[1].synchronized_without_control"]
+    assert by[0].eta > 3 and by[2].eta > 3 and not (by[0].synchronized_without_control
+                                                    or by[2].synchronized_without_control)
+    assert r.finite_time.cluster_thresholds[1].synchronized_without_control

@@ -143,16 +143,19 @@ class Client:
                    t_measure: float | None = None, seed: int | None = None, decay_rate: float | None = None,
                    clusters: Sequence[int] | None = None, seeds: Sequence[int] | None = None,
                    tolerance: float | None = None, run_transient: float | None = None,
+                   run_measure: float | None = None, lock_transient: float | None = None,
                    timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
         """``POST /v1/thresholds``: η_induce, η_control and per-cluster η where the largest Lyapunov exponents
         along the pinned quotient trajectory cross 0 (with error bars; η_control also needs the pinned quotient
-        to reach its controllers), ``finite_time`` (what a run with transient ``run_transient`` and lock
+        to reach its controllers, η_induce the bursts to die out, both read after ``lock_transient``),
+        ``finite_time`` (what a run with transient ``run_transient``, measuring window ``run_measure`` and lock
         ``tolerance`` measures) and ``paper`` (eqs. 12, 13, 29). ``seeds``: the random starts averaged over
         (default eight); ``clusters``: partial control, only those clusters pinned."""
         body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
                                   state=self._state(model, coupling), eta_max=eta_max, t_transient=t_transient,
                                   t_measure=t_measure, seed=seed, decay_rate=decay_rate, clusters=clusters,
-                                  seeds=seeds, tolerance=tolerance, run_transient=run_transient)
+                                  seeds=seeds, tolerance=tolerance, run_transient=run_transient,
+                                  run_measure=run_measure, lock_transient=lock_transient)
         return wire.ThresholdsResult.model_validate(
             self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))
 
@@ -262,12 +265,13 @@ class AsyncClient:
                          t_measure: float | None = None, seed: int | None = None,
                          decay_rate: float | None = None, clusters: Sequence[int] | None = None,
                          seeds: Sequence[int] | None = None, tolerance: float | None = None,
-                         run_transient: float | None = None,
+                         run_transient: float | None = None, run_measure: float | None = None,
+                         lock_transient: float | None = None,
                          timeout: float | None = THRESHOLDS_TIMEOUT) -> wire.ThresholdsResult:
         body = thresholds_request(network, model, coupling, epsilon, pattern=pattern, stability=stability,
                                   state=await self._state(model, coupling), eta_max=eta_max, seeds=seeds,
-                                  tolerance=tolerance, run_transient=run_transient,
-                                  t_transient=t_transient, t_measure=t_measure, seed=seed, decay_rate=decay_rate,
+                                  tolerance=tolerance, run_transient=run_transient, run_measure=run_measure,
+                                  lock_transient=lock_transient, t_transient=t_transient, t_measure=t_measure, seed=seed, decay_rate=decay_rate,
                                   clusters=clusters)
         return wire.ThresholdsResult.model_validate(
             await self._transport.request("POST", "/v1/thresholds", json=body, idempotent=True, timeout=timeout))

@@ -422,8 +422,16 @@ class ThresholdsRequest(_Request):
         default=0.005, description="relative lock tolerance: the quotient counts as locked to its controllers "
         "below tolerance x their attractor's scale (engine.simulate's default, 0.005)")
     run_transient: Positive | None = Field(
-        default=100.0, description="`finite_time` predicts a simulation with this transient and `tolerance`: "
-        "the thresholds where the exponents fall below -ln(1/tolerance)/run_transient; null: not read")
+        default=100.0, description="`finite_time` predicts a simulation with this transient, measuring window "
+        "`run_measure` and `tolerance`: the thresholds where an error decaying at the exponent, averaged over "
+        "the window, falls below tolerance; null: not read")
+    run_measure: NonNegative = Field(
+        default=500.0, description="the measuring window of the simulation `finite_time` predicts (a sweep's "
+        "t_measure; 0: its error read at the end of the transient)")
+    lock_transient: NonNegative | None = Field(
+        default=None, description="the locks of the stability boundary are read after this transient, in a "
+        "second run of the controllers, the quotient and the bursts; default 10 x t_transient; at most "
+        "t_transient: no second run")
     clusters: Annotated[list[Annotated[int, Field(strict=True, ge=0)]], Field(min_length=1, max_length=MAX_NODES)] \
         | None = Field(default=None, description="partial control: pin only these clusters (at the eta of the "
                                                  "grid); default every cluster")
@@ -593,14 +601,23 @@ class ClusterCrossing(_Response):
     cluster: int
     eta: OptFinite = None
     error: OptFinite = None
+    synchronized_without_control: bool = Field(
+        default=False, description="every block touching it is stable at eta = 0, along the uncontrolled "
+        "trajectory (eta is then 0, as the uncontrolled network shows it: Fig. 4(b))")
 
 
 class FiniteTimeThresholds(_Response):
-    """The thresholds where the exponents fall below -ln(1/tolerance)/run_transient, from the same exponents:
-    what a simulation that reads 'locked' at tolerance x the attractor's scale after run_transient measures."""
+    """What a simulation measures that reads 'locked' where its errors, averaged over run_measure after
+    run_transient, are below tolerance x the attractor's scale: the same exponents read at the decay rate
+    that leaves an error of the attractor's size at tolerance, averaged over that window, guarded by the
+    locks read after the integration's own t_transient."""
 
-    decay_rate: float
+    decay_rate: float = Field(description="r with e^{-r run_transient} (1 - e^{-r run_measure}) / (r run_measure) "
+                              "= tolerance")
     run_transient: float
+    run_measure: float
+    eta_quotient_lock: OptFinite = Field(default=None, description="the quotient's lock after t_transient")
+    eta_burst_lock: OptFinite = Field(default=None, description="the bursts' lock after t_transient")
     eta_induce: OptFinite = None
     eta_induce_error: OptFinite = None
     eta_control: OptFinite = None
@@ -622,19 +639,27 @@ class ThresholdsResult(_Response):
     """Response of ``POST /v1/thresholds``: where the largest Lyapunov exponents along the controllers' and
     the clusters' pinned trajectories cross 0 (each with an error bar), and ``paper`` (eqs. 12, 13, 29)."""
 
-    eta_induce: OptFinite = None
+    eta_induce: OptFinite = Field(default=None, description="the larger of eta_induce_exponents and "
+                                  "eta_burst_lock")
     eta_induce_error: OptFinite = None
+    eta_induce_exponents: OptFinite = Field(default=None, description="where every transverse exponent along "
+                                            "the pinned quotient falls below -decay_rate")
     eta_control: OptFinite = Field(default=None, description="the larger of eta_control_exponents and "
                                    "eta_quotient_lock")
     eta_control_error: OptFinite = None
     eta_control_exponents: OptFinite = Field(default=None, description="where every exponent along the "
                                              "controllers' trajectory falls below -decay_rate")
     eta_quotient_lock: OptFinite = Field(default=None, description="from which the pinned quotient, integrated "
-                                         "from random starts, stays within tolerance of its controllers "
-                                         "(median over the seeds)")
+                                         "from random starts, stays within tolerance of its controllers after "
+                                         "t_transient or after lock_transient (median over the seeds)")
     eta_quotient_lock_error: OptFinite = None
     quotient_lock_by_seed: list[OptFinite] = Field(default_factory=list, description="each seed's quotient "
                                                    "lock (null: never locked on the grid)")
+    eta_burst_lock: OptFinite = Field(default=None, description="from which the blocks' finite copies along "
+                                      "the pinned quotient (the bursts), from random starts, stay within "
+                                      "tolerance of the quotient, read as eta_quotient_lock")
+    eta_burst_lock_error: OptFinite = None
+    burst_lock_by_seed: list[OptFinite] = Field(default_factory=list)
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
     finite_time: FiniteTimeThresholds | None = None
     eta_induce_upper: OptFinite = Field(default=None, description="end of a bounded stable region (exponents "
@@ -648,6 +673,9 @@ class ThresholdsResult(_Response):
         default_factory=list, description="largest exponent of all modes along the controllers, per eta")
     quotient_error: list[OptFinite] = Field(
         default_factory=list, description="the quotient's time-averaged distance to its controllers over their "
+        "attractor's scale, per eta (median over the seeds; null: diverged)")
+    burst_error: list[OptFinite] = Field(
+        default_factory=list, description="the bursts' time-averaged distance to the quotient over its "
         "attractor's scale, per eta (median over the seeds; null: diverged)")
     epsilon: float
     t_transient: float
@@ -767,11 +795,16 @@ class TrajectoryPrediction(_Response):
     eta_quotient_lock: OptFinite = Field(default=None, description="from which the pinned quotient stays within "
                                          "the sweep's tolerance of its controllers (median over the seeds); "
                                          "eta_control is at least this")
+    eta_burst_lock: OptFinite = Field(default=None, description="from which the blocks' finite copies along the "
+                                      "pinned quotient stay within the sweep's tolerance of it (median over the "
+                                      "seeds); eta_induce is at least this")
     cluster_thresholds: list[ClusterCrossing] = Field(default_factory=list)
     seeds: list[int] = Field(default_factory=list, description="the sweep's seeds, over which the exponents "
                              "are averaged")
-    decay_rate: OptFinite = Field(default=None, description="the exponents asked for are below -decay_rate: "
-                                  "ln(1/relative tolerance)/t_transient of this sweep, 0 with an absolute tolerance")
+    decay_rate: OptFinite = Field(default=None, description="the exponents asked for are below -decay_rate: the "
+                                  "rate that leaves an error of the attractor's size at the relative tolerance, "
+                                  "averaged over this sweep's measuring window after its transient; 0 (the "
+                                  "stability boundary) with an absolute tolerance")
     reasons: dict[str, str] = Field(default_factory=dict)
 
 
