@@ -383,6 +383,8 @@ def main():
         "error over the slope of a local fit, and the distance to that fit's root (for the quotient's lock: the "
         "standard error of the median over the seeds, at least half the grid step).",
         "",
+        "### The finite-time criterion, the asymptotic locks and the bursts (issue 19)",
+        "",
         "The finite-time criterion (issue 19). A sweep starts at random (errors of the attractor's scale), "
         "integrates a transient t_tr, then averages each error over a measuring window t_me and reads 'locked' "
         "below the tolerance × the scale. An error that decays at the exponent λ < 0, e^(λt) relative to the "

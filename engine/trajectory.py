@@ -22,9 +22,14 @@ eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
   to the controllers; there ``y = s``), and the pinned quotient, integrated from random starts, within
   ``tolerance`` of its controllers (``eta_quotient_lock``, below);
 - ``cluster_thresholds``: for each non-trivial cluster, every block touching it stable along ``y``; a
-  cluster whose blocks are stable at eta = 0, along the uncontrolled trajectory, is synchronised without
-  control (eta 0, ``synchronized_without_control``), as the uncontrolled network shows it (Fig. 4(b)), even
-  where pinning destabilises it for a while above 0.
+  cluster whose blocks are stable at eta = 0 along the uncontrolled network's own trajectory is synchronised
+  without control (eta 0, ``synchronized_without_control``), as the uncontrolled network shows it (Fig.
+  4(b)). That trajectory is not the quotient's: without control the other clusters need not be synchronised
+  (Nepal at eps = 0.5: V2 is, V1 and V3 are not, and along the quotient, where they are, V2's blocks are
+  unstable). So the network of eq. (1) is integrated from random starts with a perturbed copy per cluster,
+  its perturbation projected at every renormalisation on the zero-sum vectors of the clusters of the blocks
+  touching it (a space the dynamics keeps where those clusters are synchronised; the projection keeps
+  round-off out of the unstable directions of the others).
 
 Each threshold is the smallest eta from which the exponent stays below ``-decay_rate`` on the eta grid
 (``decay_rate = 0``, the default: the linear stability boundary). The grid is bracketed and refined around
@@ -737,10 +742,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         dist = {k: np.concatenate([dist[k], d2[k]], axis=-1)[..., order] for k in dist}
 
     # the locks read asymptotically: a second run of the controllers, the quotient and the bursts alone, read
-    # after ``lock_transient``, in the lanes where some exponent is negative (elsewhere nothing can lock)
+    # after ``lock_transient``, in the lanes where some exponent is negative (elsewhere nothing can lock) and
+    # some seed has not locked after t_transient already
     long = {k: np.full_like(v, np.inf) for k, v in dist.items()}
     (ind0, _), (ctl0, _), _ = curves(mean, se, 0.0)
-    lanes = np.flatnonzero((ind0 < 0) | (ctl0 < 0))
+    done = np.all([np.all(v < tolerance, axis=0) for v in dist.values()], axis=0)
+    lanes = np.flatnonzero(((ind0 < 0) | (ctl0 < 0)) & ~done)
     if lanes.size and lock_transient > t_transient:
         lsu = _lock_system(su)
         got = [_exponents(lsu, mod, model, gamma, epsilon, etas[lanes], dt, lock_transient, t_measure, int(sd),
