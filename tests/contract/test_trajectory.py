@@ -83,7 +83,7 @@ def test_rossler_s2_finite_time_and_boundary(api, six_node):
     +-0.5 of the long-run lock 4.0-4.25 (it gave 5.27, the lock after a transient of 100), eta_induce of the
     long-run 2.0-2.25."""
     r = api.thresholds(six_node, ROSSLER, X_TO_X, 0.05, pattern=S2, run_transient=100, run_measure=500)
-    assert r.paper.eta_control == pytest.approx(r.paper.sigma_c / 0.05)  # eq. (13)
+    assert r.paper.sigma_c is None and r.paper.eta_control is not None  # a bounded MSF (eq. 10): (0.19, 4.61)
     assert r.finite_time.eta_induce == pytest.approx(2.75, abs=0.75), r.finite_time
     assert r.finite_time.eta_control == pytest.approx(5.25, abs=0.75), r.finite_time
     assert 4.0 - 0.5 <= r.eta_control <= 4.25 + 0.5, (r.eta_control, r.eta_control_exponents, r.eta_quotient_lock)

@@ -79,15 +79,16 @@ def test_decay_rate_moves_every_threshold_up_on_the_same_exponents():
     kw = dict(eta_max=12.0, t_transient=30.0, t_measure=100.0, grid=13, rounds=0)
     lorenz = get_model("lorenz")
     zero = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, **kw)
-    rate = finite_time_rate(100.0, 0.005)
-    assert rate == pytest.approx(np.log(200) / 100)
-    shifted = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=rate, **kw)
+    assert finite_time_rate(100.0, 0.005) == pytest.approx(np.log(200) / 100)  # no measuring window
+    rate = finite_time_rate(100.0, 0.005, 500.0)  # the window-averaged rate finite_time reads at
+    # lock_transient 0: the locks after t_transient, as finite_time reads them
+    shifted = trajectory_thresholds(net, p, lorenz, LORENZ_XY, 1.0, decay_rate=rate, lock_transient=0.0, **kw)
     np.testing.assert_allclose(zero.induce_exponent, shifted.induce_exponent, rtol=0, atol=1e-12)
     assert shifted.eta_induce >= zero.eta_induce and shifted.eta_control >= zero.eta_control
     assert shifted.eta_control_exponents > zero.eta_control_exponents  # it falls steeply: it moves
     # finite_time is the same reading, from the same exponents (no refinement here: the same grid)
     ft = zero.finite_time
-    assert ft.decay_rate == pytest.approx(finite_time_rate(100.0, 0.005, 500.0)) and ft.run_transient == 100.0
+    assert ft.decay_rate == pytest.approx(rate) and (ft.run_transient, ft.run_measure) == (100.0, 500.0)
     assert (ft.eta_induce, ft.eta_control) == (shifted.eta_induce, shifted.eta_control)
     assert [c.eta for c in ft.cluster_thresholds] == [c.eta for c in shifted.cluster_thresholds]
     with pytest.raises(InvalidInput) as e:
