@@ -742,12 +742,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         dist = {k: np.concatenate([dist[k], d2[k]], axis=-1)[..., order] for k in dist}
 
     # the locks read asymptotically: a second run of the controllers, the quotient and the bursts alone, read
-    # after ``lock_transient``, in the lanes where some exponent is negative (elsewhere nothing can lock) and
-    # some seed has not locked after t_transient already
+    # after ``lock_transient``, in the lanes where a lock is still open: its exponents negative (elsewhere
+    # the threshold is above the lane anyway) and some seed not locked after t_transient already
     long = {k: np.full_like(v, np.inf) for k, v in dist.items()}
     (ind0, _), (ctl0, _), _ = curves(mean, se, 0.0)
-    done = np.all([np.all(v < tolerance, axis=0) for v in dist.values()], axis=0)
-    lanes = np.flatnonzero(((ind0 < 0) | (ctl0 < 0)) & ~done)
+    lanes = np.flatnonzero(((ctl0 < 0) & ~np.all(dist["quotient"] < tolerance, axis=0))
+                           | ((ind0 < 0) & ~np.all(dist["burst"] < tolerance, axis=0)))
     if lanes.size and lock_transient > t_transient:
         lsu = _lock_system(su)
         got = [_exponents(lsu, mod, model, gamma, epsilon, etas[lanes], dt, lock_transient, t_measure, int(sd),

@@ -1,4 +1,6 @@
-"""Issue 11 item 2 through the live service: POST /v1/thresholds (trajectory-aware thresholds, short runs)."""
+"""Issue 11 item 2 and issue 19 through the live service: POST /v1/thresholds (trajectory-aware thresholds): the
+cases that met their targets before (S1, Pecora's 11 nodes, Nepal at eps = 0.3) and issue 19's (Rossler S2,
+Nepal at eps = 0.5)."""
 import pytest
 
 import syncpin.errors
@@ -50,7 +52,8 @@ PECORA_MEDIANS = (5.00, 14.62)
 NEPAL_MEDIANS = (16.00, 29.75)
 
 
-def test_pecora_and_nepal_within_the_targets_and_closer_than_eqs_12_13(api, nepal):
+@pytest.mark.parametrize("case", ["pecora", "nepal"])
+def test_pecora_and_nepal_within_the_targets_and_closer_than_eqs_12_13(api, nepal, case):
     """Issue 11 targets through the live service, default times and seeds (eight): Pecora's 11-node network at
     eps = 0.5 (both within +-0.5) and Nepal at eps = 0.3 (induce +-1.5, control +-1.0), for the prediction of
     what these sweeps measure (``finite_time``: their transient 100 and tolerance 0.005); every threshold, at
@@ -58,8 +61,8 @@ def test_pecora_and_nepal_within_the_targets_and_closer_than_eqs_12_13(api, nepa
     missing = {(1, 5), (2, 7), (3, 9), (5, 11), (8, 10), (10, 11)}
     pecora = syncpin.from_edges([(i, j) for i in range(1, 12) for j in range(i + 1, 12) if (i, j) not in missing],
                                 one_based=True)
-    for net, eps, (induce, control), (tol_i, tol_c) in ((pecora, 0.5, PECORA_MEDIANS, (0.5, 0.5)),
-                                                        (nepal, 0.3, NEPAL_MEDIANS, (1.5, 1.0))):
+    cases = {"pecora": (pecora, 0.5, PECORA_MEDIANS, (0.5, 0.5)), "nepal": (nepal, 0.3, NEPAL_MEDIANS, (1.5, 1.0))}
+    for net, eps, (induce, control), (tol_i, tol_c) in [cases[case]]:  # one case a test: each its own time limit
         r = api.thresholds(net, {"name": "lorenz"}, LORENZ_XY, eps)
         assert r.seeds == list(range(8))
         assert r.finite_time.eta_induce == pytest.approx(induce, abs=tol_i)
@@ -97,8 +100,11 @@ def test_rossler_s2_finite_time_and_boundary(api, six_node):
 # 7.25, bursts below the tolerance above); V2 is synchronised at every eta from 0 (errors ~1e-13), as in the
 # uncontrolled network of Fig. 4(b), where V2 locks at eps ~ 0.4.
 def test_nepal_bursts_guard_eta_induce_and_v2_is_synchronised_without_control(api, nepal):
+    # the grid stops below the control threshold (eq. 13: 16.6; the exponents cross at about 16.9): half the work
     r = api.thresholds(nepal, {"name": "lorenz"}, LORENZ_XY, 0.5, pattern=[[0, 1, 2, 3, 4], [5, 6, 7],
-                                                                           [8, 9, 10, 11, 12], [13], [14]])
+                                                                           [8, 9, 10, 11, 12], [13], [14]],
+                       eta_max=12.0)
+    assert r.eta_control is None and "eta_control" in r.reasons
     assert r.eta_induce_exponents < 7.1  # the exponents alone cross at about 6.9-7.0
     assert r.eta_induce == pytest.approx(7.5, abs=0.5), (r.eta_induce, r.eta_burst_lock)
     assert r.eta_induce == pytest.approx(r.eta_burst_lock)
