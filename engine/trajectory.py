@@ -26,10 +26,10 @@ eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
   without control (eta 0, ``synchronized_without_control``), as the uncontrolled network shows it (Fig.
   4(b)). That trajectory is not the quotient's: without control the other clusters need not be synchronised
   (Nepal at eps = 0.5: V2 is, V1 and V3 are not, and along the quotient, where they are, V2's blocks are
-  unstable). So the network of eq. (1) is integrated from random starts with a perturbed copy per cluster,
-  its perturbation projected at every renormalisation on the zero-sum vectors of the clusters of the blocks
-  touching it (a space the dynamics keeps where those clusters are synchronised; the projection keeps
-  round-off out of the unstable directions of the others).
+  unstable). So the network of eq. (1) is integrated from random starts with, per cluster, a perturbed copy
+  of the nodes of the clusters of the blocks touching it, its perturbation projected at every
+  renormalisation on their zero-sum vectors (a space the dynamics keeps where those clusters are
+  synchronised; the projection keeps round-off out of the unstable directions of the others).
 
 Each threshold is the smallest eta from which the exponent stays below ``-decay_rate`` on the eta grid
 (``decay_rate = 0``, the default: the linear stability boundary). The grid is bracketed and refined around
@@ -349,35 +349,48 @@ def _projected(su: _System, v: np.ndarray) -> np.ndarray:
 
 
 def _uncontrolled_system(network: Network, pattern: Pattern, block_clusters: tuple) -> tuple:
-    """The uncontrolled network (eq. 1) and, per non-trivial cluster ``l``, a perturbed copy of it whose
-    perturbations live on the transverse vectors (zero sum per cluster) of the clusters of every block touching
-    ``l``: along a trajectory on which those clusters are synchronised these blocks' space is invariant, and
-    its exponent says whether ``l`` stays synchronised without control. Returns (system, the cluster of each
-    group)."""
+    """The uncontrolled network (eq. 1) and, per non-trivial cluster ``l``, a perturbed copy of the nodes of
+    the clusters of every block touching ``l``, coupled to the network's other nodes: its perturbations live
+    on the transverse vectors (zero sum per cluster) of those clusters, a space the dynamics keeps along a
+    trajectory on which they are synchronised (there the other nodes see no perturbation), and its exponent
+    says whether ``l`` stays synchronised without control. Returns (system, the cluster of each group)."""
     n = network.num_nodes
-    w = network.laplacian.tocsr()
+    w = network.laplacian.tocoo()
     owners = [l for l in range(pattern.num_clusters) if len(pattern.clusters[l]) > 1]
-    copies = len(owners)
-    a = sp.block_diag([w] * (copies + 1), format="csr")
-    a.sort_indices()
-    rows, cols, keep = [], [], np.zeros(copies * n)
-    for g, l in enumerate(owners):
+    rows, cols, vals = [w.row.astype(np.int64)], [w.col.astype(np.int64)], [w.data]
+    base, starts, sets = [], [], []
+    nxt = n
+    for l in owners:
         involved = sorted({c for cl in block_clusters if l in cl for c in cl} | {l})
+        nodes = np.concatenate([np.asarray(pattern.clusters[c], dtype=np.int64) for c in involved])
+        copy_of = np.full(n, -1, dtype=np.int64)
+        copy_of[nodes] = nxt + np.arange(nodes.size)
+        here = copy_of[w.row] >= 0  # the copied nodes' links: to a copy where the neighbour is copied too
+        rows.append(copy_of[w.row[here]])
+        cols.append(np.where(copy_of[w.col[here]] >= 0, copy_of[w.col[here]], w.col[here]))
+        vals.append(w.data[here])
+        starts.append(nxt - n)
+        offset = nxt - n
         for c in involved:
-            nodes = g * n + np.asarray(pattern.clusters[c], dtype=np.int64)
-            rows.append(np.full(nodes.size, len(rows)))
-            cols.append(nodes)
-            keep[nodes] = 1.0
-    ind = sp.csr_matrix((np.ones(sum(c.size for c in cols)), (np.concatenate(rows), np.concatenate(cols))),
-                        shape=(len(rows), copies * n))
-    pert = n + np.arange(copies * n, dtype=np.int64)
+            k = len(pattern.clusters[c])
+            sets.append(offset + np.arange(k))
+            offset += k
+        base.append(nodes)
+        nxt += nodes.size
+    a = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nxt, nxt))
+    a.sum_duplicates()
+    a.sort_indices()
+    ind = sp.csr_matrix((np.ones(sum(v.size for v in sets)),
+                         (np.concatenate([np.full(v.size, k) for k, v in enumerate(sets)]), np.concatenate(sets))),
+                        shape=(len(sets), nxt - n))
     empty = np.zeros(0, dtype=np.int64)
     su = _System(indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64),
-                 data=a.data.astype(np.float64), pin=np.arange((copies + 1) * n, dtype=np.int64),
-                 num_nodes=(copies + 1) * n, pert=pert, base=np.tile(np.arange(n, dtype=np.int64), copies),
-                 starts=np.arange(copies, dtype=np.int64) * n, induce_groups=np.arange(copies), control_groups=empty,
-                 block_clusters=(), burst=empty, burst_base=empty,
-                 d_max=float(np.max(np.abs(w.diagonal()))), num_clusters=0, project=(ind, keep))
+                 data=a.data.astype(np.float64), pin=np.arange(nxt, dtype=np.int64), num_nodes=nxt,
+                 pert=np.arange(n, nxt, dtype=np.int64), base=np.concatenate(base),
+                 starts=np.asarray(starts, dtype=np.int64), induce_groups=np.arange(len(owners)),
+                 control_groups=empty, block_clusters=(), burst=empty, burst_base=empty,
+                 d_max=float(np.max(np.abs(network.laplacian.diagonal()))), num_clusters=0,
+                 project=(ind, np.ones(nxt - n)))
     return su, owners
 
 
