@@ -29,7 +29,10 @@ eta eps Gamma e_l``. Their largest Lyapunov exponents decide:
   unstable). So the network of eq. (1) is integrated from random starts with, per cluster, a perturbed copy
   of the nodes of the clusters of the blocks touching it, its perturbation projected at every
   renormalisation on their zero-sum vectors (a space the dynamics keeps where those clusters are
-  synchronised; the projection keeps round-off out of the unstable directions of the others).
+  synchronised; the projection keeps round-off out of the unstable directions of the others). As the locks
+  guard the other thresholds, the cluster's own error in that network (engine.simulate from the same seeds,
+  read after ``t_transient``) must be below ``tolerance`` too: bursts with a negative average exponent (Pecora's
+  11 nodes at eps = 0.5, cluster {3, 5}: errors 0.004-0.02 x the scale) are not synchronisation.
 
 Each threshold is the smallest eta from which the exponent stays below ``-decay_rate`` on the eta grid
 (``decay_rate = 0``, the default: the linear stability boundary). The grid is bracketed and refined around
@@ -98,7 +101,7 @@ from engine.models import NodeModel
 from engine.msf import coupling_matrix
 from engine.network import Network
 from engine.patterns import Pattern
-from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, step_size
+from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, simulate, step_size
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
            "finite_time_rate", "window_factor", "LOCK_TRANSIENT", "DELTA", "RENORM_TIME", "GRID", "REFINE", "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime",
@@ -773,6 +776,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
            for sd in seeds]
     free_mean, _ = _combine([g[0] for g in got], [g[1] for g in got])
     uncontrolled = {l: float(free_mean[g, 0]) for g, l in enumerate(owners)}
+    # ... guarded, as the other thresholds are, by the cluster's own error in the uncontrolled network from
+    # random starts (engine.simulate, eq. 1): a negative average exponent with bursts is not synchronised
+    runs = [simulate(network, pattern, model, coupling, epsilon, None, t_transient=t_transient, t_measure=t_measure,
+                     dt=dt, seed=int(sd), should_stop=should_stop) for sd in seeds]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        free_error = np.median([run.cluster_errors / run.scale for run in runs], axis=0)  # NaN: diverged
     reasons = {}
     read_locks = {}
     for what, asymptotic in kinds:
@@ -829,12 +838,13 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         per_cluster = []
         for k, (l, (lam, sd)) in enumerate(cl.items()):
             eta, err, _, up = _crossing(etas, lam, sd, window)
-            if uncontrolled.get(l, math.inf) < -rate:
+            if uncontrolled.get(l, math.inf) < -rate and free_error[l] < tolerance:
                 # its own blocks are stable along the uncontrolled network's trajectory: synchronised without
                 # control, as the uncontrolled network shows it (Fig. 4(b)), whatever the quotient says
                 reasons[prefix + f"cluster_thresholds[{k}].synchronized_without_control"] = (
                     f"cluster {l} is synchronised at eta = 0: the blocks touching it have exponent "
-                    f"{uncontrolled[l]:.3g} along the uncontrolled network's trajectory"
+                    f"{uncontrolled[l]:.3g} along the uncontrolled network's trajectory, and its error there is "
+                    f"{free_error[l]:.2g} x the attractor's scale (median over the seeds)"
                     + ("" if eta is None or eta == 0 else f" (along the pinned quotient they are stable from eta "
                                                          f"~ {eta:.4g})"))
                 per_cluster.append(ClusterCrossing(int(l), 0.0, 0.0, synchronized_without_control=True))

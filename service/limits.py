@@ -150,7 +150,8 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, mod
     """Trajectory thresholds integrate about 4N nodes (controllers, quotient, every block twice, the bursts)
     over ``engine.trajectory.GRID`` eta lanes in their first pass, once per seed, then about 2N (controllers,
     quotient, bursts) over ``lock_transient + t_measure``: priced like simulations of those sizes at the
-    model's step (the time limit, settings.thresholds_timeout, bounds the refinement rounds)."""
+    model's step (the time limit, settings.thresholds_timeout, bounds the refinement rounds; the uncontrolled
+    run, about 2N nodes in one lane, is within the rounding of the first pass)."""
     from engine.trajectory import GRID, LOCK_TRANSIENT, seed_tuple  # runs in the engine pool (bridge.thresholds)
 
     nseeds = len(seed_tuple(req.seed_list()))  # the seeds that run: the request's, else the engine's default
