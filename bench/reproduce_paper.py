@@ -404,7 +404,8 @@ def main():
         "nonlinear transverse dynamics with its intermittent bursts (Nepal, ε = 0.5: the exponents cross at "
         "about 6.9, but errors of 1e-3 to 1e-1 persist in sweeps up to η = 7.25–7.5, which lock at 7.25–7.75, "
         "seeds 1–3). Per cluster, a cluster whose blocks are stable at η = 0 along the uncontrolled trajectory is "
-        "synchronised without control (η 0), as the uncontrolled network shows it (Fig. 4(b)): Nepal's V2 at "
+        "synchronised without control (η 0) where its error in the uncontrolled network, from the same random "
+        "starts, is below the tolerance too, as the uncontrolled network shows it (Fig. 4(b)): Nepal's V2 at "
         "ε = 0.5, synchronised in those sweeps at every η from 0, was given 1.2 before.",
         "",
         "![Fig. 3b](fig3b.png) ![Fig. 3d](fig3d.png) ![Fig. 3f](fig3f.png) ![Fig. 4b](fig4b.png) ![Fig. 4d](fig4d.png)",

@@ -104,8 +104,8 @@ from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, simulate, step_size
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
-           "finite_time_rate", "window_factor", "LOCK_TRANSIENT", "DELTA", "RENORM_TIME", "GRID", "REFINE", "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime",
-           "seed_tuple"]
+           "finite_time_rate", "window_factor", "LOCK_TRANSIENT", "DELTA", "RENORM_TIME", "GRID", "REFINE",
+           "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime", "seed_tuple"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
