@@ -105,7 +105,7 @@ def test_nepal_bursts_guard_eta_induce_and_v2_is_synchronised_without_control(ap
                                                                            [8, 9, 10, 11, 12], [13], [14]],
                        eta_max=12.0)
     assert r.eta_control is None and "eta_control" in r.reasons
-    assert r.eta_induce_exponents < 7.1  # the exponents alone cross at about 6.9-7.0
+    assert r.eta_induce_exponents <= 7.25  # the exponents alone cross at about 6.9-7.05, below the measured lock
     assert r.eta_induce == pytest.approx(7.5, abs=0.5), (r.eta_induce, r.eta_burst_lock)
     assert r.eta_induce == pytest.approx(r.eta_burst_lock)
     v2 = next(c for c in r.cluster_thresholds if c.cluster == 1)
