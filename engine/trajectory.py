@@ -216,7 +216,8 @@ class _System:
     burst_base: np.ndarray      # the quotient row each burst row is a copy of
     d_max: float
     num_clusters: int           # rows [0, m) are the controllers s, rows [m, 2m) the quotient y
-    #: (indicator E (K x perturbed rows), keep mask): perturbations projected on zero-sum vectors per row set
+    #: (indicator E (K x perturbed rows), row-set sizes (K, 1), keep mask): perturbations projected on zero-sum
+    #: vectors per row set
     #: (the uncontrolled run's cluster-transverse subspaces); None: not projected
     project: tuple | None = None
 
@@ -345,9 +346,9 @@ def _projected(su: _System, v: np.ndarray) -> np.ndarray:
     renormalisation, it keeps round-off from leaking into unstable directions outside the subspace."""
     if su.project is None:
         return v
-    ind, keep = su.project
+    ind, sizes, keep = su.project
     flat = v.reshape(v.shape[0], -1)
-    means = (ind @ flat) / np.asarray(ind.sum(axis=1)).reshape(-1, 1)
+    means = (ind @ flat) / sizes
     return ((flat - ind.T @ means) * keep[:, None]).reshape(v.shape)
 
 
@@ -393,7 +394,9 @@ def _uncontrolled_system(network: Network, pattern: Pattern, block_clusters: tup
                  starts=np.asarray(starts, dtype=np.int64), induce_groups=np.arange(len(owners)),
                  control_groups=empty, block_clusters=(), burst=empty, burst_base=empty,
                  d_max=float(np.max(np.abs(network.laplacian.diagonal()))), num_clusters=0,
-                 project=(ind, np.ones(nxt - n)))
+                 # dense while small: the projection runs at every renormalisation, sparse overhead dominates
+                 project=(ind.toarray() if ind.shape[1] <= 4096 else ind,
+                          np.asarray(ind.sum(axis=1), dtype=np.float64).reshape(-1, 1), np.ones(nxt - n)))
     return su, owners
 
 
