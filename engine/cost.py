@@ -188,13 +188,14 @@ def thresholds_step(network, model, gamma, *, epsilon: float, eta_max: float) ->
 
 def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
                     t_measure: float, seeds: int, lanes: int, max_steps: int = MAX_STEPS) -> Cost:
-    """The cost of ``engine.trajectory.trajectory_thresholds``: 2N + M integrated rows (the controllers and the
+    """The cost of ``engine.trajectory.trajectory_thresholds``: 3N integrated rows (the controllers and the
     quotient, M each, a perturbed copy of every transverse block along each of them, N - M modes each, and of
-    the quotient along the controllers) x steps of one run (``thresholds_step``) x ``lanes`` eta values x
-    ``seeds``. InvalidInput("t_measure") beyond ``max_steps`` steps of one run, as ``run_steps``."""
+    the quotient along the controllers, and the bursts' finite copies of the blocks, N - M) x steps of one
+    run (``thresholds_step``) x ``lanes`` eta values x ``seeds``. InvalidInput("t_measure") beyond
+    ``max_steps`` steps of one run, as ``run_steps``."""
     dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
     n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
-    units = 2 * network.num_nodes + pattern.num_clusters
+    units = 3 * network.num_nodes
     runs = max(1, int(lanes)) * max(1, int(seeds))
     node_steps = float(units) * (n_tr + n_me) * runs
     return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),

@@ -190,7 +190,7 @@ def linear_prediction(network: Network, analysis: Analysis, pinned=None, *, fiel
 @dataclass(frozen=True, eq=False)
 class TrajectoryPrediction:
     """``engine.trajectory``'s thresholds on a sweep's range (``syncpin.wire.TrajectoryPrediction``), asked
-    at ``decay_rate``: what the sweep's transient and relative tolerance need
+    at ``decay_rate``: what the sweep's transient, measuring window and relative tolerance need
     (``engine.trajectory.finite_time_rate``), 0 (the stability boundary) with an absolute tolerance."""
 
     eta_induce: float | None
@@ -198,6 +198,7 @@ class TrajectoryPrediction:
     eta_control: float | None
     eta_control_error: float | None
     eta_quotient_lock: float | None
+    eta_burst_lock: float | None
     cluster_thresholds: tuple
     seeds: tuple
     decay_rate: float
@@ -295,18 +296,28 @@ def _per_cluster(pattern: Pattern, linear: LinearPrediction, reasons: dict) -> t
 
 
 def _trajectory(e: Experiment, relative_tolerance: float | None, should_stop) -> TrajectoryPrediction:
-    from engine.trajectory import finite_time_rate, trajectory_thresholds
+    """engine.trajectory's thresholds on the sweep's range: with a relative tolerance the ``finite_time``
+    reading for this sweep's own transient, measuring window and tolerance (what it measures), else the
+    stability boundary (decay rate 0)."""
+    from engine.trajectory import trajectory_thresholds
 
-    rate = (finite_time_rate(e.t_transient, relative_tolerance)
-            if relative_tolerance is not None and e.t_transient > 0 else 0.0)
+    relative = relative_tolerance is not None and e.t_transient + e.t_measure > 0
     t = trajectory_thresholds(e.network, e.pattern, e.model, e.coupling, e.epsilon, eta_max=max(e.values),
                               t_transient=e.t_transient, t_measure=min(e.t_measure, TRAJECTORY_MEASURE),
-                              seeds=tuple(e.seeds), decay_rate=rate, run_transient=None,
+                              seeds=tuple(e.seeds), run_transient=e.t_transient if relative else None,
+                              run_measure=e.t_measure,
+                              # the sweep reads its locks after its transient: no longer run for them
+                              lock_transient=e.t_transient,
+                              # an absolute tolerance has no scale to be read against in the quotient: its
+                              # lock is then judged at the default relative one
                               tolerance=relative_tolerance or RELATIVE_TOLERANCE, should_stop=should_stop,
                               clusters=None if e.clusters is None else list(e.clusters))
-    return TrajectoryPrediction(t.eta_induce, t.eta_induce_error, t.eta_control, t.eta_control_error,
-                                t.eta_quotient_lock, tuple(t.cluster_thresholds), tuple(t.seeds), rate,
-                                dict(t.reasons))
+    read = t.finite_time if relative else t
+    reasons = {k.removeprefix("finite_time."): v for k, v in t.reasons.items()
+               if k.startswith("finite_time.") == relative}
+    return TrajectoryPrediction(read.eta_induce, read.eta_induce_error, read.eta_control, read.eta_control_error,
+                                read.eta_quotient_lock, read.eta_burst_lock, tuple(read.cluster_thresholds),
+                                tuple(t.seeds), read.decay_rate, reasons)
 
 
 def _explain_nulls(thresholds: dict, parameter: str, per_seed: Sequence[MeasuredThresholds] = (),

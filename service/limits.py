@@ -7,6 +7,7 @@ time), so that every refusal the engine would make later in a job is made here, 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from syncpin import wire
@@ -157,7 +158,7 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pat
     they shrank the step, else t_measure. The first pass (GRID etas) and one refined bracket per round
     (REFINE etas) are priced, once per seed; further brackets are bounded by THRESHOLDS_TIMEOUT."""
     from engine import cost
-    from engine.trajectory import GRID, REFINE, seed_tuple  # runs in the engine pool (bridge.thresholds)
+    from engine.trajectory import GRID, LOCK_TRANSIENT, REFINE, seed_tuple  # runs in the engine pool (bridge.thresholds)
 
     nseeds = len(seed_tuple(req.seed_list()))  # the seeds that run: the request's, else the engine's default
     _seeds(nseeds, s, ["body", "seeds"])
@@ -178,8 +179,22 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pat
     c = cost.thresholds_cost(network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max,
                              t_transient=req.t_transient, t_measure=req.t_measure, seeds=nseeds, lanes=lanes,
                              max_steps=s.max_steps)
-    size = (f"(2 x {network.num_nodes} nodes + {pattern.num_clusters} clusters) x {c.steps} steps of dt = "
+    size = (f"3 x {network.num_nodes} nodes x {c.steps} steps of dt = "
             f"{c.dt:.3g}{why} x {lanes} eta lanes x {nseeds} seeds")
+    # The stability boundary's locks are read in a second run of the controllers, the quotient and the
+    # bursts after lock_transient (engine.trajectory), over the first pass' lanes: priced at the same rows.
+    lock_transient = LOCK_TRANSIENT * req.t_transient if req.lock_transient is None else req.lock_transient
+    if lock_transient > req.t_transient:
+        lock_steps = (lock_transient + req.t_measure) / c.dt
+        if not lock_steps <= s.max_steps:
+            shown = f"{lock_steps:.3g}" if math.isfinite(lock_steps) else "too many"
+            raise LimitExceeded(["body", "lock_transient"], f"(lock_transient + t_measure) / dt = {shown} steps of "
+                                f"dt = {c.dt:.3g}{why} exceeds the limit of {s.max_steps} {_setting('max_steps')}")
+        lock = cost.thresholds_cost(network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max,
+                                    t_transient=lock_transient, t_measure=req.t_measure, seeds=nseeds,
+                                    lanes=GRID, max_steps=s.max_steps)
+        c = dataclasses.replace(c, node_steps=c.node_steps + lock.node_steps, seconds=c.seconds + lock.seconds)
+        size += f", then {lock.steps} steps x {GRID} lanes x {nseeds} seeds to lock_transient {lock_transient:g}"
     _within(c, size, loc, s, s.thresholds_timeout, "thresholds_timeout")
 
 

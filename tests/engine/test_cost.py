@@ -95,7 +95,7 @@ def test_thresholds_are_priced_at_their_eta_max_never_below_the_work(nepal):
 
     net, pat = nepal
     gamma = np.array(X_TO_Y, dtype=float)
-    assert _system(net, pat).num_nodes == 2 * net.num_nodes + pat.num_clusters
+    assert _system(net, pat).num_nodes == 3 * net.num_nodes  # controllers, quotient, blocks twice, bursts
     for eta_max in (5.0, 1000.0):
         r = trajectory_thresholds(net, pat, LORENZ, gamma, 0.3, eta_max=eta_max, t_transient=0.5, t_measure=2.5,
                                   seeds=(0,), rounds=0, run_transient=None)
@@ -103,7 +103,7 @@ def test_thresholds_are_priced_at_their_eta_max_never_below_the_work(nepal):
         assert step <= r.dt
     c = cost.thresholds_cost(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1000.0, t_transient=0.5, t_measure=2.5,
                              seeds=8, lanes=33)
-    assert c.units == 2 * 15 + 5 and c.runs == 33 * 8 and c.steps == round(3.0 / c.dt)
+    assert c.units == 3 * 15 and c.runs == 33 * 8 and c.steps == round(3.0 / c.dt)
     # the step shrinks as eta_max grows: eta_max = 1e6 costs about 1000 times the steps of eta_max = 1e3
     big = cost.thresholds_cost(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1e6, t_transient=0.5, t_measure=2.5,
                                seeds=8, lanes=33)

@@ -137,10 +137,12 @@ class BaseClient:
                     t_measure: float | None = None, seed: int | None = None, decay_rate: float | None = None,
                     clusters: Sequence[int] | None = None, seeds: Sequence[int] | None = None,
                     tolerance: float | None = None, run_transient: float | None = None,
+                    run_measure: float | None = None, lock_transient: float | None = None,
                     timeout: float | None = THRESHOLDS_TIMEOUT) -> Call[wire.ThresholdsResult]:
         """``POST /v1/thresholds``: η_induce, η_control and per-cluster η where the largest Lyapunov exponents
         along the pinned quotient trajectory cross 0 (with error bars; η_control also needs the pinned quotient
-        to reach its controllers), ``finite_time`` (what a run with transient ``run_transient`` and lock
+        to reach its controllers, η_induce the bursts to die out, both read after ``lock_transient``),
+        ``finite_time`` (what a run with transient ``run_transient``, measuring window ``run_measure`` and lock
         ``tolerance`` measures) and ``paper`` (eqs. 12, 13, 29). ``seeds``: the random starts averaged over
         (default eight); ``clusters``: partial control, only those clusters pinned."""
         return Call("POST", "/v1/thresholds", wire.ThresholdsResult.model_validate, idempotent=True,
@@ -149,7 +151,7 @@ class BaseClient:
                         network, model, coupling, epsilon, pattern=pattern, stability=stability, state=state,
                         eta_max=eta_max, t_transient=t_transient, t_measure=t_measure, seed=seed,
                         decay_rate=decay_rate, clusters=clusters, seeds=seeds, tolerance=tolerance,
-                        run_transient=run_transient))
+                        run_transient=run_transient, run_measure=run_measure, lock_transient=lock_transient))
 
     def _simulate(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
                   control: Any = None, sweep: Any = None, stability: Any = None, *,
