@@ -334,9 +334,9 @@ class _Lanes:
                       eta=np.ascontiguousarray(self.eta[keep]), ERR=np.ascontiguousarray(ERR[:, keep]),
                       alive=self.alive[keep])
 
-    def kernel_lanes(self) -> kernels.Lanes:
-        """These lanes as the network kernel takes them (engine.kernels.runtime)."""
-        return kernels.Lanes(X=self.X, eps=self.eps, eta=self.eta)
+    def __post_init__(self):
+        # these lanes as the network kernel takes them, with its working arrays (engine.kernels.runtime)
+        self.kernel = kernels.lanes(self.X, self.eps, self.eta)
 
 
 def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure, dt, sample_every, seed,
@@ -413,7 +413,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         measurement = kernels.Measurement(
             every=measure_every, step0=step - n_tr, observable=obs, cl_ptr=su.cl_ptr, cl_idx=su.cl_idx,
             n_nodes=su.n_nodes, n_ctrl=su.n_ctrl, errors=ln.ERR, count=count) if measuring else kernels.unmeasured()
-        status = kernels.run_network(su.mod, system, ln.kernel_lanes(), measurement, dt=dt, n_steps=k, noise=noise)
+        status = kernels.run_network(su.mod, system, ln.kernel, measurement, dt=dt, n_steps=k, noise=noise)
         wall = time.perf_counter() - t0
         if status != 0:
             # a lane whose values no longer sum to a finite number diverged; the others did not see it (lanes

@@ -268,7 +268,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     eps = np.full(nl, float(epsilon))
     eta = np.ascontiguousarray(etas, dtype=np.float64)
     system = kernels.System(params=P, indptr=su.indptr, indices=su.indices, weights=su.data, pin=su.pin)
-    lanes, unmeasured = kernels.Lanes(X=X, eps=eps, eta=eta), kernels.unmeasured()
+    lanes, unmeasured = kernels.lanes(X, eps, eta), kernels.unmeasured()
     renorm = 5 if model.discrete else max(1, int(round(RENORM_TIME / dt)))
     n_tr = int(round(t_transient / dt))
     n_me = max(renorm * BATCHES, int(round(t_measure / dt)))

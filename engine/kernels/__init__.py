@@ -35,6 +35,7 @@ from engine.kernels.runtime import (
     System,
     accumulate_errors,
     finite_lane0,
+    lanes,
     run_network,
     seed_rng,
     unmeasured,
@@ -44,5 +45,5 @@ __all__ = [
     "PARTS", "CompileCancelled", "CompileFailed", "CompileTimeout", "builtin_couplings", "configure", "kernel_dir",
     "kernel_key", "load", "prepare", "warm", "warm_builtins", "MAX_SOURCE_CHARS", "RK4", "Tableau",
     "check_source_size", "generate_source", "Lanes", "Measurement", "System", "accumulate_errors", "finite_lane0",
-    "run_network", "seed_rng", "unmeasured",
+    "lanes", "run_network", "seed_rng", "unmeasured",
 ]

@@ -168,7 +168,7 @@ def warm(mod, parts=PARTS) -> None:
         one = np.zeros(1)
         system = runtime.System(params=np.zeros((1, npar)), indptr=np.zeros(2, i8), indices=np.zeros(1, i8),
                                 weights=one, pin=np.zeros(1, i8))
-        runtime.run_network(mod, system, runtime.Lanes(X=X, eps=one, eta=one), runtime.unmeasured(), dt=0.01,
+        runtime.run_network(mod, system, runtime.lanes(X, one, one), runtime.unmeasured(), dt=0.01,
                             n_steps=0)
         runtime.finite_lane0(X)
         # one cluster of one node: an empty cluster would divide by zero, which numba's python error model

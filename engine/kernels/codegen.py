@@ -250,11 +250,11 @@ def net_run(system, lanes, measurement, dt, n_steps, noise):
     indices = system.indices
     data = system.weights
     pin = system.pin
-    # the working set: one stage derivative K1, the weighted stage sum K2, the stage point T, neighbour
-    # sums ACC of the NQ components Gamma reads, and scratch for the errors
-    K1 = np.empty_like(X)
-    K2 = np.empty_like(X)
-    T = np.empty_like(X)
+    # the working set: one stage derivative K1, the weighted stage sum K2, the stage point T (the lanes'),
+    # neighbour sums ACC of the NQ components Gamma reads, and scratch for the errors
+    K1 = lanes.K1
+    K2 = lanes.K2
+    T = lanes.T
     ACC = np.empty((NQ, X.shape[2]))
     SCR = np.empty(X.shape[2])
     Xf = X.reshape(-1)

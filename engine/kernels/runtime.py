@@ -6,15 +6,15 @@ eta (x_pin(i) - x_i)), for L independent lanes (sweep values of eta or epsilon) 
 through :func:`run_network`, with three named tuples:
 
 - :class:`System`, what does not change during a run: the node parameters and the coupling as CSR rows;
-- :class:`Lanes`, the state and each lane's (eps, eta), the state advanced in place;
+- :class:`Lanes`, the state and each lane's (eps, eta), the state advanced in place (made by :func:`lanes`);
 - :class:`Measurement`, where the cluster, controller and network errors (Sec. IV.B) are added up, or
   :func:`unmeasured` for a run that only integrates.
 
 Every array is C-contiguous, writable, float64 or int64 as documented on each field, and every scalar a
 Python or numpy int or float as documented: numba compiles one machine-code version per combination of
 argument types, and the warm-up (:func:`engine.kernels.warm`) compiles exactly the types these tuples
-document, so that a real call finds it compiled. The kernel keeps its working arrays to itself (stage
-derivatives, the stage point, neighbour sums), so a caller allocates nothing but what it reads.
+document, so that a real call finds it compiled. The kernel allocates its small scratch (neighbour sums)
+itself; :func:`lanes` allocates the state-sized working arrays once, for all the calls on those lanes.
 
 numba passes named tuples of arrays into compiled code by value (the tuple is unboxed into its arrays, no
 copy of the data), so the kernel reads ``lanes.X`` as cheaply as a positional argument.
@@ -43,11 +43,23 @@ class System(NamedTuple):
 
 
 class Lanes(NamedTuple):
-    """L lanes integrated side by side, each with its own (eps, eta); the state is advanced in place."""
+    """L lanes integrated side by side, each with its own (eps, eta); the state is advanced in place.
+    Make them with :func:`lanes`, which also allocates the kernel's working arrays, once for many calls."""
 
     X: np.ndarray  # float64 (n, DIM, L): X[i, a, l] is component a of node i in lane l
     eps: np.ndarray  # float64 (L,): the coupling strength epsilon of each lane
     eta: np.ndarray  # float64 (L,): the control gain eta of each lane
+    # float64, X's shape: the kernel's working arrays (a stage derivative, the weighted sum of the stages, a
+    # stage point), their values meaningless between calls. Made once for many calls rather than by each
+    # call: reused buffers stay in cache and mapped (at N = 10^4 with 8 lanes each is 2 MB)
+    K1: np.ndarray
+    K2: np.ndarray
+    T: np.ndarray
+
+
+def lanes(X: np.ndarray, eps: np.ndarray, eta: np.ndarray) -> Lanes:
+    """:class:`Lanes` of the state ``X`` and each lane's ``eps`` and ``eta``, with fresh working arrays."""
+    return Lanes(X=X, eps=eps, eta=eta, K1=np.empty_like(X), K2=np.empty_like(X), T=np.empty_like(X))
 
 
 class Measurement(NamedTuple):

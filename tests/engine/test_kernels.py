@@ -296,7 +296,7 @@ def test_run_network_integrates_eqs_3_4_and_adds_the_errors_on_its_instants():
     measurement = kernels.Measurement(every=2, step0=1, observable=0, cl_ptr=cl_ptr, cl_idx=cl_idx, n_nodes=3,
                                       n_ctrl=0, errors=ERR, count=count)
     dt, n = 0.05, 5
-    status = kernels.run_network(mod, system, kernels.Lanes(X=X, eps=eps, eta=eta), measurement, dt=dt, n_steps=n)
+    status = kernels.run_network(mod, system, kernels.lanes(X, eps, eta), measurement, dt=dt, n_steps=n)
     assert status == 0 and count[0] == 3
     pins = np.zeros((3, 3))
     pins[np.arange(3), pin] = 1.0
