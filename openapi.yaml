@@ -1038,7 +1038,7 @@ components:
         epsilon:
           anyOf:
           - exclusiveMinimum: 0.0
-            maximum: 1000000000000.0
+            maximum: 1.0e+150
             type: number
           - type: 'null'
           default: null
@@ -2123,7 +2123,7 @@ components:
         epsilon:
           anyOf:
           - exclusiveMinimum: 0.0
-            maximum: 1000000000000.0
+            maximum: 1.0e+150
             type: number
           - type: 'null'
           default: null
@@ -2476,7 +2476,7 @@ components:
           title: Coupling
           type: array
         epsilon:
-          maximum: 1000000000000.0
+          maximum: 1.0e+150
           minimum: 0.0
           title: Epsilon
           type: number
@@ -2977,7 +2977,7 @@ components:
           type: array
         epsilon:
           exclusiveMinimum: 0.0
-          maximum: 1000000000000.0
+          maximum: 1.0e+150
           title: Epsilon
           type: number
         stability:

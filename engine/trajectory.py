@@ -522,34 +522,44 @@ def window_factor(exponent, t_transient: float, t_measure: float):
     return np.where(lam < 0, out, 0.0)
 
 
-def finite_time_rate(t_transient: float, tolerance: float, t_measure: float = 0.0) -> float:
+def finite_time_rate(t_transient: float, tolerance: float, t_measure: float = 0.0, *,
+                     fields: tuple = ("run_transient", "run_measure")) -> float:
     """The decay rate ``r`` a perturbation of the attractor's size needs for a run to read "locked": its
     relative size ``e^{-r t}``, averaged over the measuring window ``[t_transient, t_transient + t_measure]``
     as a sweep averages its errors, is ``tolerance`` (module docstring)::
 
         e^{-r t_transient} (1 - e^{-r t_measure}) / (r t_measure) = tolerance
 
-    ``t_measure = 0`` reads the error at the end of the transient: ``r = ln(1/tolerance) / t_transient``."""
+    ``t_measure = 0`` reads the error at the end of the transient: ``r = ln(1/tolerance) / t_transient``.
+    ``fields`` name the transient and the window in the caller's request (a sweep's t_transient and
+    t_measure); InvalidInput on them when the rate leaves double precision."""
+    f_tr, f_me = fields
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0 < tolerance < 1:
         raise InvalidInput("tolerance", f"must be a number in (0, 1), got {tolerance!r}")
-    for name, v in (("run_transient", t_transient), ("run_measure", t_measure)):
+    for name, v in ((f_tr, t_transient), (f_me, t_measure)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
             raise InvalidInput(name, f"must be a finite number >= 0, got {v!r}")
     if not t_transient + t_measure > 0:
-        raise InvalidInput("run_transient", "the run's transient and measuring window cannot both be 0")
+        raise InvalidInput(f_tr, f"the run's transient and measuring window ({f_me}) cannot both be 0")
+    log_tol = math.log(tolerance)
+    # the window average is below e^{-r t_transient} and below 1 / (r t_measure): either bound brackets the
+    # root (a product that underflows to 0 bounds nothing)
+    bounds = [-log_tol / t_transient if t_transient > 0 else math.inf,
+              1.0 / (tolerance * t_measure) if tolerance * t_measure > 0 else math.inf]
+    hi = 2.0 * min(bounds)
+    if not math.isfinite(hi):
+        field = f_tr if t_transient > 0 else f_me
+        raise InvalidInput(field, f"the decay rate that leaves an error at tolerance {tolerance:g} after {f_tr} = "
+                                  f"{t_transient:g} and {f_me} = {t_measure:g} overflows double precision: "
+                                  f"{field} is too small")
     if t_measure == 0:
-        rate = math.log(1.0 / tolerance) / t_transient
-        if not math.isfinite(rate):
-            raise InvalidInput("run_transient", f"ln(1/tolerance) / run_transient = {math.log(1.0 / tolerance):.3g} / "
-                                                f"{t_transient:g} overflows double precision: run_transient is too small")
-        return rate
+        return hi / 2.0
 
     def excess(r):  # ln(window-averaged relative error) - ln(tolerance): decreasing in r, positive at r = 0
-        return math.log(float(window_factor(-r, t_transient, t_measure))) - math.log(tolerance)
+        x = r * t_measure  # ln((1 - e^{-x}) / x), written so that neither a tiny nor a huge x leaves doubles
+        average = math.log(-math.expm1(-x) / x) if x > 1e-8 else -0.5 * x
+        return -r * t_transient + average - log_tol
 
-    # the window average is below e^{-r t_transient} and below 1 / (r t_measure): either bound brackets the root
-    hi = 2.0 * min(math.log(1.0 / tolerance) / t_transient if t_transient > 0 else math.inf,
-                   1.0 / (tolerance * t_measure))
     return float(brentq(excess, 1e-12 * hi, hi, xtol=1e-12 * hi, rtol=1e-10))
 
 

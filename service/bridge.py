@@ -393,11 +393,11 @@ def plan(body, settings=None) -> dict:
             Stability.bounded([DEFAULT_SIGMA_RANGE])  # the MSF's stable region lies within its grid
         region.check_epsilon(req.epsilon)
     if req.sweep is not None and req.sweep.parameter == "eta" and req.predict_trajectory and req.tolerance is None \
-            and req.t_transient > 0:  # the trajectory prediction's decay rate (service.jobs._predicted)
+            and req.t_transient + req.t_measure > 0:  # the trajectory prediction's decay rate (service.jobs._predicted)
         from engine.simulate import RELATIVE_TOLERANCE
         from engine.trajectory import finite_time_rate
 
-        finite_time_rate(req.t_transient, RELATIVE_TOLERANCE)
+        finite_time_rate(req.t_transient, RELATIVE_TOLERANCE, req.t_measure, fields=("t_transient", "t_measure"))
     from engine.simulate import check_run_settings  # the engine's own checks (dt for the model, mismatch < 1)
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,

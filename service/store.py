@@ -464,6 +464,16 @@ class JobStore(_Layout):
     async def exists(self, job_id: str) -> bool:
         return bool(await self.r.exists(self.keys.job(job_id)))
 
+    async def ended(self, job_id: str) -> bool | None:
+        """True when the job has ended (its ``end`` event is in its stream: the FINISH script appends it and
+        sets the flag at once), False while active, None when it is gone (expired)."""
+        ended, = await self.r.hmget(self.keys.job(job_id), ["ended"])
+        if ended in (b"1", "1"):
+            return True
+        if ended is None and not await self.r.exists(self.keys.job(job_id)):
+            return None
+        return False
+
     async def live_workers(self, *, max_age: float) -> int:
         """Workers whose last heartbeat is at most ``max_age`` seconds old."""
         now = time.time()

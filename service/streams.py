@@ -359,6 +359,16 @@ class EventHub:
                 last = batch[-1].key
             if finished:
                 return
+        # An ended job appends nothing more, so a stream that resumes at or after its ``end`` would wait on
+        # the feed for ever: read once more (``end`` may have been appended since the read above) and close.
+        if await self.store.ended(job) is not False:
+            async for batch in self._history_after(job, e_id(last)):
+                batch, finished = _upto_end(batch, last)
+                if batch:
+                    yield batch
+                if finished:
+                    break
+            return
         f = await self._join(job)
         joined = self._joins
         try:

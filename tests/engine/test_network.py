@@ -185,3 +185,12 @@ def test_components_agree_with_scipy(seed):
         ref_count, ref = connected_components(net.laplacian, directed=False)
         assert count == ref_count and len(set(zip(labels.tolist(), ref.tolist()))) == count
         assert labels.max() == count - 1
+
+
+def test_epsilon_reaches_the_reciprocal_of_the_smallest_weight():
+    # W -> cW with eps -> eps / c leaves eps W unchanged: the wire's range of epsilon must cover every
+    # admissible weight scale (tests/service/test_real_networks.py scales the weights by 1e-100).
+    from engine.network import WEIGHT_RANGE
+    from syncpin import wire
+
+    assert wire.MAX_EPSILON * WEIGHT_RANGE[0] == 1.0

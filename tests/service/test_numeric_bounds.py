@@ -55,7 +55,8 @@ BASES = [
                          "t_transient": 1.0, "t_measure": 2.0, "seed": 1}),
     ("POST", "/v1/thresholds", {"network": RING, "model": LORENZ, "coupling": GAMMA, "epsilon": 1.0,
                                 "stability": {"sigma_c": 8.0}, "eta_max": 20.0, **FAST, "seeds": [0, 1],
-                                "decay_rate": 0.0, "tolerance": 0.005, "run_transient": 10.0, "clusters": [0]}),
+                                "decay_rate": 0.0, "tolerance": 0.005, "run_transient": 10.0, "run_measure": 5.0,
+                                "lock_transient": 2.0, "clusters": [0]}),
     ("POST", "/v1/thresholds", {"network": RING, "pattern": PAIRS, "model": LORENZ, "coupling": GAMMA,
                                 "epsilon": 1.0, "stability": {"intervals": [[1.0, None]]}, "eta_max": 10.0, **FAST,
                                 "seed": 2}),
@@ -356,7 +357,7 @@ MODEL = '"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 
     ("/v1/thresholds", f'{{"network": {NET}, {MODEL}, "epsilon": 1, "stability": {{"sigma_c": 8}}, "eta_max": 1e20}}',
      ["body", "eta_max"], "(0, 1e+12]"),
     ("/v1/thresholds", f'{{"network": {NET}, {MODEL}, "epsilon": 1e308, "stability": {{"sigma_c": 8}}}}',
-     ["body", "epsilon"], "(0, 1e+12]"),
+     ["body", "epsilon"], "(0, 1e+150]"),
     # issue 18: priced at submission (the step at eta_max = 1e6 is 2e-6: 2.5e8 steps)
     ("/v1/thresholds", f'{{"network": {NET}, {MODEL}, "epsilon": 1, "stability": {{"sigma_c": 8}}, "eta_max": 1e6}}',
      ["body", "eta_max"], "setting MAX_STEPS"),
@@ -367,9 +368,11 @@ MODEL = '"model": {"name": "lorenz"}, "coupling": [[0, 0, 0], [1, 0, 0], [0, 0, 
     # within the ranges, the prediction's sigma_c / epsilon (eqs. 12, 13) overflows: refused at submission
     ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 5e-324, "stability": {{"sigma_c": 8}}}}',
      ["body", "epsilon"], "overflows double precision"),
-    # and the decay rate ln(1/0.005) / t_transient of an eta sweep's trajectory prediction
-    ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 1, "t_transient": 5e-324, "control": {{"eta": 1}}, '
-                        f'"sweep": {{"parameter": "eta", "values": [1, 2]}}}}', ["body", "t_transient"],
+    # and the decay rate of an eta sweep's trajectory prediction (an error at the tolerance, averaged over a
+    # window of t_measure after t_transient; engine.trajectory.finite_time_rate)
+    ("/v1/simulations", f'{{"network": {NET}, {MODEL}, "epsilon": 1, "t_transient": 5e-324, "t_measure": 5e-324, '
+                        f'"control": {{"eta": 1}}, "sweep": {{"parameter": "eta", "values": [1, 2]}}}}',
+     ["body", "t_transient"],
      "overflows double precision"),
 ])
 def test_the_reported_requests_name_field_and_range(live_service, url, body, loc, says):

@@ -201,15 +201,16 @@ def test_a_degree_that_overflows_is_a_422(client):
 
 def test_thresholds_that_overflow_name_the_stability_or_epsilon(client):
     net = {"num_nodes": 6, "edges": SIX_EDGES}
-    (item,) = refused(client, net, stability={"sigma_c": 1e308}, epsilon=1e-10)  # sigma_c / eps = inf
+    # sigma_c at the top of its range over an epsilon near the bottom of its own: sigma_c / eps = inf
+    (item,) = refused(client, net, stability={"sigma_c": 1e12}, epsilon=1e-300)
     assert item["loc"] == ["body", "epsilon"] and "overflows" in item["msg"]
-    # S1 is structurally stable (|lambda^s_2| = 1.854 < lambda_min = 3, Sec. IV.A); with weights scaled by
-    # 0.1 its window starts at sigma_c / 0.3, which overflows for sigma_c = 1e308.
+    # sigma_c = 1e308 (whose window, sigma_c / 0.3 for S1 with weights scaled by 0.1, overflowed) is now
+    # outside sigma_c's own range: a 422 naming it and the range (issue 20).
     tenth = {"num_nodes": 6, "edges": [[e[0], e[1], (e[2] if len(e) == 3 else 1.0) / 10] for e in SIX_EDGES]}
     s1 = {"kind": "clusters", "clusters": [[0], [1, 5], [2, 4], [3]]}
     assert analyse(client, tenth, pattern=s1, stability={"sigma_c": 8.3}).epsilon_window is not None
     (item,) = refused(client, tenth, pattern=s1, stability={"sigma_c": 1e308})
-    assert item["loc"] == ["body", "stability"] and "overflows" in item["msg"]
+    assert item["loc"] == ["body", "stability", "sigma_c"] and "(0, 1e+12]" in item["msg"]
 
 
 @pytest.mark.parametrize("scale", [1e-100, 1e100])

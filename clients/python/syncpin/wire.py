@@ -61,6 +61,10 @@ MAX_PARAMS = 64
 MAX_MAGNITUDE = 1e12
 """Largest magnitude of an entry of Gamma, a model parameter, epsilon, eta, sigma, a noise level (a network's
 weights are checked by the engine against engine.network.WEIGHT_RANGE)."""
+MAX_EPSILON = 1e150
+"""Largest coupling strength epsilon: the reciprocal of the smallest weight (engine.network.WEIGHT_RANGE), so
+that W -> cW, epsilon -> epsilon / c (which leaves eps W, and the dynamics, unchanged) stays expressible for
+every admissible weight scale."""
 MAX_TIME = 1e9
 """Largest time of a request (t_transient, t_measure, dt, sample_every, run_transient): time units, or
 iterations of a map. The service's cost limits refuse far less (setting MAX_STEPS)."""
@@ -99,6 +103,8 @@ Magnitude = Range(-MAX_MAGNITUDE, MAX_MAGNITUDE)
 """A signed physical value: an entry of Gamma, a model parameter, an end of a stable interval."""
 Positive = Range(0.0, MAX_MAGNITUDE, lo_open=True)
 NonNegative = Range(0.0, MAX_MAGNITUDE)
+Epsilon = Range(0.0, MAX_EPSILON, lo_open=True)
+"""A coupling strength epsilon (its range follows the weights' scale: MAX_EPSILON)."""
 Time = Range(0.0, MAX_TIME)
 PositiveTime = Range(0.0, MAX_TIME, lo_open=True)
 Fraction = Range(0.0, 1.0, hi_open=True)
@@ -330,7 +336,7 @@ class AnalysisRequest(_Request):
     network: Network
     pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     stability: Stability | None = None
-    epsilon: Positive | None = None
+    epsilon: Epsilon | None = None
 
 
 class MSFRequest(_Request):
@@ -408,7 +414,7 @@ class SimulationRequest(_Request):
     pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     model: Model
     coupling: Coupling
-    epsilon: NonNegative
+    epsilon: Range(0.0, MAX_EPSILON)
     control: Control | None = None
     sweep: Sweep | None = None
     stability: Stability | None = None
@@ -474,7 +480,7 @@ class ThresholdsRequest(_Request):
     pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     model: Model
     coupling: Coupling
-    epsilon: Positive
+    epsilon: Epsilon
     stability: Stability | None = Field(
         default=None, description="for the paper's thresholds and the default eta_max; default: the MSF of "
                                   "model and coupling (eq. 10)")
@@ -611,7 +617,7 @@ class PatternsRequest(_Request):
 
     network: Network
     stability: Stability | None = None
-    epsilon: Positive | None = None
+    epsilon: Epsilon | None = None
     limit: Range(1, 1000, integer=True) = 10
     cursor: Annotated[str, Field(strict=True, min_length=1, max_length=64)] | None = None
     factors: Annotated[list[Index], Field(min_length=1, max_length=MAX_NODES)] | None = Field(default=None, description="only these factors (indices into symmetry.factors)")
