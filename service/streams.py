@@ -350,7 +350,7 @@ class EventHub:
         until and including ``end``; or, for a stream that fell more than ``buffer`` entries behind, until a
         last batch of one ``cut`` entry. A batch is whatever is at hand: one send per batch rather than per
         event is what lets 1000 streams keep up. Ends early when the job is gone (expired)."""
-        last = parse_event_id(after)
+        last = start = parse_event_id(after)
         # The history, from Redis, until a short read: the stream is at the job's present.
         async for batch in self._history_after(job, e_id(last)):
             batch, finished = _upto_end(batch, last)
@@ -361,7 +361,8 @@ class EventHub:
                 return
         # An ended job appends nothing more, so a stream that resumes at or after its ``end`` would wait on
         # the feed for ever: read once more (``end`` may have been appended since the read above) and close.
-        if await self.store.ended(job) is not False:
+        # Only a stream the history gave nothing asks (one short read, within the pool's share of streams).
+        if last == start and await self._ended(job):
             async for batch in self._history_after(job, e_id(last)):
                 batch, finished = _upto_end(batch, last)
                 if batch:
@@ -405,6 +406,11 @@ class EventHub:
                         return
         finally:
             self._leave(f)
+
+    async def _ended(self, job: str) -> bool:
+        """Whether the job has ended or is gone (nothing more will be appended to its stream)."""
+        async with self.pool_reads:
+            return await self.store.ended(job) is not False
 
     async def _history_after(self, job: str, after: str, since: int = 0):
         """Batches of the job's stream after ``after`` from Redis, until a batch shorter than ``count``; read
