@@ -36,6 +36,7 @@ __all__ = [
     "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "TrajectoryPrediction", "Predicted",
+    "ControlDesignRequest", "GroupDesign", "ControlDesign", "DESIGN_SWEEP_FRACTIONS",
     "MSFRequest", "MSFResult", "Control", "Sweep", "SimulationRequest", "Links", "SimulationCreated",
     "JobStatus", "JobError", "Thresholds", "Measured", "SeedThresholds", "Spread", "SimulationResult",
     "SimulationStatus", "SimulationList",
@@ -781,6 +782,76 @@ class MSFResult(_Response):
     dt: OptFinite = None
     reasons: dict[str, str] = Field(default_factory=dict)
 
+
+
+# ------------------------------------------------------------------------- the fewest controllers
+
+#: sweep values of a control design's verification (engine.minimal_pinning): fractions of the design's eta
+#: (below it: the lock must not hold yet where eq. 29 is sharp; above: it must), and eta_max itself.
+DESIGN_SWEEP_FRACTIONS = (0.0, 0.5, 0.9, 1.1, 1.5)
+
+
+class ControlDesignRequest(_Request):
+    """Body of ``POST /v1/control-designs``: the fewest clusters to pin, each with its eta <= ``eta_max``,
+    that make the pattern stable at ``epsilon`` by the partial-control prediction (engine.minimal_pinning:
+    eqs. 12, 29 on the finest blocks of B - eta P). ``model`` and ``coupling`` give the default stability
+    (their MSF, eq. 10) and the verification sweep of the answer; ``t_transient``, ``t_measure`` and
+    ``seeds`` are that sweep's."""
+
+    network: Network
+    pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
+    model: Model
+    coupling: Coupling
+    epsilon: Epsilon
+    eta_max: Positive = Field(description="the largest pinning strength allowed on any cluster")
+    stability: Stability | None = Field(
+        default=None, description="the MSF's stable region; default: the MSF of model and coupling (eq. 10). "
+                                  "Pinning thresholds need a threshold MSF")
+    t_transient: Time = 100.0
+    t_measure: PositiveTime = 500.0
+    seeds: Seeds | None = Field(default=None, description="the verification sweep's seeds (default: seed 0)")
+
+
+class GroupDesign(_Response):
+    """One group of intertwined clusters (a cluster-level block of B) unstable without control: its fewest
+    pins. ``method``: ``enumeration`` (every subset, exact), ``greedy`` (an upper bound: a group of more than
+    EXACT_GROUP_CLUSTERS clusters) or ``every cluster`` (too large to diagonalise: an upper bound)."""
+
+    clusters: list[int]
+    pinned: list[int] | None = Field(default=None, description="null: no set within eta_max (see reason)")
+    eta: OptFinite = Field(default=None, description="the smallest common eta on `pinned` that stabilises every "
+                                                     "finest block of the group")
+    exact: bool
+    method: str
+    reason: str | None = None
+
+
+class ControlDesign(_Response):
+    """Response of ``POST /v1/control-designs``. ``pinned``: the clusters to pin, with ``etas`` (each its
+    group's threshold; any common eta >= ``eta`` works for all); ``[]``: stable without control; null: no set
+    within eta_max (``reasons.pinned``). ``exact``: the count is the minimum; else it is an upper bound,
+    ``lower_bound`` below it and ``reasons.exact`` why. ``verification``: a ready ``POST /v1/simulations``
+    body, an eta sweep of exactly these pins (``control.clusters``), to submit as a job."""
+
+    pinned: list[int] | None = None
+    etas: list[float] | None = None
+    eta: OptFinite = Field(default=None, description="the largest of etas: one common eta for the whole set")
+    num_controllers: int | None = Field(default=None, description="len(pinned); null with pinned")
+    pinned_nodes: int | None = Field(default=None, description="nodes in the pinned clusters (pinning links)")
+    exact: bool
+    lower_bound: int | None = Field(default=None, description="with exact false: at least this many controllers")
+    num_clusters: int = Field(description="controllers if every cluster were pinned (eqs. 3-4)")
+    every_cluster_eta: OptFinite = Field(default=None, description="eq. (12): the eta that induces the pattern "
+                                         "with every cluster pinned (null above eta_max)")
+    num_groups: int = Field(description="groups of intertwined clusters with transverse modes")
+    groups: list[GroupDesign] = Field(default_factory=list, description="the groups unstable without control")
+    sigma_c: OptFinite = Field(default=None, description="the MSF threshold used (null for a bounded MSF)")
+    epsilon: float
+    eta_max: float
+    verification: SimulationRequest | None = Field(
+        default=None, description="an eta sweep of the pinned clusters only (values: fractions "
+        "DESIGN_SWEEP_FRACTIONS of eta, and eta_max); for [] a single uncontrolled run; null with pinned")
+    reasons: dict[str, str] = Field(default_factory=dict)
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 TERMINAL_STATUSES: frozenset[str] = frozenset({"succeeded", "failed", "cancelled"})
