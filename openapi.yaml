@@ -362,6 +362,73 @@ paths:
       security:
       - {}
       - HTTPBearer: []
+  /v1/control-designs:
+    post:
+      tags:
+      - analysis
+      summary: Create Control Design
+      description: 'The fewest clusters to pin, each with its η ≤ ``eta_max``, that make the pattern stable
+        at ε by the
+
+        partial-control prediction (eqs. 12, 29 on the finest blocks of B − ηP): exact per group of intertwined
+
+        clusters (blocks of different groups, hence of different factors, decouple), ``exact: false``
+        with the
+
+        reason where a group is searched greedily. ``verification`` is a ``POST /v1/simulations`` body:
+        an η
+
+        sweep of exactly those pins. Runs in the engine pool under ``settings.design_timeout`` (504 beyond
+        it);
+
+        the search is priced by ``MAX_DESIGN_WORK``. Body: ``ControlDesignRequest``.'
+      operationId: createControlDesign
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ControlDesignRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ControlDesign'
+        '401':
+          description: API keys are set (API_KEYS) and none or an unknown one was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '422':
+          description: 'invalid input: each item names the field'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ValidationErrorResponse'
+        '413':
+          description: body too large
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '503':
+          description: 'saturated: the expected wait is over the admission budget; retry after Retry-After'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+        '504':
+          description: the computation ran out of its time limit; a retry will not help
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorResponse'
+      security:
+      - {}
+      - HTTPBearer: []
   /v1/simulations:
     post:
       tags:
@@ -1114,34 +1181,63 @@ components:
         the cluster (for a threshold MSF, the worst of them); null with a reason when there is no finite
         value.'
     ClustersPattern:
-      additionalProperties: false
-      description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
-        cluster).'
       properties:
         kind:
+          type: string
           const: clusters
           title: Kind
-          type: string
         clusters:
           items:
             items:
-              exclusiveMaximum: 1000000
-              minimum: 0
               type: integer
+              exclusiveMaximum: 1000000.0
+              minimum: 0.0
+            type: array
             maxItems: 1000000
             minItems: 1
-            type: array
+          type: array
           maxItems: 1000000
           minItems: 1
           title: Clusters
-          type: array
+      additionalProperties: false
+      type: object
       required:
       - kind
       - clusters
       title: ClustersPattern
-      type: object
+      description: 'A given partition; it must be admissible (eq. 2: equal total input weight from each
+        cluster).'
     Control:
+      properties:
+        eta:
+          anyOf:
+          - type: number
+            maximum: 1000000000000.0
+            minimum: 0.0
+          - items:
+              type: number
+              maximum: 1000000000000.0
+              minimum: 0.0
+            type: array
+            maxItems: 1000000
+            minItems: 1
+          title: Eta
+        clusters:
+          anyOf:
+          - items:
+              type: integer
+              maximum: 999999.0
+              minimum: 0.0
+            type: array
+            maxItems: 1000000
+            minItems: 1
+          - type: 'null'
+          title: Clusters
       additionalProperties: false
+      type: object
+      required:
+      - eta
+      title: Control
       description: 'Pinning control of eqs. (3)-(4): one controller per cluster, gain η.
 
 
@@ -1152,38 +1248,222 @@ components:
         through
 
         C (eq. 3). An eta sweep sweeps the common eta of the listed clusters.'
+    ControlDesign:
       properties:
+        pinned:
+          anyOf:
+          - items:
+              type: integer
+            type: array
+          - type: 'null'
+          title: Pinned
+        etas:
+          anyOf:
+          - items:
+              type: number
+            type: array
+          - type: 'null'
+          title: Etas
         eta:
           anyOf:
-          - maximum: 1000000000000.0
-            minimum: 0.0
-            type: number
-          - items:
+          - type: number
+          - type: 'null'
+          title: Eta
+          description: 'the largest of etas: one common eta for the whole set'
+        num_controllers:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Num Controllers
+          description: len(pinned); null with pinned
+        pinned_nodes:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Pinned Nodes
+          description: nodes in the pinned clusters (pinning links)
+        exact:
+          type: boolean
+          title: Exact
+        lower_bound:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Lower Bound
+          description: 'with exact false: at least this many controllers'
+        num_clusters:
+          type: integer
+          title: Num Clusters
+          description: controllers if every cluster were pinned (eqs. 3-4)
+        every_cluster_eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Every Cluster Eta
+          description: 'eq. (12): the eta that induces the pattern with every cluster pinned (null above
+            eta_max)'
+        num_groups:
+          type: integer
+          title: Num Groups
+          description: groups of intertwined clusters with transverse modes
+        groups:
+          items:
+            $ref: '#/components/schemas/GroupDesign'
+          type: array
+          title: Groups
+          description: the groups unstable without control
+        sigma_c:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Sigma C
+          description: the MSF threshold used (null for a bounded MSF)
+        epsilon:
+          type: number
+          title: Epsilon
+        eta_max:
+          type: number
+          title: Eta Max
+        verification:
+          anyOf:
+          - $ref: '#/components/schemas/SimulationRequest'
+          - type: 'null'
+          description: 'an eta sweep of the pinned clusters only (values: fractions DESIGN_SWEEP_FRACTIONS
+            of eta, and eta_max); for [] a single uncontrolled run; null with pinned'
+        reasons:
+          additionalProperties:
+            type: string
+          type: object
+          title: Reasons
+      additionalProperties: false
+      type: object
+      required:
+      - exact
+      - num_clusters
+      - num_groups
+      - epsilon
+      - eta_max
+      title: ControlDesign
+      description: 'Response of ``POST /v1/control-designs``. ``pinned``: the clusters to pin, with ``etas``
+        (each its
+
+        group''s threshold; any common eta >= ``eta`` works for all); ``[]``: stable without control;
+        null: no set
+
+        within eta_max (``reasons.pinned``). ``exact``: the count is the minimum; else it is an upper
+        bound,
+
+        ``lower_bound`` below it and ``reasons.exact`` why. ``verification``: a ready ``POST /v1/simulations``
+
+        body, an eta sweep of exactly these pins (``control.clusters``), to submit as a job.'
+    ControlDesignRequest:
+      additionalProperties: false
+      description: 'Body of ``POST /v1/control-designs``: the fewest clusters to pin, each with its eta
+        <= ``eta_max``,
+
+        that make the pattern stable at ``epsilon`` by the partial-control prediction (engine.minimal_pinning:
+
+        eqs. 12, 29 on the finest blocks of B - eta P). ``model`` and ``coupling`` give the default stability
+
+        (their MSF, eq. 10) and the verification sweep of the answer; ``t_transient``, ``t_measure`` and
+
+        ``seeds`` are that sweep''s.'
+      properties:
+        network:
+          $ref: '#/components/schemas/Network'
+        pattern:
+          discriminator:
+            mapping:
+              clusters: '#/components/schemas/ClustersPattern'
+              equitable: '#/components/schemas/EquitablePattern'
+              factors: '#/components/schemas/FactorsPattern'
+              orbits: '#/components/schemas/OrbitsPattern'
+              subgroup: '#/components/schemas/SubgroupPattern'
+            propertyName: kind
+          oneOf:
+          - $ref: '#/components/schemas/OrbitsPattern'
+          - $ref: '#/components/schemas/SubgroupPattern'
+          - $ref: '#/components/schemas/ClustersPattern'
+          - $ref: '#/components/schemas/EquitablePattern'
+          - $ref: '#/components/schemas/FactorsPattern'
+          title: Pattern
+        model:
+          $ref: '#/components/schemas/Model'
+        coupling:
+          items:
+            items:
               maximum: 1000000000000.0
-              minimum: 0.0
+              minimum: -1000000000000.0
               type: number
-            maxItems: 1000000
+            maxItems: 32
             minItems: 1
             type: array
-          title: Eta
-        clusters:
+          maxItems: 32
+          minItems: 1
+          title: Coupling
+          type: array
+        epsilon:
+          exclusiveMinimum: 0.0
+          maximum: 1.0e+150
+          title: Epsilon
+          type: number
+        eta_max:
+          description: the largest pinning strength allowed on any cluster
+          exclusiveMinimum: 0.0
+          maximum: 1000000000000.0
+          title: Eta Max
+          type: number
+        stability:
+          anyOf:
+          - $ref: '#/components/schemas/Stability'
+          - type: 'null'
+          default: null
+          description: 'the MSF''s stable region; default: the MSF of model and coupling (eq. 10). Pinning
+            thresholds need a threshold MSF'
+        t_transient:
+          default: 100.0
+          maximum: 1000000000.0
+          minimum: 0.0
+          title: T Transient
+          type: number
+        t_measure:
+          default: 500.0
+          exclusiveMinimum: 0.0
+          maximum: 1000000000.0
+          title: T Measure
+          type: number
+        seeds:
           anyOf:
           - items:
-              maximum: 999999
+              maximum: 4294967295
               minimum: 0
               type: integer
-            maxItems: 1000000
+            maxItems: 64
             minItems: 1
             type: array
           - type: 'null'
           default: null
-          title: Clusters
+          description: 'the verification sweep''s seeds (default: seed 0)'
+          title: Seeds
       required:
-      - eta
-      title: Control
+      - network
+      - model
+      - coupling
+      - epsilon
+      - eta_max
+      title: ControlDesignRequest
       type: object
     EquitablePattern:
+      properties:
+        kind:
+          type: string
+          const: equitable
+          title: Kind
       additionalProperties: false
+      type: object
+      required:
+      - kind
+      title: EquitablePattern
       description: 'The coarsest equitable partition (colour refinement): every node of a cluster receives
         the same weight
 
@@ -1191,15 +1471,6 @@ components:
         (that
 
         is the trivial one); external equitable partitions that are not equitable are given as ``clusters``.'
-      properties:
-        kind:
-          const: equitable
-          title: Kind
-          type: string
-      required:
-      - kind
-      title: EquitablePattern
-      type: object
     ErrorResponse:
       properties:
         detail:
@@ -1262,37 +1533,60 @@ components:
 
         finest direct product of subgroups with disjoint supports (engine.factors says why it is the finest).'
     FactorChoice:
-      additionalProperties: false
-      description: 'One factor''s pattern: ``clusters`` partition the factor''s support (``symmetry.factors[factor]``),
-        e.g.
-
-        one of the patterns ``POST /v1/patterns`` lists for it.'
       properties:
         factor:
-          maximum: 999999
-          minimum: 0
-          title: Factor
           type: integer
+          maximum: 999999.0
+          minimum: 0.0
+          title: Factor
         clusters:
           items:
             items:
-              exclusiveMaximum: 1000000
-              minimum: 0
               type: integer
+              exclusiveMaximum: 1000000.0
+              minimum: 0.0
+            type: array
             maxItems: 1000000
             minItems: 1
-            type: array
+          type: array
           maxItems: 1000000
           minItems: 1
           title: Clusters
-          type: array
+      additionalProperties: false
+      type: object
       required:
       - factor
       - clusters
       title: FactorChoice
-      type: object
+      description: 'One factor''s pattern: ``clusters`` partition the factor''s support (``symmetry.factors[factor]``),
+        e.g.
+
+        one of the patterns ``POST /v1/patterns`` lists for it.'
     FactorsPattern:
+      properties:
+        kind:
+          type: string
+          const: factors
+          title: Kind
+        choice:
+          items:
+            $ref: '#/components/schemas/FactorChoice'
+          type: array
+          maxItems: 1000000
+          title: Choice
+        rest:
+          type: string
+          enum:
+          - orbits
+          - trivial
+          title: Rest
+          default: orbits
       additionalProperties: false
+      type: object
+      required:
+      - kind
+      - choice
+      title: FactorsPattern
       description: 'A network pattern composed factor by factor: the chosen factors take the given clusters,
         every other
 
@@ -1303,29 +1597,6 @@ components:
         of
 
         the chosen factors'' (threshold MSF) and of the other factors'' at their orbits.'
-      properties:
-        kind:
-          const: factors
-          title: Kind
-          type: string
-        choice:
-          items:
-            $ref: '#/components/schemas/FactorChoice'
-          maxItems: 1000000
-          title: Choice
-          type: array
-        rest:
-          default: orbits
-          enum:
-          - orbits
-          - trivial
-          title: Rest
-          type: string
-      required:
-      - kind
-      - choice
-      title: FactorsPattern
-      type: object
     FiniteTimeThresholds:
       properties:
         decay_rate:
@@ -1392,6 +1663,52 @@ components:
         by the
 
         locks read after the integration''s own t_transient.'
+    GroupDesign:
+      properties:
+        clusters:
+          items:
+            type: integer
+          type: array
+          title: Clusters
+        pinned:
+          anyOf:
+          - items:
+              type: integer
+            type: array
+          - type: 'null'
+          title: Pinned
+          description: 'null: no set within eta_max (see reason)'
+        eta:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Eta
+          description: the smallest common eta on `pinned` that stabilises every finest block of the group
+        exact:
+          type: boolean
+          title: Exact
+        method:
+          type: string
+          title: Method
+        reason:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Reason
+      additionalProperties: false
+      type: object
+      required:
+      - clusters
+      - exact
+      - method
+      title: GroupDesign
+      description: 'One group of intertwined clusters (a cluster-level block of B) unstable without control:
+        its fewest
+
+        pins. ``method``: ``enumeration`` (every subset, exact), ``greedy`` (an upper bound: a group of
+        more than
+
+        EXACT_GROUP_CLUSTERS clusters) or ``every cluster`` (too large to diagonalise: an upper bound).'
     HTTPValidationError:
       properties:
         detail:
@@ -1658,7 +1975,61 @@ components:
 
         as beyond the sweep), ``spread`` their [min, max], ``by_seed`` each seed''s own.'
     Model:
+      properties:
+        name:
+          type: string
+          maxLength: 64
+          minLength: 1
+          pattern: ^[A-Za-z_][A-Za-z0-9_]*$
+          title: Name
+        params:
+          patternProperties:
+            ^[A-Za-z_][A-Za-z0-9_]*$:
+              type: number
+              maximum: 1000000000000.0
+              minimum: -1000000000000.0
+          propertyNames:
+            maxLength: 64
+            minLength: 1
+          type: object
+          maxProperties: 64
+          title: Params
+        state:
+          anyOf:
+          - items:
+              type: string
+              maxLength: 64
+              minLength: 1
+              pattern: ^[A-Za-z_][A-Za-z0-9_]*$
+            type: array
+            maxItems: 32
+            minItems: 1
+          - type: 'null'
+          title: State
+        rhs:
+          anyOf:
+          - patternProperties:
+              ^[A-Za-z_][A-Za-z0-9_]*$:
+                type: string
+                maxLength: 4000
+                minLength: 1
+            propertyNames:
+              maxLength: 64
+              minLength: 1
+            type: object
+            maxProperties: 32
+            minProperties: 1
+          - type: 'null'
+          title: Rhs
+        discrete:
+          type: boolean
+          title: Discrete
+          default: false
       additionalProperties: false
+      type: object
+      required:
+      - name
+      title: Model
       description: 'A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state,
         params, rhs}``.
 
@@ -1666,62 +2037,6 @@ components:
         User right-hand sides are parsed by the engine''s whitelisted grammar (never ``eval``). ``discrete``
 
         marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x).'
-      properties:
-        name:
-          maxLength: 64
-          minLength: 1
-          pattern: ^[A-Za-z_][A-Za-z0-9_]*$
-          title: Name
-          type: string
-        params:
-          maxProperties: 64
-          patternProperties:
-            ^[A-Za-z_][A-Za-z0-9_]*$:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
-          propertyNames:
-            maxLength: 64
-            minLength: 1
-          title: Params
-          type: object
-        state:
-          anyOf:
-          - items:
-              maxLength: 64
-              minLength: 1
-              pattern: ^[A-Za-z_][A-Za-z0-9_]*$
-              type: string
-            maxItems: 32
-            minItems: 1
-            type: array
-          - type: 'null'
-          default: null
-          title: State
-        rhs:
-          anyOf:
-          - maxProperties: 32
-            minProperties: 1
-            patternProperties:
-              ^[A-Za-z_][A-Za-z0-9_]*$:
-                maxLength: 4000
-                minLength: 1
-                type: string
-            propertyNames:
-              maxLength: 64
-              minLength: 1
-            type: object
-          - type: 'null'
-          default: null
-          title: Rhs
-        discrete:
-          default: false
-          title: Discrete
-          type: boolean
-      required:
-      - name
-      title: Model
-      type: object
     ModelInfo:
       properties:
         name:
@@ -1786,7 +2101,73 @@ components:
       - models
       title: ModelsResponse
     Network:
+      properties:
+        num_nodes:
+          anyOf:
+          - type: integer
+            maximum: 1000000.0
+            minimum: 1.0
+          - type: 'null'
+          title: Num Nodes
+        edges:
+          anyOf:
+          - items:
+              items:
+                type: number
+              type: array
+              maxItems: 3
+              minItems: 2
+            type: array
+            maxItems: 5000000
+          - type: 'null'
+          title: Edges
+        adjacency:
+          anyOf:
+          - items:
+              items:
+                type: number
+              type: array
+              maxItems: 1000000
+            type: array
+            maxItems: 1000000
+            minItems: 1
+          - type: 'null'
+          title: Adjacency
+        require_connected:
+          type: boolean
+          title: Require Connected
+          description: refuse a disconnected network (the 422 names its components)
+          default: false
+        parallel_edges:
+          type: string
+          enum:
+          - refuse
+          - sum
+          - max
+          title: Parallel Edges
+          description: 'several edges for one pair: refuse (naming both), add their weights (parallel
+            lines under Laplacian coupling), or keep the largest'
+          default: refuse
+        self_loops:
+          type: string
+          enum:
+          - refuse
+          - drop
+          title: Self Loops
+          description: 'self-loops (an [i, i, w] edge or a nonzero adjacency diagonal): refuse, or drop
+            them (a self-loop has no effect on a Laplacian)'
+          default: refuse
+        weight_tolerance:
+          type: number
+          exclusiveMaximum: 1.0
+          minimum: 0.0
+          title: Weight Tolerance
+          description: 'relative tolerance under which weights count as equal in the symmetry search and
+            the admissibility checks (0: exact); spectra use the weights as given'
+          default: 0.0
       additionalProperties: false
+      type: object
+      title: Network
       description: 'One of ``{num_nodes, edges}`` or ``{adjacency}``. W is the Laplacian (paper, Sec.
         II).
 
@@ -1804,87 +2185,18 @@ components:
         and the admissibility checks (sorted weights are split where the relative gap exceeds it, so chains
 
         of close weights join one class).'
-      properties:
-        num_nodes:
-          anyOf:
-          - maximum: 1000000
-            minimum: 1
-            type: integer
-          - type: 'null'
-          default: null
-          title: Num Nodes
-        edges:
-          anyOf:
-          - items:
-              items:
-                type: number
-              maxItems: 3
-              minItems: 2
-              type: array
-            maxItems: 5000000
-            type: array
-          - type: 'null'
-          default: null
-          title: Edges
-        adjacency:
-          anyOf:
-          - items:
-              items:
-                type: number
-              maxItems: 1000000
-              type: array
-            maxItems: 1000000
-            minItems: 1
-            type: array
-          - type: 'null'
-          default: null
-          title: Adjacency
-        require_connected:
-          default: false
-          description: refuse a disconnected network (the 422 names its components)
-          title: Require Connected
-          type: boolean
-        parallel_edges:
-          default: refuse
-          description: 'several edges for one pair: refuse (naming both), add their weights (parallel
-            lines under Laplacian coupling), or keep the largest'
-          enum:
-          - refuse
-          - sum
-          - max
-          title: Parallel Edges
-          type: string
-        self_loops:
-          default: refuse
-          description: 'self-loops (an [i, i, w] edge or a nonzero adjacency diagonal): refuse, or drop
-            them (a self-loop has no effect on a Laplacian)'
-          enum:
-          - refuse
-          - drop
-          title: Self Loops
-          type: string
-        weight_tolerance:
-          default: 0.0
-          description: 'relative tolerance under which weights count as equal in the symmetry search and
-            the admissibility checks (0: exact); spectra use the weights as given'
-          exclusiveMaximum: 1.0
-          minimum: 0.0
-          title: Weight Tolerance
-          type: number
-      title: Network
-      type: object
     OrbitsPattern:
-      additionalProperties: false
-      description: Orbits of the full automorphism group of the weighted network.
       properties:
         kind:
+          type: string
           const: orbits
           title: Kind
-          type: string
+      additionalProperties: false
+      type: object
       required:
       - kind
       title: OrbitsPattern
-      type: object
+      description: Orbits of the full automorphism group of the weighted network.
     PaperThresholds:
       properties:
         eta_induce:
@@ -2771,128 +3083,124 @@ components:
       description: '[min, max] over the seeds of each measured threshold (null: not reached within the
         sweep).'
     Stability:
-      additionalProperties: false
-      description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
-
-        (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq.
-        10).'
       properties:
         sigma_c:
           anyOf:
-          - exclusiveMinimum: 0.0
+          - type: number
             maximum: 1000000000000.0
-            type: number
+            exclusiveMinimum: 0.0
           - type: 'null'
-          default: null
           title: Sigma C
         intervals:
           anyOf:
           - items:
               items:
                 anyOf:
-                - maximum: 1000000000000.0
+                - type: number
+                  maximum: 1000000000000.0
                   minimum: 0.0
-                  type: number
                 - type: 'null'
+              type: array
               maxItems: 2
               minItems: 2
-              type: array
+            type: array
             maxItems: 1000
             minItems: 1
-            type: array
           - type: 'null'
-          default: null
           title: Intervals
         model:
           anyOf:
           - $ref: '#/components/schemas/Model'
           - type: 'null'
-          default: null
         coupling:
           anyOf:
           - items:
               items:
+                type: number
                 maximum: 1000000000000.0
                 minimum: -1000000000000.0
-                type: number
+              type: array
               maxItems: 32
               minItems: 1
-              type: array
+            type: array
             maxItems: 32
             minItems: 1
-            type: array
           - type: 'null'
-          default: null
           title: Coupling
-      title: Stability
-      type: object
-    SubgroupPattern:
       additionalProperties: false
+      type: object
+      title: Stability
+      description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
+
+        (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq.
+        10).'
+    SubgroupPattern:
+      properties:
+        kind:
+          type: string
+          const: subgroup
+          title: Kind
+        generators:
+          items:
+            anyOf:
+            - items:
+                type: integer
+                exclusiveMaximum: 1000000.0
+                minimum: 0.0
+              type: array
+              maxItems: 1000000
+              minItems: 1
+            - items:
+                items:
+                  type: integer
+                  exclusiveMaximum: 1000000.0
+                  minimum: 0.0
+                type: array
+                maxItems: 1000000
+                minItems: 1
+              type: array
+              maxItems: 1000000
+              minItems: 1
+          type: array
+          maxItems: 5000000
+          minItems: 1
+          title: Generators
+      additionalProperties: false
+      type: object
+      required:
+      - kind
+      - generators
+      title: SubgroupPattern
       description: 'Orbits of the group generated by ``generators``. Each generator is an image list (``g[i]``
         is the
 
         image of node i) or a list of disjoint cycles (``[[0, 5], [1, 4]]``), the form of
 
         ``Analysis.symmetry.generators``: an analysis''s generators can be sent back as they are.'
-      properties:
-        kind:
-          const: subgroup
-          title: Kind
-          type: string
-        generators:
-          items:
-            anyOf:
-            - items:
-                exclusiveMaximum: 1000000
-                minimum: 0
-                type: integer
-              maxItems: 1000000
-              minItems: 1
-              type: array
-            - items:
-                items:
-                  exclusiveMaximum: 1000000
-                  minimum: 0
-                  type: integer
-                maxItems: 1000000
-                minItems: 1
-                type: array
-              maxItems: 1000000
-              minItems: 1
-              type: array
-          maxItems: 5000000
-          minItems: 1
-          title: Generators
-          type: array
-      required:
-      - kind
-      - generators
-      title: SubgroupPattern
-      type: object
     Sweep:
-      additionalProperties: false
-      description: Sweep one parameter; each value is one time-averaged ``point`` event.
       properties:
         parameter:
+          type: string
           enum:
           - eta
           - epsilon
           title: Parameter
-          type: string
         values:
           items:
+            type: number
             maximum: 1000000000000.0
             minimum: 0.0
-            type: number
+          type: array
           maxItems: 5000000
           minItems: 1
           title: Values
-          type: array
+      additionalProperties: false
+      type: object
       required:
       - parameter
       - values
       title: Sweep
-      type: object
+      description: Sweep one parameter; each value is one time-averaged ``point`` event.
     Symmetry:
       properties:
         group_order:

@@ -36,7 +36,8 @@ from engine.errors import InvalidInput
 
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
-           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost"]
+           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost",
+           "design_work", "MAX_DESIGN_WORK", "EXACT_GROUP_CLUSTERS", "BISECTION_SOLVES", "SOLVE_FLOOR"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
@@ -47,6 +48,15 @@ SECONDS_PER_TANGENT_STEP = 3.3e-9
 # assumes at most MSF_SIGN_CHANGES sign changes, so that an MSF is priced before its sign changes are known.
 MSF_REFINE_POINTS = 16
 MSF_SIGN_CHANGES = 4
+# The fewest controllers (engine.minimal_pinning): groups of intertwined clusters with at most
+# EXACT_GROUP_CLUSTERS clusters are searched over all their subsets (2^K - 1), larger ones greedily (K^2
+# subsets); a subset costs one bisection of at most BISECTION_SOLVES dense eigen-solves per block, a solve of
+# k modes about max(k, SOLVE_FLOOR)^3 units (below SOLVE_FLOOR modes the call's overhead dominates).
+# MAX_DESIGN_WORK units take about 20 s on one core (measured by bench/bench_minimal_pinning.py).
+EXACT_GROUP_CLUSTERS = 12
+BISECTION_SOLVES = 80
+SOLVE_FLOOR = 10
+MAX_DESIGN_WORK = 1e10
 
 
 @dataclass(frozen=True)
@@ -200,3 +210,21 @@ def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
     node_steps = float(units) * (n_tr + n_me) * runs
     return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
                 node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
+
+
+def design_work(groups) -> float:
+    """The eigen-solve work of ``engine.minimal_pinning.minimal_pinning`` over the cluster-level ``groups``
+    (``engine.modes.transverse_blocks``), in units of ``max(k, SOLVE_FLOOR)^3`` per solve of ``k`` modes: per
+    group its subsets (``2^K - 1`` up to EXACT_GROUP_CLUSTERS clusters, ``K^2`` greedy trials above) x
+    BISECTION_SOLVES x the solve of its modes (the finest blocks partition them, so one solve of all of them
+    bounds theirs). A group of one cluster is eq. (29) on its eigenvalues: one unit. An upper bound: groups
+    stable without control cost nothing."""
+    total = 0.0
+    for g in groups:
+        k = len(g.clusters)
+        if k == 1:
+            total += 1.0
+            continue
+        subsets = (2.0 ** k - 1) if k <= EXACT_GROUP_CLUSTERS else float(k * k)
+        total += subsets * BISECTION_SOLVES * float(max(np.asarray(g.eigenvalues).size, SOLVE_FLOOR)) ** 3
+    return total

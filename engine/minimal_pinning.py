@@ -44,7 +44,7 @@ every cluster through C and is not minimised here; ``engine.verification.linear_
 chosen pins.
 
 Cost: the exact search evaluates, per group, at most ``2^K`` subsets (``K`` its clusters) times its blocks'
-eigen-solves; :func:`design_work` counts them before the search (``engine.cost.design_cost``), the limit is
+eigen-solves; ``engine.cost.design_work`` counts them before the search, the limit is
 ``max_work`` (the service's ``MAX_DESIGN_WORK``). A grid is cheap: single-node clusters have no transverse
 block, and case2869pegase (2534 clusters, 212 groups of at most 3) is a few thousand small solves.
 """
@@ -57,6 +57,7 @@ import numpy as np
 
 from engine import _validate as check
 from engine.blocks import block_operators
+from engine.cost import BISECTION_SOLVES, EXACT_GROUP_CLUSTERS, design_work
 from engine.errors import InvalidInput
 from engine.modes import Modes, mode_spectra
 from engine.network import Network
@@ -66,12 +67,6 @@ from engine.thresholds import Stability
 
 __all__ = ["GroupDesign", "PinningDesign", "minimal_pinning", "design_work", "EXACT_GROUP_CLUSTERS",
            "BISECTION_SOLVES"]
-
-#: Groups of intertwined clusters with at most this many clusters are searched exhaustively (2^K subsets).
-EXACT_GROUP_CLUSTERS = 12
-#: Eigen-solves one mixed block's bisection takes at most (doubling, then halving to 1e-9 relative).
-BISECTION_SOLVES = 80
-
 
 @dataclass(frozen=True, eq=False)
 class GroupDesign:
@@ -118,22 +113,6 @@ class PinningDesign:
     epsilon: float
     eta_max: float
     reasons: dict = field(default_factory=dict)
-
-
-def design_work(pattern: Pattern, modes: Modes) -> float:
-    """The eigen-solve work of :func:`minimal_pinning` in units of ``k^3`` (``k`` a block's modes): per group,
-    its subsets (``2^K - 1`` up to :data:`EXACT_GROUP_CLUSTERS` clusters, ``K^2`` greedy steps above) times
-    the bisections of its blocks. An upper bound: groups stable without control cost nothing."""
-    total = 0.0
-    for g in modes.transverse_blocks:
-        k = len(g.clusters)
-        modes_in = float(np.asarray(g.eigenvalues).size)
-        if k == 1:
-            total += modes_in  # eq. (29) on each eigenvalue: no search
-            continue
-        subsets = (2.0 ** k - 1) if k <= EXACT_GROUP_CLUSTERS else float(k * k)
-        total += subsets * BISECTION_SOLVES * modes_in ** 3
-    return total
 
 
 def _stable_alone(eigenvalues, stability: Stability, epsilon: float) -> bool:
@@ -217,7 +196,9 @@ def minimal_pinning(network: Network, pattern: Pattern, stability: Stability, ep
                     *, modes: Modes | None = None, max_work: float | None = None) -> PinningDesign:
     """The fewest clusters to pin, each with its eta <= ``eta_max``, that make ``pattern`` stable at coupling
     ``epsilon`` by the partial-control prediction (module docstring: exact per group, hence overall, unless
-    a group is searched greedily or is too large to diagonalise).
+    a group is searched greedily or is too large to diagonalise). Raises InvalidInput on ``pattern`` when
+    ``max_work`` is given and :func:`engine.cost.design_work` exceeds it, on ``epsilon`` / ``eta_max`` when
+    they are not finite positive numbers.
 
     Parameters
     ----------
@@ -237,7 +218,7 @@ def minimal_pinning(network: Network, pattern: Pattern, stability: Stability, ep
     eta_max = check.positive("eta_max", eta_max)
     modes = modes or mode_spectra(network, pattern)
     if max_work is not None:
-        work = design_work(pattern, modes)
+        work = design_work(modes.transverse_blocks)
         if work > max_work:
             raise InvalidInput("pattern", f"the search for the fewest controllers costs {work:.3g} units of "
                                           f"eigen-solve work (groups of intertwined clusters x their subsets), "

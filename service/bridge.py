@@ -245,6 +245,68 @@ def thresholds(body, settings=None) -> bytes:
     return strict(wire.ThresholdsResult).model_validate(data).model_dump_json().encode()
 
 
+def control_design(body, settings=None) -> bytes:
+    """``POST /v1/control-designs``: the fewest clusters to pin (``engine.minimal_pinning``), with a ready
+    verification sweep of exactly those pins (a ``POST /v1/simulations`` body)."""
+    from engine.minimal_pinning import minimal_pinning
+    from engine.models import coupling_matrix as engine_coupling
+    from engine.modes import mode_spectra
+
+    req = _parse(wire.ControlDesignRequest, body)
+    if settings is not None:
+        limits.check_control_design(req, settings)
+    network = build_network(req.network)
+    pattern = build_pattern(network, req.pattern)
+    model = build_model(req.model)
+    engine_coupling(coupling_matrix(req.coupling), model.dim)
+    modes = mode_spectra(network, pattern)
+    if settings is not None:  # priced before the MSF
+        limits.check_design_cost(modes.transverse_blocks, settings)
+    if req.stability is not None:
+        stability, given = build_stability(req.stability), req.stability.model_dump(exclude_none=True)
+    else:  # the MSF of the same model and coupling (eq. 10)
+        stability, given = stability_from_msf(run_msf_engine(req.model, req.coupling)), None
+    design = minimal_pinning(network, pattern, stability, req.epsilon, req.eta_max, modes=modes)
+    data = {k: jsonable(getattr(design, k)) for k in ("pinned", "etas", "eta", "exact", "lower_bound",
+                                                       "num_clusters", "every_cluster_eta", "num_groups",
+                                                       "pinned_nodes", "epsilon", "eta_max", "reasons")}
+    data["num_controllers"] = None if design.pinned is None else len(design.pinned)
+    data["groups"] = [jsonable(g) for g in design.groups]
+    data["sigma_c"] = stability.sigma_c
+    data["verification"] = _verification(req, design, stability, given)
+    return strict(wire.ControlDesign).model_validate(data).model_dump_json().encode()
+
+
+def _verification(req: wire.ControlDesignRequest, design, stability, given) -> dict | None:
+    """The ``POST /v1/simulations`` body that verifies a design: an eta sweep of its pins only (values
+    ``wire.DESIGN_SWEEP_FRACTIONS`` of its eta, and eta_max), with the stability it was designed for, so that
+    the job's ``predicted`` carries the same pins' thresholds (engine.verification.linear_prediction). The
+    trajectory prediction is left out (``predict_trajectory: false``): at grid size it costs as much as the
+    sweep, and the sweep's measured locks are what verify the design. ``[]``: one uncontrolled run."""
+    if design.pinned is None:
+        return None
+    body = {"network": req.network.model_dump(mode="json", exclude_none=True),
+            "pattern": req.pattern.model_dump(mode="json", exclude_none=True),
+            "model": req.model.model_dump(mode="json", exclude_none=True), "coupling": req.coupling,
+            "epsilon": req.epsilon, "t_transient": req.t_transient, "t_measure": req.t_measure,
+            "stability": given if given is not None else (
+                {"sigma_c": stability.sigma_c} if stability.sigma_c is not None
+                else {"intervals": [list(iv) for iv in stability.intervals]}),
+            "predict_trajectory": False}
+    if req.seeds is not None:
+        body["seeds"] = list(req.seeds)
+    if design.pinned:
+        values = sorted({round(f * design.eta, 12) for f in wire.DESIGN_SWEEP_FRACTIONS
+                         if f * design.eta <= design.eta_max} | {design.eta_max})
+        body["control"] = {"eta": 0.0, "clusters": list(design.pinned)}
+        body["sweep"] = {"parameter": "eta", "values": values}
+    else:
+        body.pop("seeds", None)  # a single run takes one seed
+        if req.seeds is not None:
+            body["seed"] = req.seeds[0]
+    return wire.SimulationRequest.model_validate(body).model_dump(mode="json", exclude_none=True)
+
+
 def _parse(model, body):
     """Bodies come as JSON text from the API (parsed by pydantic's Rust core) or as dicts."""
     if isinstance(body, (bytes, str)):
@@ -410,4 +472,5 @@ def plan(body, settings=None) -> dict:
 
 
 FUNCTIONS = {"plan": plan, "analysis": analysis, "patterns": patterns, "msf": msf, "thresholds": thresholds,
+             "control_design": control_design,
              "models": lambda body, settings=None: models_catalogue()}

@@ -150,6 +150,34 @@ def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
         _msf_cost(req.model, 81, 100.0, 1000.0, s, loc + ["model"])
 
 
+def check_control_design(req: wire.ControlDesignRequest, s: Settings) -> None:
+    """Sizes of a control-design request, the price of the MSF that stands in for a stability it does not
+    give, and its verification sweep's seeds (before the engine builds its inputs)."""
+    loc = ["body"]
+    n = _network(req.network, s, s.max_nodes, loc + ["network"])
+    _pattern(req.pattern, n, s, loc + ["pattern"])
+    _model(req.model, s, loc + ["model"])
+    _stability(req.stability, s, loc + ["stability"])
+    if req.stability is None:  # bridge.control_design runs the MSF of model and coupling
+        _msf_cost(req.model, 81, 100.0, 1000.0, s, loc + ["model"])
+    if req.seeds is not None:
+        _seeds(len(req.seeds), s, loc + ["seeds"])
+
+
+def check_design_cost(groups, s: Settings) -> None:
+    """Price the search of ``engine.minimal_pinning`` over the pattern's cluster-level groups with
+    ``engine.cost.design_work`` (times COST_FACTOR) and refuse it beyond MAX_DESIGN_WORK, on ``pattern``."""
+    from engine import cost
+
+    work = cost.design_work(groups) * s.cost_factor
+    if work > s.max_design_work:
+        biggest = max((len(g.clusters) for g in groups), default=0)
+        raise LimitExceeded(["body", "pattern"], f"the search for the fewest controllers costs {work:.3g} units "
+                            f"(engine.cost.design_work: {len(groups)} groups of intertwined clusters, the largest "
+                            f"of {biggest} clusters, x their subsets x bisections) and exceeds the limit of "
+                            f"{s.max_design_work:.3g} {_setting('max_design_work')}")
+
+
 def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pattern, model, gamma,
                           eta_max: float, default: str = "") -> None:
     """Price ``engine.trajectory.trajectory_thresholds`` with ``engine.cost.thresholds_cost`` at this eta_max
