@@ -253,3 +253,10 @@ def thresholds_request(network: Any, model: Any, coupling: Any, epsilon: Any, *,
                        state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
     return validated(wire.ThresholdsRequest,
                      _dynamics_body(network, model, coupling, epsilon, pattern, stability, state, options))
+
+
+def control_design_request(network: Any, model: Any, coupling: Any, epsilon: Any, eta_max: Any, *, pattern: Any,
+                           stability: Any, state: Sequence[str] | None, **options: Any) -> dict[str, Any]:
+    body = _dynamics_body(network, model, coupling, epsilon, pattern, stability, state, options)
+    body["eta_max"] = jsonable(eta_max)
+    return validated(wire.ControlDesignRequest, body)

@@ -3,6 +3,7 @@
     syncpin analyze NETWORK [--pattern P] [--sigma-c X | --intervals LO:HI,...] [--epsilon E]
     syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] [--plot out.png] ...
     syncpin patterns NETWORK [--top 10] [--sigma-c X] [--epsilon E] [--cursor C] [--factor K]
+    syncpin design NETWORK --epsilon E --eta-max H [--sigma-c X] [--model lorenz --coupling 'x->y'] [--submit]
     syncpin msf --model lorenz --coupling 'x->y' [--from 0 --to 20 --num 41] [--plot msf.png]
     syncpin models
 
@@ -24,7 +25,9 @@ has 4 significant digits (3 in the error columns), plain for 1e-3 <= |x| < 1e5 a
 the workers finish them; ``verify`` prints them (table and ``--json``) in the sweep's order. The errors are
 time averages over the measuring window (``--t-measure``, after ``--t-transient``). The paper's errata and
 reference numbers are in docs/paper-notes.md.
-Exit status: 0 success, 1 job failed/cancelled, 2 invalid input, 3 service unreachable or error.
+``design`` prints the fewest clusters to pin with their eta (``--submit`` also queues the verification sweep
+and prints its job id); with no set within ``--eta-max`` it says why and exits 1.
+Exit status: 0 success, 1 job failed/cancelled (or no design), 2 invalid input, 3 service unreachable or error.
 """
 
 from __future__ import annotations
@@ -509,6 +512,46 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
     return EXIT_OK
 
 
+def format_design(d: wire.ControlDesign, base: int = 0, labels: Sequence[Any] | None = None) -> str:
+    """The fewest controllers as a few lines: the pinned clusters with their eta, exact or a bound, and the
+    groups that needed them."""
+    lines = []
+    if d.pinned is None:
+        return "no set of clusters within eta_max = " + format_number(d.eta_max) + ": " + d.reasons.get("pinned", "")
+    kind = "exact (the minimum)" if d.exact else f"an upper bound (at least {d.lower_bound}): {d.reasons.get('exact')}"
+    lines.append(f"{len(d.pinned)} of {d.num_clusters} clusters to pin at epsilon = {format_number(d.epsilon)}, "
+                 f"eta <= {format_number(d.eta_max)}; {kind}")
+    if not d.pinned:
+        lines.append("the pattern is stable without control")
+    else:
+        lines.append(f"common eta {format_number(d.eta)} (every cluster pinned, eq. 12: "
+                     f"{format_number(d.every_cluster_eta)}); {d.pinned_nodes} pinned nodes")
+        lines.append("cluster   eta")
+        for c, e in zip(d.pinned, d.etas or []):
+            lines.append(f"{cluster_label(c, base):9s} {format_number(e)}")
+    lines.append(f"{len(d.groups)} of {d.num_groups} groups of intertwined clusters unstable without control")
+    return "\n".join(lines)
+
+
+def cmd_design(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    inputs = _analysis_args(args)
+    if args.epsilon is None:
+        raise errors.InvalidInput("epsilon", "a control design needs --epsilon (the coupling strength)")
+    design = api.control_design(network=inputs["network"], pattern=inputs["pattern"], stability=inputs["stability"],
+                                model=parse_model(args.model, args.param), coupling=parse_coupling_arg(args.coupling),
+                                epsilon=args.epsilon, eta_max=args.eta_max, t_transient=args.t_transient,
+                                t_measure=args.t_measure)
+    job = api.verify_design(design) if args.submit and design.verification is not None else None
+    if args.json:
+        json.dump({"design": design.model_dump(mode="json"), "job": job.id if job else None}, out, indent=2)
+        out.write("\n")
+    else:
+        out.write(format_design(design, base=1 if args.one_based else 0) + "\n")
+        if job is not None:
+            out.write(f"verification sweep submitted: simulation {job.id}\n")
+    return EXIT_OK if design.pinned is not None else EXIT_JOB
+
+
 # ------------------------------------------------------------------------------------------------ main
 
 def build_parser() -> argparse.ArgumentParser:
@@ -584,6 +627,17 @@ def build_parser() -> argparse.ArgumentParser:
                     "matplotlib: pip install 'syncpin[plot]')")
     service_args(sp)
 
+    sp = sub.add_parser("design", help="the fewest clusters to pin (with their eta) that make the pattern stable")
+    network_args(sp)
+    sp.add_argument("--eta-max", type=float, required=True, help="the largest pinning strength allowed")
+    sp.add_argument("--model", default="lorenz", help="built-in model name or a JSON model")
+    sp.add_argument("--param", action="append", help="model parameter name=value (repeatable)")
+    sp.add_argument("--coupling", default="x->y", help="'x->y' (x drives y) or a JSON matrix Gamma")
+    sp.add_argument("--t-transient", type=float, help="of the verification sweep")
+    sp.add_argument("--t-measure", type=float, help="of the verification sweep")
+    sp.add_argument("--submit", action="store_true", help="also submit the verification sweep as a job")
+    service_args(sp)
+
     sp = sub.add_parser("verify", help="simulate a sweep and compare measured with predicted thresholds")
     network_args(sp)
     sp.add_argument("--sweep", choices=["eta", "epsilon"], default="eta")
@@ -622,6 +676,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
                 return cmd_msf(api, args, out)
             if args.command == "verify":
                 return cmd_verify(api, args, out, err)
+            if args.command == "design":
+                return cmd_design(api, args, out, err)
     except BrokenPipeError:
         # The reader went away (`syncpin ... | head`): not an error of ours; silence the flush at exit.
         try:

@@ -27,7 +27,7 @@ import httpx
 
 from . import wire
 from ._protocol import Call
-from ._requests import analysis_request, msf_request, patterns_request, simulation_request, thresholds_request
+from ._requests import analysis_request, control_design_request, msf_request, patterns_request, simulation_request, thresholds_request
 from ._transport import AsyncTransport, RetryPolicy, SyncTransport
 from .jobs import AsyncJob, Job
 
@@ -62,7 +62,8 @@ class BaseClient:
         self._catalogue: dict[str, list[str]] | None = None  # model name -> state names, from GET /v1/models
 
     #: the public methods, the same on both clients: ``name`` is made of the call builder ``_name``
-    CALLS = ("health", "ready", "models", "analyze", "patterns", "msf", "thresholds", "simulate", "simulations")
+    CALLS = ("health", "ready", "models", "analyze", "patterns", "msf", "thresholds", "control_design",
+             "verify_design", "simulate", "simulations")
 
     def __init_subclass__(cls, *, carry: Callable[..., Callable[..., Any]], **kwargs: Any) -> None:
         """Give the client class ``cls`` every method of :data:`CALLS`, carried out by ``carry``
@@ -152,6 +153,35 @@ class BaseClient:
                         eta_max=eta_max, t_transient=t_transient, t_measure=t_measure, seed=seed,
                         decay_rate=decay_rate, clusters=clusters, seeds=seeds, tolerance=tolerance,
                         run_transient=run_transient, run_measure=run_measure, lock_transient=lock_transient))
+
+    def _control_design(self, network: Any, model: Any, coupling: Any, epsilon: float, eta_max: float,
+                        pattern: Any = None, stability: Any = None, *, t_transient: float | None = None,
+                        t_measure: float | None = None, seeds: Sequence[int] | None = None,
+                        timeout: float | None = THRESHOLDS_TIMEOUT) -> Call[wire.ControlDesign]:
+        """``POST /v1/control-designs``: the fewest clusters to pin, each with its η ≤ ``eta_max``, that make
+        the pattern stable at ``epsilon`` by the partial-control prediction (eqs. 12, 29 on the finest blocks
+        of B − ηP). ``pinned`` and ``etas`` (``[]``: stable without control; None: no set within eta_max, see
+        ``reasons``), ``exact`` (else an upper bound, with ``lower_bound`` and ``reasons["exact"]``), and
+        ``verification``: a ready simulation body, an η sweep of exactly those pins (``t_transient``,
+        ``t_measure``, ``seeds`` are its own); submit it with :meth:`verify_design`. ``stability`` defaults to
+        the MSF of ``model`` and ``coupling`` (eq. 10)."""
+        return Call("POST", "/v1/control-designs", wire.ControlDesign.model_validate, idempotent=True,
+                    timeout=timeout, model=model, coupling=coupling,
+                    build=lambda state: control_design_request(
+                        network, model, coupling, epsilon, eta_max, pattern=pattern, stability=stability,
+                        state=state, t_transient=t_transient, t_measure=t_measure,
+                        seeds=None if seeds is None else list(seeds)))
+
+    def _verify_design(self, design: wire.ControlDesign) -> Call[Job]:
+        """``POST /v1/simulations`` of a design's ``verification`` sweep (:meth:`control_design`): a job
+        handle at once, as :meth:`simulate` gives; its ``result`` measures where the pinned clusters lock."""
+        if design.verification is None:
+            from .errors import InvalidInput
+
+            raise InvalidInput("design", "the design has no verification: " + design.reasons.get(
+                "pinned", "no set of clusters within eta_max"))
+        body = design.verification.model_dump(mode="json", exclude_none=True)
+        return Call("POST", "/v1/simulations", self._created_job, idempotent=False, build=lambda state: body)
 
     def _simulate(self, network: Any, model: Any, coupling: Any, epsilon: float, pattern: Any = None,
                   control: Any = None, sweep: Any = None, stability: Any = None, *,
