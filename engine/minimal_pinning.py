@@ -136,7 +136,7 @@ def _subset_eta(ops: list, subset: frozenset, target: float, eta_max: float) -> 
 
 
 def _group(network: Network, pattern: Pattern, g, stability: Stability, epsilon: float,
-           eta_max: float) -> GroupDesign | None:
+           eta_max: float, exact_limit: int) -> GroupDesign | None:
     """The design of one cluster-level group, or None when it is stable without control."""
     clusters = tuple(int(c) for c in g.clusters)
     if _stable_alone(g.eigenvalues, stability, epsilon):  # extreme eigenvalues suffice (engine.modes)
@@ -161,7 +161,7 @@ def _group(network: Network, pattern: Pattern, g, stability: Stability, epsilon:
                                f"above eta_max = {eta_max:g}")
         return GroupDesign(clusters, clusters, eta, exact, "enumeration" if exact else "every cluster", why)
     ops = list(block_operators(network, pattern, (g,)))
-    if len(clusters) <= EXACT_GROUP_CLUSTERS:
+    if len(clusters) <= exact_limit:
         for size in range(1, len(clusters) + 1):
             best = None
             for subset in combinations(clusters, size):
@@ -189,11 +189,12 @@ def _group(network: Network, pattern: Pattern, g, stability: Stability, epsilon:
             eta, improved = e, True
     return GroupDesign(clusters, tuple(sorted(chosen)), eta, False, "greedy",
                        f"a group of {len(clusters)} intertwined clusters, more than EXACT_GROUP_CLUSTERS = "
-                       f"{EXACT_GROUP_CLUSTERS}: searched greedily (no cluster can be dropped), an upper bound")
+                       f"{exact_limit}: searched greedily (no cluster can be dropped), an upper bound")
 
 
 def minimal_pinning(network: Network, pattern: Pattern, stability: Stability, epsilon: float, eta_max: float,
-                    *, modes: Modes | None = None, max_work: float | None = None) -> PinningDesign:
+                    *, modes: Modes | None = None, max_work: float | None = None,
+                    exact_limit: int = EXACT_GROUP_CLUSTERS) -> PinningDesign:
     """The fewest clusters to pin, each with its eta <= ``eta_max``, that make ``pattern`` stable at coupling
     ``epsilon`` by the partial-control prediction (module docstring: exact per group, hence overall, unless
     a group is searched greedily or is too large to diagonalise). Raises InvalidInput on ``pattern`` when
@@ -213,6 +214,9 @@ def minimal_pinning(network: Network, pattern: Pattern, stability: Stability, ep
         ``engine.modes.mode_spectra(network, pattern)``, when already computed (an analysis has it).
     max_work : float, optional
         Refuse, with an InvalidInput on ``pattern``, a search whose :func:`design_work` exceeds it.
+    exact_limit : int
+        Groups of more clusters than this are searched greedily (an upper bound); default
+        :data:`EXACT_GROUP_CLUSTERS`.
     """
     epsilon = check.positive("epsilon", epsilon)
     eta_max = check.positive("eta_max", eta_max)
@@ -226,7 +230,7 @@ def minimal_pinning(network: Network, pattern: Pattern, stability: Stability, ep
     stability.check_epsilon(epsilon)
     reasons: dict[str, str] = {}
     groups = [d for g in modes.transverse_blocks
-              if (d := _group(network, pattern, g, stability, epsilon, eta_max)) is not None]
+              if (d := _group(network, pattern, g, stability, epsilon, eta_max, exact_limit)) is not None]
     sigma_c = stability.sigma_c
     every = None
     if sigma_c is None:
