@@ -153,3 +153,22 @@ def test_a_diverged_value_is_a_point_and_the_job_succeeds(client):
     m = next(e.data for e in events if e.event == "result")["measured"]
     assert m["diverged"] == [45.0, 50.0] and m["tolerance"] == 0.05 and m["relative_tolerance"] is None
     assert m["by_seed"][0]["control_intervals"] == [[10.0, 30.0]]
+
+
+def _design(net, **kw):
+    return {"network": net, "model": LORENZ, "coupling": X_TO_Y, "epsilon": 1.0, "eta_max": 50.0,
+            "stability": {"sigma_c": 8.3}, **kw}
+
+
+def test_the_fewest_controllers_search_is_priced(client):
+    # A ladder of 2K rings: ring u and ring 2K-1-u form one orbit, and neighbouring orbits are linked by a
+    # matching (neither empty nor uniform): all K clusters are intertwined, one group of K clusters with
+    # K (2r - 1) transverse modes (engine.cost.design_work). K = 13, r = 10: 169 greedy trials x 80 solves x
+    # 247^3 = 2e11 units, over MAX_DESIGN_WORK (1e10). K = 4, r = 5: 15 subsets x 80 x 36^3 = 6e7, searched.
+    big = client.post("/v1/control-designs", json=_design(_rings(26, 10)))
+    msg = _refused(big, ["body", "pattern"], "MAX_DESIGN_WORK")
+    assert "the largest of 13 clusters" in msg
+    small = client.post("/v1/control-designs", json=_design(_rings(8, 5)))
+    assert small.status_code == 200, small.text
+    d = small.json()
+    assert d["num_groups"] == 1 and d["groups"][0]["clusters"] == [0, 1, 2, 3] and d["exact"] is True

@@ -60,6 +60,9 @@ BASES = [
     ("POST", "/v1/thresholds", {"network": RING, "pattern": PAIRS, "model": LORENZ, "coupling": GAMMA,
                                 "epsilon": 1.0, "stability": {"intervals": [[1.0, None]]}, "eta_max": 10.0, **FAST,
                                 "seed": 2}),
+    ("POST", "/v1/control-designs", {"network": RING, "pattern": PAIRS, "model": LORENZ, "coupling": GAMMA,
+                                     "epsilon": 1.0, "eta_max": 20.0, "stability": {"sigma_c": 8.0}, **FAST,
+                                     "seeds": [0, 1]}),
     ("POST", "/v1/simulations", {"network": RING, "pattern": PAIRS, "model": LORENZ, "coupling": GAMMA,
                                  "epsilon": 1.0, "control": {"eta": [1.0, 0.5]}, "stability": {"sigma_c": 8.0},
                                  **FAST, "dt": 0.01, "sample_every": 0.5, "seed": 3, "noise": 0.0,
@@ -286,7 +289,7 @@ def test_random_extremes_in_several_fields(service, data):
 
 ENDPOINT_MODELS = {"/v1/analyses": wire.AnalysisRequest, "/v1/patterns": wire.PatternsRequest,
                    "/v1/msf": wire.MSFRequest, "/v1/thresholds": wire.ThresholdsRequest,
-                   "/v1/simulations": wire.SimulationRequest}
+                   "/v1/simulations": wire.SimulationRequest, "/v1/control-designs": wire.ControlDesignRequest}
 
 
 def schema_numbers(schema: dict, defs: dict, path=()):
