@@ -52,11 +52,13 @@ MSF_SIGN_CHANGES = 4
 # EXACT_GROUP_CLUSTERS clusters are searched over all their subsets (2^K - 1), larger ones greedily (K^2
 # subsets); a subset costs one bisection of at most BISECTION_SOLVES dense eigen-solves per block, a solve of
 # k modes about max(k, SOLVE_FLOOR)^3 units (below SOLVE_FLOOR modes the call's overhead dominates).
-# MAX_DESIGN_WORK units take about 20 s on one core (measured by bench/bench_minimal_pinning.py).
+# The units bound the work from above (the finest blocks are smaller than their group, bisections stop
+# early): bench/bench_minimal_pinning.py measured 0.005-0.13 s per 1e9 units on one core for groups of 4 to
+# 13 clusters, so MAX_DESIGN_WORK is at most about 13 s, within the service's DESIGN_TIMEOUT (60 s).
 EXACT_GROUP_CLUSTERS = 12
 BISECTION_SOLVES = 80
 SOLVE_FLOOR = 10
-MAX_DESIGN_WORK = 1e10
+MAX_DESIGN_WORK = 1e11
 
 
 @dataclass(frozen=True)

@@ -161,6 +161,11 @@ def _group(network: Network, pattern: Pattern, g, stability: Stability, epsilon:
                                f"above eta_max = {eta_max:g}")
         return GroupDesign(clusters, clusters, eta, exact, "enumeration" if exact else "every cluster", why)
     ops = list(block_operators(network, pattern, (g,)))
+    # Pinning more clusters only lowers every block's spectrum (B - eta P decreases with P in the Loewner
+    # order), so when every cluster of the group pinned does not suffice, no subset does.
+    if _subset_eta(ops, frozenset(clusters), target, eta_max) is None:
+        return GroupDesign(clusters, None, None, True, "enumeration" if len(clusters) <= exact_limit else "greedy",
+                           f"even every cluster of {list(clusters)} pinned needs eta above eta_max = {eta_max:g}")
     if len(clusters) <= exact_limit:
         for size in range(1, len(clusters) + 1):
             best = None
@@ -175,9 +180,6 @@ def _group(network: Network, pattern: Pattern, g, stability: Stability, epsilon:
                            f"eta_max = {eta_max:g}")
     chosen = set(clusters)
     eta = _subset_eta(ops, frozenset(chosen), target, eta_max)
-    if eta is None:
-        return GroupDesign(clusters, None, None, True, "greedy",
-                           f"even every cluster of {list(clusters)} pinned needs eta above eta_max = {eta_max:g}")
     improved = True
     while improved:
         improved = False

@@ -71,9 +71,9 @@ class Settings(BaseSettings):
     max_msf_seconds: float = Field(30.0, gt=0, description="estimated single-core seconds of one master stability "
                                    "function (engine.cost.msf_cost, times COST_FACTOR)")
     max_expression_chars: int = Field(2_000, ge=1)
-    max_design_work: float = Field(1e10, gt=0, description="eigen-solve work of one POST /v1/control-designs "
+    max_design_work: float = Field(1e11, gt=0, description="eigen-solve work of one POST /v1/control-designs "
                                    "search (engine.cost.design_work: groups of intertwined clusters x their "
-                                   "subsets x bisections; engine.cost.MAX_DESIGN_WORK, about 20 s of one core)")
+                                   "subsets x bisections; engine.cost.MAX_DESIGN_WORK, at most about 13 s of one core)")
     design_timeout: float = Field(60.0, gt=0, description="POST /v1/control-designs: the MSF, the spectra "
                                   "and the search")
     max_pattern_entries: int = Field(20_000, ge=1, description="patterns on one page of POST /v1/patterns "

@@ -164,7 +164,7 @@ def test_the_fewest_controllers_search_is_priced(client):
     # A ladder of 2K rings: ring u and ring 2K-1-u form one orbit, and neighbouring orbits are linked by a
     # matching (neither empty nor uniform): all K clusters are intertwined, one group of K clusters with
     # K (2r - 1) transverse modes (engine.cost.design_work). K = 13, r = 10: 169 greedy trials x 80 solves x
-    # 247^3 = 2e11 units, over MAX_DESIGN_WORK (1e10). K = 4, r = 5: 15 subsets x 80 x 36^3 = 6e7, searched.
+    # 247^3 = 2e11 units, over MAX_DESIGN_WORK (1e11). K = 4, r = 5: 15 subsets x 80 x 36^3 = 6e7, searched.
     big = client.post("/v1/control-designs", json=_design(_rings(26, 10)))
     msg = _refused(big, ["body", "pattern"], "MAX_DESIGN_WORK")
     assert "the largest of 13 clusters" in msg
