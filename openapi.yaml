@@ -1355,7 +1355,10 @@ components:
 
         ``lower_bound`` below it and ``reasons.exact`` why. ``verification``: a ready ``POST /v1/simulations``
 
-        body, an eta sweep of exactly these pins (``control.clusters``), to submit as a job.'
+        body, an eta sweep of exactly these pins (``control.clusters``), to submit as a job; priced now
+        as that
+
+        submission will price it (``reasons.verification`` says when it would be a 422, and why).'
     ControlDesignRequest:
       additionalProperties: false
       description: 'Body of ``POST /v1/control-designs``: the fewest clusters to pin, each with its eta

@@ -248,6 +248,7 @@ def thresholds(body, settings=None) -> bytes:
 def control_design(body, settings=None) -> bytes:
     """``POST /v1/control-designs``: the fewest clusters to pin (``engine.minimal_pinning``), with a ready
     verification sweep of exactly those pins (a ``POST /v1/simulations`` body)."""
+    from engine.errors import InvalidInput
     from engine.minimal_pinning import minimal_pinning
     from engine.models import coupling_matrix as engine_coupling
     from engine.modes import mode_spectra
@@ -274,6 +275,15 @@ def control_design(body, settings=None) -> bytes:
     data["groups"] = [jsonable(g) for g in design.groups]
     data["sigma_c"] = stability.sigma_c
     data["verification"] = _verification(req, design, stability, given)
+    if settings is not None and data["verification"] is not None:
+        # Priced as POST /v1/simulations will price it: the answer says now when that would be a 422.
+        try:
+            limits.check_simulation_cost(wire.SimulationRequest.model_validate(data["verification"]), settings,
+                                         network, pattern, model, coupling_matrix(req.coupling))
+        except (limits.LimitExceeded, InvalidInput) as exc:
+            why = exc.msg if isinstance(exc, limits.LimitExceeded) else f"{exc.field}: {exc.reason}"
+            data["reasons"]["verification"] = (f"submitted as it is, the sweep would be refused: {why}; "
+                                               "shorten t_transient / t_measure in the design request")
     return strict(wire.ControlDesign).model_validate(data).model_dump_json().encode()
 
 

@@ -172,3 +172,12 @@ def test_the_fewest_controllers_search_is_priced(client):
     assert small.status_code == 200, small.text
     d = small.json()
     assert d["num_groups"] == 1 and d["groups"][0]["clusters"] == [0, 1, 2, 3] and d["exact"] is True
+    assert "verification" not in d["reasons"]
+    # the design is given; its verification sweep, which POST /v1/simulations would refuse, says so now
+    long = client.post("/v1/control-designs", json=_design(_rings(8, 5), t_measure=1e8)).json()
+    assert long["pinned"] == d["pinned"] and "MAX_STEPS" in long["reasons"]["verification"]
+    refused = client.post("/v1/simulations", json=long["verification"])
+    assert refused.status_code == 422 and "MAX_STEPS" in refused.text
+    ok = client.post("/v1/simulations", json=d["verification"])  # as the answer gives it, nulls included
+    assert ok.status_code == 202, ok.text
+    client.delete(f"/v1/simulations/{ok.json()['id']}")

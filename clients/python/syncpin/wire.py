@@ -831,7 +831,8 @@ class ControlDesign(_Response):
     group's threshold; any common eta >= ``eta`` works for all); ``[]``: stable without control; null: no set
     within eta_max (``reasons.pinned``). ``exact``: the count is the minimum; else it is an upper bound,
     ``lower_bound`` below it and ``reasons.exact`` why. ``verification``: a ready ``POST /v1/simulations``
-    body, an eta sweep of exactly these pins (``control.clusters``), to submit as a job."""
+    body, an eta sweep of exactly these pins (``control.clusters``), to submit as a job; priced now as that
+    submission will price it (``reasons.verification`` says when it would be a 422, and why)."""
 
     pinned: list[int] | None = None
     etas: list[float] | None = None
