@@ -53,8 +53,8 @@ MSF_SIGN_CHANGES = 4
 # subsets); a subset costs one bisection of at most BISECTION_SOLVES dense eigen-solves per block, a solve of
 # k modes about max(k, SOLVE_FLOOR)^3 units (below SOLVE_FLOOR modes the call's overhead dominates).
 # The units bound the work from above (the finest blocks are smaller than their group, bisections stop
-# early): bench/bench_minimal_pinning.py measured 0.005-0.13 s per 1e9 units on one core for groups of 4 to
-# 13 clusters, so MAX_DESIGN_WORK is at most about 13 s, within the service's DESIGN_TIMEOUT (60 s).
+# early): bench/bench_minimal_pinning.py measured 0.006-0.13 s per 1e9 units on one core for groups of 4 to
+# 13 clusters (docs/benchmarks.md), so MAX_DESIGN_WORK is at most about 13 s, within DESIGN_TIMEOUT (60 s).
 EXACT_GROUP_CLUSTERS = 12
 BISECTION_SOLVES = 80
 SOLVE_FLOOR = 10
