@@ -1711,7 +1711,10 @@ components:
         pins. ``method``: ``enumeration`` (every subset, exact), ``greedy`` (an upper bound: a group of
         more than
 
-        EXACT_GROUP_CLUSTERS clusters) or ``every cluster`` (too large to diagonalise: an upper bound).'
+        EXACT_GROUP_CLUSTERS clusters), ``every cluster`` (too large to diagonalise: an upper bound) or
+        ``none``
+
+        (a bounded MSF: no thresholds).'
     HTTPValidationError:
       properties:
         detail:

@@ -33,6 +33,10 @@ eta first): the set works, its size is an **upper bound** and the design says so
 So does a group too large to diagonalise (``engine.modes.DENSE_BLOCK_LIMIT``): every cluster of it is pinned,
 with eq. (29) on its known extreme eigenvalue.
 
+One common eta per group loses nothing: gains ``g_l <= eta_max`` of their own give ``B_b - G_b >= B_b -
+eta_max P_b`` (Loewner order), so a set that works with gains of its own works with the common eta_max, and
+the smallest count is the same either way.
+
 The etas: each pinned cluster gets its group's threshold (groups decouple, so each may have its own); since
 every block's top eigenvalue decreases with eta, any common eta at least ``eta`` (the largest) works too,
 which is what the verification sweep (``control: {clusters, eta}``) sweeps.

@@ -815,7 +815,8 @@ class ControlDesignRequest(_Request):
 class GroupDesign(_Response):
     """One group of intertwined clusters (a cluster-level block of B) unstable without control: its fewest
     pins. ``method``: ``enumeration`` (every subset, exact), ``greedy`` (an upper bound: a group of more than
-    EXACT_GROUP_CLUSTERS clusters) or ``every cluster`` (too large to diagonalise: an upper bound)."""
+    EXACT_GROUP_CLUSTERS clusters), ``every cluster`` (too large to diagonalise: an upper bound) or ``none``
+    (a bounded MSF: no thresholds)."""
 
     clusters: list[int]
     pinned: list[int] | None = Field(default=None, description="null: no set within eta_max (see reason)")
