@@ -18,7 +18,8 @@ the negative real axis (2.78) with a margin; model.dt bounds the node's own dyna
 controller, one draw shared by all lanes of a sweep) and per-node parameter mismatch
 (p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C.
 
-Observables (the wire's, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
+Observables (the wire's, Sec. IV.B; on a periodic component, an angle of ``engine.models``, every
+difference below is the wrapped one in (-pi, pi], see ``engine.kernels.runtime.accumulate_errors``): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
 trivial clusters), controller errors d~x_l = sum_{i in V_l} <|x_i - x_l'|> / n_l, network error
 d^x_net = sum_i <|x_i - xbar|> / N, on state component ``observable`` (default 0: x), time-averaged over
 ``t_measure`` after ``t_transient``. Beside them each run measures the attractor's scale: the mean absolute
@@ -289,14 +290,35 @@ def _check_stop(should_stop, cancel_event):
         raise Cancelled()
 
 
-def mean_difference(samples: np.ndarray) -> float:
-    """Gini's mean difference E|X - Y| of a sample (X, Y two independent draws), in O(n log n)."""
+def mean_difference(samples: np.ndarray, period: float = 0.0) -> float:
+    """Gini's mean difference E|X - Y| of a sample (X, Y two independent draws), in O(n log n).
+
+    ``period`` > 0 (a periodic component): the distance is the wrapped one, |wrap(X - Y)| in [0, period/2]
+    (on the circle: min(|X - Y|, period - |X - Y|) of the values reduced modulo ``period``); uniform phases
+    give period/4 (pi/2 for an angle)."""
     z = np.sort(np.asarray(samples, dtype=np.float64).ravel())
     n = z.size
     if n < 2:
         return 0.0
+    if period:
+        return _circular_mean_difference(np.sort(np.mod(z, period)), period)
     w = 2.0 * np.arange(1, n + 1) - n - 1
     return float(2.0 * np.dot(w, z) / (n * (n - 1.0)))
+
+
+def _circular_mean_difference(z: np.ndarray, period: float) -> float:
+    """Mean of min(|z_a - z_b|, period - |z_a - z_b|) over the pairs a < b of sorted values in [0, period)."""
+    n = z.size
+    csum = np.concatenate([[0.0], np.cumsum(z)])
+    # for each a, the later points b within half a period (z_b - z_a <= period/2) are at z_b - z_a, the
+    # rest at period - (z_b - z_a)
+    k = np.arange(n)
+    hi = np.searchsorted(z, z + 0.5 * period, side="right")  # b in (a, hi): near
+    near = hi - k - 1
+    near_sum = (csum[hi] - csum[k + 1]) - near * z
+    far = n - hi
+    far_sum = far * (period + z) - (csum[n] - csum[hi])
+    return float((near_sum.sum() + far_sum.sum()) / (n * (n - 1.0) / 2.0))
 
 
 # --- the lane runner --------------------------------------------------------------------------------
@@ -355,6 +377,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
     ERR_now = np.zeros((2 * M + 1, nl0))
     count = np.zeros(1, dtype=np.int64)
     obs = observable
+    period = float(model.period(obs))  # an angle's differences wrap (engine.models, periodic components)
     measure_every = 1 if model.discrete else max(1, int(round(0.05 / dt)))
     samples_t, samples = [], []
     final = np.full((n, d, nl0), np.nan)
@@ -370,7 +393,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         if ln.alive[:1].tolist() != [0]:
             return  # lane 0 diverged: its time series ends there
         ERR_now[:] = 0.0
-        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR_now, SCR)
+        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR_now, SCR, period)
         e = ERR_now[:, 0].copy()
         samples_t.append(step * dt)
         samples.append(e)
@@ -396,7 +419,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         t0 = time.perf_counter()
         measurement = kernels.Measurement(
             every=measure_every, step0=step - n_tr, observable=obs, cl_ptr=su.cl_ptr, cl_idx=su.cl_idx,
-            n_nodes=su.n_nodes, n_ctrl=su.n_ctrl, errors=ln.ERR, count=count) if measuring else kernels.unmeasured()
+            n_nodes=su.n_nodes, n_ctrl=su.n_ctrl, errors=ln.ERR, count=count,
+            period=period) if measuring else kernels.unmeasured()
         status = kernels.run_network(su.mod, system, ln.kernel, measurement, dt=dt, n_steps=k, noise=noise)
         wall = time.perf_counter() - t0
         if status != 0:
@@ -438,7 +462,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         elif wall > _POLL_WALL:
             chunk = max(1, chunk // 2)
     if ln.alive.size and count[0] == 0:  # measuring shorter than one measuring interval: use the final state
-        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ln.ERR, SCR)
+        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ln.ERR, SCR, period)
         count[0] = 1
     avg = np.full((2 * M + 1, nl0), np.nan)
     if ln.alive.size:
@@ -446,7 +470,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         final[:, :, ln.alive] = ln.X
     scale = np.full(nl0, np.nan)
     for j in ln.alive:
-        scale[j] = mean_difference(scale_buf[:, :, j])
+        scale[j] = mean_difference(scale_buf[:, :, j], period)
     return avg, (np.array(samples_t), np.array(samples).reshape(-1, 2 * M + 1)), dt, final, scale, diverged_at
 
 

@@ -99,7 +99,7 @@ from engine.control import control_matrix
 from engine.partial_control import pinning
 from engine.errors import InvalidInput
 from engine.modes import transverse_blocks
-from engine.models import NodeModel
+from engine.models import NodeModel, wrap
 from engine.models import coupling_matrix
 from engine.network import Network
 from engine.patterns import Pattern
@@ -435,6 +435,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
     per_batch = max(1, (total_intervals - first_measured) // BATCHES)
     diverged = np.zeros(nl, dtype=bool)
     m, obs = su.num_clusters, OBSERVABLE
+    period = model.period(obs)  # an angle's distances wrap into (-pi, pi] (engine.models, periodic)
     q_sum = np.zeros((m, nl))
     b_sum = np.zeros((su.burst.size, nl))
     scale_every = max(1, (total_intervals - first_measured) // 64)
@@ -470,8 +471,8 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
             if groups:
                 b = min(BATCHES - 1, (interval - first_measured) // per_batch)
                 logs[b] += np.log(norm / delta)
-            q_sum += np.abs(X[m:2 * m, obs, :] - X[:m, obs, :])
-            b_sum += np.abs(X[su.burst, obs, :] - X[su.burst_base, obs, :])
+            q_sum += np.abs(wrap(X[m:2 * m, obs, :] - X[:m, obs, :], period))
+            b_sum += np.abs(wrap(X[su.burst, obs, :] - X[su.burst_base, obs, :], period))
             if (interval - first_measured) % scale_every == 0:
                 scale_buf.append(X[:m, obs, :].copy())
                 y_buf.append(X[m:2 * m, obs, :].copy())
@@ -489,7 +490,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
 
     def relative(sums, buf):  # (L,): the largest row's time average over the scale of the rows in ``buf``
         samples = np.asarray(buf)  # (instants, m, L)
-        scale = np.array([mean_difference(samples[:, :, j]) for j in range(nl)])
+        scale = np.array([mean_difference(samples[:, :, j], period) for j in range(nl)])
         with np.errstate(divide="ignore", invalid="ignore"):
             out = (sums / max(1, total_intervals - first_measured)).max(axis=0, initial=0.0) / scale
         out[diverged | ~np.isfinite(out)] = np.inf

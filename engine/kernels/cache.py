@@ -174,7 +174,7 @@ def warm(mod, parts=PARTS) -> None:
         runtime.finite_lane0(X)
         # one cluster of one node: an empty cluster would divide by zero, which numba's python error model
         # raises or not depending on how LLVM placed the division (a warm-up that failed in some processes)
-        runtime.accumulate_errors(X, 0, np.array([0, 1], i8), np.zeros(1, i8), 1, 0, np.zeros((3, 1)), one)
+        runtime.accumulate_errors(X, 0, np.array([0, 1], i8), np.zeros(1, i8), 1, 0, np.zeros((3, 1)), one, 0.0)
         runtime.seed_rng(0)
 
 

@@ -278,7 +278,8 @@ def net_run(system, lanes, measurement, dt, n_steps, noise):
         # average do not depend on how the run was cut into calls
         if measurement.every > 0 and (measurement.step0 + step + 1) % measurement.every == 0:
             accumulate_errors(X, measurement.observable, measurement.cl_ptr, measurement.cl_idx,
-                              measurement.n_nodes, measurement.n_ctrl, measurement.errors, SCR)
+                              measurement.n_nodes, measurement.n_ctrl, measurement.errors, SCR,
+                              measurement.period)
             measurement.count[0] += 1
         if (step + 1) % 64 == 0 or step == n_steps - 1:
             if not finite_lane0(X):

@@ -26,6 +26,7 @@ own cache of a kernel would not notice a change here.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -74,12 +75,15 @@ class Measurement(NamedTuple):
     n_ctrl: int  # M when the controllers are integrated, else 0 (no controller errors)
     errors: np.ndarray  # float64 (2M + 1, L): the sums of the errors, added to in place
     count: np.ndarray  # int64 (1,): how many times the errors were added, incremented in place
+    # float: the period of the observed component, 2 pi for an angle (engine.models' ``periodic``), whose
+    # differences are then wrapped into (-period/2, period/2]; 0.0: not periodic
+    period: float = 0.0
 
 
 def unmeasured() -> Measurement:
     """A :class:`Measurement` that measures nothing (``every`` = 0), of the types a measured run uses."""
     return Measurement(every=0, step0=0, observable=0, cl_ptr=np.zeros(2, np.int64), cl_idx=np.zeros(1, np.int64),
-                       n_nodes=1, n_ctrl=0, errors=np.zeros((1, 1)), count=np.zeros(1, np.int64))
+                       n_nodes=1, n_ctrl=0, errors=np.zeros((1, 1)), count=np.zeros(1, np.int64), period=0.0)
 
 
 def run_network(kernel, system: System, lanes: Lanes, measurement: Measurement, *, dt: float, n_steps: int,
@@ -110,13 +114,53 @@ def finite_lane0(X):
     return np.isfinite(s)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def wrapped(d, period):
+    # d mapped into (-period/2, period/2]; period 0: d (a component that is not periodic)
+    if period == 0.0:
+        return d
+    return d - period * math.ceil((d - 0.5 * period) / period)
+
+
+@njit(cache=True, nogil=True, boundscheck=False, inline="always")
+def group_mean(X, obs, cl_idx, s0, s1, period, SCR):
+    # SCR[l] = the mean of component obs over the nodes cl_idx[s0:s1] (s0 = -1: nodes 0..s1-1), in lane l;
+    # periodic: about the group's first node, x_r + mean wrap(x_i - x_r) (accumulate_errors)
+    nl = X.shape[2]
+    lo = 0 if s0 < 0 else s0
+    inv = 1.0 / (s1 - lo)
+    r = 0 if s0 < 0 else cl_idx[s0]
+    for l in range(nl):
+        SCR[l] = 0.0
+    for q in range(lo, s1):
+        i = q if s0 < 0 else cl_idx[q]
+        if period == 0.0:  # the plain sum, bit for bit as before periodic components existed
+            for l in range(nl):
+                SCR[l] += X[i, obs, l]
+        else:
+            for l in range(nl):
+                SCR[l] += wrapped(X[i, obs, l] - X[r, obs, l], period)
+    if period == 0.0:
+        for l in range(nl):
+            SCR[l] *= inv
+    else:
+        for l in range(nl):
+            SCR[l] = X[r, obs, l] + SCR[l] * inv
+
+
 @njit(cache=True, nogil=True, boundscheck=False)
-def accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR):
+def accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR, period=0.0):
     """Add the instantaneous errors (cluster, controller, network; syncpin.wire) to ERR[2M+1, L] (Sec. IV.B's definitions).
 
     Row m < M: cluster error sum_{i in V_m} |x_i - xbar_m| / n_m (0 for a trivial cluster);
     row M + m: controller error sum_{i in V_m} |x_i - x_m'| / n_m (0 without controllers);
     row 2M: network error sum_i |x_i - xbar| / N. All on state component ``obs``; SCR[L] is scratch.
+
+    ``period`` > 0 (a periodic component, an angle): every difference is wrapped into (-period/2, period/2],
+    and the mean xbar of a group is taken about its first node r, xbar = x_r + mean_i wrap(x_i - x_r), so that
+    a group synchronised across the wrap (theta = pi - 0.01 and -pi + 0.01) has the errors of the same group
+    away from it (0.01 and 0.01 about pi: the pair's distance 0.02). Exact for a group within half a period
+    of its first node, which every nearly synchronised group is.
     """
     M = cl_ptr.shape[0] - 1
     nl = X.shape[2]
@@ -128,32 +172,19 @@ def accumulate_errors(X, obs, cl_ptr, cl_idx, n_nodes, n_ctrl, ERR, SCR):
             continue
         inv = 1.0 / nm
         if nm > 1:
-            for l in range(nl):
-                SCR[l] = 0.0
+            group_mean(X, obs, cl_idx, s0, s1, period, SCR)
             for q in range(s0, s1):
                 i = cl_idx[q]
                 for l in range(nl):
-                    SCR[l] += X[i, obs, l]
-            for l in range(nl):
-                SCR[l] *= inv
-            for q in range(s0, s1):
-                i = cl_idx[q]
-                for l in range(nl):
-                    ERR[m, l] += abs(X[i, obs, l] - SCR[l]) * inv
+                    ERR[m, l] += abs(wrapped(X[i, obs, l] - SCR[l], period)) * inv
         if n_ctrl > 0:
             c = n_nodes + m
             for q in range(s0, s1):
                 i = cl_idx[q]
                 for l in range(nl):
-                    ERR[M + m, l] += abs(X[i, obs, l] - X[c, obs, l]) * inv
-    for l in range(nl):
-        SCR[l] = 0.0
-    for i in range(n_nodes):
-        for l in range(nl):
-            SCR[l] += X[i, obs, l]
+                    ERR[M + m, l] += abs(wrapped(X[i, obs, l] - X[c, obs, l], period)) * inv
+    group_mean(X, obs, cl_idx, -1, n_nodes, period, SCR)
     invn = 1.0 / n_nodes
-    for l in range(nl):
-        SCR[l] *= invn
     for i in range(n_nodes):
         for l in range(nl):
-            ERR[2 * M, l] += abs(X[i, obs, l] - SCR[l]) * invn
+            ERR[2 * M, l] += abs(wrapped(X[i, obs, l] - SCR[l], period)) * invn
