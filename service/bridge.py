@@ -352,6 +352,8 @@ def models_catalogue() -> dict:
             "rhs": dict(m.get("rhs") or {}),
             "discrete": bool(m.get("discrete", False)),
             "description": str(m.get("description") or ""),
+            "periodic": list(m.get("periodic") or ()),
+            "default_coupling": m.get("default_coupling"),
         })
     return strict(wire.ModelsResponse).model_validate({"models": out}).model_dump(mode="json")
 

@@ -16,7 +16,8 @@ def build_model(model: wire.Model, field: str = "model"):
     from engine.errors import InvalidInput
 
     if model.name == "custom":
-        m = models.custom_model(list(model.state), dict(model.params), dict(model.rhs), model.discrete)
+        m = models.custom_model(list(model.state), dict(model.params), dict(model.rhs), model.discrete,
+                                periodic=None if model.periodic is None else list(model.periodic))
         try:  # before anything compiles: the size of the code the kernels would be generated from
             kernels.check_source_size(m, field=f"{field}.rhs")
         except InvalidInput as exc:

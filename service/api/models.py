@@ -13,7 +13,8 @@ router = APIRouter(tags=["models"], dependencies=[REQUIRE_KEY], responses=UNAUTH
 
 @router.get("/v1/models", response_model=strict(wire.ModelsResponse), responses=BUSY)
 async def list_models(rt: RuntimeDep, pool: PoolDep, settings: SettingsDep):
-    """The built-in node models with their state variables, parameters and defaults."""
+    """The built-in node models with their state variables, parameters and defaults, periodic components
+    (angles, whose distances wrap) and default coupling (used when a request omits `coupling`)."""
     if "models" not in rt.cache:  # the engine's catalogue does not change while the service runs
         rt.cache["models"] = await pool.run("models", None, settings.analysis_timeout, setting="ANALYSIS_TIMEOUT")
     return rt.cache["models"]

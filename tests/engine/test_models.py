@@ -10,7 +10,7 @@ from engine.models import NodeModel, builtin_models, custom_model, get_model
 
 def test_builtins_are_listed_with_their_defaults():
     models = {m["name"]: m for m in builtin_models()}
-    assert set(models) == {"lorenz", "rossler", "hindmarsh_rose", "chua", "logistic"}
+    assert set(models) == {"lorenz", "rossler", "hindmarsh_rose", "chua", "logistic", "kuramoto", "swing"}
     # Sec. IV.A: Lorenz (10, 35, 8/3); eq. (30): HR (1, 3, 1, 5, 6e-3, 4) with I = 3.2 (syncpin.wire)
     assert models["lorenz"]["params"] == pytest.approx({"sigma": 10.0, "rho": 35.0, "beta": 8.0 / 3.0})
     assert models["hindmarsh_rose"]["params"] == pytest.approx(
@@ -36,7 +36,7 @@ def test_parameters_are_overridable_and_checked():
     assert err.value.field == "model.name"
 
 
-@pytest.mark.parametrize("name", ["lorenz", "rossler", "hindmarsh_rose", "chua", "logistic"])
+@pytest.mark.parametrize("name", ["lorenz", "rossler", "hindmarsh_rose", "chua", "logistic", "kuramoto", "swing"])
 def test_jacobians_match_finite_differences(name):
     m = get_model(name)
     rng = np.random.default_rng(3)

@@ -273,7 +273,10 @@ class Model(_Request):
     """A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state, params, rhs}``.
 
     User right-hand sides are parsed by the engine's whitelisted grammar (never ``eval``). ``discrete``
-    marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x).
+    marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x). ``periodic`` names the state variables
+    that are angles (a phase theta): errors, the attractor's scale and "locked" then use the wrapped
+    difference in (-pi, pi], and their random initial values are drawn from [-pi, pi]. The built-ins
+    declare their own (``kuramoto`` and ``swing``: theta; ``GET /v1/models``).
     """
 
     name: Name
@@ -281,14 +284,15 @@ class Model(_Request):
     state: Annotated[list[Name], Field(min_length=1, max_length=MAX_STATE)] | None = None
     rhs: Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_STATE)] | None = None
     discrete: StrictBool = False
+    periodic: Annotated[list[Name], Field(max_length=MAX_STATE)] | None = None
 
     @model_validator(mode="after")
     def _custom_needs_state(self) -> "Model":
         if self.name == "custom":
             if self.state is None or self.rhs is None:
                 raise ValueError("a custom model needs 'state' and 'rhs'")
-        elif self.state is not None or self.rhs is not None or self.discrete:
-            raise ValueError("'state', 'rhs' and 'discrete' are only for name='custom'")
+        elif self.state is not None or self.rhs is not None or self.discrete or self.periodic is not None:
+            raise ValueError("'state', 'rhs', 'discrete' and 'periodic' are only for name='custom'")
         return self
 
 
@@ -1054,6 +1058,10 @@ class ModelInfo(_Response):
     rhs: dict[str, str] = Field(default_factory=dict, description="right-hand sides in the model grammar")
     discrete: bool = False
     description: str = ""
+    periodic: list[str] = Field(default_factory=list,
+                                description="state variables that are angles: distances wrap into (-pi, pi]")
+    default_coupling: Union[list[list[float]], dict[str, dict[str, str]], None] = Field(
+        default=None, description="the coupling a request that omits 'coupling' gets (null: it must give one)")
 
 
 class ModelsResponse(_Response):
