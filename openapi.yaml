@@ -105,7 +105,10 @@ paths:
       tags:
       - models
       summary: List Models
-      description: The built-in node models with their state variables, parameters and defaults.
+      description: 'The built-in node models with their state variables, parameters and defaults, periodic
+        components
+
+        (angles, whose distances wrap) and default coupling (used when a request omits `coupling`).'
       operationId: listModels
       responses:
         '200':
@@ -1665,7 +1668,13 @@ components:
 
         User right-hand sides are parsed by the engine''s whitelisted grammar (never ``eval``). ``discrete``
 
-        marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x).'
+        marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x). ``periodic`` names the state variables
+
+        that are angles (a phase theta): errors, the attractor''s scale and "locked" then use the wrapped
+
+        difference in (-pi, pi], and their random initial values are drawn from [-pi, pi]. The built-ins
+
+        declare their own (``kuramoto`` and ``swing``: theta; ``GET /v1/models``).'
       properties:
         name:
           maxLength: 64
@@ -1718,6 +1727,18 @@ components:
           default: false
           title: Discrete
           type: boolean
+        periodic:
+          anyOf:
+          - items:
+              maxLength: 64
+              minLength: 1
+              pattern: ^[A-Za-z_][A-Za-z0-9_]*$
+              type: string
+            maxItems: 32
+            type: array
+          - type: 'null'
+          default: null
+          title: Periodic
       required:
       - name
       title: Model
@@ -1751,6 +1772,27 @@ components:
           type: string
           title: Description
           default: ''
+        periodic:
+          items:
+            type: string
+          type: array
+          title: Periodic
+          description: 'state variables that are angles: distances wrap into (-pi, pi]'
+        default_coupling:
+          anyOf:
+          - items:
+              items:
+                type: number
+              type: array
+            type: array
+          - additionalProperties:
+              additionalProperties:
+                type: string
+              type: object
+            type: object
+          - type: 'null'
+          title: Default Coupling
+          description: 'the coupling a request that omits ''coupling'' gets (null: it must give one)'
       additionalProperties: false
       type: object
       required:

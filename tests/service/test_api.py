@@ -50,6 +50,12 @@ def test_models_lists_builtins_with_defaults(client):
     lorenz = {p["name"]: p["default"] for p in models["lorenz"]["params"]}
     assert lorenz == pytest.approx({"sigma": 10, "rho": 35, "beta": 8 / 3})  # syncpin.wire defaults
     assert models["logistic"]["discrete"] is True
+    # the phase and grid models: their angle is periodic and they couple through sin of its difference
+    assert models["swing"]["state"] == ["theta", "omega"] and models["swing"]["periodic"] == ["theta"]
+    assert {p["name"]: p["default"] for p in models["swing"]["params"]} == {"M": 1.0, "D": 1.0, "P": 0.0}
+    assert models["swing"]["default_coupling"] == {"g": {"omega": "sin(theta_d)"}}
+    assert models["kuramoto"]["default_coupling"] == {"g": {"theta": "sin(theta_d)"}}
+    assert models["lorenz"]["periodic"] == [] and models["lorenz"]["default_coupling"] is None
 
 
 def test_analysis_six_node_s1(client):
