@@ -128,12 +128,16 @@ def sample_steps(steps: int, dt: float, sample_every: float | None, max_samples:
 def simulation_step(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
                     parameter: str | None = None, values=None) -> float:
     """The step rule's dt for a run (``parameter`` None) or for a whole sweep (taken at its largest value)."""
-    from engine.models import coupling_matrix
-
-    gamma = coupling_matrix(coupling, model.dim)
     eps_max, eta_max, controlled = sweep_extremes(parameter, values, epsilon, eta)
     return step_size(model, max_degree(network, pattern if controlled else None),
-                     float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
+                     _coupling_norm(model, coupling), eps_max, eta_max if controlled else 0.0)
+
+
+def _coupling_norm(model, coupling) -> float:
+    """||Gamma||_2, or the bound of DH / DG that ``engine.coupling.coupling_norm`` takes for an H or G."""
+    from engine.coupling import coupling_norm, parse_coupling
+
+    return coupling_norm(parse_coupling(model, coupling), model)
 
 
 def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
@@ -183,7 +187,7 @@ def thresholds_step(network, model, gamma, *, epsilon: float, eta_max: float) ->
     within Gershgorin's [-2 d, 0]; the control matrix's diagonal is at most W's), so that the price is never
     below the work. No block decomposition is needed."""
     d = 2.0 * max_degree(network)
-    return step_size(model, d, float(np.linalg.norm(np.asarray(gamma, dtype=float), 2)), epsilon, eta_max)
+    return step_size(model, d, _coupling_norm(model, gamma), epsilon, eta_max)
 
 
 def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,

@@ -54,7 +54,8 @@ from engine import cost, kernels
 from engine.control import control_matrix
 from engine.cost import step_size
 from engine.errors import Cancelled, InvalidInput
-from engine.models import NodeModel, coupling_matrix
+from engine.coupling import coupling_norm, parse_coupling
+from engine.models import NodeModel
 from engine.network import Network
 from engine.partial_control import pinning
 from engine.patterns import Pattern
@@ -200,7 +201,7 @@ def _setup(network, pattern, model, coupling, controlled: bool, pinned=None, gai
         raise InvalidInput("pattern", f"covers {pattern.membership.size} nodes, the network has {network.num_nodes}")
     if not isinstance(model, NodeModel):
         raise InvalidInput("model", "must be a NodeModel (engine.models.get_model / custom_model)")
-    gamma = coupling_matrix(coupling, model.dim)
+    coup = parse_coupling(model, coupling)
     n = network.num_nodes
     W = network.laplacian.tocsr()
     M = pattern.num_clusters
@@ -225,10 +226,10 @@ def _setup(network, pattern, model, coupling, controlled: bool, pinned=None, gai
     cl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     cl_idx = np.concatenate(pattern.clusters).astype(np.int64)
     return _Setup(
-        mod=kernels.load(model, gamma), model=model, n_nodes=n, n_ctrl=n_ctrl,
+        mod=kernels.load(model, coup), model=model, n_nodes=n, n_ctrl=n_ctrl,
         indptr=A.indptr.astype(np.int64), indices=A.indices.astype(np.int64), data=A.data.astype(np.float64),
         pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=cost.max_degree(network, pattern if controlled else None),
-        gamma_norm=float(np.linalg.norm(gamma, 2)), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
+        gamma_norm=coupling_norm(coup, model), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
     )
 
 

@@ -72,19 +72,36 @@ def kernel_dir() -> Path:
     return p
 
 
-def kernel_key(model, gamma: np.ndarray) -> str:
-    """The cache key of ``model``'s kernel with coupling ``gamma``: a hash of the generated text
+def kernel_key(model, gamma) -> str:
+    """The cache key of ``model``'s kernel with coupling ``gamma`` (Gamma, or any
+    :class:`engine.coupling.Coupling`): a hash of the generated text
     (:func:`engine.kernels.codegen.generate_source`) and of the runtime helpers it imports, so it changes
     exactly when the compiled code would (not with parameter values, the model's name, or edits to this
     module). Remembered per (structure, Gamma) in this process; the first time, generating the text raises
     InvalidInput on ``model.rhs`` when it would exceed the configured size."""
-    key, _ = _key_and_source(model, np.asarray(gamma, dtype=np.float64))
+    key, _ = _key_and_source(model, _coupling(model, gamma))
     return key
 
 
-def _key_and_source(model, gamma: np.ndarray) -> tuple[str, str | None]:
-    """The key, and the source when it had to be generated for it (None when the key was remembered)."""
-    memo = (model.structure_key, gamma.shape, gamma.tobytes())
+def _coupling(model, coupling):
+    """Gamma as an ndarray (a matrix coupling, in any form), or the validated H / G coupling
+    (:func:`engine.coupling.parse_coupling`; a dict spec is parsed here)."""
+    from engine.coupling import Coupling, parse_coupling
+
+    if isinstance(coupling, dict):
+        coupling = parse_coupling(model, coupling)
+    if isinstance(coupling, Coupling):
+        return coupling.gamma if coupling.kind == "matrix" else coupling
+    return np.asarray(coupling, dtype=np.float64)
+
+
+def _key_and_source(model, gamma) -> tuple[str, str | None]:
+    """The key, and the source when it had to be generated for it (None when the key was remembered).
+    ``gamma``: an ndarray, or an H / G :class:`engine.coupling.Coupling` (keyed on its canonical text)."""
+    if isinstance(gamma, np.ndarray):
+        memo = (model.structure_key, gamma.shape, gamma.tobytes())
+    else:
+        memo = (model.structure_key, gamma.kind, gamma.key)
     key = _KEYS.get(memo)
     if key is not None:
         return key, None
@@ -127,13 +144,14 @@ def _import(key: str, path: Path):
     return mod
 
 
-def load(model, gamma: np.ndarray):
-    """The compiled kernel module for ``model``'s structure and the coupling matrix ``gamma``.
+def load(model, gamma):
+    """The compiled kernel module for ``model``'s structure and the coupling ``gamma`` (Gamma, or any
+    :class:`engine.coupling.Coupling` or its wire spec).
 
     Its functions compile (or load from numba's disk cache) at their first call, in this process; use
     :func:`prepare` first to compile in a killable process. Marks the kernel as recently used in memory
     and on disk, evicting the least recently used beyond the limits of :func:`configure`."""
-    gamma = np.asarray(gamma, dtype=np.float64)
+    gamma = _coupling(model, gamma)
     with _LOCK:
         key, src = _key_and_source(model, gamma)
         mod = _LOADED.get(key)
@@ -191,7 +209,7 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
     from numba's cache."""
     todo = []
     for model, gamma in pairs:
-        gamma = np.asarray(gamma, dtype=np.float64)
+        gamma = _coupling(model, gamma)
         key, src = _key_and_source(model, gamma)
         path, _ = _paths(key)
         missing = [p for p in parts if not _ready(path, p).exists()]
