@@ -1392,6 +1392,62 @@ components:
         by the
 
         locks read after the integration''s own t_transient.'
+    GCoupling:
+      additionalProperties: false
+      description: 'A difference coupling: node i receives ε Σ_j w_ij G(x_j − x_i), a controller pins
+        with ηε G(s_l − x_i).
+
+        Expressions use ``<state>_d``, the difference of that component (``{"omega": "sin(theta_d)"}``);
+        G(0) must
+
+        be 0.'
+      properties:
+        g:
+          description: 'receiving component -> expression of the differences <state>_d, with G(0) = 0,
+            e.g. {"theta": "sin(theta_d)"}'
+          maxProperties: 32
+          minProperties: 1
+          patternProperties:
+            ^[A-Za-z_][A-Za-z0-9_]*$:
+              maxLength: 4000
+              minLength: 1
+              type: string
+          propertyNames:
+            maxLength: 64
+            minLength: 1
+          title: G
+          type: object
+      required:
+      - g
+      title: GCoupling
+      type: object
+    HCoupling:
+      additionalProperties: false
+      description: 'A coupling function H of eq. (1), one expression per receiving component in the sender''s
+        state names
+
+        (model expression grammar): node i receives ε Σ_j w_ij (H(x_j) − H(x_i)), a controller pins with
+
+        ηε (H(s_l) − H(x_i)); a component not named receives 0. ``{"h": {"y": "x"}}`` is Γ with x → y.'
+      properties:
+        h:
+          description: 'receiving component -> expression of the sender''s state, e.g. {"y": "4*tanh(x/4)"}'
+          maxProperties: 32
+          minProperties: 1
+          patternProperties:
+            ^[A-Za-z_][A-Za-z0-9_]*$:
+              maxLength: 4000
+              minLength: 1
+              type: string
+          propertyNames:
+            maxLength: 64
+            minLength: 1
+          title: H
+          type: object
+      required:
+      - h
+      title: HCoupling
+      type: object
     HTTPValidationError:
       properties:
         detail:
@@ -1456,18 +1512,21 @@ components:
         model:
           $ref: '#/components/schemas/Model'
         coupling:
-          items:
-            items:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
+          anyOf:
+          - items:
+              items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
+                type: number
+              maxItems: 32
+              minItems: 1
+              type: array
             maxItems: 32
             minItems: 1
             type: array
-          maxItems: 32
-          minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
           title: Coupling
-          type: array
         sigma_range:
           items:
             maximum: 1000000000000.0
@@ -2463,18 +2522,21 @@ components:
         model:
           $ref: '#/components/schemas/Model'
         coupling:
-          items:
-            items:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
+          anyOf:
+          - items:
+              items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
+                type: number
+              maxItems: 32
+              minItems: 1
+              type: array
             maxItems: 32
             minItems: 1
             type: array
-          maxItems: 32
-          minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
           title: Coupling
-          type: array
         epsilon:
           maximum: 1.0e+150
           minimum: 0.0
@@ -2821,6 +2883,8 @@ components:
             maxItems: 32
             minItems: 1
             type: array
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
           - type: 'null'
           default: null
           title: Coupling
@@ -2963,18 +3027,21 @@ components:
         model:
           $ref: '#/components/schemas/Model'
         coupling:
-          items:
-            items:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
+          anyOf:
+          - items:
+              items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
+                type: number
+              maxItems: 32
+              minItems: 1
+              type: array
             maxItems: 32
             minItems: 1
             type: array
-          maxItems: 32
-          minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
           title: Coupling
-          type: array
         epsilon:
           exclusiveMinimum: 0.0
           maximum: 1.0e+150

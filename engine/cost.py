@@ -12,7 +12,8 @@ with a margin; model.dt bounds the node's own dynamics. A map advances one itera
 A sweep takes one step for all its values: the rule at the largest swept value.
 
 Cost of a job: units (network nodes, plus one controller per cluster when controlled) x steps of one run x
-runs (sweep values x seeds) = node-steps; the estimated single-core time is node-steps x state dimension x
+runs (sweep values x seeds) = node-steps (a difference coupling G adds its per-link evaluations as units:
+``link_units``); the estimated single-core time is node-steps x state dimension x
 SECONDS_PER_COMPONENT_STEP. The constant is calibrated by ``bench/bench_simulate.py``: 4.6 ms per node x eta
 x 1000 time units for Lorenz (dimension 3, dt = 0.01, so 10^5 steps) at N = 10^4, i.e. 46 ns per node-step,
 15 ns per state component and step (AVX2 machine, docs/benchmarks-dynamics.md). The MSF's tangent-space
@@ -36,7 +37,7 @@ from engine.errors import InvalidInput
 
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
-           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost"]
+           "simulation_step", "link_units", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
@@ -140,6 +141,25 @@ def _coupling_norm(model, coupling) -> float:
     return coupling_norm(parse_coupling(model, coupling), model)
 
 
+def link_units(network, pattern, model, coupling) -> int:
+    """The extra units a difference coupling G costs: it is evaluated once per link and lane (G reads
+    x_j - x_i, nothing is shared between a node's links), where Gamma and H cost one pass over the links
+    per node. Priced as one unit (a node's step of all its components) per link and receiving component
+    over the dimension: the off-diagonal links of W, and of the control matrix C (eq. 2) when ``pattern``
+    is given (controlled). 0 for Gamma and H."""
+    from engine.coupling import parse_coupling
+
+    c = parse_coupling(model, coupling)
+    if c.kind != "g":
+        return 0
+    links = network.laplacian.nnz  # W's off-diagonal links, and its diagonal standing for each node's pin
+    if pattern is not None and pattern.num_clusters:
+        from engine.control import control_matrix
+
+        links += control_matrix(network, pattern, sparse=True).nnz
+    return int(math.ceil(links * len(c.receiving) / model.dim))
+
+
 def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
                     parameter: str | None = None, values=None, seeds: int = 1, t_transient: float,
                     t_measure: float, dt: float | None = None, sample_every: float | None = None,
@@ -153,7 +173,8 @@ def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None,
                              values=values)
     n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
     sample_steps(n_tr + n_me, dt, sample_every, max_samples)
-    units = network.num_nodes + (pattern.num_clusters if controlled else 0)
+    units = network.num_nodes + (pattern.num_clusters if controlled else 0) + \
+        link_units(network, pattern if controlled else None, model, coupling)
     runs = (len(values) if parameter is not None else 1) * max(1, int(seeds))
     node_steps = float(units) * (n_tr + n_me) * runs
     return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),

@@ -6,6 +6,11 @@ advances s(t) once per RK4 step (stages and Jacobians shared) and every tangent 
 renormalised every few steps (Benettin's method). For a map (``model.discrete``) the variational equation
 is dy_{n+1} = (I - sigma*Gamma) DF(s_n) dy_n (coupling acts on the mapped states, see ``engine.models``).
 
+A coupling function H (``engine.coupling``) replaces Gamma by DH(s) along the same trajectory:
+dy' = [DF(s) - sigma*DH(s)] dy (a map: (I - sigma*DH(F(s_n))) DF(s_n) dy_n), with DH the symbolic
+derivative. A difference coupling G couples two synchronous nodes through DG(0) (their difference is 0),
+so the MSF of global synchronisation is that of the constant Gamma = DG(0) (:func:`msf_coupling`).
+
 The standard error of each point comes from splitting the measuring time into batches. Sign changes of
 Lambda on the grid are refined by a second pass over the same base trajectory (same seed) with points
 inside each bracket; a crossing is then located by linear interpolation and its uncertainty combines the
@@ -25,9 +30,10 @@ from engine import _validate as check
 from engine import kernels
 from engine import cost
 from engine.errors import InvalidInput, ModelDiverged
+from engine.coupling import Coupling, matrix_coupling, parse_coupling
 from engine.models import NodeModel, coupling_matrix  # noqa: F401 (coupling_matrix re-exported)
 
-__all__ = ["MSFResult", "master_stability", "ModelDiverged", "lyapunov_curve"]
+__all__ = ["MSFResult", "master_stability", "ModelDiverged", "lyapunov_curve", "msf_coupling"]
 
 _REFINE_POINTS = cost.MSF_REFINE_POINTS  # interior points per bracketed sign change (priced by engine.cost)
 _RENORM_EVERY = 10  # steps between renormalisations of the tangent vectors
@@ -61,7 +67,7 @@ def _initial_state(model: NodeModel, rng) -> np.ndarray:
     return rng.uniform(box[:, 0], box[:, 1])
 
 
-def lyapunov_curve(model: NodeModel, gamma: np.ndarray, sigmas: np.ndarray, *, t_transient: float,
+def lyapunov_curve(model: NodeModel, gamma, sigmas: np.ndarray, *, t_transient: float,
                    t_measure: float, seed: int = 0, dt: float | None = None, num_batches: int = 10):
     """Lambda(sigma) and its batch standard error for each sigma (one pass, shared base trajectory).
 
@@ -121,19 +127,34 @@ def lyapunov_curve(model: NodeModel, gamma: np.ndarray, sigmas: np.ndarray, *, t
     return mean, stderr, batches
 
 
+def msf_coupling(model: NodeModel, coupling, field: str = "coupling") -> Coupling:
+    """The coupling of eq. (10) for ``coupling`` in any form: Gamma, an H (DH(s) along the trajectory), or
+    for a G the matrix DG(0) of global synchronisation (InvalidInput naming ``field`` when DG(0) = 0: the
+    linearised coupling then vanishes and no sigma synchronises)."""
+    c = parse_coupling(model, coupling, field)
+    if c.kind == "g":
+        g0 = c.msf_matrix()
+        if not np.any(g0):
+            raise InvalidInput(f"{field}.g", "DG(0) = 0: at synchronisation the linearised coupling vanishes, so "
+                                             "the master stability function (eq. 10) has no coupling term")
+        return matrix_coupling(g0, model.dim, field)
+    return c
+
+
 def master_stability(model: NodeModel, coupling, sigma_range=(0.0, 20.0), num_points: int = 81,
                      t_transient: float = 100.0, t_measure: float = 1000.0, seed: int = 0, *,
                      dt: float | None = None, num_batches: int = 10, refine: bool = True) -> MSFResult:
     """The master stability function Lambda(sigma) of eq. (10), its stable intervals and sigma_c.
 
-    ``coupling`` is Gamma (H(x) = Gamma x). Times are in the model's time units (iterations for a map).
+    ``coupling`` is Gamma (H(x) = Gamma x), an H or a G in any form of ``engine.coupling``
+    (see :func:`msf_coupling`). Times are in the model's time units (iterations for a map).
     Results are cached by (model structure and parameters, Gamma, all settings).
     Raises InvalidInput for bad settings and ModelDiverged (on ``model``; engine.errors) when the
     model's trajectory becomes non-finite.
     """
     if not isinstance(model, NodeModel):
         raise InvalidInput("model", "must be a NodeModel (engine.models.get_model / custom_model)")
-    gamma = coupling_matrix(coupling, model.dim)
+    gamma = msf_coupling(model, coupling)
     try:
         lo, hi = (float(v) for v in sigma_range)
     except (TypeError, ValueError):
@@ -154,7 +175,7 @@ def master_stability(model: NodeModel, coupling, sigma_range=(0.0, 20.0), num_po
         raise InvalidInput("t_measure", f"too short: needs at least {num_batches} steps")
     cost.msf_cost(model, num_points=num_points, t_transient=t_transient, t_measure=t_measure, dt=dt)  # its limit
 
-    key = (model.key, gamma.tobytes(), lo, hi, int(num_points), t_transient, t_measure, int(seed), dt,
+    key = (model.key, gamma.kind, gamma.key, lo, hi, int(num_points), t_transient, t_measure, int(seed), dt,
            num_batches, refine)
     hit = _CACHE.get(key)
     if hit is not None:

@@ -15,7 +15,7 @@ from pydantic import BaseModel
 from syncpin import wire
 
 from service import limits, paging
-from service.inputs import build_model
+from service.inputs import build_coupling, build_model, coupling_spec
 from service.responses import strict
 
 log = logging.getLogger("syncpin.service.kernels")  # compiler output: for the operator, never for users
@@ -127,14 +127,10 @@ def prepare_kernel(settings, model, coupling, parts, should_stop=None) -> None:
         raise
 
 
-def coupling_matrix(coupling: list[list[float]], field: str = "coupling"):
-    from engine.errors import InvalidInput
-
-    n = len(coupling)
-    for i, row in enumerate(coupling):
-        if len(row) != n:
-            raise InvalidInput(f"{field}[{i}]", f"has {len(row)} entries: Gamma must be square ({n}x{n})")
-    return np.asarray(coupling, dtype=float)
+def coupling_matrix(coupling, field: str = "coupling"):
+    """The engine's form of a wire coupling (service.inputs.coupling_spec): Gamma as an ndarray, or the
+    ``{"h": ...}`` / ``{"g": ...}`` spec."""
+    return coupling_spec(coupling, field)
 
 
 def build_stability(stability: wire.Stability | None, field: str = "stability"):
@@ -203,7 +199,6 @@ def thresholds(body, settings=None) -> bytes:
     partial control, ``clusters``, their analogues for the same pins: ``engine.verification.linear_prediction``)."""
     from engine.analysis import analyze
     from engine.errors import InvalidInput
-    from engine.models import coupling_matrix as engine_coupling
     from engine.trajectory import default_eta_max, seed_tuple, trajectory_thresholds
     from engine.verification import linear_prediction
 
@@ -213,7 +208,7 @@ def thresholds(body, settings=None) -> bytes:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
-    gamma = engine_coupling(coupling_matrix(req.coupling), model.dim)
+    gamma = build_coupling(model, req.coupling)
     if settings is not None and req.eta_max is not None:  # priced before the MSF and the analysis
         limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, req.eta_max)
     if req.stability is not None:
@@ -360,15 +355,13 @@ def plan(body, settings=None) -> dict:
     """Validate a simulation request in the engine before it is queued (so bad input is a 422 now, not a
     failed job later): the body, the limits, network, pattern, model and Γ's shape. Returns the normalised
     request (defaults filled in) and the number of sweep values."""
-    from engine.models import coupling_matrix as engine_coupling
-
     req = _parse(wire.SimulationRequest, body)
     if settings is not None:
         limits.check_simulation(req, settings)
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
-    engine_coupling(coupling_matrix(req.coupling), model.dim)
+    build_coupling(model, req.coupling)
     if req.stability is not None and req.stability.model is not None:
         from engine.errors import InvalidInput
 
@@ -376,8 +369,7 @@ def plan(body, settings=None) -> dict:
             sm = build_model(req.stability.model)
         except InvalidInput as exc:
             raise InvalidInput(f"stability.{exc.field}", exc.reason) from None
-        engine_coupling(coupling_matrix(req.stability.coupling, "stability.coupling"), sm.dim,
-                        field="stability.coupling")
+        build_coupling(sm, req.stability.coupling, "stability.coupling")
     if req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list)):
         from engine.partial_control import pinning  # partial control: cluster indices and per-cluster gains now
         from engine.errors import InvalidInput

@@ -25,6 +25,41 @@ def build_model(model: wire.Model, field: str = "model"):
     return models.get_model(model.name, dict(model.params))
 
 
+def coupling_spec(coupling, field: str = "coupling"):
+    """The engine's form of a wire coupling: Gamma as an ndarray (checked square, naming the row), or the
+    ``{"h": {...}}`` / ``{"g": {...}}`` dict that ``engine.coupling.parse_coupling`` validates."""
+    import numpy as np
+
+    from engine.errors import InvalidInput
+
+    if isinstance(coupling, wire.HCoupling):
+        return {"h": dict(coupling.h)}
+    if isinstance(coupling, wire.GCoupling):
+        return {"g": dict(coupling.g)}
+    n = len(coupling)
+    for i, row in enumerate(coupling):
+        if len(row) != n:
+            raise InvalidInput(f"{field}[{i}]", f"has {len(row)} entries: Gamma must be square ({n}x{n})")
+    return np.asarray(coupling, dtype=float)
+
+
+def build_coupling(model, coupling, field: str = "coupling"):
+    """The engine's :class:`engine.coupling.Coupling` of a wire coupling for ``model`` (a NodeModel):
+    InvalidInput naming ``field`` for a name that is not a state, G(0) != 0, a wrong size, or an H / G whose
+    generated code (with the model's) would exceed the size limit, naming the setting MAX_KERNEL_SOURCE."""
+    from engine.coupling import parse_coupling
+    from engine.errors import InvalidInput
+    from engine.kernels.codegen import check_coupling_size
+
+    c = parse_coupling(model, coupling_spec(coupling, field), field)
+    if c.kind != "matrix":
+        try:
+            check_coupling_size(model, c, field=field)
+        except InvalidInput as exc:
+            raise InvalidInput(exc.field, f"{exc.reason}; the setting MAX_KERNEL_SOURCE raises the limit") from None
+    return c
+
+
 def example_network(builder: str) -> dict:
     """The wire network (``{num_nodes, edges}``) of one of the paper's worked networks, by the name of its
     builder in ``engine.examples`` (``six_node_network``, ``nepal_network``)."""

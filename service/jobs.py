@@ -59,16 +59,25 @@ def _inputs(req: wire.SimulationRequest, settings: Settings, should_stop):
     network = bridge.build_network(req.network)
     pattern = bridge.build_pattern(network, req.pattern)
     model = bridge.build_model(req.model)
-    coupling = bridge.coupling_matrix(req.coupling)
+    coupling = bridge.build_coupling(model, req.coupling)
     try:  # numba's compiler cannot be interrupted in-process: compile in a child that a DELETE can kill
         bridge.prepare_kernel(settings, model, coupling, ("net",), should_stop)
         st = req.stability
         if st is not None and st.model is not None:  # the MSF behind the predicted thresholds
-            bridge.prepare_kernel(settings, bridge.build_model(st.model, "stability.model"),
-                                  bridge.coupling_matrix(st.coupling, "stability.coupling"), ("msf",), should_stop)
+            sm = bridge.build_model(st.model, "stability.model")
+            bridge.prepare_kernel(settings, sm, _msf_coupling(sm, bridge.build_coupling(sm, st.coupling,
+                                                                                       "stability.coupling")),
+                                  ("msf",), should_stop)
     except CompileCancelled:
         raise Stop("stopped while compiling") from None
     return network, pattern, model, coupling
+
+
+def _msf_coupling(model, coupling):
+    """The coupling whose kernel the MSF runs (engine.msf.msf_coupling: DG(0) for a G)."""
+    from engine.msf import msf_coupling
+
+    return msf_coupling(model, coupling)
 
 
 def sweep_dt(req: wire.SimulationRequest, network, pattern, model, coupling) -> float:

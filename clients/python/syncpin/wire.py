@@ -32,7 +32,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "PATTERN_MODELS", "body_path", "OrbitsPattern", "SubgroupPattern", "ClustersPattern",
     "EquitablePattern",
-    "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "Model", "Coupling", "CouplingMatrix", "HCoupling", "GCoupling", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "TrajectoryPrediction", "Predicted",
@@ -292,9 +292,34 @@ class Model(_Request):
         return self
 
 
-Coupling = Annotated[list[Annotated[list[Magnitude], Field(min_length=1, max_length=MAX_STATE)]],
-                     Field(min_length=1, max_length=MAX_STATE)]
+CouplingMatrix = Annotated[list[Annotated[list[Magnitude], Field(min_length=1, max_length=MAX_STATE)]],
+                           Field(min_length=1, max_length=MAX_STATE)]
 """Γ with H(x) = Γx; ``Γ[i][j] = 1``: component j of the sender drives component i of the receiver."""
+
+CouplingExpressions = Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_STATE)]
+
+
+class HCoupling(_Request):
+    """A coupling function H of eq. (1), one expression per receiving component in the sender's state names
+    (model expression grammar): node i receives ε Σ_j w_ij (H(x_j) − H(x_i)), a controller pins with
+    ηε (H(s_l) − H(x_i)); a component not named receives 0. ``{"h": {"y": "x"}}`` is Γ with x → y."""
+
+    h: CouplingExpressions = Field(description="receiving component -> expression of the sender's state, "
+                                               "e.g. {\"y\": \"4*tanh(x/4)\"}")
+
+
+class GCoupling(_Request):
+    """A difference coupling: node i receives ε Σ_j w_ij G(x_j − x_i), a controller pins with ηε G(s_l − x_i).
+    Expressions use ``<state>_d``, the difference of that component (``{"omega": "sin(theta_d)"}``); G(0) must
+    be 0."""
+
+    g: CouplingExpressions = Field(description="receiving component -> expression of the differences "
+                                               "<state>_d, with G(0) = 0, e.g. {\"theta\": \"sin(theta_d)\"}")
+
+
+Coupling = Union[CouplingMatrix, HCoupling, GCoupling]
+"""The coupling of eq. (1): Γ (H(x) = Γx), ``{"h": {...}}`` (a function H of the sender's state) or
+``{"g": {...}}`` (a function G of the difference x_j − x_i)."""
 
 Interval = Annotated[list[Union[NonNegative, None]], Field(min_length=2, max_length=2)]
 """``[lo, hi]`` with ``hi = null`` for +∞."""
