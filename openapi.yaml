@@ -1871,6 +1871,45 @@ components:
           minimum: 0.0
           title: Weight Tolerance
           type: number
+        node_classes:
+          anyOf:
+          - items:
+              anyOf:
+              - exclusiveMaximum: 9007199254740992
+                exclusiveMinimum: -9007199254740992
+                type: integer
+              - maxLength: 64
+                minLength: 1
+                type: string
+            maxItems: 1000000
+            type: array
+          - type: 'null'
+          default: null
+          description: 'a label per node (an integer or a string, e.g. ''generator'' / ''load''): symmetries
+            never map a node onto one of another label, and no cluster mixes labels'
+          title: Node Classes
+        node_params:
+          anyOf:
+          - maxProperties: 64
+            patternProperties:
+              ^[A-Za-z_][A-Za-z0-9_]*$:
+                items:
+                  maximum: 1000000000000.0
+                  minimum: -1000000000000.0
+                  type: number
+                maxItems: 1000000
+                type: array
+            propertyNames:
+              maxLength: 64
+              minLength: 1
+            type: object
+          - type: 'null'
+          default: null
+          description: 'per-node parameter values, {name: [one value per node]} (e.g. a grid''s injections
+            P): nodes of different values are told apart like node classes (exact comparison), and a model
+            parameter of that name takes each node''s value in simulations and thresholds; controllers
+            take their cluster''s value'
+          title: Node Params
       title: Network
       type: object
     OrbitsPattern:

@@ -202,7 +202,10 @@ def _local_order(network: Network, support: tuple) -> int:
     # weights are already snapped to their classes (geometric_factors), so the subgraph compares them exactly.
     sub = _build(int(nodes.size), local[s[touch]], local[t[touch]], w[touch].copy(), "network",
                  require_connected=False, weight_tolerance=0.0)
-    colours = np.where(inside[nodes], 0, 1 + np.arange(nodes.size))  # boundary nodes: a colour each
+    # Boundary nodes: a colour each; inside, the network's node colours (attributes), which ``sub`` lacks.
+    own = network.colours
+    inner = np.zeros(nodes.size, dtype=np.int64) if own is None else own[nodes]
+    colours = np.where(inside[nodes], inner, int(inner.max()) + 1 + np.arange(nodes.size))
     return automorphisms(sub, colours).group_order
 
 

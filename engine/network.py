@@ -23,10 +23,15 @@ Real data needs a few choices, all explicit and off by default:
   overflows; the range keeps a margin below that, and the same margin above underflow. The analysis scales
   with the weights (W -> cW scales every eigenvalue by c), so rescaling the weights, and epsilon by 1/c,
   brings any network into range.
+- **Node attributes** (optional, :func:`with_attributes`): ``node_classes``, a label per node (an int or a
+  string: "generator", "load", ...), and ``node_params``, values of named parameters per node (``{"P": [...]}``:
+  a grid's injections). Nodes with different (class, parameter values) are different kinds of node: the
+  symmetry search never maps one onto another (:attr:`Network.colours`), no pattern may put them in one
+  cluster, and a model's parameter of the same name takes the node's value in simulations.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -39,7 +44,8 @@ from engine import _validate as check
 from engine.errors import InvalidInput
 
 __all__ = ["Network", "network_from_edges", "network_from_adjacency", "read_edge_list", "weight_classes_of",
-           "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS", "DENSE_NETWORK_LIMIT"]
+           "with_attributes", "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS", "DENSE_NETWORK_LIMIT",
+           "MAX_NODE_PARAMS", "MAX_CLASS_LABEL"]
 
 #: Weights and weighted degrees must lie in this range (see the module docstring: squares of the entries
 #: must stay finite and normal in the eigen-solvers, with a margin of 1e4).
@@ -51,6 +57,12 @@ SELF_LOOPS = ("refuse", "drop")
 #: of fixed overhead whatever its size, dense products of such sizes cost microseconds (the Nepal analysis
 #: spent 3 of its 6 ms in scipy.sparse before this).
 DENSE_NETWORK_LIMIT = 256
+
+#: Most names of ``node_params`` (a model has at most ``syncpin.wire.MAX_PARAMS`` parameters, and every one
+#: more is N more floats per request); the service's own, tighter limit is its setting MAX_NODE_PARAMS.
+MAX_NODE_PARAMS = 64
+#: Longest string label of ``node_classes`` (characters).
+MAX_CLASS_LABEL = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +83,12 @@ class Network:
     field : str
         Where the network came from in the caller's request (``"network.edges"``, ``"network.adjacency"``):
         numerical failures found later (an eigen-solver that does not converge) name it.
+    node_classes : tuple or None
+        A label per node (int or str), or None: see :func:`with_attributes`.
+    node_params : dict or None
+        ``{name: float64[N]}`` (read-only arrays), or None: per-node parameter values.
+    attributes_field : str
+        The request path of the attributes (``"network"``: errors name ``network.node_params.P``).
     """
 
     num_nodes: int
@@ -80,6 +98,9 @@ class Network:
     laplacian: sp.csr_matrix
     weight_tolerance: float = 0.0
     field: str = "network"
+    node_classes: tuple | None = None
+    node_params: dict | None = None
+    attributes_field: str = "network"
 
     @property
     def num_edges(self) -> int:
@@ -123,6 +144,36 @@ class Network:
         wclass.setflags(write=False)
         return wclass
 
+    @cached_property
+    def colours(self) -> np.ndarray | None:
+        """Colour of each node (0, 1, ...; read-only): nodes share a colour iff they have the same class and
+        the same value of every node parameter (compared exactly). None when there are no attributes or
+        every node has the same ones (a uniform network: nothing to tell apart)."""
+        if self.node_classes is None and not self.node_params:
+            return None
+        keys = []
+        if self.node_classes is not None:
+            index: dict = {}
+            # 1 and "1" are different labels, and True is refused (with_attributes): key on (type, value).
+            keys.append(np.fromiter((index.setdefault((type(c) is str, c), len(index)) for c in self.node_classes),
+                                    dtype=np.float64, count=self.num_nodes))
+        for name in sorted(self.node_params or {}):
+            keys.append(self.node_params[name] + 0.0)  # -0.0 and 0.0 are one value
+        _, colours = np.unique(np.column_stack(keys), axis=0, return_inverse=True)
+        colours = colours.ravel().astype(np.int64)
+        if colours.max() == 0:
+            return None
+        colours.setflags(write=False)
+        return colours
+
+    def describe_node(self, v: int) -> str:
+        """``node 3 (class 'load', P=-0.25)``: a node and its attributes, for error messages."""
+        parts = []
+        if self.node_classes is not None:
+            parts.append(f"class {self.node_classes[v]!r}")
+        parts.extend(f"{name}={float(values[v]):.6g}" for name, values in sorted((self.node_params or {}).items()))
+        return f"node {v}" + (f" ({', '.join(parts)})" if parts else "")
+
     @property
     def num_weight_classes(self) -> int:
         return int(self.weight_class.max()) + 1 if self.weight_class.size else 0
@@ -135,8 +186,86 @@ class Network:
             return self
         smallest = np.full(self.num_weight_classes, np.inf)
         np.minimum.at(smallest, wclass, self.weights)
-        return _build(self.num_nodes, self.sources, self.targets, smallest[wclass], self.field, False, 0.0,
-                      presorted=True)
+        snapped = _build(self.num_nodes, self.sources, self.targets, smallest[wclass], self.field, False, 0.0,
+                         presorted=True)
+        return replace(snapped, node_classes=self.node_classes, node_params=self.node_params,
+                       attributes_field=self.attributes_field)
+
+
+def with_attributes(network: Network, node_classes: Any = None, node_params: Any = None, *,
+                    field: str = "network", max_params: int = MAX_NODE_PARAMS) -> Network:
+    """The network with node attributes, validated (``field`` is the request path of the network).
+
+    Parameters
+    ----------
+    node_classes : sequence of int or str, optional
+        One label per node (``"generator"``, ``"load"``, 3, ...). Nodes of different labels are never mapped
+        onto each other by a symmetry nor put in one cluster. Labels are compared exactly, 1 and "1" differ.
+    node_params : mapping of name -> sequence of float, optional
+        Values of named parameters, one per node (``{"P": [...]}``). Nodes with different values are told
+        apart like classes (values compared exactly: round them first when they come from measurements);
+        in a simulation, a model parameter of the same name takes the node's value
+        (:func:`engine.attributes.parameter_rows`).
+    max_params : int
+        Most names in ``node_params`` (the service passes its setting MAX_NODE_PARAMS).
+
+    Raises
+    ------
+    InvalidInput
+        ``{field}.node_classes``: not one label per node, or a label that is not an int or a short string;
+        ``{field}.node_params``: more than ``max_params`` names, a name that is not an identifier;
+        ``{field}.node_params.<name>``: not one finite number per node.
+    """
+    n = network.num_nodes
+    classes = None
+    if node_classes is not None:
+        f = f"{field}.node_classes"
+        if isinstance(node_classes, np.ndarray):
+            node_classes = node_classes.tolist()
+        if not isinstance(node_classes, (list, tuple)):
+            raise InvalidInput(f, "must be a list with one label (an integer or a string) per node")
+        if len(node_classes) != n:
+            raise InvalidInput(f, f"has {len(node_classes)} labels, the network has {n} nodes (one label per node)")
+        out = []
+        for i, c in enumerate(node_classes):
+            if isinstance(c, np.integer):
+                c = int(c)
+            if isinstance(c, str):
+                if not 0 < len(c) <= MAX_CLASS_LABEL:
+                    raise InvalidInput(f"{f}[{i}]", f"a label has 1 to {MAX_CLASS_LABEL} characters, got {len(c)}")
+            elif isinstance(c, bool) or not isinstance(c, int) or abs(c) >= 2**53:
+                raise InvalidInput(f"{f}[{i}]", f"a label is an integer (below 2^53 in magnitude) or a string, "
+                                                f"got {c!r:.40}")
+            out.append(c)
+        classes = tuple(out)
+    params = None
+    if node_params is not None:
+        f = f"{field}.node_params"
+        if not isinstance(node_params, dict):
+            raise InvalidInput(f, "must be an object {parameter name: [one value per node]}")
+        if len(node_params) > max_params:
+            raise InvalidInput(f, f"{len(node_params)} parameters exceeds the limit of {max_params} "
+                                  "(setting MAX_NODE_PARAMS raises it)")
+        params = {}
+        for name, values in node_params.items():
+            if not isinstance(name, str) or not name.isidentifier():
+                raise InvalidInput(f, f"parameter names are identifiers, got {name!r:.40}")
+            fn = f"{f}.{name}"
+            try:
+                arr = np.array(values, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise InvalidInput(fn, "must be a list of numbers, one per node") from None
+            if arr.ndim != 1 or arr.size != n:
+                raise InvalidInput(fn, f"has {arr.size if arr.ndim == 1 else 'not a list of'} values, the network "
+                                       f"has {n} nodes (one value per node)")
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise InvalidInput(f"{fn}[{k}]", f"must be a finite number, got {arr[k]!r}")
+            arr.setflags(write=False)
+            params[name] = arr
+        params = params or None
+    return replace(network, node_classes=classes, node_params=params, attributes_field=field)
 
 
 def _min_labels(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
@@ -258,7 +387,8 @@ def _edge_array(edges: Any, field: str) -> np.ndarray:
 
 def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
                        require_connected: bool = False, parallel_edges: str = "refuse",
-                       self_loops: str = "refuse", weight_tolerance: float = 0.0) -> Network:
+                       self_loops: str = "refuse", weight_tolerance: float = 0.0, node_classes: Any = None,
+                       node_params: Any = None) -> Network:
     """Build a network from an edge list.
 
     Parameters
@@ -278,6 +408,8 @@ def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
         A self-loop has no effect on a Laplacian; ``"drop"`` leaves it out.
     weight_tolerance : float
         Relative tolerance of weight classes (:func:`weight_classes_of`); 0 compares weights exactly.
+    node_classes, node_params : optional
+        Node attributes (:func:`with_attributes`).
 
     Raises
     ------
@@ -341,18 +473,23 @@ def network_from_edges(num_nodes: int, edges: Any, *, field: str = "network",
             merged = (np.add if parallel_edges == "sum" else np.maximum).reduceat(weights, start)
         lo, hi, row = lo[start], hi[start], row[start]
         _check_weight_range(merged, lambda k: f"{field}.edges[{int(row[k])}]")
-        return _build(num_nodes, lo, hi, merged, f"{field}.edges", require_connected, weight_tolerance,
-                      presorted=True)
-    return _build(num_nodes, lo, hi, weights, f"{field}.edges", require_connected, weight_tolerance)
+        network = _build(num_nodes, lo, hi, merged, f"{field}.edges", require_connected, weight_tolerance,
+                         presorted=True)
+    else:
+        network = _build(num_nodes, lo, hi, weights, f"{field}.edges", require_connected, weight_tolerance)
+    if node_classes is None and node_params is None:
+        return network
+    return with_attributes(network, node_classes, node_params, field=field)
 
 
 def network_from_adjacency(adjacency: Any, *, field: str = "network", require_connected: bool = False,
-                           self_loops: str = "refuse", weight_tolerance: float = 0.0) -> Network:
+                           self_loops: str = "refuse", weight_tolerance: float = 0.0, node_classes: Any = None,
+                           node_params: Any = None) -> Network:
     """Build a network from a symmetric adjacency matrix (dense array-like or scipy sparse).
 
     The diagonal must be zero (no self-loops) unless ``self_loops="drop"``, entries finite and
     non-negative, the matrix symmetric (exactly: ``weight_tolerance`` applies to the symmetry search, not
-    to the matrix). Other options as in :func:`network_from_edges`.
+    to the matrix). Other options (node attributes included) as in :func:`network_from_edges`.
     """
     f = f"{field}.adjacency"
     weight_tolerance = _check_options(field, "refuse", self_loops, weight_tolerance)
@@ -423,8 +560,11 @@ def network_from_adjacency(adjacency: Any, *, field: str = "network", require_co
         raise InvalidInput(f, "the network has no edges")
     src, dst = np.divmod(ukey, n)
     _check_weight_range(uval, lambda k: f"{f}[{int(src[k])}][{int(dst[k])}]")
-    return _build(n, src.astype(np.int64), dst.astype(np.int64), uval.astype(np.float64), f,
-                  require_connected, weight_tolerance)
+    network = _build(n, src.astype(np.int64), dst.astype(np.int64), uval.astype(np.float64), f,
+                     require_connected, weight_tolerance)
+    if node_classes is None and node_params is None:
+        return network
+    return with_attributes(network, node_classes, node_params, field=field)
 
 
 def read_edge_list(path: str | Path, *, require_connected: bool = False) -> Network:

@@ -193,7 +193,8 @@ def subgroup_pattern(network: Network, generators: Any, *, field: str = "pattern
     InvalidInput
         A generator is not a permutation of ``0..N-1``, or is not an automorphism: the error names the
         first link it maps onto a non-link or onto a link of another weight class (with a
-        ``weight_tolerance`` on the network, weights within it count as equal, as in the symmetry search).
+        ``weight_tolerance`` on the network, weights within it count as equal, as in the symmetry search),
+        or the first node it maps onto a node of other attributes (``Network.colours``).
         Only the links at moved points are checked: O(their degrees), not O(E) per generator.
     """
     n = network.num_nodes
@@ -258,16 +259,27 @@ def subgroup_pattern(network: Network, generators: Any, *, field: str = "pattern
             why = (f"not an automorphism: it maps the link ({s}, {t}) of weight {w!r} onto "
                    f"({lo[b]}, {hi[b]}) of weight {float(network.weights[pos[b]])!r}{within}")
         raise InvalidInput(f"{field}[{int(pgen[b])}]", why)
+    colours = network.colours
+    if colours is not None:  # node attributes: an automorphism of eq. (1) maps a node onto one of its kind
+        wrong = np.flatnonzero(colours[moved] != colours[image])
+        if wrong.size:
+            b = int(wrong[0])
+            raise InvalidInput(f"{field}[{int(gen[b])}]", (
+                f"not an automorphism: it maps {network.describe_node(int(moved[b]))} onto "
+                f"{network.describe_node(int(image[b]))}, whose node class or parameters differ"))
     return _pattern(_groups(np.asarray(union_labels(n, [(moved, image)]))), n, "subgroup")
 
 
 def check_admissible(network: Network, pattern: Pattern, *, field: str = "pattern.clusters") -> None:
     """Raise InvalidInput unless every node of each cluster receives the same weight from each other cluster.
 
-    The error names the first node whose input from some cluster differs from its cluster-mates'. With a
+    The error names the first node whose input from some cluster differs from its cluster-mates'; a cluster
+    whose nodes differ in their attributes (node class or parameters: ``Network.colours``) is refused first,
+    as ``{field}[l]``, since such nodes have different dynamics and cannot stay synchronized. With a
     ``weight_tolerance`` on the network the inputs are summed over the weights snapped to their classes
     (``Network.snapped``): the same notion of "equal weight" as the symmetry search's.
     """
+    _check_uniform_clusters(network, pattern, field)
     network = network.snapped()
     u = pattern.cluster_indicator()
     received = (network.adjacency @ u).tocsr()  # received[i, m] = sum_{j in V_m} w_ij
@@ -292,6 +304,28 @@ def check_admissible(network: Network, pattern: Pattern, *, field: str = "patter
                 f"not admissible: node {int(members[k])} receives weight {col[k]:g} from cluster {m} "
                 f"({_describe(pattern.clusters[m])}) but node {int(members[0])} of the same cluster {l} "
                 f"({_describe(members)}) receives {col[0]:g}; a cluster-synchronous state needs equal inputs"))
+
+
+def _check_uniform_clusters(network: Network, pattern: Pattern, field: str) -> None:
+    """Raise InvalidInput ``{field}[l]`` for the first cluster ``l`` that mixes node colours (attributes)."""
+    colours = network.colours
+    if colours is None:
+        return
+    m = pattern.membership
+    low = np.full(pattern.num_clusters, np.iinfo(np.int64).max)
+    high = np.full(pattern.num_clusters, -1)
+    np.minimum.at(low, m, colours)
+    np.maximum.at(high, m, colours)
+    mixed = np.flatnonzero(low != high)
+    if mixed.size:
+        l = int(mixed[0])
+        members = pattern.clusters[l]
+        first = int(members[0])
+        other = int(members[np.flatnonzero(colours[members] != colours[first])[0]])
+        raise InvalidInput(f"{field}[{l}]", (
+            f"cluster {l} ({_describe(members)}) mixes {network.describe_node(first)} with "
+            f"{network.describe_node(other)}: nodes of different classes or parameters have different "
+            "dynamics and cannot be synchronized (split the cluster by node class and parameters)"))
 
 
 def _describe(members: np.ndarray) -> str:
@@ -337,7 +371,7 @@ def given_pattern(network: Network, clusters: Any, *, field: str = "pattern.clus
 def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
     """The coarsest equitable partition, by weighted colour refinement.
 
-    Starting from one colour, nodes are split by the total weight they receive from each colour class,
+    Starting from one colour (or from the node attributes' colours, ``Network.colours``), nodes are split by the total weight they receive from each colour class,
     their own class included, until nothing splits: so links inside a cluster are balanced as well as links
     between clusters. The result is admissible and at least as coarse as the orbits (it can be strictly
     coarser), but finer than necessary for Laplacian coupling, which needs only the external balance (module
@@ -351,8 +385,9 @@ def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
     a = network.adjacency
     scale = float(network.weights.max())
     rng = np.random.default_rng(2024)
-    colours = np.zeros(n, dtype=np.int64)
-    count = 1
+    # Start from the node attributes' colours: nodes of different kinds are never in one cluster.
+    colours = np.zeros(n, dtype=np.int64) if network.colours is None else network.colours.copy()
+    count = int(colours.max()) + 1
     while True:
         u = sp.csr_matrix((np.ones(n), (np.arange(n), colours)), shape=(n, count))
         received = (a @ u).tocsr()
@@ -420,6 +455,15 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
             why = (f"node {extra[0]} is not in the factor's support" if extra else
                    "the clusters must cover the factor's support once each")
             raise InvalidInput(f"{f}.clusters", f"{why} ({_describe(np.asarray(support))})")
+        colours = network.colours
+        if colours is not None:
+            for j, c in enumerate(clusters):
+                kinds = colours[np.asarray(c, dtype=np.int64)]
+                if c and (kinds != kinds[0]).any():
+                    other = int(c[int(np.flatnonzero(kinds != kinds[0])[0])])
+                    raise InvalidInput(f"{f}.clusters[{j}]", (
+                        f"mixes {network.describe_node(int(c[0]))} with {network.describe_node(other)}: nodes "
+                        "of different classes or parameters cannot be synchronized"))
         chosen[int(index)] = [list(map(int, c)) for c in clusters]
     groups: list = []
     covered = np.zeros(n, dtype=bool)

@@ -16,7 +16,9 @@ has its spectrum within radius eps (2 d_max + eta) ||Gamma||, and 2 is inside RK
 the negative real axis (2.78) with a margin; model.dt bounds the node's own dynamics. Additive noise
 (Euler-Maruyama, amplitude ``noise`` per sqrt(time unit), on every component of every node and
 controller, one draw shared by all lanes of a sweep) and per-node parameter mismatch
-(p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C.
+(p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C. Parameters given
+per node (``network.node_params``) set p_i before the mismatch; controller l takes its cluster's
+(``engine.attributes.parameter_rows``).
 
 Observables (the wire's, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
 trivial clusters), controller errors d~x_l = sum_{i in V_l} <|x_i - x_l'|> / n_l, network error
@@ -51,6 +53,7 @@ import scipy.sparse as sp
 
 from engine import _validate as check
 from engine import cost, kernels
+from engine.attributes import parameter_rows
 from engine.control import control_matrix
 from engine.cost import step_size
 from engine.errors import Cancelled, InvalidInput
@@ -178,6 +181,7 @@ class _Setup:
     gamma_norm: float
     num_clusters: int
     nontrivial: np.ndarray
+    params: np.ndarray | None = None  # float64[N + M, params]: per-node rows (engine.attributes); None: the model's
 
 
 def _partial(pattern, eta, clusters):
@@ -229,6 +233,7 @@ def _setup(network, pattern, model, coupling, controlled: bool, pinned=None, gai
         indptr=A.indptr.astype(np.int64), indices=A.indices.astype(np.int64), data=A.data.astype(np.float64),
         pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=cost.max_degree(network, pattern if controlled else None),
         gamma_norm=float(np.linalg.norm(gamma, 2)), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
+        params=parameter_rows(network, pattern, model, controllers=controlled) if network.node_params else None,
     )
 
 
@@ -341,7 +346,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
     rng = np.random.default_rng(seed)
     box = np.array(model.initial, dtype=np.float64)
     x0 = rng.uniform(box[:, 0], box[:, 1], size=(n, d))
-    P = np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0)
+    P = np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0) if su.params is None \
+        else su.params.copy()  # network.node_params: each node's own, each controller its cluster's
     if mismatch > 0 and P.shape[1]:
         u = rng.uniform(-1.0, 1.0, size=(su.n_nodes, P.shape[1]))
         P[: su.n_nodes] *= 1.0 + mismatch * u

@@ -350,7 +350,9 @@ def automorphisms(network: Network, colours: np.ndarray | None = None, *, prune:
     ----------
     network : Network
     colours : int array of length N, optional
-        Nodes of different colours are never mapped onto each other (e.g. to keep nodes fixed).
+        Nodes of different colours are never mapped onto each other (e.g. to keep nodes fixed). The
+        network's own node attributes (:attr:`engine.network.Network.colours`: class and parameters) are
+        always respected as well: the colours used are the pairs (given colour, the network's colour).
     prune : bool, optional
         Prune the hanging trees first (:mod:`engine.hanging_trees`) and search only the 2-core; by default
         on networks of at least ``PRUNE_MIN_NODES`` nodes. The answer is the same either way.
@@ -364,6 +366,11 @@ def automorphisms(network: Network, colours: np.ndarray | None = None, *, prune:
     # to their class (twins are then verified exactly against the snapped values).
     network = network.snapped()
     n = network.num_nodes
+    own = network.colours
+    if own is not None:  # node attributes are colours too (a bliss vertex colour per distinct attribute tuple)
+        colours = own if colours is None else np.column_stack([own, np.asarray(colours, dtype=np.int64)])
+        if colours.ndim == 2:
+            colours = np.unique(colours, axis=0, return_inverse=True)[1].ravel()
     uniform = colours is None
     if uniform:
         colours = np.zeros(n, dtype=np.int64)

@@ -85,6 +85,7 @@ of the linearisation is O(DELTA), far below the exponents' statistical error.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -94,6 +95,7 @@ from scipy.optimize import brentq
 
 from engine import _validate as check
 from engine import kernels
+from engine.attributes import cluster_parameter_rows, node_parameter_rows
 from engine.blocks import block_operators
 from engine.control import control_matrix
 from engine.partial_control import pinning
@@ -222,6 +224,10 @@ class _System:
     #: vectors per row set
     #: (the uncontrolled run's cluster-transverse subspaces); None: not projected
     project: tuple | None = None
+    #: the cluster (``_system``) or node (``_uncontrolled_system``) whose parameters each row takes
+    row_owner: np.ndarray | None = None
+    #: float64[rows, params]: each row's parameters (network.node_params, :func:`_with_params`); None: the model's
+    params: np.ndarray | None = None
 
 
 def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None) -> _System:
@@ -293,6 +299,7 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
     add_blocks(y0, None)
 
     pin = np.concatenate(pin).astype(np.int64)
+    row_owner = pin.copy()  # every row pins to its cluster's controller before partial control frees some
     if pinned is not None:  # partial control: rows of unpinned clusters pin to themselves (no eta term)
         row_cluster = np.concatenate([np.arange(m), np.arange(m)] + [op.cluster_of for op in ops] * 2
                                      + [np.arange(m)] + [op.cluster_of for op in ops]).astype(np.int64)
@@ -312,7 +319,7 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
         control_groups=np.asarray(control, dtype=np.int64),
         block_clusters=tuple(op.block.clusters for op in ops),
         burst=np.concatenate(burst).astype(np.int64), burst_base=np.concatenate(burst_base).astype(np.int64),
-        d_max=d_max, num_clusters=m)
+        d_max=d_max, num_clusters=m, row_owner=row_owner)
 
 
 def _lock_system(su: _System) -> _System:
@@ -328,7 +335,8 @@ def _lock_system(su: _System) -> _System:
     return _System(indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64),
                    data=a.data.astype(np.float64), pin=new[su.pin[keep]], num_nodes=keep.size, pert=empty,
                    base=empty, starts=empty, induce_groups=empty, control_groups=empty, block_clusters=(),
-                   burst=new[su.burst], burst_base=su.burst_base, d_max=su.d_max, num_clusters=m)
+                   burst=new[su.burst], burst_base=su.burst_base, d_max=su.d_max, num_clusters=m,
+                   params=None if su.params is None else su.params[keep])
 
 
 @dataclass(frozen=True, eq=False)
@@ -398,8 +406,17 @@ def _uncontrolled_system(network: Network, pattern: Pattern, block_clusters: tup
                  d_max=float(np.max(np.abs(network.laplacian.diagonal()))), num_clusters=0,
                  # dense while small: the projection runs at every renormalisation, sparse overhead dominates
                  project=(ind.toarray() if ind.shape[1] <= 4096 else ind,
-                          np.asarray(ind.sum(axis=1), dtype=np.float64).reshape(-1, 1), np.ones(nxt - n)))
+                          np.asarray(ind.sum(axis=1), dtype=np.float64).reshape(-1, 1), np.ones(nxt - n)),
+                 row_owner=np.concatenate([np.arange(n)] + base).astype(np.int64))
     return su, owners
+
+
+def _with_params(su: _System, owner_rows: np.ndarray | None) -> _System:
+    """``su`` with each row's parameters, those of its owner (``owner_rows[su.row_owner]``: per cluster or
+    per node, :mod:`engine.attributes`); ``su`` itself when the nodes use the model's (None)."""
+    if owner_rows is None:
+        return su
+    return dataclasses.replace(su, params=np.ascontiguousarray(owner_rows[su.row_owner]))
 
 
 def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: float, etas: np.ndarray,
@@ -421,7 +438,8 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
         norms = np.sqrt(np.add.reduceat((direction ** 2).sum(axis=1), su.starts))
         direction *= (delta / np.repeat(norms, sizes))[:, None]
         X[su.pert] = X[su.base] + direction[:, :, None]
-    P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0))
+    P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0)) \
+        if su.params is None else su.params
     eps = np.full(nl, float(epsilon))
     eta = np.ascontiguousarray(etas, dtype=np.float64)
     system = kernels.System(params=P, indptr=su.indptr, indices=su.indices, weights=su.data, pin=su.pin)
@@ -694,6 +712,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     gamma = coupling_matrix(coupling, model.dim)
     su = _system(network, pattern, None if clusters is None else pinning(pattern, 1.0, clusters,
                                                                         field="").pinned)
+    su = _with_params(su, cluster_parameter_rows(network, pattern, model) if network.node_params else None)
     mod = kernels.load(model, gamma)
     if dt is None:
         dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))
@@ -779,6 +798,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
             long[k][:, lanes] = np.array([getattr(g, k) for g in got])
     # each cluster's blocks along the uncontrolled network's own trajectory (eta = 0, one lane)
     usu, owners = _uncontrolled_system(network, pattern, su.block_clusters)
+    usu = _with_params(usu, node_parameter_rows(network, model) if network.node_params else None)
     got = [_exponents(usu, mod, model, gamma, epsilon, np.zeros(1), dt, t_transient, t_measure, int(sd), should_stop)
            for sd in seeds]
     free_mean, _ = _combine([g[0] for g in got], [g[1] for g in got])

@@ -56,10 +56,18 @@ def build_network(net: wire.Network, field: str = "network"):
     from engine.network import network_from_adjacency, network_from_edges
 
     options = {"field": field, "require_connected": net.require_connected, "self_loops": net.self_loops,
-               "weight_tolerance": net.weight_tolerance}
+               "weight_tolerance": net.weight_tolerance, "node_classes": net.node_classes,
+               "node_params": net.node_params}
     if net.adjacency is not None:
         return network_from_adjacency(net.adjacency, **options)
     return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
+
+
+def check_node_params(network, model) -> None:
+    """422 ``network.node_params.<name>`` for a per-node parameter the model does not have."""
+    from engine.attributes import check_node_params as check
+
+    check(network, model)
 
 
 def pattern_spec(pattern: wire.Pattern | None) -> dict:
@@ -213,6 +221,7 @@ def thresholds(body, settings=None) -> bytes:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
+    check_node_params(network, model)
     gamma = engine_coupling(coupling_matrix(req.coupling), model.dim)
     if settings is not None and req.eta_max is not None:  # priced before the MSF and the analysis
         limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, req.eta_max)
@@ -368,6 +377,7 @@ def plan(body, settings=None) -> dict:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
+    check_node_params(network, model)  # a job that would fail on it is refused now
     engine_coupling(coupling_matrix(req.coupling), model.dim)
     if req.stability is not None and req.stability.model is not None:
         from engine.errors import InvalidInput

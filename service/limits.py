@@ -30,6 +30,9 @@ def _setting(name: str) -> str:
 
 
 def _network(net: wire.Network, s: Settings, max_nodes: int, loc: list) -> int:
+    if net.node_params is not None and len(net.node_params) > s.max_node_params:
+        raise LimitExceeded(loc + ["node_params"], f"{len(net.node_params)} parameters exceeds the limit of "
+                                                   f"{s.max_node_params} {_setting('max_node_params')}")
     if net.adjacency is not None:
         n = len(net.adjacency)
         if n > max_nodes:

@@ -54,6 +54,8 @@ class Settings(BaseSettings):
     # 10^5-node synthetic network takes 11.9 s (ca_condmat, 21 363 nodes: 2.6 s), inside analysis_timeout.
     max_nodes: int = Field(100_000, ge=1)
     max_edges: int = Field(500_000, ge=0)
+    max_node_params: int = Field(16, ge=0, le=64, description="names in a network's node_params (each is one "
+                                 "value per node; at most syncpin.wire.MAX_PARAMS = 64)")
     # Simulations are limited by what they cost (engine.cost: the engine's own step rule), not by their
     # node count: the US grid (4941 nodes) costs ~23 s per eta value and 1000 time units on one core.
     max_sweep_points: int = Field(1_000, ge=1)

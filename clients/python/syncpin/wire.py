@@ -127,6 +127,10 @@ class _Response(BaseModel):
 
 # --------------------------------------------------------------------------------------------- inputs
 
+NodeClass = Union[Annotated[int, Field(strict=True, gt=-2**53, lt=2**53)],
+                  Annotated[str, Field(strict=True, min_length=1, max_length=MAX_NAME)]]
+"""A node's class label: an integer (1 and "1" are different labels) or a string of at most MAX_NAME characters."""
+
 Edge = Annotated[list[Finite], Field(min_length=2, max_length=3)]
 """``[i, j]`` (weight 1) or ``[i, j, w]`` with w > 0; undirected, each pair once."""
 
@@ -157,6 +161,16 @@ class Network(_Request):
     weight_tolerance: Fraction = Field(
         default=0.0, description="relative tolerance under which weights count as equal in the symmetry search "
                                  "and the admissibility checks (0: exact); spectra use the weights as given")
+    node_classes: Annotated[list[NodeClass], Field(max_length=MAX_NODES)] | None = Field(
+        default=None, description="a label per node (an integer or a string, e.g. 'generator' / 'load'): "
+                                  "symmetries never map a node onto one of another label, and no cluster mixes "
+                                  "labels")
+    node_params: Annotated[dict[Name, Annotated[list[Magnitude], Field(max_length=MAX_NODES)]],
+                           Field(max_length=MAX_PARAMS)] | None = Field(
+        default=None, description="per-node parameter values, {name: [one value per node]} (e.g. a grid's "
+                                  "injections P): nodes of different values are told apart like node classes "
+                                  "(exact comparison), and a model parameter of that name takes each node's "
+                                  "value in simulations and thresholds; controllers take their cluster's value")
 
     @field_validator("edges")
     @classmethod
