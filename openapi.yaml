@@ -1529,6 +1529,10 @@ components:
             type: array
           - $ref: '#/components/schemas/HCoupling'
           - $ref: '#/components/schemas/GCoupling'
+          - type: 'null'
+          default: null
+          description: 'default: the model''s default_coupling (GET /v1/models; the sin of the phase difference
+            for kuramoto and swing); required for a model without one'
           title: Coupling
         sigma_range:
           items:
@@ -1565,7 +1569,6 @@ components:
           type: integer
       required:
       - model
-      - coupling
       title: MSFRequest
       type: object
     MSFResult:
@@ -1972,6 +1975,45 @@ components:
           minimum: 0.0
           title: Weight Tolerance
           type: number
+        node_classes:
+          anyOf:
+          - items:
+              anyOf:
+              - exclusiveMaximum: 9007199254740992
+                exclusiveMinimum: -9007199254740992
+                type: integer
+              - maxLength: 64
+                minLength: 1
+                type: string
+            maxItems: 1000000
+            type: array
+          - type: 'null'
+          default: null
+          description: 'a label per node (an integer or a string, e.g. ''generator'' / ''load''): symmetries
+            never map a node onto one of another label, and no cluster mixes labels'
+          title: Node Classes
+        node_params:
+          anyOf:
+          - maxProperties: 64
+            patternProperties:
+              ^[A-Za-z_][A-Za-z0-9_]*$:
+                items:
+                  maximum: 1000000000000.0
+                  minimum: -1000000000000.0
+                  type: number
+                maxItems: 1000000
+                type: array
+            propertyNames:
+              maxLength: 64
+              minLength: 1
+            type: object
+          - type: 'null'
+          default: null
+          description: 'per-node parameter values, {name: [one value per node]} (e.g. a grid''s injections
+            P): nodes of different values are told apart like node classes (exact comparison), and a model
+            parameter of that name takes each node''s value in simulations and thresholds; controllers
+            take their cluster''s value'
+          title: Node Params
       title: Network
       type: object
     OrbitsPattern:
@@ -2578,6 +2620,10 @@ components:
             type: array
           - $ref: '#/components/schemas/HCoupling'
           - $ref: '#/components/schemas/GCoupling'
+          - type: 'null'
+          default: null
+          description: 'default: the model''s default_coupling (GET /v1/models; the sin of the phase difference
+            for kuramoto and swing); required for a model without one'
           title: Coupling
         epsilon:
           maximum: 1.0e+150
@@ -2682,7 +2728,6 @@ components:
       required:
       - network
       - model
-      - coupling
       - epsilon
       title: SimulationRequest
       type: object
@@ -2879,7 +2924,9 @@ components:
       description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
 
         (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq.
-        10).'
+        10;
+
+        ``coupling`` defaults to the model''s ``default_coupling``).'
       properties:
         sigma_c:
           anyOf:
@@ -3083,6 +3130,10 @@ components:
             type: array
           - $ref: '#/components/schemas/HCoupling'
           - $ref: '#/components/schemas/GCoupling'
+          - type: 'null'
+          default: null
+          description: 'default: the model''s default_coupling (GET /v1/models; the sin of the phase difference
+            for kuramoto and swing); required for a model without one'
           title: Coupling
         epsilon:
           exclusiveMinimum: 0.0
@@ -3205,7 +3256,6 @@ components:
       required:
       - network
       - model
-      - coupling
       - epsilon
       title: ThresholdsRequest
       type: object

@@ -56,10 +56,18 @@ def build_network(net: wire.Network, field: str = "network"):
     from engine.network import network_from_adjacency, network_from_edges
 
     options = {"field": field, "require_connected": net.require_connected, "self_loops": net.self_loops,
-               "weight_tolerance": net.weight_tolerance}
+               "weight_tolerance": net.weight_tolerance, "node_classes": net.node_classes,
+               "node_params": net.node_params}
     if net.adjacency is not None:
         return network_from_adjacency(net.adjacency, **options)
     return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
+
+
+def check_node_params(network, model) -> None:
+    """422 ``network.node_params.<name>`` for a per-node parameter the model does not have."""
+    from engine.attributes import check_node_params as check
+
+    check(network, model)
 
 
 def pattern_spec(pattern: wire.Pattern | None) -> dict:
@@ -127,10 +135,10 @@ def prepare_kernel(settings, model, coupling, parts, should_stop=None) -> None:
         raise
 
 
-def coupling_matrix(coupling, field: str = "coupling"):
+def coupling_matrix(coupling, field: str = "coupling", model=None):
     """The engine's form of a wire coupling (service.inputs.coupling_spec): Gamma as an ndarray, or the
-    ``{"h": ...}`` / ``{"g": ...}`` spec."""
-    return coupling_spec(coupling, field)
+    ``{"h": ...}`` / ``{"g": ...}`` spec; None (omitted) is ``model``'s default coupling."""
+    return coupling_spec(coupling, field, model)
 
 
 def build_stability(stability: wire.Stability | None, field: str = "stability"):
@@ -174,7 +182,7 @@ def run_msf_engine(model: wire.Model, coupling, *, sigma_range=DEFAULT_SIGMA_RAN
     from engine.msf import master_stability
 
     node_model = build_model(model, field=field)
-    return master_stability(node_model, coupling_matrix(coupling), sigma_range=tuple(sigma_range),
+    return master_stability(node_model, coupling_matrix(coupling, model=node_model), sigma_range=tuple(sigma_range),
                             num_points=num_points, t_transient=t_transient, t_measure=t_measure, seed=seed)
 
 
@@ -208,6 +216,7 @@ def thresholds(body, settings=None) -> bytes:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
+    check_node_params(network, model)
     gamma = build_coupling(model, req.coupling)
     if settings is not None and req.eta_max is not None:  # priced before the MSF and the analysis
         limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, req.eta_max)
@@ -363,6 +372,7 @@ def plan(body, settings=None) -> dict:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
+    check_node_params(network, model)  # a job that would fail on it is refused now
     build_coupling(model, req.coupling)
     if req.stability is not None and req.stability.model is not None:
         from engine.errors import InvalidInput
@@ -396,7 +406,8 @@ def plan(body, settings=None) -> dict:
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,
                        sample_every=req.sample_every, seed=req.seed, noise=req.noise, mismatch=req.mismatch)
-    priced = limits.check_simulation_cost(req, settings, network, pattern, model, coupling_matrix(req.coupling)) \
+    priced = limits.check_simulation_cost(req, settings, network, pattern, model,
+                                          coupling_matrix(req.coupling, model=model)) \
         if settings is not None else None
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
             "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0,

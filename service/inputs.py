@@ -26,13 +26,21 @@ def build_model(model: wire.Model, field: str = "model"):
     return models.get_model(model.name, dict(model.params))
 
 
-def coupling_spec(coupling, field: str = "coupling"):
+def coupling_spec(coupling, field: str = "coupling", model=None):
     """The engine's form of a wire coupling: Gamma as an ndarray (checked square, naming the row), or the
-    ``{"h": {...}}`` / ``{"g": {...}}`` dict that ``engine.coupling.parse_coupling`` validates."""
+    ``{"h": {...}}`` / ``{"g": {...}}`` dict that ``engine.coupling.parse_coupling`` validates. An omitted
+    coupling (None) is ``model``'s ``default_coupling`` (InvalidInput on ``field`` if it has none)."""
     import numpy as np
 
     from engine.errors import InvalidInput
+    from engine.models import coupling_or_default
 
+    if coupling is None:
+        if model is None:
+            raise InvalidInput(field, "required")
+        coupling = coupling_or_default(model, None, field)
+    if isinstance(coupling, dict):  # a model's default, already in the engine's form
+        return coupling
     if isinstance(coupling, wire.HCoupling):
         return {"h": dict(coupling.h)}
     if isinstance(coupling, wire.GCoupling):
@@ -47,12 +55,13 @@ def coupling_spec(coupling, field: str = "coupling"):
 def build_coupling(model, coupling, field: str = "coupling"):
     """The engine's :class:`engine.coupling.Coupling` of a wire coupling for ``model`` (a NodeModel):
     InvalidInput naming ``field`` for a name that is not a state, G(0) != 0, a wrong size, or an H / G whose
-    generated code (with the model's) would exceed the size limit, naming the setting MAX_KERNEL_SOURCE."""
+    generated code (with the model's) would exceed the size limit, naming the setting MAX_KERNEL_SOURCE.
+    ``coupling`` None (omitted) is the model's ``default_coupling``."""
     from engine.coupling import parse_coupling
     from engine.errors import InvalidInput
     from engine.kernels.codegen import check_coupling_size
 
-    c = parse_coupling(model, coupling_spec(coupling, field), field)
+    c = parse_coupling(model, coupling_spec(coupling, field, model), field)
     if c.kind != "matrix":
         try:
             check_coupling_size(model, c, field=field)

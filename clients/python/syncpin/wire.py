@@ -127,6 +127,10 @@ class _Response(BaseModel):
 
 # --------------------------------------------------------------------------------------------- inputs
 
+NodeClass = Union[Annotated[int, Field(strict=True, gt=-2**53, lt=2**53)],
+                  Annotated[str, Field(strict=True, min_length=1, max_length=MAX_NAME)]]
+"""A node's class label: an integer (1 and "1" are different labels) or a string of at most MAX_NAME characters."""
+
 Edge = Annotated[list[Finite], Field(min_length=2, max_length=3)]
 """``[i, j]`` (weight 1) or ``[i, j, w]`` with w > 0; undirected, each pair once."""
 
@@ -157,6 +161,16 @@ class Network(_Request):
     weight_tolerance: Fraction = Field(
         default=0.0, description="relative tolerance under which weights count as equal in the symmetry search "
                                  "and the admissibility checks (0: exact); spectra use the weights as given")
+    node_classes: Annotated[list[NodeClass], Field(max_length=MAX_NODES)] | None = Field(
+        default=None, description="a label per node (an integer or a string, e.g. 'generator' / 'load'): "
+                                  "symmetries never map a node onto one of another label, and no cluster mixes "
+                                  "labels")
+    node_params: Annotated[dict[Name, Annotated[list[Magnitude], Field(max_length=MAX_NODES)]],
+                           Field(max_length=MAX_PARAMS)] | None = Field(
+        default=None, description="per-node parameter values, {name: [one value per node]} (e.g. a grid's "
+                                  "injections P): nodes of different values are told apart like node classes "
+                                  "(exact comparison), and a model parameter of that name takes each node's "
+                                  "value in simulations and thresholds; controllers take their cluster's value")
 
     @field_validator("edges")
     @classmethod
@@ -331,7 +345,8 @@ Interval = Annotated[list[Union[NonNegative, None]], Field(min_length=2, max_len
 
 class Stability(_Request):
     """Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
-    (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq. 10)."""
+    (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq. 10;
+    ``coupling`` defaults to the model's ``default_coupling``)."""
 
     sigma_c: Positive | None = None
     intervals: Annotated[list[Interval], Field(min_length=1, max_length=1000)] | None = None
@@ -354,8 +369,8 @@ class Stability(_Request):
                  self.model is not None or self.coupling is not None]
         if sum(forms) != 1:
             raise ValueError("give exactly one of {sigma_c}, {intervals}, {model, coupling}")
-        if forms[2] and (self.model is None or self.coupling is None):
-            raise ValueError("{model, coupling} needs both model and coupling")
+        if forms[2] and self.model is None:  # coupling may be omitted: the model's default_coupling
+            raise ValueError("{model, coupling} needs a model (and a coupling unless the model has a default)")
         return self
 
 
@@ -372,7 +387,9 @@ class MSFRequest(_Request):
     """Body of ``POST /v1/msf``: the master stability function Λ(σ) of eq. (10) on a grid."""
 
     model: Model
-    coupling: Coupling
+    coupling: Coupling | None = Field(
+        default=None, description="default: the model's default_coupling (GET /v1/models; the sin of the phase "
+                                  "difference for kuramoto and swing); required for a model without one")
     sigma_range: Annotated[list[NonNegative], Field(min_length=2, max_length=2)] = Field(
         default_factory=lambda: [0.0, 20.0])
     num_points: Range(2, 100_000, integer=True) = 81
@@ -442,7 +459,9 @@ class SimulationRequest(_Request):
     network: Network
     pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     model: Model
-    coupling: Coupling
+    coupling: Coupling | None = Field(
+        default=None, description="default: the model's default_coupling (GET /v1/models; the sin of the phase "
+                                  "difference for kuramoto and swing); required for a model without one")
     epsilon: Range(0.0, MAX_EPSILON)
     control: Control | None = None
     sweep: Sweep | None = None
@@ -508,7 +527,9 @@ class ThresholdsRequest(_Request):
     network: Network
     pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     model: Model
-    coupling: Coupling
+    coupling: Coupling | None = Field(
+        default=None, description="default: the model's default_coupling (GET /v1/models; the sin of the phase "
+                                  "difference for kuramoto and swing); required for a model without one")
     epsilon: Epsilon
     stability: Stability | None = Field(
         default=None, description="for the paper's thresholds and the default eta_max; default: the MSF of "
