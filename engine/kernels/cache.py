@@ -315,7 +315,8 @@ def builtin_couplings(dim: int, which: str = "single") -> list[np.ndarray]:
 
 def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0, should_stop=None) -> int:
     """Compile (once per kernel directory) and load (in this process) the kernels of every built-in model
-    with each coupling of :func:`builtin_couplings`, so that their first use pays neither. The compiling
+    with each coupling of :func:`builtin_couplings` (and, for the network kernel, the phase models with their
+    default coupling), so that their first use pays neither. The compiling
     is done by one low-priority child under a lock in the kernel directory, so that processes starting
     together compile each kernel once. If that child fails, each kernel is retried in a child of its own;
     the ones that still fail raise :class:`CompileFailed` (with the compiler's output) after the others
@@ -326,7 +327,13 @@ def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0,
 
     models = [get_model(m["name"]) for m in builtin_models()]
     pairs = [(m, g) for m in models for g in builtin_couplings(m.dim, which)]
-    if not pairs:
+    # the phase models' own coupling (engine.models default_coupling, G = sin of the phase difference), for
+    # the network kernel: the MSF runs G's DG(0), a Gamma of builtin_couplings (x -> x, x -> y)
+    net_parts = tuple(p for p in parts if p == "net")
+    defaults = [(m, m.default_coupling) for m in models if m.default_coupling is not None] \
+        if which != "none" and net_parts else []
+    groups = [(g, ps) for g, ps in ((pairs, parts), (defaults, net_parts)) if g]
+    if not groups:
         return 0
     with open(kernel_dir() / ".compile.lock", "w") as lock:
         while True:
@@ -338,27 +345,32 @@ def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0,
                     raise CompileCancelled() from None
                 time.sleep(0.1)
         try:
-            try:
-                prepare(pairs, parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
-            except CompileFailed:
-                # One child compiles them all, so one failure (a kernel the compiler refuses, a child killed
-                # from outside) would leave every kernel cold: retry them one by one, keeping what works.
-                failed = []
-                for pair in pairs:
-                    try:
-                        prepare([pair], parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
-                    except CompileFailed as exc:
-                        failed.append((pair, exc))
-                if failed:
-                    _load_all([p for p in pairs if all(p is not f for f, _ in failed)], parts, should_stop)
-                    (m, _), exc = failed[0]
-                    raise CompileFailed("kernel_warm", f"{len(failed)} of {len(pairs)} built-in kernels could not "
-                                                       f"be compiled, the first for model {m.name!r}",
-                                        output=exc.output, returncode=exc.returncode) from None
+            failed = []
+            for group, group_parts in groups:
+                try:
+                    prepare(group, parts=group_parts, timeout=timeout, should_stop=should_stop, nice=10)
+                except CompileFailed:
+                    # One child compiles them all, so one failure (a kernel the compiler refuses, a child
+                    # killed from outside) would leave every kernel cold: retry them one by one, keeping what
+                    # works.
+                    for pair in group:
+                        try:
+                            prepare([pair], parts=group_parts, timeout=timeout, should_stop=should_stop, nice=10)
+                        except CompileFailed as exc:
+                            failed.append((pair, exc))
+            if failed:
+                for group, group_parts in groups:
+                    _load_all([p for p in group if all(p is not f for f, _ in failed)], group_parts, should_stop)
+                (m, _), exc = failed[0]
+                total = sum(len(g) for g, _ in groups)
+                raise CompileFailed("kernel_warm", f"{len(failed)} of {total} built-in kernels could not "
+                                                   f"be compiled, the first for model {m.name!r}",
+                                    output=exc.output, returncode=exc.returncode) from None
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
-    _load_all(pairs, parts, should_stop)
-    return len(pairs)
+    for group, group_parts in groups:
+        _load_all(group, group_parts, should_stop)
+    return sum(len(g) for g, _ in groups)
 
 
 def _load_all(pairs, parts, should_stop=None) -> None:

@@ -15,7 +15,7 @@ from engine import expressions as ex
 from engine import kernels
 from engine.kernels import cache, codegen
 from engine.errors import InvalidInput
-from engine.models import custom_model, get_model
+from engine.models import builtin_models, custom_model, get_model
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 GOLDEN = Path(__file__).resolve().parent / "golden" / "lorenz_x_to_y.py.txt"
@@ -219,14 +219,17 @@ except kernels.CompileFailed as exc:
     out = subprocess.run([sys.executable, "-c", warm], cwd=ROOT, env=env, timeout=900, capture_output=True,
                          text=True)
     assert out.returncode == 3, out.stderr
-    assert "failed kernel_warm 1 | 1 of 13 built-in kernels" in out.stderr and "'logistic'" in out.stderr
+    # 'diagonal': one Gamma per state component of each built-in (lorenz, rossler, hindmarsh_rose, chua: 3;
+    # logistic, kuramoto: 1; swing: 2), MSF kernels only (the default couplings are warmed for 'net')
+    expected = sum(len(m["state"]) for m in builtin_models())
+    assert f"failed kernel_warm 1 | 1 of {expected} built-in kernels" in out.stderr and "'logistic'" in out.stderr
     assert "SyntaxError" in out.stderr  # the child's own traceback, for the operator's log
-    assert len(list(tmp_path.glob("*.msf.ready"))) == 12
+    assert len(list(tmp_path.glob("*.msf.ready"))) == expected - 1
     spoiled.unlink()  # the next warm-up compiles only what is missing
     out = subprocess.run([sys.executable, "-c", warm], cwd=ROOT, env=env, timeout=900, capture_output=True,
                          text=True)
     assert out.returncode == 0, out.stderr
-    assert len(list(tmp_path.glob("*.msf.ready"))) == 13  # 4 three-variable models x 3 + the logistic map
+    assert len(list(tmp_path.glob("*.msf.ready"))) == expected
     code = """
 import numpy as np
 from engine.models import get_model
