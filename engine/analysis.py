@@ -29,6 +29,7 @@ from engine.errors import InvalidInput
 from engine.modes import Modes, TransverseBlock, mode_spectra
 from engine.network import Network
 from engine.patterns import Pattern, build_pattern
+from engine.attributes import uniform_reason, without_msf_predictions
 from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import (BlockThreshold, ClusterThreshold, PatternThresholds, Stability,
                                pattern_thresholds)
@@ -175,6 +176,8 @@ def analyze(network: Network, pattern: Pattern | str | Mapping | None = None, st
     th = pattern_thresholds(transverse, sync[1:], stability, epsilon, blocks=finest,
                             clusters={l: np.concatenate(v) for l, v in touching.items()},
                             disconnected=disconnected)
+    if stability is not None:  # per-node parameters: the MSF (identical nodes) predicts nothing
+        th = without_msf_predictions(th, uniform_reason(network))
 
     return Analysis(
         num_nodes=network.num_nodes,

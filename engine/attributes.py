@@ -13,12 +13,17 @@ parameters, the linear predictions of eqs. (12)-(13) do not apply (:func:`unifor
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from engine.errors import InvalidInput
 
 __all__ = ["check_node_params", "node_parameter_rows", "cluster_parameter_rows", "parameter_rows",
-           "uniform_reason"]
+           "uniform_reason", "without_msf_predictions", "MSF_FIELDS"]
+
+#: The fields of a result that come from the MSF (eqs. 10, 12, 13, 29): null where the nodes differ.
+MSF_FIELDS = ("epsilon_window", "eta_induce", "eta_control", "eta_induce_intervals", "eta_control_intervals")
 
 
 def check_node_params(network, model) -> None:
@@ -71,3 +76,30 @@ def uniform_reason(network, pattern=None) -> str | None:
     return (f"the nodes differ in the parameter{'s' if len(differ) > 1 else ''} {', '.join(differ)} "
             "(network.node_params): the master stability function (eq. 10) assumes identical nodes, so eqs. (12)-(13) "
             "do not apply; the trajectory thresholds (POST /v1/thresholds) are the prediction")
+
+
+def without_msf_predictions(result, reason: str | None):
+    """``result`` (a dataclass with some of :data:`MSF_FIELDS`, ``block_thresholds``, ``cluster_thresholds``
+    and ``reasons``: ``PatternThresholds``, a catalogue entry, a linear prediction) with every MSF-based
+    number null and ``reason`` as its reason; ``result`` itself when ``reason`` is None. Spectra and
+    structural quantities (``lambda_min``, ``lambda_s2``, ``structurally_stable``) are the network's and stay."""
+    if reason is None:
+        return result
+    names = {f.name for f in dataclasses.fields(result)}
+    reasons = dict(getattr(result, "reasons", {}) or {})
+    changes = {}
+    for name in MSF_FIELDS:
+        if name in names:
+            changes[name] = None
+            reasons[name] = reason
+    for name in ("block_thresholds", "cluster_thresholds"):
+        if name in names:
+            entries = tuple(getattr(result, name) or ())
+            changes[name] = tuple(dataclasses.replace(e, eta=None) for e in entries)
+            reasons.pop(name, None)
+            reasons.update({f"{name}[{k}]": reason for k in range(len(entries))})
+            if not entries:
+                reasons[name] = reason
+    if "reasons" in names:
+        changes["reasons"] = reasons
+    return dataclasses.replace(result, **changes)

@@ -53,6 +53,7 @@ controllers (clusters on ``X``), then the restricted growth string of the partit
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -62,6 +63,7 @@ import scipy.sparse as sp
 from threadpoolctl import ThreadpoolController
 
 from engine import _validate as check
+from engine.attributes import uniform_reason, without_msf_predictions
 from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
 from engine.factors import Factor, factor_elements, geometric_factors
@@ -453,11 +455,19 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
     # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
     if not _BLAS:
         _BLAS.append(ThreadpoolController())
+    # Nodes of different parameters: the MSF predicts nothing (engine.attributes), so patterns are costed and
+    # ranked without it (by controllers), and every MSF-based number says why it is null.
+    nonidentical = uniform_reason(network) if stability is not None else None
+    if nonidentical:
+        stability = None
     with _BLAS[0].limit(limits=1, user_api="blas"):
         costing = _Costing(network, symmetry, all_factors, stability, epsilon)
         lattices = _shared_lattices([(i, all_factors[i]) for i in chosen], budget, work)
         pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, lattices.get(i))
                  for i in chosen]
+    if nonidentical:
+        pages = [dataclasses.replace(p, patterns=tuple(without_msf_predictions(q, nonidentical) for q in p.patterns))
+                 for p in pages]
     more = any(p.has_more for p in pages)
     return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None)
 

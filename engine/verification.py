@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.analysis import Analysis, ClusterThreshold, analyze
+from engine.attributes import uniform_reason
 from engine.errors import InvalidInput
 from engine.models import NodeModel
 from engine.network import Network
@@ -124,6 +125,15 @@ def linear_prediction(network: Network, analysis: Analysis, pinned=None, *, fiel
     and an epsilon) when a common eta pins the clusters ``pinned`` (None: every cluster), see
     :class:`LinearPrediction`. Bad cluster indices are an InvalidInput on ``<field>.clusters[k]``."""
     a = analysis
+    if a.stability is not None and uniform_reason(network):  # analyze() has nulled them already
+        why = uniform_reason(network)
+        if pinned is not None:
+            pinning(a.pattern, 1.0, list(pinned), field=field)  # bad cluster indices are still a 422
+        per_cluster = tuple(ClusterThreshold(c.cluster, None) for c in a.cluster_thresholds)
+        reasons = {k: v for k, v in a.reasons.items() if not k.startswith(("eta_", "cluster_thresholds"))}
+        reasons.update({"eta_induce": why, "eta_control": why, "epsilon_window": why},
+                       **{f"cluster_thresholds[{k}]": why for k in range(len(per_cluster))})
+        return LinearPrediction(None, None, per_cluster, None, None if pinned is None else tuple(pinned), reasons)
     if pinned is None or a.stability is None or a.epsilon is None:
         return LinearPrediction(a.eta_induce, a.eta_control, tuple(a.cluster_thresholds), a.epsilon_window,
                                 None if pinned is None else tuple(pinned), dict(a.reasons))
@@ -259,7 +269,9 @@ def predict(experiment: Experiment, *, relative_tolerance: float | None = None,
                    epsilon_window=linear.epsilon_window, reasons=dict(linear.reasons))
         if kind == "eta":
             out["cluster_eta"] = _per_cluster(e.pattern, linear, out["reasons"])
-        if e.partial and e.epsilon > 0:
+        if e.partial and e.epsilon > 0 and uniform_reason(e.network):
+            out["reasons"]["partial"] = uniform_reason(e.network)
+        elif e.partial and e.epsilon > 0:
             gain = max(e.values) if e.parameter == "eta" else e.eta  # an eta sweep: at its largest value
             out["partial"] = predict_partial_control(e.network, e.pattern, pinning(e.pattern, gain, e.clusters),
                                                      e.stability, e.epsilon, modes=analysis.modes)

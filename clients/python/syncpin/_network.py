@@ -28,6 +28,7 @@ from typing import Any, Iterable, NamedTuple, Sequence
 from .errors import InvalidInput
 
 __all__ = ["to_wire_network", "from_edges", "from_adjacency", "from_networkx", "from_pandapower", "GridNetwork",
+           "BUS_CLASSES",
            "read_network", "parse_edge_list", "READERS"]
 
 PARALLEL_EDGES = ("refuse", "sum", "max")
@@ -368,7 +369,54 @@ def _records(table: Any, columns: Sequence[str]) -> list[tuple]:
     return list(zip(table.index.tolist(), *(table[c].tolist() for c in columns)))
 
 
-def from_pandapower(net: Any, weight: str = "unit") -> GridNetwork:
+#: Bus classes of ``from_pandapower(..., injections=True)``, in precedence order: a bus with elements of
+#: several kinds takes the first (the slack, then a voltage-controlling generator, then a static generator,
+#: then a load); "none" is a bus without any in-service element.
+BUS_CLASSES = ("ext_grid", "generator", "sgen", "load", "none")
+
+
+def _injections(net: Any, index: dict, live: set, sn_mva: float) -> tuple[list[str], list[float], list[str]]:
+    """Bus classes (BUS_CLASSES) and net active injections P (p.u. of sn_mva), and notes; see from_pandapower."""
+    n = len(index)
+    kinds: list[set] = [set() for _ in range(n)]
+    mw = [0.0] * n
+    notes: list[str] = []
+
+    def rows(name: str, columns: list[str]) -> list[tuple]:
+        table = getattr(net, name, None)
+        if table is None or len(table) == 0:
+            return []
+        scaled = "scaling" in table.columns
+        got = _records(table, columns + (["scaling"] if scaled else []))
+        return [r if scaled else r + (1.0,) for r in got]
+
+    for name, kind, sign in (("gen", "generator", 1.0), ("sgen", "sgen", 1.0), ("load", "load", -1.0)):
+        for idx, bus, p_mw, on, scaling in rows(name, ["bus", "p_mw", "in_service"]):
+            if bool(on) and bus in live:
+                value = float(p_mw) * float(1.0 if scaling is None else scaling)
+                if not math.isfinite(value):
+                    raise InvalidInput(f"net.{name}[{idx}]", f"p_mw x scaling is {value!r}, not a finite number")
+                kinds[index[bus]].add(kind)
+                mw[index[bus]] += sign * value
+    slack = [index[bus] for _idx, bus, on, _s in rows("ext_grid", ["bus", "in_service"]) if bool(on) and bus in live]
+    for k in slack:
+        kinds[k].add("ext_grid")
+    if slack:  # the slack takes the balance (lossless): sum P = 0, the swing equation's steady state
+        share = -sum(mw) / len(slack)
+        for k in slack:
+            mw[k] += share
+    else:
+        notes.append("no in-service ext_grid: the injections P are not balanced (sum P = "
+                     f"{sum(mw) / sn_mva:.6g} p.u.)")
+    storage = getattr(net, "storage", None)
+    if storage is not None and len(storage):
+        notes.append(f"{len(storage)} storage unit(s) left out of the injections")
+    classes = [next((c for c in BUS_CLASSES if c in ks), "none") for ks in kinds]
+    # Rounded to 1e-12 p.u.: sums of the same loads in another order must not tell buses apart.
+    return classes, [round(x / sn_mva, 12) + 0.0 for x in mw], notes
+
+
+def from_pandapower(net: Any, weight: str = "unit", injections: bool = False) -> GridNetwork:
     """The network of a pandapower grid: buses are nodes, lines and transformers are links.
 
     Parameters
@@ -388,6 +436,20 @@ def from_pandapower(net: Any, weight: str = "unit") -> GridNetwork:
     in ``isolated``. Three-winding transformers become the triangle of their three buses (unit weight
     only); impedance elements, series capacitors (x <= 0) and switches are not links and are refused or
     noted.
+
+    injections : bool
+        Also fill the network's node attributes (the symmetry then never maps buses of different kinds or
+        injections onto each other, and a model parameter ``P`` takes each bus's value):
+
+        - ``node_classes``: each bus's kind, one of :data:`BUS_CLASSES`; a bus with several kinds of
+          in-service element takes the first in the order ``ext_grid`` (slack) > ``generator`` (``net.gen``)
+          > ``sgen`` > ``load`` > ``none``;
+        - ``node_params["P"]``: the net active injection of each bus in per unit of ``net.sn_mva``,
+          generation positive: ``(sum gen.p_mw * scaling + sum sgen.p_mw * scaling - sum load.p_mw * scaling)
+          / sn_mva`` over the bus's in-service elements (``scaling`` 1 where the column is missing). The
+          ext_grid buses (slack) take the balance, minus the sum over every other bus, split equally among them,
+          so that ``sum_i P_i = 0`` (lossless): the condition for a synchronous steady state of the swing
+          equation. Storage units are left out (noted); values are rounded to 1e-12 p.u.
     """
     if weight not in ("unit", "susceptance"):
         raise InvalidInput("weight", f"must be 'unit' or 'susceptance', got {weight!r}")
@@ -458,4 +520,10 @@ def from_pandapower(net: Any, weight: str = "unit") -> GridNetwork:
     isolated = [labels[k] for k in range(len(labels)) if k not in touched]
     if not edges:
         raise InvalidInput("network", "the grid has no in-service line or transformer")
-    return GridNetwork(from_edges(edges, num_nodes=len(labels), parallel_edges="sum"), labels, isolated, notes)
+    network = from_edges(edges, num_nodes=len(labels), parallel_edges="sum")
+    if injections:
+        classes, power, more = _injections(net, index, live, sn_mva)
+        network["node_classes"] = classes
+        network["node_params"] = {"P": power}
+        notes.extend(more)
+    return GridNetwork(network, labels, isolated, notes)
