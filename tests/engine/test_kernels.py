@@ -198,6 +198,7 @@ print(json.dumps({{"compiled": n, "hits": sum(mod.msf_run.stats.cache_hits.value
     assert len(list(tmp_path.glob("*.msf.ready"))) == 1
 
 
+@pytest.mark.timeout(900)  # compiles the MSF kernel of every built-in twice (16 with the phase models)
 def test_warm_builtins_then_a_new_process_loads_without_compiling(tmp_path, monkeypatch):
     monkeypatch.setenv("SYNCPIN_KERNEL_DIR", str(tmp_path))
     env = dict(os.environ)
