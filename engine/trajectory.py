@@ -82,6 +82,26 @@ block and every eta lane together: a block's perturbed copy ``z_a = y_l(a) + xi_
 ``dz_a/dt = F(z_a) + eps Gamma (sum_m c_lm y_m + sum_a' (B_b)_aa' (z_a' - y_l(a')) + eta (s_l - z_a))``,
 which is linear in the states, i.e. one more row of the kernel's coupling matrix. The discretisation error
 of the linearisation is O(DELTA), far below the exponents' statistical error.
+
+A coupling function H (``engine.coupling``): the same rows hold. The kernel of an H forms
+``sum_j A_ij H(x_j) + eta (H(x_pin) - H(x_i))`` from any row of A, so the row of ``z_a`` receives
+``sum_m c_lm H(y_m) + sum_a' (B_b)_aa' (H(z_a') - H(y_l(a'))) + eta (H(s_l) - H(z_a))``, whose linearisation in
+``xi = z - y`` is ``sum_a' (B_b)_aa' DH(y_l(a')) xi_a' - eta DH(y_l(a)) xi_a``: the variational equation of the
+network's block (each basis vector lives on one cluster, so DH is evaluated on that cluster's trajectory).
+
+Difference coupling G. The controllers' and the quotient's rows stay (a G kernel reads
+``sum_m c_lm G(y_m - y_l)``, the quotient of ``sum_j w_ij G(x_j - x_i)`` on an equitable partition), but a
+block row is no longer a linear combination of values of rows: G reads differences of two perturbed states.
+So each transverse group (cluster level, ``engine.modes.transverse_blocks``: the finest blocks of a group are
+not separated, its exponent is the largest of theirs) is a perturbed copy of the network nodes of its
+clusters, with W's links among the copies and to the base rows (y, or s for eta_control) of the clusters not
+copied, each node pinned to its cluster's controller; the perturbation is projected at every
+renormalisation on the zero-sum vectors of each copied cluster (``_System.project``, as for the uncontrolled
+run), the invariant transverse space, where the linearisation is ``sum_j w_ij DG(y_m(j) - y_l)(xi_j - xi_i)``.
+The bursts are such copies too, started at their base rows plus a random zero-sum error of the attractor's
+size and never renormalised; their error is each copied node's distance to its cluster's mean in the copy,
+the cluster error a simulation measures. Checked against the matrix rows with G = Gamma d (the same
+dynamics): tests/engine/test_coupling_thresholds.py.
 """
 from __future__ import annotations
 
@@ -100,7 +120,7 @@ from engine.partial_control import pinning
 from engine.errors import InvalidInput
 from engine.modes import transverse_blocks
 from engine.models import NodeModel
-from engine.models import coupling_matrix
+from engine.coupling import coupling_norm, parse_coupling
 from engine.network import Network
 from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, simulate, step_size
@@ -222,6 +242,9 @@ class _System:
     #: vectors per row set
     #: (the uncontrolled run's cluster-transverse subspaces); None: not projected
     project: tuple | None = None
+    #: (indicator E (K x burst rows), row-set sizes (K, 1)): the bursts of a difference coupling start on their
+    #: base rows plus a random error of zero sum per copied cluster (transverse only); None: they start at random
+    burst_project: tuple | None = None
 
 
 def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None) -> _System:
@@ -315,6 +338,142 @@ def _system(network: Network, pattern: Pattern, pinned: np.ndarray | None = None
         d_max=d_max, num_clusters=m)
 
 
+def _system_g(network: Network, pattern: Pattern, pinned: np.ndarray | None = None) -> _System:
+    """The system of :func:`_system` for a difference coupling G (module docstring, "Difference coupling"):
+    the controllers, the quotient and the synchronous modes as there (their rows already are the quotient of
+    G: sum_m c_lm G(y_m - y_l)), but each transverse group (cluster level, :func:`engine.modes.transverse_blocks`)
+    as a perturbed copy of the network nodes of its clusters, coupled through W's links to the other copies
+    and to the base rows (y or s) of the clusters not copied, its perturbation projected at every
+    renormalisation on the zero-sum vectors of each copied cluster."""
+    m = pattern.num_clusters
+    c = np.asarray(control_matrix(network, pattern, sparse=True).toarray())
+    groups = [g for g in transverse_blocks(network, pattern) if pattern.sizes[list(g.clusters)].sum() > len(g.clusters)]
+    w = network.laplacian.tocoo()
+    memb = pattern.membership.astype(np.int64)
+    rows, cols, vals = [], [], []
+    cl, cm = np.nonzero(c)
+
+    def quotient_rows(row0, col0):
+        rows.append(row0 + cl)
+        cols.append(col0 + cm)
+        vals.append(c[cl, cm])
+
+    s0, y0 = 0, m
+    quotient_rows(s0, s0)
+    quotient_rows(y0, y0)
+    pin = [np.arange(m), np.arange(m)]
+    row_cluster = [np.arange(m), np.arange(m)]
+    pert, base, starts, sets = [], [], [], []
+    induce, control = [], []
+    burst, burst_base, burst_sets = [], [], []
+    nxt = 2 * m
+
+    def add_copies(around, group_list):
+        nonlocal nxt
+        for g in groups:
+            nodes = np.concatenate([np.asarray(pattern.clusters[l], dtype=np.int64) for l in g.clusters])
+            copy_of = np.full(network.num_nodes, -1, dtype=np.int64)
+            copy_of[nodes] = nxt + np.arange(nodes.size)
+            here = copy_of[w.row] >= 0
+            rows.append(copy_of[w.row[here]])
+            # a neighbour outside the copied clusters is synchronous: its state is its cluster's base row
+            cols.append(np.where(copy_of[w.col[here]] >= 0, copy_of[w.col[here]], around + memb[w.col[here]]))
+            vals.append(w.data[here])
+            pin.append(memb[nodes])
+            row_cluster.append(memb[nodes])
+            if group_list is None:
+                offset = sum(b.size for b in burst)
+                for l in g.clusters:
+                    k = len(pattern.clusters[l])
+                    burst_sets.append(offset + np.arange(k))
+                    offset += k
+                burst.append(nxt + np.arange(nodes.size))
+                burst_base.append(around + memb[nodes])
+            else:
+                group_list.append(len(starts))
+                offset = sum(p.size for p in pert)
+                starts.append(offset)
+                for l in g.clusters:
+                    k = len(pattern.clusters[l])
+                    sets.append(offset + np.arange(k))
+                    offset += k
+                pert.append(nxt + np.arange(nodes.size))
+                base.append(around + memb[nodes])
+            nxt += nodes.size
+
+    add_copies(y0, induce)
+    add_copies(s0, control)
+    ys = nxt + np.arange(m)
+    quotient_rows(nxt, nxt)
+    pin.append(np.arange(m))
+    row_cluster.append(np.arange(m))
+    control.append(len(starts))
+    starts.append(sum(p.size for p in pert))
+    pert.append(ys)
+    base.append(np.arange(m))
+    nxt += m
+    add_copies(y0, None)
+
+    pin = np.concatenate(pin).astype(np.int64)
+    if pinned is not None:  # partial control: rows of unpinned clusters pin to themselves (no eta term)
+        free = np.flatnonzero(~pinned[np.concatenate(row_cluster)])
+        free = free[free >= m]
+        pin[free] = free
+    a = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nxt, nxt))
+    a.sum_duplicates()
+    a.sort_indices()
+    npert = sum(p.size for p in pert)
+    ind = sp.csr_matrix((np.ones(sum(v.size for v in sets)),
+                         (np.concatenate([np.full(v.size, k) for k, v in enumerate(sets)]), np.concatenate(sets))),
+                        shape=(len(sets), npert))
+    lam = max((float(np.max(np.abs(g.eigenvalues))) for g in groups), default=0.0)
+    d_max = max(float(np.max(np.abs(network.laplacian.diagonal()))), float(np.max(np.abs(np.diag(c)))), lam)
+    return _System(
+        indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64), data=a.data.astype(np.float64),
+        pin=pin, num_nodes=nxt,
+        pert=np.concatenate(pert).astype(np.int64), base=np.concatenate(base).astype(np.int64),
+        starts=np.asarray(starts, dtype=np.int64), induce_groups=np.asarray(induce, dtype=np.int64),
+        control_groups=np.asarray(control, dtype=np.int64),
+        block_clusters=tuple(tuple(int(l) for l in g.clusters) for g in groups),
+        burst=np.concatenate(burst).astype(np.int64), burst_base=np.concatenate(burst_base).astype(np.int64),
+        d_max=d_max, num_clusters=m,
+        burst_project=_indicator(burst_sets, sum(b.size for b in burst)),
+        # the synchronous modes' rows (the quotient copy) are in no set: kept as they are
+        project=(ind.toarray() if npert <= 4096 else ind, np.maximum(np.asarray(ind.sum(axis=1), dtype=np.float64),
+                                                                     1.0).reshape(-1, 1), np.ones(npert)))
+
+
+def _indicator(sets: list, size: int) -> tuple:
+    """(indicator of the row sets (K x size), their sizes (K, 1)), as :func:`_projected` takes them."""
+    ind = sp.csr_matrix((np.ones(sum(v.size for v in sets)),
+                         (np.concatenate([np.full(v.size, k) for k, v in enumerate(sets)] or [np.zeros(0)]),
+                          np.concatenate(sets or [np.zeros(0)]))), shape=(len(sets), size))
+    return ind, np.maximum(np.asarray(ind.sum(axis=1), dtype=np.float64), 1.0).reshape(-1, 1)
+
+
+def _transverse_start(su: _System, r: np.ndarray) -> np.ndarray:
+    """``r`` (burst rows, DIM) with its mean over each of ``su.burst_project``'s row sets removed."""
+    ind, sizes = su.burst_project
+    return r - ind.T @ ((ind @ r) / sizes)
+
+
+def _burst_error(su: _System, X: np.ndarray, obs: int) -> np.ndarray:
+    """The bursts' errors on component ``obs`` (burst rows, L): ``z_a - y_l(a)``; for the node copies of a
+    difference coupling, each copied node's distance to its copied cluster's mean (the cluster error a
+    simulation measures; the copy's synchronous part is the quotient's own, slower, lock)."""
+    e = X[su.burst, obs, :] - X[su.burst_base, obs, :]
+    if su.burst_project is None:
+        return e
+    ind, sizes = su.burst_project
+    return e - ind.T @ ((ind @ e) / sizes)
+
+
+def _coupled_system(network: Network, pattern: Pattern, coupling, pinned) -> _System:
+    """:func:`_system` for Gamma and H (its block rows' coupling is a linear combination of the rows' H-values,
+    which the H kernel forms), :func:`_system_g` for a difference coupling G."""
+    return (_system_g if coupling.kind == "g" else _system)(network, pattern, pinned)
+
+
 def _lock_system(su: _System) -> _System:
     """The controllers, the quotient and the bursts of ``su`` alone (no perturbation groups): the long run
     that reads the locks asymptotically (module docstring)."""
@@ -328,7 +487,8 @@ def _lock_system(su: _System) -> _System:
     return _System(indptr=a.indptr.astype(np.int64), indices=a.indices.astype(np.int64),
                    data=a.data.astype(np.float64), pin=new[su.pin[keep]], num_nodes=keep.size, pert=empty,
                    base=empty, starts=empty, induce_groups=empty, control_groups=empty, block_clusters=(),
-                   burst=new[su.burst], burst_base=su.burst_base, d_max=su.d_max, num_clusters=m)
+                   burst=new[su.burst], burst_base=su.burst_base, d_max=su.d_max, num_clusters=m,
+                   burst_project=su.burst_project)
 
 
 @dataclass(frozen=True, eq=False)
@@ -421,6 +581,9 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
         norms = np.sqrt(np.add.reduceat((direction ** 2).sum(axis=1), su.starts))
         direction *= (delta / np.repeat(norms, sizes))[:, None]
         X[su.pert] = X[su.base] + direction[:, :, None]
+    if su.burst_project is not None and su.burst.size:
+        r = rng.uniform(box[:, 0], box[:, 1], size=(su.burst.size, d))
+        X[su.burst] = X[su.burst_base] + _transverse_start(su, r)[:, :, None]
     P = np.ascontiguousarray(np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0))
     eps = np.full(nl, float(epsilon))
     eta = np.ascontiguousarray(etas, dtype=np.float64)
@@ -471,7 +634,7 @@ def _exponents(su: _System, mod, model: NodeModel, gamma: np.ndarray, epsilon: f
                 b = min(BATCHES - 1, (interval - first_measured) // per_batch)
                 logs[b] += np.log(norm / delta)
             q_sum += np.abs(X[m:2 * m, obs, :] - X[:m, obs, :])
-            b_sum += np.abs(X[su.burst, obs, :] - X[su.burst_base, obs, :])
+            b_sum += np.abs(_burst_error(su, X, obs))
             if (interval - first_measured) % scale_every == 0:
                 scale_buf.append(X[:m, obs, :].copy())
                 y_buf.append(X[m:2 * m, obs, :].copy())
@@ -691,12 +854,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         raise InvalidInput("lock_transient", f"must be a finite number >= 0, got {lock_transient!r}")
     if pattern.nontrivial.size == 0:
         raise InvalidInput("pattern", "every cluster has a single node: there are no transverse modes")
-    gamma = coupling_matrix(coupling, model.dim)
-    su = _system(network, pattern, None if clusters is None else pinning(pattern, 1.0, clusters,
-                                                                        field="").pinned)
+    gamma = parse_coupling(model, coupling)
+    su = _coupled_system(network, pattern, gamma, None if clusters is None else pinning(pattern, 1.0, clusters,
+                                                                                       field="").pinned)
     mod = kernels.load(model, gamma)
     if dt is None:
-        dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))
+        dt = step_size(model, su.d_max, coupling_norm(gamma, model), float(epsilon), float(eta_max))
 
     def run(etas):  # every seed over the lanes ``etas``: exponents averaged, the finite errors per seed (S, ..., L)
         got = [_exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, int(sd), should_stop)
