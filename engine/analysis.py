@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+import dataclasses
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -30,6 +31,7 @@ from engine.modes import Modes, TransverseBlock, mode_spectra
 from engine.network import Network
 from engine.patterns import Pattern, build_pattern
 from engine.symmetry import Symmetry, automorphisms
+from engine.thresholds import out_of_scope
 from engine.thresholds import (BlockThreshold, ClusterThreshold, PatternThresholds, Stability,
                                pattern_thresholds)
 
@@ -172,9 +174,12 @@ def analyze(network: Network, pattern: Pattern | str | Mapping | None = None, st
     for b in finest:
         for l in b.clusters:
             touching.setdefault(l, []).append(b.eigenvalues)
-    th = pattern_thresholds(transverse, sync[1:], stability, epsilon, blocks=finest,
+    scoped = stability is not None and stability.global_only is not None and pattern.num_clusters > 1
+    th = pattern_thresholds(transverse, sync[1:], None if scoped else stability, epsilon, blocks=finest,
                             clusters={l: np.concatenate(v) for l, v in touching.items()},
                             disconnected=disconnected)
+    if scoped:  # the MSF of global synchronisation says nothing about these clusters (engine.coupling)
+        th = dataclasses.replace(th, reasons=out_of_scope(th.reasons, stability.global_only))
 
     return Analysis(
         num_nodes=network.num_nodes,

@@ -53,6 +53,8 @@ controllers (clusters on ``X``), then the restricted growth string of the partit
 """
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -69,7 +71,7 @@ from engine.modes import mode_spectra, transverse_blocks
 from engine.network import Network
 from engine.patterns import _pattern, orbit_pattern
 from engine.symmetry import Symmetry, automorphisms
-from engine.thresholds import (ClusterThreshold, Stability, pattern_thresholds, set_thresholds,
+from engine.thresholds import (ClusterThreshold, Stability, out_of_scope, pattern_thresholds, set_thresholds,
                                shared_modes)
 
 __all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
@@ -441,6 +443,10 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
     """
     check.integer("limit", limit, lo=1)
     epsilon = None if epsilon is None else check.positive("epsilon", epsilon)
+    # a stability of global synchronisation only (a G coupling, engine.coupling): no eqs. (12)-(13) here
+    scope = None if stability is None else stability.global_only
+    if scope is not None:
+        stability = None
     symmetry = symmetry or automorphisms(network)
     all_factors = geometric_factors(network, symmetry) if decomposition is None else decomposition
     if factors is None:
@@ -458,6 +464,9 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         lattices = _shared_lattices([(i, all_factors[i]) for i in chosen], budget, work)
         pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, lattices.get(i))
                  for i in chosen]
+    if scope is not None:  # every catalogue pattern has several clusters: the MSF does not apply to it
+        pages = [dataclasses.replace(p, patterns=tuple(dataclasses.replace(q, reasons=out_of_scope(q.reasons, scope))
+                                                       for q in p.patterns)) for p in pages]
     more = any(p.has_more for p in pages)
     return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None)
 

@@ -35,7 +35,7 @@ import numpy as np
 from engine import expressions as ex
 from engine.errors import InvalidInput
 
-__all__ = ["Coupling", "KINDS", "parse_coupling", "as_coupling", "matrix_coupling", "coupling_norm"]
+__all__ = ["Coupling", "KINDS", "parse_coupling", "as_coupling", "matrix_coupling", "coupling_norm", "global_only_reason"]
 
 KINDS = ("matrix", "h", "g")
 
@@ -223,3 +223,14 @@ def coupling_norm(coupling: Coupling, model) -> float:
         if np.all(np.isfinite(j)):
             best = max(best, float(np.linalg.norm(j, 2)))
     return best if best > 0.0 else 1.0
+
+
+def global_only_reason(coupling: Coupling) -> str | None:
+    """Why the MSF of ``coupling`` (eq. 10) holds only at global synchronisation, or None when it holds for
+    every pattern: a difference coupling G couples clusters l, m through DG(y_m - y_l), one matrix per pair of
+    cluster trajectories, unless DG is constant (G linear: Gamma = DG). Eqs. (12)-(13) need one Gamma."""
+    if coupling.kind != "g" or coupling.linear_matrix() is not None:
+        return None
+    return ("the difference coupling G couples the clusters through DG(y_m - y_l), which differs between cluster "
+            "pairs (DG is not constant): the MSF (eq. 10, with DG(0)) holds only at global synchronisation; "
+            "the trajectory thresholds (POST /v1/thresholds, a sweep's predicted.trajectory) are the prediction")

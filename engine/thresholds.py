@@ -28,19 +28,29 @@ from engine.errors import InvalidInput
 
 __all__ = ["Stability", "eta_intervals", "epsilon_intervals", "first_point", "Interval", "PatternThresholds",
            "BlockThreshold", "ClusterThreshold", "SharedModes", "shared_modes", "pattern_thresholds",
-           "set_thresholds"]
+           "set_thresholds", "out_of_scope"]
 
 Interval = tuple  # (lo: float, hi: float | None)
 
 #: The reason of every threshold that is null because no stability (eq. 10's MSF or its summary) was given.
 NEEDS_STABILITY = "needs the stability of the node model (sigma_c, stable intervals or a model)"
+_NEEDS_BOTH = "needs stability and epsilon"
 
 
 @dataclass(frozen=True)
 class Stability:
-    """Where the MSF is negative: a union of open intervals ``(lo, hi)`` of sigma, ``hi=None`` for +inf."""
+    """Where the MSF is negative: a union of open intervals ``(lo, hi)`` of sigma, ``hi=None`` for +inf.
+
+    ``global_only``: why the MSF holds only at global synchronisation (a difference coupling G whose DG is
+    not constant: DG(y_m - y_l) differs between cluster pairs), else None; eqs. (12)-(13) of a pattern with
+    several clusters are then null with this reason (``engine.analysis``, ``engine.catalogue``)."""
 
     intervals: tuple
+    global_only: str | None = None
+
+    def scoped(self, reason: str | None) -> "Stability":
+        """This stable region, holding only at global synchronisation for ``reason`` (None: everywhere)."""
+        return Stability(self.intervals, reason)
 
     @classmethod
     def threshold(cls, sigma_c: float, *, field: str = "stability.sigma_c") -> "Stability":
@@ -245,7 +255,7 @@ def set_thresholds(mode_sets: Sequence[np.ndarray], stability: Stability | None,
     other shapes go through :func:`eta_intervals`, once per distinct set of modes (finest blocks repeat).
     """
     if stability is None or epsilon is None:
-        return (), {name: "needs stability and epsilon"}
+        return (), {name: _NEEDS_BOTH}
     if stability.sigma_c is not None:
         low = stability.sigma_c / epsilon
         etas = tuple(max(low - float(np.min(np.abs(m))), 0.0) for m in mode_sets)
@@ -262,6 +272,12 @@ def set_thresholds(mode_sets: Sequence[np.ndarray], stability: Stability | None,
             reasons[f"{name}[{k}]"] = (f"its modes span more than any stable interval of the MSF at "
                                        f"epsilon = {epsilon:g}")
     return tuple(etas), reasons
+
+
+def out_of_scope(reasons: Mapping[str, str], why: str) -> dict:
+    """``reasons`` with every "needs a stability" replaced by ``why`` (a stability that does not apply to the
+    pattern: :attr:`Stability.global_only`)."""
+    return {k: (why if v in (NEEDS_STABILITY, _NEEDS_BOTH) else v) for k, v in reasons.items()}
 
 
 def pattern_thresholds(transverse: np.ndarray, synchronous: np.ndarray, stability: Stability | None,

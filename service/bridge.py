@@ -146,9 +146,19 @@ def build_stability(stability: wire.Stability | None, field: str = "stability"):
 
     try:
         result = run_msf_engine(stability.model, stability.coupling)
+        scope = coupling_scope(build_model(stability.model), stability.coupling)
     except (InvalidInput, ModelDiverged) as exc:  # the engine names fields of an MSF request: re-root them
         raise type(exc)(f"{field}.{exc.field}", exc.reason) from None
-    return stability_from_msf(result)
+    return stability_from_msf(result).scoped(scope)
+
+
+def coupling_scope(model, coupling) -> str | None:
+    """Why eqs. (12)-(13) hold only at global synchronisation for this coupling (a G with DG not constant:
+    engine.coupling.global_only_reason), else None."""
+    from engine.coupling import global_only_reason, parse_coupling
+
+    return global_only_reason(parse_coupling(model, coupling_spec(coupling) if not hasattr(coupling, "kind")
+                                             else coupling))
 
 
 def stability_from_msf(result):
@@ -215,7 +225,8 @@ def thresholds(body, settings=None) -> bytes:
         stability = build_stability(req.stability)
     else:  # the MSF of the same model and coupling (eq. 10)
         stability = stability_from_msf(run_msf_engine(req.model, req.coupling))
-    paper = analyze(network, pattern, stability, req.epsilon)
+    paper = analyze(network, pattern, stability.scoped(stability.global_only or coupling_scope(model, gamma)),
+                    req.epsilon)
     eta_max = req.eta_max if req.eta_max is not None else default_eta_max(paper)
     if eta_max is None:
         raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "

@@ -255,6 +255,8 @@ def _experiment(req: wire.SimulationRequest, network, pattern, model, coupling):
         stability = bridge.build_stability(req.stability)
     except (InvalidInput, ModelDiverged) as exc:
         reason = f"{exc.field}: {exc.reason}"
+    if stability is not None:  # eqs. (12)-(13) of a G coupling: only at global synchronisation
+        stability = stability.scoped(stability.global_only or bridge.coupling_scope(model, coupling))
     eta, clusters = _control_eta(req), _clusters(req)
     return Experiment(
         network=network, pattern=pattern, model=model, coupling=coupling, epsilon=req.epsilon,
