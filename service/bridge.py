@@ -165,8 +165,8 @@ def coupling_scope(model, coupling) -> str | None:
     engine.coupling.global_only_reason), else None."""
     from engine.coupling import global_only_reason, parse_coupling
 
-    return global_only_reason(parse_coupling(model, coupling_spec(coupling) if not hasattr(coupling, "kind")
-                                             else coupling))
+    return global_only_reason(parse_coupling(model, coupling_spec(coupling, model=model)
+                                             if not hasattr(coupling, "kind") else coupling))
 
 
 def stability_from_msf(result):

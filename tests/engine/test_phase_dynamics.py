@@ -128,3 +128,34 @@ def test_errors_of_a_run_do_not_count_whole_turns():
         assert r.network_error < 1e-6 and np.all(r.cluster_errors < 1e-6), (seed, r.cluster_errors)
         assert r.scale == pytest.approx(math.pi / 2, rel=0.2)  # one common rotation at omega = 1: the circle
     assert turned >= 1  # the wrap was exercised (computed from the runs above, not assumed)
+
+
+@pytest.mark.timeout(1200)
+@pytest.mark.parametrize("name, t_run", [("kuramoto", 50.0), ("swing", 100.0)])
+def test_trajectory_prediction_of_the_pinned_pattern_is_the_measured_lock(name, t_run):
+    # The criterion: the trajectory thresholds (engine.trajectory, read at the finite-time rate of a
+    # run with this transient and window, which is what a sweep measures) within +-0.5 or 10 % of the lock
+    # measured by eta sweeps (median over three seeds, the relative lock tolerance of engine.simulate).
+    # Eqs. (12)-(13) do not apply here (the orbits differ in their parameters): this is the only prediction.
+    from engine.simulate import measured_thresholds, sweep
+    from engine.trajectory import trajectory_thresholds
+
+    model = get_model(name, {"D": 0.5} if name == "swing" else None)
+    net = nepal_with("omega" if name == "kuramoto" else "P", KURAMOTO_OMEGA if name == "kuramoto" else SWING_P)
+    pattern = orbit_pattern(net)
+    eps, eta_max, seeds = 0.3, 3.0, (0, 1, 2)
+    induce, control = [], []
+    for seed in seeds:
+        m = measured_thresholds(sweep(net, pattern, model, model.default_coupling, parameter="eta",
+                                      values=np.linspace(0, eta_max, 13), epsilon=eps, t_transient=t_run,
+                                      t_measure=t_run, seed=seed))
+        induce.append(math.inf if m.eta_induce is None else m.eta_induce)
+        control.append(math.inf if m.eta_control is None else m.eta_control)
+    measured = {"eta_induce": float(np.median(induce)), "eta_control": float(np.median(control))}
+    th = trajectory_thresholds(net, pattern, model, model.default_coupling, eps, eta_max=eta_max,
+                               t_transient=t_run, t_measure=t_run, seeds=seeds, run_transient=t_run,
+                               run_measure=t_run, lock_transient=t_run, grid=13, refine=4, rounds=1)
+    predicted = {"eta_induce": th.finite_time.eta_induce, "eta_control": th.finite_time.eta_control}
+    for key in measured:
+        assert predicted[key] is not None and math.isfinite(measured[key]), (key, measured, predicted)
+        assert abs(predicted[key] - measured[key]) <= max(0.5, 0.1 * measured[key]), (key, measured, predicted)

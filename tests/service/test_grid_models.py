@@ -65,3 +65,20 @@ def test_a_periodic_component_must_be_a_state(client):
     # declared on a built-in (which declares its own): refused by the wire model
     r = client.post("/v1/simulations", json={**body, "model": {"name": "kuramoto", "periodic": ["theta"]}})
     assert r.status_code == 422 and "only for name='custom'" in r.text
+
+
+def test_a_stability_model_takes_its_default_coupling(client):
+    # {model} without coupling: the MSF of the model's default coupling (for swing, G = sin(theta_d): the MSF
+    # of DG(0), omega driven by theta), which holds at global synchronisation only
+    net = {"num_nodes": 4, "edges": [[0, 1], [1, 2], [2, 3], [3, 0]]}
+    r = client.post("/v1/analyses", json={"network": net, "pattern": {"kind": "clusters", "clusters": [[0, 1, 2, 3]]},
+                                          "stability": {"model": {"name": "swing"}}, "epsilon": 1.0})
+    assert r.status_code == 200, r.text
+    a = wire.Analysis.model_validate(r.json())
+    assert a.eta_control is not None  # global synchronisation: eq. (13) applies
+    r = client.post("/v1/msf", json={"model": {"name": "kuramoto"}, "num_points": 5, "t_transient": 1,
+                                     "t_measure": 10})
+    assert r.status_code == 200, r.text
+    msf = wire.MSFResult.model_validate(r.json())
+    # Kuramoto with sin coupling: DG(0) = 1 and DF = 0, so Lambda(sigma) = -sigma (up to its standard error)
+    assert msf.exponent[-1] < 0 and msf.exponent[0] == pytest.approx(0.0, abs=1e-6)
