@@ -31,6 +31,15 @@ pynauty = pytest.importorskip("pynauty")
 LORENZ_XY = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
 
 
+class NautyOrder(float):
+    """A group order nauty gives only to double precision (log10 of it): equal to an int within 1e-13."""
+
+    def __eq__(self, other):
+        return isinstance(other, int) and abs(math.log10(other) - float(self)) < 1e-13 * max(1.0, float(self))
+
+    __hash__ = float.__hash__
+
+
 def coloured_nauty(net, colours):
     """(|Aut|, orbits) of the weighted network with node colours, by pynauty: every link is subdivided by a
     vertex whose colour cell is its exact weight; node cells are the distinct colours."""
@@ -44,7 +53,8 @@ def coloured_nauty(net, colours):
     cells += [set((n + np.flatnonzero(weights == w)).tolist()) for w in np.unique(weights)]
     g = pynauty.Graph(n + m, adjacency_dict=adjacency, vertex_coloring=cells)
     _, mantissa, exponent, orbit, _ = pynauty.autgrp(g)
-    order = round(mantissa * 10 ** exponent)  # exact for the orders met here (below 10^15)
+    # nauty gives the order as a double mantissa x 10^exponent: exact below 10^15, else to double precision
+    order = round(mantissa * 10 ** exponent) if exponent < 15 else NautyOrder(math.log10(mantissa) + exponent)
     groups: dict = {}
     for v in range(n):
         groups.setdefault(int(orbit[v]), []).append(v)
@@ -225,3 +235,100 @@ def test_msf_predictions_are_null_where_nodes_differ():
     cat = pattern_catalogue(with_attributes(six, node_params={"rho": [28, 30, 30, 28, 30, 30]}), st, 1.0)
     entries = [p for page in cat.factors for p in page.patterns]
     assert entries and all(p.eta_induce is None and "identical nodes" in p.reasons["eta_induce"] for p in entries)
+
+
+def test_trajectory_rows_take_their_clusters_parameters():
+    # engine.trajectory integrates controllers, the quotient, the blocks' perturbed copies and the uncontrolled
+    # network: with rho = 45 on every node through node_params they must all run the model at rho = 45, so the
+    # exponents equal those of the model with rho = 45 bit for bit.
+    from engine.trajectory import trajectory_thresholds
+
+    six = six_node_network()
+    pattern = given_pattern(six, SIX_NODE_PATTERNS["S1"])
+    model = get_model("lorenz")
+    kw = dict(eta_max=12.0, t_transient=5.0, t_measure=20.0, grid=4, rounds=0, seeds=(0,), lock_transient=0.0)
+    by_node = trajectory_thresholds(with_attributes(six, node_params={"rho": [45.0] * 6}), pattern, model,
+                                    LORENZ_XY, 1.0, **kw)
+    by_model = trajectory_thresholds(six, pattern, model.with_params({"rho": 45.0}), LORENZ_XY, 1.0, **kw)
+    default = trajectory_thresholds(six, pattern, model, LORENZ_XY, 1.0, **kw)
+    for name in ("induce_exponent", "control_exponent", "quotient_error", "burst_error"):
+        assert np.array_equal(getattr(by_node, name), getattr(by_model, name)), name
+    assert not np.array_equal(by_node.control_exponent, default.control_exponent)
+    assert (by_node.eta_induce, by_node.eta_control) == (by_model.eta_induce, by_model.eta_control)
+
+
+def test_trajectory_rows_of_the_uncontrolled_network_take_their_nodes_parameters():
+    # The uncontrolled run (cluster thresholds at eta = 0): network rows and their perturbed copies, each with
+    # the parameters of the node it is (a copy of).
+    from engine.attributes import cluster_parameter_rows, node_parameter_rows
+    from engine.trajectory import _system, _uncontrolled_system, _with_params
+
+    net = with_attributes(six_node_network(), node_params={"rho": [28, 40, 50, 28, 50, 40]})
+    pattern = given_pattern(net, SIX_NODE_PATTERNS["S1"])
+    model = get_model("lorenz")
+    su = _with_params(_system(net, pattern), cluster_parameter_rows(net, pattern, model))
+    m = pattern.num_clusters
+    rho = model.param_names.index("rho")
+    assert su.params[:m, rho].tolist() == su.params[m:2 * m, rho].tolist() == [28, 40, 50, 28]
+    usu, _ = _uncontrolled_system(net, pattern, su.block_clusters)
+    usu = _with_params(usu, node_parameter_rows(net, model))
+    assert usu.params[:6, rho].tolist() == [28, 40, 50, 28, 50, 40]
+    assert np.array_equal(usu.params[usu.pert, rho], usu.params[usu.base, rho])
+
+
+# ---------------------------------------------------------------------- real grids with their attributes
+# On pandapower's case118 and case2869pegase with from_pandapower(..., injections=True) no cluster of the
+# orbit, equitable or factor patterns mixes node classes or injections P, and |Aut| and the orbits equal
+# pynauty's coloured search. Without the attributes, case2869pegase's orbits mix generator and load buses and
+# buses of different P (issue 17): checked, so that a search ignoring the attributes fails here.
+
+
+def _grid(case: str, injections: bool):
+    import pandapower.networks as pn
+    import syncpin
+
+    g = syncpin.from_pandapower(getattr(pn, case)(), injections=injections).network
+    return network_from_edges(g["num_nodes"], g["edges"], parallel_edges="sum",
+                              node_classes=g.get("node_classes"), node_params=g.get("node_params"))
+
+
+def _mixed(clusters, net) -> int:
+    classes = np.array([str(c) for c in net.node_classes])
+    power = net.node_params["P"]
+    return sum(np.unique(classes[list(c)]).size > 1 or np.unique(power[list(c)]).size > 1 for c in clusters)
+
+
+@pytest.fixture(scope="module", params=["case118", "case2869pegase"])
+def grid(request):
+    pytest.importorskip("pandapower")
+    return request.param, _grid(request.param, True)
+
+
+def test_the_uncoloured_search_mixes_the_attributes(grid):
+    case, net = grid
+    plain = automorphisms(_grid(case, False))
+    assert _mixed([o for o in plain.orbits if len(o) > 1], net) > 0
+
+
+def test_no_cluster_mixes_node_classes_or_injections(grid):
+    case, net = grid
+    sym = automorphisms(net)
+    clusters = list(orbit_pattern(net, sym).clusters) + list(equitable_pattern(net).clusters)
+    factors = geometric_factors(net, sym)
+    clusters += [o for f in factors for o in f.orbits]
+    assert _mixed(clusters, net) == 0
+    if case == "case118":  # every catalogue pattern too (few factors: all pages of 20)
+        cat = pattern_catalogue(net, Stability.threshold(8.3), 1.0, limit=20, symmetry=sym, decomposition=factors)
+        for page in cat.factors:
+            for p in page.patterns:
+                assert _mixed(p.clusters, net) == 0
+                given_pattern(net, [list(c) for c in p.clusters]
+                              + [[v] for v in range(net.num_nodes) if v not in page.factor.support])
+
+
+def test_group_and_orbits_equal_pynauty_with_colours(grid):
+    _, net = grid
+    order, orbits = coloured_nauty(net, net.colours)
+    sym = automorphisms(net)
+    assert order == sym.group_order and sym.orbits == orbits
+    assert order == automorphisms(net, prune=True).group_order  # the hanging-tree path, colours included

@@ -18,6 +18,7 @@ from __future__ import annotations
 from . import wire
 from ._version import __version__
 from ._network import (
+    BUS_CLASSES,
     GridNetwork,
     from_adjacency,
     from_edges,
@@ -55,7 +56,7 @@ from .jobs import AsyncJob, Event, Job, sorted_points
 
 __all__ = [
     "__version__", "wire", "Client", "AsyncClient", "Job", "AsyncJob", "Event", "RetryPolicy", "DEFAULT_URL",
-    "from_edges", "from_adjacency", "from_networkx", "from_pandapower", "GridNetwork", "read_network",
+    "from_edges", "from_adjacency", "from_networkx", "from_pandapower", "GridNetwork", "BUS_CLASSES", "read_network",
     "parse_edge_list", "to_wire_network",
     "parse_coupling", "linspace", "sorted_points",
     "SyncpinError", "FieldError", "APIError", "BadRequest", "NotFound", "Conflict", "ValidationError",
