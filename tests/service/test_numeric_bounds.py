@@ -124,6 +124,9 @@ def field_key(path: tuple) -> tuple:
     key = tuple("[]" if isinstance(k, int) else k for k in path)
     if len(key) >= 2 and key[-2] == "params":
         key = key[:-1] + ("*",)
+    if "node_params" in key[:-1]:  # network.node_params.<name>[i]: one field whatever the name
+        at = key.index("node_params") + 1
+        key = key[:at] + ("*",) + key[at + 1:]
     if isinstance(path[-1], int) and POSITIONAL & set(p for p in path if isinstance(p, str)):
         key = key[:-1] + (path[-1],)
     return key
@@ -140,6 +143,8 @@ def replaced(body, path, value):
 
 #: The other forms of the parts every endpoint shares, tried in each endpoint's bodies.
 ADJACENCY = {"adjacency": [[0, 1, 0, 1], [1, 0, 1, 0], [0, 1, 0, 1], [1, 0, 1, 0]], "weight_tolerance": 0.01}
+#: Node attributes (issue 17): classes and a per-node value of the Lorenz model's rho, consistent with PAIRS.
+ATTRIBUTED = {**RING, "node_classes": [0, 1, 0, 1], "node_params": {"rho": [28.0, 30.0, 28.0, 30.0]}}
 STABILITIES = [{"intervals": [[1.0, 9.0], [12.0, None]]}, {"model": LORENZ, "coupling": GAMMA}]
 PATTERNS = [{"kind": "subgroup", "generators": [[1, 2, 3, 0], [[0, 2]]]},
             {"kind": "factors", "rest": "orbits", "choice": [{"factor": 0, "clusters": [[0, 2], [1, 3]]}]}]
@@ -149,6 +154,7 @@ def variants(base: dict):
     yield base
     if "network" in base:
         yield {**base, "network": ADJACENCY}
+        yield {**base, "network": ATTRIBUTED}
     if "stability" in base:
         for form in STABILITIES:
             yield {**base, "stability": form}
@@ -305,6 +311,8 @@ def schema_numbers(schema: dict, defs: dict, path=()):
         yield from schema_numbers(schema["items"], defs, path + ("[]",))
     if isinstance(schema.get("additionalProperties"), dict):
         yield from schema_numbers(schema["additionalProperties"], defs, path + ("*",))
+    for sub in schema.get("patternProperties", {}).values():  # a mapping with constrained names (dict[Name, ...])
+        yield from schema_numbers(sub, defs, path + ("*",))
 
 
 def test_the_bodies_cover_every_numeric_field():
@@ -325,7 +333,8 @@ def test_the_bodies_cover_every_numeric_field():
         if schema.get("type") in ("number", "integer") and not (
                 {"minimum", "exclusiveMinimum"} & schema.keys() and {"maximum", "exclusiveMaximum"} & schema.keys()):
             bad.append(schema)
-        for sub in [*schema.get("anyOf", []), *schema.get("oneOf", []), *schema.get("properties", {}).values()]:
+        for sub in [*schema.get("anyOf", []), *schema.get("oneOf", []), *schema.get("properties", {}).values(),
+                    *schema.get("patternProperties", {}).values()]:
             bad += ranged(sub, defs)
         for key in ("items", "additionalProperties"):
             if isinstance(schema.get(key), dict):
@@ -340,9 +349,10 @@ def test_the_bodies_cover_every_numeric_field():
         unbounded = ranged(schema, defs)
         assert not unbounded, (url, unbounded[:3])
         if network is not None:
+            others = ("num_nodes", "weight_tolerance", "node_classes", "node_params")
             assert [p for p in schema_numbers(network, defs) if p[0] not in ("edges", "adjacency")] == [
-                ("num_nodes",), ("weight_tolerance",)] and not ranged({"properties": {
-                    k: network["properties"][k] for k in ("num_nodes", "weight_tolerance")}}, defs)
+                ("num_nodes",), ("weight_tolerance",), ("node_classes", "[]"), ("node_params", "*", "[]")] \
+                and not ranged({"properties": {k: network["properties"][k] for k in others}}, defs)
 
 
 NET = '{"num_nodes": 4, "edges": [[0, 1], [1, 2], [2, 3], [3, 0]]}'
