@@ -10,7 +10,8 @@ Pure computation over numpy/scipy arrays (no I/O). The method of Lin, Fan, Wang,
 >>> engine.analyze(net, stability=engine.Stability.threshold(8.3), epsilon=1.0).eta_control
 8.3
 
-Modules: ``network`` (input, validation, Laplacian), ``symmetry`` (automorphisms), ``factors`` (the
+Modules: ``network`` (input, validation, Laplacian, node attributes), ``attributes`` (per-node parameters
+in the dynamics), ``symmetry`` (automorphisms), ``factors`` (the
 geometric decomposition of Aut), ``catalogue`` (each factor's patterns, ranked by cost), ``patterns``
 (clusters), ``control`` (control network, eq. 2; partial control), ``modes`` (B, D and their cluster-level blocks), ``blocks`` (the
 finest transverse blocks), ``laplacian`` (Laplacian solves and
@@ -23,7 +24,7 @@ from engine.analysis import Analysis, BlockThreshold, ClusterThreshold, analyze
 from engine.control import control_matrix
 from engine.errors import InvalidInput
 from engine.modes import Modes, TransverseBlock, mode_spectra
-from engine.network import Network, network_from_adjacency, network_from_edges, read_edge_list
+from engine.network import Network, network_from_adjacency, network_from_edges, read_edge_list, with_attributes
 from engine.patterns import (Pattern, check_admissible, equitable_pattern, factors_pattern, given_pattern,
                              orbit_pattern, subgroup_pattern)
 from engine.factors import Factor, geometric_factors
@@ -43,5 +44,5 @@ __all__ = [
     "Analysis", "BlockThreshold", "ClusterThreshold", "InvalidInput", "Modes", "Network", "Pattern", "Stability", "Symmetry",
     "TransverseBlock", "analyze", "automorphisms", "check_admissible", "control_matrix", "equitable_pattern",
     "given_pattern", "mode_spectra", "network_from_adjacency", "network_from_edges", "orbit_pattern",
-    "read_edge_list", "subgroup_pattern", "Factor", "geometric_factors", "pattern_catalogue", "factors_pattern",
+    "read_edge_list", "with_attributes", "subgroup_pattern", "Factor", "geometric_factors", "pattern_catalogue", "factors_pattern",
 ]

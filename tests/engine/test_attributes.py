@@ -85,6 +85,8 @@ def _networks():
     yield "nepal, two classes and P", with_attributes(
         nepal, node_classes=rng.choice(["gen", "load"], nepal.num_nodes).tolist(),
         node_params={"P": rng.choice([0.5, -0.5], nepal.num_nodes).tolist()})
+    ring = network_from_edges(12, [(k, (k + 1) % 12) for k in range(12)])  # the cycle path of the search
+    yield "ring, every third node apart", with_attributes(ring, node_classes=[int(k % 3 == 0) for k in range(12)])
     for seed in (1, 2):
         net, rng, n = _grid_with_twins_and_trees(seed)
         yield f"ring with twins and trees, seed {seed}", with_attributes(
