@@ -334,3 +334,16 @@ def test_group_and_orbits_equal_pynauty_with_colours(grid):
     sym = automorphisms(net)
     assert order == sym.group_order and sym.orbits == orbits
     assert order == automorphisms(net, prune=True).group_order  # the hanging-tree path, colours included
+
+
+def test_the_factors_local_search_keeps_the_node_colours():
+    # The 6-cube (|Aut| = 2^6 6! = 46080) with one antipodal pair {0, 63} in a class of its own, beside a
+    # triangle: Aut = (the pair's set stabiliser, 2 x 6! = 1440) x Sym(3). The cube's factor has more elements
+    # than are enumerated (engine.factors.ORDER_BY_ELEMENTS), so its order comes from bliss on the factor's
+    # induced action, which must keep the colours (uncoloured it would be 46080 and the product check fails).
+    cube = [(v, v ^ (1 << b)) for v in range(64) for b in range(6) if v < v ^ (1 << b)]
+    net = with_attributes(network_from_edges(67, cube + [(64, 65), (65, 66), (64, 66)]),
+                          node_classes=["pair" if v in (0, 63) else "rest" for v in range(67)])
+    sym = automorphisms(net)
+    assert sym.group_order == 2 * math.factorial(6) * math.factorial(3)
+    assert sorted(f.order for f in geometric_factors(net, sym)) == [6, 1440]
