@@ -232,7 +232,8 @@ def thresholds(body, settings=None) -> bytes:
     paper = analyze(network, pattern, stability, req.epsilon)
     eta_max = req.eta_max if req.eta_max is not None else default_eta_max(paper)
     if eta_max is None:
-        raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
+        why = paper.reasons.get("eta_control") or "no finite eta_control for this stability and epsilon"
+        raise InvalidInput("eta_max", f"the default eta_max is 1.5 x eq. (13)'s eta_control + 1, and {why}: give "
                                       "the top of the eta grid explicitly")
     if settings is not None and req.eta_max is None:
         limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, eta_max,

@@ -112,3 +112,16 @@ def test_a_simulation_with_per_node_parameters_runs(client):
         time.sleep(0.2)
     assert s["status"] == "succeeded", s
     assert max(s["result"]["final_controller_errors"]) < 1e-3  # controllers run their cluster's rho
+
+
+def test_thresholds_with_per_node_parameters_predict_by_trajectory_only(client):
+    body = {"network": {**SIX, "node_params": {"rho": [28, 30, 30, 28, 30, 30]}}, "model": LORENZ,
+            "coupling": GAMMA, "epsilon": 1.0, "stability": {"sigma_c": 8.3}, "t_transient": 5.0,
+            "t_measure": 20.0, "seeds": [0]}
+    detail = refused(client, "/v1/thresholds", body)  # the default eta_max reads eq. (13), which is null here
+    assert detail[0]["loc"] == ["body", "eta_max"] and "identical nodes" in detail[0]["msg"], detail
+    r = client.post("/v1/thresholds", json={**body, "eta_max": 12.0})
+    assert r.status_code == 200, r.text[:500]
+    out = r.json()
+    assert out["paper"]["eta_control"] is None and "identical nodes" in out["paper"]["reasons"]["eta_control"]
+    assert len(out["eta_grid"]) > 0 and out["control_exponent"]  # the trajectory exponents are the prediction
