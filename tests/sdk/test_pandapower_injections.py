@@ -60,3 +60,14 @@ def test_a_bus_with_a_generator_and_a_load_is_a_generator_bus_with_the_net_injec
 def test_without_injections_there_are_no_attributes():
     grid = syncpin.from_pandapower(pn.case39())
     assert "node_classes" not in grid.network and "node_params" not in grid.network
+
+
+def test_read_network_reads_a_saved_grid_with_its_injections(tmp_path):
+    net = pn.case118()
+    path = tmp_path / "case118.json"
+    pp.to_json(net, str(path))
+    read = syncpin.read_network(path, grid_injections=True)
+    direct = syncpin.from_pandapower(net, injections=True).network
+    assert read["node_classes"] == direct["node_classes"]
+    assert read["node_params"]["P"] == pytest.approx(direct["node_params"]["P"], abs=1e-12)
+    assert "node_classes" not in syncpin.read_network(path)

@@ -277,7 +277,7 @@ def _read_text(path: str) -> str:
         raise InvalidInput("network", f"cannot read {path}: {exc.strerror or exc}") from None
 
 
-def _read_json(path: str, grid_weight: str = "unit") -> dict[str, Any]:
+def _read_json(path: str, grid_weight: str = "unit", grid_injections: bool = False) -> dict[str, Any]:
     text = _read_text(path)
     try:
         data = json.loads(text)
@@ -285,7 +285,7 @@ def _read_json(path: str, grid_weight: str = "unit") -> dict[str, Any]:
         raise InvalidInput("network", f"{path}: invalid JSON: {exc}") from None
     if isinstance(data, dict) and str(data.get("_module", "")).startswith("pandapower"):
         pp = _optional("pandapower", "a pandapower net")
-        return from_pandapower(pp.from_json(path), weight=grid_weight).network
+        return from_pandapower(pp.from_json(path), weight=grid_weight, injections=grid_injections).network
     if isinstance(data, dict) and "network" in data:
         data = data["network"]
     return to_wire_network(data)
@@ -319,12 +319,13 @@ READERS = {".json": "JSON (wire network, request, or pandapower net)", ".mtx": "
 
 
 def read_network(path: str | os.PathLike[str], *, parallel_edges: str = "refuse", self_loops: str = "refuse",
-                 weight: str = "weight", grid_weight: str = "unit") -> dict[str, Any]:
+                 weight: str = "weight", grid_weight: str = "unit", grid_injections: bool = False) -> dict[str, Any]:
     """Wire network from a file, the reader picked by its extension (:data:`READERS`).
 
     - edge list (any other extension): ``i j [w]`` per line, ``#`` comments, 0-based ids;
     - ``.json``: a wire network, a request body holding one under ``"network"``, or a pandapower net
-      written by ``pandapower.to_json`` (read by :func:`from_pandapower` with ``grid_weight``);
+      written by ``pandapower.to_json`` (read by :func:`from_pandapower` with ``grid_weight``, and with
+      ``injections=grid_injections``: bus classes and injections P as node attributes);
     - ``.mtx``: Matrix Market (symmetric, or general and symmetric), through scipy;
     - ``.graphml``, ``.gml``: through networkx; ``weight`` names the edge attribute.
 
@@ -334,7 +335,7 @@ def read_network(path: str | os.PathLike[str], *, parallel_edges: str = "refuse"
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
     if ext == ".json":
-        return _read_json(path, grid_weight)
+        return _read_json(path, grid_weight, grid_injections)
     if ext == ".mtx":
         return _read_mtx(path, self_loops)
     if ext in (".graphml", ".gml"):
@@ -342,7 +343,7 @@ def read_network(path: str | os.PathLike[str], *, parallel_edges: str = "refuse"
                            parallel_edges=parallel_edges, self_loops=self_loops)
     text = _read_text(path)
     if text.lstrip()[:1] in ("{", "["):
-        return _read_json(path, grid_weight)
+        return _read_json(path, grid_weight, grid_injections)
     return parse_edge_list(text, source=path, parallel_edges=parallel_edges, self_loops=self_loops)
 
 

@@ -8,7 +8,7 @@
 
 NETWORK is a file read by its extension: ``.mtx`` (Matrix Market), ``.graphml``, ``.gml`` (through
 networkx), ``.json`` (a wire network, a request holding one, or a pandapower net saved by
-``pandapower.to_json``; ``--grid-weight unit|susceptance``), anything else an edge list (``i j [w]`` per
+``pandapower.to_json``; ``--grid-weight unit|susceptance``, ``--grid-injections``), anything else an edge list (``i j [w]`` per
 line, 0-based ids, ``#`` comments). ``--parallel-edges``, ``--self-loops``, ``--weight-tolerance`` and
 ``--require-connected`` set the network's options. The service is ``--url``, else ``$SYNCPIN_URL``, else
 http://127.0.0.1:8000; its API key, when it needs one, is ``$SYNCPIN_API_KEY`` (an environment variable
@@ -352,7 +352,7 @@ def cmd_models(api: Client, args: argparse.Namespace, out: TextIO) -> int:
 def _analysis_args(args: argparse.Namespace) -> dict[str, Any]:
     base = 1 if args.one_based else 0
     network = read_network(args.network, parallel_edges=args.parallel_edges, self_loops=args.self_loops,
-                           weight=args.weight, grid_weight=args.grid_weight)
+                           weight=args.weight, grid_weight=args.grid_weight, grid_injections=args.grid_injections)
     if args.require_connected:
         network = {**network, "require_connected": True}
     if args.weight_tolerance is not None:
@@ -543,6 +543,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--weight", default="weight", help="edge attribute holding the weight (GraphML, GML)")
         sp.add_argument("--grid-weight", choices=["unit", "susceptance"], default="unit",
                         help="weight of a pandapower net's branches (default unit)")
+        sp.add_argument("--grid-injections", action="store_true",
+                        help="a pandapower net's bus classes and injections P as node attributes (symmetries "
+                             "keep them apart)")
         sp.add_argument("--sigma-c", type=float, help="MSF threshold: Lambda(sigma) < 0 for sigma > sigma_c")
         sp.add_argument("--intervals", help="bounded MSF stable regions, e.g. '0.19:4.61' or '2:inf'")
         sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")
