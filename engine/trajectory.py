@@ -75,6 +75,11 @@ of the rows) in the lanes where some exponent is negative reads them after ``loc
 :data:`LOCK_TRANSIENT` = 10 x ``t_transient``); a lane counts as locked after either transient. The
 finite-time reading keeps the locks after ``t_transient``.
 
+Per-node parameters (``network.node_params``, :mod:`engine.attributes`): every row takes the parameters of
+its cluster (controllers, quotient, the blocks' copies: :func:`_with_params`) or, in the uncontrolled run, of
+its node; the clusters never mix parameter values, so each cluster has one F. Eqs. (12)-(13) do not apply
+then (the MSF assumes identical nodes), and these thresholds are the prediction.
+
 How. The variational equations are integrated as small finite perturbations (``DELTA`` times the size of
 the initial box) renormalised every ``RENORM_TIME`` (Benettin's method), so one run of the generated network
 kernel (:mod:`engine.kernels`, eqs. 3-4 with per-lane eta) integrates the controllers, the quotient, every
