@@ -245,7 +245,7 @@ def with_attributes(network: Network, node_classes: Any = None, node_params: Any
             raise InvalidInput(f, "must be an object {parameter name: [one value per node]}")
         if len(node_params) > max_params:
             raise InvalidInput(f, f"{len(node_params)} parameters exceeds the limit of {max_params} "
-                                  "(setting MAX_NODE_PARAMS raises it)")
+                                  "(max_params; the service's setting MAX_NODE_PARAMS)")
         params = {}
         for name, values in node_params.items():
             if not isinstance(name, str) or not name.isidentifier():
