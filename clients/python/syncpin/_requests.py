@@ -135,7 +135,8 @@ def coupling_body(coupling: Any, state: Sequence[str] | None = None) -> list[lis
     if isinstance(coupling, str):
         return parse_coupling(coupling, state)
     if coupling is None:
-        raise InvalidInput("coupling", "a coupling matrix Γ (or a string like 'x->y') is required")
+        raise InvalidInput("coupling", "a coupling matrix Γ (or a string like 'x->y'), {'h': {...}} or {'g': {...}} "
+                                       "is required")
     return jsonable(coupling)
 
 
