@@ -220,7 +220,8 @@ def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
     ``max_steps`` steps of one run, as ``run_steps``."""
     dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
     n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
-    units = 3 * network.num_nodes
+    # a difference coupling G: its node copies (up to 3N rows, engine.trajectory) evaluate G per link
+    units = 3 * network.num_nodes + 3 * link_units(network, None, model, gamma)
     runs = max(1, int(lanes)) * max(1, int(seeds))
     node_steps = float(units) * (n_tr + n_me) * runs
     return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
