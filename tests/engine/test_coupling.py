@@ -291,3 +291,23 @@ def test_difference_coupling_analysis_is_null_beyond_global_sync():
     assert "DG" in a.reasons["eta_induce"] and "DG" in a.reasons["eta_control"]
     whole = analyze(net, given_pattern(net, [list(range(6))]), st, 1.0)
     assert whole.eta_control is not None
+
+
+def test_cost_and_code_size_cover_the_coupling():
+    """A G is priced per link (engine.cost.link_units), an H like Gamma; an H's expressions and derivatives
+    count towards the kernel size limit, refused on the field ``coupling``."""
+    from engine import cost
+    from engine.kernels.codegen import check_coupling_size
+
+    net, pat = six_node_s1()
+    kw = dict(epsilon=1.0, eta=2.0, t_transient=10.0, t_measure=10.0)
+    base = cost.simulation_cost(net, pat, LORENZ, XY, **kw)
+    assert cost.simulation_cost(net, pat, LORENZ, {"h": {"y": "x"}}, **kw).node_steps == base.node_steps
+    g = cost.simulation_cost(net, pat, LORENZ, {"g": {"y": "x_d"}}, **kw)
+    assert g.node_steps > base.node_steps and g.dt == base.dt
+    c = parse_coupling(LORENZ, {"h": {"y": " + ".join(f"tanh(x/{k})" for k in range(1, 60))}})
+    size = check_coupling_size(LORENZ, c)
+    with pytest.raises(InvalidInput) as e:
+        check_coupling_size(LORENZ, c, limit=size - 1)
+    assert e.value.field == "coupling"
+    assert kernels.check_source_size(LORENZ, limit=size - 1) < size  # the model alone fits: the sum is refused
