@@ -43,3 +43,12 @@ def test_g_sweep_predictions_are_null_with_the_reason_and_the_trajectory_is_give
     assert p.eta_induce is None and p.eta_control is None
     assert "DG" in p.reasons["eta_induce"]
     assert p.trajectory is not None
+
+
+def test_thresholds_with_g_give_the_trajectory_and_null_paper_with_the_reason(api, six_node):
+    r = api.thresholds(six_node, {"name": "lorenz"}, {"g": {"y": "sin(x_d)"}}, 1.0, pattern=S1, eta_max=12.0,
+                       t_transient=20, t_measure=60, seeds=[0, 1])
+    assert r.paper.sigma_c is not None  # the MSF of global synchronisation, Gamma = DG(0)
+    assert r.paper.eta_induce is None and r.paper.eta_control is None
+    assert "DG" in r.paper.reasons["eta_control"]
+    assert r.eta_control is not None and 0 < r.eta_control < 12.0

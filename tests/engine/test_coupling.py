@@ -311,3 +311,25 @@ def test_cost_and_code_size_cover_the_coupling():
         check_coupling_size(LORENZ, c, limit=size - 1)
     assert e.value.field == "coupling"
     assert kernels.check_source_size(LORENZ, limit=size - 1) < size  # the model alone fits: the sum is refused
+
+
+def test_map_msf_with_h_uses_dh_at_the_mapped_state():
+    """A map's eq. (10) with H: dy <- (I - sigma DH(F(s))) DF(s) dy. H = x is Gamma = 1 (to 1e-9); H = x**2
+    against the same recursion in numpy, from the kernel's own start (seeded like engine.msf)."""
+    lm = models.get_model("logistic")
+    kw = dict(sigma_range=(0.0, 1.5), num_points=7, t_transient=100, t_measure=4000, refine=False)
+    a, b = master_stability(lm, [[1.0]], **kw), master_stability(lm, {"h": {"x": "x"}}, **kw)
+    np.testing.assert_allclose(b.exponent, a.exponent, rtol=1e-9, atol=1e-12)
+    q = master_stability(lm, {"h": {"x": "x**2"}}, **kw)
+    rng = np.random.default_rng(0)
+    s = rng.uniform(0.05, 0.95)
+    sig = q.sigma
+    logs = np.zeros(sig.size)
+    for n in range(4100):
+        fs = 4.0 * s * (1 - s)
+        growth = np.abs((1 - sig * 2 * fs) * 4.0 * (1 - 2 * s))
+        if n >= 100:
+            logs += np.log(np.maximum(growth, 1e-300))
+        s = fs
+    ref = logs / 4000
+    assert np.all(np.abs(q.exponent - ref) < 4 * q.stderr + 0.02), (q.exponent, ref)
