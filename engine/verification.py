@@ -119,12 +119,18 @@ class LinearPrediction:
     reasons: dict = field(default_factory=dict)
 
 
+def _global_only(a: Analysis) -> bool:
+    """The stability holds only at global synchronisation (a G coupling, engine.coupling) and the pattern has
+    several clusters: the analysis' nulls and reasons stand, partial control included."""
+    return a.stability is not None and a.stability.global_only is not None and a.pattern.num_clusters > 1
+
+
 def linear_prediction(network: Network, analysis: Analysis, pinned=None, *, field: str = "control") -> LinearPrediction:
     """The linear prediction for ``analysis`` (``engine.analysis.analyze`` of ``network`` with a stability
     and an epsilon) when a common eta pins the clusters ``pinned`` (None: every cluster), see
     :class:`LinearPrediction`. Bad cluster indices are an InvalidInput on ``<field>.clusters[k]``."""
     a = analysis
-    if pinned is None or a.stability is None or a.epsilon is None:
+    if pinned is None or a.stability is None or a.epsilon is None or _global_only(a):
         return LinearPrediction(a.eta_induce, a.eta_control, tuple(a.cluster_thresholds), a.epsilon_window,
                                 None if pinned is None else tuple(pinned), dict(a.reasons))
     pattern = a.pattern
@@ -259,7 +265,9 @@ def predict(experiment: Experiment, *, relative_tolerance: float | None = None,
                    epsilon_window=linear.epsilon_window, reasons=dict(linear.reasons))
         if kind == "eta":
             out["cluster_eta"] = _per_cluster(e.pattern, linear, out["reasons"])
-        if e.partial and e.epsilon > 0:
+        if e.partial and e.epsilon > 0 and _global_only(analysis):
+            out["reasons"]["partial"] = e.stability.global_only
+        elif e.partial and e.epsilon > 0:
             gain = max(e.values) if e.parameter == "eta" else e.eta  # an eta sweep: at its largest value
             out["partial"] = predict_partial_control(e.network, e.pattern, pinning(e.pattern, gain, e.clusters),
                                                      e.stability, e.epsilon, modes=analysis.modes)

@@ -333,3 +333,21 @@ def test_map_msf_with_h_uses_dh_at_the_mapped_state():
         s = fs
     ref = logs / 4000
     assert np.all(np.abs(q.exponent - ref) < 4 * q.stderr + 0.02), (q.exponent, ref)
+
+
+def test_global_only_stability_nulls_the_catalogue_and_partial_control():
+    from engine.catalogue import pattern_catalogue
+    from engine.verification import linear_prediction
+
+    net, pat = six_node_s1()
+    why = global_only_reason(parse_coupling(LORENZ, {"g": {"y": "sin(x_d)"}}))
+    st = Stability.threshold(8.0)
+    cat = pattern_catalogue(net, st.scoped(why), 1.0)
+    plain = pattern_catalogue(net, st, 1.0)
+    assert any(p.eta_control is not None for f in plain.factors for p in f.patterns)
+    pats = [p for f in cat.factors for p in f.patterns]
+    assert pats and all(p.eta_induce is None and p.eta_control is None and p.reasons["eta_control"] == why
+                        for p in pats)
+    lp = linear_prediction(net, analyze(net, pat, st.scoped(why), 1.0), [1, 2])
+    assert lp.eta_induce is None and lp.eta_control is None and lp.reasons["eta_induce"] == why
+    assert linear_prediction(net, analyze(net, pat, st, 1.0), [1, 2]).eta_induce is not None
