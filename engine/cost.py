@@ -9,6 +9,9 @@ the largest |diagonal| of the network's Laplacian W and, when controlled, of the
 By Gershgorin the coupling part eps (W - eta I) (x) Gamma has its spectrum within radius
 eps (2 d_max + eta) ||Gamma||_2, and 2 is inside RK4's stability interval on the negative real axis (2.78)
 with a margin; model.dt bounds the node's own dynamics. A map advances one iteration per step (dt = 1).
+For a coupling function H or a difference coupling G (``engine.coupling``) ||DH||_2 stands for ||Gamma||_2:
+exact for a linear one, else its largest value over a sample of the model's initial box
+(``engine.coupling.coupling_norm``).
 A sweep takes one step for all its values: the rule at the largest swept value.
 
 Cost of a job: units (network nodes, plus one controller per cluster when controlled) x steps of one run x
