@@ -120,6 +120,12 @@ class LinearPrediction:
     reasons: dict = field(default_factory=dict)
 
 
+def _global_only(a: Analysis) -> bool:
+    """The stability holds only at global synchronisation (a G coupling, engine.coupling) and the pattern has
+    several clusters: the analysis' nulls and reasons stand, partial control included."""
+    return a.stability is not None and a.stability.global_only is not None and a.pattern.num_clusters > 1
+
+
 def linear_prediction(network: Network, analysis: Analysis, pinned=None, *, field: str = "control") -> LinearPrediction:
     """The linear prediction for ``analysis`` (``engine.analysis.analyze`` of ``network`` with a stability
     and an epsilon) when a common eta pins the clusters ``pinned`` (None: every cluster), see
@@ -134,7 +140,7 @@ def linear_prediction(network: Network, analysis: Analysis, pinned=None, *, fiel
         reasons.update({"eta_induce": why, "eta_control": why, "epsilon_window": why},
                        **{f"cluster_thresholds[{k}]": why for k in range(len(per_cluster))})
         return LinearPrediction(None, None, per_cluster, None, None if pinned is None else tuple(pinned), reasons)
-    if pinned is None or a.stability is None or a.epsilon is None:
+    if pinned is None or a.stability is None or a.epsilon is None or _global_only(a):
         return LinearPrediction(a.eta_induce, a.eta_control, tuple(a.cluster_thresholds), a.epsilon_window,
                                 None if pinned is None else tuple(pinned), dict(a.reasons))
     pattern = a.pattern
@@ -271,6 +277,8 @@ def predict(experiment: Experiment, *, relative_tolerance: float | None = None,
             out["cluster_eta"] = _per_cluster(e.pattern, linear, out["reasons"])
         if e.partial and e.epsilon > 0 and uniform_reason(e.network):
             out["reasons"]["partial"] = uniform_reason(e.network)
+        elif e.partial and e.epsilon > 0 and _global_only(analysis):
+            out["reasons"]["partial"] = e.stability.global_only
         elif e.partial and e.epsilon > 0:
             gain = max(e.values) if e.parameter == "eta" else e.eta  # an eta sweep: at its largest value
             out["partial"] = predict_partial_control(e.network, e.pattern, pinning(e.pattern, gain, e.clusters),

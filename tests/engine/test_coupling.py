@@ -291,3 +291,63 @@ def test_difference_coupling_analysis_is_null_beyond_global_sync():
     assert "DG" in a.reasons["eta_induce"] and "DG" in a.reasons["eta_control"]
     whole = analyze(net, given_pattern(net, [list(range(6))]), st, 1.0)
     assert whole.eta_control is not None
+
+
+def test_cost_and_code_size_cover_the_coupling():
+    """A G is priced per link (engine.cost.link_units), an H like Gamma; an H's expressions and derivatives
+    count towards the kernel size limit, refused on the field ``coupling``."""
+    from engine import cost
+    from engine.kernels.codegen import check_coupling_size
+
+    net, pat = six_node_s1()
+    kw = dict(epsilon=1.0, eta=2.0, t_transient=10.0, t_measure=10.0)
+    base = cost.simulation_cost(net, pat, LORENZ, XY, **kw)
+    assert cost.simulation_cost(net, pat, LORENZ, {"h": {"y": "x"}}, **kw).node_steps == base.node_steps
+    g = cost.simulation_cost(net, pat, LORENZ, {"g": {"y": "x_d"}}, **kw)
+    assert g.node_steps > base.node_steps and g.dt == base.dt
+    c = parse_coupling(LORENZ, {"h": {"y": " + ".join(f"tanh(x/{k})" for k in range(1, 60))}})
+    size = check_coupling_size(LORENZ, c)
+    with pytest.raises(InvalidInput) as e:
+        check_coupling_size(LORENZ, c, limit=size - 1)
+    assert e.value.field == "coupling"
+    assert kernels.check_source_size(LORENZ, limit=size - 1) < size  # the model alone fits: the sum is refused
+
+
+def test_map_msf_with_h_uses_dh_at_the_mapped_state():
+    """A map's eq. (10) with H: dy <- (I - sigma DH(F(s))) DF(s) dy. H = x is Gamma = 1 (to 1e-9); H = x**2
+    against the same recursion in numpy, from the kernel's own start (seeded like engine.msf)."""
+    lm = models.get_model("logistic")
+    kw = dict(sigma_range=(0.0, 1.5), num_points=7, t_transient=100, t_measure=4000, refine=False)
+    a, b = master_stability(lm, [[1.0]], **kw), master_stability(lm, {"h": {"x": "x"}}, **kw)
+    np.testing.assert_allclose(b.exponent, a.exponent, rtol=1e-9, atol=1e-12)
+    q = master_stability(lm, {"h": {"x": "x**2"}}, **kw)
+    rng = np.random.default_rng(0)
+    s = rng.uniform(0.05, 0.95)
+    sig = q.sigma
+    logs = np.zeros(sig.size)
+    for n in range(4100):
+        fs = 4.0 * s * (1 - s)
+        growth = np.abs((1 - sig * 2 * fs) * 4.0 * (1 - 2 * s))
+        if n >= 100:
+            logs += np.log(np.maximum(growth, 1e-300))
+        s = fs
+    ref = logs / 4000
+    assert np.all(np.abs(q.exponent - ref) < 4 * q.stderr + 0.02), (q.exponent, ref)
+
+
+def test_global_only_stability_nulls_the_catalogue_and_partial_control():
+    from engine.catalogue import pattern_catalogue
+    from engine.verification import linear_prediction
+
+    net, pat = six_node_s1()
+    why = global_only_reason(parse_coupling(LORENZ, {"g": {"y": "sin(x_d)"}}))
+    st = Stability.threshold(8.0)
+    cat = pattern_catalogue(net, st.scoped(why), 1.0)
+    plain = pattern_catalogue(net, st, 1.0)
+    assert any(p.eta_control is not None for f in plain.factors for p in f.patterns)
+    pats = [p for f in cat.factors for p in f.patterns]
+    assert pats and all(p.eta_induce is None and p.eta_control is None and p.reasons["eta_control"] == why
+                        for p in pats)
+    lp = linear_prediction(net, analyze(net, pat, st.scoped(why), 1.0), [1, 2])
+    assert lp.eta_induce is None and lp.eta_control is None and lp.reasons["eta_induce"] == why
+    assert linear_prediction(net, analyze(net, pat, st, 1.0), [1, 2]).eta_induce is not None
