@@ -105,7 +105,10 @@ paths:
       tags:
       - models
       summary: List Models
-      description: The built-in node models with their state variables, parameters and defaults.
+      description: 'The built-in node models with their state variables, parameters and defaults, periodic
+        components
+
+        (angles, whose distances wrap) and default coupling (used when a request omits `coupling`).'
       operationId: listModels
       responses:
         '200':
@@ -1393,18 +1396,21 @@ components:
         model:
           $ref: '#/components/schemas/Model'
         coupling:
-          items:
-            items:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
+          anyOf:
+          - items:
+              items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
+                type: number
+              maxItems: 32
+              minItems: 1
+              type: array
             maxItems: 32
             minItems: 1
             type: array
-          maxItems: 32
-          minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
           title: Coupling
-          type: array
         epsilon:
           exclusiveMinimum: 0.0
           maximum: 1.0e+150
@@ -1666,6 +1672,35 @@ components:
         by the
 
         locks read after the integration''s own t_transient.'
+    GCoupling:
+      properties:
+        g:
+          patternProperties:
+            ^[A-Za-z_][A-Za-z0-9_]*$:
+              type: string
+              maxLength: 4000
+              minLength: 1
+          propertyNames:
+            maxLength: 64
+            minLength: 1
+          type: object
+          maxProperties: 32
+          minProperties: 1
+          title: G
+          description: 'receiving component -> expression of the differences <state>_d, with G(0) = 0,
+            e.g. {"theta": "sin(theta_d)"}'
+      additionalProperties: false
+      type: object
+      required:
+      - g
+      title: GCoupling
+      description: 'A difference coupling: node i receives ε Σ_j w_ij G(x_j − x_i), a controller pins
+        with ηε G(s_l − x_i).
+
+        Expressions use ``<state>_d``, the difference of that component (``{"omega": "sin(theta_d)"}``);
+        G(0) must
+
+        be 0.'
     GroupDesign:
       properties:
         clusters:
@@ -1715,6 +1750,33 @@ components:
         ``none``
 
         (a bounded MSF: no thresholds).'
+    HCoupling:
+      properties:
+        h:
+          patternProperties:
+            ^[A-Za-z_][A-Za-z0-9_]*$:
+              type: string
+              maxLength: 4000
+              minLength: 1
+          propertyNames:
+            maxLength: 64
+            minLength: 1
+          type: object
+          maxProperties: 32
+          minProperties: 1
+          title: H
+          description: 'receiving component -> expression of the sender''s state, e.g. {"y": "4*tanh(x/4)"}'
+      additionalProperties: false
+      type: object
+      required:
+      - h
+      title: HCoupling
+      description: 'A coupling function H of eq. (1), one expression per receiving component in the sender''s
+        state names
+
+        (model expression grammar): node i receives ε Σ_j w_ij (H(x_j) − H(x_i)), a controller pins with
+
+        ηε (H(s_l) − H(x_i)); a component not named receives 0. ``{"h": {"y": "x"}}`` is Γ with x → y.'
     HTTPValidationError:
       properties:
         detail:
@@ -1779,18 +1841,25 @@ components:
         model:
           $ref: '#/components/schemas/Model'
         coupling:
-          items:
-            items:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
+          anyOf:
+          - items:
+              items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
+                type: number
+              maxItems: 32
+              minItems: 1
+              type: array
             maxItems: 32
             minItems: 1
             type: array
-          maxItems: 32
-          minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
+          - type: 'null'
+          default: null
+          description: 'default: the model''s default_coupling (GET /v1/models; the sin of the phase difference
+            for kuramoto and swing); required for a model without one'
           title: Coupling
-          type: array
         sigma_range:
           items:
             maximum: 1000000000000.0
@@ -1826,7 +1895,6 @@ components:
           type: integer
       required:
       - model
-      - coupling
       title: MSFRequest
       type: object
     MSFResult:
@@ -2031,6 +2099,17 @@ components:
           type: boolean
           title: Discrete
           default: false
+        periodic:
+          anyOf:
+          - items:
+              type: string
+              maxLength: 64
+              minLength: 1
+              pattern: ^[A-Za-z_][A-Za-z0-9_]*$
+            type: array
+            maxItems: 32
+          - type: 'null'
+          title: Periodic
       additionalProperties: false
       type: object
       required:
@@ -2042,7 +2121,13 @@ components:
 
         User right-hand sides are parsed by the engine''s whitelisted grammar (never ``eval``). ``discrete``
 
-        marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x).'
+        marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x). ``periodic`` names the state variables
+
+        that are angles (a phase theta): errors, the attractor''s scale and "locked" then use the wrapped
+
+        difference in (-pi, pi], and their random initial values are drawn from [-pi, pi]. The built-ins
+
+        declare their own (``kuramoto`` and ``swing``: theta; ``GET /v1/models``).'
     ModelInfo:
       properties:
         name:
@@ -2072,6 +2157,27 @@ components:
           type: string
           title: Description
           default: ''
+        periodic:
+          items:
+            type: string
+          type: array
+          title: Periodic
+          description: 'state variables that are angles: distances wrap into (-pi, pi]'
+        default_coupling:
+          anyOf:
+          - items:
+              items:
+                type: number
+              type: array
+            type: array
+          - additionalProperties:
+              additionalProperties:
+                type: string
+              type: object
+            type: object
+          - type: 'null'
+          title: Default Coupling
+          description: 'the coupling a request that omits ''coupling'' gets (null: it must give one)'
       additionalProperties: false
       type: object
       required:
@@ -2171,6 +2277,43 @@ components:
           description: 'relative tolerance under which weights count as equal in the symmetry search and
             the admissibility checks (0: exact); spectra use the weights as given'
           default: 0.0
+        node_classes:
+          anyOf:
+          - items:
+              anyOf:
+              - type: integer
+                exclusiveMaximum: 9007199254740992.0
+                exclusiveMinimum: -9007199254740992.0
+              - type: string
+                maxLength: 64
+                minLength: 1
+            type: array
+            maxItems: 1000000
+          - type: 'null'
+          title: Node Classes
+          description: 'a label per node (an integer or a string, e.g. ''generator'' / ''load''): symmetries
+            never map a node onto one of another label, and no cluster mixes labels'
+        node_params:
+          anyOf:
+          - patternProperties:
+              ^[A-Za-z_][A-Za-z0-9_]*$:
+                items:
+                  type: number
+                  maximum: 1000000000000.0
+                  minimum: -1000000000000.0
+                type: array
+                maxItems: 1000000
+            propertyNames:
+              maxLength: 64
+              minLength: 1
+            type: object
+            maxProperties: 64
+          - type: 'null'
+          title: Node Params
+          description: 'per-node parameter values, {name: [one value per node]} (e.g. a grid''s injections
+            P): nodes of different values are told apart like node classes (exact comparison), and a model
+            parameter of that name takes each node''s value in simulations and thresholds; controllers
+            take their cluster''s value'
       additionalProperties: false
       type: object
       title: Network
@@ -2781,18 +2924,25 @@ components:
         model:
           $ref: '#/components/schemas/Model'
         coupling:
-          items:
-            items:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
+          anyOf:
+          - items:
+              items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
+                type: number
+              maxItems: 32
+              minItems: 1
+              type: array
             maxItems: 32
             minItems: 1
             type: array
-          maxItems: 32
-          minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
+          - type: 'null'
+          default: null
+          description: 'default: the model''s default_coupling (GET /v1/models; the sin of the phase difference
+            for kuramoto and swing); required for a model without one'
           title: Coupling
-          type: array
         epsilon:
           maximum: 1.0e+150
           minimum: 0.0
@@ -2896,7 +3046,6 @@ components:
       required:
       - network
       - model
-      - coupling
       - epsilon
       title: SimulationRequest
       type: object
@@ -3131,6 +3280,8 @@ components:
             type: array
             maxItems: 32
             minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
           - type: 'null'
           title: Coupling
       additionalProperties: false
@@ -3139,7 +3290,9 @@ components:
       description: 'Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
 
         (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq.
-        10).'
+        10;
+
+        ``coupling`` defaults to the model''s ``default_coupling``).'
     SubgroupPattern:
       properties:
         kind:
@@ -3277,18 +3430,25 @@ components:
         model:
           $ref: '#/components/schemas/Model'
         coupling:
-          items:
-            items:
-              maximum: 1000000000000.0
-              minimum: -1000000000000.0
-              type: number
+          anyOf:
+          - items:
+              items:
+                maximum: 1000000000000.0
+                minimum: -1000000000000.0
+                type: number
+              maxItems: 32
+              minItems: 1
+              type: array
             maxItems: 32
             minItems: 1
             type: array
-          maxItems: 32
-          minItems: 1
+          - $ref: '#/components/schemas/HCoupling'
+          - $ref: '#/components/schemas/GCoupling'
+          - type: 'null'
+          default: null
+          description: 'default: the model''s default_coupling (GET /v1/models; the sin of the phase difference
+            for kuramoto and swing); required for a model without one'
           title: Coupling
-          type: array
         epsilon:
           exclusiveMinimum: 0.0
           maximum: 1.0e+150
@@ -3410,7 +3570,6 @@ components:
       required:
       - network
       - model
-      - coupling
       - epsilon
       title: ThresholdsRequest
       type: object

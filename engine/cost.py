@@ -9,10 +9,14 @@ the largest |diagonal| of the network's Laplacian W and, when controlled, of the
 By Gershgorin the coupling part eps (W - eta I) (x) Gamma has its spectrum within radius
 eps (2 d_max + eta) ||Gamma||_2, and 2 is inside RK4's stability interval on the negative real axis (2.78)
 with a margin; model.dt bounds the node's own dynamics. A map advances one iteration per step (dt = 1).
+For a coupling function H or a difference coupling G (``engine.coupling``) ||DH||_2 stands for ||Gamma||_2:
+exact for a linear one, else its largest value over a sample of the model's initial box
+(``engine.coupling.coupling_norm``).
 A sweep takes one step for all its values: the rule at the largest swept value.
 
 Cost of a job: units (network nodes, plus one controller per cluster when controlled) x steps of one run x
-runs (sweep values x seeds) = node-steps; the estimated single-core time is node-steps x state dimension x
+runs (sweep values x seeds) = node-steps (a difference coupling G adds its per-link evaluations as units:
+``link_units``); the estimated single-core time is node-steps x state dimension x
 SECONDS_PER_COMPONENT_STEP. The constant is calibrated by ``bench/bench_simulate.py``: 4.6 ms per node x eta
 x 1000 time units for Lorenz (dimension 3, dt = 0.01, so 10^5 steps) at N = 10^4, i.e. 46 ns per node-step,
 15 ns per state component and step (AVX2 machine, docs/benchmarks-dynamics.md). The MSF's tangent-space
@@ -36,8 +40,9 @@ from engine.errors import InvalidInput
 
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
-           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost",
-           "design_work", "MAX_DESIGN_WORK", "EXACT_GROUP_CLUSTERS", "BISECTION_SOLVES", "SOLVE_FLOOR"]
+           "simulation_step", "link_units", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step",
+           "thresholds_cost", "design_work", "MAX_DESIGN_WORK", "EXACT_GROUP_CLUSTERS", "BISECTION_SOLVES",
+           "SOLVE_FLOOR"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
@@ -140,12 +145,35 @@ def sample_steps(steps: int, dt: float, sample_every: float | None, max_samples:
 def simulation_step(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
                     parameter: str | None = None, values=None) -> float:
     """The step rule's dt for a run (``parameter`` None) or for a whole sweep (taken at its largest value)."""
-    from engine.models import coupling_matrix
-
-    gamma = coupling_matrix(coupling, model.dim)
     eps_max, eta_max, controlled = sweep_extremes(parameter, values, epsilon, eta)
     return step_size(model, max_degree(network, pattern if controlled else None),
-                     float(np.linalg.norm(gamma, 2)), eps_max, eta_max if controlled else 0.0)
+                     _coupling_norm(model, coupling), eps_max, eta_max if controlled else 0.0)
+
+
+def _coupling_norm(model, coupling) -> float:
+    """||Gamma||_2, or the bound of DH / DG that ``engine.coupling.coupling_norm`` takes for an H or G."""
+    from engine.coupling import coupling_norm, parse_coupling
+
+    return coupling_norm(parse_coupling(model, coupling), model)
+
+
+def link_units(network, pattern, model, coupling) -> int:
+    """The extra units a difference coupling G costs: it is evaluated once per link and lane (G reads
+    x_j - x_i, nothing is shared between a node's links), where Gamma and H cost one pass over the links
+    per node. Priced as one unit (a node's step of all its components) per link and receiving component
+    over the dimension: the off-diagonal links of W, and of the control matrix C (eq. 2) when ``pattern``
+    is given (controlled). 0 for Gamma and H."""
+    from engine.coupling import parse_coupling
+
+    c = parse_coupling(model, coupling)
+    if c.kind != "g":
+        return 0
+    links = network.laplacian.nnz  # W's off-diagonal links, and its diagonal standing for each node's pin
+    if pattern is not None and pattern.num_clusters:
+        from engine.control import control_matrix
+
+        links += control_matrix(network, pattern, sparse=True).nnz
+    return int(math.ceil(links * len(c.receiving) / model.dim))
 
 
 def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None, eta: float | None = None,
@@ -161,7 +189,8 @@ def simulation_cost(network, pattern, model, coupling, *, epsilon: float | None,
                              values=values)
     n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
     sample_steps(n_tr + n_me, dt, sample_every, max_samples)
-    units = network.num_nodes + (pattern.num_clusters if controlled else 0)
+    units = network.num_nodes + (pattern.num_clusters if controlled else 0) + \
+        link_units(network, pattern if controlled else None, model, coupling)
     runs = (len(values) if parameter is not None else 1) * max(1, int(seeds))
     node_steps = float(units) * (n_tr + n_me) * runs
     return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
@@ -195,7 +224,7 @@ def thresholds_step(network, model, gamma, *, epsilon: float, eta_max: float) ->
     within Gershgorin's [-2 d, 0]; the control matrix's diagonal is at most W's), so that the price is never
     below the work. No block decomposition is needed."""
     d = 2.0 * max_degree(network)
-    return step_size(model, d, float(np.linalg.norm(np.asarray(gamma, dtype=float), 2)), epsilon, eta_max)
+    return step_size(model, d, _coupling_norm(model, gamma), epsilon, eta_max)
 
 
 def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
@@ -207,7 +236,8 @@ def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
     ``max_steps`` steps of one run, as ``run_steps``."""
     dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
     n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
-    units = 3 * network.num_nodes
+    # a difference coupling G: its node copies (up to 3N rows, engine.trajectory) evaluate G per link
+    units = 3 * network.num_nodes + 3 * link_units(network, None, model, gamma)
     runs = max(1, int(lanes)) * max(1, int(seeds))
     node_steps = float(units) * (n_tr + n_me) * runs
     return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),

@@ -16,9 +16,12 @@ has its spectrum within radius eps (2 d_max + eta) ||Gamma||, and 2 is inside RK
 the negative real axis (2.78) with a margin; model.dt bounds the node's own dynamics. Additive noise
 (Euler-Maruyama, amplitude ``noise`` per sqrt(time unit), on every component of every node and
 controller, one draw shared by all lanes of a sweep) and per-node parameter mismatch
-(p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C.
+(p_i = p (1 + mismatch * u_i), u_i uniform in [-1, 1], network nodes only) model Sec. IV.C. Parameters given
+per node (``network.node_params``) set p_i before the mismatch; controller l takes its cluster's
+(``engine.attributes.parameter_rows``).
 
-Observables (the wire's, Sec. IV.B): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
+Observables (the wire's, Sec. IV.B; on a periodic component, an angle of ``engine.models``, every
+difference below is the wrapped one in (-pi, pi], see ``engine.kernels.runtime.accumulate_errors``): cluster errors d^x_l = sum_{i in V_l} <|x_i - xbar_l|> / n_l (0 for
 trivial clusters), controller errors d~x_l = sum_{i in V_l} <|x_i - x_l'|> / n_l, network error
 d^x_net = sum_i <|x_i - xbar|> / N, on state component ``observable`` (default 0: x), time-averaged over
 ``t_measure`` after ``t_transient``. Beside them each run measures the attractor's scale: the mean absolute
@@ -51,10 +54,12 @@ import scipy.sparse as sp
 
 from engine import _validate as check
 from engine import cost, kernels
+from engine.attributes import parameter_rows
 from engine.control import control_matrix
 from engine.cost import step_size
 from engine.errors import Cancelled, InvalidInput
-from engine.models import NodeModel, coupling_matrix
+from engine.coupling import coupling_norm, parse_coupling
+from engine.models import NodeModel
 from engine.network import Network
 from engine.partial_control import pinning
 from engine.patterns import Pattern
@@ -178,6 +183,7 @@ class _Setup:
     gamma_norm: float
     num_clusters: int
     nontrivial: np.ndarray
+    params: np.ndarray | None = None  # float64[N + M, params]: per-node rows (engine.attributes); None: the model's
 
 
 def _partial(pattern, eta, clusters):
@@ -200,7 +206,7 @@ def _setup(network, pattern, model, coupling, controlled: bool, pinned=None, gai
         raise InvalidInput("pattern", f"covers {pattern.membership.size} nodes, the network has {network.num_nodes}")
     if not isinstance(model, NodeModel):
         raise InvalidInput("model", "must be a NodeModel (engine.models.get_model / custom_model)")
-    gamma = coupling_matrix(coupling, model.dim)
+    coup = parse_coupling(model, coupling)
     n = network.num_nodes
     W = network.laplacian.tocsr()
     M = pattern.num_clusters
@@ -225,10 +231,11 @@ def _setup(network, pattern, model, coupling, controlled: bool, pinned=None, gai
     cl_ptr = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     cl_idx = np.concatenate(pattern.clusters).astype(np.int64)
     return _Setup(
-        mod=kernels.load(model, gamma), model=model, n_nodes=n, n_ctrl=n_ctrl,
+        mod=kernels.load(model, coup), model=model, n_nodes=n, n_ctrl=n_ctrl,
         indptr=A.indptr.astype(np.int64), indices=A.indices.astype(np.int64), data=A.data.astype(np.float64),
         pin=pin, cl_ptr=cl_ptr, cl_idx=cl_idx, d_max=cost.max_degree(network, pattern if controlled else None),
-        gamma_norm=float(np.linalg.norm(gamma, 2)), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
+        gamma_norm=coupling_norm(coup, model), num_clusters=M, nontrivial=np.flatnonzero(sizes > 1),
+        params=parameter_rows(network, pattern, model, controllers=controlled) if network.node_params else None,
     )
 
 
@@ -289,14 +296,35 @@ def _check_stop(should_stop, cancel_event):
         raise Cancelled()
 
 
-def mean_difference(samples: np.ndarray) -> float:
-    """Gini's mean difference E|X - Y| of a sample (X, Y two independent draws), in O(n log n)."""
+def mean_difference(samples: np.ndarray, period: float = 0.0) -> float:
+    """Gini's mean difference E|X - Y| of a sample (X, Y two independent draws), in O(n log n).
+
+    ``period`` > 0 (a periodic component): the distance is the wrapped one, |wrap(X - Y)| in [0, period/2]
+    (on the circle: min(|X - Y|, period - |X - Y|) of the values reduced modulo ``period``); uniform phases
+    give period/4 (pi/2 for an angle)."""
     z = np.sort(np.asarray(samples, dtype=np.float64).ravel())
     n = z.size
     if n < 2:
         return 0.0
+    if period:
+        return _circular_mean_difference(np.sort(np.mod(z, period)), period)
     w = 2.0 * np.arange(1, n + 1) - n - 1
     return float(2.0 * np.dot(w, z) / (n * (n - 1.0)))
+
+
+def _circular_mean_difference(z: np.ndarray, period: float) -> float:
+    """Mean of min(|z_a - z_b|, period - |z_a - z_b|) over the pairs a < b of sorted values in [0, period)."""
+    n = z.size
+    csum = np.concatenate([[0.0], np.cumsum(z)])
+    # for each a, the later points b within half a period (z_b - z_a <= period/2) are at z_b - z_a, the
+    # rest at period - (z_b - z_a)
+    k = np.arange(n)
+    hi = np.searchsorted(z, z + 0.5 * period, side="right")  # b in (a, hi): near
+    near = hi - k - 1
+    near_sum = (csum[hi] - csum[k + 1]) - near * z
+    far = n - hi
+    far_sum = far * (period + z) - (csum[n] - csum[hi])
+    return float((near_sum.sum() + far_sum.sum()) / (n * (n - 1.0) / 2.0))
 
 
 # --- the lane runner --------------------------------------------------------------------------------
@@ -341,7 +369,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
     rng = np.random.default_rng(seed)
     box = np.array(model.initial, dtype=np.float64)
     x0 = rng.uniform(box[:, 0], box[:, 1], size=(n, d))
-    P = np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0)
+    P = np.repeat(np.array(model.param_values, dtype=np.float64)[None, :], n, axis=0) if su.params is None \
+        else su.params.copy()  # network.node_params: each node's own, each controller its cluster's
     if mismatch > 0 and P.shape[1]:
         u = rng.uniform(-1.0, 1.0, size=(su.n_nodes, P.shape[1]))
         P[: su.n_nodes] *= 1.0 + mismatch * u
@@ -355,6 +384,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
     ERR_now = np.zeros((2 * M + 1, nl0))
     count = np.zeros(1, dtype=np.int64)
     obs = observable
+    period = float(model.period(obs))  # an angle's differences wrap (engine.models, periodic components)
     measure_every = 1 if model.discrete else max(1, int(round(0.05 / dt)))
     samples_t, samples = [], []
     final = np.full((n, d, nl0), np.nan)
@@ -370,7 +400,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         if ln.alive[:1].tolist() != [0]:
             return  # lane 0 diverged: its time series ends there
         ERR_now[:] = 0.0
-        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR_now, SCR)
+        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ERR_now, SCR, period)
         e = ERR_now[:, 0].copy()
         samples_t.append(step * dt)
         samples.append(e)
@@ -396,7 +426,8 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         t0 = time.perf_counter()
         measurement = kernels.Measurement(
             every=measure_every, step0=step - n_tr, observable=obs, cl_ptr=su.cl_ptr, cl_idx=su.cl_idx,
-            n_nodes=su.n_nodes, n_ctrl=su.n_ctrl, errors=ln.ERR, count=count) if measuring else kernels.unmeasured()
+            n_nodes=su.n_nodes, n_ctrl=su.n_ctrl, errors=ln.ERR, count=count,
+            period=period) if measuring else kernels.unmeasured()
         status = kernels.run_network(su.mod, system, ln.kernel, measurement, dt=dt, n_steps=k, noise=noise)
         wall = time.perf_counter() - t0
         if status != 0:
@@ -438,7 +469,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         elif wall > _POLL_WALL:
             chunk = max(1, chunk // 2)
     if ln.alive.size and count[0] == 0:  # measuring shorter than one measuring interval: use the final state
-        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ln.ERR, SCR)
+        kernels.accumulate_errors(ln.X, obs, su.cl_ptr, su.cl_idx, su.n_nodes, su.n_ctrl, ln.ERR, SCR, period)
         count[0] = 1
     avg = np.full((2 * M + 1, nl0), np.nan)
     if ln.alive.size:
@@ -446,7 +477,7 @@ def _run(su: _Setup, eps: np.ndarray, eta: np.ndarray, *, t_transient, t_measure
         final[:, :, ln.alive] = ln.X
     scale = np.full(nl0, np.nan)
     for j in ln.alive:
-        scale[j] = mean_difference(scale_buf[:, :, j])
+        scale[j] = mean_difference(scale_buf[:, :, j], period)
     return avg, (np.array(samples_t), np.array(samples).reshape(-1, 2 * M + 1)), dt, final, scale, diverged_at
 
 

@@ -15,7 +15,7 @@ from pydantic import BaseModel
 from syncpin import wire
 
 from service import limits, paging
-from service.inputs import build_model
+from service.inputs import build_coupling, build_model, coupling_spec
 from service.responses import strict
 
 log = logging.getLogger("syncpin.service.kernels")  # compiler output: for the operator, never for users
@@ -56,10 +56,18 @@ def build_network(net: wire.Network, field: str = "network"):
     from engine.network import network_from_adjacency, network_from_edges
 
     options = {"field": field, "require_connected": net.require_connected, "self_loops": net.self_loops,
-               "weight_tolerance": net.weight_tolerance}
+               "weight_tolerance": net.weight_tolerance, "node_classes": net.node_classes,
+               "node_params": net.node_params}
     if net.adjacency is not None:
         return network_from_adjacency(net.adjacency, **options)
     return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
+
+
+def check_node_params(network, model) -> None:
+    """422 ``network.node_params.<name>`` for a per-node parameter the model does not have."""
+    from engine.attributes import check_node_params as check
+
+    check(network, model)
 
 
 def pattern_spec(pattern: wire.Pattern | None) -> dict:
@@ -127,14 +135,10 @@ def prepare_kernel(settings, model, coupling, parts, should_stop=None) -> None:
         raise
 
 
-def coupling_matrix(coupling: list[list[float]], field: str = "coupling"):
-    from engine.errors import InvalidInput
-
-    n = len(coupling)
-    for i, row in enumerate(coupling):
-        if len(row) != n:
-            raise InvalidInput(f"{field}[{i}]", f"has {len(row)} entries: Gamma must be square ({n}x{n})")
-    return np.asarray(coupling, dtype=float)
+def coupling_matrix(coupling, field: str = "coupling", model=None):
+    """The engine's form of a wire coupling (service.inputs.coupling_spec): Gamma as an ndarray, or the
+    ``{"h": ...}`` / ``{"g": ...}`` spec; None (omitted) is ``model``'s default coupling."""
+    return coupling_spec(coupling, field, model)
 
 
 def build_stability(stability: wire.Stability | None, field: str = "stability"):
@@ -150,9 +154,19 @@ def build_stability(stability: wire.Stability | None, field: str = "stability"):
 
     try:
         result = run_msf_engine(stability.model, stability.coupling)
+        scope = coupling_scope(build_model(stability.model), stability.coupling)
     except (InvalidInput, ModelDiverged) as exc:  # the engine names fields of an MSF request: re-root them
         raise type(exc)(f"{field}.{exc.field}", exc.reason) from None
-    return stability_from_msf(result)
+    return stability_from_msf(result).scoped(scope)
+
+
+def coupling_scope(model, coupling) -> str | None:
+    """Why eqs. (12)-(13) hold only at global synchronisation for this coupling (a G with DG not constant:
+    engine.coupling.global_only_reason), else None."""
+    from engine.coupling import global_only_reason, parse_coupling
+
+    return global_only_reason(parse_coupling(model, coupling_spec(coupling, model=model)
+                                             if not hasattr(coupling, "kind") else coupling))
 
 
 def stability_from_msf(result):
@@ -178,7 +192,7 @@ def run_msf_engine(model: wire.Model, coupling, *, sigma_range=DEFAULT_SIGMA_RAN
     from engine.msf import master_stability
 
     node_model = build_model(model, field=field)
-    return master_stability(node_model, coupling_matrix(coupling), sigma_range=tuple(sigma_range),
+    return master_stability(node_model, coupling_matrix(coupling, model=node_model), sigma_range=tuple(sigma_range),
                             num_points=num_points, t_transient=t_transient, t_measure=t_measure, seed=seed)
 
 
@@ -203,7 +217,6 @@ def thresholds(body, settings=None) -> bytes:
     partial control, ``clusters``, their analogues for the same pins: ``engine.verification.linear_prediction``)."""
     from engine.analysis import analyze
     from engine.errors import InvalidInput
-    from engine.models import coupling_matrix as engine_coupling
     from engine.trajectory import default_eta_max, seed_tuple, trajectory_thresholds
     from engine.verification import linear_prediction
 
@@ -213,17 +226,20 @@ def thresholds(body, settings=None) -> bytes:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
-    gamma = engine_coupling(coupling_matrix(req.coupling), model.dim)
+    check_node_params(network, model)
+    gamma = build_coupling(model, req.coupling)
     if settings is not None and req.eta_max is not None:  # priced before the MSF and the analysis
         limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, req.eta_max)
     if req.stability is not None:
         stability = build_stability(req.stability)
     else:  # the MSF of the same model and coupling (eq. 10)
         stability = stability_from_msf(run_msf_engine(req.model, req.coupling))
-    paper = analyze(network, pattern, stability, req.epsilon)
+    paper = analyze(network, pattern, stability.scoped(stability.global_only or coupling_scope(model, gamma)),
+                    req.epsilon)
     eta_max = req.eta_max if req.eta_max is not None else default_eta_max(paper)
     if eta_max is None:
-        raise InvalidInput("eta_max", "eq. (13) has no finite eta_control for this stability and epsilon: give "
+        why = paper.reasons.get("eta_control") or "no finite eta_control for this stability and epsilon"
+        raise InvalidInput("eta_max", f"the default eta_max is 1.5 x eq. (13)'s eta_control + 1, and {why}: give "
                                       "the top of the eta grid explicitly")
     if settings is not None and req.eta_max is None:
         limits.check_thresholds_cost(req, settings, network, pattern, model, gamma, eta_max,
@@ -424,6 +440,8 @@ def models_catalogue() -> dict:
             "rhs": dict(m.get("rhs") or {}),
             "discrete": bool(m.get("discrete", False)),
             "description": str(m.get("description") or ""),
+            "periodic": list(m.get("periodic") or ()),
+            "default_coupling": m.get("default_coupling"),
         })
     return strict(wire.ModelsResponse).model_validate({"models": out}).model_dump(mode="json")
 
@@ -432,15 +450,14 @@ def plan(body, settings=None) -> dict:
     """Validate a simulation request in the engine before it is queued (so bad input is a 422 now, not a
     failed job later): the body, the limits, network, pattern, model and Γ's shape. Returns the normalised
     request (defaults filled in) and the number of sweep values."""
-    from engine.models import coupling_matrix as engine_coupling
-
     req = _parse(wire.SimulationRequest, body)
     if settings is not None:
         limits.check_simulation(req, settings)
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
-    engine_coupling(coupling_matrix(req.coupling), model.dim)
+    check_node_params(network, model)  # a job that would fail on it is refused now
+    build_coupling(model, req.coupling)
     if req.stability is not None and req.stability.model is not None:
         from engine.errors import InvalidInput
 
@@ -448,8 +465,7 @@ def plan(body, settings=None) -> dict:
             sm = build_model(req.stability.model)
         except InvalidInput as exc:
             raise InvalidInput(f"stability.{exc.field}", exc.reason) from None
-        engine_coupling(coupling_matrix(req.stability.coupling, "stability.coupling"), sm.dim,
-                        field="stability.coupling")
+        build_coupling(sm, req.stability.coupling, "stability.coupling")
     if req.control is not None and (req.control.clusters is not None or isinstance(req.control.eta, list)):
         from engine.partial_control import pinning  # partial control: cluster indices and per-cluster gains now
         from engine.errors import InvalidInput
@@ -474,7 +490,8 @@ def plan(body, settings=None) -> dict:
 
     check_run_settings(model, t_transient=req.t_transient, t_measure=req.t_measure, dt=req.dt,
                        sample_every=req.sample_every, seed=req.seed, noise=req.noise, mismatch=req.mismatch)
-    priced = limits.check_simulation_cost(req, settings, network, pattern, model, coupling_matrix(req.coupling)) \
+    priced = limits.check_simulation_cost(req, settings, network, pattern, model,
+                                          coupling_matrix(req.coupling, model=model)) \
         if settings is not None else None
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
             "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0,

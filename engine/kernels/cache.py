@@ -72,19 +72,36 @@ def kernel_dir() -> Path:
     return p
 
 
-def kernel_key(model, gamma: np.ndarray) -> str:
-    """The cache key of ``model``'s kernel with coupling ``gamma``: a hash of the generated text
+def kernel_key(model, gamma) -> str:
+    """The cache key of ``model``'s kernel with coupling ``gamma`` (Gamma, or any
+    :class:`engine.coupling.Coupling`): a hash of the generated text
     (:func:`engine.kernels.codegen.generate_source`) and of the runtime helpers it imports, so it changes
     exactly when the compiled code would (not with parameter values, the model's name, or edits to this
     module). Remembered per (structure, Gamma) in this process; the first time, generating the text raises
     InvalidInput on ``model.rhs`` when it would exceed the configured size."""
-    key, _ = _key_and_source(model, np.asarray(gamma, dtype=np.float64))
+    key, _ = _key_and_source(model, _coupling(model, gamma))
     return key
 
 
-def _key_and_source(model, gamma: np.ndarray) -> tuple[str, str | None]:
-    """The key, and the source when it had to be generated for it (None when the key was remembered)."""
-    memo = (model.structure_key, gamma.shape, gamma.tobytes())
+def _coupling(model, coupling):
+    """Gamma as an ndarray (a matrix coupling, in any form), or the validated H / G coupling
+    (:func:`engine.coupling.parse_coupling`; a dict spec is parsed here)."""
+    from engine.coupling import Coupling, parse_coupling
+
+    if isinstance(coupling, dict):
+        coupling = parse_coupling(model, coupling)
+    if isinstance(coupling, Coupling):
+        return coupling.gamma if coupling.kind == "matrix" else coupling
+    return np.asarray(coupling, dtype=np.float64)
+
+
+def _key_and_source(model, gamma) -> tuple[str, str | None]:
+    """The key, and the source when it had to be generated for it (None when the key was remembered).
+    ``gamma``: an ndarray, or an H / G :class:`engine.coupling.Coupling` (keyed on its canonical text)."""
+    if isinstance(gamma, np.ndarray):
+        memo = (model.structure_key, gamma.shape, gamma.tobytes())
+    else:
+        memo = (model.structure_key, gamma.kind, gamma.key)
     key = _KEYS.get(memo)
     if key is not None:
         return key, None
@@ -127,13 +144,14 @@ def _import(key: str, path: Path):
     return mod
 
 
-def load(model, gamma: np.ndarray):
-    """The compiled kernel module for ``model``'s structure and the coupling matrix ``gamma``.
+def load(model, gamma):
+    """The compiled kernel module for ``model``'s structure and the coupling ``gamma`` (Gamma, or any
+    :class:`engine.coupling.Coupling` or its wire spec).
 
     Its functions compile (or load from numba's disk cache) at their first call, in this process; use
     :func:`prepare` first to compile in a killable process. Marks the kernel as recently used in memory
     and on disk, evicting the least recently used beyond the limits of :func:`configure`."""
-    gamma = np.asarray(gamma, dtype=np.float64)
+    gamma = _coupling(model, gamma)
     with _LOCK:
         key, src = _key_and_source(model, gamma)
         mod = _LOADED.get(key)
@@ -174,7 +192,7 @@ def warm(mod, parts=PARTS) -> None:
         runtime.finite_lane0(X)
         # one cluster of one node: an empty cluster would divide by zero, which numba's python error model
         # raises or not depending on how LLVM placed the division (a warm-up that failed in some processes)
-        runtime.accumulate_errors(X, 0, np.array([0, 1], i8), np.zeros(1, i8), 1, 0, np.zeros((3, 1)), one)
+        runtime.accumulate_errors(X, 0, np.array([0, 1], i8), np.zeros(1, i8), 1, 0, np.zeros((3, 1)), one, 0.0)
         runtime.seed_rng(0)
 
 
@@ -191,7 +209,7 @@ def prepare(pairs, *, parts=PARTS, timeout: float = 120.0, should_stop=None, pol
     from numba's cache."""
     todo = []
     for model, gamma in pairs:
-        gamma = np.asarray(gamma, dtype=np.float64)
+        gamma = _coupling(model, gamma)
         key, src = _key_and_source(model, gamma)
         path, _ = _paths(key)
         missing = [p for p in parts if not _ready(path, p).exists()]
@@ -297,7 +315,8 @@ def builtin_couplings(dim: int, which: str = "single") -> list[np.ndarray]:
 
 def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0, should_stop=None) -> int:
     """Compile (once per kernel directory) and load (in this process) the kernels of every built-in model
-    with each coupling of :func:`builtin_couplings`, so that their first use pays neither. The compiling
+    with each coupling of :func:`builtin_couplings` (and, for the network kernel, the phase models with their
+    default coupling), so that their first use pays neither. The compiling
     is done by one low-priority child under a lock in the kernel directory, so that processes starting
     together compile each kernel once. If that child fails, each kernel is retried in a child of its own;
     the ones that still fail raise :class:`CompileFailed` (with the compiler's output) after the others
@@ -308,7 +327,13 @@ def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0,
 
     models = [get_model(m["name"]) for m in builtin_models()]
     pairs = [(m, g) for m in models for g in builtin_couplings(m.dim, which)]
-    if not pairs:
+    # the phase models' own coupling (engine.models default_coupling, G = sin of the phase difference), for
+    # the network kernel: the MSF runs G's DG(0), a Gamma of builtin_couplings (x -> x, x -> y)
+    net_parts = tuple(p for p in parts if p == "net")
+    defaults = [(m, m.default_coupling) for m in models if m.default_coupling is not None] \
+        if which != "none" and net_parts else []
+    groups = [(g, ps) for g, ps in ((pairs, parts), (defaults, net_parts)) if g]
+    if not groups:
         return 0
     with open(kernel_dir() / ".compile.lock", "w") as lock:
         while True:
@@ -320,27 +345,32 @@ def warm_builtins(*, parts=PARTS, which: str = "single", timeout: float = 900.0,
                     raise CompileCancelled() from None
                 time.sleep(0.1)
         try:
-            try:
-                prepare(pairs, parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
-            except CompileFailed:
-                # One child compiles them all, so one failure (a kernel the compiler refuses, a child killed
-                # from outside) would leave every kernel cold: retry them one by one, keeping what works.
-                failed = []
-                for pair in pairs:
-                    try:
-                        prepare([pair], parts=parts, timeout=timeout, should_stop=should_stop, nice=10)
-                    except CompileFailed as exc:
-                        failed.append((pair, exc))
-                if failed:
-                    _load_all([p for p in pairs if all(p is not f for f, _ in failed)], parts, should_stop)
-                    (m, _), exc = failed[0]
-                    raise CompileFailed("kernel_warm", f"{len(failed)} of {len(pairs)} built-in kernels could not "
-                                                       f"be compiled, the first for model {m.name!r}",
-                                        output=exc.output, returncode=exc.returncode) from None
+            failed = []
+            for group, group_parts in groups:
+                try:
+                    prepare(group, parts=group_parts, timeout=timeout, should_stop=should_stop, nice=10)
+                except CompileFailed:
+                    # One child compiles them all, so one failure (a kernel the compiler refuses, a child
+                    # killed from outside) would leave every kernel cold: retry them one by one, keeping what
+                    # works.
+                    for pair in group:
+                        try:
+                            prepare([pair], parts=group_parts, timeout=timeout, should_stop=should_stop, nice=10)
+                        except CompileFailed as exc:
+                            failed.append((pair, exc))
+            if failed:
+                for group, group_parts in groups:
+                    _load_all([p for p in group if all(p is not f for f, _ in failed)], group_parts, should_stop)
+                (m, _), exc = failed[0]
+                total = sum(len(g) for g, _ in groups)
+                raise CompileFailed("kernel_warm", f"{len(failed)} of {total} built-in kernels could not "
+                                                   f"be compiled, the first for model {m.name!r}",
+                                    output=exc.output, returncode=exc.returncode) from None
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
-    _load_all(pairs, parts, should_stop)
-    return len(pairs)
+    for group, group_parts in groups:
+        _load_all(group, group_parts, should_stop)
+    return sum(len(g) for g, _ in groups)
 
 
 def _load_all(pairs, parts, should_stop=None) -> None:

@@ -255,7 +255,7 @@ def net_run(system, lanes, measurement, dt, n_steps, noise):
     K1 = lanes.K1
     K2 = lanes.K2
     T = lanes.T
-    ACC = np.empty((NQ, X.shape[2]))
+{scratch}
     SCR = np.empty(X.shape[2])
     Xf = X.reshape(-1)
     Tf = T.reshape(-1)
@@ -278,7 +278,8 @@ def net_run(system, lanes, measurement, dt, n_steps, noise):
         # average do not depend on how the run was cut into calls
         if measurement.every > 0 and (measurement.step0 + step + 1) % measurement.every == 0:
             accumulate_errors(X, measurement.observable, measurement.cl_ptr, measurement.cl_idx,
-                              measurement.n_nodes, measurement.n_ctrl, measurement.errors, SCR)
+                              measurement.n_nodes, measurement.n_ctrl, measurement.errors, SCR,
+                              measurement.period)
             measurement.count[0] += 1
         if (step + 1) % 64 == 0 or step == n_steps - 1:
             if not finite_lane0(X):
@@ -295,17 +296,18 @@ def rhs(s, P):
 '''
 
 
-def network_step(tab: Tableau) -> list[str]:
+def network_step(tab: Tableau, scratch: str = "ACC") -> list[str]:
     """The network driver's step for ``tab``: one stage buffer K1 and the running weighted sum S (K2),
     so the working set is X, T, K1, K2 (it matters once the network no longer fits in L2). Needs a
-    tableau whose stages use only the previous stage (RK4 does)."""
+    tableau whose stages use only the previous stage (RK4 does). ``scratch``: the scratch arguments of
+    ``net_deriv`` (an H coupling adds its buffer of H-values)."""
     if not _low_storage_ok(tab):
         raise ValueError(f"{tab.name}: the low-storage network step needs a[i][j] = 0 for j < i - 1")
     bmin = min(abs(c) for c in tab.b if c != 0.0)
     em = Emitter()
     for i in range(tab.stages):
         src = "X" if i == 0 else "T"
-        em(f"net_deriv({src}, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
+        em(f"net_deriv({src}, K1, P, eps, eta, indptr, indices, data, pin, {scratch})")
         w = round(tab.b[i] / bmin, 12)
         last = i == tab.stages - 1
         with em.block("for q in range(m):"):
@@ -380,10 +382,11 @@ def _param_helpers(em: Emitter, npar: int) -> None:
        f"    return {_tuple(f'P[i, {k}]' for k in r)}", "")
 
 
-def _point_function(em: Emitter, header: str, model, exprs, result, uses_params: bool = True) -> None:
+def _point_function(em: Emitter, header: str, model, exprs, result, uses_params: bool = True,
+                    rename: dict | None = None) -> None:
     """A point function: unpack x (and p), the CSE'd program of ``exprs``, then ``result(values)``."""
     d, npar = model.dim, len(model.param_names)
-    ren = _rename(model)
+    ren = _rename(model) if rename is None else rename
     lines, vals = ex.emit_program(exprs, ren)
     with em.block(header):
         em(f"{_tuple(f'x{i}' for i in range(d))} = x" if d > 1 else "x0 = x[0]")
@@ -395,22 +398,43 @@ def _point_function(em: Emitter, header: str, model, exprs, result, uses_params:
     em("")
 
 
-def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
-    """The kernel file for ``model`` with coupling ``gamma``: per-model point functions + the drivers.
-    Raises InvalidInput on ``model.rhs`` when the point functions would exceed the configured size."""
+def _as_coupling(model, coupling):
+    from engine.coupling import parse_coupling
+
+    return parse_coupling(model, coupling)
+
+
+def generate_source(model, coupling, tableau: Tableau = RK4) -> str:
+    """The kernel file for ``model`` with ``coupling`` (Gamma, or an :class:`engine.coupling.Coupling` of any
+    kind): per-model point functions + the drivers. Raises InvalidInput on ``model.rhs`` (or ``coupling``)
+    when the point functions would exceed the configured size.
+
+    A matrix coupling generates exactly the text it always has (its trajectories, bitwise, and its cache
+    key are those of the matrix-only generator); an H or G coupling adds its point functions (``h`` or
+    ``g``, and ``hv``: DH(x) v for the tangent) and its own network functions."""
+    c = _as_coupling(model, coupling)
     check_source_size(model)
+    if c.kind != "matrix":
+        check_coupling_size(model, c)
     d = model.dim
-    g = [[float(gamma[a][b]) for b in range(d)] for a in range(d)]
-    ren = _rename(model)
+    # the tangent's coupling term: Gamma, DG(0) for a G (eq. 10 at global synchronisation), or DH(x) for an H
+    tg = c.gamma if c.kind == "matrix" else c.msf_matrix() if c.kind == "g" else None
+    g = None if tg is None else [[float(tg[a][b]) for b in range(d)] for a in range(d)]
     jac = [[model.jacobian[a][b] for b in range(d)] for a in range(d)]
     nz = [[not (e.op == "num" and e.args[0] == 0.0) for e in row] for row in jac]
-    src_comps = [b for b in range(d) if any(g[a][b] != 0.0 for a in range(d))]
+    if c.kind == "matrix":
+        src_comps = [b for b in range(d) if any(g[a][b] != 0.0 for a in range(d))]
+    else:  # the buffer rows are the receiving components
+        src_comps = list(c.receiving)
 
     em = Emitter()
     em("# Generated by engine.kernels.codegen from validated expression trees; do not edit.")
     # no user text and no model name: the right-hand sides are re-emitted from the validated trees, and
     # two models of one structure share this file (its text is its cache key)
-    em(f"# Gamma = {g!r}")
+    if c.kind == "matrix":
+        em(f"# Gamma = {g!r}")
+    else:
+        em(f"# coupling {c.kind}: receiving components {list(c.receiving)!r}")
     em("import math", "import numpy as np", "from numba import njit",
        "from engine.kernels.runtime import accumulate_errors, finite_lane0", "")
     em(f"DIM = {d}", f"NPAR = {len(model.param_names)}", f"DISCRETE = {bool(model.discrete)}",
@@ -423,24 +447,46 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
     # DF(x) v - sg Gamma v (eq. 10): the Jacobian's non-zero entries are lane-invariant, LLVM hoists them
     flat = [jac[a][b] for a in range(d) for b in range(d) if nz[a][b]]
     pos = [(a, b) for a in range(d) for b in range(d) if nz[a][b]]
+    if g is None:  # DH(x) v: its non-zero entries join the program of DF's
+        hpos = [(a, b) for a in c.receiving for b in range(d)
+                if not (c.jacobian[a][b].op == "num" and c.jacobian[a][b].args[0] == 0.0)]
+        hflat = [c.jacobian[a][b] for a, b in hpos]
+    else:
+        hpos, hflat = [], []
 
     def jv_result(vals, with_gamma):
         comps = []
+        hvals = vals[len(pos):]
         for a in range(d):
             terms = [f"{vals[q]} * v[{b}]" for q, (aa, b) in enumerate(pos) if aa == a]
-            gterms = _gamma_terms(g, a)
+            if not with_gamma:
+                gterms = []
+            elif g is not None:
+                gterms = _gamma_terms(g, a)
+            else:
+                gterms = [f"{hvals[q]} * v[{b}]" for q, (aa, b) in enumerate(hpos) if aa == a]
             comp = _sum(terms)
             if with_gamma and gterms:
                 comp = f"{comp} - sg * ({_sum(gterms)})"
             comps.append(comp)
         return _tuple(comps)
 
-    _point_function(em, "def tangent(x, v, sg, p):", model, flat, lambda vals: jv_result(vals, True))
+    _point_function(em, "def tangent(x, v, sg, p):", model, flat + hflat, lambda vals: jv_result(vals, True))
     _point_function(em, "def jv(x, v, p):", model, flat, lambda vals: jv_result(vals, False))
-    em("def gv(v):", "    return " + _tuple(_sum(_gamma_terms(g, a)) for a in range(d)), "")
+    if g is not None:
+        em("def gv(v):", "    return " + _tuple(_sum(_gamma_terms(g, a)) for a in range(d)), "")
+    else:  # DH(x) v, for the map's tangent (the coupling acts on the mapped state x = F(s_n))
+        def hv_result(vals):
+            return _tuple(_sum([f"{vals[q]} * v[{b}]" for q, (aa, b) in enumerate(hpos) if aa == a])
+                          for a in range(d))
+        _point_function(em, "def hv(x, v):", model, hflat, hv_result, uses_params=False)
+    if c.kind != "matrix":  # H(x) or G(x_j - x_i), the receiving components only
+        _point_function(em, f"def {c.kind}(x):", model, [c.trees[a] for a in src_comps], _tuple, uses_params=False,
+                        rename=_coupling_rename(c))
     # f, jv, gv are strict (the network kernel's lanes must stay bitwise independent); tangent runs only
     # inside the MSF driver and shares its fast-math flags
-    for name in ("f", "jv", "gv"):
+    strict = ("f", "jv", "gv") if c.kind == "matrix" else ("f", "jv", "gv" if g is not None else "hv", c.kind)
+    for name in strict:
         em(f"{name} = njit(cache=True, error_model='numpy')({name})")
     em(f"tangent = njit(cache=True, error_model='numpy', fastmath={_fm(MSF_FASTMATH)})(tangent)", "")
 
@@ -448,23 +494,80 @@ def generate_source(model, gamma: np.ndarray, tableau: Tableau = RK4) -> str:
     fill = Emitter(2)
     fill(*(MSF_MAP_STEP if model.discrete else MSF_FLOW_STEP))
     tang = Emitter(3)
-    tang(*(MSF_MAP_TANGENT if model.discrete else MSF_TANGENT_STEP))
+    tang(*((MSF_MAP_TANGENT if g is not None else MSF_MAP_TANGENT_H) if model.discrete else MSF_TANGENT_STEP))
     em(MSF_DRIVER.format(fm=_fm(MSF_FASTMATH), base_step="\n".join(fill.lines),
                          tangent_step="\n".join(tang.lines)))
     em(RHS_FUNCTION)
-    _network_functions(em, model, g, src_comps)
+    scratch = "ACC, HX" if c.kind == "h" else "ACC"
+    if c.kind == "matrix":
+        _network_functions(em, model, g, src_comps)
+    elif c.kind == "h":
+        _network_functions_h(em, model, src_comps)
+    else:
+        _network_functions_g(em, model, src_comps)
     step = Emitter(2)
     if model.discrete:
-        step("net_map(X, K1, P, eps, eta, indptr, indices, data, pin, ACC)")
+        step(f"net_map(X, K1, P, eps, eta, indptr, indices, data, pin, {scratch})")
     else:
-        step(*network_step(tableau))
-    em(NETWORK_DRIVER.format(fm=_fm(FASTMATH), network_step="\n".join(step.lines)))
+        step(*network_step(tableau, scratch))
+    alloc = "    ACC = np.empty((NQ, X.shape[2]))"
+    if c.kind == "h":  # H of every node's state, once per node per stage; the neighbour sums then read it
+        alloc += "\n    HX = np.empty((X.shape[0], NQ, X.shape[2]))"
+    em(NETWORK_DRIVER.format(fm=_fm(FASTMATH), network_step="\n".join(step.lines), scratch=alloc))
     return em.text()
+
+
+MSF_MAP_TANGENT_H = ["u = jv(X1, v, pp)", "v = axpy(u, -sg, hv(x, u))"]
+
+
+def _coupling_rename(c) -> dict[str, str]:
+    return {(f"{s}_d" if c.kind == "g" else s): f"x{i}" for i, s in enumerate(c.state)}
+
+
+def check_coupling_size(model, coupling, limit: int | None = None, field: str = "coupling") -> int:
+    """Characters of the point functions of an H or G coupling (the expressions and their derivatives), added
+    to the model's own; InvalidInput(field) when the total exceeds ``limit`` (default: the configured
+    ``max_source``). A matrix coupling adds nothing. Cheap: compiles nothing."""
+    limit = _SOURCE_LIMIT["chars"] if limit is None else limit
+    own = check_source_size(model, limit)
+    c = coupling
+    if c.kind == "matrix":
+        return own
+    exprs = [t for t in c.trees if t is not None] + [e for row in c.jacobian if row is not None for e in row]
+    lines, _ = ex.emit_program(exprs, _coupling_rename(c))
+    size = own + sum(len(s) + 1 for s in lines)
+    if size > limit:
+        raise InvalidInput(field, f"the generated kernel code would be {size} characters (limit {limit}): the "
+                                  "coupling's expressions and their derivatives have too many distinct terms")
+    return size
 
 
 def _num_sums(src_comps) -> int:
     """Rows of the neighbour-sum buffer ACC: one per component Gamma reads (one row even for Gamma = 0)."""
     return max(1, len(src_comps))
+
+
+def _emit_neighbour_sums(em: Emitter, src: str, src_comps, qidx, nq: int) -> None:
+    # ACC[q, :] = sum_j A_ij src[j, b_q, :]; four neighbours per pass over the lanes (fewer loop
+    # entries and ACC round trips: measured 10-20% faster on the Nepal and 10^4-node sweeps)
+    with em.block("for l in range(nl):"):
+        em(*[f"ACC[{q}, l] = 0.0" for q in range(nq)])
+    if not src_comps:
+        return
+    em("kk = indptr[i]", "kend = indptr[i + 1]")
+    with em.block("while kk + 4 <= kend:"):
+        for r in range(4):
+            em(f"j{r} = indices[kk + {r}]", f"w{r} = data[kk + {r}]")
+        with em.block("for l in range(nl):"):
+            for b in src_comps:
+                em(f"ACC[{qidx[b]}, l] += " + " + ".join(f"w{r} * {src}[j{r}, {b}, l]" for r in range(4)))
+        em("kk += 4")
+    with em.block("while kk < kend:"):
+        em("j = indices[kk]", "wt = data[kk]")
+        with em.block("for l in range(nl):"):
+            for b in src_comps:
+                em(f"ACC[{qidx[b]}, l] += wt * {src}[j, {b}, l]")
+        em("kk += 1")
 
 
 def _network_functions(em: Emitter, model, g, src_comps) -> None:
@@ -478,26 +581,7 @@ def _network_functions(em: Emitter, model, g, src_comps) -> None:
     xs = _tuple(f"X[i, {a}, l]" for a in range(d))
 
     def neighbour_sums(src):
-        # ACC[q, :] = sum_j A_ij src[j, b_q, :]; four neighbours per pass over the lanes (fewer loop
-        # entries and ACC round trips: measured 10-20% faster on the Nepal and 10^4-node sweeps)
-        with em.block("for l in range(nl):"):
-            em(*[f"ACC[{q}, l] = 0.0" for q in range(nq)])
-        if not src_comps:
-            return
-        em("kk = indptr[i]", "kend = indptr[i + 1]")
-        with em.block("while kk + 4 <= kend:"):
-            for r in range(4):
-                em(f"j{r} = indices[kk + {r}]", f"w{r} = data[kk + {r}]")
-            with em.block("for l in range(nl):"):
-                for b in src_comps:
-                    em(f"ACC[{qidx[b]}, l] += " + " + ".join(f"w{r} * {src}[j{r}, {b}, l]" for r in range(4)))
-            em("kk += 4")
-        with em.block("while kk < kend:"):
-            em("j = indices[kk]", "wt = data[kk]")
-            with em.block("for l in range(nl):"):
-                for b in src_comps:
-                    em(f"ACC[{qidx[b]}, l] += wt * {src}[j, {b}, l]")
-            em("kk += 1")
+        _emit_neighbour_sums(em, src, src_comps, qidx, nq)
 
     def coupling(src, own):
         # u_b = sum_j A_ij src_j,b + eta (src_pin,b - src_i,b); c = eps Gamma u
@@ -535,3 +619,100 @@ def _network_functions(em: Emitter, model, g, src_comps) -> None:
     em("")
 
 
+def _network_functions_h(em: Emitter, model, recv) -> None:
+    """net_deriv / net_map of an H coupling: H(x_j) of every node once per stage (into HX, row q for the q-th
+    receiving component), then the neighbour sums of HX: node i receives eps (sum_j A_ij H(x_j) +
+    eta (H(x_pin(i)) - H(x_i))), with A's Laplacian diagonal that is eps sum_j w_ij (H(x_j) - H(x_i))."""
+    d = model.dim
+    nq = len(recv)
+    rows = list(range(nq))
+    ident = {q: q for q in rows}
+    xs = _tuple(f"X[i, {a}, l]" for a in range(d))
+    qof = {a: q for q, a in enumerate(recv)}
+
+    def coupled(a, base):
+        if a not in qof:
+            return base
+        q = qof[a]
+        return f"{base} + e * (ACC[{q}, l] + et * (HX[c, {q}, l] - HX[i, {q}, l]))"
+
+    em(_JIT.format(fm=_fm(FASTMATH)))
+    kind = "net_map(X, FX" if model.discrete else "net_deriv(X, OUT"
+    with em.block(f"def {kind}, P, eps, eta, indptr, indices, data, pin, ACC, HX):"):
+        if not model.discrete:
+            em("# eq. (1) with H, errata 3-4: F(x_i) + eps (sum_j A_ij H(x_j) + eta (H(x_pin(i)) - H(x_i)))",
+               "nl = X.shape[2]")
+            with em.block("for i in range(X.shape[0]):"):
+                with em.block("for l in range(nl):"):
+                    em(f"hx = h({xs})", *[f"HX[i, {q}, l] = hx[{q}]" for q in rows])
+            with em.block("for i in range(X.shape[0]):"):
+                _emit_neighbour_sums(em, "HX", rows, ident, nq)
+                em("c = pin[i]", "p = params_row(P, i)")
+                with em.block("for l in range(nl):"):
+                    em(f"x = {xs}", "fx = f(x, p)", "e = eps[l]", "et = eta[l]")
+                    em(*[f"OUT[i, {a}, l] = " + coupled(a, f"fx[{a}]") for a in range(d)])
+        else:
+            em("# coupled maps: x_i <- F(x_i) + eps (sum_j A_ij H(F(x_j)) + eta (H(F(x_pin(i))) - H(F(x_i))))",
+               "nl = X.shape[2]")
+            with em.block("for i in range(X.shape[0]):"):
+                em("p = params_row(P, i)")
+                with em.block("for l in range(nl):"):
+                    em(f"fx = f({xs}, p)", *[f"FX[i, {a}, l] = fx[{a}]" for a in range(d)])
+                    em("hx = h(fx)", *[f"HX[i, {q}, l] = hx[{q}]" for q in rows])
+            with em.block("for i in range(X.shape[0]):"):
+                _emit_neighbour_sums(em, "HX", rows, ident, nq)
+                em("c = pin[i]")
+                with em.block("for l in range(nl):"):
+                    em("e = eps[l]", "et = eta[l]")
+                    em(*[f"X[i, {a}, l] = " + coupled(a, f"FX[i, {a}, l]") for a in range(d)])
+    em("")
+
+
+def _network_functions_g(em: Emitter, model, recv) -> None:
+    """net_deriv / net_map of a difference coupling G: per link eps w_ij G(x_j - x_i) (A's diagonal is skipped,
+    G(0) = 0), and the pin eta eps G(x_pin(i) - x_i). G reads differences, so there is nothing to share
+    between a node's links: one evaluation per link and lane."""
+    d = model.dim
+    nq = len(recv)
+    qof = {a: q for q, a in enumerate(recv)}
+    src = "FX" if model.discrete else "X"
+    diff = lambda j: _tuple(f"{src}[{j}, {a}, l] - {src}[i, {a}, l]" for a in range(d))  # noqa: E731
+    zero = _tuple("0.0" for _ in range(nq))
+
+    def coupled(a, base):
+        if a not in qof:
+            return base
+        q = qof[a]
+        return f"{base} + e * (ACC[{q}, l] + et * gp[{q}])"
+
+    em(_JIT.format(fm=_fm(FASTMATH)))
+    kind = "net_map(X, FX" if model.discrete else "net_deriv(X, OUT"
+    with em.block(f"def {kind}, P, eps, eta, indptr, indices, data, pin, ACC):"):
+        em("# eq. (1) with G, errata 3-4: F(x_i) + eps (sum_j A_ij G(x_j - x_i) + eta G(x_pin(i) - x_i))",
+           "nl = X.shape[2]")
+        if model.discrete:
+            xs = _tuple(f"X[i, {a}, l]" for a in range(d))
+            with em.block("for i in range(X.shape[0]):"):
+                em("p = params_row(P, i)")
+                with em.block("for l in range(nl):"):
+                    em(f"fx = f({xs}, p)", *[f"FX[i, {a}, l] = fx[{a}]" for a in range(d)])
+        with em.block("for i in range(X.shape[0]):"):
+            with em.block("for l in range(nl):"):
+                em(*[f"ACC[{q}, l] = 0.0" for q in range(nq)])
+            with em.block("for kk in range(indptr[i], indptr[i + 1]):"):
+                em("j = indices[kk]")
+                with em.block("if j != i:"):
+                    em("wt = data[kk]")
+                    with em.block("for l in range(nl):"):
+                        em(f"gd = g({diff('j')})", *[f"ACC[{q}, l] += wt * gd[{q}]" for q in range(nq)])
+            em("c = pin[i]")
+            if not model.discrete:
+                em("p = params_row(P, i)")
+            with em.block("for l in range(nl):"):
+                em("e = eps[l]", "et = eta[l]", f"gp = g({diff('c')}) if c != i else {zero}")
+                if model.discrete:
+                    em(*[f"X[i, {a}, l] = " + coupled(a, f"FX[i, {a}, l]") for a in range(d)])
+                else:
+                    em(f"x = {_tuple(f'X[i, {a}, l]' for a in range(d))}", "fx = f(x, p)")
+                    em(*[f"OUT[i, {a}, l] = " + coupled(a, f"fx[{a}]") for a in range(d)])
+    em("")

@@ -131,11 +131,14 @@ def parse_coupling(spec: str, state: Sequence[str] | None = None, *, field: str 
     return gamma
 
 
-def coupling_body(coupling: Any, state: Sequence[str] | None = None) -> list[list[float]]:
+def coupling_body(coupling: Any, state: Sequence[str] | None = None) -> Any:
+    """The wire coupling: Γ from a string like 'x->y', a matrix or ``{"h"|"g": {...}}`` as given, or None
+    (left out: the service uses the model's default coupling, e.g. sin of the phase difference for the
+    ``kuramoto`` and ``swing`` models, and refuses a model without one with a 422 on ``coupling``)."""
     if isinstance(coupling, str):
         return parse_coupling(coupling, state)
     if coupling is None:
-        raise InvalidInput("coupling", "a coupling matrix Γ (or a string like 'x->y') is required")
+        return None
     return jsonable(coupling)
 
 

@@ -32,7 +32,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "PATTERN_MODELS", "body_path", "OrbitsPattern", "SubgroupPattern", "ClustersPattern",
     "EquitablePattern",
-    "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "Model", "Coupling", "CouplingMatrix", "HCoupling", "GCoupling", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
     "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "TrajectoryPrediction", "Predicted",
@@ -128,6 +128,10 @@ class _Response(BaseModel):
 
 # --------------------------------------------------------------------------------------------- inputs
 
+NodeClass = Union[Annotated[int, Field(strict=True, gt=-2**53, lt=2**53)],
+                  Annotated[str, Field(strict=True, min_length=1, max_length=MAX_NAME)]]
+"""A node's class label: an integer (1 and "1" are different labels) or a string of at most MAX_NAME characters."""
+
 Edge = Annotated[list[Finite], Field(min_length=2, max_length=3)]
 """``[i, j]`` (weight 1) or ``[i, j, w]`` with w > 0; undirected, each pair once."""
 
@@ -158,6 +162,16 @@ class Network(_Request):
     weight_tolerance: Fraction = Field(
         default=0.0, description="relative tolerance under which weights count as equal in the symmetry search "
                                  "and the admissibility checks (0: exact); spectra use the weights as given")
+    node_classes: Annotated[list[NodeClass], Field(max_length=MAX_NODES)] | None = Field(
+        default=None, description="a label per node (an integer or a string, e.g. 'generator' / 'load'): "
+                                  "symmetries never map a node onto one of another label, and no cluster mixes "
+                                  "labels")
+    node_params: Annotated[dict[Name, Annotated[list[Magnitude], Field(max_length=MAX_NODES)]],
+                           Field(max_length=MAX_PARAMS)] | None = Field(
+        default=None, description="per-node parameter values, {name: [one value per node]} (e.g. a grid's "
+                                  "injections P): nodes of different values are told apart like node classes "
+                                  "(exact comparison), and a model parameter of that name takes each node's "
+                                  "value in simulations and thresholds; controllers take their cluster's value")
 
     @field_validator("edges")
     @classmethod
@@ -274,7 +288,10 @@ class Model(_Request):
     """A node model: a built-in ``{name, params}`` or a user model ``{name: "custom", state, params, rhs}``.
 
     User right-hand sides are parsed by the engine's whitelisted grammar (never ``eval``). ``discrete``
-    marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x).
+    marks a map x_{k+1} = f(x_k) instead of a flow dx/dt = f(x). ``periodic`` names the state variables
+    that are angles (a phase theta): errors, the attractor's scale and "locked" then use the wrapped
+    difference in (-pi, pi], and their random initial values are drawn from [-pi, pi]. The built-ins
+    declare their own (``kuramoto`` and ``swing``: theta; ``GET /v1/models``).
     """
 
     name: Name
@@ -282,20 +299,46 @@ class Model(_Request):
     state: Annotated[list[Name], Field(min_length=1, max_length=MAX_STATE)] | None = None
     rhs: Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_STATE)] | None = None
     discrete: StrictBool = False
+    periodic: Annotated[list[Name], Field(max_length=MAX_STATE)] | None = None
 
     @model_validator(mode="after")
     def _custom_needs_state(self) -> "Model":
         if self.name == "custom":
             if self.state is None or self.rhs is None:
                 raise ValueError("a custom model needs 'state' and 'rhs'")
-        elif self.state is not None or self.rhs is not None or self.discrete:
-            raise ValueError("'state', 'rhs' and 'discrete' are only for name='custom'")
+        elif self.state is not None or self.rhs is not None or self.discrete or self.periodic is not None:
+            raise ValueError("'state', 'rhs', 'discrete' and 'periodic' are only for name='custom'")
         return self
 
 
-Coupling = Annotated[list[Annotated[list[Magnitude], Field(min_length=1, max_length=MAX_STATE)]],
-                     Field(min_length=1, max_length=MAX_STATE)]
+CouplingMatrix = Annotated[list[Annotated[list[Magnitude], Field(min_length=1, max_length=MAX_STATE)]],
+                           Field(min_length=1, max_length=MAX_STATE)]
 """Γ with H(x) = Γx; ``Γ[i][j] = 1``: component j of the sender drives component i of the receiver."""
+
+CouplingExpressions = Annotated[dict[Name, Expression], Field(min_length=1, max_length=MAX_STATE)]
+
+
+class HCoupling(_Request):
+    """A coupling function H of eq. (1), one expression per receiving component in the sender's state names
+    (model expression grammar): node i receives ε Σ_j w_ij (H(x_j) − H(x_i)), a controller pins with
+    ηε (H(s_l) − H(x_i)); a component not named receives 0. ``{"h": {"y": "x"}}`` is Γ with x → y."""
+
+    h: CouplingExpressions = Field(description="receiving component -> expression of the sender's state, "
+                                               "e.g. {\"y\": \"4*tanh(x/4)\"}")
+
+
+class GCoupling(_Request):
+    """A difference coupling: node i receives ε Σ_j w_ij G(x_j − x_i), a controller pins with ηε G(s_l − x_i).
+    Expressions use ``<state>_d``, the difference of that component (``{"omega": "sin(theta_d)"}``); G(0) must
+    be 0."""
+
+    g: CouplingExpressions = Field(description="receiving component -> expression of the differences "
+                                               "<state>_d, with G(0) = 0, e.g. {\"theta\": \"sin(theta_d)\"}")
+
+
+Coupling = Union[CouplingMatrix, HCoupling, GCoupling]
+"""The coupling of eq. (1): Γ (H(x) = Γx), ``{"h": {...}}`` (a function H of the sender's state) or
+``{"g": {...}}`` (a function G of the difference x_j − x_i)."""
 
 Interval = Annotated[list[Union[NonNegative, None]], Field(min_length=2, max_length=2)]
 """``[lo, hi]`` with ``hi = null`` for +∞."""
@@ -303,7 +346,8 @@ Interval = Annotated[list[Union[NonNegative, None]], Field(min_length=2, max_len
 
 class Stability(_Request):
     """Stability of the node model, one of: ``{sigma_c}`` (Λ(σ) < 0 for σ > σ_c), ``{intervals}``
-    (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq. 10)."""
+    (bounded stable regions of the MSF), or ``{model, coupling}`` (the service computes the MSF, eq. 10;
+    ``coupling`` defaults to the model's ``default_coupling``)."""
 
     sigma_c: Positive | None = None
     intervals: Annotated[list[Interval], Field(min_length=1, max_length=1000)] | None = None
@@ -326,8 +370,8 @@ class Stability(_Request):
                  self.model is not None or self.coupling is not None]
         if sum(forms) != 1:
             raise ValueError("give exactly one of {sigma_c}, {intervals}, {model, coupling}")
-        if forms[2] and (self.model is None or self.coupling is None):
-            raise ValueError("{model, coupling} needs both model and coupling")
+        if forms[2] and self.model is None:  # coupling may be omitted: the model's default_coupling
+            raise ValueError("{model, coupling} needs a model (and a coupling unless the model has a default)")
         return self
 
 
@@ -344,7 +388,9 @@ class MSFRequest(_Request):
     """Body of ``POST /v1/msf``: the master stability function Λ(σ) of eq. (10) on a grid."""
 
     model: Model
-    coupling: Coupling
+    coupling: Coupling | None = Field(
+        default=None, description="default: the model's default_coupling (GET /v1/models; the sin of the phase "
+                                  "difference for kuramoto and swing); required for a model without one")
     sigma_range: Annotated[list[NonNegative], Field(min_length=2, max_length=2)] = Field(
         default_factory=lambda: [0.0, 20.0])
     num_points: Range(2, 100_000, integer=True) = 81
@@ -414,7 +460,9 @@ class SimulationRequest(_Request):
     network: Network
     pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     model: Model
-    coupling: Coupling
+    coupling: Coupling | None = Field(
+        default=None, description="default: the model's default_coupling (GET /v1/models; the sin of the phase "
+                                  "difference for kuramoto and swing); required for a model without one")
     epsilon: Range(0.0, MAX_EPSILON)
     control: Control | None = None
     sweep: Sweep | None = None
@@ -480,7 +528,9 @@ class ThresholdsRequest(_Request):
     network: Network
     pattern: Pattern = Field(default_factory=lambda: OrbitsPattern(kind="orbits"))
     model: Model
-    coupling: Coupling
+    coupling: Coupling | None = Field(
+        default=None, description="default: the model's default_coupling (GET /v1/models; the sin of the phase "
+                                  "difference for kuramoto and swing); required for a model without one")
     epsilon: Epsilon
     stability: Stability | None = Field(
         default=None, description="for the paper's thresholds and the default eta_max; default: the MSF of "
@@ -1127,6 +1177,10 @@ class ModelInfo(_Response):
     rhs: dict[str, str] = Field(default_factory=dict, description="right-hand sides in the model grammar")
     discrete: bool = False
     description: str = ""
+    periodic: list[str] = Field(default_factory=list,
+                                description="state variables that are angles: distances wrap into (-pi, pi]")
+    default_coupling: Union[list[list[float]], dict[str, dict[str, str]], None] = Field(
+        default=None, description="the coupling a request that omits 'coupling' gets (null: it must give one)")
 
 
 class ModelsResponse(_Response):
