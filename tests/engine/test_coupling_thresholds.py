@@ -65,3 +65,20 @@ def test_nonlinear_h_thresholds_predict_the_measured_locks(s1):
     assert t.finite_time.eta_control == pytest.approx(control, abs=0.5)
     # the nonlinear H is a weaker coupling than Gamma x -> y (sech^2 <= 1): later than Gamma's 4.5 / 8.65
     assert control > 8.65 + 2
+
+
+def test_nonlinear_g_thresholds_predict_the_measured_locks(s1):
+    """A nonlinear difference coupling G = [0, 4 tanh(x_d/4), 0] through the node-copy construction: the
+    ``finite_time`` prediction within +-0.5 of the median over three seeds of the locks a sweep measures
+    (measured 2026-12-19 on the full range 0-16: 9.0 / 9.0; predicted 8.86 / 8.88). The slowest test here
+    (about 4 min of one core on a quiet machine)."""
+    net, pat = s1
+    g = {"g": {"y": "4*tanh(x_d/4)"}}
+    values = np.arange(6.0, 12.01, 0.25)
+    measured = [measured_thresholds(sweep(net, pat, LORENZ, g, parameter="eta", values=values, epsilon=1.0, seed=sd))
+                for sd in (0, 1, 2)]
+    induce = float(np.median([m.eta_induce for m in measured]))
+    control = float(np.median([m.eta_control for m in measured]))
+    t = trajectory_thresholds(net, pat, LORENZ, g, 1.0, eta_max=12.0, seeds=(0, 1, 2))
+    assert t.finite_time.eta_induce == pytest.approx(induce, abs=0.5)
+    assert t.finite_time.eta_control == pytest.approx(control, abs=0.5)
