@@ -1435,6 +1435,38 @@ components:
       - message
       title: JobError
       description: Why a job failed. ``dead_letter`` is true when it was given up after ``attempts`` tries.
+    KindCounts:
+      properties:
+        twins:
+          type: integer
+          title: Twins
+          description: 'twins: members with identical weighted neighbour sets (a factor: the full symmetric
+            group on its support)'
+        leaves:
+          type: integer
+          title: Leaves
+          description: not twins, every node in a tree hanging from the 2-core (leaves included) or in
+            a tree component
+        other:
+          type: integer
+          title: Other
+          description: 'the rest: the symmetry a user is usually looking for'
+        hanging_twins:
+          type: integer
+          title: Hanging Twins
+          description: of the twins, those whose nodes also all hang in trees (the leaves of one hub)
+      additionalProperties: false
+      type: object
+      required:
+      - twins
+      - leaves
+      - other
+      - hanging_twins
+      title: KindCounts
+      description: 'Clusters or factors by kind, each counted once under its first kind in the order twins,
+        leaves, other
+
+        (engine.kinds): ``twins + leaves + other`` is the total.'
     Links:
       properties:
         self:
@@ -2926,6 +2958,12 @@ components:
           title: Factors
           description: 'the geometric decomposition: Aut is the direct product of these factors; the product
             of their orders is group_order exactly'
+        summary:
+          anyOf:
+          - $ref: '#/components/schemas/SymmetrySummary'
+          - type: 'null'
+          description: 'the pattern''s clusters and the factors by kind: twins, leaves (hanging trees),
+            other'
       additionalProperties: false
       type: object
       required:
@@ -2935,6 +2973,48 @@ components:
       - orbits
       title: Symmetry
       description: Automorphism group of the weighted network.
+    SymmetrySummary:
+      properties:
+        num_clusters:
+          type: integer
+          title: Num Clusters
+        num_single_node_clusters:
+          type: integer
+          title: Num Single Node Clusters
+          description: 'clusters of one node: no transverse block, nothing to control'
+        num_nontrivial_clusters:
+          type: integer
+          title: Num Nontrivial Clusters
+        clusters:
+          $ref: '#/components/schemas/KindCounts'
+          description: the non-trivial clusters by kind
+        num_factors:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Num Factors
+        factors:
+          anyOf:
+          - $ref: '#/components/schemas/KindCounts'
+          - type: 'null'
+          description: the factors of symmetry.factors by kind
+        num_hanging_nodes:
+          type: integer
+          title: Num Hanging Nodes
+          description: nodes outside the 2-core (in hanging trees or tree components)
+      additionalProperties: false
+      type: object
+      required:
+      - num_clusters
+      - num_single_node_clusters
+      - num_nontrivial_clusters
+      - clusters
+      - num_hanging_nodes
+      title: SymmetrySummary
+      description: 'The analysed pattern''s clusters and Aut''s factors by kind (engine.kinds): real grids
+        are mostly twins
+
+        and leaves. Filters on ``POST /v1/patterns`` (``exclude``, ``min_cluster_size``) leave them out.'
     ThresholdsRequest:
       additionalProperties: false
       description: 'Body of ``POST /v1/thresholds``: trajectory-aware thresholds (Lyapunov exponents along

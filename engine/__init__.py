@@ -11,7 +11,7 @@ Pure computation over numpy/scipy arrays (no I/O). The method of Lin, Fan, Wang,
 8.3
 
 Modules: ``network`` (input, validation, Laplacian), ``symmetry`` (automorphisms), ``factors`` (the
-geometric decomposition of Aut), ``catalogue`` (each factor's patterns, ranked by cost), ``patterns``
+geometric decomposition of Aut), ``kinds`` (clusters and factors by kind: twins, hanging trees, other), ``catalogue`` (each factor's patterns, ranked by cost), ``patterns``
 (clusters), ``control`` (control network, eq. 2; partial control), ``modes`` (B, D and their cluster-level blocks), ``blocks`` (the
 finest transverse blocks), ``laplacian`` (Laplacian solves and
 the eigenvalues of D nearest 0 for large patterns), ``thresholds`` (eqs. 12, 13, 29),

@@ -265,7 +265,7 @@ def factors_json(factors) -> list[dict]:
 
 def analysis_json(result, as_bytes: bool = False, network=None):
     """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large.
-    With ``network``, ``symmetry.factors`` is filled in (its decomposition needs the links)."""
+    With ``network``, ``symmetry.factors`` and ``symmetry.summary`` are filled in (they need the links)."""
     data = {}
     for name in wire.Analysis.model_fields:
         if name in ("symmetry", "pattern_kind", "control_matrix", "control_links"):
@@ -278,7 +278,11 @@ def analysis_json(result, as_bytes: bool = False, network=None):
     if network is not None:
         from engine.factors import geometric_factors
 
-        data["symmetry"]["factors"] = factors_json(geometric_factors(network, sym))
+        from engine.kinds import symmetry_summary
+
+        factors = geometric_factors(network, sym)
+        data["symmetry"]["factors"] = factors_json(factors)
+        data["symmetry"]["summary"] = jsonable(symmetry_summary(network, result.clusters, factors))
     data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
     c = result.control_matrix.tocoo()  # sparse in the engine: M can be in the thousands
     link = (c.row != c.col) & (c.data != 0)

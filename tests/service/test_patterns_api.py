@@ -67,6 +67,20 @@ def test_every_analysis_carries_the_factors(client):
     assert math.prod(int(f.order) for f in sym.factors) == int(sym.group_order) == 86400
 
 
+def test_every_analysis_carries_the_summary_by_kind(client):
+    # Nepal's three cliques are classes of twins (erratum 6: |Aut| = 5! 3! 5!). A 5-cycle with 4 leaves on
+    # node 0 (pairs {1,4}, {2,3} of the reflection, not twins; the leaves twins hanging from 0).
+    sym = wire.Analysis.model_validate(client.post("/v1/analyses", json={"network": NEPAL}).json()).symmetry
+    s = sym.summary
+    assert (s.num_clusters, s.num_nontrivial_clusters, s.clusters.twins, s.num_factors, s.factors.twins) == \
+        (len(sym.orbits), 3, 3, 3, 3)
+    edges = [[0, 1], [1, 2], [2, 3], [3, 4], [0, 4]] + [[0, 5 + k] for k in range(4)]
+    r = client.post("/v1/analyses", json={"network": {"num_nodes": 9, "edges": edges}})
+    s = wire.Analysis.model_validate(r.json()).symmetry.summary
+    assert (s.num_single_node_clusters, s.clusters.twins, s.clusters.hanging_twins, s.clusters.other) == (1, 1, 1, 2)
+    assert s.num_hanging_nodes == 4
+
+
 @pytest.mark.parametrize("extra, loc", [({"cursor": "bogus"}, ["body", "cursor"]),
                                         ({"factors": [3]}, ["body", "factors", 0]),
                                         ({"limit": 0}, ["body", "limit"]),

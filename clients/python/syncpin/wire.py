@@ -32,7 +32,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "PATTERN_MODELS", "body_path", "OrbitsPattern", "SubgroupPattern", "ClustersPattern",
     "EquitablePattern",
-    "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "Model", "Stability", "AnalysisRequest", "Symmetry", "SymmetrySummary", "KindCounts", "TransverseBlock", "BlockThreshold", "Analysis",
     "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "TrajectoryPrediction", "Predicted",
@@ -527,6 +527,33 @@ class ThresholdsRequest(_Request):
         return [self.seed] if self.seed is not None else None
 
 
+class KindCounts(_Response):
+    """Clusters or factors by kind, each counted once under its first kind in the order twins, leaves, other
+    (engine.kinds): ``twins + leaves + other`` is the total."""
+
+    twins: int = Field(description="twins: members with identical weighted neighbour sets (a factor: the full "
+                                   "symmetric group on its support)")
+    leaves: int = Field(description="not twins, every node in a tree hanging from the 2-core (leaves included) "
+                                    "or in a tree component")
+    other: int = Field(description="the rest: the symmetry a user is usually looking for")
+    hanging_twins: int = Field(description="of the twins, those whose nodes also all hang in trees (the "
+                                           "leaves of one hub)")
+
+
+class SymmetrySummary(_Response):
+    """The analysed pattern's clusters and Aut's factors by kind (engine.kinds): real grids are mostly twins
+    and leaves. Filters on ``POST /v1/patterns`` (``exclude``, ``min_cluster_size``) leave them out."""
+
+    num_clusters: int
+    num_single_node_clusters: int = Field(description="clusters of one node: no transverse block, nothing to "
+                                                      "control")
+    num_nontrivial_clusters: int
+    clusters: KindCounts = Field(description="the non-trivial clusters by kind")
+    num_factors: int | None = None
+    factors: KindCounts | None = Field(default=None, description="the factors of symmetry.factors by kind")
+    num_hanging_nodes: int = Field(description="nodes outside the 2-core (in hanging trees or tree components)")
+
+
 class Symmetry(_Response):
     """Automorphism group of the weighted network."""
 
@@ -537,6 +564,8 @@ class Symmetry(_Response):
     factors: list[Factor] = Field(default_factory=list, description=(
         "the geometric decomposition: Aut is the direct product of these factors; the product of their "
         "orders is group_order exactly"))
+    summary: SymmetrySummary | None = Field(default=None, description=(
+        "the pattern's clusters and the factors by kind: twins, leaves (hanging trees), other"))
 
     @field_validator("group_order", mode="before")
     @classmethod
