@@ -2187,6 +2187,31 @@ components:
           default: null
           description: only these factors (indices into symmetry.factors)
           title: Factors
+        exclude:
+          anyOf:
+          - items:
+              enum:
+              - twins
+              - leaves
+              - other
+              type: string
+            maxItems: 3
+            type: array
+          - type: 'null'
+          default: null
+          description: 'leave out the factors of these kinds (symmetry.summary): twins (the full symmetric
+            group on its support), leaves (support in hanging trees), other'
+          title: Exclude
+        min_cluster_size:
+          anyOf:
+          - maximum: 1000000
+            minimum: 1
+            type: integer
+          - type: 'null'
+          default: null
+          description: leave out the factors whose orbits all have fewer nodes (no pattern of theirs has
+            a cluster this large)
+          title: Min Cluster Size
       required:
       - network
       title: PatternsRequest
@@ -2207,6 +2232,11 @@ components:
             $ref: '#/components/schemas/PatternsFactor'
           type: array
           title: Factors
+        num_filtered:
+          type: integer
+          title: Num Filtered
+          description: factors left out by exclude / min_cluster_size
+          default: 0
         limit:
           type: integer
           title: Limit

@@ -65,6 +65,7 @@ from engine import _validate as check
 from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
 from engine.factors import Factor, factor_elements, geometric_factors
+from engine.kinds import check_filter, excluded, factor_properties
 from engine.modes import mode_spectra, transverse_blocks
 from engine.network import Network
 from engine.patterns import _pattern, orbit_pattern
@@ -72,7 +73,7 @@ from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import (ClusterThreshold, Stability, pattern_thresholds, set_thresholds,
                                shared_modes)
 
-__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
+__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "filter_factors", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
            "BELL_EXACT_LIMIT"]
 
 #: Largest number of distinct patterns built for one (non-symmetric) factor before it is marked incomplete.
@@ -128,6 +129,7 @@ class Catalogue:
     offset: int
     limit: int
     next_offset: int | None  # where the next page starts; None after the last
+    num_filtered: int = 0  # requested factors left out by the filter (exclude, min_cluster_size)
 
 
 @lru_cache(maxsize=64)
@@ -422,7 +424,8 @@ def _rank_key(p: CataloguePattern, rgs: tuple):
 def pattern_catalogue(network: Network, stability: Stability | None = None, epsilon: float | None = None, *,
                       symmetry: Symmetry | None = None, limit: int = 10, offset: int = 0,
                       factors: list | None = None, budget: int = PATTERN_BUDGET, work: int = PATTERN_WORK,
-                      decomposition: tuple | None = None) -> Catalogue:
+                      decomposition: tuple | None = None, exclude=None,
+                      min_cluster_size: int | None = None) -> Catalogue:
     """The symmetry-induced patterns of every factor of Aut(network), ranked by cost (module docstring).
 
     Parameters
@@ -438,17 +441,21 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         by water-filling (module docstring); a factor cut by it is ``complete: false``.
     symmetry, decomposition : optional
         ``automorphisms(network)`` and ``geometric_factors(network, symmetry)``, when the caller has them.
+    exclude : list of str, optional
+        Leave out the factors of these kinds (:mod:`engine.kinds`): ``"twins"`` (symmetric groups: classes of
+        twins), ``"leaves"`` (supports in hanging trees), ``"other"``. A factor with any excluded property
+        is left out (a class of twin leaves by either).
+    min_cluster_size : int, optional
+        Leave out the factors whose orbits all have fewer nodes: every cluster of a factor's patterns lies
+        in one of its orbits, so none of their clusters would reach this size. Filtered factors keep their
+        indices (``FactorPatterns.index``); ``Catalogue.num_filtered`` counts them.
     """
     check.integer("limit", limit, lo=1)
     epsilon = None if epsilon is None else check.positive("epsilon", epsilon)
     symmetry = symmetry or automorphisms(network)
     all_factors = geometric_factors(network, symmetry) if decomposition is None else decomposition
-    if factors is None:
-        chosen = list(range(len(all_factors)))
-    else:
-        chosen = []
-        for k, f in enumerate(factors):
-            chosen.append(check.index(f"factors[{k}]", f, len(all_factors), "factor"))
+    listed = len(all_factors) if factors is None else len(factors)
+    chosen = filter_factors(network, all_factors, factors, exclude, min_cluster_size)
     # One BLAS thread: thousands of tiny eigenproblems gain nothing from threads, and on a loaded 2-core
     # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
     if not _BLAS:
@@ -459,7 +466,26 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         pages = [_factor_page(network, costing, i, all_factors[i], stability, limit, offset, lattices.get(i))
                  for i in chosen]
     more = any(p.has_more for p in pages)
-    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None)
+    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None,
+                     listed - len(chosen))
+
+
+def filter_factors(network: Network, decomposition: tuple, chosen: list | None = None, exclude=None,
+                   min_cluster_size: int | None = None) -> list:
+    """The indices of ``chosen`` (default: every factor of ``decomposition``) that the filter keeps (see
+    :func:`pattern_catalogue`: ``exclude`` kinds, ``min_cluster_size``); ``InvalidInput`` naming ``exclude``
+    or ``min_cluster_size`` for a bad value."""
+    kinds, min_size = check_filter(exclude, min_cluster_size)
+    if chosen is None:
+        chosen = list(range(len(decomposition)))
+    else:
+        chosen = [check.index(f"factors[{k}]", f, len(decomposition), "factor") for k, f in enumerate(chosen)]
+    if kinds:
+        props = factor_properties(network, [decomposition[i] for i in chosen])
+        chosen = [i for i, p in zip(chosen, props) if not excluded(p, kinds)]
+    if min_size > 1:
+        chosen = [i for i in chosen if max(len(o) for o in decomposition[i].orbits) >= min_size]
+    return chosen
 
 
 def _work(support_size: int) -> int:

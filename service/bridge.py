@@ -297,7 +297,7 @@ def analysis_json(result, as_bytes: bool = False, network=None):
 
 def patterns(body, settings=None) -> bytes:
     """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
-    from engine.catalogue import PATTERN_WORK, pattern_catalogue
+    from engine.catalogue import PATTERN_WORK, filter_factors, pattern_catalogue
     from engine.factors import geometric_factors
     from engine.symmetry import automorphisms
 
@@ -309,11 +309,13 @@ def patterns(body, settings=None) -> bytes:
     stability = build_stability(req.stability)
     symmetry = automorphisms(network)
     decomposition = geometric_factors(network, symmetry)
-    if settings is not None:  # before any pattern is costed
-        limits.check_pattern_page(req, settings, len(decomposition))
+    if settings is not None:  # before any pattern is costed; filtered factors cost nothing
+        kept = filter_factors(network, decomposition, req.factors, req.exclude, req.min_cluster_size)
+        limits.check_pattern_page(req, settings, len(decomposition), listed=len(kept))
     cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors,
                             symmetry=symmetry, decomposition=decomposition,
-                            work=settings.pattern_work if settings is not None else PATTERN_WORK)
+                            work=settings.pattern_work if settings is not None else PATTERN_WORK,
+                            exclude=req.exclude, min_cluster_size=req.min_cluster_size)
     factors = []
     for page in cat.factors:
         f = page.factor
@@ -326,7 +328,7 @@ def patterns(body, settings=None) -> bytes:
         })
     out = strict(wire.PatternsResponse).model_validate({
         "num_nodes": network.num_nodes, "group_order": cat.symmetry.group_order_decimal,
-        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit,
+        "num_factors": cat.num_factors, "factors": factors, "num_filtered": cat.num_filtered, "limit": cat.limit,
         "next_cursor": paging.encode_cursor(cat.next_offset)})
     return out.model_dump_json().encode()
 

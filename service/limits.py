@@ -276,10 +276,11 @@ def check_patterns(req: wire.PatternsRequest, s: Settings) -> None:
     _stability(req.stability, s, ["body", "stability"])
 
 
-def check_pattern_page(req: wire.PatternsRequest, s: Settings, num_factors: int) -> None:
-    """A page of ``limit`` patterns for each listed factor (``factors``, else all ``num_factors``) holds at
-    most MAX_PATTERN_ENTRIES patterns."""
-    listed = len(req.factors) if req.factors is not None else num_factors
+def check_pattern_page(req: wire.PatternsRequest, s: Settings, num_factors: int, listed: int | None = None) -> None:
+    """A page of ``limit`` patterns for each listed factor (``listed``: those the filter keeps, else
+    ``factors``, else all ``num_factors``) holds at most MAX_PATTERN_ENTRIES patterns."""
+    if listed is None:
+        listed = len(req.factors) if req.factors is not None else num_factors
     entries = req.limit * listed
     if entries > s.max_pattern_entries:
         raise LimitExceeded(["body", "limit"], f"{req.limit} patterns x {listed} factors = {entries} exceeds the "

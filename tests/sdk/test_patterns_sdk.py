@@ -63,6 +63,20 @@ def test_cli_patterns_prints_a_table(live_service, tmp_path):
     assert "next page: --cursor" in text
 
 
+def test_the_filter_through_the_sdk_and_the_cli(client, live_service, tmp_path):
+    # Nepal's factors are classes of twins of 5, 3 and 5 nodes: min_cluster_size 4 leaves out V2
+    page = client.patterns(nepal_graph(), limit=1, min_cluster_size=4)
+    assert [f.index for f in page.factors] == [0, 2] and page.num_filtered == 1
+    assert client.patterns(nepal_graph(), limit=1, exclude="twins").factors == []
+    path = tmp_path / "nepal.edges"
+    path.write_text("\n".join(f"{a} {b}" for a, b in nepal_graph().edges) + "\n")
+    out = run("patterns", str(path), "--top", "1", "--exclude", "twins,leaves", url=live_service)
+    assert out.returncode == 0, out.stderr
+    assert "factor 0" not in out.stdout and "3 factors left out by the filter" in out.stdout
+    out = run("patterns", str(path), "--exclude", "twin", url=live_service)
+    assert out.returncode == 2 and "exclude" in out.stderr
+
+
 def test_partial_control_through_the_service(client):
     # Issue 12: Nepal at eps = 0.3, pin only V2 at eta = 18 > 13.67 (eq. 29): V2 locks, V1 and V3 do not.
     # Then one eta per cluster, same effect; a bad cluster index is a 422 naming the field.

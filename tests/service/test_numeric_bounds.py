@@ -50,7 +50,7 @@ BASES = [
                                                            "choice": [{"factor": 0, "clusters": [[0, 2], [1, 3]]}]},
                               "stability": {"model": LORENZ, "coupling": GAMMA}, "epsilon": 1.0}),
     ("POST", "/v1/patterns", {"network": RING, "stability": {"sigma_c": 8.0}, "epsilon": 1.0, "limit": 2,
-                              "factors": [0]}),
+                              "factors": [0], "min_cluster_size": 2}),
     ("POST", "/v1/msf", {"model": LORENZ, "coupling": GAMMA, "sigma_range": [0.0, 10.0], "num_points": 3,
                          "t_transient": 1.0, "t_measure": 2.0, "seed": 1}),
     ("POST", "/v1/thresholds", {"network": RING, "model": LORENZ, "coupling": GAMMA, "epsilon": 1.0,

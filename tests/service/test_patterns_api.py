@@ -81,6 +81,32 @@ def test_every_analysis_carries_the_summary_by_kind(client):
     assert s.num_hanging_nodes == 4
 
 
+def test_the_filter_leaves_out_factors_by_kind_and_size(client):
+    # Nepal's factors are three classes of twins of 5, 3 and 5 nodes (erratum 6); the 6-node network's one
+    # factor is not symmetric (its patterns come from the subgroup lattice).
+    base = {"network": NEPAL, "limit": 1}
+    assert [f.index for f in _post(client, base).factors] == [0, 1, 2]
+    page = _post(client, dict(base, exclude=["twins"]))
+    assert page.factors == [] and page.num_filtered == 3 and page.num_factors == 3
+    page = _post(client, dict(base, min_cluster_size=4))
+    assert [f.index for f in page.factors] == [0, 2] and page.num_filtered == 1
+    page = _post(client, dict(base, factors=[1, 2], min_cluster_size=4))
+    assert [f.index for f in page.factors] == [2] and page.num_filtered == 1
+    six = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "limit": 1}
+    assert [f.index for f in _post(client, dict(six, exclude=["twins", "leaves"])).factors] == [0]
+    assert _post(client, dict(six, exclude=["other"])).factors == []
+
+
+@pytest.mark.parametrize("extra, loc", [({"exclude": ["twin"]}, ["body", "exclude", 0]),
+                                        ({"exclude": "twins"}, ["body", "exclude"]),
+                                        ({"min_cluster_size": 0}, ["body", "min_cluster_size"]),
+                                        ({"min_cluster_size": 2.5}, ["body", "min_cluster_size"])])
+def test_a_bad_filter_is_422_naming_the_field(client, extra, loc):
+    r = client.post("/v1/patterns", json={"network": NEPAL, **extra})
+    assert r.status_code == 422, r.text
+    assert [str(x) for x in r.json()["detail"][0]["loc"]] == [str(x) for x in loc]
+
+
 @pytest.mark.parametrize("extra, loc", [({"cursor": "bogus"}, ["body", "cursor"]),
                                         ({"factors": [3]}, ["body", "factors", 0]),
                                         ({"limit": 0}, ["body", "limit"]),

@@ -204,7 +204,7 @@ def analysis_request(network: Any, pattern: Any, stability: Any, epsilon: Any) -
 
 
 def patterns_request(network: Any, stability: Any, epsilon: Any, limit: Any, cursor: Any,
-                     factors: Any) -> dict[str, Any]:
+                     factors: Any, exclude: Any = None, min_cluster_size: Any = None) -> dict[str, Any]:
     body = compact(
         network=to_wire_network(network),
         stability=stability_body(stability),
@@ -212,6 +212,8 @@ def patterns_request(network: Any, stability: Any, epsilon: Any, limit: Any, cur
         limit=jsonable(limit),
         cursor=cursor,
         factors=jsonable(factors),
+        exclude=None if exclude is None else [exclude] if isinstance(exclude, str) else list(exclude),
+        min_cluster_size=jsonable(min_cluster_size),
     )
     return validated(wire.PatternsRequest, body)
 

@@ -3,6 +3,7 @@
     syncpin analyze NETWORK [--pattern P] [--sigma-c X | --intervals LO:HI,...] [--epsilon E]
     syncpin verify NETWORK --sweep eta --from 0 --to 15 --num 31 [--epsilon 1] [--sigma-c 8.3] [--plot out.png] ...
     syncpin patterns NETWORK [--top 10] [--sigma-c X] [--epsilon E] [--cursor C] [--factor K]
+                     [--exclude twins,leaves] [--min-cluster-size 3]
     syncpin msf --model lorenz --coupling 'x->y' [--from 0 --to 20 --num 41] [--plot msf.png]
     syncpin models
 
@@ -398,14 +399,24 @@ def format_patterns(page: wire.PatternsResponse, base: int = 0) -> str:
                          f"{_interval(p.epsilon_window):>18}  {stable:>6}  {clusters}")
         if f.has_more:
             lines.append("  ...")
+    if page.num_filtered:
+        lines.append(f"\n{page.num_filtered} factors left out by the filter (--exclude, --min-cluster-size)")
     if page.next_cursor:
         lines.append(f"\nnext page: --cursor {page.next_cursor}")
     return "\n".join(lines)
 
 
+def _kinds(values: Sequence[str] | None) -> list[str] | None:
+    """``--exclude twins,leaves`` and ``--exclude twins --exclude leaves`` alike."""
+    if not values:
+        return None
+    return [k.strip() for v in values for k in v.split(",") if k.strip()]
+
+
 def cmd_patterns(api: Client, args: argparse.Namespace, out: TextIO) -> int:
     page = api.patterns(read_network(args.network), parse_stability(args.sigma_c, args.intervals), args.epsilon,
-                        limit=args.top, cursor=args.cursor, factors=args.factor)
+                        limit=args.top, cursor=args.cursor, factors=args.factor,
+                        exclude=_kinds(args.exclude), min_cluster_size=args.min_cluster_size)
     if args.json:
         out.write(page.model_dump_json(indent=2) + "\n")
     else:
@@ -563,6 +574,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--top", type=int, default=10, help="patterns per factor on a page (default 10)")
     sp.add_argument("--cursor", help="the next page (printed at the end of a page)")
     sp.add_argument("--factor", type=int, action="append", help="only this factor (repeatable)")
+    sp.add_argument("--exclude", action="append", metavar="KINDS",
+                    help="leave out factors of these kinds: twins, leaves, other (comma-separated or repeated)")
+    sp.add_argument("--min-cluster-size", type=int, help="leave out factors whose orbits are all smaller")
     sp.add_argument("--sigma-c", type=float, help="MSF threshold: Lambda(sigma) < 0 for sigma > sigma_c")
     sp.add_argument("--intervals", help="bounded MSF stable regions, e.g. '0.19:4.61' or '2:inf'")
     sp.add_argument("--epsilon", type=float, help="coupling strength epsilon")

@@ -115,12 +115,16 @@ class BaseClient:
 
     def _patterns(self, network: Any, stability: Any = None, epsilon: float | None = None, *, limit: int = 10,
                   cursor: str | None = None, factors: Sequence[int] | None = None,
+                  exclude: Sequence[str] | None = None, min_cluster_size: int | None = None,
                   timeout: float | None = None) -> Call[wire.PatternsResponse]:
         """``POST /v1/patterns``: each factor of Aut with its symmetry-induced patterns, ranked by
         ``eta_induce`` (eq. 12) then the number of controllers; ``limit`` per factor. Pass the response's
-        ``next_cursor`` as ``cursor`` for the next page (None: nothing more)."""
+        ``next_cursor`` as ``cursor`` for the next page (None: nothing more). ``exclude`` (kinds among
+        ``"twins"``, ``"leaves"``, ``"other"``) and ``min_cluster_size`` leave factors out (see
+        ``Analysis.symmetry.summary`` for how many of each kind there are)."""
         return Call("POST", "/v1/patterns", wire.PatternsResponse.model_validate, idempotent=True, timeout=timeout,
-                    build=lambda state: patterns_request(network, stability, epsilon, limit, cursor, factors))
+                    build=lambda state: patterns_request(network, stability, epsilon, limit, cursor, factors,
+                                                         exclude, min_cluster_size))
 
     def _msf(self, model: Any, coupling: Any, sigma_range: Sequence[float] | None = None,
              num_points: int | None = None, t_transient: float | None = None, t_measure: float | None = None,

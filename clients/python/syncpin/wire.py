@@ -650,6 +650,12 @@ class PatternsRequest(_Request):
     limit: Range(1, 1000, integer=True) = 10
     cursor: Annotated[str, Field(strict=True, min_length=1, max_length=64)] | None = None
     factors: Annotated[list[Index], Field(min_length=1, max_length=MAX_NODES)] | None = Field(default=None, description="only these factors (indices into symmetry.factors)")
+    exclude: Annotated[list[Literal["twins", "leaves", "other"]], Field(max_length=3)] | None = Field(
+        default=None, description="leave out the factors of these kinds (symmetry.summary): twins (the full "
+                                  "symmetric group on its support), leaves (support in hanging trees), other")
+    min_cluster_size: Range(1, MAX_NODES, integer=True) | None = Field(
+        default=None, description="leave out the factors whose orbits all have fewer nodes (no pattern of "
+                                  "theirs has a cluster this large)")
 
 
 class PatternsEntry(_Response):
@@ -699,6 +705,7 @@ class PatternsResponse(_Response):
     group_order: str
     num_factors: int
     factors: list[PatternsFactor]
+    num_filtered: int = Field(default=0, description="factors left out by exclude / min_cluster_size")
     limit: int
     next_cursor: str | None = None
 class ClusterCrossing(_Response):
