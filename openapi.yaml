@@ -1903,6 +1903,18 @@ components:
           minimum: 0.0
           title: Weight Tolerance
           type: number
+        labels:
+          anyOf:
+          - items:
+              maxLength: 200
+              type: string
+            maxItems: 1000000
+            type: array
+          - type: 'null'
+          default: null
+          description: one name per node (a bus name, a GraphML id), shown beside the node ids in tables,
+            CSV headers and plots; ids stay the 0-based integers
+          title: Labels
       title: Network
       type: object
     OrbitsPattern:

@@ -26,7 +26,7 @@ Real data needs a few choices, all explicit and off by default:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -38,7 +38,7 @@ from scipy.sparse.csgraph import connected_components
 from engine import _validate as check
 from engine.errors import InvalidInput
 
-__all__ = ["Network", "network_from_edges", "network_from_adjacency", "read_edge_list", "weight_classes_of",
+__all__ = ["Network", "with_labels", "network_from_edges", "network_from_adjacency", "read_edge_list", "weight_classes_of",
            "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS", "DENSE_NETWORK_LIMIT"]
 
 #: Weights and weighted degrees must lie in this range (see the module docstring: squares of the entries
@@ -80,6 +80,7 @@ class Network:
     laplacian: sp.csr_matrix
     weight_tolerance: float = 0.0
     field: str = "network"
+    labels: tuple | None = None  # one name per node, for outputs only (check_labels)
 
     @property
     def num_edges(self) -> int:
@@ -137,6 +138,20 @@ class Network:
         np.minimum.at(smallest, wclass, self.weights)
         return _build(self.num_nodes, self.sources, self.targets, smallest[wclass], self.field, False, 0.0,
                       presorted=True)
+
+
+def with_labels(network: Network, labels, field: str = "network.labels") -> Network:
+    """``network`` with node labels (one string per node, shown beside ids in outputs; no computation reads
+    them); ``InvalidInput`` naming ``field`` when their number is not the number of nodes."""
+    if labels is None:
+        return network
+    labels = tuple(labels)
+    if len(labels) != network.num_nodes:
+        raise InvalidInput(field, f"has {len(labels)} labels for {network.num_nodes} nodes: give one per node")
+    bad = next((k for k, v in enumerate(labels) if not isinstance(v, str)), None)
+    if bad is not None:
+        raise InvalidInput(f"{field}[{bad}]", f"must be a string, got {labels[bad]!r}")
+    return replace(network, labels=labels)
 
 
 def _min_labels(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:

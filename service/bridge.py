@@ -53,13 +53,15 @@ def jsonable(obj: Any) -> Any:
 # ---------------------------------------------------------------------------------------- engine inputs
 
 def build_network(net: wire.Network, field: str = "network"):
-    from engine.network import network_from_adjacency, network_from_edges
+    from engine.network import network_from_adjacency, network_from_edges, with_labels
 
     options = {"field": field, "require_connected": net.require_connected, "self_loops": net.self_loops,
                "weight_tolerance": net.weight_tolerance}
     if net.adjacency is not None:
-        return network_from_adjacency(net.adjacency, **options)
-    return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
+        network = network_from_adjacency(net.adjacency, **options)
+    else:
+        network = network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
+    return with_labels(network, net.labels, f"{field}.labels")
 
 
 def pattern_spec(pattern: wire.Pattern | None) -> dict:

@@ -48,8 +48,12 @@ def test_cluster_labels_count_from_the_base_of_the_node_ids():
     assert "V1 = {1}" in one and "V2 = {2, 6}" in one and "V4 = {4}" in one and "    V2: -3" in one
     point = wire.PointEvent(value=6.0, index=0, cluster_errors=[0.0, 1e-3, 2e-3, 0.0],
                             controller_errors=[1.0] * 4, network_error=1.0)
-    assert format_points([point], "eta", S1, base=0).split()[1:3] == ["dx^V0", "dx^V1"]
-    assert format_points([point], "eta", S1, base=1).split()[1:3] == ["dx^V1", "dx^V2"]
+    assert format_points([point], "eta", S1, base=0, all_clusters=True).split()[1:3] == ["dx^V0", "dx^V1"]
+    assert format_points([point], "eta", S1, base=1, all_clusters=True).split()[1:3] == ["dx^V1", "dx^V2"]
+    # by default only the non-trivial clusters V1 = {1, 5} and V2 = {2, 4} have columns; V0, V3 one line
+    table = format_points([point], "eta", S1, base=0)
+    assert table.split("\n")[0].split() == ["eta", "dx^V1", "dx^V2", "dx~V1", "dx~V2", "dx^net"]
+    assert table.split("\n")[-1].startswith("2 single-node clusters not shown")
     result = wire.SimulationResult(kind="sweep", parameter="eta", measured=wire.Measured(
         eta_induce=6.0, eta_control=8.5, cluster_eta=[None, 5.5, 6.0, None]))
     assert "cluster V1 locks" in format_comparison(result, None, "eta", base=0)

@@ -42,6 +42,7 @@ from ._network import read_network
 from ._requests import BARE_PATTERN_KINDS, linspace
 from ._transport import RetryPolicy, default_url
 from .client import Client
+from .display import members_text, network_labels, shown_clusters, single_node_line
 from .jobs import sorted_points
 
 EXIT_OK, EXIT_JOB, EXIT_INPUT, EXIT_SERVICE = 0, 1, 2, 3
@@ -93,11 +94,11 @@ def _interval(iv: Sequence[float | None] | None) -> str:
     return f"({format_number(lo)}, {'+inf' if hi is None else format_number(hi)})"
 
 
-def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
+def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False, labels: Sequence[str] | None = None) -> str:
     """A human report of an analysis, in the paper's terms (Secs. II-III).
 
     Large results are summarised (single-node clusters counted, C printed only up to 12 clusters)
-    unless ``full``.
+    unless ``full``. ``labels`` (the network's node labels) are printed beside the node ids.
     """
     out = []
     sym = a.symmetry
@@ -112,6 +113,15 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
     kind = f" ({a.pattern_kind})" if a.pattern_kind else ""
     trivial = sum(1 for cl in a.clusters if len(cl) == 1)
     out.append(f"pattern{kind}: {len(a.clusters)} clusters, {len(a.clusters) - trivial} non-trivial")
+    summary = sym.summary
+    if summary is not None:
+        c = summary.clusters
+        line = (f"by kind: non-trivial clusters {c.twins} twins, {c.leaves} leaves (hanging trees), {c.other} other; "
+                f"{summary.num_single_node_clusters} single-node")
+        if summary.factors is not None:
+            f = summary.factors
+            line += f"; factors {f.twins} twins, {f.leaves} leaves, {f.other} other"
+        out.append(line)
     shown = 0
     for k, cl in enumerate(a.clusters):
         if len(cl) == 1 and not full and len(a.clusters) > 12:
@@ -120,7 +130,8 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
             out.append(f"    ... ({len(a.clusters) - trivial - shown} more non-trivial; --full lists all)")
             break
         shown += 1
-        out.append(f"    {cluster_label(k, base)} = {_nodes(cl, base)}" + ("   (trivial)" if len(cl) == 1 else ""))
+        nodes = _nodes(cl, base) if labels is None else members_text(cl, labels, base, shown=len(cl) if full else 8)
+        out.append(f"    {cluster_label(k, base)} = {nodes}" + ("   (trivial)" if len(cl) == 1 else ""))
     if trivial and not full and len(a.clusters) > 12:
         out.append(f"    and {trivial} single-node (trivial) clusters")
     m = len(a.clusters)
@@ -168,21 +179,32 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False) -> str:
     return "\n".join(out)
 
 
-def format_points(points: Sequence[wire.PointEvent], parameter: str, clusters: Sequence[Sequence[int]],
-                  base: int = 0) -> str:
+def format_points(points: Sequence[wire.PointEvent], parameter: str, clusters: Sequence[Sequence[int]] | None,
+                  base: int = 0, all_clusters: bool = False) -> str:
     """The sweep as a table, one row per value in the order given: the cluster errors δx̂_l, controller
-    errors δx̃_l and δx̂_net, each time-averaged over the measuring window."""
+    errors δx̃_l and δx̂_net, each time-averaged over the measuring window. Only the non-trivial clusters
+    have columns (a single-node cluster's error is 0), the others are counted in one line below, unless
+    ``all_clusters``."""
     m = max((len(p.cluster_errors or []) for p in points), default=0)
     c = max((len(p.controller_errors or []) for p in points), default=0)
-    head = ([parameter] + [f"dx^{cluster_label(k, base)}" for k in range(m)]
-            + [f"dx~{cluster_label(k, base)}" for k in range(c)] + ["dx^net"])
+    cols = shown_clusters(clusters, m, all_clusters)
+    ctrl = [k for k in shown_clusters(clusters, c, all_clusters) if k < c]
+    head = ([parameter] + [f"dx^{cluster_label(k, base)}" for k in cols]
+            + [f"dx~{cluster_label(k, base)}" for k in ctrl] + ["dx^net"])
+
+    def pick(values, keep, width):
+        values = values or [None] * width
+        return [format_number(values[k] if k < len(values) else None, 3) for k in keep]
+
     # a diverged value has no errors (null on the wire): its row shows the missing marks
-    rows = [[format_number(p.value)] + [format_number(v, 3) for v in (p.cluster_errors or [None] * m)]
-            + [format_number(v, 3) for v in (p.controller_errors or [None] * c)]
+    rows = [[format_number(p.value)] + pick(p.cluster_errors, cols, m) + pick(p.controller_errors, ctrl, c)
             + [format_number(p.network_error, 3)] for p in points]
     widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(head)]
     lines = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
     lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths)) for r in rows]
+    left = single_node_line(clusters, cols, "--all-clusters shows them")
+    if left:
+        lines.append(left)
     return "\n".join(lines)
 
 
@@ -367,11 +389,13 @@ def _analysis_args(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def cmd_analyze(api: Client, args: argparse.Namespace, out: TextIO) -> int:
-    a = api.analyze(**_analysis_args(args))
+    inputs = _analysis_args(args)
+    a = api.analyze(**inputs)
     if args.json:
         out.write(a.model_dump_json(indent=2) + "\n")
     else:
-        out.write(format_analysis(a, base=1 if args.one_based else 0, full=args.full) + "\n")
+        out.write(format_analysis(a, base=1 if args.one_based else 0, full=args.full,
+                                  labels=network_labels(inputs["network"])) + "\n")
     return EXIT_OK
 
 
@@ -465,7 +489,8 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
     values = linspace(args.sweep_from, args.sweep_to, args.num)
     analysis = api.analyze(**inputs)
     if not args.json:
-        out.write(format_analysis(analysis, base=1 if args.one_based else 0, full=args.full) + "\n\n")
+        out.write(format_analysis(analysis, base=1 if args.one_based else 0, full=args.full,
+                                  labels=network_labels(inputs["network"])) + "\n\n")
         out.flush()
     job = api.simulate(
         network=inputs["network"], pattern=inputs["pattern"], stability=inputs["stability"],
@@ -501,6 +526,7 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
         result = job.result()
     points = sorted_points(points)  # they arrive as the workers finish them; tables and JSON follow the sweep
     base = 1 if args.one_based else 0
+    everything = args.all_clusters or args.full
     if args.json:
         json.dump({"analysis": analysis.model_dump(mode="json"), "job": job.id, "status": final,
                    "points": [p.model_dump(mode="json") for p in points],
@@ -509,11 +535,13 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
     else:
         out.write(f"simulation {job.id}: {final}\n")
         if points:
-            out.write(format_points(points, args.sweep, analysis.clusters, base) + "\n\n")
+            out.write(format_points(points, args.sweep, analysis.clusters, base, all_clusters=everything) + "\n\n")
         if result is not None:
             out.write("predicted vs measured:\n" + format_comparison(result, analysis, args.sweep, base) + "\n")
     if args.plot and points:
-        _save_plot(lambda plot: plot.sweep(points, result, clusters=analysis.clusters), args.plot)
+        _save_plot(lambda plot: plot.sweep(points, result, clusters=analysis.clusters,
+                                           labels=network_labels(inputs["network"]), all_clusters=everything),
+                   args.plot)
     if final != "succeeded":
         err.write(f"syncpin: simulation {job.id} {final}" + (f": {message}" if message else "") + "\n")
         return EXIT_JOB
@@ -560,6 +588,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--one-based", action="store_true", help="node ids in --pattern and output from 1")
         sp.add_argument("--json", action="store_true", help="print JSON instead of a report")
         sp.add_argument("--full", action="store_true", help="print every cluster, C and spectrum in full")
+        sp.add_argument("--all-clusters", action="store_true",
+                        help="tables and plots cover every cluster, single-node ones included (default: the "
+                             "non-trivial clusters, the rest counted in one line)")
 
     sp = sub.add_parser("models", help="list the built-in node models")
     sp.add_argument("--json", action="store_true")

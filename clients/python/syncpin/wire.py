@@ -113,6 +113,9 @@ Index = Range(0, MAX_NODES - 1, integer=True)
 NodeId = Annotated[int, Field(strict=True, ge=0, lt=MAX_NODES)]
 Name = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_NAME, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
 Expression = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_EXPRESSION)]
+MAX_LABEL = 200
+"""Longest node label (``network.labels``), in characters."""
+Label = Annotated[str, Field(strict=True, max_length=MAX_LABEL)]
 OptFinite = Union[float, None]
 """Response-side: a finite float or null (the reason is in ``reasons``)."""
 
@@ -157,6 +160,9 @@ class Network(_Request):
     weight_tolerance: Fraction = Field(
         default=0.0, description="relative tolerance under which weights count as equal in the symmetry search "
                                  "and the admissibility checks (0: exact); spectra use the weights as given")
+    labels: Annotated[list[Label], Field(max_length=MAX_NODES)] | None = Field(
+        default=None, description="one name per node (a bus name, a GraphML id), shown beside the node ids in "
+                                  "tables, CSV headers and plots; ids stay the 0-based integers")
 
     @field_validator("edges")
     @classmethod
