@@ -657,13 +657,16 @@ paths:
       tags:
       - simulations
       summary: Get Simulation Points Csv
-      description: 'The sweep''s points as CSV: ``value, seed, cluster_error_0.., controller_error_0..,
+      description: 'The sweep''s points as CSV: ``value, seed, cluster_error_<k>.., controller_error_<k>..,
         network_error,
 
         diverged``, sorted by seed then value (the points streamed so far, while the job runs). The errors
         are
 
-        time averages over the measuring window, as in the ``point`` events.'
+        time averages over the measuring window, as in the ``point`` events. Columns for the non-trivial
+        clusters
+
+        ``k`` (their first nodes and labels beside, when the network has labels), unless ``all=true``.'
       operationId: getSimulationPointsCsv
       security:
       - {}
@@ -675,6 +678,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: one row per sweep point
@@ -709,9 +723,11 @@ paths:
       tags:
       - simulations
       summary: Get Simulation Samples Csv
-      description: 'A single run''s error time series as CSV: ``t, cluster_error_0.., controller_error_0..,
+      description: 'A single run''s error time series as CSV: ``t, cluster_error_<k>.., controller_error_<k>..,
 
-        network_error`` (the samples streamed so far, while the job runs).'
+        network_error`` (the samples streamed so far, while the job runs); the non-trivial clusters unless
+
+        ``all=true``.'
       operationId: getSimulationSamplesCsv
       security:
       - {}
@@ -723,6 +739,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: one row per sample
@@ -771,6 +798,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: the figure as SVG
@@ -813,6 +851,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: the figure as PNG

@@ -414,7 +414,26 @@ def plan(body, settings=None) -> dict:
         if settings is not None else None
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
             "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0,
-            "num_seeds": len(req.seed_list()), "cost": priced}
+            "num_seeds": len(req.seed_list()), "cost": priced, "clusters": cluster_digest(network, pattern)}
+
+
+#: Nodes of each non-trivial cluster kept in a job's cluster digest (what its outputs name: the first few).
+DIGEST_MEMBERS = 3
+
+
+def cluster_digest(network, pattern) -> str:
+    """What a job's exports need to know about its clusters, as JSON for the job hash: their number and,
+    for each non-trivial one, ``[index, size, first members, their labels or null]`` (bounded by the
+    non-trivial clusters, not the nodes: a grid's thousands of single-node clusters are one count)."""
+    import json
+
+    labels = network.labels
+    rows = []
+    for k in pattern.nontrivial.tolist():
+        members = pattern.clusters[k][:DIGEST_MEMBERS].tolist()
+        rows.append([k, int(len(pattern.clusters[k])), members,
+                     None if labels is None else [labels[i] for i in members]])
+    return json.dumps({"num_clusters": int(pattern.num_clusters), "nontrivial": rows})
 
 
 FUNCTIONS = {"plan": plan, "analysis": analysis, "patterns": patterns, "msf": msf, "thresholds": thresholds,

@@ -355,13 +355,16 @@ class JobStore(_Layout):
         await self.r.ping()
 
     async def enqueue(self, *, request: str, kind: str, chunks: list[tuple[int, int]], total_units: int,
-                      owner: str | None = None) -> str:
-        """Create a queued job and one task per chunk, in one transaction. Returns the job id."""
+                      owner: str | None = None, clusters: str | None = None) -> str:
+        """Create a queued job and one task per chunk, in one transaction. Returns the job id. ``clusters``:
+        the cluster digest its exports read (service.bridge.cluster_digest)."""
         job_id = uuid.uuid4().hex
         k = self.keys
         now = time.time()
         fields = self._job_fields(request=request, kind=kind, num_tasks=len(chunks), total_units=total_units,
                                   owner=owner, now=repr(now))
+        if clusters:
+            fields["clusters"] = clusters
         async with self.r.pipeline(transaction=True) as p:
             p.hset(k.job(job_id), mapping=fields)
             p.expire(k.job(job_id), self.job_ttl)

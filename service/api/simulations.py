@@ -35,7 +35,8 @@ async def create_simulation(body: JsonBody, pool: PoolDep, store: StoreDep, sett
     chunks = sweep_tasks(n_values, n_seeds, settings.sweep_chunk, workers)
     job_id = await store.enqueue(
         request=plan["request"], kind="sweep" if n_values else "simulation",
-        chunks=chunks, total_units=n_values * n_seeds if n_values else SINGLE_RUN_UNITS, owner=caller)
+        chunks=chunks, total_units=n_values * n_seeds if n_values else SINGLE_RUN_UNITS, owner=caller,
+        clusters=plan.get("clusters"))
     return JSONResponse(status_code=202, content=validated(wire.SimulationCreated, {
         "id": job_id, "status": "queued", "links": links(job_id)}))
 

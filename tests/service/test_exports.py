@@ -26,6 +26,13 @@ def test_points_csv_has_one_row_per_point_in_value_order(live_service):
     assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
     rows = list(csv.DictReader(io.StringIO(r.text)))
     assert [float(row["value"]) for row in rows] == [0.0, 4.0, 8.0]
+    # by default the non-trivial clusters 1 = {1, 5} and 2 = {2, 4}; a header counts the two single nodes
+    assert list(rows[0]) == (["value", "seed"] + [f"cluster_error_{k}" for k in (1, 2)]
+                             + [f"controller_error_{k}" for k in (1, 2)] + ["network_error", "diverged"])
+    assert r.headers["x-syncpin-left-out"].startswith("2 single-node clusters not shown")
+    everything = httpx.get(f"{live_service}/v1/simulations/{job}/points.csv", params={"all": "true"}, timeout=30)
+    assert "x-syncpin-left-out" not in everything.headers
+    rows = list(csv.DictReader(io.StringIO(everything.text)))
     assert list(rows[0]) == (["value", "seed"] + [f"cluster_error_{k}" for k in range(4)]
                              + [f"controller_error_{k}" for k in range(4)] + ["network_error", "diverged"])
     for row in rows:  # the CSV holds exactly the streamed numbers
@@ -41,6 +48,17 @@ def test_points_csv_has_one_row_per_point_in_value_order(live_service):
     assert "5.3" in svg.text
     png = httpx.get(f"{live_service}/v1/simulations/{job}/plot.png", timeout=60)
     assert png.status_code == 200 and png.content[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_csv_headers_and_plots_name_the_clusters_by_their_labels(live_service):
+    labels = ["hub", "north", "east", "south", "west", "up"]
+    job = submit(live_service, {**SWEEP, "network": {**SWEEP["network"], "labels": labels}})
+    read_events(live_service, job)
+    r = httpx.get(f"{live_service}/v1/simulations/{job}/points.csv", timeout=30)
+    head = next(csv.reader(io.StringIO(r.text)))
+    assert head[2:4] == ['cluster_error_1 {1 "north", 5 "up"}', 'cluster_error_2 {2 "east", 4 "west"}']
+    svg = httpx.get(f"{live_service}/v1/simulations/{job}/plot.svg", timeout=60)
+    assert svg.status_code == 200 and "north" in svg.text  # the legend names the nodes
 
 
 def test_samples_csv_of_a_single_run(live_service):
