@@ -16,7 +16,9 @@ frozen :class:`VerificationReport` with
   ``engine.trajectory`` (Lyapunov exponents along the pinned quotient trajectory) on the swept range.
 
 Every null comes with its reason, keyed by the value's name on the wire: ``reasons["eta_induce"]``,
-``reasons["cluster_eta[2]"]`` (cluster 2), ``reasons["epsilon_window"]``. The field names of the report
+``reasons["cluster_eta[2]"]`` (cluster 2), ``reasons["epsilon_window"]``; the nulls of the single-node
+clusters (nothing to synchronize) share one entry, ``reasons["single_node_clusters"]``, so that the reasons
+of a grid with thousands of them stay bounded by its non-trivial clusters (:data:`SINGLE_NODE_KEY`). The field names of the report
 are those of ``syncpin.wire.Measured`` and ``syncpin.wire.Predicted``, so a report serialises field by
 field. Pure computation: no I/O, the service reads the points and writes the result.
 """
@@ -37,7 +39,7 @@ from engine.patterns import Pattern
 from engine.simulate import RELATIVE_TOLERANCE, MeasuredThresholds, SweepPoint, SweepResult, measured_thresholds
 from engine.thresholds import Stability
 
-__all__ = ["Experiment", "LinearPrediction", "linear_prediction", "Thresholds", "TrajectoryPrediction", "Prediction",
+__all__ = ["SINGLE_NODE_KEY", "fold_single_nodes", "Experiment", "LinearPrediction", "linear_prediction", "Thresholds", "TrajectoryPrediction", "Prediction",
            "predict", "SeedThresholds", "Spread", "Measured", "VerificationReport", "verify_sweep",
            "TRAJECTORY_MEASURE"]
 
@@ -48,6 +50,26 @@ TRAJECTORY_MEASURE = 400.0
 #: the thresholds each kind of sweep measures; the others are null for it
 _MEASURES = {"eta": ("eta_induce", "eta_control", "cluster_eta"), "epsilon": ("epsilon_window", "cluster_epsilon")}
 _NAMES = ("eta_induce", "eta_control", "epsilon_window", "cluster_eta", "cluster_epsilon")
+#: The one reason for every null per-cluster entry of a single-node cluster.
+SINGLE_NODE_KEY = "single_node_clusters"
+#: Single-node clusters listed by index in that reason (beyond it: counted only).
+SINGLE_NODE_LISTED = 10
+
+
+def fold_single_nodes(reasons: dict, pattern: Pattern) -> dict:
+    """``reasons`` with the entries ``cluster_eta[k]`` / ``cluster_epsilon[k]`` of single-node clusters ``k``
+    replaced by one entry ``reasons[SINGLE_NODE_KEY]`` (module docstring). Returns a new dict."""
+    single = [k for k, c in enumerate(pattern.clusters) if len(c) == 1]
+    if not single:
+        return dict(reasons)
+    drop = {f"{name}[{k}]" for name in ("cluster_eta", "cluster_epsilon") for k in single}
+    out = {key: why for key, why in reasons.items() if key not in drop}
+    if len(out) < len(reasons):
+        shown = ", ".join(map(str, single[:SINGLE_NODE_LISTED])) + (", ..." if len(single) > SINGLE_NODE_LISTED else "")
+        what = "single-node cluster" + ("s" if len(single) != 1 else "")
+        out[SINGLE_NODE_KEY] = (f"{len(single)} {what} ({shown}): one node each, nothing to synchronize; their "
+                                "cluster_eta / cluster_epsilon entries are null")
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -275,7 +297,9 @@ def predict(experiment: Experiment, *, relative_tolerance: float | None = None,
             out["reasons"]["trajectory"] = "needs a coupling strength epsilon > 0"
         else:
             out["trajectory"] = _trajectory(e, relative_tolerance, should_stop)
-    return Prediction(**_explain_nulls(out, kind))
+    out = _explain_nulls(out, kind)
+    out["reasons"] = fold_single_nodes(out["reasons"], e.pattern)
+    return Prediction(**out)
 
 
 def _per_cluster(pattern: Pattern, linear: LinearPrediction, reasons: dict) -> tuple:
@@ -468,6 +492,7 @@ def _measured(e: Experiment, per_seed: list[MeasuredThresholds]) -> Measured:
             one.update(eta_induce=mt.eta_induce, eta_control=mt.eta_control)
         else:
             one["epsilon_window"] = mt.epsilon_window
+        one["reasons"] = fold_single_nodes(one["reasons"], e.pattern)
         by_seed.append(SeedThresholds(**one))
     medians: dict = {"reasons": dict(per_seed[0].reasons) if len(per_seed) == 1 else {}}
     spread: dict = {}
@@ -483,6 +508,7 @@ def _measured(e: Experiment, per_seed: list[MeasuredThresholds]) -> Measured:
     spread[locks] = tuple(sp for _, sp in per_cluster)
     tolerances = [m.tolerance for m in per_seed if m.tolerance is not None]
     _explain_nulls(medians, e.parameter, per_seed)
+    medians["reasons"] = fold_single_nodes(medians["reasons"], e.pattern)
     return Measured(**medians, tolerance=float(np.median(tolerances)) if tolerances else None,
                     relative_tolerance=per_seed[0].relative, seeds=tuple(e.seeds), spread=Spread(**spread),
                     by_seed=tuple(by_seed), diverged=tuple(sorted({v for m in per_seed for v in m.diverged})))

@@ -98,7 +98,8 @@ def test_the_prediction_of_a_partial_run_follows_the_pins(tree, control):
     assert pred.eta_induce == same.eta_induce and pred.eta_induce == pytest.approx(4.98, abs=0.005)
     assert pred.cluster_eta == (None, same.eta_induce, same.eta_induce)
     assert pred.eta_control is None and pred.reasons["eta_control"] == same.reasons["eta_control"]
-    assert "single node" in pred.reasons["cluster_eta[0]"]
+    # the single-node cluster 0's null shares the one single-node entry (issue 18: reasons stay bounded)
+    assert "cluster_eta[0]" not in pred.reasons and "1 single-node cluster (0)" in pred.reasons["single_node_clusters"]
     assert pred.partial.clusters_synchronized == (None, True, True)  # at eta = 6 > 4.98
 
 
@@ -128,7 +129,10 @@ def test_a_sweep_report_puts_measured_beside_predicted():
     m = measured_thresholds(s)
     assert (rep.measured.eta_induce, rep.measured.eta_control) == (m.eta_induce, m.eta_control)
     assert rep.measured.cluster_eta == m.cluster_lock and rep.measured.by_seed[0].cluster_eta == m.cluster_lock
-    assert rep.measured.cluster_eta[0] is None and "single node" in rep.measured.reasons["cluster_eta[0]"]
+    assert rep.measured.cluster_eta[0] is None and rep.measured.cluster_eta[3] is None
+    assert "2 single-node clusters (0, 3)" in rep.measured.reasons["single_node_clusters"]
+    assert not any(k.startswith("cluster_eta[") for k in rep.measured.reasons)  # clusters 1, 2 lock
+    assert rep.measured.by_seed[0].reasons["single_node_clusters"] == rep.measured.reasons["single_node_clusters"]
     assert rep.measured.reasons["epsilon_window"] == "not given for an eta sweep"
     assert rep.num_points == len(values) and rep.measured.tolerance == m.tolerance
 
@@ -161,3 +165,18 @@ def test_the_median_over_seeds_counts_a_missed_threshold_as_beyond_the_sweep():
     with pytest.raises(InvalidInput) as err:  # a seed with a value missing
         verify_sweep(exp, {1: synthetic(pat, values, 5.0, 8.0)[:-1]})
     assert err.value.field == "points"
+
+
+def test_the_reasons_of_many_single_node_clusters_are_one_entry():
+    # a star of 30 leaves on a path: 30 twins in one cluster, every other node alone; the reasons of the
+    # prediction name the non-trivial cluster's entries only, and count the single nodes in one entry
+    edges = [(0, 1), (1, 2), (2, 3)] + [(0, 4 + k) for k in range(30)] + [(3, 34), (34, 35), (35, 36)]
+    net = network_from_edges(37, edges)
+    pat = given_pattern(net, [list(range(4, 34))] + [[v] for v in (0, 1, 2, 3, 34, 35, 36)])
+    exp = Experiment(net, pat, LORENZ, X_TO_Y, 1.0, eta=0.0, parameter="eta", values=(0.0, 1.0),
+                     stability=Stability.threshold(8.3), predict_trajectory=False)
+    pred = predict(exp)
+    single = [k for k, c in enumerate(pat.clusters) if len(c) == 1]
+    assert len(single) == 7 and all(pred.cluster_eta[k] is None for k in single)
+    assert not any(k.startswith("cluster_eta[") for k in pred.reasons)
+    assert pred.reasons["single_node_clusters"].startswith(f"7 single-node clusters ({', '.join(map(str, single))})")

@@ -856,8 +856,10 @@ class Thresholds(_Response):
     ``eta_control`` (from which the controllers' pattern is followed); ``cluster_eta`` per cluster.
     For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.
     Every null has its reason: ``reasons["eta_induce"]``, ``reasons["cluster_eta[2]"]`` (cluster 2),
-    ``reasons["epsilon_window[1]"]``, ... (a single-node cluster, no lock up to the largest swept value, a
-    value this kind of sweep does not give).
+    ``reasons["epsilon_window[1]"]``, ... (no lock up to the largest swept value, a value this kind of sweep
+    does not give). The nulls of single-node clusters (nothing to synchronize) share one entry,
+    ``reasons["single_node_clusters"]``, which counts them: a grid's reasons stay as many as its non-trivial
+    clusters.
     """
 
     eta_induce: OptFinite = None
