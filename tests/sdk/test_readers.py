@@ -211,3 +211,37 @@ def test_cli_network_options_and_cycle_generators(live_service, tmp_path):
     assert out.returncode == 2 and "2 components" in out.stderr
     out = run("analyze", str(disconnected), url=live_service)
     assert out.returncode == 0 and "2 components" in out.stdout
+
+
+# ------------------------------------------------------------------------------------------ node labels
+
+def test_graphml_ids_and_bus_names_become_labels(tmp_path):
+    nx = pytest.importorskip("networkx")
+    g = nx.Graph([("gen", "load"), ("load", "sub"), ("sub", "gen")])
+    nx.write_graphml(g, str(tmp_path / "named.graphml"))
+    net = read_network(tmp_path / "named.graphml")
+    assert net["labels"] == [str(v) for v in nx.read_graphml(str(tmp_path / "named.graphml")).nodes]
+    assert "labels" not in syncpin.from_networkx(nx.path_graph(3))[0]  # ids 0..N-1: nothing to add
+    net = _case("case39")
+    net.bus.loc[net.bus.index[0], "name"] = None  # a bus without a name is labelled by its index
+    net.bus.loc[net.bus.index[1], "name"] = "Bus Two"
+    grid = syncpin.from_pandapower(net)
+    assert grid.network["labels"][:2] == [str(net.bus.index[0]), "Bus Two"]
+    assert grid.network["labels"][2:] == [str(v) for v in net.bus.name.tolist()[2:]]
+    assert len(grid.network["labels"]) == grid.network["num_nodes"]
+
+
+def test_labels_through_the_service(client, live_service, tmp_path):
+    grid = syncpin.from_pandapower(_case("case39"))
+    client.analyze(network=grid.network)  # accepted as they are
+    bad = {**grid.network, "labels": grid.network["labels"][:-1]}
+    with pytest.raises(syncpin.errors.ValidationError) as exc:
+        client.analyze(network=bad)
+    assert exc.value.field == "network.labels" and "38 labels for 39 nodes" in exc.value.message
+    # the CLI's report prints them beside the ids
+    nx = pytest.importorskip("networkx")
+    g = nx.Graph([("hub", f"leaf{k}") for k in range(3)] + [("hub", "tail"), ("tail", "end")])
+    nx.write_graphml(g, str(tmp_path / "star.graphml"))
+    out = run("analyze", str(tmp_path / "star.graphml"), url=live_service)
+    assert out.returncode == 0, out.stderr
+    assert '"leaf0"' in out.stdout and '"leaf2"' in out.stdout

@@ -150,7 +150,9 @@ def from_networkx(graph: Any, weight: str = "weight", *, parallel_edges: str = "
     """Wire network and node labels from a networkx graph or multigraph (undirected).
 
     Node ``k`` on the wire is ``labels[k]``, the graph's k-th node in iteration order; when the nodes are
-    exactly ``0..N-1`` the labels are the identity. Missing weights default to 1. A MultiGraph's parallel
+    exactly ``0..N-1`` the labels are the identity. Otherwise (GraphML ids such as ``"n17"``, names) the wire
+    network carries them as ``labels`` (strings), which outputs print beside the ids. Missing weights
+    default to 1. A MultiGraph's parallel
     edges are refused unless ``parallel_edges`` is ``"sum"`` (parallel lines) or ``"max"``; self-loops
     unless ``self_loops="drop"``.
     """
@@ -164,13 +166,33 @@ def from_networkx(graph: Any, weight: str = "weight", *, parallel_edges: str = "
     for u, v, data in graph.edges(data=True):
         edges.append((index[u], index[v], data.get(weight, 1.0)))
     try:
-        return from_edges(edges, num_nodes=len(labels), parallel_edges=parallel_edges, self_loops=self_loops), labels
+        net = from_edges(edges, num_nodes=len(labels), parallel_edges=parallel_edges, self_loops=self_loops)
+        if labels != list(range(len(labels))):
+            net["labels"] = [_label(v) for v in labels]
+        return net, labels
     except InvalidInput as exc:
         if "duplicate" in exc.reason or "self-loop" in exc.reason:  # name the graph's nodes, not wire ids
             k = int(exc.field.rsplit(".", 1)[1])
             u, v = labels[edges[k][0]], labels[edges[k][1]]
             raise InvalidInput(exc.field, f"edge {u!r}-{v!r}: {exc.reason}") from None
         raise
+
+
+#: Longest node label on the wire (syncpin.wire.MAX_LABEL): longer names are cut, with an ellipsis.
+MAX_LABEL = 200
+
+
+def _label(value: Any) -> str:
+    """A node's label as the wire takes it: its text, at most MAX_LABEL characters."""
+    text = str(value)
+    return text if len(text) <= MAX_LABEL else text[:MAX_LABEL - 1] + "…"
+
+
+def _bus_label(index: Any, name: Any) -> str:
+    """A pandapower bus's label: its name, or its index when it has none (NaN, None, empty)."""
+    if name is None or (isinstance(name, float) and math.isnan(name)) or str(name).strip() == "":
+        return _label(index)
+    return _label(name)
 
 
 def _from_numpy(array: Any) -> dict[str, Any]:
@@ -348,8 +370,8 @@ def read_network(path: str | os.PathLike[str], *, parallel_edges: str = "refuse"
 # ------------------------------------------------------------------------------------------- power grids
 
 class GridNetwork(NamedTuple):
-    """A power grid as a network: ``network`` (the wire dict), ``labels`` (``labels[k]`` is the pandapower
-    bus index of wire node k), ``isolated`` (bus indices left without any in-service branch: they are
+    """A power grid as a network: ``network`` (the wire dict; its ``labels`` are the buses' names, or their
+    indices where a bus has no name), ``labels`` (``labels[k]`` is the pandapower bus index of wire node k), ``isolated`` (bus indices left without any in-service branch: they are
     isolated nodes of the network), ``notes`` (what was left out, in words)."""
 
     network: dict[str, Any]
@@ -393,6 +415,8 @@ def from_pandapower(net: Any, weight: str = "unit") -> GridNetwork:
         raise InvalidInput("weight", f"must be 'unit' or 'susceptance', got {weight!r}")
     buses = _records(net.bus, ["vn_kv", "in_service"])
     labels = [b[0] for b in buses]
+    names = [_bus_label(i, n) for i, n in _records(net.bus, ["name"])] if "name" in net.bus.columns else \
+        [_label(i) for i in labels]
     index = {b: k for k, b in enumerate(labels)}
     vn = {b[0]: float(b[1]) for b in buses}
     live = {b[0] for b in buses if bool(b[2])}
@@ -458,4 +482,6 @@ def from_pandapower(net: Any, weight: str = "unit") -> GridNetwork:
     isolated = [labels[k] for k in range(len(labels)) if k not in touched]
     if not edges:
         raise InvalidInput("network", "the grid has no in-service line or transformer")
-    return GridNetwork(from_edges(edges, num_nodes=len(labels), parallel_edges="sum"), labels, isolated, notes)
+    wire_net = from_edges(edges, num_nodes=len(labels), parallel_edges="sum")
+    wire_net["labels"] = names  # shown beside the ids in every output
+    return GridNetwork(wire_net, labels, isolated, notes)
