@@ -53,7 +53,7 @@ def test_cluster_labels_count_from_the_base_of_the_node_ids():
     # by default only the non-trivial clusters V1 = {1, 5} and V2 = {2, 4} have columns; V0, V3 one line
     table = format_points([point], "eta", S1, base=0)
     assert table.split("\n")[0].split() == ["eta", "dx^V1", "dx^V2", "dx~V1", "dx~V2", "dx^net"]
-    assert table.split("\n")[-1].startswith("2 single-node clusters not shown")
+    assert table.split("\n")[-1].startswith("not shown: 2 single-node clusters")
     result = wire.SimulationResult(kind="sweep", parameter="eta", measured=wire.Measured(
         eta_induce=6.0, eta_control=8.5, cluster_eta=[None, 5.5, 6.0, None]))
     assert "cluster V1 locks" in format_comparison(result, None, "eta", base=0)

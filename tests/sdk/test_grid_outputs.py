@@ -57,7 +57,7 @@ def test_case2869pegase_outputs_are_bounded_by_the_nontrivial_clusters(live_serv
         assert len([h for h in head if h.startswith("cluster_error_")]) == len(nontrivial)
         assert len([h for h in head if h.startswith("controller_error_")]) == len(nontrivial)
         assert [int(re.match(r"cluster_error_(\d+)", h).group(1)) for h in head if h.startswith("cluster_")] == nontrivial
-        assert r.headers["x-syncpin-left-out"].startswith(f"{single} single-node clusters not shown")
+        assert r.headers["x-syncpin-left-out"].startswith(f"not shown: {single} single-node clusters")
         assert '"' in head[2]  # bus names beside the ids
         everything = http.get(f"/v1/simulations/{job}/points.csv", params={"all": "true"})
         assert len([h for h in next(csv.reader(io.StringIO(everything.text))) if h.startswith("cluster_error_")]) \
@@ -79,7 +79,7 @@ def test_case2869pegase_outputs_are_bounded_by_the_nontrivial_clusters(live_serv
     # the CLI's table and the SDK's figure
     table = format_points(points, "eta", clusters).split("\n")
     assert len(table[0].split()) == 1 + 2 * len(nontrivial) + 1  # eta, dx^, dx~ per non-trivial cluster, dx^net
-    assert table[-1].startswith(f"{single} single-node clusters not shown")
+    assert table[-1].startswith(f"not shown: {single} single-node clusters")
     fig = plot.sweep(points, result, clusters=clusters, labels=grid.network["labels"])
     curves = [l for l in fig.axes[0].get_lines() if l.get_label().startswith("cluster")]
     assert len(curves) == len(nontrivial)

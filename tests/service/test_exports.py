@@ -29,7 +29,7 @@ def test_points_csv_has_one_row_per_point_in_value_order(live_service):
     # by default the non-trivial clusters 1 = {1, 5} and 2 = {2, 4}; a header counts the two single nodes
     assert list(rows[0]) == (["value", "seed"] + [f"cluster_error_{k}" for k in (1, 2)]
                              + [f"controller_error_{k}" for k in (1, 2)] + ["network_error", "diverged"])
-    assert r.headers["x-syncpin-left-out"].startswith("2 single-node clusters not shown")
+    assert r.headers["x-syncpin-left-out"].startswith("not shown: 2 single-node clusters")
     everything = httpx.get(f"{live_service}/v1/simulations/{job}/points.csv", params={"all": "true"}, timeout=30)
     assert "x-syncpin-left-out" not in everything.headers
     rows = list(csv.DictReader(io.StringIO(everything.text)))

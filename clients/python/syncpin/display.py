@@ -3,7 +3,7 @@ the plots' legends all go through these functions, so they agree.
 
 - By default an output covers the *non-trivial* clusters (more than one node): a single-node cluster has no
   transverse mode, no cluster error (always 0) and nothing to control, and real grids have thousands of
-  them (pandapower's case2869pegase: over 2000 of about 2500 clusters). They are summarised in one line,
+  them (pandapower's case2869pegase: 2304 of 2534 clusters). They are summarised in one line,
   :func:`single_node_line`. Each output has a switch for everything (``--all-clusters``, ``?all=true``,
   ``all_clusters=True``).
 - A node is shown by its 0-based id, with its label beside it when the network has labels
@@ -25,7 +25,7 @@ def shown_clusters(clusters: Sequence[Sequence[int]] | None, width: int, all_clu
 
 
 def single_node_line(clusters: Sequence[Sequence[int]] | None, shown: Sequence[int], hint: str = "") -> str | None:
-    """The one line that stands for the clusters left out ("2306 single-node clusters not shown"), or None
+    """The one line that stands for the clusters left out ("not shown: 2304 single-node clusters ..."), or None
     when nothing is left out. ``hint`` names the switch that shows them."""
     if clusters is None:
         return None
@@ -33,7 +33,7 @@ def single_node_line(clusters: Sequence[Sequence[int]] | None, shown: Sequence[i
     if left <= 0:
         return None
     what = "single-node cluster" + ("s" if left != 1 else "")
-    return f"{left} {what} not shown (one node each: nothing to synchronize)" + (f"; {hint}" if hint else "")
+    return f"not shown: {left} {what} (one node each: nothing to synchronize)" + (f"; {hint}" if hint else "")
 
 
 def network_labels(network: Any) -> list[str] | None:
