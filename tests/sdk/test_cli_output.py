@@ -69,3 +69,24 @@ def test_points_are_put_back_in_the_sweeps_order():
     # the sweep's order is its values' order in the request, not ascending values
     down = [point(1, 4.0), point(0, 8.0)]
     assert [p.value for p in sorted_points(down)] == [8.0, 4.0]
+
+
+def test_labels_and_the_summary_by_kind_are_printed_beside_the_ids():
+    a = _analysis()
+    labels = ["hub", "north", "east", "south", "west", "up"]
+    text = format_analysis(a, base=0, labels=labels)
+    assert 'V1 = {1 "north", 5 "up"}' in text and 'V0 = {0 "hub"}' in text
+    summary = wire.SymmetrySummary(
+        num_clusters=4, num_single_node_clusters=2, num_nontrivial_clusters=2,
+        clusters=wire.KindCounts(twins=1, leaves=0, other=1, hanging_twins=0), num_factors=1,
+        factors=wire.KindCounts(twins=0, leaves=0, other=1, hanging_twins=0), num_hanging_nodes=0)
+    a = a.model_copy(update={"symmetry": a.symmetry.model_copy(update={"summary": summary})})
+    assert ("by kind: non-trivial clusters 1 twins, 0 leaves (hanging trees), 1 other; 2 single-node; "
+            "factors 0 twins, 0 leaves, 1 other") in format_analysis(a)
+    page = wire.PatternsResponse(num_nodes=6, group_order="4", num_factors=1, limit=1, num_filtered=0, factors=[
+        wire.PatternsFactor(index=0, support=[1, 2, 4, 5], order="4", enumeration="subgroup_lattice",
+                            complete=True, has_more=False,
+                            patterns=[wire.PatternsEntry(clusters=[[1, 5], [2, 4]], num_controllers=2)])])
+    from syncpin.cli import format_patterns
+
+    assert '{1 "north", 5 "up"} {2 "east", 4 "west"}' in format_patterns(page, labels=labels)

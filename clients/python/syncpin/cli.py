@@ -94,11 +94,13 @@ def _interval(iv: Sequence[float | None] | None) -> str:
     return f"({format_number(lo)}, {'+inf' if hi is None else format_number(hi)})"
 
 
-def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False, labels: Sequence[str] | None = None) -> str:
+def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False, labels: Sequence[str] | None = None,
+                    all_clusters: bool = False) -> str:
     """A human report of an analysis, in the paper's terms (Secs. II-III).
 
     Large results are summarised (single-node clusters counted, C printed only up to 12 clusters)
-    unless ``full``. ``labels`` (the network's node labels) are printed beside the node ids.
+    unless ``full`` (``all_clusters``: every cluster listed, the rest summarised). ``labels`` (the network's
+    node labels) are printed beside the node ids.
     """
     out = []
     sym = a.symmetry
@@ -124,15 +126,15 @@ def format_analysis(a: wire.Analysis, base: int = 0, full: bool = False, labels:
         out.append(line)
     shown = 0
     for k, cl in enumerate(a.clusters):
-        if len(cl) == 1 and not full and len(a.clusters) > 12:
+        if len(cl) == 1 and not (full or all_clusters) and len(a.clusters) > 12:
             continue
-        if shown >= 40 and not full:
+        if shown >= 40 and not (full or all_clusters):
             out.append(f"    ... ({len(a.clusters) - trivial - shown} more non-trivial; --full lists all)")
             break
         shown += 1
         nodes = _nodes(cl, base) if labels is None else members_text(cl, labels, base, shown=len(cl) if full else 8)
         out.append(f"    {cluster_label(k, base)} = {nodes}" + ("   (trivial)" if len(cl) == 1 else ""))
-    if trivial and not full and len(a.clusters) > 12:
+    if trivial and not (full or all_clusters) and len(a.clusters) > 12:
         out.append(f"    and {trivial} single-node (trivial) clusters")
     m = len(a.clusters)
     if a.control_matrix is not None and (m <= 12 or full):
@@ -395,29 +397,31 @@ def cmd_analyze(api: Client, args: argparse.Namespace, out: TextIO) -> int:
         out.write(a.model_dump_json(indent=2) + "\n")
     else:
         out.write(format_analysis(a, base=1 if args.one_based else 0, full=args.full,
-                                  labels=network_labels(inputs["network"])) + "\n")
+                                  labels=network_labels(inputs["network"]), all_clusters=args.all_clusters) + "\n")
     return EXIT_OK
 
 
-def _short(nodes: Sequence[int], base: int, shown: int = 8) -> str:
+def _short(nodes: Sequence[int], base: int, shown: int = 8, labels: Sequence[str] | None = None) -> str:
+    if labels is not None:
+        return members_text(nodes, labels, base, shown=shown)
     if len(nodes) <= shown:
         return _nodes(nodes, base)
     return "{" + ", ".join(str(i + base) for i in nodes[:shown]) + f", ... ({len(nodes)} nodes)}}"
 
 
-def format_patterns(page: wire.PatternsResponse, base: int = 0) -> str:
+def format_patterns(page: wire.PatternsResponse, base: int = 0, labels: Sequence[str] | None = None) -> str:
     """One row per pattern, factor by factor, cheapest first (eta_induce, then controllers)."""
     lines = [f"|Aut| = {page.group_order}: {page.num_factors} factors (direct product, disjoint supports)"]
     for f in page.factors:
         count = f.num_patterns if f.num_patterns is not None else "?"
         more = "" if f.complete else ", incomplete"
-        lines.append(f"\nfactor {f.index}: order {f.order} on {_short(f.support, base)}; "
+        lines.append(f"\nfactor {f.index}: order {f.order} on {_short(f.support, base, labels=labels)}; "
                      f"{count} patterns ({f.enumeration}{more})")
         lines.append(f"  {'#':>3}  {'ctrl':>4}  {'eta_induce':>10}  {'eta_control':>11}  {'eps window':>18}  "
                      f"{'stable':>6}  clusters")
         for k, p in enumerate(f.patterns):
             stable = "-" if p.structurally_stable is None else ("yes" if p.structurally_stable else "no")
-            clusters = " ".join(_short(c, base) for c in p.clusters)
+            clusters = " ".join(_short(c, base, labels=labels) for c in p.clusters)
             lines.append(f"  {k:>3}  {p.num_controllers:>4}  {format_number(p.eta_induce):>10}  "
                          f"{format_number(p.eta_control):>11}  "
                          f"{_interval(p.epsilon_window):>18}  {stable:>6}  {clusters}")
@@ -438,13 +442,14 @@ def _kinds(values: Sequence[str] | None) -> list[str] | None:
 
 
 def cmd_patterns(api: Client, args: argparse.Namespace, out: TextIO) -> int:
-    page = api.patterns(read_network(args.network), parse_stability(args.sigma_c, args.intervals), args.epsilon,
+    network = read_network(args.network)
+    page = api.patterns(network, parse_stability(args.sigma_c, args.intervals), args.epsilon,
                         limit=args.top, cursor=args.cursor, factors=args.factor,
                         exclude=_kinds(args.exclude), min_cluster_size=args.min_cluster_size)
     if args.json:
         out.write(page.model_dump_json(indent=2) + "\n")
     else:
-        out.write(format_patterns(page, base=1 if args.one_based else 0) + "\n")
+        out.write(format_patterns(page, base=1 if args.one_based else 0, labels=network_labels(network)) + "\n")
     return EXIT_OK
 
 
