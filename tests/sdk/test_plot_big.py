@@ -53,6 +53,7 @@ def test_a_big_sweep_draws_the_nontrivial_clusters_with_a_capped_legend_outside_
     assert f"+{len(NONTRIVIAL) - plot.LEGEND_ENTRIES} more clusters drawn" in texts
     assert f"{M - len(NONTRIVIAL)} single-node clusters not drawn" in texts
     assert not _boxes_overlap(legend.get_window_extent(renderer), ax.get_window_extent(renderer))
+    assert ax.get_position().width > 0.5  # the legend beside the data does not squeeze it away
     notes = [t for t in ax.texts]
     assert 1 <= len(notes) <= plot.LINE_LABELS
     boxes = [t.get_window_extent(renderer) for t in notes]
