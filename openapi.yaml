@@ -1370,6 +1370,30 @@ components:
           - trivial
           title: Rest
           type: string
+        exclude:
+          anyOf:
+          - items:
+              enum:
+              - twins
+              - leaves
+              - other
+              type: string
+            maxItems: 3
+            type: array
+          - type: 'null'
+          default: null
+          description: 'factors of these kinds (symmetry.summary) that are not chosen are single nodes:
+            with choice [] the orbits without, e.g., the twins and the leaves'
+          title: Exclude
+        min_cluster_size:
+          anyOf:
+          - maximum: 1000000
+            minimum: 1
+            type: integer
+          - type: 'null'
+          default: null
+          description: factors not chosen whose orbits are all smaller are single nodes
+          title: Min Cluster Size
       required:
       - kind
       - choice

@@ -379,7 +379,7 @@ def equitable_pattern(network: Network, *, decimals: int = 9) -> Pattern:
 
 
 def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symmetry: Symmetry | None = None,
-                    field: str = "pattern") -> Pattern:
+                    field: str = "pattern", exclude=None, min_cluster_size: int | None = None) -> Pattern:
     """A network pattern composed factor by factor (:mod:`engine.factors`, :mod:`engine.catalogue`).
 
     ``choice`` is a list of ``(factor index, clusters)``: each chosen factor's support is split into the
@@ -388,11 +388,17 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
     partition is checked for admissibility, so any admissible partition of a support is accepted, not only
     the symmetry-induced ones the catalogue lists.
 
+    ``exclude`` (kinds: ``"twins"``, ``"leaves"``, ``"other"``, :mod:`engine.kinds`) and ``min_cluster_size``
+    split the factors the catalogue's filter leaves out (:func:`engine.catalogue.filter_factors`) into single
+    nodes, unless chosen: ``{"kind": "factors", "choice": [], "exclude": ["twins", "leaves"]}`` is the orbit
+    pattern without the twins and the leaves, whose controllers a grid then does without.
+
     Thresholds follow from the factors' (proof in :mod:`engine.catalogue`): the link block between clusters
     of different factors is constant, so their transverse modes decouple and B is the direct sum of the
     factors' blocks; ``eta_induce`` is the largest of the parts' for a threshold MSF, the intersection of
     their stable eta ranges in general.
     """
+    from engine.catalogue import filter_factors
     from engine.factors import geometric_factors
 
     if rest not in ("orbits", "trivial"):
@@ -421,12 +427,16 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
                    "the clusters must cover the factor's support once each")
             raise InvalidInput(f"{f}.clusters", f"{why} ({_describe(np.asarray(support))})")
         chosen[int(index)] = [list(map(int, c)) for c in clusters]
+    try:
+        kept = set(filter_factors(network, factors, None, exclude, min_cluster_size))
+    except InvalidInput as exc:
+        raise InvalidInput(f"{field}.{exc.field}", exc.reason) from None
     groups: list = []
     covered = np.zeros(n, dtype=bool)
     for i, factor in enumerate(factors):
         if i in chosen:
             parts = chosen[i]
-        elif rest == "orbits":
+        elif rest == "orbits" and i in kept:
             parts = [list(o) for o in factor.orbits]
         else:
             parts = [[v] for v in factor.support]

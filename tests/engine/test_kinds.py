@@ -134,3 +134,23 @@ def test_filter_checks_name_the_field():
     assert excluded(frozenset({"twins", "leaves"}), frozenset({"leaves"}))
     assert not excluded(frozenset({"other"}), frozenset({"twins"}))
     assert set(KINDS) == {"twins", "leaves", "other"}
+
+
+def test_a_factors_pattern_without_the_twins_and_the_leaves():
+    # hub 0 on a 5-cycle with 4 leaves: the leaves' factor is Sym(4) (twins, hanging), the reflection's
+    # {1,4}, {2,3} the other factor; without the twins the leaves are single nodes and the pairs stay
+    from engine.patterns import build_pattern
+
+    edges = [(i, (i + 1) % 5) for i in range(5)] + [(0, 5 + k) for k in range(4)]
+    net = network_from_edges(9, [tuple(sorted(e)) for e in edges])
+    for exclude in (["twins"], ["leaves"], ["twins", "leaves"]):
+        p = build_pattern(net, {"kind": "factors", "choice": [], "exclude": exclude})
+        assert sorted(tuple(c.tolist()) for c in p.clusters if len(c) > 1) == [(1, 4), (2, 3)], exclude
+    p = build_pattern(net, {"kind": "factors", "choice": [], "min_cluster_size": 3})
+    assert [c.tolist() for c in p.clusters if len(c) > 1] == [[5, 6, 7, 8]]
+    p = build_pattern(net, {"kind": "factors", "choice": [], "exclude": ["other"]})
+    assert [c.tolist() for c in p.clusters if len(c) > 1] == [[5, 6, 7, 8]]
+    assert build_pattern(net, {"kind": "factors", "choice": []}).num_clusters == analyze(net).pattern.num_clusters
+    with pytest.raises(InvalidInput) as e:
+        build_pattern(net, {"kind": "factors", "choice": [], "exclude": ["twin"]})
+    assert e.value.field == "pattern.exclude"

@@ -97,6 +97,21 @@ def test_the_filter_leaves_out_factors_by_kind_and_size(client):
     assert _post(client, dict(six, exclude=["other"])).factors == []
 
 
+def test_a_factors_pattern_can_leave_out_the_twins(client):
+    # Nepal's three factors are all twins: without them every cluster is a single node
+    r = client.post("/v1/analyses", json={"network": NEPAL, "pattern": {"kind": "factors", "choice": [],
+                                                                        "exclude": ["twins"]}})
+    assert r.status_code == 200, r.text
+    assert all(len(c) == 1 for c in r.json()["clusters"])
+    r = client.post("/v1/analyses", json={"network": NEPAL, "pattern": {"kind": "factors", "choice": [],
+                                                                        "min_cluster_size": 4}})
+    assert [c for c in r.json()["clusters"] if len(c) > 1] == [[0, 1, 2, 3, 4], [8, 9, 10, 11, 12]]
+    r = client.post("/v1/analyses", json={"network": NEPAL, "pattern": {"kind": "factors", "choice": [],
+                                                                        "exclude": ["twin"]}})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][:2] == ["body", "pattern"]
+    assert "exclude" in r.json()["detail"][0]["loc"]
+
+
 @pytest.mark.parametrize("extra, loc", [({"exclude": ["twin"]}, ["body", "exclude", 0]),
                                         ({"exclude": "twins"}, ["body", "exclude"]),
                                         ({"min_cluster_size": 0}, ["body", "min_cluster_size"]),

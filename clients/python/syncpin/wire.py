@@ -247,6 +247,11 @@ class FactorsPattern(_Request):
     kind: Literal["factors"]
     choice: Annotated[list[FactorChoice], Field(max_length=MAX_NODES)]
     rest: Literal["orbits", "trivial"] = "orbits"
+    exclude: Annotated[list[Literal["twins", "leaves", "other"]], Field(max_length=3)] | None = Field(
+        default=None, description="factors of these kinds (symmetry.summary) that are not chosen are single "
+                                  "nodes: with choice [] the orbits without, e.g., the twins and the leaves")
+    min_cluster_size: Range(1, MAX_NODES, integer=True) | None = Field(
+        default=None, description="factors not chosen whose orbits are all smaller are single nodes")
 
 
 Pattern = Annotated[Union[OrbitsPattern, SubgroupPattern, ClustersPattern, EquitablePattern, FactorsPattern],
