@@ -73,7 +73,7 @@ def test_networkx_graph_with_labels_and_weights():
     g.add_edge("b", "c")
     net, labels = syncpin.from_networkx(g)
     assert labels == ["a", "b", "c"]
-    assert net == {"num_nodes": 3, "edges": [[0, 1, 0.5], [1, 2, 1.0]]}
+    assert net == {"num_nodes": 3, "edges": [[0, 1, 0.5], [1, 2, 1.0]], "labels": ["a", "b", "c"]}
     assert to_wire_network(nx.path_graph(3)) == {"num_nodes": 3, "edges": [[0, 1, 1.0], [1, 2, 1.0]]}
     with pytest.raises(InvalidInput, match="directed"):
         to_wire_network(nx.DiGraph([(0, 1)]))
