@@ -167,8 +167,9 @@ def from_networkx(graph: Any, weight: str = "weight", *, parallel_edges: str = "
         edges.append((index[u], index[v], data.get(weight, 1.0)))
     try:
         net = from_edges(edges, num_nodes=len(labels), parallel_edges=parallel_edges, self_loops=self_loops)
-        if labels != list(range(len(labels))):
-            net["labels"] = [_label(v) for v in labels]
+        names = [_label(v) for v in labels]
+        if names != [str(k) for k in range(len(names))]:  # ids "0".."N-1" in order add nothing to the ids
+            net["labels"] = names
         return net, labels
     except InvalidInput as exc:
         if "duplicate" in exc.reason or "self-loop" in exc.reason:  # name the graph's nodes, not wire ids
