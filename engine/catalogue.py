@@ -65,7 +65,7 @@ from engine import _validate as check
 from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
 from engine.factors import Factor, factor_elements, geometric_factors
-from engine.kinds import check_filter, excluded, factor_properties
+from engine.kinds import filter_factors
 from engine.modes import mode_spectra, transverse_blocks
 from engine.network import Network
 from engine.patterns import _pattern, orbit_pattern
@@ -73,7 +73,7 @@ from engine.symmetry import Symmetry, automorphisms
 from engine.thresholds import (ClusterThreshold, Stability, pattern_thresholds, set_thresholds,
                                shared_modes)
 
-__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "filter_factors", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
+__all__ = ["CataloguePattern", "FactorPatterns", "Catalogue", "pattern_catalogue", "PATTERN_BUDGET", "PATTERN_WORK",
            "BELL_EXACT_LIMIT"]
 
 #: Largest number of distinct patterns built for one (non-symmetric) factor before it is marked incomplete.
@@ -468,24 +468,6 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
     more = any(p.has_more for p in pages)
     return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None,
                      listed - len(chosen))
-
-
-def filter_factors(network: Network, decomposition: tuple, chosen: list | None = None, exclude=None,
-                   min_cluster_size: int | None = None) -> list:
-    """The indices of ``chosen`` (default: every factor of ``decomposition``) that the filter keeps (see
-    :func:`pattern_catalogue`: ``exclude`` kinds, ``min_cluster_size``); ``InvalidInput`` naming ``exclude``
-    or ``min_cluster_size`` for a bad value."""
-    kinds, min_size = check_filter(exclude, min_cluster_size)
-    if chosen is None:
-        chosen = list(range(len(decomposition)))
-    else:
-        chosen = [check.index(f"factors[{k}]", f, len(decomposition), "factor") for k, f in enumerate(chosen)]
-    if kinds:
-        props = factor_properties(network, [decomposition[i] for i in chosen])
-        chosen = [i for i, p in zip(chosen, props) if not excluded(p, kinds)]
-    if min_size > 1:
-        chosen = [i for i in chosen if max(len(o) for o in decomposition[i].orbits) >= min_size]
-    return chosen
 
 
 def _work(support_size: int) -> int:

@@ -25,12 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from engine import _validate as check
 from engine.errors import InvalidInput
 from engine.network import Network
 from engine.symmetry import twin_classes
 
 __all__ = ["KINDS", "KindCounts", "SymmetrySummary", "check_filter", "cluster_properties", "excluded",
-           "factor_properties", "hanging", "symmetry_summary"]
+           "factor_properties", "filter_factors", "hanging", "symmetry_summary"]
 
 #: The kinds a filter may exclude (``exclude: ["twins", "leaves"]``), in the order the counts use.
 KINDS = ("twins", "leaves", "other")
@@ -179,3 +180,22 @@ def check_filter(exclude, min_cluster_size, field: str = "") -> tuple[frozenset,
 def excluded(props: frozenset, kinds: frozenset) -> bool:
     """True when a cluster or factor with properties ``props`` has one of the excluded ``kinds``."""
     return bool(props & kinds)
+
+
+def filter_factors(network: Network, decomposition: tuple, chosen: list | None = None, exclude=None,
+                   min_cluster_size: int | None = None) -> list:
+    """The indices of ``chosen`` (default: every factor of ``decomposition``, the geometric factors) that a
+    filter keeps: none with a property in ``exclude`` (:func:`factor_properties`), none whose orbits all
+    have fewer than ``min_cluster_size`` nodes (every cluster of a factor's patterns lies in one of its
+    orbits). ``InvalidInput`` naming ``exclude``, ``min_cluster_size`` or ``factors[k]`` for a bad value."""
+    kinds, min_size = check_filter(exclude, min_cluster_size)
+    if chosen is None:
+        chosen = list(range(len(decomposition)))
+    else:
+        chosen = [check.index(f"factors[{k}]", f, len(decomposition), "factor") for k, f in enumerate(chosen)]
+    if kinds:
+        props = factor_properties(network, [decomposition[i] for i in chosen])
+        chosen = [i for i, p in zip(chosen, props) if not excluded(p, kinds)]
+    if min_size > 1:
+        chosen = [i for i in chosen if max(len(o) for o in decomposition[i].orbits) >= min_size]
+    return chosen

@@ -389,7 +389,7 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
     the symmetry-induced ones the catalogue lists.
 
     ``exclude`` (kinds: ``"twins"``, ``"leaves"``, ``"other"``, :mod:`engine.kinds`) and ``min_cluster_size``
-    split the factors the catalogue's filter leaves out (:func:`engine.catalogue.filter_factors`) into single
+    split the factors the catalogue's filter leaves out (:func:`engine.kinds.filter_factors`) into single
     nodes, unless chosen: ``{"kind": "factors", "choice": [], "exclude": ["twins", "leaves"]}`` is the orbit
     pattern without the twins and the leaves, whose controllers a grid then does without.
 
@@ -398,8 +398,8 @@ def factors_pattern(network: Network, choice: Any, *, rest: str = "orbits", symm
     factors' blocks; ``eta_induce`` is the largest of the parts' for a threshold MSF, the intersection of
     their stable eta ranges in general.
     """
-    from engine.catalogue import filter_factors
     from engine.factors import geometric_factors
+    from engine.kinds import filter_factors
 
     if rest not in ("orbits", "trivial"):
         raise InvalidInput(f"{field}.rest", f"must be 'orbits' or 'trivial', got {rest!r}")

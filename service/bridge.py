@@ -299,7 +299,8 @@ def analysis_json(result, as_bytes: bool = False, network=None):
 
 def patterns(body, settings=None) -> bytes:
     """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
-    from engine.catalogue import PATTERN_WORK, filter_factors, pattern_catalogue
+    from engine.catalogue import PATTERN_WORK, pattern_catalogue
+    from engine.kinds import filter_factors
     from engine.factors import geometric_factors
     from engine.symmetry import automorphisms
 
