@@ -727,13 +727,16 @@ paths:
       tags:
       - simulations
       summary: Get Simulation Points Csv
-      description: 'The sweep''s points as CSV: ``value, seed, cluster_error_0.., controller_error_0..,
+      description: 'The sweep''s points as CSV: ``value, seed, cluster_error_<k>.., controller_error_<k>..,
         network_error,
 
         diverged``, sorted by seed then value (the points streamed so far, while the job runs). The errors
         are
 
-        time averages over the measuring window, as in the ``point`` events.'
+        time averages over the measuring window, as in the ``point`` events. Columns for the non-trivial
+        clusters
+
+        ``k`` (their first nodes and labels beside, when the network has labels), unless ``all=true``.'
       operationId: getSimulationPointsCsv
       security:
       - {}
@@ -745,6 +748,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: one row per sweep point
@@ -779,9 +793,11 @@ paths:
       tags:
       - simulations
       summary: Get Simulation Samples Csv
-      description: 'A single run''s error time series as CSV: ``t, cluster_error_0.., controller_error_0..,
+      description: 'A single run''s error time series as CSV: ``t, cluster_error_<k>.., controller_error_<k>..,
 
-        network_error`` (the samples streamed so far, while the job runs).'
+        network_error`` (the samples streamed so far, while the job runs); the non-trivial clusters unless
+
+        ``all=true``.'
       operationId: getSimulationSamplesCsv
       security:
       - {}
@@ -793,6 +809,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: one row per sample
@@ -841,6 +868,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: the figure as SVG
@@ -883,6 +921,17 @@ paths:
         schema:
           type: string
           title: Job Id
+      - name: all
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+            counts the rest)'
+          default: false
+          title: All
+        description: 'every cluster, single-node ones included (default: the non-trivial clusters; X-Syncpin-Left-Out
+          counts the rest)'
       responses:
         '200':
           description: the figure as PNG
@@ -1590,6 +1639,28 @@ components:
           - trivial
           title: Rest
           default: orbits
+        exclude:
+          anyOf:
+          - items:
+              type: string
+              enum:
+              - twins
+              - leaves
+              - other
+            type: array
+            maxItems: 3
+          - type: 'null'
+          title: Exclude
+          description: 'factors of these kinds (symmetry.summary) that are not chosen are single nodes:
+            with choice [] the orbits without, e.g., the twins and the leaves'
+        min_cluster_size:
+          anyOf:
+          - type: integer
+            maximum: 1000000.0
+            minimum: 1.0
+          - type: 'null'
+          title: Min Cluster Size
+          description: factors not chosen whose orbits are all smaller are single nodes
       additionalProperties: false
       type: object
       required:
@@ -1820,6 +1891,38 @@ components:
       - message
       title: JobError
       description: Why a job failed. ``dead_letter`` is true when it was given up after ``attempts`` tries.
+    KindCounts:
+      properties:
+        twins:
+          type: integer
+          title: Twins
+          description: 'twins: members with identical weighted neighbour sets (a factor: the full symmetric
+            group on its support)'
+        leaves:
+          type: integer
+          title: Leaves
+          description: not twins, every node in a tree hanging from the 2-core (leaves included) or in
+            a tree component
+        other:
+          type: integer
+          title: Other
+          description: 'the rest: the symmetry a user is usually looking for'
+        hanging_twins:
+          type: integer
+          title: Hanging Twins
+          description: of the twins, those whose nodes also all hang in trees (the leaves of one hub)
+      additionalProperties: false
+      type: object
+      required:
+      - twins
+      - leaves
+      - other
+      - hanging_twins
+      title: KindCounts
+      description: 'Clusters or factors by kind, each counted once under its first kind in the order twins,
+        leaves, other
+
+        (engine.kinds): ``twins + leaves + other`` is the total.'
     Links:
       properties:
         self:
@@ -2314,6 +2417,17 @@ components:
             P): nodes of different values are told apart like node classes (exact comparison), and a model
             parameter of that name takes each node''s value in simulations and thresholds; controllers
             take their cluster''s value'
+        labels:
+          anyOf:
+          - items:
+              type: string
+              maxLength: 200
+            type: array
+            maxItems: 1000000
+          - type: 'null'
+          title: Labels
+          description: one name per node (a bus name, a GraphML id), shown beside the node ids in tables,
+            CSV headers and plots; ids stay the 0-based integers
       additionalProperties: false
       type: object
       title: Network
@@ -2616,6 +2730,31 @@ components:
           default: null
           description: only these factors (indices into symmetry.factors)
           title: Factors
+        exclude:
+          anyOf:
+          - items:
+              enum:
+              - twins
+              - leaves
+              - other
+              type: string
+            maxItems: 3
+            type: array
+          - type: 'null'
+          default: null
+          description: 'leave out the factors of these kinds (symmetry.summary): twins (the full symmetric
+            group on its support), leaves (support in hanging trees), other'
+          title: Exclude
+        min_cluster_size:
+          anyOf:
+          - maximum: 1000000
+            minimum: 1
+            type: integer
+          - type: 'null'
+          default: null
+          description: leave out the factors whose orbits all have fewer nodes (no pattern of theirs has
+            a cluster this large)
+          title: Min Cluster Size
       required:
       - network
       title: PatternsRequest
@@ -2636,6 +2775,11 @@ components:
             $ref: '#/components/schemas/PatternsFactor'
           type: array
           title: Factors
+        num_filtered:
+          type: integer
+          title: Num Filtered
+          description: factors left out by exclude / min_cluster_size
+          default: 0
         limit:
           type: integer
           title: Limit
@@ -3393,6 +3537,12 @@ components:
           title: Factors
           description: 'the geometric decomposition: Aut is the direct product of these factors; the product
             of their orders is group_order exactly'
+        summary:
+          anyOf:
+          - $ref: '#/components/schemas/SymmetrySummary'
+          - type: 'null'
+          description: 'the pattern''s clusters and the factors by kind: twins, leaves (hanging trees),
+            other'
       additionalProperties: false
       type: object
       required:
@@ -3402,6 +3552,48 @@ components:
       - orbits
       title: Symmetry
       description: Automorphism group of the weighted network.
+    SymmetrySummary:
+      properties:
+        num_clusters:
+          type: integer
+          title: Num Clusters
+        num_single_node_clusters:
+          type: integer
+          title: Num Single Node Clusters
+          description: 'clusters of one node: no transverse block, nothing to control'
+        num_nontrivial_clusters:
+          type: integer
+          title: Num Nontrivial Clusters
+        clusters:
+          $ref: '#/components/schemas/KindCounts'
+          description: the non-trivial clusters by kind
+        num_factors:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Num Factors
+        factors:
+          anyOf:
+          - $ref: '#/components/schemas/KindCounts'
+          - type: 'null'
+          description: the factors of symmetry.factors by kind
+        num_hanging_nodes:
+          type: integer
+          title: Num Hanging Nodes
+          description: nodes outside the 2-core (in hanging trees or tree components)
+      additionalProperties: false
+      type: object
+      required:
+      - num_clusters
+      - num_single_node_clusters
+      - num_nontrivial_clusters
+      - clusters
+      - num_hanging_nodes
+      title: SymmetrySummary
+      description: 'The analysed pattern''s clusters and Aut''s factors by kind (engine.kinds): real grids
+        are mostly twins
+
+        and leaves. Filters on ``POST /v1/patterns`` (``exclude``, ``min_cluster_size``) leave them out.'
     ThresholdsRequest:
       additionalProperties: false
       description: 'Body of ``POST /v1/thresholds``: trajectory-aware thresholds (Lyapunov exponents along

@@ -67,6 +67,7 @@ from engine.attributes import uniform_reason, without_msf_predictions
 from engine.blocks import finest_blocks
 from engine.errors import InvalidInput
 from engine.factors import Factor, factor_elements, geometric_factors
+from engine.kinds import filter_factors
 from engine.modes import mode_spectra, transverse_blocks
 from engine.network import Network
 from engine.patterns import _pattern, orbit_pattern
@@ -130,6 +131,7 @@ class Catalogue:
     offset: int
     limit: int
     next_offset: int | None  # where the next page starts; None after the last
+    num_filtered: int = 0  # requested factors left out by the filter (exclude, min_cluster_size)
 
 
 @lru_cache(maxsize=64)
@@ -424,7 +426,8 @@ def _rank_key(p: CataloguePattern, rgs: tuple):
 def pattern_catalogue(network: Network, stability: Stability | None = None, epsilon: float | None = None, *,
                       symmetry: Symmetry | None = None, limit: int = 10, offset: int = 0,
                       factors: list | None = None, budget: int = PATTERN_BUDGET, work: int = PATTERN_WORK,
-                      decomposition: tuple | None = None) -> Catalogue:
+                      decomposition: tuple | None = None, exclude=None,
+                      min_cluster_size: int | None = None) -> Catalogue:
     """The symmetry-induced patterns of every factor of Aut(network), ranked by cost (module docstring).
 
     Parameters
@@ -440,6 +443,14 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         by water-filling (module docstring); a factor cut by it is ``complete: false``.
     symmetry, decomposition : optional
         ``automorphisms(network)`` and ``geometric_factors(network, symmetry)``, when the caller has them.
+    exclude : list of str, optional
+        Leave out the factors of these kinds (:mod:`engine.kinds`): ``"twins"`` (symmetric groups: classes of
+        twins), ``"leaves"`` (supports in hanging trees), ``"other"``. A factor with any excluded property
+        is left out (a class of twin leaves by either).
+    min_cluster_size : int, optional
+        Leave out the factors whose orbits all have fewer nodes: every cluster of a factor's patterns lies
+        in one of its orbits, so none of their clusters would reach this size. Filtered factors keep their
+        indices (``FactorPatterns.index``); ``Catalogue.num_filtered`` counts them.
     """
     check.integer("limit", limit, lo=1)
     epsilon = None if epsilon is None else check.positive("epsilon", epsilon)
@@ -449,12 +460,8 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         stability = None
     symmetry = symmetry or automorphisms(network)
     all_factors = geometric_factors(network, symmetry) if decomposition is None else decomposition
-    if factors is None:
-        chosen = list(range(len(all_factors)))
-    else:
-        chosen = []
-        for k, f in enumerate(factors):
-            chosen.append(check.index(f"factors[{k}]", f, len(all_factors), "factor"))
+    listed = len(all_factors) if factors is None else len(factors)
+    chosen = filter_factors(network, all_factors, factors, exclude, min_cluster_size)
     # One BLAS thread: thousands of tiny eigenproblems gain nothing from threads, and on a loaded 2-core
     # machine D's dense spectrum (581 clusters) took 0.5-2.7 s with two threads, 0.12 s with one.
     if not _BLAS:
@@ -476,7 +483,8 @@ def pattern_catalogue(network: Network, stability: Stability | None = None, epsi
         pages = [dataclasses.replace(p, patterns=tuple(without_msf_predictions(q, nonidentical) for q in p.patterns))
                  for p in pages]
     more = any(p.has_more for p in pages)
-    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None)
+    return Catalogue(symmetry, len(all_factors), tuple(pages), offset, limit, offset + limit if more else None,
+                     listed - len(chosen))
 
 
 def _work(support_size: int) -> int:

@@ -44,7 +44,7 @@ from engine import _validate as check
 from engine.errors import InvalidInput
 
 __all__ = ["Network", "network_from_edges", "network_from_adjacency", "read_edge_list", "weight_classes_of",
-           "with_attributes", "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS", "DENSE_NETWORK_LIMIT",
+           "with_attributes", "with_labels", "WEIGHT_RANGE", "PARALLEL_EDGES", "SELF_LOOPS", "DENSE_NETWORK_LIMIT",
            "MAX_NODE_PARAMS", "MAX_CLASS_LABEL"]
 
 #: Weights and weighted degrees must lie in this range (see the module docstring: squares of the entries
@@ -101,6 +101,7 @@ class Network:
     node_classes: tuple | None = None
     node_params: dict | None = None
     attributes_field: str = "network"
+    labels: tuple | None = None  # one name per node, for outputs only (check_labels)
 
     @property
     def num_edges(self) -> int:
@@ -189,7 +190,7 @@ class Network:
         snapped = _build(self.num_nodes, self.sources, self.targets, smallest[wclass], self.field, False, 0.0,
                          presorted=True)
         return replace(snapped, node_classes=self.node_classes, node_params=self.node_params,
-                       attributes_field=self.attributes_field)
+                       attributes_field=self.attributes_field, labels=self.labels)
 
 
 def with_attributes(network: Network, node_classes: Any = None, node_params: Any = None, *,
@@ -266,6 +267,20 @@ def with_attributes(network: Network, node_classes: Any = None, node_params: Any
             params[name] = arr
         params = params or None
     return replace(network, node_classes=classes, node_params=params, attributes_field=field)
+
+
+def with_labels(network: Network, labels, field: str = "network.labels") -> Network:
+    """``network`` with node labels (one string per node, shown beside ids in outputs; no computation reads
+    them); ``InvalidInput`` naming ``field`` when their number is not the number of nodes."""
+    if labels is None:
+        return network
+    labels = tuple(labels)
+    if len(labels) != network.num_nodes:
+        raise InvalidInput(field, f"has {len(labels)} labels for {network.num_nodes} nodes: give one per node")
+    bad = next((k for k, v in enumerate(labels) if not isinstance(v, str)), None)
+    if bad is not None:
+        raise InvalidInput(f"{field}[{bad}]", f"must be a string, got {labels[bad]!r}")
+    return replace(network, labels=labels)
 
 
 def _min_labels(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:

@@ -53,14 +53,16 @@ def jsonable(obj: Any) -> Any:
 # ---------------------------------------------------------------------------------------- engine inputs
 
 def build_network(net: wire.Network, field: str = "network"):
-    from engine.network import network_from_adjacency, network_from_edges
+    from engine.network import network_from_adjacency, network_from_edges, with_labels
 
     options = {"field": field, "require_connected": net.require_connected, "self_loops": net.self_loops,
                "weight_tolerance": net.weight_tolerance, "node_classes": net.node_classes,
                "node_params": net.node_params}
     if net.adjacency is not None:
-        return network_from_adjacency(net.adjacency, **options)
-    return network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
+        network = network_from_adjacency(net.adjacency, **options)
+    else:
+        network = network_from_edges(net.num_nodes, net.edge_list(), parallel_edges=net.parallel_edges, **options)
+    return with_labels(network, net.labels, f"{field}.labels")
 
 
 def check_node_params(network, model) -> None:
@@ -353,7 +355,7 @@ def factors_json(factors) -> list[dict]:
 
 def analysis_json(result, as_bytes: bool = False, network=None):
     """Only the wire fields: the engine's Analysis also carries the bases (``modes``), which can be large.
-    With ``network``, ``symmetry.factors`` is filled in (its decomposition needs the links)."""
+    With ``network``, ``symmetry.factors`` and ``symmetry.summary`` are filled in (they need the links)."""
     data = {}
     for name in wire.Analysis.model_fields:
         if name in ("symmetry", "pattern_kind", "control_matrix", "control_links"):
@@ -366,7 +368,11 @@ def analysis_json(result, as_bytes: bool = False, network=None):
     if network is not None:
         from engine.factors import geometric_factors
 
-        data["symmetry"]["factors"] = factors_json(geometric_factors(network, sym))
+        from engine.kinds import symmetry_summary
+
+        factors = geometric_factors(network, sym)
+        data["symmetry"]["factors"] = factors_json(factors)
+        data["symmetry"]["summary"] = jsonable(symmetry_summary(network, result.clusters, factors))
     data["pattern_kind"] = getattr(getattr(result, "pattern", None), "kind", None)
     c = result.control_matrix.tocoo()  # sparse in the engine: M can be in the thousands
     link = (c.row != c.col) & (c.data != 0)
@@ -382,6 +388,7 @@ def analysis_json(result, as_bytes: bool = False, network=None):
 def patterns(body, settings=None) -> bytes:
     """``POST /v1/patterns``: the ranked symmetry-induced patterns of every factor (engine.catalogue)."""
     from engine.catalogue import PATTERN_WORK, pattern_catalogue
+    from engine.kinds import filter_factors
     from engine.factors import geometric_factors
     from engine.symmetry import automorphisms
 
@@ -393,11 +400,13 @@ def patterns(body, settings=None) -> bytes:
     stability = build_stability(req.stability)
     symmetry = automorphisms(network)
     decomposition = geometric_factors(network, symmetry)
-    if settings is not None:  # before any pattern is costed
-        limits.check_pattern_page(req, settings, len(decomposition))
+    if settings is not None:  # before any pattern is costed; filtered factors cost nothing
+        kept = filter_factors(network, decomposition, req.factors, req.exclude, req.min_cluster_size)
+        limits.check_pattern_page(req, settings, len(decomposition), listed=len(kept))
     cat = pattern_catalogue(network, stability, req.epsilon, limit=req.limit, offset=offset, factors=req.factors,
                             symmetry=symmetry, decomposition=decomposition,
-                            work=settings.pattern_work if settings is not None else PATTERN_WORK)
+                            work=settings.pattern_work if settings is not None else PATTERN_WORK,
+                            exclude=req.exclude, min_cluster_size=req.min_cluster_size)
     factors = []
     for page in cat.factors:
         f = page.factor
@@ -410,7 +419,7 @@ def patterns(body, settings=None) -> bytes:
         })
     out = strict(wire.PatternsResponse).model_validate({
         "num_nodes": network.num_nodes, "group_order": cat.symmetry.group_order_decimal,
-        "num_factors": cat.num_factors, "factors": factors, "limit": cat.limit,
+        "num_factors": cat.num_factors, "factors": factors, "num_filtered": cat.num_filtered, "limit": cat.limit,
         "next_cursor": paging.encode_cursor(cat.next_offset)})
     return out.model_dump_json().encode()
 
@@ -495,7 +504,26 @@ def plan(body, settings=None) -> dict:
         if settings is not None else None
     return {"num_nodes": int(network.num_nodes), "num_clusters": len(pattern.clusters),
             "request": req.model_dump_json(), "num_values": len(req.sweep.values) if req.sweep else 0,
-            "num_seeds": len(req.seed_list()), "cost": priced}
+            "num_seeds": len(req.seed_list()), "cost": priced, "clusters": cluster_digest(network, pattern)}
+
+
+#: Nodes of each non-trivial cluster kept in a job's cluster digest (what its outputs name: the first few).
+DIGEST_MEMBERS = 3
+
+
+def cluster_digest(network, pattern) -> str:
+    """What a job's exports need to know about its clusters, as JSON for the job hash: their number and,
+    for each non-trivial one, ``[index, size, first members, their labels or null]`` (bounded by the
+    non-trivial clusters, not the nodes: a grid's thousands of single-node clusters are one count)."""
+    import json
+
+    labels = network.labels
+    rows = []
+    for k in pattern.nontrivial.tolist():
+        members = pattern.clusters[k][:DIGEST_MEMBERS].tolist()
+        rows.append([k, int(len(pattern.clusters[k])), members,
+                     None if labels is None else [labels[i] for i in members]])
+    return json.dumps({"num_clusters": int(pattern.num_clusters), "nontrivial": rows})
 
 
 FUNCTIONS = {"plan": plan, "analysis": analysis, "patterns": patterns, "msf": msf, "thresholds": thresholds,
