@@ -36,7 +36,8 @@ from engine.errors import InvalidInput
 
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
-           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost"]
+           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost",
+           "TrajectoryCost", "trajectory_cost"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
@@ -200,3 +201,86 @@ def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
     node_steps = float(units) * (n_tr + n_me) * runs
     return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
                 node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
+
+
+@dataclass(frozen=True)
+class TrajectoryCost:
+    """The price of ``engine.trajectory.trajectory_thresholds``, run by run: ``parts`` maps each run's name
+    (``grid``, ``refinement``, ``locks``, ``uncontrolled``, ``simulation``) to its :class:`Cost` (rows as
+    ``units``, eta lanes x seeds as ``runs``); ``total`` adds them up (its ``steps``: the longest run's)."""
+
+    parts: tuple  # ((name, Cost), ...) in the order the engine runs them
+    total: Cost
+
+    def part(self, name: str) -> Cost | None:
+        return dict(self.parts).get(name)
+
+
+def _uncontrolled_rows(network, pattern) -> int:
+    """Rows of engine.trajectory's uncontrolled system: the network, and per non-trivial cluster a copy of
+    the nodes of the clusters of every transverse block touching it (single-node clusters have no block)."""
+    from engine.modes import transverse_blocks
+
+    blocks = [tuple(b.clusters) for b in transverse_blocks(network, pattern)]
+    rows = network.num_nodes
+    for l in pattern.nontrivial.tolist():
+        involved = {c for cl in blocks if l in cl for c in cl} | {l}
+        rows += sum(len(pattern.clusters[c]) for c in involved)
+    return int(rows)
+
+
+def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
+                    t_measure: float, seeds: int, lock_transient: float | None = None, grid: int | None = None,
+                    refine_lanes: int | None = None, rounds: int = 2, dt: float | None = None,
+                    max_steps: int = MAX_STEPS) -> TrajectoryCost:
+    """The price of ``engine.trajectory.trajectory_thresholds`` with these arguments (its defaults where
+    None), never below its work: every run it makes, at the step ``thresholds_step`` (never above its own),
+
+    - ``grid``: the first pass, 3N rows (the controllers and the quotient, M each, a perturbed copy of every
+      transverse block along each of them, N - M rows each, of the quotient along the controllers, M, and the
+      bursts' finite copies of the blocks, N - M) x ``grid`` eta lanes;
+    - ``refinement``: the same rows x ``rounds`` x ``refine_lanes`` lanes, the most a refinement round adds
+      (engine.trajectory.REFINE_LANES);
+    - ``locks``: when ``lock_transient`` > ``t_transient``, the controllers, the quotient and the bursts
+      (N + M rows) x every lane above, over ``lock_transient + t_measure``;
+    - ``uncontrolled``: the uncontrolled network with its per-cluster copies (:func:`_uncontrolled_rows`), one
+      lane;
+    - ``simulation``: the uncontrolled network (engine.simulate, N rows), one lane;
+
+    each once per seed. InvalidInput("t_measure") beyond ``max_steps`` steps of one run (``lock_transient``
+    for the long run), as ``run_steps``. ``t_measure`` is raised to what the engine measures at least
+    (BATCHES renormalisation intervals)."""
+    from engine.trajectory import BATCHES, GRID, LOCK_TRANSIENT, REFINE_LANES, RENORM_TIME  # lazy: it imports us
+
+    grid = GRID if grid is None else int(grid)
+    refine_lanes = REFINE_LANES if refine_lanes is None else int(refine_lanes)
+    lock_transient = LOCK_TRANSIENT * float(t_transient) if lock_transient is None else float(lock_transient)
+    if dt is None:
+        dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
+    renorm = 5 if model.discrete else max(1, int(round(RENORM_TIME / dt)))
+    t_measure = max(float(t_measure), renorm * BATCHES * dt)
+    n, m, seeds = network.num_nodes, pattern.num_clusters, max(1, int(seeds))
+    n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
+    lanes = grid + max(0, int(rounds)) * refine_lanes
+
+    def part(rows, lane_count, steps):
+        node_steps = float(rows) * steps * lane_count * seeds
+        return Cost(dt=float(dt), steps=int(steps), units=int(rows), dim=model.dim, runs=int(lane_count * seeds),
+                    node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
+
+    parts = [("grid", part(3 * n, grid, n_tr + n_me))]
+    if rounds > 0 and refine_lanes > 0:
+        parts.append(("refinement", part(3 * n, lanes - grid, n_tr + n_me)))
+    if lock_transient > t_transient:
+        try:
+            l_tr, l_me = run_steps(lock_transient, t_measure, dt, max_steps)
+        except InvalidInput as exc:
+            raise InvalidInput("lock_transient", exc.reason.replace("(t_transient", "(lock_transient")) from None
+        parts.append(("locks", part(n + m, lanes, l_tr + l_me)))
+    parts.append(("uncontrolled", part(_uncontrolled_rows(network, pattern), 1, n_tr + n_me)))
+    parts.append(("simulation", part(n, 1, n_tr + n_me)))
+    node_steps = sum(c.node_steps for _, c in parts)
+    total = Cost(dt=float(dt), steps=max(c.steps for _, c in parts), units=3 * n, dim=model.dim,
+                 runs=lanes * seeds, node_steps=node_steps,
+                 seconds=sum(c.seconds for _, c in parts))
+    return TrajectoryCost(parts=tuple(parts), total=total)

@@ -107,7 +107,7 @@ from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, simu
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
            "finite_time_rate", "window_factor", "LOCK_TRANSIENT", "DELTA", "RENORM_TIME", "GRID", "REFINE",
-           "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime", "seed_tuple"]
+           "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime", "seed_tuple", "REFINE_LANES", "BATCHES"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
@@ -116,6 +116,10 @@ RENORM_TIME = 0.25
 #: Etas of the first pass (evenly spaced on [0, eta_max]); each refinement adds REFINE per bracket.
 GRID = 17
 REFINE = 8
+#: The most etas one refinement round adds (engine.cost prices a round at this many lanes): REFINE in each of
+#: up to 12 brackets; with more brackets (a grid's hundreds of clusters each crossing somewhere) each gets
+#: fewer, at least its midpoint, the brackets most curves cross in first (:func:`_refinement`).
+REFINE_LANES = 12 * REFINE
 #: Number of batches for the exponents' standard error (batch means).
 BATCHES = 10
 #: Seeds (random initial conditions and perturbation directions) of a call that names none: the exponents
@@ -636,13 +640,102 @@ def _combine(means, ses) -> tuple:
     return mean, se
 
 
+def _refinement(brackets: dict, refine: int, budget: int) -> np.ndarray:
+    """The etas one refinement round adds: ``refine`` evenly inside every bracket ``(lo, hi)`` of ``brackets``
+    (bracket -> how many curves cross in it), as long as that is at most ``budget`` etas; else
+    ``budget // len(brackets)`` in each, or, with more brackets than ``budget``, the midpoints of the
+    ``budget`` brackets most curves cross in (lowest first among equals). A bracket refined less keeps its
+    honest error bar (half the bracket, :func:`_crossing`)."""
+    order = sorted(brackets, key=lambda b: (-brackets[b], b))
+    per = refine if len(order) * refine <= budget else max(1, budget // max(1, len(order)))
+    keep = sorted(order[:budget]) if per * len(order) > budget else sorted(order)
+    if not keep or per < 1:
+        return np.zeros(0)
+    return np.unique(np.concatenate([np.linspace(lo, hi, per + 2)[1:-1] for lo, hi in keep]))
+
+
+class _Progress:
+    """The share of the priced work done (engine.cost.trajectory_cost's parts, by node-steps), handed to
+    ``on_progress`` through the runs' own polls of ``should_stop`` (every 64 renormalisation intervals of
+    :func:`_exponents`) and engine.simulate's ``on_progress``; at most every 0.05 s, and 1.0 at the end. A
+    run smaller than its price (a refinement round with fewer lanes, no long run) skips the rest of its share."""
+
+    def __init__(self, on_progress, should_stop, price=None, rounds: int = 0, discrete: bool = False):
+        import time
+
+        self._clock, self.discrete = time.monotonic, discrete
+        self.on_progress, self.should_stop = on_progress, should_stop
+        shares = {} if price is None else {name: c.node_steps for name, c in price.parts}
+        refinement = shares.pop("refinement", 0.0)
+        shares.update({("refinement", r): refinement / max(1, rounds) for r in range(rounds)})
+        self.price = {} if price is None else {name: c for name, c in price.parts}
+        self.total = sum(shares.values()) or 1.0
+        self.start, at = {}, 0.0
+        for name in ("grid", *[("refinement", r) for r in range(rounds)], "locks", "uncontrolled", "simulation"):
+            self.start[name] = at
+            at += shares.get(name, 0.0)
+        self.share = shares
+        self.reported, self.last = -1.0, -math.inf
+
+    @classmethod
+    def of(cls, on_progress, should_stop, network, pattern, model, gamma, *, rounds, **kw) -> "_Progress":
+        if on_progress is None:
+            return cls(None, should_stop)
+        from engine import cost
+
+        return cls(on_progress, should_stop, cost.trajectory_cost(network, pattern, model, gamma, rounds=rounds,
+                                                                  max_steps=2 ** 62, **kw), int(rounds),
+                   model.discrete)
+
+    def _report(self, at: float, force: bool = False) -> None:
+        frac = min(1.0, max(self.reported, at / self.total))
+        now = self._clock()
+        if frac > self.reported and (force or now - self.last >= 0.05):
+            self.reported, self.last = frac, now
+            self.on_progress(frac)
+
+    def poll(self, part, lanes: int, k: int, seeds: int, rows: int, t_transient: float, t_measure: float):
+        """The ``should_stop`` of seed ``k``'s :func:`_exponents` run in ``part`` (``rows`` x ``lanes``)."""
+        if self.on_progress is None or part not in self.start or part not in self.share:
+            return self.should_stop
+        c = self.price[part if isinstance(part, str) else "refinement"]
+        # this run's share: its node-steps (rows x lanes x steps as priced), at most its seed's of the part
+        width = min(self.share[part] / seeds, float(rows) * lanes * c.steps)
+        start = self.start[part] + k * width
+        renorm = 5 if self.discrete else max(1, int(round(RENORM_TIME / c.dt)))
+        calls = [0]
+
+        def should_stop():
+            self._report(start + width * min(1.0, calls[0] * 64 * renorm / max(1, c.steps)))
+            calls[0] += 1
+            return self.should_stop is not None and self.should_stop()
+
+        return should_stop
+
+    def follow(self, part: str, k: int, seeds: int):
+        """engine.simulate's ``on_progress`` of seed ``k``'s run in ``part``."""
+        if self.on_progress is None or part not in self.share:
+            return None
+        width = self.share[part] / seeds
+        start = self.start[part] + k * width
+        return lambda f: self._report(start + width * float(f))
+
+    def done(self, part) -> None:
+        """``part`` has ended (or did not run): its whole share is done."""
+        if self.on_progress is None or part not in self.start:
+            return
+        self._report(self.start[part] + self.share.get(part, 0.0),
+                     force=part == "simulation")
+
+
 def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, coupling, epsilon: float, *,
                           eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0,
                           seeds=DEFAULT_SEEDS, grid: int = GRID, refine: int = REFINE, rounds: int = 2,
                           dt: float | None = None, decay_rate: float = 0.0, tolerance: float = RELATIVE_TOLERANCE,
                           run_transient: float | None = 100.0, run_measure: float = 500.0,
                           lock_transient: float | None = None, should_stop=None,
-                          clusters=None) -> TrajectoryThresholds:
+                          clusters=None, refine_lanes: int = REFINE_LANES,
+                          on_progress=None) -> TrajectoryThresholds:
     """eta_induce, eta_control and per-cluster thresholds from Lyapunov exponents along the pinned quotient
     trajectory (module docstring).
 
@@ -677,6 +770,12 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     clusters : list of int, optional
         Partial control (:func:`engine.partial_control.pinning`): only these clusters are pinned, at the eta of the
         grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
+    refine_lanes : int
+        The most etas one refinement round adds (default :data:`REFINE_LANES`; :func:`_refinement`), so that
+        ``engine.cost.trajectory_cost`` bounds the work.
+    on_progress : callable, optional
+        ``on_progress(fraction)``: the share of the priced work (``engine.cost.trajectory_cost``, by
+        node-steps) done, at most every 0.05 s of wall time and at the end (1.0), from the calling thread.
     """
     check.positive("epsilon", epsilon)
     check.positive("eta_max", eta_max)
@@ -697,10 +796,15 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     mod = kernels.load(model, gamma)
     if dt is None:
         dt = step_size(model, su.d_max, float(np.linalg.norm(gamma, 2)), float(epsilon), float(eta_max))
+    progress = _Progress.of(on_progress, should_stop, network, pattern, model, gamma, epsilon=epsilon,
+                            eta_max=eta_max, t_transient=t_transient, t_measure=t_measure, seeds=len(seeds),
+                            lock_transient=lock_transient, grid=grid, refine_lanes=refine_lanes, rounds=rounds,
+                            dt=dt)
 
-    def run(etas):  # every seed over the lanes ``etas``: exponents averaged, the finite errors per seed (S, ..., L)
-        got = [_exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, int(sd), should_stop)
-               for sd in seeds]
+    def run(etas, part="grid"):  # every seed over the lanes ``etas``: exponents averaged, the finite errors per seed (S, ..., L)
+        got = [_exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, int(sd),
+                          progress.poll(part, etas.size, k, len(seeds), su.num_nodes, t_transient, t_measure))
+               for k, sd in enumerate(seeds)]
         mean, se = _combine([g[0] for g in got], [g[1] for g in got])
         return mean, se, {k: np.array([getattr(g[2], k) for g in got]) for k in _Distances.__dataclass_fields__}
 
@@ -714,6 +818,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     etas = np.linspace(0.0, float(eta_max), int(grid))
     window = float(etas[1] - etas[0]) if etas.size > 1 else float(eta_max)
     mean, se, dist = run(etas)
+    progress.done("grid")
 
     def curves(mean, se, rate):
         mean = mean + rate
@@ -735,14 +840,14 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         per_seed = np.array([_locked_from(etas, row) for row in locked])
         return per_seed, float(np.median(per_seed))
 
-    for _ in range(int(rounds)):
-        brackets = set()
+    for round_ in range(int(rounds)):
+        brackets: dict = {}  # (lo, hi) -> how many curves cross (or locks start) in it
         for rate in rates:
             (ind, ind_se), (ctl, ctl_se), cl = curves(mean, se, rate)
             for lam, sd in [(ind, ind_se), (ctl, ctl_se)] + list(cl.values()):
                 _, _, br, _ = _crossing(etas, lam, sd, window)
                 if br is not None and br[1] - br[0] > 1e-9 * eta_max:
-                    brackets.add(br)
+                    brackets[br] = brackets.get(br, 0) + 1
         for what in ("quotient", "burst"):  # around the locks after t_transient (the long run comes after)
             per_seed, _ = locks(etas, dist, what)
             if np.isfinite(per_seed).any():  # the grid steps below the seeds' middle locks (the median's neighbourhood)
@@ -750,14 +855,16 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
                 for v in {float(ordered[(k - 1) // 2]), float(ordered[k // 2])}:
                     i = int(np.searchsorted(etas, v))
                     if math.isfinite(v) and 0 < i < etas.size and etas[i] - etas[i - 1] > 1e-9 * eta_max:
-                        brackets.add((float(etas[i - 1]), float(etas[i])))
+                        br = (float(etas[i - 1]), float(etas[i]))
+                        brackets[br] = brackets.get(br, 0) + 1
         if not brackets:
             break
-        new = np.unique(np.concatenate([np.linspace(lo, hi, int(refine) + 2)[1:-1] for lo, hi in sorted(brackets)]))
+        new = _refinement(brackets, int(refine), int(refine_lanes))
         new = new[~np.isin(new, etas)]
         if new.size == 0:
             break
-        m2, s2, d2 = run(new)
+        m2, s2, d2 = run(new, ("refinement", round_))
+        progress.done(("refinement", round_))
         order = np.argsort(np.concatenate([etas, new]), kind="stable")
         etas = np.concatenate([etas, new])[order]
         mean = np.concatenate([mean, m2], axis=1)[:, order]
@@ -774,19 +881,24 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     if lanes.size and lock_transient > t_transient:
         lsu = _lock_system(su)
         got = [_exponents(lsu, mod, model, gamma, epsilon, etas[lanes], dt, lock_transient, t_measure, int(sd),
-                          should_stop)[2] for sd in seeds]
+                          progress.poll("locks", lanes.size, k, len(seeds), lsu.num_nodes, lock_transient,
+                                        t_measure))[2] for k, sd in enumerate(seeds)]
         for k in long:
             long[k][:, lanes] = np.array([getattr(g, k) for g in got])
     # each cluster's blocks along the uncontrolled network's own trajectory (eta = 0, one lane)
     usu, owners = _uncontrolled_system(network, pattern, su.block_clusters)
-    got = [_exponents(usu, mod, model, gamma, epsilon, np.zeros(1), dt, t_transient, t_measure, int(sd), should_stop)
-           for sd in seeds]
+    progress.done("locks")
+    got = [_exponents(usu, mod, model, gamma, epsilon, np.zeros(1), dt, t_transient, t_measure, int(sd),
+                      progress.poll("uncontrolled", 1, k, len(seeds), usu.num_nodes, t_transient, t_measure))
+           for k, sd in enumerate(seeds)]
     free_mean, _ = _combine([g[0] for g in got], [g[1] for g in got])
     uncontrolled = {l: float(free_mean[g, 0]) for g, l in enumerate(owners)}
     # ... guarded, as the other thresholds are, by the cluster's own error in the uncontrolled network from
     # random starts (engine.simulate, eq. 1): a negative average exponent with bursts is not synchronised
     runs = [simulate(network, pattern, model, coupling, epsilon, None, t_transient=t_transient, t_measure=t_measure,
-                     dt=dt, seed=int(sd), should_stop=should_stop) for sd in seeds]
+                     dt=dt, seed=int(sd), should_stop=should_stop, on_progress=progress.follow("simulation", k, len(seeds)))
+            for k, sd in enumerate(seeds)]
+    progress.done("simulation")
     with np.errstate(invalid="ignore", divide="ignore"):
         free_error = np.median([run.cluster_errors / run.scale for run in runs], axis=0)  # NaN: diverged
     reasons = {}
