@@ -39,7 +39,7 @@ from engine.thresholds import Stability
 
 __all__ = ["Experiment", "LinearPrediction", "linear_prediction", "Thresholds", "TrajectoryPrediction", "Prediction",
            "predict", "SeedThresholds", "Spread", "Measured", "VerificationReport", "verify_sweep",
-           "TRAJECTORY_MEASURE"]
+           "TRAJECTORY_MEASURE", "trajectory_cost"]
 
 #: The trajectory prediction of a sweep averages its exponents over at most this many time units (its
 #: error bars say how well that suffices; the simulation's own t_measure is usually longer than needed).
@@ -231,7 +231,7 @@ class Prediction(Thresholds):
 
 
 def predict(experiment: Experiment, *, relative_tolerance: float | None = None,
-            should_stop=None) -> Prediction | None:
+            should_stop=None, on_progress=None) -> Prediction | None:
     """The prediction for ``experiment`` (:class:`Prediction`), or None when there is nothing to predict
     (no stability and no eta sweep).
 
@@ -241,7 +241,8 @@ def predict(experiment: Experiment, *, relative_tolerance: float | None = None,
     With ``relative_tolerance`` (the sweep's relative lock tolerance) it asks for the decay the sweep's
     transient and tolerance need, so it predicts what the sweep measures; without, the stability boundary
     (decay rate 0), its quotient lock judged at the default relative tolerance, since an absolute one has
-    no scale in the quotient. ``should_stop`` is polled by that integration."""
+    no scale in the quotient. ``should_stop`` is polled by that integration, ``on_progress(fraction)``
+    follows it (``engine.trajectory.trajectory_thresholds``)."""
     e = experiment
     kind = e.parameter or ("eta" if e.eta is not None else "epsilon")
     sweeping_eta = e.parameter == "eta" and max(e.values) > 0
@@ -267,14 +268,11 @@ def predict(experiment: Experiment, *, relative_tolerance: float | None = None,
         out["reasons"]["eta_induce"] = out["reasons"]["eta_control"] = "eqs. (12)-(13) need the request's stability"
         out["reasons"]["epsilon_window"] = "the window of Sec. III needs the request's stability"
     if sweeping_eta:
-        if not e.predict_trajectory:
-            out["reasons"]["trajectory"] = "not asked for (predict_trajectory: false)"
-        elif not len(e.pattern.nontrivial):
-            out["reasons"]["trajectory"] = "every cluster has a single node: nothing to synchronize"
-        elif not e.epsilon > 0:
-            out["reasons"]["trajectory"] = "needs a coupling strength epsilon > 0"
+        why = _no_trajectory(e)
+        if why is not None:
+            out["reasons"]["trajectory"] = why
         else:
-            out["trajectory"] = _trajectory(e, relative_tolerance, should_stop)
+            out["trajectory"] = _trajectory(e, relative_tolerance, should_stop, on_progress)
     return Prediction(**_explain_nulls(out, kind))
 
 
@@ -295,23 +293,57 @@ def _per_cluster(pattern: Pattern, linear: LinearPrediction, reasons: dict) -> t
     return tuple(per_cluster)
 
 
-def _trajectory(e: Experiment, relative_tolerance: float | None, should_stop) -> TrajectoryPrediction:
+def _no_trajectory(e: Experiment) -> str | None:
+    """Why an eta sweep's report carries no trajectory prediction (None: it does)."""
+    if not e.predict_trajectory:
+        return "not asked for (predict_trajectory: false)"
+    if not len(e.pattern.nontrivial):
+        return "every cluster has a single node: nothing to synchronize"
+    if not e.epsilon > 0:
+        return "needs a coupling strength epsilon > 0"
+    return None
+
+
+def _trajectory_run(e: Experiment) -> dict:
+    """The arguments of ``engine.trajectory.trajectory_thresholds`` that :func:`_trajectory` and
+    :func:`trajectory_cost` share (the times, seeds and eta range of the sweep's prediction)."""
+    return dict(eta_max=max(e.values), t_transient=e.t_transient, t_measure=min(e.t_measure, TRAJECTORY_MEASURE),
+                seeds=tuple(e.seeds),
+                # the sweep reads its locks after its transient: no longer run for them
+                lock_transient=e.t_transient)
+
+
+def trajectory_cost(e: Experiment, *, max_steps: int | None = None):
+    """The price (``engine.cost.TrajectoryCost``) of the trajectory prediction in the report of the sweep
+    ``e``, or None when the report carries none (not an eta sweep over some eta > 0, not asked for, no
+    non-trivial cluster, epsilon 0). The service refuses a sweep at submission with it; InvalidInput as
+    ``engine.cost.trajectory_cost``."""
+    from engine import cost
+    from engine.models import coupling_matrix
+
+    if e.parameter != "eta" or not max(e.values, default=0) > 0 or _no_trajectory(e) is not None:
+        return None
+    run = _trajectory_run(e)
+    run["seeds"] = len(run["seeds"])
+    return cost.trajectory_cost(e.network, e.pattern, e.model, coupling_matrix(e.coupling, e.model.dim),
+                                epsilon=e.epsilon, max_steps=cost.MAX_STEPS if max_steps is None else max_steps,
+                                **run)
+
+
+def _trajectory(e: Experiment, relative_tolerance: float | None, should_stop,
+                on_progress=None) -> TrajectoryPrediction:
     """engine.trajectory's thresholds on the sweep's range: with a relative tolerance the ``finite_time``
     reading for this sweep's own transient, measuring window and tolerance (what it measures), else the
     stability boundary (decay rate 0)."""
     from engine.trajectory import trajectory_thresholds
 
     relative = relative_tolerance is not None and e.t_transient + e.t_measure > 0
-    t = trajectory_thresholds(e.network, e.pattern, e.model, e.coupling, e.epsilon, eta_max=max(e.values),
-                              t_transient=e.t_transient, t_measure=min(e.t_measure, TRAJECTORY_MEASURE),
-                              seeds=tuple(e.seeds), run_transient=e.t_transient if relative else None,
-                              run_measure=e.t_measure,
-                              # the sweep reads its locks after its transient: no longer run for them
-                              lock_transient=e.t_transient,
+    t = trajectory_thresholds(e.network, e.pattern, e.model, e.coupling, e.epsilon, **_trajectory_run(e),
+                              run_transient=e.t_transient if relative else None, run_measure=e.t_measure,
                               # an absolute tolerance has no scale to be read against in the quotient: its
                               # lock is then judged at the default relative one
                               tolerance=relative_tolerance or RELATIVE_TOLERANCE, should_stop=should_stop,
-                              clusters=None if e.clusters is None else list(e.clusters))
+                              clusters=None if e.clusters is None else list(e.clusters), on_progress=on_progress)
     read = t.finite_time if relative else t
     reasons = {k.removeprefix("finite_time."): v for k, v in t.reasons.items()
                if k.startswith("finite_time.") == relative}
@@ -400,16 +432,18 @@ class VerificationReport:
 
 
 def verify_sweep(experiment: Experiment, points: Mapping[int, Sequence[SweepPoint]], *,
-                 should_stop=None) -> VerificationReport:
+                 should_stop=None, on_progress=None) -> VerificationReport:
     """The report of a finished sweep (module docstring): ``points[seed]`` holds that seed's
     ``SweepPoint``s, one per swept value in any order (their ``index`` is the value's position), for every
-    seed of ``experiment.seeds``. ``should_stop`` is polled by the trajectory prediction."""
+    seed of ``experiment.seeds``. ``should_stop`` is polled by the trajectory prediction, and
+    ``on_progress(fraction)`` follows it (the share of its priced work done, :func:`trajectory_cost`)."""
     e = experiment
     if e.parameter not in _MEASURES:
         raise InvalidInput("parameter", f"must be 'eta' or 'epsilon' for a sweep, got {e.parameter!r}")
     per_seed = [measured_thresholds(_sweep_result(e, seed, points.get(seed, ())), e.tolerance) for seed in e.seeds]
     return VerificationReport(e.parameter, _measured(e, per_seed),
-                              predict(e, relative_tolerance=per_seed[0].relative, should_stop=should_stop),
+                              predict(e, relative_tolerance=per_seed[0].relative, should_stop=should_stop,
+                                      on_progress=on_progress),
                               sum(len(points.get(seed, ())) for seed in e.seeds))
 
 

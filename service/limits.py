@@ -150,15 +150,38 @@ def check_thresholds(req: wire.ThresholdsRequest, s: Settings) -> None:
         _msf_cost(req.model, 81, 100.0, 1000.0, s, loc + ["model"])
 
 
+def _trajectory_priced(price_of, s: Settings, loc: list, why: str, lock_loc: list, tail: str = ""):
+    """``price_of(max_steps)`` (an ``engine.cost.trajectory_cost``) at the settings' MAX_STEPS, its refusal
+    as a LimitExceeded on ``loc`` (``lock_loc`` for the long run of the locks) naming the setting."""
+    from engine.errors import InvalidInput
+
+    try:
+        return price_of(s.max_steps)
+    except InvalidInput as exc:
+        where = lock_loc if exc.field == "lock_transient" else loc
+        raise LimitExceeded(where, f"{exc.reason.split('; the limit')[0]}{why} exceeds the limit of "
+                                   f"{s.max_steps} steps per run {_setting('max_steps')}{tail}") from None
+
+
+def _trajectory_size(price, why: str, seeds: int) -> str:
+    """The priced runs of a trajectory prediction, in words."""
+    words = {"grid": "eta grid", "refinement": "refinement (at most)", "locks": "locks' long run",
+             "uncontrolled": "uncontrolled exponents", "simulation": "uncontrolled simulation"}
+    runs = ", ".join(f"{words[name]} {c.units} rows x {c.runs // seeds} eta lanes x {c.steps} steps"
+                     for name, c in price.parts)
+    return f"{runs}, of dt = {price.total.dt:.3g}{why}, x {seeds} seeds"
+
+
 def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pattern, model, gamma,
                           eta_max: float, default: str = "") -> None:
-    """Price ``engine.trajectory.trajectory_thresholds`` with ``engine.cost.thresholds_cost`` at this eta_max
-    (the request's, or ``default`` says how it was derived) and refuse it beyond MAX_STEPS,
-    MAX_SIM_NODE_STEPS or THRESHOLDS_TIMEOUT, naming the field that set the price: eta_max or epsilon when
-    they shrank the step, else t_measure. The first pass (GRID etas) and one refined bracket per round
-    (REFINE etas) are priced, once per seed; further brackets are bounded by THRESHOLDS_TIMEOUT."""
+    """Price ``engine.trajectory.trajectory_thresholds`` with ``engine.cost.trajectory_cost`` (every run it
+    makes: the eta grid, its refinement rounds at their most lanes, the locks' long run after
+    lock_transient, the uncontrolled runs; per seed) at this eta_max (the request's, or ``default`` says
+    how it was derived) and refuse it beyond MAX_STEPS, MAX_SIM_NODE_STEPS or THRESHOLDS_TIMEOUT, naming the
+    field that set the price: eta_max or epsilon when they shrank the step, else t_measure (lock_transient
+    for the long run's steps)."""
     from engine import cost
-    from engine.trajectory import GRID, LOCK_TRANSIENT, REFINE, seed_tuple  # runs in the engine pool (bridge.thresholds)
+    from engine.trajectory import seed_tuple  # runs in the engine pool (bridge.thresholds)
 
     nseeds = len(seed_tuple(req.seed_list()))  # the seeds that run: the request's, else the engine's default
     _seeds(nseeds, s, ["body", "seeds"])
@@ -170,32 +193,13 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pat
         loc = ["body", "eta_max" if eta_max >= d else "epsilon"]
         why = (f" (the step rule dt = min(model.dt, 2/(eps (2 d_max + eta_max) ||Gamma||)) at epsilon = "
                f"{req.epsilon:g}, eta_max = {eta_max:g}{default})")
-    steps = (req.t_transient + req.t_measure) / dt
-    if not steps <= s.max_steps:
-        shown = f"{steps:.3g}" if math.isfinite(steps) else "too many"
-        raise LimitExceeded(loc, f"(t_transient + t_measure) / dt = {shown} steps of dt = {dt:.3g}{why} exceeds "
-                                 f"the limit of {s.max_steps} {_setting('max_steps')}")
-    lanes = GRID + 2 * REFINE  # trajectory_thresholds' default two rounds
-    c = cost.thresholds_cost(network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max,
-                             t_transient=req.t_transient, t_measure=req.t_measure, seeds=nseeds, lanes=lanes,
-                             max_steps=s.max_steps)
-    size = (f"3 x {network.num_nodes} nodes x {c.steps} steps of dt = "
-            f"{c.dt:.3g}{why} x {lanes} eta lanes x {nseeds} seeds")
-    # The stability boundary's locks are read in a second run of the controllers, the quotient and the
-    # bursts after lock_transient (engine.trajectory), over the first pass' lanes: priced at the same rows.
-    lock_transient = LOCK_TRANSIENT * req.t_transient if req.lock_transient is None else req.lock_transient
-    if lock_transient > req.t_transient:
-        lock_steps = (lock_transient + req.t_measure) / c.dt
-        if not lock_steps <= s.max_steps:
-            shown = f"{lock_steps:.3g}" if math.isfinite(lock_steps) else "too many"
-            raise LimitExceeded(["body", "lock_transient"], f"(lock_transient + t_measure) / dt = {shown} steps of "
-                                f"dt = {c.dt:.3g}{why} exceeds the limit of {s.max_steps} {_setting('max_steps')}")
-        lock = cost.thresholds_cost(network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max,
-                                    t_transient=lock_transient, t_measure=req.t_measure, seeds=nseeds,
-                                    lanes=GRID, max_steps=s.max_steps)
-        c = dataclasses.replace(c, node_steps=c.node_steps + lock.node_steps, seconds=c.seconds + lock.seconds)
-        size += f", then {lock.steps} steps x {GRID} lanes x {nseeds} seeds to lock_transient {lock_transient:g}"
-    _within(c, size, loc, s, s.thresholds_timeout, "thresholds_timeout")
+    price = _trajectory_priced(
+        lambda max_steps: cost.trajectory_cost(
+            network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max, t_transient=req.t_transient,
+            t_measure=req.t_measure, seeds=nseeds, lock_transient=req.lock_transient, dt=dt, max_steps=max_steps),
+        s, loc, why, ["body", "lock_transient"])
+    _within(price.total, _trajectory_size(price, why, nseeds), loc, s, s.thresholds_timeout,
+            "thresholds_timeout")
 
 
 def _within(c, size: str, loc: list, s: Settings, max_seconds: float, setting: str) -> float:
@@ -268,7 +272,42 @@ def check_simulation_cost(req: wire.SimulationRequest, s: Settings, network, pat
     size = (f"{c.units} nodes and controllers x {c.steps} steps of dt = {c.dt:.3g}{why} x {c.runs} runs "
             "(sweep values x seeds)")
     seconds = _within(c, size, loc, s, s.max_job_seconds, "max_job_seconds")
-    return {"dt": c.dt, "node_steps": c.node_steps, "seconds": seconds}
+    out = {"dt": c.dt, "node_steps": c.node_steps, "seconds": seconds}
+    predicted = _prediction_cost(req, s, network, pattern, model, coupling, seconds)
+    if predicted is not None:
+        out.update(prediction_node_steps=predicted.total.node_steps,
+                   prediction_seconds=predicted.total.seconds * s.cost_factor)
+    return out
+
+
+def _prediction_cost(req: wire.SimulationRequest, s: Settings, network, pattern, model, coupling, points: float):
+    """Price an eta sweep's trajectory prediction (``engine.verification.trajectory_cost``: what
+    ``predicted.trajectory`` runs after the points) and refuse the job when the points (``points`` estimated
+    seconds) and the prediction together exceed MAX_JOB_SECONDS, or the prediction alone MAX_STEPS or
+    MAX_SIM_NODE_STEPS: a 422 on ``predict_trajectory``, which can be set false to run the points alone."""
+    from engine.verification import Experiment, trajectory_cost
+
+    if req.sweep is None or req.sweep.parameter != "eta" or not req.predict_trajectory:
+        return None
+    e = Experiment(network=network, pattern=pattern, model=model, coupling=coupling, epsilon=req.epsilon,
+                   clusters=req.control.clusters if req.control is not None else None, parameter="eta",
+                   values=tuple(req.sweep.values), seeds=tuple(req.seed_list()), t_transient=req.t_transient,
+                   t_measure=req.t_measure, predict_trajectory=True)
+    loc = ["body", "predict_trajectory"]
+    off = "; set predict_trajectory: false to run the points alone, or sweep fewer seeds or a smaller eta range"
+    price = _trajectory_priced(lambda max_steps: trajectory_cost(e, max_steps=max_steps), s, loc,
+                               " (the trajectory prediction)", loc, off)
+    if price is None:
+        return None
+    size = f"the trajectory prediction after the points: {_trajectory_size(price, '', len(e.seeds))}"
+    if price.total.node_steps > s.max_sim_node_steps:
+        raise LimitExceeded(loc, f"{size} = {price.total.node_steps:.3g} node-steps exceeds the limit of "
+                                 f"{s.max_sim_node_steps:.3g} {_setting('max_sim_node_steps')}{off}")
+    seconds = price.total.seconds * s.cost_factor
+    if points + seconds > s.max_job_seconds:
+        raise LimitExceeded(loc, f"{size}: about {seconds:.3g} s of one core, with the points' {points:.3g} s, "
+                                 f"exceeds the limit of {s.max_job_seconds:g} s {_setting('max_job_seconds')}{off}")
+    return price
 
 
 def check_patterns(req: wire.PatternsRequest, s: Settings) -> None:
