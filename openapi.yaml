@@ -2571,8 +2571,9 @@ components:
         predict_trajectory:
           default: true
           description: 'an eta sweep''s result carries engine.trajectory''s thresholds on the swept range
-            (predicted.trajectory), computed after the points: about as much work as the sweep itself
-            (docs/benchmarks-service.md); false skips it'
+            (predicted.trajectory), computed after the points and streamed as `progress` events of stage
+            `prediction`; priced at submission with the points (engine.cost.trajectory_cost: refused on
+            this field beyond MAX_JOB_SECONDS); false skips it'
           title: Predict Trajectory
           type: boolean
       required:
@@ -2682,6 +2683,24 @@ components:
           maximum: 1.0
           minimum: 0.0
           title: Progress
+        stage:
+          type: string
+          enum:
+          - points
+          - prediction
+          title: Stage
+          description: 'what the job is doing: its points (or single run), or an eta sweep''s trajectory
+            prediction after them (progress is then 1: every point is in)'
+          default: points
+        prediction_progress:
+          anyOf:
+          - type: number
+            maximum: 1.0
+            minimum: 0.0
+          - type: 'null'
+          title: Prediction Progress
+          description: the share of the trajectory prediction done (its priced work); null before it starts
+            or when there is none
         result:
           anyOf:
           - $ref: '#/components/schemas/SimulationResult'

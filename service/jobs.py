@@ -5,8 +5,9 @@ points back and hands them to ``engine.verification.verify_sweep``, which measur
 the predicted ones beside them; this module only serialises the report and validates it against the wire.
 
 Event keys (channel, seq): ``s:0`` samples (seq = sample number), ``p:0`` progress of a single run (seq = the
-5% step reached), ``x:{task}`` sweep points (seq = position within the task). A rerun of a task after a
-crash produces the same keys, so the EMIT script drops what was already written.
+5% step reached), ``x:{task}`` sweep points (seq = position within the task), ``q:0`` progress of an eta
+sweep's trajectory prediction (stage ``prediction``, seq = the permille of its priced work reached). A
+rerun of a task after a crash produces the same keys, so the EMIT script drops what was already written.
 
 Seeds: a sweep over several seeds is one list of values x seeds points, seed after seed (service/sweeps.py
 numbers them and cuts the tasks); a task's [lo, hi) lies within one seed, and its points carry ``seed`` and
@@ -200,11 +201,11 @@ def _sweep_task(store: WorkerStore, settings: Settings, cur: Current, req: wire.
         {"inputs": t_inputs, "run": t_run, "emit": emitter.spent, "lanes": hi - lo})})
     finished, num_tasks = store.task_done(cur.job_id, cur.task)
     if finished >= num_tasks:
-        _finish_sweep(store, cur, req, network, pattern, model, coupling)
+        _finish_sweep(store, settings, cur, req, network, pattern, model, coupling)
 
 
-def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest, network, pattern, model,
-                  coupling) -> None:
+def _finish_sweep(store: WorkerStore, settings: Settings, cur: Current, req: wire.SimulationRequest, network,
+                  pattern, model, coupling) -> None:
     """The last task of a sweep: its points, read back from the store, through engine.verification."""
     from engine.verification import verify_sweep
 
@@ -215,8 +216,36 @@ def _finish_sweep(store: WorkerStore, cur: Current, req: wire.SimulationRequest,
     by_seed: dict[int, list] = {seed: [] for seed in seeds}
     for p in points:  # a point stored before seeds existed has no "seed": it belongs to the only seed
         by_seed[p.get("seed", seeds[0])].append(_sweep_point(p))
-    report = verify_sweep(_experiment(req, network, pattern, model, coupling), by_seed, should_stop=lambda: cur.stop)
+    emitter = EventWriter(store, cur, settings.sample_flush)
+    try:
+        report = verify_sweep(_experiment(req, network, pattern, model, coupling), by_seed,
+                              should_stop=lambda: cur.stop, on_progress=_prediction_progress(emitter))
+        emitter.flush()
+    finally:
+        emitter.close()
+    if cur.stop:
+        raise Stop(cur.reason)
     _succeed(store, cur.job_id, {"kind": "sweep", **bridge.jsonable(report)})
+
+
+#: The prediction streams a progress event each time it has done another 1/PREDICTION_STEPS of its work.
+PREDICTION_STEPS = 1000
+
+
+def _prediction_progress(emitter: EventWriter):
+    """The trajectory prediction's ``on_progress``: a ``progress`` event of stage ``prediction`` (channel
+    ``q:0``, seq the permille reached) each time another permille of its priced work is done; the job
+    hash's ``prediction_progress`` follows."""
+    state = {"seq": -1}
+
+    def on_progress(fraction: float) -> None:
+        seq = min(PREDICTION_STEPS, int(math.floor(fraction * PREDICTION_STEPS + 1e-9)))
+        if seq > state["seq"]:
+            state["seq"] = seq
+            frac = seq / PREDICTION_STEPS
+            emitter.add("q:0", seq, "progress", {"fraction": frac, "stage": "prediction"}, progress=frac)
+
+    return on_progress
 
 
 def _sweep_point(p: dict):

@@ -47,7 +47,7 @@ TERMINAL = ("succeeded", "failed", "cancelled")
 STATES = ACTIVE + TERMINAL
 
 # KEYS: job, events, points.  ARGV: ttl, now, then groups of 6:
-# channel, seq, event, data, point_index|'', progress|''.
+# channel, seq, event, data, point_index|'', progress|'' (the hash's progress; prediction_progress for a q: channel).
 # Returns the number of events appended, -1 when the job has ended, -2 when it is gone.
 EMIT = """
 if redis.call('EXISTS', KEYS[1]) == 0 then return -2 end
@@ -73,7 +73,10 @@ for i = 3, #ARGV, 6 do
       n = n + 1
     end
     if ARGV[i + 5] ~= '' then
-      redis.call('HSET', KEYS[1], 'progress', ARGV[i + 5])
+      -- the prediction's channel (q:) has its own share: the points' progress stays as it ended
+      local field = 'progress'
+      if string.sub(ch, 1, 2) == 'q:' then field = 'prediction_progress' end
+      redis.call('HSET', KEYS[1], field, ARGV[i + 5])
     end
   end
 end
@@ -283,11 +286,18 @@ def links(job_id: str) -> dict:
     return {"self": f"/v1/simulations/{job_id}", "events": f"/v1/simulations/{job_id}/events"}
 
 
+#: The job hash fields a listed job shows (status_view without the result).
+_LISTED = ("status", "progress", "error", "created_at", "updated_at", "prediction_progress")
+
+
 def status_view(job_id: str, h: dict[str, str], *, full: bool = True) -> dict:
     """The wire ``SimulationStatus`` of a decoded job hash (``full=False``: without the result)."""
     return {
         "id": job_id, "status": h.get("status", "queued"),
         "progress": min(1.0, max(0.0, float(h.get("progress") or 0))),
+        "stage": "prediction" if h.get("prediction_progress") else "points",
+        "prediction_progress": min(1.0, max(0.0, float(h["prediction_progress"])))
+        if h.get("prediction_progress") else None,
         "result": json.loads(h["result"]) if full and h.get("result") else None,
         "error": json.loads(h["error"]) if h.get("error") else None,
         "created_at": float(h["created_at"]) if h.get("created_at") else None,
@@ -419,13 +429,12 @@ class JobStore(_Layout):
             ids = [decode(m) for m, _ in got]
             async with self.r.pipeline(transaction=False) as p:
                 for job_id in ids:
-                    p.hmget(k.job(job_id), ["status", "progress", "error", "created_at", "updated_at"])
+                    p.hmget(k.job(job_id), list(_LISTED))
                 rows = await p.execute()
             for (member, score), job_id, row in zip(got, ids, rows):
                 if row[0] is None:
                     continue  # expired before the index was pruned
-                h = {name: decode(v) for name, v in zip(("status", "progress", "error", "created_at",
-                                                         "updated_at"), row) if v is not None}
+                h = {name: decode(v) for name, v in zip(_LISTED, row) if v is not None}
                 if status is not None and h.get("status") != status:
                     continue
                 if len(out) == limit:

@@ -238,8 +238,13 @@ class ProgressBar:
         self.fraction = 0.0
         self.done = 0
         self.note = ""
+        self.prediction: float | None = None  # the trajectory prediction's share done, once it runs
 
-    def update(self, fraction: float | None = None, done: int | None = None, note: str = "") -> None:
+    def update(self, fraction: float | None = None, done: int | None = None, note: str = "",
+               prediction: float | None = None) -> None:
+        if prediction is not None:  # the prediction's stage: after every point, a bar of its own
+            self.prediction = max(self.prediction or 0.0, min(1.0, prediction))
+            self.fraction, self.note = 1.0, "predicting"
         if fraction is not None:
             self.fraction = max(self.fraction, min(1.0, fraction))
         if done is not None:
@@ -253,23 +258,26 @@ class ProgressBar:
         if not self.enabled:
             return
         width = 30
-        filled = int(round(self.fraction * width))
+        shown = self.fraction if self.prediction is None else self.prediction
+        filled = int(round(shown * width))
         bar = "#" * filled + "-" * (width - filled)
-        line = (f"{self.label} [{bar}] {self.fraction * 100:3.0f}%  {self.done}/{self.total} points"
+        what = (f"{self.done}/{self.total} points" if self.prediction is None
+                else f"prediction (after {self.done}/{self.total} points)")
+        line = (f"{self.label} [{bar}] {shown * 100:3.0f}%  {what}"
                 f"  {self.note}  {time.monotonic() - self.start:.1f}s")
         if self.tty:
             self.stream.write("\r" + line.ljust(100))
             if final:
                 self.stream.write("\n")
         else:
-            decile = int(self.fraction * 10)
+            decile = int(shown * 10) + (0 if self.prediction is None else 11)  # the prediction's own deciles
             if decile != self.last_decile or final:
                 self.last_decile = decile
                 self.stream.write(line + "\n")
         self.stream.flush()
 
     def close(self) -> None:
-        if self.enabled and (self.tty or self.last_decile < 10):
+        if self.enabled and (self.tty or self.last_decile not in (10, 21)):  # the last line not yet drawn
             self._draw(final=True)
 
 
@@ -461,7 +469,8 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
         model=parse_model(args.model, args.param), coupling=parse_coupling_arg(args.coupling),
         epsilon=inputs["epsilon"], control={"eta": 0.0} if args.sweep == "eta" else None,
         sweep={"parameter": args.sweep, "values": values}, t_transient=args.t_transient,
-        t_measure=args.t_measure, dt=args.dt, seed=args.seed)
+        t_measure=args.t_measure, dt=args.dt, seed=args.seed,
+        predict_trajectory=False if args.no_predict_trajectory else None)
     bar = ProgressBar(err, len(values), f"verify {job.id[:12]}", enabled=not args.no_progress)
     points: list[wire.PointEvent] = []
     result: wire.SimulationResult | None = None
@@ -472,6 +481,8 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
             if ev.type == "point":
                 points.append(ev.data)
                 bar.update(done=len(points), note=f"{args.sweep}={format_number(ev.data.value)}")
+            elif ev.type == "progress" and ev.data.stage == "prediction":
+                bar.update(prediction=ev.data.fraction)
             elif ev.type == "progress":
                 bar.update(fraction=ev.data.fraction)
             elif ev.type == "result":
@@ -599,6 +610,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--seed", type=int)
     sp.add_argument("--wait", type=float, default=None, help="give up streaming after this many seconds")
     sp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    sp.add_argument("--no-predict-trajectory", action="store_true",
+                    help="an eta sweep without predicted.trajectory (its Lyapunov-exponent prediction, run after "
+                    "the points and priced with them at submission)")
     sp.add_argument("--plot", metavar="FILE", help="also draw the result to FILE (.png or .svg; needs "
                     "matplotlib: pip install 'syncpin[plot]')")
     service_args(sp)

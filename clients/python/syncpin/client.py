@@ -158,22 +158,26 @@ class BaseClient:
                   t_transient: float | None = None, t_measure: float | None = None, dt: float | None = None,
                   sample_every: float | None = None, seed: int | None = None, noise: float | None = None,
                   mismatch: float | None = None, seeds: Sequence[int] | None = None,
-                  tolerance: float | None = None) -> Call[Job]:
+                  tolerance: float | None = None, predict_trajectory: bool | None = None) -> Call[Job]:
         """``POST /v1/simulations``: queue a verification run of the enlarged network (eqs. 3-4).
 
         ``control={"eta": η}`` (or a number) pins each cluster to its controller; ``sweep={"parameter":
         "eta"|"epsilon", "values": [...]}`` repeats the run per value, each giving one ``point`` event, and
         the ``result`` event carries the measured thresholds (and, with ``stability``, the predicted ones,
         eqs. 12-13). ``seeds=[...]`` runs the sweep once per seed (points carry ``seed``; the thresholds are
-        the median with ``spread``); ``tolerance`` replaces the relative lock tolerance. Returns a job
-        handle (:class:`Job`, :class:`AsyncJob`) at once.
+        the median with ``spread``); ``tolerance`` replaces the relative lock tolerance. An eta sweep's result
+        also carries ``predicted.trajectory`` (Lyapunov exponents along the pinned quotient, run after the
+        points and streamed as ``progress`` events with ``stage == "prediction"``), priced at submission with
+        the points: ``predict_trajectory=False`` skips it (a 422 on ``predict_trajectory`` says when it is
+        over a limit). Returns a job handle (:class:`Job`, :class:`AsyncJob`) at once.
         """
         return Call("POST", "/v1/simulations", self._created_job, idempotent=False, model=model, coupling=coupling,
                     build=lambda state: simulation_request(
                         network, model, coupling, epsilon, pattern=pattern, control=control, sweep=sweep,
                         stability=stability, state=state, t_transient=t_transient, t_measure=t_measure, dt=dt,
                         sample_every=sample_every, seed=seed, noise=noise, mismatch=mismatch,
-                        seeds=None if seeds is None else list(seeds), tolerance=tolerance))
+                        seeds=None if seeds is None else list(seeds), tolerance=tolerance,
+                        predict_trajectory=predict_trajectory))
 
     def _created_job(self, body: Any) -> Any:
         created = wire.SimulationCreated.model_validate(body)

@@ -435,8 +435,9 @@ class SimulationRequest(_Request):
         "default: 0.005 x the attractor's scale measured in the same run (its mean absolute difference)")
     predict_trajectory: StrictBool = Field(
         default=True, description="an eta sweep's result carries engine.trajectory's thresholds on the swept "
-        "range (predicted.trajectory), computed after the points: about as much work as the sweep itself "
-        "(docs/benchmarks-service.md); false skips it")
+        "range (predicted.trajectory), computed after the points and streamed as `progress` events of stage "
+        "`prediction`; priced at submission with the points (engine.cost.trajectory_cost: refused on this "
+        "field beyond MAX_JOB_SECONDS); false skips it")
 
     @model_validator(mode="after")
     def _seeds(self):
@@ -954,6 +955,12 @@ class SimulationStatus(_Response):
     id: str
     status: JobStatus
     progress: float = Field(ge=0, le=1)
+    stage: Literal["points", "prediction"] = Field(
+        default="points", description="what the job is doing: its points (or single run), or an eta sweep's "
+        "trajectory prediction after them (progress is then 1: every point is in)")
+    prediction_progress: float | None = Field(
+        default=None, ge=0, le=1, description="the share of the trajectory prediction done (its priced work); "
+        "null before it starts or when there is none")
     result: SimulationResult | None = None
     error: JobError | None = None
     created_at: float | None = None
@@ -1001,7 +1008,13 @@ class PointEvent(_Response):
 
 
 class ProgressEvent(_Response):
+    """``progress``: the share of a stage done. ``points`` (the default, so that streams written before
+    stages existed read the same): the points streamed of all the job's points, or a single run's time;
+    ``prediction``: an eta sweep's trajectory prediction, after its points, as the share of its priced work
+    (docs/cost-model.md)."""
+
     fraction: float = Field(ge=0, le=1)
+    stage: Literal["points", "prediction"] = "points"
 
 
 class ResultEvent(SimulationResult):
