@@ -164,12 +164,28 @@ def _trajectory_priced(price_of, s: Settings, loc: list, why: str, lock_loc: lis
 
 
 def _trajectory_size(price, why: str, seeds: int) -> str:
-    """The priced runs of a trajectory prediction, in words."""
-    words = {"grid": "eta grid", "refinement": "refinement (at most)", "locks": "locks' long run",
-             "uncontrolled": "uncontrolled exponents", "simulation": "uncontrolled simulation"}
-    runs = ", ".join(f"{words[name]} {c.units} rows x {c.runs // seeds} eta lanes x {c.steps} steps"
-                     for name, c in price.parts)
-    return f"{runs}, of dt = {price.total.dt:.3g}{why}, x {seeds} seeds"
+    """The priced runs of a trajectory prediction, in words (after the verdict: a 422's text is cut at 300
+    characters)."""
+    grid, refine = price.part("grid"), price.part("refinement")
+    rest = price.total.node_steps - grid.node_steps - (refine.node_steps if refine else 0.0)
+    lanes = f"{grid.runs // seeds}" + (f" + at most {refine.runs // seeds} refining" if refine else "")
+    return (f"{grid.units} rows x ({lanes}) eta lanes x {grid.steps} steps of dt = {price.total.dt:.3g}{why} x "
+            f"{seeds} seeds, and {rest:.3g} node-steps of the locks and the uncontrolled network")
+
+
+def _trajectory_within(price, what: str, size: str, loc: list, s: Settings, max_seconds: float, setting: str,
+                       before: float = 0.0, tail: str = "") -> float:
+    """Refuse the trajectory run ``what`` priced at ``price`` beyond MAX_SIM_NODE_STEPS, or ``before`` (the
+    job's other estimated seconds) plus its own beyond ``max_seconds`` (the setting ``setting``)."""
+    if price.total.node_steps > s.max_sim_node_steps:
+        raise LimitExceeded(loc, f"{what}: {price.total.node_steps:.3g} node-steps exceeds the limit of "
+                                 f"{s.max_sim_node_steps:.3g} {_setting('max_sim_node_steps')}{tail}: {size}")
+    seconds = price.total.seconds * s.cost_factor
+    if before + seconds > max_seconds:
+        also = f" (and {before:.3g} s for the points)" if before else ""
+        raise LimitExceeded(loc, f"{what}: about {seconds:.3g} s of one core{also} exceeds the limit of "
+                                 f"{max_seconds:g} s {_setting(setting)}{tail}: {size}")
+    return seconds
 
 
 def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pattern, model, gamma,
@@ -198,8 +214,8 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pat
             network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max, t_transient=req.t_transient,
             t_measure=req.t_measure, seeds=nseeds, lock_transient=req.lock_transient, dt=dt, max_steps=max_steps),
         s, loc, why, ["body", "lock_transient"])
-    _within(price.total, _trajectory_size(price, why, nseeds), loc, s, s.thresholds_timeout,
-            "thresholds_timeout")
+    _trajectory_within(price, "the trajectory thresholds", _trajectory_size(price, why, nseeds), loc, s,
+                       s.thresholds_timeout, "thresholds_timeout")
 
 
 def _within(c, size: str, loc: list, s: Settings, max_seconds: float, setting: str) -> float:
@@ -294,19 +310,14 @@ def _prediction_cost(req: wire.SimulationRequest, s: Settings, network, pattern,
                    values=tuple(req.sweep.values), seeds=tuple(req.seed_list()), t_transient=req.t_transient,
                    t_measure=req.t_measure, predict_trajectory=True)
     loc = ["body", "predict_trajectory"]
-    off = "; set predict_trajectory: false to run the points alone, or sweep fewer seeds or a smaller eta range"
+    off = "; predict_trajectory: false runs the points alone (or fewer seeds, a smaller eta range)"
     price = _trajectory_priced(lambda max_steps: trajectory_cost(e, max_steps=max_steps), s, loc,
                                " (the trajectory prediction)", loc, off)
     if price is None:
         return None
-    size = f"the trajectory prediction after the points: {_trajectory_size(price, '', len(e.seeds))}"
-    if price.total.node_steps > s.max_sim_node_steps:
-        raise LimitExceeded(loc, f"{size} = {price.total.node_steps:.3g} node-steps exceeds the limit of "
-                                 f"{s.max_sim_node_steps:.3g} {_setting('max_sim_node_steps')}{off}")
-    seconds = price.total.seconds * s.cost_factor
-    if points + seconds > s.max_job_seconds:
-        raise LimitExceeded(loc, f"{size}: about {seconds:.3g} s of one core, with the points' {points:.3g} s, "
-                                 f"exceeds the limit of {s.max_job_seconds:g} s {_setting('max_job_seconds')}{off}")
+    _trajectory_within(price, "the trajectory prediction after the points",
+                       _trajectory_size(price, "", len(e.seeds)), loc, s, s.max_job_seconds, "max_job_seconds",
+                       before=points, tail=off)
     return price
 
 
