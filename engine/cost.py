@@ -230,17 +230,17 @@ def _uncontrolled_rows(network, pattern) -> int:
 
 
 def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
-                    t_measure: float, seeds: int, lock_transient: float | None = None, grid: int | None = None,
-                    refine_lanes: int | None = None, rounds: int = 2, dt: float | None = None,
+                    t_measure: float, seeds: int, lock_transient: float, grid: int, refine_lanes: int, rounds: int,
+                    renorm_time: float, batches: int, dt: float | None = None,
                     max_steps: int = MAX_STEPS) -> TrajectoryCost:
-    """The price of ``engine.trajectory.trajectory_thresholds`` with these arguments (its defaults where
-    None), never below its work: every run it makes, at the step ``thresholds_step`` (never above its own),
+    """The price of ``engine.trajectory.trajectory_thresholds`` with these arguments (called with its
+    constants by ``engine.trajectory.trajectory_price``), never below its work: every run it makes, at the
+    step ``thresholds_step`` (never above its own) unless ``dt`` is given,
 
     - ``grid``: the first pass, 3N rows (the controllers and the quotient, M each, a perturbed copy of every
       transverse block along each of them, N - M rows each, of the quotient along the controllers, M, and the
       bursts' finite copies of the blocks, N - M) x ``grid`` eta lanes;
-    - ``refinement``: the same rows x ``rounds`` x ``refine_lanes`` lanes, the most a refinement round adds
-      (engine.trajectory.REFINE_LANES);
+    - ``refinement``: the same rows x ``rounds`` x ``refine_lanes`` lanes, the most refinement rounds add;
     - ``locks``: when ``lock_transient`` > ``t_transient``, the controllers, the quotient and the bursts
       (N + M rows) x every lane above, over ``lock_transient + t_measure``;
     - ``uncontrolled``: the uncontrolled network with its per-cluster copies (:func:`_uncontrolled_rows`), one
@@ -249,28 +249,24 @@ def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
 
     each once per seed. InvalidInput("t_measure") beyond ``max_steps`` steps of one run (``lock_transient``
     for the long run), as ``run_steps``. ``t_measure`` is raised to what the engine measures at least
-    (BATCHES renormalisation intervals)."""
-    from engine.trajectory import BATCHES, GRID, LOCK_TRANSIENT, REFINE_LANES, RENORM_TIME  # lazy: it imports us
-
-    grid = GRID if grid is None else int(grid)
-    refine_lanes = REFINE_LANES if refine_lanes is None else int(refine_lanes)
-    lock_transient = LOCK_TRANSIENT * float(t_transient) if lock_transient is None else float(lock_transient)
+    (``batches`` renormalisation intervals of ``renorm_time``)."""
+    lock_transient = float(lock_transient)
     if dt is None:
         dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
-    renorm = 5 if model.discrete else max(1, int(round(RENORM_TIME / dt)))
-    t_measure = max(float(t_measure), renorm * BATCHES * dt)
+    renorm = 5 if model.discrete else max(1, int(round(renorm_time / dt)))
+    t_measure = max(float(t_measure), renorm * batches * dt)
     n, m, seeds = network.num_nodes, pattern.num_clusters, max(1, int(seeds))
     n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
-    lanes = grid + max(0, int(rounds)) * refine_lanes
+    lanes = int(grid) + max(0, int(rounds)) * int(refine_lanes)
 
     def part(rows, lane_count, steps):
         node_steps = float(rows) * steps * lane_count * seeds
         return Cost(dt=float(dt), steps=int(steps), units=int(rows), dim=model.dim, runs=int(lane_count * seeds),
                     node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
 
-    parts = [("grid", part(3 * n, grid, n_tr + n_me))]
-    if rounds > 0 and refine_lanes > 0:
-        parts.append(("refinement", part(3 * n, lanes - grid, n_tr + n_me)))
+    parts = [("grid", part(3 * n, int(grid), n_tr + n_me))]
+    if lanes > grid:
+        parts.append(("refinement", part(3 * n, lanes - int(grid), n_tr + n_me)))
     if lock_transient > t_transient:
         try:
             l_tr, l_me = run_steps(lock_transient, t_measure, dt, max_steps)
@@ -281,6 +277,5 @@ def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
     parts.append(("simulation", part(n, 1, n_tr + n_me)))
     node_steps = sum(c.node_steps for _, c in parts)
     total = Cost(dt=float(dt), steps=max(c.steps for _, c in parts), units=3 * n, dim=model.dim,
-                 runs=lanes * seeds, node_steps=node_steps,
-                 seconds=sum(c.seconds for _, c in parts))
+                 runs=lanes * seeds, node_steps=node_steps, seconds=sum(c.seconds for _, c in parts))
     return TrajectoryCost(parts=tuple(parts), total=total)

@@ -107,7 +107,8 @@ from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, simu
 
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
            "finite_time_rate", "window_factor", "LOCK_TRANSIENT", "DELTA", "RENORM_TIME", "GRID", "REFINE",
-           "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime", "seed_tuple", "REFINE_LANES", "BATCHES"]
+           "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime", "seed_tuple", "REFINE_LANES", "BATCHES",
+           "trajectory_price"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
@@ -654,6 +655,25 @@ def _refinement(brackets: dict, refine: int, budget: int) -> np.ndarray:
     return np.unique(np.concatenate([np.linspace(lo, hi, per + 2)[1:-1] for lo, hi in keep]))
 
 
+def trajectory_price(network: Network, pattern: Pattern, model: NodeModel, gamma, *, epsilon: float,
+                     eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seeds=DEFAULT_SEEDS,
+                     lock_transient: float | None = None, grid: int = GRID, refine_lanes: int = REFINE_LANES,
+                     rounds: int = 2, dt: float | None = None, max_steps: int | None = None):
+    """The price of :func:`trajectory_thresholds` with these arguments (its defaults, and this module's
+    constants): ``engine.cost.trajectory_cost`` (a ``TrajectoryCost``), the one the service refuses
+    ``POST /v1/thresholds`` and an eta sweep's prediction with, and :func:`trajectory_thresholds` reports its
+    progress by. ``seeds``: a count, or the seeds themselves; InvalidInput as ``engine.cost.run_steps``."""
+    from engine import cost
+
+    count = seeds if isinstance(seeds, int) and not isinstance(seeds, bool) else len(seed_tuple(seeds))
+    lock = LOCK_TRANSIENT * float(t_transient) if lock_transient is None else float(lock_transient)
+    return cost.trajectory_cost(network, pattern, model, gamma, epsilon=epsilon, eta_max=eta_max,
+                                t_transient=t_transient, t_measure=t_measure, seeds=count, lock_transient=lock,
+                                grid=grid, refine_lanes=refine_lanes, rounds=rounds, renorm_time=RENORM_TIME,
+                                batches=BATCHES, dt=dt,
+                                max_steps=cost.MAX_STEPS if max_steps is None else max_steps)
+
+
 class _Progress:
     """The share of the priced work done (engine.cost.trajectory_cost's parts, by node-steps), handed to
     ``on_progress`` through the runs' own polls of ``should_stop`` (every 64 renormalisation intervals of
@@ -681,11 +701,8 @@ class _Progress:
     def of(cls, on_progress, should_stop, network, pattern, model, gamma, *, rounds, **kw) -> "_Progress":
         if on_progress is None:
             return cls(None, should_stop)
-        from engine import cost
-
-        return cls(on_progress, should_stop, cost.trajectory_cost(network, pattern, model, gamma, rounds=rounds,
-                                                                  max_steps=2 ** 62, **kw), int(rounds),
-                   model.discrete)
+        return cls(on_progress, should_stop, trajectory_price(network, pattern, model, gamma, rounds=rounds,
+                                                              max_steps=2 ** 62, **kw), int(rounds), model.discrete)
 
     def _report(self, at: float, force: bool = False) -> None:
         frac = min(1.0, max(self.reported, at / self.total))
@@ -801,7 +818,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
                             lock_transient=lock_transient, grid=grid, refine_lanes=refine_lanes, rounds=rounds,
                             dt=dt)
 
-    def run(etas, part="grid"):  # every seed over the lanes ``etas``: exponents averaged, the finite errors per seed (S, ..., L)
+    def run(etas, part="grid"):  # every seed over the lanes ``etas``: exponents averaged, finite errors per seed
         got = [_exponents(su, mod, model, gamma, epsilon, etas, dt, t_transient, t_measure, int(sd),
                           progress.poll(part, etas.size, k, len(seeds), su.num_nodes, t_transient, t_measure))
                for k, sd in enumerate(seeds)]
@@ -896,7 +913,8 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
     # ... guarded, as the other thresholds are, by the cluster's own error in the uncontrolled network from
     # random starts (engine.simulate, eq. 1): a negative average exponent with bursts is not synchronised
     runs = [simulate(network, pattern, model, coupling, epsilon, None, t_transient=t_transient, t_measure=t_measure,
-                     dt=dt, seed=int(sd), should_stop=should_stop, on_progress=progress.follow("simulation", k, len(seeds)))
+                     dt=dt, seed=int(sd), should_stop=should_stop,
+                     on_progress=progress.follow("simulation", k, len(seeds)))
             for k, sd in enumerate(seeds)]
     progress.done("simulation")
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -314,20 +314,17 @@ def _trajectory_run(e: Experiment) -> dict:
 
 
 def trajectory_cost(e: Experiment, *, max_steps: int | None = None):
-    """The price (``engine.cost.TrajectoryCost``) of the trajectory prediction in the report of the sweep
+    """The price (``engine.trajectory.trajectory_price``) of the trajectory prediction in the report of the sweep
     ``e``, or None when the report carries none (not an eta sweep over some eta > 0, not asked for, no
     non-trivial cluster, epsilon 0). The service refuses a sweep at submission with it; InvalidInput as
     ``engine.cost.trajectory_cost``."""
-    from engine import cost
     from engine.models import coupling_matrix
+    from engine.trajectory import trajectory_price
 
     if e.parameter != "eta" or not max(e.values, default=0) > 0 or _no_trajectory(e) is not None:
         return None
-    run = _trajectory_run(e)
-    run["seeds"] = len(run["seeds"])
-    return cost.trajectory_cost(e.network, e.pattern, e.model, coupling_matrix(e.coupling, e.model.dim),
-                                epsilon=e.epsilon, max_steps=cost.MAX_STEPS if max_steps is None else max_steps,
-                                **run)
+    return trajectory_price(e.network, e.pattern, e.model, coupling_matrix(e.coupling, e.model.dim),
+                            epsilon=e.epsilon, max_steps=max_steps, **_trajectory_run(e))
 
 
 def _trajectory(e: Experiment, relative_tolerance: float | None, should_stop,

@@ -190,14 +190,14 @@ def _trajectory_within(price, what: str, size: str, loc: list, s: Settings, max_
 
 def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pattern, model, gamma,
                           eta_max: float, default: str = "") -> None:
-    """Price ``engine.trajectory.trajectory_thresholds`` with ``engine.cost.trajectory_cost`` (every run it
+    """Price ``engine.trajectory.trajectory_thresholds`` with ``engine.trajectory.trajectory_price`` (every run it
     makes: the eta grid, its refinement rounds at their most lanes, the locks' long run after
     lock_transient, the uncontrolled runs; per seed) at this eta_max (the request's, or ``default`` says
     how it was derived) and refuse it beyond MAX_STEPS, MAX_SIM_NODE_STEPS or THRESHOLDS_TIMEOUT, naming the
     field that set the price: eta_max or epsilon when they shrank the step, else t_measure (lock_transient
     for the long run's steps)."""
     from engine import cost
-    from engine.trajectory import seed_tuple  # runs in the engine pool (bridge.thresholds)
+    from engine.trajectory import seed_tuple, trajectory_price  # runs in the engine pool (bridge.thresholds)
 
     nseeds = len(seed_tuple(req.seed_list()))  # the seeds that run: the request's, else the engine's default
     _seeds(nseeds, s, ["body", "seeds"])
@@ -210,7 +210,7 @@ def check_thresholds_cost(req: wire.ThresholdsRequest, s: Settings, network, pat
         why = (f" (the step rule dt = min(model.dt, 2/(eps (2 d_max + eta_max) ||Gamma||)) at epsilon = "
                f"{req.epsilon:g}, eta_max = {eta_max:g}{default})")
     price = _trajectory_priced(
-        lambda max_steps: cost.trajectory_cost(
+        lambda max_steps: trajectory_price(
             network, pattern, model, gamma, epsilon=req.epsilon, eta_max=eta_max, t_transient=req.t_transient,
             t_measure=req.t_measure, seeds=nseeds, lock_transient=req.lock_transient, dt=dt, max_steps=max_steps),
         s, loc, why, ["body", "lock_transient"])
