@@ -108,7 +108,7 @@ from engine.simulate import RELATIVE_TOLERANCE, Cancelled, mean_difference, simu
 __all__ = ["TrajectoryThresholds", "ClusterCrossing", "trajectory_thresholds", "default_eta_max",
            "finite_time_rate", "window_factor", "LOCK_TRANSIENT", "DELTA", "RENORM_TIME", "GRID", "REFINE",
            "DEFAULT_SEEDS", "OBSERVABLE", "FiniteTime", "seed_tuple", "REFINE_LANES", "BATCHES",
-           "trajectory_price"]
+           "trajectory_price", "refine_budget", "REFINE_ROW_LANES"]
 
 #: Size of the finite perturbations, relative to the largest side of the model's initial box.
 DELTA = 1e-8
@@ -121,6 +121,10 @@ REFINE = 8
 #: up to 12 brackets; with more brackets (a grid's hundreds of clusters each crossing somewhere) each gets
 #: fewer, at least its midpoint, the brackets most curves cross in first (:func:`_refinement`).
 REFINE_LANES = 12 * REFINE
+#: ... and at most this many rows x etas (about 7 MB of Lorenz state): beyond, a lane costs more than the last
+#: as the state leaves the caches (case2869pegase, 8607 rows: 88 lanes took 8.3 x the 17-lane first pass), so a
+#: large network refines fewer etas per round (:func:`refine_budget`), with the error bars of its brackets.
+REFINE_ROW_LANES = 96_000
 #: Number of batches for the exponents' standard error (batch means).
 BATCHES = 10
 #: Seeds (random initial conditions and perturbation directions) of a call that names none: the exponents
@@ -655,6 +659,12 @@ def _refinement(brackets: dict, refine: int, budget: int) -> np.ndarray:
     return np.unique(np.concatenate([np.linspace(lo, hi, per + 2)[1:-1] for lo, hi in keep]))
 
 
+def refine_budget(rows: int, refine_lanes: int = REFINE_LANES) -> int:
+    """The most etas one refinement round of a system of ``rows`` integrated rows adds: ``refine_lanes``, and
+    at most :data:`REFINE_ROW_LANES` rows x etas, but never fewer than REFINE (one bracket's worth)."""
+    return int(min(int(refine_lanes), max(REFINE, REFINE_ROW_LANES // max(1, int(rows)))))
+
+
 def trajectory_price(network: Network, pattern: Pattern, model: NodeModel, gamma, *, epsilon: float,
                      eta_max: float, t_transient: float = 100.0, t_measure: float = 400.0, seeds=DEFAULT_SEEDS,
                      lock_transient: float | None = None, grid: int = GRID, refine_lanes: int = REFINE_LANES,
@@ -669,7 +679,8 @@ def trajectory_price(network: Network, pattern: Pattern, model: NodeModel, gamma
     lock = LOCK_TRANSIENT * float(t_transient) if lock_transient is None else float(lock_transient)
     return cost.trajectory_cost(network, pattern, model, gamma, epsilon=epsilon, eta_max=eta_max,
                                 t_transient=t_transient, t_measure=t_measure, seeds=count, lock_transient=lock,
-                                grid=grid, refine_lanes=refine_lanes, rounds=rounds, renorm_time=RENORM_TIME,
+                                grid=grid, refine_lanes=refine_budget(3 * network.num_nodes, refine_lanes),
+                                rounds=rounds, renorm_time=RENORM_TIME,
                                 batches=BATCHES, dt=dt,
                                 max_steps=cost.MAX_STEPS if max_steps is None else max_steps)
 
@@ -788,8 +799,9 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
         Partial control (:func:`engine.partial_control.pinning`): only these clusters are pinned, at the eta of the
         grid; the others follow the network alone (their blocks' exponents then need no eta to be read).
     refine_lanes : int
-        The most etas one refinement round adds (default :data:`REFINE_LANES`; :func:`_refinement`), so that
-        ``engine.cost.trajectory_cost`` bounds the work.
+        The most etas one refinement round adds (default :data:`REFINE_LANES`, and at most
+        :data:`REFINE_ROW_LANES` rows x etas: :func:`refine_budget`, :func:`_refinement`), so that
+        :func:`trajectory_price` bounds the work.
     on_progress : callable, optional
         ``on_progress(fraction)``: the share of the priced work (``engine.cost.trajectory_cost``, by
         node-steps) done, at most every 0.05 s of wall time and at the end (1.0), from the calling thread.
@@ -876,7 +888,7 @@ def trajectory_thresholds(network: Network, pattern: Pattern, model: NodeModel, 
                         brackets[br] = brackets.get(br, 0) + 1
         if not brackets:
             break
-        new = _refinement(brackets, int(refine), int(refine_lanes))
+        new = _refinement(brackets, int(refine), refine_budget(su.num_nodes, refine_lanes))
         new = new[~np.isin(new, etas)]
         if new.size == 0:
             break

@@ -108,3 +108,33 @@ def test_thresholds_are_priced_at_their_eta_max_never_below_the_work(nepal):
     big = cost.thresholds_cost(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1e6, t_transient=0.5, t_measure=2.5,
                                seeds=8, lanes=33)
     assert big.steps > 500 * c.steps
+
+
+def test_the_trajectory_price_bounds_the_lanes_it_runs_and_weights_its_progress(nepal):
+    """Issue 18 item 1: engine.trajectory.trajectory_price (engine.cost.trajectory_cost with the module's
+    constants) is one price for /v1/thresholds and a sweep's prediction; the engine keeps within its lanes
+    (refine_lanes per round), and on_progress reports the share of it done, rising to 1."""
+    from engine.trajectory import GRID, _refinement, refine_budget, trajectory_price, trajectory_thresholds
+
+    net, pat = nepal
+    gamma = np.array(X_TO_Y, dtype=float)
+    got = []
+    kw = dict(eta_max=40.0, t_transient=2.0, t_measure=8.0, seeds=(0, 1), run_transient=None)
+    r = trajectory_thresholds(net, pat, LORENZ, gamma, 0.3, refine_lanes=10, on_progress=got.append, **kw)
+    assert GRID < r.eta_grid.size <= GRID + 2 * 10
+    assert got == sorted(got) and got[-1] == 1.0 and len(got) >= 3
+    price = trajectory_price(net, pat, LORENZ, gamma, epsilon=0.3, refine_lanes=10, lock_transient=None,
+                             **{k: v for k, v in kw.items() if k != "run_transient"})
+    assert price.part("grid").runs == GRID * 2 and price.part("refinement").runs == 2 * 10 * 2
+    assert price.part("locks").steps > price.part("grid").steps  # read after 10 x t_transient
+    assert price.total.node_steps == pytest.approx(sum(c.node_steps for _, c in price.parts))
+    # below the budget the refinement is the unbounded rule's: REFINE etas in every bracket
+    brackets = {(0.0, 1.0): 1, (2.0, 3.0): 2}
+    assert np.allclose(_refinement(brackets, 8, 96), np.concatenate([np.linspace(0, 1, 10)[1:-1],
+                                                                     np.linspace(2, 3, 10)[1:-1]]))
+    # above it fewer per bracket; with more brackets than etas, the midpoints of the most crossed
+    many = {(float(k), k + 1.0): 1 + (k == 7) for k in range(20)}
+    assert _refinement(many, 8, 40).size == 40
+    assert list(_refinement(many, 8, 3)) == [0.5, 1.5, 7.5]
+    # a large system refines fewer etas per round (rows x etas bounded), never fewer than one bracket's
+    assert refine_budget(45) == 96 and refine_budget(8607) == 11 and refine_budget(10 ** 7) == 8
