@@ -231,7 +231,7 @@ def _uncontrolled_rows(network, pattern) -> int:
 
 def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
                     t_measure: float, seeds: int, lock_transient: float, grid: int, refine_lanes: int, rounds: int,
-                    renorm_time: float, batches: int, dt: float | None = None,
+                    renorm_time: float, batches: int, typical_refine: int, dt: float | None = None,
                     max_steps: int = MAX_STEPS) -> TrajectoryCost:
     """The price of ``engine.trajectory.trajectory_thresholds`` with these arguments (called with its
     constants by ``engine.trajectory.trajectory_price``), never below its work: every run it makes, at the
@@ -247,9 +247,14 @@ def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
       lane;
     - ``simulation``: the uncontrolled network (engine.simulate, N rows), one lane;
 
-    each once per seed. InvalidInput("t_measure") beyond ``max_steps`` steps of one run (``lock_transient``
-    for the long run), as ``run_steps``. ``t_measure`` is raised to what the engine measures at least
-    (``batches`` renormalisation intervals of ``renorm_time``)."""
+    each once per seed. ``node_steps`` count every lane the engine may run (a bound on its work);
+    ``seconds`` estimate the time from the lanes it typically runs, the grid and ``typical_refine`` etas a
+    round (one bracket), the long run on the grid's lanes: the lanes of one kernel call cost far less than
+    linearly (case118's 354 rows: 17, 40 and 56 lanes in the same time, docs/cost-model.md), and
+    THRESHOLDS_TIMEOUT bounds the time of ``POST /v1/thresholds`` at run time. InvalidInput("t_measure")
+    beyond ``max_steps`` steps of one run (``lock_transient`` for the long run), as ``run_steps``.
+    ``t_measure`` is raised to what the engine measures at least (``batches`` renormalisation intervals of
+    ``renorm_time``)."""
     lock_transient = float(lock_transient)
     if dt is None:
         dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
@@ -259,20 +264,23 @@ def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
     n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
     lanes = int(grid) + max(0, int(rounds)) * int(refine_lanes)
 
-    def part(rows, lane_count, steps):
+    typical = max(0, int(rounds)) * min(int(refine_lanes), int(typical_refine))
+
+    def part(rows, lane_count, steps, typical_lanes=None):
         node_steps = float(rows) * steps * lane_count * seeds
+        timed = float(rows) * steps * (lane_count if typical_lanes is None else typical_lanes) * seeds
         return Cost(dt=float(dt), steps=int(steps), units=int(rows), dim=model.dim, runs=int(lane_count * seeds),
-                    node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
+                    node_steps=node_steps, seconds=timed * model.dim * SECONDS_PER_COMPONENT_STEP)
 
     parts = [("grid", part(3 * n, int(grid), n_tr + n_me))]
     if lanes > grid:
-        parts.append(("refinement", part(3 * n, lanes - int(grid), n_tr + n_me)))
+        parts.append(("refinement", part(3 * n, lanes - int(grid), n_tr + n_me, typical)))
     if lock_transient > t_transient:
         try:
             l_tr, l_me = run_steps(lock_transient, t_measure, dt, max_steps)
         except InvalidInput as exc:
             raise InvalidInput("lock_transient", exc.reason.replace("(t_transient", "(lock_transient")) from None
-        parts.append(("locks", part(n + m, lanes, l_tr + l_me)))
+        parts.append(("locks", part(n + m, lanes, l_tr + l_me, int(grid))))
     parts.append(("uncontrolled", part(_uncontrolled_rows(network, pattern), 1, n_tr + n_me)))
     parts.append(("simulation", part(n, 1, n_tr + n_me)))
     node_steps = sum(c.node_steps for _, c in parts)

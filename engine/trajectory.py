@@ -680,7 +680,7 @@ def trajectory_price(network: Network, pattern: Pattern, model: NodeModel, gamma
     return cost.trajectory_cost(network, pattern, model, gamma, epsilon=epsilon, eta_max=eta_max,
                                 t_transient=t_transient, t_measure=t_measure, seeds=count, lock_transient=lock,
                                 grid=grid, refine_lanes=refine_budget(3 * network.num_nodes, refine_lanes),
-                                rounds=rounds, renorm_time=RENORM_TIME,
+                                rounds=rounds, renorm_time=RENORM_TIME, typical_refine=REFINE,
                                 batches=BATCHES, dt=dt,
                                 max_steps=cost.MAX_STEPS if max_steps is None else max_steps)
 

@@ -57,23 +57,23 @@ def test_the_sdk_passes_predict_trajectory(live_service):
 
 
 def test_a_prediction_over_the_limit_is_refused_at_submission_naming_the_setting(live_service):
-    # Points: 10 rows x 2 values x 16 seeds x 2.4e5 steps, about 3.5 s; the prediction after them (18 rows x
-    # (17 + 2 x 96) eta lanes x 16 seeds x 2.4e5 steps, and its uncontrolled runs; engine.cost.trajectory_cost):
-    # about 650 s > MAX_JOB_SECONDS = 600 s.
-    body = _sweep(sweep={"parameter": "eta", "values": [2.0, 6.0]}, t_transient=2300.0, t_measure=100.0,
+    # Points: 10 rows x 2 values x 16 seeds x 3.6e5 steps, about 5 s; the prediction after them may run 18 rows x
+    # (17 + 2 x 96) eta lanes x 16 seeds x 3.6e5 steps = 2.2e10 node-steps > MAX_SIM_NODE_STEPS = 2e10
+    # (engine.trajectory.trajectory_price).
+    body = _sweep(sweep={"parameter": "eta", "values": [2.0, 6.0]}, t_transient=3500.0, t_measure=100.0,
                   seeds=list(range(16)))
     r = httpx.post(live_service + "/v1/simulations", json=body, timeout=60)
     assert r.status_code == 422, r.text
     d = r.json()["detail"][0]
     assert d["loc"] == ["body", "predict_trajectory"], d
-    assert "setting MAX_JOB_SECONDS" in d["msg"] and "predict_trajectory: false" in d["msg"], d
+    assert "setting MAX_SIM_NODE_STEPS" in d["msg"] and "predict_trajectory: false" in d["msg"], d
     # the points alone are within the limits: the refusal is the prediction's
     with syncpin.Client(live_service, timeout=60) as api:
         job = api.simulate(body["network"], {"name": "lorenz"}, X_TO_Y, 1.0, pattern=S1, control=1.0,
-                           sweep=body["sweep"], t_transient=2300.0, t_measure=100.0, seeds=body["seeds"],
+                           sweep=body["sweep"], t_transient=3500.0, t_measure=100.0, seeds=body["seeds"],
                            predict_trajectory=False)
         job.cancel()
         with pytest.raises(syncpin.errors.ValidationError) as e:  # the SDK sees the same 422
             api.simulate(body["network"], {"name": "lorenz"}, X_TO_Y, 1.0, pattern=S1, control=1.0,
-                         sweep=body["sweep"], t_transient=2300.0, t_measure=100.0, seeds=body["seeds"])
+                         sweep=body["sweep"], t_transient=3500.0, t_measure=100.0, seeds=body["seeds"])
     assert e.value.status == 422 and e.value.field.startswith("predict_trajectory")
