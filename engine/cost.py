@@ -42,7 +42,7 @@ __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PE
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
            "simulation_step", "link_units", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step",
            "thresholds_cost", "design_work", "MAX_DESIGN_WORK", "EXACT_GROUP_CLUSTERS", "BISECTION_SOLVES",
-           "SOLVE_FLOOR"]
+           "SOLVE_FLOOR", "TrajectoryCost", "trajectory_cost"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
@@ -260,3 +260,87 @@ def design_work(groups) -> float:
         subsets = (2.0 ** k - 1) if k <= EXACT_GROUP_CLUSTERS else float(k * k)
         total += subsets * BISECTION_SOLVES * float(max(np.asarray(g.eigenvalues).size, SOLVE_FLOOR)) ** 3
     return total
+@dataclass(frozen=True)
+class TrajectoryCost:
+    """The price of ``engine.trajectory.trajectory_thresholds``, run by run: ``parts`` maps each run's name
+    (``grid``, ``refinement``, ``locks``, ``uncontrolled``, ``simulation``) to its :class:`Cost` (rows as
+    ``units``, eta lanes x seeds as ``runs``); ``total`` adds them up (its ``steps``: the longest run's)."""
+
+    parts: tuple  # ((name, Cost), ...) in the order the engine runs them
+    total: Cost
+
+    def part(self, name: str) -> Cost | None:
+        return dict(self.parts).get(name)
+
+
+def _uncontrolled_rows(network, pattern) -> int:
+    """Rows of engine.trajectory's uncontrolled system: the network, and per non-trivial cluster a copy of
+    the nodes of the clusters of every transverse block touching it (single-node clusters have no block)."""
+    from engine.modes import transverse_blocks
+
+    blocks = [tuple(b.clusters) for b in transverse_blocks(network, pattern)]
+    rows = network.num_nodes
+    for l in pattern.nontrivial.tolist():
+        involved = {c for cl in blocks if l in cl for c in cl} | {l}
+        rows += sum(len(pattern.clusters[c]) for c in involved)
+    return int(rows)
+
+
+def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
+                    t_measure: float, seeds: int, lock_transient: float, grid: int, refine_lanes: int, rounds: int,
+                    renorm_time: float, batches: int, typical_refine: int, dt: float | None = None,
+                    max_steps: int = MAX_STEPS) -> TrajectoryCost:
+    """The price of ``engine.trajectory.trajectory_thresholds`` with these arguments (called with its
+    constants by ``engine.trajectory.trajectory_price``), never below its work: every run it makes, at the
+    step ``thresholds_step`` (never above its own) unless ``dt`` is given,
+
+    - ``grid``: the first pass, 3N rows (the controllers and the quotient, M each, a perturbed copy of every
+      transverse block along each of them, N - M rows each, of the quotient along the controllers, M, and the
+      bursts' finite copies of the blocks, N - M) x ``grid`` eta lanes;
+    - ``refinement``: the same rows x ``rounds`` x ``refine_lanes`` lanes, the most refinement rounds add;
+    - ``locks``: when ``lock_transient`` > ``t_transient``, the controllers, the quotient and the bursts
+      (N + M rows) x every lane above, over ``lock_transient + t_measure``;
+    - ``uncontrolled``: the uncontrolled network with its per-cluster copies (:func:`_uncontrolled_rows`), one
+      lane;
+    - ``simulation``: the uncontrolled network (engine.simulate, N rows), one lane;
+
+    each once per seed. ``node_steps`` count every lane the engine may run (a bound on its work);
+    ``seconds`` estimate the time from the lanes it typically runs, the grid and ``typical_refine`` etas a
+    round (one bracket), the long run on the grid's lanes: the lanes of one kernel call cost far less than
+    linearly (case118's 354 rows: 17, 40 and 56 lanes in the same time, docs/cost-model.md), and
+    THRESHOLDS_TIMEOUT bounds the time of ``POST /v1/thresholds`` at run time. InvalidInput("t_measure")
+    beyond ``max_steps`` steps of one run (``lock_transient`` for the long run), as ``run_steps``.
+    ``t_measure`` is raised to what the engine measures at least (``batches`` renormalisation intervals of
+    ``renorm_time``)."""
+    lock_transient = float(lock_transient)
+    if dt is None:
+        dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
+    renorm = 5 if model.discrete else max(1, int(round(renorm_time / dt)))
+    t_measure = max(float(t_measure), renorm * batches * dt)
+    n, m, seeds = network.num_nodes, pattern.num_clusters, max(1, int(seeds))
+    n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
+    lanes = int(grid) + max(0, int(rounds)) * int(refine_lanes)
+
+    typical = max(0, int(rounds)) * min(int(refine_lanes), int(typical_refine))
+
+    def part(rows, lane_count, steps, typical_lanes=None):
+        node_steps = float(rows) * steps * lane_count * seeds
+        timed = float(rows) * steps * (lane_count if typical_lanes is None else typical_lanes) * seeds
+        return Cost(dt=float(dt), steps=int(steps), units=int(rows), dim=model.dim, runs=int(lane_count * seeds),
+                    node_steps=node_steps, seconds=timed * model.dim * SECONDS_PER_COMPONENT_STEP)
+
+    parts = [("grid", part(3 * n, int(grid), n_tr + n_me))]
+    if lanes > grid:
+        parts.append(("refinement", part(3 * n, lanes - int(grid), n_tr + n_me, typical)))
+    if lock_transient > t_transient:
+        try:
+            l_tr, l_me = run_steps(lock_transient, t_measure, dt, max_steps)
+        except InvalidInput as exc:
+            raise InvalidInput("lock_transient", exc.reason.replace("(t_transient", "(lock_transient")) from None
+        parts.append(("locks", part(n + m, lanes, l_tr + l_me, int(grid))))
+    parts.append(("uncontrolled", part(_uncontrolled_rows(network, pattern), 1, n_tr + n_me)))
+    parts.append(("simulation", part(n, 1, n_tr + n_me)))
+    node_steps = sum(c.node_steps for _, c in parts)
+    total = Cost(dt=float(dt), steps=max(c.steps for _, c in parts), units=3 * n, dim=model.dim,
+                 runs=lanes * seeds, node_steps=node_steps, seconds=sum(c.seconds for _, c in parts))
+    return TrajectoryCost(parts=tuple(parts), total=total)
