@@ -5,18 +5,51 @@
 // its text/event-stream read with fetch so that an API key can be sent), and downloads.
 "use strict";
 
-// One colour per cluster, cycled; the same list as syncpin.plot.CLUSTER_COLOURS.
-const CLUSTER_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
-  "#bcbd22", "#7f7f7f"];
+// Colours: the TOP_K largest non-trivial clusters get one colour each (never recycled), every other
+// non-trivial cluster one grey, single nodes a lighter grey. The first nine are syncpin.plot.CLUSTER_COLOURS
+// (without its grey), then their light tab20 partners and two dark ones: 20 colours told apart side by side.
+const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22",
+  "#aec7e8", "#ff9896", "#98df8a", "#ffbb78", "#c5b0d5", "#c49c94", "#f7b6d2", "#9edae5", "#dbdb8d", "#393b79", "#637939"];
+const TOP_K = PALETTE.length;
+const REST_GREY = "#8c8c8c", SINGLE_GREY = "#d4d4d4";
 const X_TO_Y = [[0, 0, 0], [1, 0, 0], [0, 0, 0]];  // Lorenz, x drives y (paper Sec. IV)
 const MAX_DRAWN_NODES = 300;  // above this the network is drawn as its cluster graph (the quotient)
-const FLOOR = 1e-12;          // errors below this are drawn at it (a log axis cannot show 0)
+const QUOTIENT_TOP = 40;      // the quotient shows the largest clusters and their neighbours...
+const QUOTIENT_MAX = 150;     // ...up to this many cluster nodes (a readable force layout)
+const MAX_GEO_NODES = 20000;  // with coordinates, every node is drawn up to this many
+const LISTED = 100;           // non-trivial clusters listed by name (the rest counted)
+const MAX_LABELS = 5;         // threshold labels in a chart ("a handful"); the others are listed below it
+const CLUSTER_LINES = 4;      // per-cluster eta (eq. 29) lines: the largest clusters only
+const LEGEND_CLUSTERS = 6;    // clusters with their own legend entry in the sweep chart
+const FLOOR = 1e-12;          // errors below this are drawn at it, marked as clipped (a log axis cannot show 0)
 const SVG_NS = "http://www.w3.org/2000/svg";
 
 const $ = (sel) => document.querySelector(sel);
-const state = { network: null, analysis: null, job: null, points: [], result: null, msf: null, abort: null };
+const state = { network: null, analysis: null, job: null, points: [], result: null, msf: null, abort: null,
+  rank: new Map(), sendLabels: false, ready: Promise.resolve() };
 
-function colour(k) { return CLUSTER_COLOURS[k % CLUSTER_COLOURS.length]; }
+// The colour of cluster k of the current analysis (state.rank: its place among the non-trivial clusters by
+// size, largest first; single nodes have no rank).
+function colour(k) {
+  const r = state.rank.get(k);
+  if (r === undefined) return SINGLE_GREY;
+  return r < TOP_K ? PALETTE[r] : REST_GREY;
+}
+
+// A node id with its label beside it, when the network has labels ("12 (bus 7)").
+function nodeName(i) {
+  const labels = state.network && state.network.labels;
+  const l = labels ? labels[i] : null;
+  return l !== null && l !== undefined && l !== "" && l !== String(i) ? `${i} (${l})` : String(i);
+}
+
+// |Aut| from its exact decimal string: exact up to 15 digits, else m.mmm × 10^k (no float overflow: the
+// exponent is the digit count, the mantissa the leading digits).
+function groupOrder(s) {
+  s = String(s);
+  if (s.length <= 15) return s;
+  return `${s[0]}.${s.slice(1, 4)} × 10^${s.length - 1}`;
+}
 
 // Numbers as the paper prints them: 4 significant digits, no trailing zeros.
 function fmt(x) {
@@ -65,24 +98,56 @@ function describeError(status, data) {
 // --------------------------------------------------------------------------------------- network input
 
 // Edge list: 'i j [w]' per line, 0-based, '#' or '%' comments; a comment 'n=15' fixes the node count.
+// Optional comment lines '# label <id> <text>' name a node and '# xy <id> <x> <y>' place it (e.g. a bus's
+// geographic coordinates: the network is then drawn where its nodes are). When some id is not an integer
+// the ids are names: nodes are numbered 0.. in order of appearance and the names are their labels.
 function parseEdgeList(text) {
-  const edges = [];
-  let n = 0, declared = null;
+  const rows = [], labelLines = [], xyLines = [];
+  let declared = null;
   text.split(/\r?\n/).forEach((line, k) => {
     const m = line.match(/^\s*[#%].*\bn=(\d+)/);
     if (m) declared = parseInt(m[1], 10);
+    const lab = line.match(/^\s*#\s*label\s+(\S+)\s+(.*?)\s*$/);
+    if (lab) { labelLines.push([lab[1], lab[2], k]); return; }
+    const xy = line.match(/^\s*#\s*xy\s+(\S+)\s+(\S+)\s+(\S+)\s*$/);
+    if (xy) { xyLines.push([xy[1], Number(xy[2]), Number(xy[3]), k]); return; }
     const body = line.replace(/[#%].*$/, "").trim();
     if (!body) return;
     const parts = body.split(/[\s,;]+/);
     if (parts.length < 2) throw new Error(`line ${k + 1}: expected 'i j [weight]', got '${body}'`);
-    const i = Number(parts[0]), j = Number(parts[1]), w = parts.length > 2 ? Number(parts[2]) : 1;
-    if (!Number.isInteger(i) || !Number.isInteger(j) || i < 0 || j < 0 || !(w > 0))
-      throw new Error(`line ${k + 1}: node ids must be integers >= 0 and the weight > 0: '${body}'`);
-    edges.push([i, j, w]);
-    n = Math.max(n, i + 1, j + 1);
+    const w = parts.length > 2 ? Number(parts[2]) : 1;
+    if (!(w > 0)) throw new Error(`line ${k + 1}: the weight must be > 0: '${body}'`);
+    rows.push([parts[0], parts[1], w, k]);
   });
-  if (!edges.length) throw new Error("no edges found");
-  return { num_nodes: Math.max(n, declared || 0), edges };
+  if (!rows.length) throw new Error("no edges found");
+  const integral = (t) => /^\d+$/.test(t);
+  const named = rows.some((r) => !integral(r[0]) || !integral(r[1]));
+  const names = new Map();
+  const id = (t, k) => {
+    if (!named) return Number(t);
+    if (!names.has(t)) names.set(t, names.size);
+    return names.get(t);
+  };
+  const edges = rows.map(([i, j, w, k]) => [id(i, k), id(j, k), w]);
+  const n = Math.max(edges.reduce((m, e) => Math.max(m, e[0] + 1, e[1] + 1), 0), named ? 0 : declared || 0);
+  const net = { num_nodes: n, edges };
+  const lookup = (t, k) => {
+    const i = named ? names.get(t) : (integral(t) ? Number(t) : undefined);
+    if (i === undefined || i >= n) throw new Error(`line ${k + 1}: no node '${t}'`);
+    return i;
+  };
+  if (named || labelLines.length) {
+    net.labels = named ? [...names.keys()] : Array.from({ length: n }, (_, i) => String(i));
+    labelLines.forEach(([t, l, k]) => { net.labels[lookup(t, k)] = l; });
+  }
+  if (xyLines.length) {
+    net.coordinates = new Array(n).fill(null);
+    xyLines.forEach(([t, x, y, k]) => {
+      if (!Number.isFinite(x) || !Number.isFinite(y)) throw new Error(`line ${k + 1}: '# xy ${t}' needs two numbers`);
+      net.coordinates[lookup(t, k)] = [x, y];
+    });
+  }
+  return net;
 }
 
 // Matrix Market coordinate format (1-based); 'symmetric' stores one triangle, 'general' may store both
@@ -111,17 +176,25 @@ function parseMatrixMarket(text) {
   return { num_nodes: rows, edges: [...seen.values()] };
 }
 
-// GraphML: nodes in document order get ids 0.., edges read their 'weight' data key when declared.
+// GraphML: nodes in document order get ids 0.., their GraphML ids are their labels, edges read their
+// 'weight' data key when declared, nodes their 'x' and 'y' keys (coordinates) when declared.
 function parseGraphML(text) {
   const doc = new DOMParser().parseFromString(text, "application/xml");
   if (doc.getElementsByTagName("parsererror").length) throw new Error("GraphML: not well-formed XML");
   let weightKey = null;
+  const nodeKeys = {};
   for (const key of doc.getElementsByTagName("key")) {
-    if ((key.getAttribute("attr.name") || "").toLowerCase() === "weight" && key.getAttribute("for") !== "node")
-      weightKey = key.getAttribute("id");
+    const name = (key.getAttribute("attr.name") || "").toLowerCase(), where = key.getAttribute("for");
+    if (name === "weight" && where !== "node") weightKey = key.getAttribute("id");
+    if ((name === "x" || name === "y") && where === "node") nodeKeys[key.getAttribute("id")] = name;
   }
-  const ids = new Map();
-  for (const node of doc.getElementsByTagName("node")) ids.set(node.getAttribute("id"), ids.size);
+  const ids = new Map(), xy = [];
+  for (const node of doc.getElementsByTagName("node")) {
+    ids.set(node.getAttribute("id"), ids.size);
+    const p = {};
+    for (const d of node.getElementsByTagName("data")) if (nodeKeys[d.getAttribute("key")]) p[nodeKeys[d.getAttribute("key")]] = Number(d.textContent);
+    xy.push(Number.isFinite(p.x) && Number.isFinite(p.y) ? [p.x, p.y] : null);
+  }
   const seen = new Map();
   for (const e of doc.getElementsByTagName("edge")) {
     let i = ids.get(e.getAttribute("source")), j = ids.get(e.getAttribute("target"));
@@ -132,7 +205,9 @@ function parseGraphML(text) {
     if (i > j) [i, j] = [j, i];
     seen.set(i * ids.size + j, [i, j, w]);
   }
-  return { num_nodes: ids.size, edges: [...seen.values()] };
+  const net = { num_nodes: ids.size, edges: [...seen.values()], labels: [...ids.keys()] };
+  if (xy.some((p) => p)) net.coordinates = xy;
+  return net;
 }
 
 function parseNetwork(text, filename = "") {
@@ -142,8 +217,20 @@ function parseNetwork(text, filename = "") {
   return parseEdgeList(text);
 }
 
+// The page's edge-list text of a network, its labels and coordinates as '# label' and '# xy' lines.
 function edgesText(net) {
-  return `# n=${net.num_nodes}\n` + net.edges.map((e) => (e[2] === 1 ? `${e[0]} ${e[1]}` : `${e[0]} ${e[1]} ${e[2]}`)).join("\n");
+  const out = [`# n=${net.num_nodes}`];
+  (net.labels || []).forEach((l, i) => { if (l !== null && l !== undefined && String(l) !== String(i)) out.push(`# label ${i} ${l}`); });
+  (net.coordinates || []).forEach((p, i) => { if (p) out.push(`# xy ${i} ${p[0]} ${p[1]}`); });
+  return out.concat(net.edges.map((e) => (e[2] === 1 ? `${e[0]} ${e[1]}` : `${e[0]} ${e[1]} ${e[2]}`))).join("\n") ;
+}
+
+// The network as the API takes it: labels only when the API knows network.labels (its OpenAPI schema
+// says so), coordinates never (they are the page's, for drawing).
+function wireNetwork(net) {
+  const out = { num_nodes: net.num_nodes, edges: net.edges };
+  if (state.sendLabels && net.labels) out.labels = net.labels.map(String);
+  return out;
 }
 
 // --------------------------------------------------------------------------------------------- SVG kit
@@ -175,16 +262,41 @@ function niceTicks(lo, hi, count = 6) {
   return out;
 }
 
-// A line chart: series [{label, colour, dash, points: [[x, y]]}], vertical lines [{x, label, colour}],
-// shaded x bands [[lo, hi]], a log or linear y axis.
+// Threshold labels without overlaps: each label (in priority order) goes right of its line, or left when
+// it would leave the plot, in the first of `rows` rows where it overlaps no label already placed; a label
+// with no room is not drawn and is returned, for the caller to list beside the chart. At most `max` labels.
+function placeLabels(svg, labels, box, rows, max) {
+  const taken = Array.from({ length: rows }, () => []);
+  const left = [];
+  let placed = 0;
+  labels.forEach((v) => {
+    if (placed >= max) { left.push(v); return; }
+    const t = text(svg, 0, 0, v.label, { fill: v.colour, "font-size": 10, class: "threshold-label" });
+    const w = t.getComputedTextLength ? t.getComputedTextLength() : 6 * v.label.length;
+    let x = v.px + 3;
+    if (v.edge === "right" || x + w > box.x1) x = v.px - 3 - w;
+    x = Math.max(box.x0 + 1, Math.min(x, box.x1 - w - 1));
+    const row = taken.findIndex((list) => list.every(([a, b]) => x + w + 3 < a || x > b + 3));
+    if (row < 0) { t.remove(); left.push(v); return; }
+    taken[row].push([x, x + w]);
+    t.setAttribute("x", x.toFixed(1));
+    t.setAttribute("y", (box.y0 + 11 + 12 * row).toFixed(1));
+    placed++;
+  });
+  return left;
+}
+
+// A line chart: series [{label, colour, dash, points: [[x, y]], legend}], vertical lines [{x, label, colour}],
+// shaded x bands [[lo, hi]], a log or linear y axis. Values below the log axis's floor are drawn at it as
+// open down-triangles (clipped) and the legend says so; vertical lines outside the x range are drawn as an
+// arrow at the edge that carries their value (clipped). Returns the vertical lines left without a label.
 function lineChart(svg, opts) {
   clear(svg);
   const W = +svg.getAttribute("width"), H = +svg.getAttribute("height");
   const m = { l: 62, r: 150, t: 22, b: 40 };
   const all = opts.series.flatMap((s) => s.points).filter((p) => Number.isFinite(p[1]));
   let [x0, x1] = opts.xdomain || [Math.min(...all.map((p) => p[0])), Math.max(...all.map((p) => p[0]))];
-  (opts.vlines || []).forEach((v) => { if (!opts.xdomain) { x0 = Math.min(x0, v.x); x1 = Math.max(x1, v.x); } });
-  if (!Number.isFinite(x0)) { x0 = 0; x1 = 1; }
+  if (!Number.isFinite(x0) || !Number.isFinite(x1)) { x0 = 0; x1 = 1; }
   if (x1 === x0) { x1 = x0 + 1; }
   const ys = all.map((p) => (opts.logy ? Math.log10(Math.max(p[1], FLOOR)) : p[1]));
   let y0 = ys.length ? Math.min(...ys) : 0, y1 = ys.length ? Math.max(...ys) : 1;
@@ -216,23 +328,53 @@ function lineChart(svg, opts) {
   text(svg, 14, (m.t + H - m.b) / 2, opts.ylabel || "", { "text-anchor": "middle", "font-size": 12,
     transform: `rotate(-90 14 ${(m.t + H - m.b) / 2})` });
   if (opts.title) text(svg, m.l, 14, opts.title, { "font-size": 12, "font-weight": "bold" });
-  (opts.vlines || []).forEach((v, k) => {
-    if (v.x < x0 || v.x > x1) return;
-    el("line", { x1: X(v.x), x2: X(v.x), y1: m.t, y2: H - m.b, stroke: v.colour, "stroke-dasharray": "6 3", "stroke-width": 1.3 }, svg);
-    text(svg, X(v.x) + 3, m.t + 12 + 12 * (k % 6), v.label, { fill: v.colour, "font-size": 10 });
+  // vertical lines: one line per distinct x, their labels merged ("η_induce, η 0 19.67"), the ones outside
+  // the range as an arrow at the edge
+  const byX = [];
+  (opts.vlines || []).forEach((v) => {
+    const same = byX.find((u) => Math.abs(u.x - v.x) <= 1e-9 * Math.max(1, Math.abs(v.x)));
+    if (same) same.names.push(v.name || v.label); else byX.push({ ...v, names: [v.name || v.label] });
   });
+  const labels = [];
+  byX.forEach((v) => {
+    const name = v.names.join(", ");
+    if (v.x < x0 || v.x > x1) {
+      const right = v.x > x1, px = right ? W - m.r : m.l;
+      el("path", { d: right ? `M${px - 7},${m.t + 3}l6,4l-6,4z` : `M${px + 7},${m.t + 3}l-6,4l6,4z`, fill: v.colour, class: "clipped" }, svg);
+      labels.push({ ...v, px, edge: right ? "right" : "left", label: `${right ? "" : "← "}${name} ${fmt(v.x)}${right ? " →" : ""} (beyond the range)` });
+      return;
+    }
+    el("line", { x1: X(v.x), x2: X(v.x), y1: m.t, y2: H - m.b, stroke: v.colour, "stroke-dasharray": "6 3", "stroke-width": 1.3 }, svg);
+    labels.push({ ...v, px: X(v.x), label: v.name ? `${name} ${fmt(v.x)}` : name });
+  });
+  const unlabelled = placeLabels(svg, labels, { x0: m.l, x1: W - m.r, y0: m.t }, 4, opts.maxLabels || MAX_LABELS);
   const legend = el("g", {}, svg);
-  opts.series.forEach((s, k) => {
+  const legendRows = Math.floor((H - m.t - m.b - 6) / 14) - 1;
+  let row = 0, clipped = 0;
+  const legendLine = (label, colour, dash, marker) => {
+    const ly = m.t + 6 + 14 * row++;
+    if (marker) el("path", { d: `M${W - m.r + 17},${ly - 3}l8,0l-4,7z`, fill: "none", stroke: colour }, legend);
+    else el("line", { x1: W - m.r + 10, x2: W - m.r + 34, y1: ly, y2: ly, stroke: colour, "stroke-width": 2, "stroke-dasharray": dash || "none" }, legend);
+    text(legend, W - m.r + 38, ly + 4, label.length > 17 ? label.slice(0, 16) + "…" : label);
+  };
+  const unlisted = [];
+  opts.series.forEach((s) => {
     const pts = s.points.filter((p) => Number.isFinite(p[1])).sort((a, b) => a[0] - b[0]);
     if (!pts.length) return;
     const d = pts.map((p, i) => `${i ? "L" : "M"}${X(p[0]).toFixed(1)},${Y(p[1]).toFixed(1)}`).join("");
-    el("path", { d, fill: "none", stroke: s.colour, "stroke-width": 1.6, "stroke-dasharray": s.dash || "none" }, svg);
-    if (s.markers) pts.forEach((p) => el("circle", { cx: X(p[0]), cy: Y(p[1]), r: 2.5, fill: s.colour }, svg));
-    const ly = m.t + 6 + 14 * k;
-    el("line", { x1: W - m.r + 10, x2: W - m.r + 34, y1: ly, y2: ly, stroke: s.colour, "stroke-width": 2,
-      "stroke-dasharray": s.dash || "none" }, legend);
-    text(legend, W - m.r + 38, ly + 4, s.label);
+    el("path", { d, fill: "none", stroke: s.colour, "stroke-width": s.legend === false ? 0.8 : 1.6, "stroke-dasharray": s.dash || "none" }, svg);
+    pts.forEach((p) => {
+      if (opts.logy && p[1] < FLOOR) {  // clipped at the floor: an open down-triangle
+        clipped++;
+        el("path", { d: `M${(X(p[0]) - 4).toFixed(1)},${(Y(p[1]) - 4).toFixed(1)}l8,0l-4,7z`, fill: "#fff", stroke: s.colour, class: "clipped" }, svg);
+      } else if (s.markers) el("circle", { cx: X(p[0]), cy: Y(p[1]), r: 2.5, fill: s.colour }, svg);
+    });
+    if (s.legend === false) { unlisted.push(s); return; }
+    if (row < legendRows - 1) legendLine(s.label, s.colour, s.dash); else unlisted.push(s);
   });
+  if (unlisted.length) legendLine(opts.othersLabel || `${unlisted.length} more curves`, REST_GREY);
+  if (clipped) legendLine(`clipped: < ${FLOOR.toExponential(0)}`, "#333", null, true);
+  return unlabelled;
 }
 
 // ---------------------------------------------------------------------------------------------- analysis
@@ -263,8 +405,9 @@ function readNetwork() {
 async function analyse() {
   setStatus("#status", "analysing…");
   try {
+    await state.ready;
     const net = readNetwork();
-    const body = { network: net, pattern: patternChoice() };
+    const body = { network: wireNetwork(net), pattern: patternChoice() };
     if (stability()) body.stability = stability();
     if (epsilon()) body.epsilon = epsilon();
     const a = await api("/v1/analyses", body);
@@ -276,10 +419,39 @@ async function analyse() {
   }
 }
 
+// The clusters' ranks: non-trivial clusters by size (largest first, then by index); single nodes none.
+function rankClusters(a) {
+  const order = a.clusters.map((c, k) => k).filter((k) => a.clusters[k].length > 1)
+    .sort((x, y) => a.clusters[y].length - a.clusters[x].length || x - y);
+  state.rank = new Map(order.map((k, r) => [k, r]));
+  return order;
+}
+
+// Counts of the analysis's clusters: the page's own, and the analysis's symmetry.summary by kind when the
+// API sends one (twins, leaves / hanging trees, ...), each shown with a data-count / data-kind attribute.
+function clusterCounts(a) {
+  const nontrivial = a.clusters.filter((c) => c.length > 1).length;
+  return { clusters: a.clusters.length, nontrivial, singletons: a.clusters.length - nontrivial };
+}
+
+function summaryKinds(a) {
+  const s = a.symmetry && a.symmetry.summary;
+  if (!s || typeof s !== "object") return [];
+  const out = [];
+  const walk = (prefix, v) => {
+    if (typeof v === "number") out.push([prefix, v]);
+    else if (v && typeof v === "object" && !Array.isArray(v)) Object.entries(v).forEach(([k, x]) => walk(prefix ? `${prefix}.${k}` : k, x));
+  };
+  walk("", s);
+  return out;
+}
+
 function showAnalysis(a) {
+  const order = rankClusters(a);
+  const counts = clusterCounts(a);
   const rows = [
     ["nodes / edges", `${a.num_nodes} / ${a.num_edges}`],
-    ["|Aut|", a.symmetry.group_order, "aut"],
+    ["|Aut|", groupOrder(a.symmetry.group_order), "aut"],
     ["clusters (controllers)", `${a.clusters.length} (${a.pattern_kind || "pattern"})`],
     ["η_induce (eq. 12)", fmt(a.eta_induce), "eta-induce"],
     ["η_control (eq. 13)", fmt(a.eta_control), "eta-control"],
@@ -293,91 +465,228 @@ function showAnalysis(a) {
     const tr = table.insertRow();
     tr.insertCell().textContent = k;
     const td = tr.insertCell();
-    td.textContent = v;
-    if (id) td.id = id;
+    const span = document.createElement("span");
+    span.textContent = v;
+    if (id) span.id = id;
+    td.appendChild(span);
+    if (id === "aut" && v !== String(a.symmetry.group_order)) {  // the exact value, on demand
+      const digits = String(a.symmetry.group_order).length;
+      const btn = document.createElement("button");
+      btn.id = "aut-exact-btn";
+      btn.className = "linkish";
+      btn.textContent = `exact (${digits} digits)`;
+      const exact = document.createElement("span");
+      exact.id = "aut-exact";
+      exact.hidden = true;
+      exact.textContent = String(a.symmetry.group_order);
+      btn.addEventListener("click", () => { exact.hidden = !exact.hidden; });
+      td.appendChild(btn);
+      td.appendChild(exact);
+    }
   });
-  $("#reasons").textContent = Object.entries(a.reasons || {}).map(([k, v]) => `${k}: ${v}`).join(" · ");
+  const reasons = Object.entries(a.reasons || {});
+  const singleReasons = reasons.filter(([, v]) => /single node/.test(v)).length;
+  $("#reasons").textContent = reasons.filter(([, v]) => !/single node/.test(v)).slice(0, 20).map(([k, v]) => `${k}: ${v}`).join(" · ")
+    + (singleReasons ? `${reasons.length > singleReasons ? " · " : ""}${singleReasons} single-node clusters have no transverse block (no η)` : "");
+  // the counts, then the non-trivial clusters (largest first), then the single nodes in one line
+  const sum = $("#cluster-summary");
+  sum.innerHTML = "";
+  const count = (key, n, what) => {
+    const b = document.createElement("b");
+    b.dataset.count = key;
+    b.textContent = String(n);
+    sum.appendChild(b);
+    sum.appendChild(document.createTextNode(` ${what}`));
+  };
+  count("clusters", counts.clusters, "clusters: ");
+  count("nontrivial", counts.nontrivial, "non-trivial, ");
+  count("singletons", counts.singletons, "single-node");
+  const kinds = summaryKinds(a);
+  if (kinds.length) {
+    sum.appendChild(document.createTextNode(" · by kind (symmetry.summary): "));
+    kinds.forEach(([k, n], i) => {
+      if (i) sum.appendChild(document.createTextNode(", "));
+      const b = document.createElement("b");
+      b.dataset.kind = k;
+      b.textContent = String(n);
+      sum.appendChild(document.createTextNode(`${k.replace(/_/g, " ")} `));
+      sum.appendChild(b);
+    });
+  }
+  if (order.length > TOP_K) sum.appendChild(document.createTextNode(` · the ${TOP_K} largest coloured, the rest grey`));
   const eta = new Map((a.cluster_thresholds || []).map((c) => [c.cluster, c.eta]));
   const box = $("#clusters");
   box.innerHTML = "";
-  a.clusters.slice(0, 200).forEach((c, k) => {
+  const line = (k) => {
+    const c = a.clusters[k];
     const div = document.createElement("div");
     div.className = "cluster";
+    div.dataset.cluster = String(k);
     const chip = document.createElement("span");
     chip.className = "chip";
     chip.style.background = colour(k);
     div.appendChild(chip);
-    const nodes = c.length > 12 ? c.slice(0, 12).join(", ") + `, … (${c.length})` : c.join(", ");
-    div.appendChild(document.createTextNode(`${k}: {${nodes}}` + (eta.has(k) ? `  η (eq. 29) ${fmt(eta.get(k))}` : "")));
+    const names = c.slice(0, 12).map(nodeName).join(", ") + (c.length > 12 ? `, … (${c.length})` : "");
+    div.appendChild(document.createTextNode(`${k}: {${names}}` + (eta.has(k) && eta.get(k) !== null ? `  η (eq. 29) ${fmt(eta.get(k))}` : "")));
     box.appendChild(div);
-  });
-  if (a.clusters.length > 200) box.appendChild(document.createTextNode(`… ${a.clusters.length - 200} more`));
+  };
+  order.slice(0, LISTED).forEach(line);
+  if (order.length > LISTED) {
+    const more = document.createElement("div");
+    more.className = "cluster";
+    more.textContent = `… ${order.length - LISTED} more non-trivial clusters (each of ${a.clusters[order[LISTED]].length} nodes or fewer)`;
+    box.appendChild(more);
+  }
+  if (counts.singletons) {
+    const singles = a.clusters.filter((c) => c.length === 1).map((c) => c[0]);
+    const div = document.createElement("div");
+    div.className = "cluster singletons";
+    const chip = document.createElement("span");
+    chip.className = "chip";
+    chip.style.background = SINGLE_GREY;
+    div.appendChild(chip);
+    div.appendChild(document.createTextNode(`${counts.singletons} single-node cluster${counts.singletons > 1 ? "s" : ""}: `
+      + singles.slice(0, 8).map(nodeName).join(", ") + (singles.length > 8 ? ", …" : "")));
+    box.appendChild(div);
+  }
   drawGraph(a);
   drawHeatmap(a);
   drawSpectra(a);
   drawSweep();
 }
 
-// A force layout (spring embedder with repulsion, a few hundred steps, deterministic start on a circle).
-function forceLayout(n, links, W, H, steps = 300) {
-  const pos = Array.from({ length: n }, (_, i) => [W / 2 + 0.35 * W * Math.cos(2 * Math.PI * i / n),
-    H / 2 + 0.35 * H * Math.sin(2 * Math.PI * i / n)]);
-  const k = Math.sqrt(W * H / Math.max(n, 1)) * 0.6;
+// A force layout (spring embedder with repulsion and a weak pull to the centre, deterministic start on a
+// circle), free of the frame while it runs, then fitted into it with a margin of the largest radius: no node
+// is pushed against the border. A last pass moves overlapping nodes apart.
+function forceLayout(n, links, W, H, radius, steps = 300) {
+  const pos = Array.from({ length: n }, (_, i) => [Math.cos(2 * Math.PI * i / Math.max(n, 1)), Math.sin(2 * Math.PI * i / Math.max(n, 1))]);
+  const k = 1 / Math.sqrt(Math.max(n, 1));
   for (let s = 0; s < steps; s++) {
     const disp = pos.map(() => [0, 0]);
     for (let i = 0; i < n; i++) for (let j = i + 1; j < n; j++) {
-      const dx = pos[i][0] - pos[j][0], dy = pos[i][1] - pos[j][1], d2 = dx * dx + dy * dy + 0.01;
+      const dx = pos[i][0] - pos[j][0], dy = pos[i][1] - pos[j][1], d2 = dx * dx + dy * dy + 1e-6;
       const f = k * k / d2;
       disp[i][0] += dx * f; disp[i][1] += dy * f; disp[j][0] -= dx * f; disp[j][1] -= dy * f;
     }
     links.forEach(([i, j]) => {
-      const dx = pos[i][0] - pos[j][0], dy = pos[i][1] - pos[j][1], d = Math.sqrt(dx * dx + dy * dy) + 0.01;
+      const dx = pos[i][0] - pos[j][0], dy = pos[i][1] - pos[j][1], d = Math.sqrt(dx * dx + dy * dy) + 1e-6;
       const f = d / k;
       disp[i][0] -= dx * f; disp[i][1] -= dy * f; disp[j][0] += dx * f; disp[j][1] += dy * f;
     });
-    const t = 0.1 * W * (1 - s / steps) + 0.5;
+    const t = 0.1 * (1 - s / steps) + 0.002;
     pos.forEach((p, i) => {
+      disp[i][0] -= 0.05 * p[0] / k; disp[i][1] -= 0.05 * p[1] / k;  // gravity: keeps components together
       const [dx, dy] = disp[i], d = Math.sqrt(dx * dx + dy * dy) + 1e-9;
-      p[0] = Math.min(W - 15, Math.max(15, p[0] + dx / d * Math.min(d, t)));
-      p[1] = Math.min(H - 15, Math.max(15, p[1] + dy / d * Math.min(d, t)));
+      p[0] += dx / d * Math.min(d, t); p[1] += dy / d * Math.min(d, t);
     });
   }
-  // fill the drawing area: the repulsion rarely spreads the nodes to the borders by itself
+  return fitAndSeparate(pos, W, H, radius);
+}
+
+// Positions scaled into [margin, W - margin] x [margin, H - margin] (one scale for both axes, centred),
+// then overlapping circles pushed apart within the frame.
+function fitAndSeparate(pos, W, H, radius, flipY = false) {
+  const n = pos.length;
+  if (!n) return pos;
+  const rmax = Math.max(...pos.map((_, i) => radius(i)));
+  const margin = rmax + 6;
   const xs = pos.map((p) => p[0]), ys = pos.map((p) => p[1]);
   const [ax, bx, ay, by] = [Math.min(...xs), Math.max(...xs), Math.min(...ys), Math.max(...ys)];
-  return pos.map(([x, y]) => [bx > ax ? 20 + (x - ax) / (bx - ax) * (W - 40) : W / 2,
-    by > ay ? 20 + (y - ay) / (by - ay) * (H - 40) : H / 2]);
+  const sx = bx > ax ? (W - 2 * margin) / (bx - ax) : Infinity, sy = by > ay ? (H - 2 * margin) / (by - ay) : Infinity;
+  const sc = Math.min(sx, sy);
+  const cx = (ax + bx) / 2, cy = (ay + by) / 2;
+  const out = pos.map(([x, y]) => [W / 2 + (Number.isFinite(sc) ? (x - cx) * sc : 0),
+    H / 2 + (Number.isFinite(sc) ? (flipY ? cy - y : y - cy) * sc : 0)]);
+  if (n > 400) return out;  // geographic drawings of big grids: small dots, drawn where they are
+  for (let it = 0; it < 60; it++) {
+    let moved = false;
+    for (let i = 0; i < n; i++) for (let j = i + 1; j < n; j++) {
+      const need = radius(i) + radius(j) + 1.5;
+      let dx = out[j][0] - out[i][0], dy = out[j][1] - out[i][1];
+      const d = Math.sqrt(dx * dx + dy * dy);
+      if (d >= need) continue;
+      if (d < 1e-6) { dx = Math.cos(i + j); dy = Math.sin(i + j); } else { dx /= d; dy /= d; }
+      const push = (need - d) / 2 + 0.01;
+      out[i][0] -= dx * push; out[i][1] -= dy * push; out[j][0] += dx * push; out[j][1] += dy * push;
+      moved = true;
+    }
+    out.forEach((p, i) => {
+      const r = radius(i) + 2;
+      p[0] = Math.min(W - r, Math.max(r, p[0]));
+      p[1] = Math.min(H - r, Math.max(r, p[1]));
+    });
+    if (!moved) break;
+  }
+  return out;
+}
+
+// The clusters the quotient drawing shows: the QUOTIENT_TOP largest non-trivial ones, then their neighbours
+// in the control network (grey or light grey), up to QUOTIENT_MAX.
+function quotientSelection(a, order) {
+  const chosen = order.slice(0, QUOTIENT_TOP);
+  const inside = new Set(chosen);
+  const nbrs = new Map();
+  (a.control_links || []).forEach(([l, m]) => {
+    if (!nbrs.has(l)) nbrs.set(l, []);
+    nbrs.get(l).push(m);
+  });
+  for (const l of chosen.slice()) {
+    for (const m of nbrs.get(l) || []) {
+      if (inside.size >= QUOTIENT_MAX) break;
+      if (!inside.has(m)) { inside.add(m); chosen.push(m); }
+    }
+  }
+  for (let k = 0; inside.size < Math.min(QUOTIENT_MAX, a.clusters.length) && k < a.clusters.length; k++)
+    if (!inside.has(k)) { inside.add(k); chosen.push(k); }
+  return chosen;
 }
 
 function drawGraph(a) {
   const svg = $("#graph");
   clear(svg);
   const W = +svg.getAttribute("width"), H = +svg.getAttribute("height");
-  const quotient = a.num_nodes > MAX_DRAWN_NODES;
-  $("#graph-title").textContent = quotient ? `Cluster graph (quotient: ${a.clusters.length} clusters of ${a.num_nodes} nodes)`
-    : "Network (coloured by cluster)";
-  let n, links, colourOf, radius, labelOf;
+  const member = new Array(a.num_nodes).fill(0);
+  a.clusters.forEach((c, k) => c.forEach((i) => { member[i] = k; }));
+  const coords = state.network && state.network.coordinates;
+  const geo = coords && coords.length === a.num_nodes && coords.every((p) => p) && a.num_nodes <= MAX_GEO_NODES;
+  const quotient = !geo && a.num_nodes > MAX_DRAWN_NODES;
+  const order = [...state.rank.keys()];
+  let n, links, colourOf, radius, labelOf, pos, ids = null;
   if (quotient) {
-    n = Math.min(a.clusters.length, MAX_DRAWN_NODES);
-    links = (a.control_links || []).filter(([l, m]) => l < n && m < n && l < m).map(([l, m]) => [l, m]);
-    colourOf = (i) => colour(i);
-    radius = (i) => 3 + 2 * Math.sqrt(a.clusters[i].length);
-    labelOf = (i) => `cluster ${i}: ${a.clusters[i].length} nodes`;
+    ids = quotientSelection(a, order);
+    const at = new Map(ids.map((k, i) => [k, i]));
+    n = ids.length;
+    links = (a.control_links || []).filter(([l, m]) => l < m && at.has(l) && at.has(m)).map(([l, m]) => [at.get(l), at.get(m)]);
+    colourOf = (i) => colour(ids[i]);
+    radius = (i) => Math.min(3 + 2 * Math.sqrt(a.clusters[ids[i]].length), 14);
+    labelOf = (i) => `cluster ${ids[i]}: ${a.clusters[ids[i]].length} nodes {${a.clusters[ids[i]].slice(0, 6).map(nodeName).join(", ")}${a.clusters[ids[i]].length > 6 ? ", …" : ""}}`;
+    pos = forceLayout(n, links, W, H, radius, n > 150 ? 150 : 300);
+    $("#graph-title").textContent = `Cluster graph (quotient: ${a.clusters.length} clusters of ${a.num_nodes} nodes)`
+      + (n < a.clusters.length ? `: the ${Math.min(QUOTIENT_TOP, order.length)} largest and their neighbours, ${n} drawn` : "");
   } else {
-    const member = new Array(a.num_nodes).fill(0);
-    a.clusters.forEach((c, k) => c.forEach((i) => { member[i] = k; }));
     n = a.num_nodes;
     links = state.network.edges.map((e) => [e[0], e[1]]);
     colourOf = (i) => colour(member[i]);
-    radius = () => (n > 60 ? 4 : 8);
-    labelOf = (i) => `node ${i}, cluster ${member[i]}`;
+    // the non-trivial clusters' nodes a little larger than single nodes, so that they stand out
+    radius = geo ? ((i) => (state.rank.has(member[i]) ? 3 : 1.6)) : ((i) => (n > 60 ? 4 : 8));
+    labelOf = (i) => `node ${nodeName(i)}, cluster ${member[i]}`;
+    pos = geo ? fitAndSeparate(coords.map((p) => p.slice()), W, H, radius, true) : forceLayout(n, links, W, H, radius, n > 150 ? 150 : 300);
+    $("#graph-title").textContent = geo ? `Network at its coordinates (${n} nodes, coloured by cluster)` : "Network (coloured by cluster)";
   }
-  const pos = forceLayout(n, links, W, H, n > 150 ? 150 : 300);
-  links.forEach(([i, j]) => el("line", { x1: pos[i][0], y1: pos[i][1], x2: pos[j][0], y2: pos[j][1], stroke: "#bbb" }, svg));
-  pos.forEach((p, i) => {
-    const c = el("circle", { cx: p[0], cy: p[1], r: radius(i), fill: colourOf(i), stroke: "#333", "stroke-width": 0.5 }, svg);
+  const edgeG = el("g", { stroke: "#bbb", "stroke-width": geo ? 0.4 : 1 }, svg);
+  links.slice(0, 40000).forEach(([i, j]) => el("line", { x1: pos[i][0].toFixed(1), y1: pos[i][1].toFixed(1), x2: pos[j][0].toFixed(1), y2: pos[j][1].toFixed(1) }, edgeG));
+  // grey first, coloured on top
+  const drawOrder = pos.map((_, i) => i).sort((x, y) => rankOf(x) - rankOf(y) || x - y);
+  function rankOf(i) {
+    const k = quotient ? ids[i] : member[i];
+    const r = state.rank.get(k);
+    return r === undefined ? -2 : r >= TOP_K ? -1 : TOP_K - r;
+  }
+  drawOrder.forEach((i) => {
+    const p = pos[i];
+    const c = el("circle", { cx: p[0].toFixed(1), cy: p[1].toFixed(1), r: radius(i), fill: colourOf(i), stroke: geo ? "none" : "#333", "stroke-width": 0.5 }, svg);
     el("title", {}, c).textContent = labelOf(i);
-    if (!quotient && n <= 40) text(svg, p[0], p[1] + 3.5, String(i), { "text-anchor": "middle", fill: "#fff", "font-size": 9 });
+    if (!quotient && !geo && n <= 40) text(svg, p[0], p[1] + 3.5, String(i), { "text-anchor": "middle", fill: colourOf(i) === SINGLE_GREY ? "#333" : "#fff", "font-size": 9 });
   });
 }
 
@@ -399,9 +708,11 @@ function drawHeatmap(a) {
     el("title", {}, r).textContent = `c[${l}][${m}] = ${fmt(v)}`;
     if (M <= 8) text(svg, x0 + (m + 0.5) * cell, y0 + (l + 0.5) * cell + 4, fmt(v), { "text-anchor": "middle" });
   }));
-  if (M <= 30) for (let k = 0; k < M; k++) {
-    text(svg, x0 - 4, y0 + (k + 0.5) * cell + 4, String(k), { "text-anchor": "end", fill: colour(k) });
-    text(svg, x0 + (k + 0.5) * cell, y0 + side + 12, String(k), { "text-anchor": "middle", fill: colour(k) });
+  // index labels every `every` cells, so that two never overlap (about 14 px per label)
+  const every = Math.ceil(14 / cell);
+  if (M <= 30) for (let k = 0; k < M; k += every) {
+    text(svg, x0 - 4, y0 + (k + 0.5) * cell + 4, String(k), { "text-anchor": "end", fill: colour(k) === SINGLE_GREY ? "#777" : colour(k) });
+    text(svg, x0 + (k + 0.5) * cell, y0 + side + 12, String(k), { "text-anchor": "middle", fill: colour(k) === SINGLE_GREY ? "#777" : colour(k) });
   }
   text(svg, x0 + side + 10, y0 + 14, "red: < 0 (diagonal)");
   text(svg, x0 + side + 10, y0 + 30, "blue: > 0 (links)");
@@ -445,7 +756,8 @@ async function catalogue() {
   const box = $("#catalogue");
   box.textContent = "loading the catalogue…";
   try {
-    const body = { network: readNetwork(), limit: 8 };
+    await state.ready;
+    const body = { network: wireNetwork(readNetwork()), limit: 8 };
     if (stability()) body.stability = stability();
     if (epsilon()) body.epsilon = epsilon();
     const page = await api("/v1/patterns", body);
@@ -486,9 +798,12 @@ async function catalogue() {
 async function computeMSF() {
   setStatus("#msf-status", "computing Λ(σ)… (this integrates the variational equation at every σ)");
   try {
+    // the API's defaults (num_points, t_transient, t_measure) unless typed: the σ_c shown is then the one
+    // POST /v1/msf gives by default
     const body = { model: { name: "lorenz" }, coupling: X_TO_Y,
-      sigma_range: [parseFloat($("#msf-from").value), parseFloat($("#msf-to").value)],
-      num_points: parseInt($("#msf-num").value, 10), t_transient: 50, t_measure: 300 };
+      sigma_range: [parseFloat($("#msf-from").value), parseFloat($("#msf-to").value)] };
+    const num = parseInt($("#msf-num").value, 10);
+    if (num > 0) body.num_points = num;
     state.msf = await api("/v1/msf", body);
     drawMSF();
     $("#msf-use").disabled = state.msf.sigma_c === null;
@@ -507,12 +822,21 @@ function drawMSF() {
     series: [{ label: "Λ(σ)", colour: "#1f77b4", points: pts, markers: true },
       { label: "Λ ± stderr", colour: "#9cc3e6", dash: "2 2", points: r.sigma.map((s, k) => [s, r.exponent[k] + r.stderr[k]]) }],
     bands: r.stable_intervals, zero: true,
-    vlines: r.sigma_c === null ? [] : [{ x: r.sigma_c, label: `σ_c ${fmt(r.sigma_c)}`, colour: "#d62728" }],
+    vlines: r.sigma_c === null ? [] : [{ x: r.sigma_c, name: "σ_c", colour: "#d62728" }],
     xlabel: "σ", ylabel: "Λ (largest transverse Lyapunov exponent)", title: "master stability function, stable intervals shaded",
   });
 }
 
 // ---------------------------------------------------------------------------------------------------- sweep
+
+// Seeds as typed: "3", "0,1,2" or "0-4"; empty: seed 0 (the API's default).
+function parseSeeds(t) {
+  t = (t || "").trim();
+  if (!t) return [0];
+  const m = t.match(/^(\d+)\s*-\s*(\d+)$/);
+  if (m) return Array.from({ length: Math.max(0, +m[2] - +m[1] + 1) }, (_, k) => +m[1] + k);
+  return t.split(/[\s,]+/).filter(Boolean).map(Number);
+}
 
 function linspace(a, b, n) {
   if (n <= 1) return [a];
@@ -526,17 +850,21 @@ async function runSweep() {
   state.result = null;
   $("#measured").textContent = "";
   try {
+    await state.ready;
     const net = readNetwork();
     const param = $("#sweep-param").value;
     const values = linspace(parseFloat($("#sweep-from").value), parseFloat($("#sweep-to").value),
       parseInt($("#sweep-num").value, 10));
-    const body = { network: net, pattern: patternChoice(), model: { name: "lorenz" }, coupling: X_TO_Y,
+    const seeds = parseSeeds($("#seeds").value);
+    const body = { network: wireNetwork(net), pattern: patternChoice(), model: { name: "lorenz" }, coupling: X_TO_Y,
       epsilon: epsilon() || 1, sweep: { parameter: param, values },
       t_transient: parseFloat($("#t-transient").value), t_measure: parseFloat($("#t-measure").value) };
+    if (seeds.length > 1) body.seeds = seeds; else body.seed = seeds[0];
     if (param === "eta") body.control = { eta: 0 };
     if (stability()) body.stability = stability();
     const job = await api("/v1/simulations", body);
-    state.job = { id: job.id, parameter: param, total: values.length, events: job.links.events };
+    state.job = { id: job.id, parameter: param, total: values.length * seeds.length, events: job.links.events, values, seeds,
+      t_transient: body.t_transient, t_measure: body.t_measure };
     $("#cancel").disabled = false;
     drawSweep();
     await follow(job.links.events);
@@ -605,13 +933,41 @@ function onEvent(type, data) {
   return false;
 }
 
+// The swept range of the current (or next) sweep, for "not reached in [a, b]".
+function sweptRange() {
+  const vals = state.job && state.job.values;
+  if (vals && vals.length) return [Math.min(...vals), Math.max(...vals)];
+  return [parseFloat($("#sweep-from").value), parseFloat($("#sweep-to").value)];
+}
+
+// A measured threshold as the page reports it: "not reached in [a, b]" when no value of the range locked
+// (null), "b (the range end: ...)" when only the last value did (the sweep cannot tell that it stays
+// locked beyond), else the value.
+function measuredText(v, reason) {
+  const [lo, hi] = sweptRange();
+  if (v === null || v === undefined) return `not reached in [${fmt(lo)}, ${fmt(hi)}]` + (reason ? ` (${reason})` : "");
+  if (Array.isArray(v)) return `(${v.map((x) => (x === null ? "not reached" : fmt(x))).join(", ")})`;
+  if (v >= hi) return `${fmt(v)} (the range end: only the last value locked; widen the range to confirm)`;
+  return fmt(v);
+}
+
 function showMeasured(r) {
   const m = r.measured || {}, p = r.predicted || {};
   const names = r.parameter === "epsilon" ? [["ε window", "epsilon_window"]] : [["η_induce", "eta_induce"], ["η_control", "eta_control"]];
-  $("#measured").textContent = names.map(([label, k]) => {
-    const show = (v) => (Array.isArray(v) ? `(${v.map(fmt).join(", ")})` : fmt(v));
-    return `${label}: measured ${show(m[k])}, predicted ${show(p[k])}`;
-  }).join(" · ");
+  const seeds = (m.seeds && m.seeds.length ? m.seeds : state.job.seeds) || [];
+  const tol = m.relative_tolerance ? `${fmt(m.relative_tolerance)} × the attractor's scale = ${fmt(m.tolerance)}` : fmt(m.tolerance);
+  const box = $("#measured");
+  box.innerHTML = "";
+  names.forEach(([label, k], i) => {
+    const span = document.createElement("span");
+    span.dataset.measured = k;
+    const spread = m.spread && m.spread[k] && seeds.length > 1 ? ` [${m.spread[k].map((x) => (x === null ? "not reached" : fmt(x))).join("–")}]` : "";
+    span.textContent = `${i ? " · " : ""}${label}: measured ${measuredText(m[k], (m.reasons || {})[k])}${spread}, predicted `
+      + (Array.isArray(p[k]) ? `(${p[k].map(fmt).join(", ")})` : fmt(p[k]));
+    box.appendChild(span);
+  });
+  box.appendChild(document.createTextNode(` (${seeds.length > 1 ? "median over seeds" : "seed"} ${seeds.join(", ")}; `
+    + `lock tolerance ${tol}; transient ${fmt(state.job.t_transient)}, window ${fmt(state.job.t_measure)})`));
 }
 
 function predictedLines(parameter) {
@@ -620,14 +976,17 @@ function predictedLines(parameter) {
   const a = state.analysis;
   if (parameter === "eta") {
     const induce = src ? src.eta_induce : a && a.eta_induce, control = src ? src.eta_control : a && a.eta_control;
-    if (induce !== null && induce !== undefined) lines.push({ x: induce, label: `η_induce ${fmt(induce)}`, colour: "#000" });
-    if (control !== null && control !== undefined) lines.push({ x: control, label: `η_control ${fmt(control)}`, colour: "#555" });
+    if (induce !== null && induce !== undefined) lines.push({ x: induce, name: "η_induce", colour: "#000" });
+    if (control !== null && control !== undefined) lines.push({ x: control, name: "η_control", colour: "#555" });
     const per = src && src.cluster_eta ? src.cluster_eta.map((eta, cluster) => ({ cluster, eta }))
       : (a ? a.cluster_thresholds : []);
-    per.forEach((c) => { if (c.eta !== null) lines.push({ x: c.eta, label: `η ${c.cluster} ${fmt(c.eta)}`, colour: colour(c.cluster) }); });
+    // eq. (29) per cluster: the CLUSTER_LINES largest clusters only (the cluster list has every value)
+    per.filter((c) => c.eta !== null && c.eta !== undefined && state.rank.has(c.cluster) && state.rank.get(c.cluster) < CLUSTER_LINES)
+      .sort((x, y) => state.rank.get(x.cluster) - state.rank.get(y.cluster))
+      .forEach((c) => lines.push({ x: c.eta, name: `η ${c.cluster}`, colour: colour(c.cluster) }));
   } else {
     const w = src ? src.epsilon_window : a && a.epsilon_window;
-    (w || []).forEach((v, k) => { if (v !== null) lines.push({ x: v, label: `ε${k + 1} ${fmt(v)}`, colour: "#000" }); });
+    (w || []).forEach((v, k) => { if (v !== null) lines.push({ x: v, name: `ε${k + 1}`, colour: "#000" }); });
   }
   return lines;
 }
@@ -642,19 +1001,30 @@ function drawSweep() {
     const v = list.map((p) => (p[name] ? p[name][k] : null)).filter((x) => x !== null && x !== undefined);
     return v.length ? v.reduce((s, x) => s + x, 0) / v.length : NaN;
   };
-  clusters.forEach((c, k) => {
-    if (c.length < 2) return;
+  // the largest clusters first, with their own legend entry and colour; the others as thin grey curves
+  const order = [...state.rank.keys()];
+  order.forEach((k) => {
     const cl = [], ct = [];
     byValue.forEach((list, x) => { cl.push([x, mean(list, "cluster_errors", k)]); ct.push([x, mean(list, "controller_errors", k)]); });
-    series.push({ label: `cluster ${k}`, colour: colour(k), points: cl, markers: true });
-    if (ct.some((p) => Number.isFinite(p[1]))) series.push({ label: `controller ${k}`, colour: colour(k), dash: "5 3", points: ct });
+    const own = state.rank.get(k) < LEGEND_CLUSTERS;
+    const c = clusters[k];
+    const name = `cluster ${k}` + (state.network && state.network.labels ? ` {${c.slice(0, 2).map((i) => state.network.labels[i]).join(",")}${c.length > 2 ? ",…" : ""}}` : "");
+    series.push({ label: name, colour: own ? colour(k) : REST_GREY, points: cl, markers: own, legend: own });
+    if (ct.some((p) => Number.isFinite(p[1])))
+      series.push({ label: `controller ${k}`, colour: own ? colour(k) : REST_GREY, dash: "5 3", points: ct, legend: own });
   });
-  const vals = linspace(parseFloat($("#sweep-from").value), parseFloat($("#sweep-to").value), 2);
-  lineChart($("#sweep"), {
-    series, logy: true, vlines: predictedLines(param), xdomain: state.job ? undefined : vals,
+  const range = sweptRange();
+  const others = Math.max(0, order.length - LEGEND_CLUSTERS);
+  const unlabelled = lineChart($("#sweep"), {
+    series, logy: true, vlines: predictedLines(param), xdomain: range,
+    othersLabel: `${others} more clusters`,
     xlabel: param === "eta" ? "η (pinning strength)" : "ε (coupling strength)", ylabel: "time-averaged error",
     title: "cluster (solid) and controller (dashed) errors; predicted thresholds dashed vertical (cf. Fig. 3(d), 4(d))",
   });
+  const note = [];
+  if (unlabelled.length) note.push("thresholds not labelled in the chart: " + unlabelled.map((v) => `${v.names.join(", ")} ${fmt(v.x)}`).join(" · "));
+  if (order.length > CLUSTER_LINES && param === "eta") note.push(`η per cluster (eq. 29) drawn for the ${CLUSTER_LINES} largest clusters; the cluster list has every cluster's`);
+  $("#sweep-note").textContent = note.join(". ");
 }
 
 async function cancelSweep() {
@@ -728,22 +1098,22 @@ async function loadExample(name) {
   $("#sweep-from").value = ex.sweep.from;
   $("#sweep-to").value = ex.sweep.to;
   $("#sweep-num").value = ex.sweep.num;
+  $("#seeds").value = (ex.sweep.seeds || [0]).join(",");
+  if (ex.sweep.t_transient) $("#t-transient").value = ex.sweep.t_transient;
+  if (ex.sweep.t_measure) $("#t-measure").value = ex.sweep.t_measure;
   await analyse();
 }
 
 async function start() {
   const key = sessionStorage.getItem("syncpin-api-key");
   if (key) $("#api-key").value = key;
+  // does this API take network.labels? (then the page's labels go with the network); asked once, in the
+  // background: requests wait for the answer (state.ready), the page's controls do not
+  state.ready = api("/openapi.json").then((spec) => {
+    const net = spec.components && spec.components.schemas && spec.components.schemas.Network;
+    state.sendLabels = !!(net && net.properties && net.properties.labels);
+  }).catch(() => { state.sendLabels = false; });
   $("#api-key").addEventListener("change", () => sessionStorage.setItem("syncpin-api-key", $("#api-key").value));
-  try {
-    const list = await api("/app/examples");
-    list.examples.forEach((e) => {
-      const o = document.createElement("option");
-      o.value = e.name;
-      o.textContent = e.title;
-      $("#example").appendChild(o);
-    });
-  } catch (e) { setStatus("#status", String(e.message || e), true); }
   $("#example").addEventListener("change", (e) => { if (e.target.value) loadExample(e.target.value).catch((x) => setStatus("#status", String(x.message || x), true)); });
   $("#file").addEventListener("change", async (e) => {
     const f = e.target.files[0];
@@ -767,6 +1137,15 @@ async function start() {
   $("#dl-msf-svg").addEventListener("click", () => save(new Blob([svgText($("#msf"))], { type: "image/svg+xml" }), "syncpin-msf.svg"));
   $("#dl-graph-svg").addEventListener("click", () => save(new Blob([svgText($("#graph"))], { type: "image/svg+xml" }), "syncpin-network.svg"));
   drawSweep();
+  try {
+    const list = await api("/app/examples");
+    list.examples.forEach((e) => {
+      const o = document.createElement("option");
+      o.value = e.name;
+      o.textContent = e.title;
+      $("#example").appendChild(o);
+    });
+  } catch (e) { setStatus("#status", String(e.message || e), true); }
   const example = new URLSearchParams(location.search).get("example");
   if (example) await loadExample(example).catch((x) => setStatus("#status", String(x.message || x), true));
 }

@@ -7,64 +7,15 @@ Expected numbers are the paper's: the Nepal grid of Sec. IV.B has |Aut| = 86400 
 from __future__ import annotations
 
 import os
-import shutil
 from pathlib import Path
-from urllib.parse import urlsplit
 
 import pytest
 
-playwright = pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
+pytest.importorskip("playwright.sync_api", reason="playwright is in the test extra")
 
 #: Where the screenshots go: only when SYNCPIN_SCREENSHOTS names a folder (``SYNCPIN_SCREENSHOTS=docs`` renews
 #: the README's), so that a test run leaves the work tree as it was.
 SHOTS = os.environ.get("SYNCPIN_SCREENSHOTS")
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run"]
-
-
-def chromium_path() -> str | None:
-    for candidate in (os.environ.get("SYNCPIN_CHROMIUM"), "/usr/bin/chromium", shutil.which("chromium")):
-        if candidate and Path(candidate).exists():
-            return candidate
-    return None
-
-
-@pytest.fixture(scope="module")
-def browser():
-    path = chromium_path()
-    if path is None:
-        pytest.skip("no Chromium: install Debian's 'chromium' package (make test does, as root)")
-    with playwright.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=path, args=ARGS)
-        try:
-            yield b
-        finally:
-            b.close()
-
-
-@pytest.fixture
-def page(browser, live_service):
-    """A page that records console errors, page errors and every request to another origin."""
-    context = browser.new_context(viewport={"width": 1100, "height": 900}, accept_downloads=True)
-    pg = context.new_page()
-    origin = urlsplit(live_service)
-    problems: dict[str, list[str]] = {"console": [], "foreign": []}
-    pg.on("console", lambda m: problems["console"].append(m.text) if m.type == "error" else None)
-    pg.on("pageerror", lambda e: problems["console"].append(str(e)))
-
-    def on_request(req):
-        u = urlsplit(req.url)
-        if u.scheme in ("data", "blob"):
-            return
-        if (u.scheme, u.hostname, u.port) != (origin.scheme, origin.hostname, origin.port):
-            problems["foreign"].append(req.url)
-
-    pg.on("request", on_request)
-    pg.problems = problems
-    yield pg
-    context.close()
-
-
 def run_sweep(pg, *, to: float, num: int, t: float, first_point: bool = False) -> None:
     """Sweep eta over [0, to] in ``num`` values with transient and window ``t``; wait for the end."""
     for sel, value in (("#sweep-from", 0), ("#sweep-to", to), ("#sweep-num", num), ("#t-transient", t),
@@ -143,7 +94,10 @@ def test_uploaded_graphml_and_matrix_market_are_read_in_the_page(page, live_serv
                            timeout=60_000)
     assert page.text_content("#aut") == "2"
     shown = [t.split("  ")[0] for t in page.locator("#clusters .cluster").all_text_contents()]
-    assert shown == ["0: {0, 3}", "1: {1, 2}"]
+    if name.endswith(".graphml"):  # the GraphML node ids are the nodes' labels, shown beside the ids
+        assert shown == ["0: {0 (a), 3 (d)}", "1: {1 (b), 2 (c)}"]
+    else:
+        assert shown == ["0: {0, 3}", "1: {1, 2}"]
     assert page.problems == {"console": [], "foreign": []}
 
 
