@@ -15,7 +15,7 @@ from itertools import combinations
 from engine.network import Network, network_from_edges
 
 __all__ = ["six_node_network", "nepal_network", "pecora_network", "schaub_network", "SIX_NODE_PATTERNS",
-           "NEPAL_CLUSTERS", "PECORA_CLUSTERS", "SCHAUB_CLUSTERS"]
+           "NEPAL_CLUSTERS", "PECORA_CLUSTERS", "SCHAUB_CLUSTERS", "S3_EXPERIMENT"]
 
 #: Fig. 3: S1 (reflection through nodes 1 and 4), S2 (reflection through the 2-3 and 5-6 links)
 #: and S3 (180-degree rotation), as clusters of 0-based ids. S1 is the automorphism orbit pattern of the
@@ -24,6 +24,23 @@ SIX_NODE_PATTERNS = {
     "S1": [[0], [1, 5], [2, 4], [3]],
     "S2": [[0, 3], [1, 2], [4, 5]],
     "S3": [[0, 3], [1, 4], [2, 5]],
+}
+
+#: The one S3 experiment that the README, ``clients/python/examples/six_node.py`` and the web app's
+#: ``six-node-s3`` example all run and report (Fig. 3(f)): the 6-node network, pattern S3, Lorenz (10, 35, 8/3)
+#: x -> y, eps = 1, an eta sweep 0, 0.25, ..., 14 (57 values), seeds 0-4, transient 100, window 500, a
+#: cluster locked below 0.005 x the attractor's scale (``engine.simulate.RELATIVE_TOLERANCE``); the measured
+#: thresholds are the median over the seeds (an odd count, so a swept value). tests/engine/test_readme_numbers.py
+#: runs it and checks the numbers the README prints, and that the three places use these settings.
+S3_EXPERIMENT = {
+    "pattern": [[0, 3], [1, 4], [2, 5]],
+    "epsilon": 1.0,
+    "eta": (0.0, 14.0, 57),  # linspace(from, to, num)
+    "seeds": (0, 1, 2, 3, 4),
+    "t_transient": 100.0,
+    "t_measure": 500.0,
+    "relative_tolerance": 0.005,
+    "sigma_c": 8.3,  # Sec. IV.A, for eqs. (12)-(13)
 }
 
 #: Sec. IV.B: V1 = {1..5}, V2 = {6,7,8}, V3 = {9..13}, V4 = {14}, V5 = {15} (paper ids).

@@ -30,6 +30,13 @@ EXAMPLES = {
     "six-node": {"builder": "six_node_network", "title": "6-node network of Fig. 3(a)",
                  "pattern": {"kind": "clusters", "clusters": [[0], [1, 5], [2, 4], [3]]},
                  "sigma_c": 8.3, "epsilon": 1.0, "sweep": {"parameter": "eta", "from": 0, "to": 12, "num": 13}},
+    # the README's S3 experiment (engine.examples.S3_EXPERIMENT; tests/engine/test_readme_numbers.py keeps them
+    # equal): its measured thresholds, shown after "Run sweep", are the README's
+    "six-node-s3": {"builder": "six_node_network", "title": "6-node network, pattern S3 (Fig. 3(f); the README's sweep)",
+                    "pattern": {"kind": "clusters", "clusters": [[0, 3], [1, 4], [2, 5]]},
+                    "sigma_c": 8.3, "epsilon": 1.0,
+                    "sweep": {"parameter": "eta", "from": 0.0, "to": 14.0, "num": 57, "seeds": [0, 1, 2, 3, 4],
+                              "t_transient": 100.0, "t_measure": 500.0}},
     "nepal": {"builder": "nepal_network", "title": "Nepal power grid of Sec. IV.B (Fig. 4)",
               "pattern": {"kind": "orbits"}, "sigma_c": 8.3, "epsilon": 0.3,
               "sweep": {"parameter": "eta", "from": 0, "to": 30, "num": 16}},

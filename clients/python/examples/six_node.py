@@ -25,6 +25,13 @@ from syncpin.cli import format_number
 PAPER_EDGES = [(1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (6, 1), (1, 4, 0.8), (2, 6), (3, 5)]
 LORENZ = {"name": "lorenz", "params": {"sigma": 10, "rho": 35, "beta": 8 / 3}}
 SIGMA_C = 8.3  # quoted by the paper (Sec. IV.A)
+#: The eta sweeps of S1, S2, S3 run the README's S3 experiment (engine.examples.S3_EXPERIMENT, also the web
+#: app's /?example=six-node-s3): eta = linspace(0, 14, 57), seeds 0-4 (the measured thresholds are their
+#: median), transient 100, window 500, a cluster locked below 0.005 x the attractor's scale (the default). So
+#: S3's measured eta_1, eta_2 here are the README's 5.75 and 8.5. --quick runs a coarser, shorter one instead.
+S3_EXPERIMENT = {"epsilon": 1.0, "eta": (0.0, 14.0, 57), "seeds": (0, 1, 2, 3, 4), "t_transient": 100.0,
+                 "t_measure": 500.0}
+QUICK = {"epsilon": 1.0, "eta": (0.0, 14.0, 29), "seeds": (0,), "t_transient": 50.0, "t_measure": 50.0}
 
 # The three symmetries of Fig. 3(a) as image lists on paper ids (node i -> g[i-1]).
 SYMMETRIES = {
@@ -111,9 +118,11 @@ def main(argv=None) -> int:
             intertwined = len(an.transverse_blocks) < nontrivial
             print(f"transverse blocks of B: {blocks}"
                   + ("   <- intertwined: one block couples several clusters (erratum 8)" if intertwined else ""))
-            job = api.simulate(network=network, pattern=an.clusters, model=LORENZ, coupling="x->y", epsilon=1.0,
-                               control=0.0, stability=SIGMA_C,
-                               sweep=("eta", syncpin.linspace(0.0, 14.0, int(14 / step) + 1)), seed=1, **horizon)
+            ex = QUICK if args.quick else S3_EXPERIMENT
+            job = api.simulate(network=network, pattern=an.clusters, model=LORENZ, coupling="x->y",
+                               epsilon=ex["epsilon"], control=0.0, stability=SIGMA_C,
+                               sweep=("eta", syncpin.linspace(*ex["eta"])), seeds=list(ex["seeds"]),
+                               t_transient=ex["t_transient"], t_measure=ex["t_measure"])
             points = {}
             for ev in job.events(timeout=600):
                 if ev.type == "point":
@@ -130,6 +139,11 @@ def main(argv=None) -> int:
                 ("eta_1 measured", p["num"][0], res.measured.eta_induce),
                 ("eta_2 measured", p["num"][1], res.measured.eta_control),
             ])
+            lo, hi, num = ex["eta"]
+            print(f"  measured: median over seeds {', '.join(map(str, ex['seeds']))} of an eta sweep "
+                  f"linspace({fmt(lo)}, {fmt(hi)}, {num}), transient {fmt(ex['t_transient'])}, window "
+                  f"{fmt(ex['t_measure'])}, locked below {fmt(res.measured.relative_tolerance)} x the attractor's "
+                  f"scale ({fmt(res.measured.tolerance)})" + (" [--quick: not the README's experiment]" if args.quick else ""))
             print(f"  lambda_min = {fmt(an.lambda_min)}, |lambda_s2| = {fmt(an.lambda_s2)}"
                   + ("" if an.structurally_stable else ": the pattern cannot appear by varying eps alone (Fig. 2b)"))
             designs[name] = (an, res)
