@@ -67,6 +67,46 @@ def test_every_analysis_carries_the_factors(client):
     assert math.prod(int(f.order) for f in sym.factors) == int(sym.group_order) == 86400
 
 
+def test_every_analysis_carries_the_summary_by_kind(client):
+    # Nepal's three cliques are classes of twins (erratum 6: |Aut| = 5! 3! 5!). A 5-cycle with 4 leaves on
+    # node 0 (pairs {1,4}, {2,3} of the reflection, not twins; the leaves twins hanging from 0).
+    sym = wire.Analysis.model_validate(client.post("/v1/analyses", json={"network": NEPAL}).json()).symmetry
+    s = sym.summary
+    assert (s.num_clusters, s.num_nontrivial_clusters, s.clusters.twins, s.num_factors, s.factors.twins) == \
+        (len(sym.orbits), 3, 3, 3, 3)
+    edges = [[0, 1], [1, 2], [2, 3], [3, 4], [0, 4]] + [[0, 5 + k] for k in range(4)]
+    r = client.post("/v1/analyses", json={"network": {"num_nodes": 9, "edges": edges}})
+    s = wire.Analysis.model_validate(r.json()).symmetry.summary
+    assert (s.num_single_node_clusters, s.clusters.twins, s.clusters.hanging_twins, s.clusters.other) == (1, 1, 1, 2)
+    assert s.num_hanging_nodes == 4
+
+
+def test_the_filter_leaves_out_factors_by_kind_and_size(client):
+    # Nepal's factors are three classes of twins of 5, 3 and 5 nodes (erratum 6); the 6-node network's one
+    # factor is not symmetric (its patterns come from the subgroup lattice).
+    base = {"network": NEPAL, "limit": 1}
+    assert [f.index for f in _post(client, base).factors] == [0, 1, 2]
+    page = _post(client, dict(base, exclude=["twins"]))
+    assert page.factors == [] and page.num_filtered == 3 and page.num_factors == 3
+    page = _post(client, dict(base, min_cluster_size=4))
+    assert [f.index for f in page.factors] == [0, 2] and page.num_filtered == 1
+    page = _post(client, dict(base, factors=[1, 2], min_cluster_size=4))
+    assert [f.index for f in page.factors] == [2] and page.num_filtered == 1
+    six = {"network": {"num_nodes": 6, "edges": SIX_EDGES}, "limit": 1}
+    assert [f.index for f in _post(client, dict(six, exclude=["twins", "leaves"])).factors] == [0]
+    assert _post(client, dict(six, exclude=["other"])).factors == []
+
+
+@pytest.mark.parametrize("extra, loc", [({"exclude": ["twin"]}, ["body", "exclude", 0]),
+                                        ({"exclude": "twins"}, ["body", "exclude"]),
+                                        ({"min_cluster_size": 0}, ["body", "min_cluster_size"]),
+                                        ({"min_cluster_size": 2.5}, ["body", "min_cluster_size"])])
+def test_a_bad_filter_is_422_naming_the_field(client, extra, loc):
+    r = client.post("/v1/patterns", json={"network": NEPAL, **extra})
+    assert r.status_code == 422, r.text
+    assert [str(x) for x in r.json()["detail"][0]["loc"]] == [str(x) for x in loc]
+
+
 @pytest.mark.parametrize("extra, loc", [({"cursor": "bogus"}, ["body", "cursor"]),
                                         ({"factors": [3]}, ["body", "factors", 0]),
                                         ({"limit": 0}, ["body", "limit"]),

@@ -32,7 +32,7 @@ __all__ = [
     "API_VERSION",
     "Network", "Pattern", "PATTERN_MODELS", "body_path", "OrbitsPattern", "SubgroupPattern", "ClustersPattern",
     "EquitablePattern",
-    "Model", "Stability", "AnalysisRequest", "Symmetry", "TransverseBlock", "BlockThreshold", "Analysis",
+    "Model", "Stability", "AnalysisRequest", "Symmetry", "SymmetrySummary", "KindCounts", "TransverseBlock", "BlockThreshold", "Analysis",
     "Factor", "FactorChoice", "FactorsPattern", "PinnedBlock", "PartialPrediction", "PatternsRequest", "PatternsEntry", "PatternsFactor", "PatternsResponse",
     "ClusterThreshold", "ThresholdsRequest", "ThresholdsResult", "ClusterCrossing", "PaperThresholds",
     "TrajectoryPrediction", "Predicted",
@@ -113,6 +113,9 @@ Index = Range(0, MAX_NODES - 1, integer=True)
 NodeId = Annotated[int, Field(strict=True, ge=0, lt=MAX_NODES)]
 Name = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_NAME, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
 Expression = Annotated[str, Field(strict=True, min_length=1, max_length=MAX_EXPRESSION)]
+MAX_LABEL = 200
+"""Longest node label (``network.labels``), in characters."""
+Label = Annotated[str, Field(strict=True, max_length=MAX_LABEL)]
 OptFinite = Union[float, None]
 """Response-side: a finite float or null (the reason is in ``reasons``)."""
 
@@ -157,6 +160,9 @@ class Network(_Request):
     weight_tolerance: Fraction = Field(
         default=0.0, description="relative tolerance under which weights count as equal in the symmetry search "
                                  "and the admissibility checks (0: exact); spectra use the weights as given")
+    labels: Annotated[list[Label], Field(max_length=MAX_NODES)] | None = Field(
+        default=None, description="one name per node (a bus name, a GraphML id), shown beside the node ids in "
+                                  "tables, CSV headers and plots; ids stay the 0-based integers")
 
     @field_validator("edges")
     @classmethod
@@ -527,6 +533,33 @@ class ThresholdsRequest(_Request):
         return [self.seed] if self.seed is not None else None
 
 
+class KindCounts(_Response):
+    """Clusters or factors by kind, each counted once under its first kind in the order twins, leaves, other
+    (engine.kinds): ``twins + leaves + other`` is the total."""
+
+    twins: int = Field(description="twins: members with identical weighted neighbour sets (a factor: the full "
+                                   "symmetric group on its support)")
+    leaves: int = Field(description="not twins, every node in a tree hanging from the 2-core (leaves included) "
+                                    "or in a tree component")
+    other: int = Field(description="the rest: the symmetry a user is usually looking for")
+    hanging_twins: int = Field(description="of the twins, those whose nodes also all hang in trees (the "
+                                           "leaves of one hub)")
+
+
+class SymmetrySummary(_Response):
+    """The analysed pattern's clusters and Aut's factors by kind (engine.kinds): real grids are mostly twins
+    and leaves. Filters on ``POST /v1/patterns`` (``exclude``, ``min_cluster_size``) leave them out."""
+
+    num_clusters: int
+    num_single_node_clusters: int = Field(description="clusters of one node: no transverse block, nothing to "
+                                                      "control")
+    num_nontrivial_clusters: int
+    clusters: KindCounts = Field(description="the non-trivial clusters by kind")
+    num_factors: int | None = None
+    factors: KindCounts | None = Field(default=None, description="the factors of symmetry.factors by kind")
+    num_hanging_nodes: int = Field(description="nodes outside the 2-core (in hanging trees or tree components)")
+
+
 class Symmetry(_Response):
     """Automorphism group of the weighted network."""
 
@@ -537,6 +570,8 @@ class Symmetry(_Response):
     factors: list[Factor] = Field(default_factory=list, description=(
         "the geometric decomposition: Aut is the direct product of these factors; the product of their "
         "orders is group_order exactly"))
+    summary: SymmetrySummary | None = Field(default=None, description=(
+        "the pattern's clusters and the factors by kind: twins, leaves (hanging trees), other"))
 
     @field_validator("group_order", mode="before")
     @classmethod
@@ -621,6 +656,12 @@ class PatternsRequest(_Request):
     limit: Range(1, 1000, integer=True) = 10
     cursor: Annotated[str, Field(strict=True, min_length=1, max_length=64)] | None = None
     factors: Annotated[list[Index], Field(min_length=1, max_length=MAX_NODES)] | None = Field(default=None, description="only these factors (indices into symmetry.factors)")
+    exclude: Annotated[list[Literal["twins", "leaves", "other"]], Field(max_length=3)] | None = Field(
+        default=None, description="leave out the factors of these kinds (symmetry.summary): twins (the full "
+                                  "symmetric group on its support), leaves (support in hanging trees), other")
+    min_cluster_size: Range(1, MAX_NODES, integer=True) | None = Field(
+        default=None, description="leave out the factors whose orbits all have fewer nodes (no pattern of "
+                                  "theirs has a cluster this large)")
 
 
 class PatternsEntry(_Response):
@@ -670,6 +711,7 @@ class PatternsResponse(_Response):
     group_order: str
     num_factors: int
     factors: list[PatternsFactor]
+    num_filtered: int = Field(default=0, description="factors left out by exclude / min_cluster_size")
     limit: int
     next_cursor: str | None = None
 class ClusterCrossing(_Response):
@@ -814,8 +856,10 @@ class Thresholds(_Response):
     ``eta_control`` (from which the controllers' pattern is followed); ``cluster_eta`` per cluster.
     For an epsilon sweep: the window ``epsilon_window`` and ``cluster_epsilon`` per cluster.
     Every null has its reason: ``reasons["eta_induce"]``, ``reasons["cluster_eta[2]"]`` (cluster 2),
-    ``reasons["epsilon_window[1]"]``, ... (a single-node cluster, no lock up to the largest swept value, a
-    value this kind of sweep does not give).
+    ``reasons["epsilon_window[1]"]``, ... (no lock up to the largest swept value, a value this kind of sweep
+    does not give). The nulls of single-node clusters (nothing to synchronize) share one entry,
+    ``reasons["single_node_clusters"]``, which counts them: a grid's reasons stay as many as its non-trivial
+    clusters.
     """
 
     eta_induce: OptFinite = None
