@@ -434,15 +434,26 @@ function clusterCounts(a) {
   return { clusters: a.clusters.length, nontrivial, singletons: a.clusters.length - nontrivial };
 }
 
+// symmetry.summary (the API's counts by kind, engine.kinds), as [key, count, words] in reading order; the
+// keys are the summary's own field paths.
 function summaryKinds(a) {
   const s = a.symmetry && a.symmetry.summary;
   if (!s || typeof s !== "object") return [];
   const out = [];
-  const walk = (prefix, v) => {
-    if (typeof v === "number") out.push([prefix, v]);
-    else if (v && typeof v === "object" && !Array.isArray(v)) Object.entries(v).forEach(([k, x]) => walk(prefix ? `${prefix}.${k}` : k, x));
+  const add = (key, words) => {
+    const v = key.split(".").reduce((o, k) => (o && typeof o === "object" ? o[k] : undefined), s);
+    if (typeof v === "number") out.push([key, v, words]);
   };
-  walk("", s);
+  add("clusters.twins", "non-trivial clusters by kind: twins");
+  add("clusters.hanging_twins", "(hanging from one hub:");
+  add("clusters.leaves", "), leaves / hanging trees");
+  add("clusters.other", ", other");
+  add("num_factors", "; factors of Aut");
+  add("factors.twins", ": twins");
+  add("factors.leaves", ", leaves");
+  add("factors.hanging_twins", "(hanging:");
+  add("factors.other", "), other");
+  add("num_hanging_nodes", "; nodes in hanging trees");
   return out;
 }
 
@@ -503,13 +514,12 @@ function showAnalysis(a) {
   count("singletons", counts.singletons, "single-node");
   const kinds = summaryKinds(a);
   if (kinds.length) {
-    sum.appendChild(document.createTextNode(" · by kind (symmetry.summary): "));
-    kinds.forEach(([k, n], i) => {
-      if (i) sum.appendChild(document.createTextNode(", "));
+    sum.appendChild(document.createElement("br"));
+    kinds.forEach(([k, n, words]) => {
       const b = document.createElement("b");
       b.dataset.kind = k;
       b.textContent = String(n);
-      sum.appendChild(document.createTextNode(`${k.replace(/_/g, " ")} `));
+      sum.appendChild(document.createTextNode(`${words} `));
       sum.appendChild(b);
     });
   }

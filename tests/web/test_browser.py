@@ -54,7 +54,8 @@ def test_sweep_points_arrive_live(page, live_service):
     with page.expect_download() as dl:
         page.click("#dl-csv")
     lines = Path(dl.value.path()).read_text().splitlines()
-    assert lines[0].startswith("value,seed,cluster_error_0") and len(lines) == 1 + 7
+    # the non-trivial clusters' columns (S1: clusters 1 and 2; the single nodes 0 and 3 are left out)
+    assert lines[0].startswith("value,seed,cluster_error_1,cluster_error_2,") and len(lines) == 1 + 7
     if SHOTS:
         page.screenshot(path=str(Path(SHOTS) / "webapp-sweep.png"), full_page=True)
     assert page.problems == {"console": [], "foreign": []}

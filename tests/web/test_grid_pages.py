@@ -108,11 +108,18 @@ def flat_summary(summary) -> dict[str, int]:
     return out
 
 
+#: symmetry.summary's counts that the page shows as its own data-count (the rest, by kind, as data-kind)
+COUNTS = {"num_clusters": "clusters", "num_nontrivial_clusters": "nontrivial", "num_single_node_clusters": "singletons"}
+
+
 def check_summary(pg, analysis: dict) -> None:
-    assert shown_counts(pg) == api_counts(analysis)
+    shown = shown_counts(pg)
+    assert shown == api_counts(analysis)
+    summary = flat_summary(analysis["symmetry"]["summary"])
+    assert {COUNTS[k]: v for k, v in summary.items() if k in COUNTS} == shown
     kinds = pg.evaluate("Object.fromEntries([...document.querySelectorAll('#cluster-summary [data-kind]')]"
                         ".map((b) => [b.dataset.kind, Number(b.textContent)]))")
-    assert kinds == flat_summary(analysis["symmetry"].get("summary"))
+    assert kinds == {k: v for k, v in summary.items() if k not in COUNTS}
 
 
 def threshold_labels(pg) -> list[str]:
