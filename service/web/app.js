@@ -445,13 +445,13 @@ function summaryKinds(a) {
     if (typeof v === "number") out.push([key, v, words]);
   };
   add("clusters.twins", "non-trivial clusters by kind: twins");
-  add("clusters.hanging_twins", "(hanging from one hub:");
+  add("clusters.hanging_twins", " (hanging from one hub:");
   add("clusters.leaves", "), leaves / hanging trees");
   add("clusters.other", ", other");
   add("num_factors", "; factors of Aut");
   add("factors.twins", ": twins");
   add("factors.leaves", ", leaves");
-  add("factors.hanging_twins", "(hanging:");
+  add("factors.hanging_twins", " (hanging:");
   add("factors.other", "), other");
   add("num_hanging_nodes", "; nodes in hanging trees");
   return out;
