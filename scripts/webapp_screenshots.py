@@ -40,7 +40,6 @@ def grid_coordinates(net) -> dict:
 
 def grid_text(case: str = "case2869pegase") -> str:
     import pandapower.networks as pn
-
     import syncpin
 
     net = getattr(pn, case)()
