@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from numba import njit
 from scipy.sparse.csgraph import connected_components
 
 from engine.hanging_trees import leaf_rounds
@@ -36,6 +37,27 @@ __all__ = ["LaplacianSolver", "laplacian_solver", "eigenvalues_nearest_zero"]
 DIRECT_CORE_LIMIT = 1000
 
 
+@njit(cache=True, nogil=True, boundscheck=False)
+def _forward(ptr, rows, coef, x):  # pragma: no cover - compiled
+    """``x <- L^-1 x`` for the unit lower factor, in elimination positions: every eliminated vertex passes
+    its value on to its neighbours at elimination time (``x_u += w_uv / d_v * x_v``)."""
+    for k in range(ptr.size - 1):
+        xv = x[k]
+        for j in range(ptr[k], ptr[k + 1]):
+            x[rows[j]] += coef[j] * xv
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def _backward(ptr, rows, coef, pivot, x):  # pragma: no cover - compiled
+    """``x <- L'^-1 D^-1 x`` on the eliminated positions, the core part of x being solved already:
+    ``x_v = x_v / d_v + sum_u w_uv / d_v * x_u``, last eliminated first."""
+    for k in range(ptr.size - 2, -1, -1):
+        s = x[k] / pivot[k]
+        for j in range(ptr[k], ptr[k + 1]):
+            s += coef[j] * x[rows[j]]
+        x[k] = s
+
+
 @dataclass(frozen=True, eq=False)
 class LaplacianSolver:
     """Solves ``K x = b`` for the Laplacian K of a network, for right-hand sides summing to 0 on every
@@ -44,26 +66,39 @@ class LaplacianSolver:
     Built by :func:`laplacian_solver`. ``eliminated`` are the vertices removed by exact elimination, in
     that order; ``core`` the rest, on which the Schur complement ``schur`` (a Laplacian) is solved, directly
     when the core has at most ``DIRECT_CORE_LIMIT`` vertices, else by Jacobi-preconditioned CG.
+
+    The elimination is kept as the factor ``K = L D L'`` restricted to the eliminated vertices: vertex v,
+    eliminated with links of weights ``w_uv`` to its then neighbours u, has pivot ``d_v = sum_u w_uv`` (a
+    Schur complement of a Laplacian is a Laplacian: its diagonal is the sum of its links) and
+    ``L_uv = -w_uv / d_v``. A solve is one forward sweep over the eliminated vertices (which leaves the
+    core's right-hand side of the Schur system), the core solve, and one backward sweep: O(nonzeros of L),
+    compiled, against two triangular solves of SuperLU's supernodal factor of ``K_EE`` per side before (at
+    10^6 nodes each of those four took ~50 ms, as long as the sweeps' whole solve; docs/benchmarks-analysis.md).
+    Vertices are renumbered by position (eliminated in order, then the core) so the sweeps run forward
+    through memory.
     """
 
     eliminated: np.ndarray
     core: np.ndarray
     schur: sp.csr_matrix
     rtol: float
-    _factor: object        # SuperLU of K restricted to the eliminated vertices, in elimination order
-    _k_ec: sp.csr_matrix   # K[eliminated, core]
-    _k_ce: sp.csr_matrix   # K[core, eliminated]
+    _ptr: np.ndarray       # factor column k (k-th eliminated vertex): entries ptr[k]:ptr[k + 1]
+    _rows: np.ndarray      # their rows, as positions (eliminated in order, then the core)
+    _coef: np.ndarray      # w_uv / d_v
+    _pivot: np.ndarray     # d_v
     _core_factor: object   # SuperLU of the grounded Schur complement (the direct path)
     _free: np.ndarray      # core positions not grounded (the direct path)
     _jacobi: sp.dia_matrix  # diag(schur)^-1 (1 where it is 0: a component reduced to one vertex)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        """One solution x of ``K x = b`` (block elimination: eliminated part, core, back-substitution)."""
+        """One solution x of ``K x = b`` (block elimination: forward sweep, core, backward sweep)."""
         b = np.asarray(b, dtype=np.float64)
-        x = np.zeros_like(b)
-        b_e, b_c = b[self.eliminated], b[self.core]
-        y_e = self._factor.solve(b_e) if self.eliminated.size else b_e
-        rhs = b_c - self._k_ce @ y_e
+        e = self.eliminated.size
+        order = np.concatenate([self.eliminated, self.core]) if e else self.core
+        y = b[order]
+        if e:
+            _forward(self._ptr, self._rows, self._coef, y)
+        rhs = y[e:]
         x_c = np.zeros_like(rhs)
         if self.core.size <= DIRECT_CORE_LIMIT:
             if self._free.size:
@@ -76,15 +111,20 @@ class LaplacianSolver:
                 if residual > 1e-8:
                     raise ArithmeticError(f"CG on the Laplacian core stalled at relative residual {residual:.1e} "
                                           f"after {info} iterations (link weights too disparate?)")
-        x[self.core] = x_c
-        if self.eliminated.size:
-            x[self.eliminated] = self._factor.solve(b_e - self._k_ec @ x_c)
+        y[e:] = x_c
+        if e:
+            _backward(self._ptr, self._rows, self._coef, self._pivot, y)
+        x = np.empty_like(b)
+        x[order] = y
         return x
 
 
 def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
     """Minimum-degree elimination of the vertices of degree <= max_degree (never the last vertex of a
-    component). Returns (eliminated order, core vertices, Schur complement's links as coo triplets)."""
+    component). Returns (eliminated order, core vertices, Schur complement's links as coo triplets, factor
+    columns): the columns are, per eliminated vertex in order, its neighbours and link weights at the
+    moment it was eliminated (``counts`` per vertex, then ``rows``, ``weights`` flat), from which the
+    ``L D L'`` factor of K follows (see :class:`LaplacianSolver`)."""
     m = adjacency.shape[0]
     ptr, ind, dat = adjacency.indptr.tolist(), adjacency.indices.tolist(), adjacency.data.tolist()
     links = [dict(zip(ind[ptr[v]:ptr[v + 1]], dat[ptr[v]:ptr[v + 1]])) for v in range(m)]
@@ -93,6 +133,7 @@ def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
         if 0 < len(nb) <= max_degree:
             buckets[len(nb)].append(v)
     order = []
+    counts, f_rows, f_weights = [], [], []
     degree = 1
     while degree <= max_degree:
         if not buckets[degree]:
@@ -104,6 +145,9 @@ def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
             continue  # stale entry: v was eliminated, or its degree changed since it was filed
         links[v] = None
         order.append(v)
+        counts.append(degree)
+        f_rows.extend(nb.keys())
+        f_weights.extend(nb.values())
         if degree == 1:  # a leaf goes with its link and changes nothing else
             (u,) = nb
             lu = links[u]
@@ -134,22 +178,29 @@ def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
         rows.extend([v] * len(nb))
         cols.extend(nb.keys())
         vals.extend(nb.values())
-    return np.asarray(order, dtype=np.int64), np.asarray(core, dtype=np.int64), (rows, cols, vals)
+    columns = (np.asarray(counts, dtype=np.int64), np.asarray(f_rows, dtype=np.int64),
+               np.asarray(f_weights, dtype=np.float64))
+    return np.asarray(order, dtype=np.int64), np.asarray(core, dtype=np.int64), (rows, cols, vals), columns
 
 
 def _peel_then_eliminate(adjacency: sp.csr_matrix, max_degree: int):
     """:func:`_eliminate`, with the hanging trees peeled off first by vectorised rounds
     (:func:`engine.hanging_trees.leaf_rounds`): eliminating a leaf only drops it and its link (the Schur
     complement is the Laplacian of the rest), and on tree-heavy networks most vertices go that way, at
-    numpy speed instead of one dict operation at a time."""
+    numpy speed instead of one dict operation at a time. A peeled leaf's factor column is its one link."""
     peeled = leaf_rounds(adjacency.indptr, adjacency.indices)
     if peeled is None or not peeled[0]:
         return _eliminate(adjacency, max_degree)
-    rounds, parent, _ = peeled
+    rounds, parent, link = peeled
+    leaves = np.concatenate(rounds)
     rest = np.flatnonzero(parent < 0)
-    order, core, (rows, cols, vals) = _eliminate(adjacency[rest][:, rest].tocsr(), max_degree)
-    return (np.concatenate(rounds + [rest[order]]), rest[core],
-            (rest[np.asarray(rows, dtype=np.int64)], rest[np.asarray(cols, dtype=np.int64)], vals))
+    order, core, (rows, cols, vals), (counts, f_rows, f_weights) = _eliminate(adjacency[rest][:, rest].tocsr(),
+                                                                             max_degree)
+    columns = (np.concatenate([np.ones(leaves.size, dtype=np.int64), counts]),
+               np.concatenate([parent[leaves], rest[f_rows]]),
+               np.concatenate([adjacency.data[link[leaves]], f_weights]))
+    return (np.concatenate([leaves, rest[order]]), rest[core],
+            (rest[np.asarray(rows, dtype=np.int64)], rest[np.asarray(cols, dtype=np.int64)], vals), columns)
 
 
 def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float = 1e-12) -> LaplacianSolver:
@@ -168,15 +219,17 @@ def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float
     a = sp.csr_matrix(adjacency, dtype=np.float64)
     a.sort_indices()
     m = a.shape[0]
-    eliminated, core, (rows, cols, vals) = _peel_then_eliminate(a, max_degree)
-    position = np.full(m, -1, dtype=np.int64)
-    position[core] = np.arange(core.size)
-    schur_links = sp.csr_matrix((vals, (position[np.asarray(rows, dtype=np.int64)],
-                                        position[np.asarray(cols, dtype=np.int64)])), shape=(core.size,) * 2)
+    eliminated, core, (rows, cols, vals), (counts, f_rows, f_weights) = _peel_then_eliminate(a, max_degree)
+    position = np.empty(m, dtype=np.int64)
+    position[eliminated] = np.arange(eliminated.size)
+    position[core] = eliminated.size + np.arange(core.size)
+    local = position[core[0]] if core.size else 0
+    schur_links = sp.csr_matrix((vals, (position[np.asarray(rows, dtype=np.int64)] - local,
+                                        position[np.asarray(cols, dtype=np.int64)] - local)),
+                                shape=(core.size,) * 2)
     degree = np.asarray(schur_links.sum(axis=1)).ravel()
     schur = (sp.diags(degree) - schur_links).tocsr()
     jacobi = np.where(degree > 0, 1.0 / np.where(degree > 0, degree, 1.0), 1.0)
-    k = (sp.diags(np.asarray(a.sum(axis=1)).ravel()) - a).tocsr()
     core_factor, free = None, np.zeros(0, dtype=np.int64)
     if 0 < core.size <= DIRECT_CORE_LIMIT:
         _, component = connected_components(schur_links, directed=False)
@@ -185,15 +238,11 @@ def laplacian_solver(adjacency: sp.spmatrix, *, max_degree: int = 4, rtol: float
         free = np.flatnonzero(~grounded)
         if free.size:
             core_factor = spla.splu(schur[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A")
-    k_e, k_c = k[eliminated], k[core]
-    factor = None
-    if eliminated.size:
-        k_ee = k_e[:, eliminated].tocsc()
-        # In elimination order the factor of K_EE has exactly the fill of the elimination above, and K_EE
-        # is diagonally dominant: no reordering, no pivoting.
-        factor = spla.splu(k_ee, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-    return LaplacianSolver(eliminated, core, schur, rtol, factor, k_e[:, core].tocsr(), k_c[:, eliminated].tocsr(),
-                           core_factor, free, sp.diags(jacobi))
+    ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    pivot = np.add.reduceat(f_weights, ptr[:-1]) if counts.size else np.zeros(0)
+    coef = f_weights / np.repeat(pivot, counts)
+    return LaplacianSolver(eliminated, core, schur, rtol, ptr, position[f_rows], coef, pivot, core_factor, free,
+                           sp.diags(jacobi))
 
 
 def eigenvalues_nearest_zero(adjacency: sp.spmatrix, mass: np.ndarray, count: int) -> np.ndarray:
