@@ -176,15 +176,33 @@ def _verify(bs: np.ndarray, blocks: list) -> None:
         raise ArithmeticError(f"simultaneous block decomposition left a coupling of {worst:.3g} between blocks")
 
 
-def _group_matrix(network: Network, pattern: Pattern, clusters: tuple) -> tuple:
-    """``B_g`` of a group of clusters in its Helmert basis, and the cluster of each basis vector."""
+def _principal_dense(lap, row_counts: np.ndarray, nodes: np.ndarray, scratch: np.ndarray) -> np.ndarray:
+    """``lap[nodes][:, nodes]`` as a dense array, read from the CSR arrays of the rows of ``nodes`` only
+    (scipy's column indexing costs O(N) per call: at 10^6 nodes 1.6 ms for a 10-node group). ``row_counts``
+    is ``diff(lap.indptr)``; ``scratch`` an int64[N] array of -1, left as it was found."""
+    k = nodes.size
+    scratch[nodes] = np.arange(k)
+    starts, counts = lap.indptr[nodes], row_counts[nodes]
+    pos = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
+    cols = scratch[lap.indices[pos]]
+    scratch[nodes] = -1
+    keep = cols >= 0
+    out = np.zeros((k, k))
+    np.add.at(out, (np.repeat(np.arange(k), counts)[keep], cols[keep]), lap.data[pos][keep])
+    return out
+
+
+def _group_matrix(network: Network, pattern: Pattern, clusters: tuple, sub: np.ndarray | None = None) -> tuple:
+    """``B_g`` of a group of clusters in its Helmert basis, and the cluster of each basis vector (``sub``:
+    W on the group's nodes, cluster by cluster, when the caller has it)."""
     nodes = np.concatenate([pattern.clusters[l] for l in clusters])
     sizes = [int(pattern.clusters[l].size) for l in clusters]
     starts = np.cumsum([0] + sizes)[:-1]
     local = Pattern(tuple(np.arange(s, s + k) for s, k in zip(starts, sizes)),
                     np.repeat(np.arange(len(clusters)), sizes), "group")
     t = transverse_basis(local).toarray()
-    sub = network.laplacian[nodes][:, nodes].toarray()
+    if sub is None:
+        sub = network.laplacian[nodes][:, nodes].toarray()
     b = t.T @ sub @ t
     cluster_of = np.repeat(np.asarray(clusters, dtype=np.int64), [k - 1 for k in sizes])
     return (b + b.T) * 0.5, cluster_of
@@ -225,6 +243,10 @@ def _refine(network: Network, pattern: Pattern, groups: tuple, limit: int, opera
     """Finest blocks of every group, as BlockOperators or (cheaper: no matrix for groups already finest)
     as TransverseBlocks."""
     out = []
+    lap = network.laplacian
+    row_counts = np.diff(lap.indptr)
+    scratch = np.full(network.num_nodes, -1, dtype=np.int64)
+    memo: dict = {}
     for g in groups:
         clusters = tuple(int(l) for l in g.clusters)
         sizes = pattern.sizes[list(clusters)]
@@ -246,25 +268,45 @@ def _refine(network: Network, pattern: Pattern, groups: tuple, limit: int, opera
         if whole and not operators:
             out.append(g)
             continue
-        b, cluster_of = _group_matrix(network, pattern, clusters)
-        if whole:
-            out.append(BlockOperator(g, b, cluster_of))
+        nodes = np.concatenate([pattern.clusters[l] for l in clusters])
+        sub = _principal_dense(lap, row_counts, nodes, scratch)
+        # Groups with the same W on their nodes (cluster by cluster) and the same order of cluster ids have
+        # the same B_g and the same decomposition (simultaneous_blocks is deterministic): computed once.
+        # On the 10^6-node synthetic network 1413 groups need one, a few dozen of them distinct.
+        key = (sub.tobytes(), tuple(sizes.tolist()), tuple(np.argsort(clusters).tolist()))
+        found = memo.get(key)
+        if found is None:
+            b, cluster_of = _group_matrix(network, pattern, clusters, sub)
+            local_of = np.searchsorted(np.unique(cluster_of), cluster_of)
+            if whole:
+                found = (b, local_of, None)
+            else:
+                try:
+                    qs = simultaneous_blocks(b, cluster_of)
+                except ArithmeticError:
+                    # The split would leave a coupling above VERIFY_TOL: the pattern is admissible only up to
+                    # a weight tolerance (network.weight_tolerance), so its finer blocks are only nearly
+                    # invariant. The cluster-level group is an exact invariant subspace of B: keep it whole
+                    # rather than split wrongly.
+                    qs = None
+                parts = []
+                for q in qs or ():
+                    # each column of q lives on one cluster (simultaneous_blocks builds them cluster by cluster)
+                    bb = q.T @ b @ q
+                    bb = (bb + bb.T) * 0.5
+                    parts.append((local_of[np.argmax(np.abs(q), axis=0)], bb, np.sort(np.linalg.eigvalsh(bb))[::-1]))
+                found = (b, local_of, parts if qs is not None else None)
+            memo[key] = found
+        b, local_of, parts = found
+        ids = np.sort(np.asarray(clusters, dtype=np.int64))
+        cluster_of = ids[local_of]
+        if parts is None:
+            out.append(BlockOperator(g, b.copy(), cluster_of) if operators else g)
             continue
-        try:
-            qs = simultaneous_blocks(b, cluster_of)
-        except ArithmeticError:
-            # The split would leave a coupling above VERIFY_TOL: the pattern is admissible only up to a weight
-            # tolerance (network.weight_tolerance), so its finer blocks are only nearly invariant. The
-            # cluster-level group is an exact invariant subspace of B: keep it whole rather than split wrongly.
-            out.append(BlockOperator(g, b, cluster_of) if operators else g)
-            continue
-        for q in qs:
-            # each column of q lives on one cluster (simultaneous_blocks builds them cluster by cluster)
-            col_cluster = cluster_of[np.argmax(np.abs(q), axis=0)]
-            bb = q.T @ b @ q
-            bb = (bb + bb.T) * 0.5
-            blk = TransverseBlock(tuple(sorted(set(col_cluster.tolist()))), np.sort(np.linalg.eigvalsh(bb))[::-1])
-            out.append(BlockOperator(blk, bb, col_cluster) if operators else blk)
+        for local_cols, bb, eig in parts:
+            col_cluster = ids[local_cols]
+            blk = TransverseBlock(tuple(sorted(set(col_cluster.tolist()))), eig.copy())
+            out.append(BlockOperator(blk, bb.copy(), col_cluster) if operators else blk)
     key = (lambda b: (b.clusters[0], -float(b.eigenvalues[0]), b.clusters))
     out.sort(key=(lambda op: key(op.block)) if operators else key)
     return tuple(out)
