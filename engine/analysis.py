@@ -104,6 +104,25 @@ def _cleaned(values: np.ndarray, zero: float) -> np.ndarray:
     return np.where(np.abs(values) <= zero, 0.0, values)
 
 
+def _cleaned_blocks(blocks, zero: float) -> tuple:
+    """``blocks`` with their eigenvalues cleaned by :func:`_cleaned`; a block with nothing to clean is kept
+    as it is (one vectorised test over all blocks: at 10^6 nodes there are 10^5 blocks, and a numpy call
+    per block cost ~1 s)."""
+    blocks = tuple(blocks)
+    if not blocks:
+        return blocks
+    values = np.concatenate([b.eigenvalues for b in blocks])
+    small = np.flatnonzero(np.abs(values) <= zero)
+    if not small.size:
+        return blocks
+    ends = np.cumsum([b.eigenvalues.size for b in blocks])
+    out = list(blocks)
+    for i in np.unique(np.searchsorted(ends, small, side="right")).tolist():
+        b = blocks[i]
+        out[i] = TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero), b.complete)
+    return tuple(out)
+
+
 def analyze(network: Network, pattern: Pattern | str | Mapping | None = None, stability: Stability | None = None,
             epsilon: float | None = None, *, symmetry: Symmetry | None = None) -> Analysis:
     """Analyse a synchronization pattern of ``network`` and the control that stabilises it.
@@ -143,11 +162,9 @@ def analyze(network: Network, pattern: Pattern | str | Mapping | None = None, st
     # tiny, and every eigenvalue scales with them).
     zero = 1e-12 * float(network.degrees.max())
     sync = _cleaned(modes.synchronous_eigenvalues, zero)
-    blocks_b = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero), b.complete)
-                     for b in modes.transverse_blocks)
+    blocks_b = _cleaned_blocks(modes.transverse_blocks, zero)
     # The refinement re-diagonalises each finest block: clean its eigenvalues the same way.
-    finest = tuple(TransverseBlock(b.clusters, _cleaned(b.eigenvalues, zero), b.complete)
-                   for b in finest_blocks(network, pattern, blocks_b))
+    finest = _cleaned_blocks(finest_blocks(network, pattern, blocks_b), zero)
     transverse = (np.sort(np.concatenate([b.eigenvalues for b in finest]))[::-1] if finest else np.zeros(0))
     components = network.num_components
     quotient = _quotient_components(network, pattern) if components > 1 else 1

@@ -261,6 +261,8 @@ def eigenvalues_nearest_zero(adjacency: sp.spmatrix, mass: np.ndarray, count: in
     z = s / norms[label]  # null vector of each component, unit norm, stored as one array
 
     def project(x):
+        if components == 1:  # one BLAS dot and axpy instead of two O(m) gathers
+            return x - (z @ x) * z
         return x - z * np.bincount(label, weights=z * x, minlength=components)[label]
 
     solver = laplacian_solver(a)
