@@ -30,11 +30,15 @@ def control_matrix(network: Network, pattern: Pattern, *, sparse: bool = False):
         c = between / pattern.sizes[:, None]
         c[np.diag_indices_from(c)] = -c.sum(axis=1)
         return sp.csr_matrix(c) if sparse else c
-    u = pattern.cluster_indicator()
-    between = (u.T @ network.adjacency @ u).tocsr()
-    between.setdiag(0.0)
-    between.eliminate_zeros()
-    c = sp.diags(1.0 / pattern.sizes) @ between
+    # Summed link by link into the cluster pairs (one COO -> CSR conversion) rather than as U' A U: at 10^6
+    # nodes the two sparse products and the adjacency copy took 1.2 s.
+    member = pattern.membership
+    cs = member[np.concatenate([network.sources, network.targets])]
+    ct = member[np.concatenate([network.targets, network.sources])]
+    w = np.concatenate([network.weights, network.weights])
+    off = cs != ct
+    m = pattern.num_clusters
+    c = sp.csr_matrix((w[off] / pattern.sizes[cs[off]], (cs[off], ct[off])), shape=(m, m))
     c = (c - sp.diags(np.asarray(c.sum(axis=1)).ravel())).tocsr()
     c.sort_indices()
     return c if sparse else c.toarray()

@@ -119,68 +119,155 @@ class LaplacianSolver:
         return x
 
 
-def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
-    """Minimum-degree elimination of the vertices of degree <= max_degree (never the last vertex of a
-    component). Returns (eliminated order, core vertices, Schur complement's links as coo triplets, factor
-    columns): the columns are, per eliminated vertex in order, its neighbours and link weights at the
-    moment it was eliminated (``counts`` per vertex, then ``rows``, ``weights`` flat), from which the
-    ``L D L'`` factor of K follows (see :class:`LaplacianSolver`)."""
-    m = adjacency.shape[0]
-    ptr, ind, dat = adjacency.indptr.tolist(), adjacency.indices.tolist(), adjacency.data.tolist()
-    links = [dict(zip(ind[ptr[v]:ptr[v + 1]], dat[ptr[v]:ptr[v + 1]])) for v in range(m)]
-    buckets = [[] for _ in range(max_degree + 1)]  # buckets[d]: vertices last seen with degree d
-    for v, nb in enumerate(links):
-        if 0 < len(nb) <= max_degree:
-            buckets[len(nb)].append(v)
-    order = []
-    counts, f_rows, f_weights = [], [], []
+@njit(cache=True, nogil=True, boundscheck=False)
+def _remove(nbr, wgt, start, length, x, y):  # pragma: no cover - compiled
+    """Drop y from x's neighbour list, keeping the order of the others (a dict's deletion)."""
+    s, n = start[x], length[x]
+    k = 0
+    while nbr[s + k] != y:
+        k += 1
+    for j in range(s + k, s + n - 1):
+        nbr[j] = nbr[j + 1]
+        wgt[j] = wgt[j + 1]
+    length[x] = n - 1
+
+
+@njit(cache=True, nogil=True, boundscheck=False)
+def _eliminate_compiled(ptr, ind, dat, max_degree):  # pragma: no cover - compiled
+    """:func:`_eliminate` on CSR arrays. Each vertex's neighbours are a list in a shared pool, in insertion
+    order (deletion shifts, fill is appended; a full list moves to the pool's end with twice the room), so
+    the elimination visits vertices and neighbours in exactly the order of a dict per vertex."""
+    m = ptr.size - 1
+    start = np.empty(m, np.int64)
+    length = np.empty(m, np.int64)
+    cap = np.empty(m, np.int64)
+    used = 0
+    for v in range(m):
+        start[v] = used
+        length[v] = ptr[v + 1] - ptr[v]
+        cap[v] = length[v] + 2
+        used += cap[v]
+    nbr = np.empty(used + 16, np.int64)  # grown when a moved list needs room
+    wgt = np.empty(used + 16, np.float64)
+    for v in range(m):
+        for j in range(length[v]):
+            nbr[start[v] + j] = ind[ptr[v] + j]
+            wgt[start[v] + j] = dat[ptr[v] + j]
+    alive = np.ones(m, np.bool_)
+    # buckets[d]: a stack of the vertices last seen with degree d
+    filed = np.zeros(max_degree + 1, np.int64)
+    for v in range(m):
+        if 0 < length[v] <= max_degree:
+            filed[length[v]] += 1
+    buckets = np.empty((max_degree + 1, filed.max() + 16), np.int64)  # widened when full
+    bsize = np.zeros(max_degree + 1, np.int64)
+    for v in range(m):
+        d = length[v]
+        if 0 < d <= max_degree:
+            buckets[d, bsize[d]] = v
+            bsize[d] += 1
+    order = np.empty(m, np.int64)
+    counts = np.empty(m, np.int64)
+    f_rows = np.empty(m * max_degree, np.int64)
+    f_weights = np.empty(m * max_degree, np.float64)
+    its_u = np.empty(max_degree, np.int64)
+    its_w = np.empty(max_degree, np.float64)
+    ne = 0
+    nf = 0
     degree = 1
     while degree <= max_degree:
-        if not buckets[degree]:
+        if bsize[degree] == 0:
             degree += 1
             continue
-        v = buckets[degree].pop()
-        nb = links[v]
-        if nb is None or len(nb) != degree:
+        bsize[degree] -= 1
+        v = buckets[degree, bsize[degree]]
+        if not alive[v] or length[v] != degree:
             continue  # stale entry: v was eliminated, or its degree changed since it was filed
-        links[v] = None
-        order.append(v)
-        counts.append(degree)
-        f_rows.extend(nb.keys())
-        f_weights.extend(nb.values())
-        if degree == 1:  # a leaf goes with its link and changes nothing else
-            (u,) = nb
-            lu = links[u]
-            del lu[v]
-            if 0 < len(lu) <= max_degree:
-                buckets[len(lu)].append(u)
-                degree = 1
-            continue
-        items = list(nb.items())
-        total = sum(nb.values())
-        for a, (ua, wa) in enumerate(items):  # eliminating v joins its neighbours: w_ab += w_av w_vb / sum
-            la = links[ua]
-            del la[v]
-            for ub, wb in items[a + 1:]:
-                w = wa * wb / total
-                la[ub] = la.get(ub, 0.0) + w
-                lb = links[ub]
-                lb[ua] = lb.get(ua, 0.0) + w
-        for u, _ in items:
-            du = len(links[u])
+        alive[v] = False
+        order[ne] = v
+        counts[ne] = degree
+        ne += 1
+        total = 0.0
+        for j in range(degree):
+            its_u[j] = nbr[start[v] + j]
+            its_w[j] = wgt[start[v] + j]
+            f_rows[nf] = its_u[j]
+            f_weights[nf] = its_w[j]
+            nf += 1
+            total += its_w[j]
+        length[v] = 0
+        for a in range(degree):  # eliminating v joins its neighbours: w_ab += w_av w_vb / sum
+            ua = its_u[a]
+            _remove(nbr, wgt, start, length, ua, v)
+            for b in range(a + 1, degree):
+                ub = its_u[b]
+                w = its_w[a] * its_w[b] / total
+                for x, y in ((ua, ub), (ub, ua)):
+                    s, n = start[x], length[x]
+                    k = 0
+                    while k < n and nbr[s + k] != y:
+                        k += 1
+                    if k < n:
+                        wgt[s + k] += w
+                        continue
+                    if n == cap[x]:  # move x's list to the end of the pool, with twice the room
+                        if used + 2 * n > nbr.size:
+                            grow = max(2 * nbr.size, used + 2 * n)
+                            nbr2 = np.empty(grow, np.int64)
+                            wgt2 = np.empty(grow, np.float64)
+                            nbr2[:used] = nbr[:used]
+                            wgt2[:used] = wgt[:used]
+                            nbr, wgt = nbr2, wgt2
+                        nbr[used:used + n] = nbr[s:s + n]
+                        wgt[used:used + n] = wgt[s:s + n]
+                        start[x] = used
+                        s = used
+                        cap[x] = 2 * n
+                        used += 2 * n
+                    nbr[s + n] = y
+                    wgt[s + n] = w
+                    length[x] = n + 1
+        for a in range(degree):
+            u = its_u[a]
+            du = length[u]
             if 0 < du <= max_degree:
-                buckets[du].append(u)
-                degree = min(degree, du)
-    core = [v for v in range(m) if links[v] is not None]
-    rows, cols, vals = [], [], []
+                if bsize[du] == buckets.shape[1]:
+                    wider = np.empty((max_degree + 1, 2 * buckets.shape[1]), np.int64)
+                    wider[:, :buckets.shape[1]] = buckets
+                    buckets = wider
+                buckets[du, bsize[du]] = u
+                bsize[du] += 1
+                if du < degree:
+                    degree = du
+    core = np.flatnonzero(alive)
+    nnz = 0
     for v in core:
-        nb = links[v]
-        rows.extend([v] * len(nb))
-        cols.extend(nb.keys())
-        vals.extend(nb.values())
-    columns = (np.asarray(counts, dtype=np.int64), np.asarray(f_rows, dtype=np.int64),
-               np.asarray(f_weights, dtype=np.float64))
-    return np.asarray(order, dtype=np.int64), np.asarray(core, dtype=np.int64), (rows, cols, vals), columns
+        nnz += length[v]
+    rows = np.empty(nnz, np.int64)
+    cols = np.empty(nnz, np.int64)
+    vals = np.empty(nnz, np.float64)
+    k = 0
+    for v in core:
+        for j in range(length[v]):
+            rows[k] = v
+            cols[k] = nbr[start[v] + j]
+            vals[k] = wgt[start[v] + j]
+            k += 1
+    return order[:ne], core, rows, cols, vals, counts[:ne], f_rows[:nf], f_weights[:nf]
+
+
+def _eliminate(adjacency: sp.csr_matrix, max_degree: int):
+    """Minimum-degree elimination of the vertices of degree <= max_degree (never the last vertex of a
+    component), the vertex of least degree first, the last filed first among equals. Returns (eliminated
+    order, core vertices, Schur complement's links as coo triplets, factor columns): the columns are, per
+    eliminated vertex in order, its neighbours and link weights at the moment it was eliminated (``counts``
+    per vertex, then ``rows``, ``weights`` flat), from which the ``L D L'`` factor of K follows (see
+    :class:`LaplacianSolver`). Compiled (:func:`_eliminate_compiled`): a dict per vertex in Python took
+    3.8 s of CPU at 10^6 nodes (the 2-core of the quotient: 0.3 M vertices)."""
+    order, core, rows, cols, vals, counts, f_rows, f_weights = _eliminate_compiled(
+        adjacency.indptr.astype(np.int64), adjacency.indices.astype(np.int64),
+        adjacency.data.astype(np.float64), int(max_degree))
+    return order, core, (rows, cols, vals), (counts, f_rows, f_weights)
 
 
 def _peel_then_eliminate(adjacency: sp.csr_matrix, max_degree: int):

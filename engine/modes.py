@@ -132,11 +132,35 @@ def synchronous_matrix(network: Network, pattern: Pattern) -> sp.csr_matrix:
     """D = S' W S (eq. 8): the coupling among the clusters' synchronous manifolds."""
     if network.num_nodes <= DENSE_NETWORK_LIMIT:
         return sp.csr_matrix(_dense_synchronous(network, pattern)[2])
-    s = synchronous_basis(pattern)
-    d = (s.T @ network.laplacian @ s).tocsr()
+    # Summed link by link into the cluster pairs (one COO -> CSR conversion), not as the products S' (W S):
+    # at 10^6 nodes those two sparse products took 1.2 s, this 0.3 s (the same sums, in another order).
+    lap = network.laplacian
+    c = pattern.membership
+    rows = c[np.repeat(np.arange(lap.shape[0]), np.diff(lap.indptr))]
+    cols = c[lap.indices]
+    root = np.sqrt(pattern.sizes.astype(np.float64))
+    m = pattern.num_clusters
+    d = sp.csr_matrix((lap.data / (root[rows] * root[cols]), (rows, cols)), shape=(m, m))
     d = ((d + d.T) * 0.5).tocsr()  # exact symmetry against rounding
     d.sort_indices()
     return d
+
+
+def _coupling_residual(network: Network, pattern: Pattern, d: sp.csr_matrix) -> float:
+    """``max |W S - S D|`` (sparse networks): ``(W S)_il = sum_{j in V_l} w_ij / sqrt(n_l)`` summed link by
+    link, ``(S D)_il = D_{c(i) l} / sqrt(n_c(i))`` read from D's rows, without the products of the
+    N x M basis S (at 10^6 nodes those took 1.0 s)."""
+    lap = network.laplacian
+    c = pattern.membership
+    n = lap.shape[0]
+    root = np.sqrt(pattern.sizes.astype(np.float64))
+    rows = np.repeat(np.arange(n), np.diff(lap.indptr))
+    cols = c[lap.indices]
+    ws = sp.csr_matrix((lap.data / root[cols], (rows, cols)), shape=(n, pattern.num_clusters))
+    sd = d[c]
+    sd.data /= np.repeat(root[c], np.diff(sd.indptr))
+    residual = ws - sd
+    return float(abs(residual).max()) if residual.nnz else 0.0
 
 
 def transverse_matrix(network: Network, pattern: Pattern) -> np.ndarray:
@@ -555,9 +579,7 @@ def mode_spectra(network: Network, pattern: Pattern, *, dense_limit: int | None 
         coupling_residual = float(np.abs(w @ s - s @ dense_d).max())
     else:
         d = synchronous_matrix(network, pattern)
-        s = synchronous_basis(pattern)
-        residual = network.laplacian @ s - s @ d
-        coupling_residual = float(abs(residual).max()) if residual.nnz else 0.0
+        coupling_residual = _coupling_residual(network, pattern, d)
     eig, complete = _synchronous_spectrum(d, pattern.sizes)
     scale = float(network.degrees.max())  # relative: eigenvalues scale with the weights, which may be tiny
     eig = np.where(np.abs(eig) < 1e-12 * scale, 0.0, eig)

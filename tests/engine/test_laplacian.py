@@ -105,3 +105,92 @@ def test_repeated_eigenvalues_are_found_at_least_once():
     assert np.all(np.diff(near) >= 0)
     distinct = np.unique(np.round(dense[dense <= near[-1] + 1e-9], 8))
     assert np.array_equal(np.unique(np.round(near, 8)), distinct)
+
+
+def dict_elimination(adjacency: sp.csr_matrix, max_degree: int):
+    """The elimination as engine.laplacian had it in Python (a dict of links per vertex), the reference the
+    compiled one must reproduce: the same vertices in the same order, the same fill, the same factor."""
+    m = adjacency.shape[0]
+    ptr, ind, dat = adjacency.indptr.tolist(), adjacency.indices.tolist(), adjacency.data.tolist()
+    links = [dict(zip(ind[ptr[v]:ptr[v + 1]], dat[ptr[v]:ptr[v + 1]])) for v in range(m)]
+    buckets = [[] for _ in range(max_degree + 1)]  # buckets[d]: vertices last seen with degree d
+    for v, nb in enumerate(links):
+        if 0 < len(nb) <= max_degree:
+            buckets[len(nb)].append(v)
+    order = []
+    counts, f_rows, f_weights = [], [], []
+    degree = 1
+    while degree <= max_degree:
+        if not buckets[degree]:
+            degree += 1
+            continue
+        v = buckets[degree].pop()
+        nb = links[v]
+        if nb is None or len(nb) != degree:
+            continue  # stale entry: v was eliminated, or its degree changed since it was filed
+        links[v] = None
+        order.append(v)
+        counts.append(degree)
+        f_rows.extend(nb.keys())
+        f_weights.extend(nb.values())
+        if degree == 1:  # a leaf goes with its link and changes nothing else
+            (u,) = nb
+            lu = links[u]
+            del lu[v]
+            if 0 < len(lu) <= max_degree:
+                buckets[len(lu)].append(u)
+                degree = 1
+            continue
+        items = list(nb.items())
+        total = sum(nb.values())
+        for a, (ua, wa) in enumerate(items):  # eliminating v joins its neighbours: w_ab += w_av w_vb / sum
+            la = links[ua]
+            del la[v]
+            for ub, wb in items[a + 1:]:
+                w = wa * wb / total
+                la[ub] = la.get(ub, 0.0) + w
+                lb = links[ub]
+                lb[ua] = lb.get(ua, 0.0) + w
+        for u, _ in items:
+            du = len(links[u])
+            if 0 < du <= max_degree:
+                buckets[du].append(u)
+                degree = min(degree, du)
+    core = [v for v in range(m) if links[v] is not None]
+    rows, cols, vals = [], [], []
+    for v in core:
+        nb = links[v]
+        rows.extend([v] * len(nb))
+        cols.extend(nb.keys())
+        vals.extend(nb.values())
+    columns = (np.asarray(counts, dtype=np.int64), np.asarray(f_rows, dtype=np.int64),
+               np.asarray(f_weights, dtype=np.float64))
+    return np.asarray(order, dtype=np.int64), np.asarray(core, dtype=np.int64), (rows, cols, vals), columns
+
+
+def grid_network(side: int, seed: int) -> sp.csr_matrix:
+    """A side x side grid, weights in [0.5, 2]: every vertex of degree <= 4, so all are filed at once and
+    the elimination fills as it goes (the lists and the buckets have to grow)."""
+    idx = np.arange(side * side).reshape(side, side)
+    rows = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+    cols = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+    w = np.random.default_rng(seed).uniform(0.5, 2.0, size=rows.size)
+    a = sp.coo_matrix((w, (rows, cols)), shape=(side * side,) * 2).tocsr()
+    return (a + a.T).tocsr()
+
+
+@pytest.mark.parametrize("n, extra, seed", [(300, 0, 1), (300, 120, 2), (2000, 600, 3), (500, 2000, 4), (30, -1, 5)])
+def test_compiled_elimination_reproduces_the_dict_elimination(n, extra, seed):
+    a = random_network(n, extra, seed=seed) if extra >= 0 else grid_network(n, seed)
+    a.sort_indices()
+    order, core, (rows, cols, vals), (counts, f_rows, f_weights) = laplacian._eliminate(a, 4)
+    r_order, r_core, (r_rows, r_cols, r_vals), (r_counts, r_f_rows, r_f_weights) = dict_elimination(a, 4)
+    assert order.size > 0 and core.size > 0
+    np.testing.assert_array_equal(order, r_order)
+    np.testing.assert_array_equal(core, r_core)
+    np.testing.assert_array_equal(counts, r_counts)
+    np.testing.assert_array_equal(f_rows, r_f_rows)
+    np.testing.assert_array_equal(f_weights, r_f_weights)  # the same sums in the same order: bit for bit
+    schur = sp.csr_matrix((vals, (rows, cols)), shape=a.shape)
+    expected = sp.csr_matrix((r_vals, (r_rows, r_cols)), shape=a.shape)
+    assert (schur != expected).nnz == 0
