@@ -784,8 +784,11 @@ def part_scale(args, mismatches: list[str], verdicts: list[str]):
          (120.0, 8.0)),
     ]
     rows = []
+    wanted = tuple(args.rows.split(",")) if args.rows else None
     for label, source, with_old, timeout, target in cases:
         if source.startswith("lcc:") and not grid.exists():
+            continue
+        if wanted and not source.startswith(wanted):
             continue
         repeats = 200 if source == "nepal" else (1 if source.startswith("rrt") else 3)
         stat = np.median if source == "nepal" else min
@@ -824,6 +827,14 @@ def part_scale(args, mismatches: list[str], verdicts: list[str]):
                             f"{rss_new:.2f} GiB; {BASELINE_COMMIT}: {cell(base, stat)})")
         elif target:
             verdicts.append(f"{label}: NOT MET (did not finish: {cell(new)})")
+        if source.startswith("rrt") and t_new is not None:
+            cpu = stat(new["cpu_times"])
+            versus = (f"{BASELINE_COMMIT}: wall {cell(base, stat)}, CPU {fmt_t(stat(base['cpu_times']))}, "
+                      f"ratio by wall {ratio(base, t_new, stat)}, by CPU {ratio({'times': base['cpu_times']}, cpu, stat)}"
+                      if "times" in base else f"{BASELINE_COMMIT}: {cell(base, stat)}")
+            verdicts.append(f"{label} under 15 s on a quiet machine (issue 18): "
+                            f"{'met' if t_new <= 15.0 else 'NOT MET'} on this run (wall {fmt_t(t_new)}, CPU "
+                            f"{fmt_t(cpu)}, load average now {load_avg()}; {versus})")
     head = ["network", "N", "clusters M", "log10 \\|Aut\\|", "analysis (new)", "CPU (new)", "peak RSS GiB (new)",
             f"analysis ({BASELINE_COMMIT})", f"CPU ({BASELINE_COMMIT})", f"peak RSS GiB ({BASELINE_COMMIT})",
             f"{BASELINE_COMMIT}/new", "blocks complete", "same answer"]
@@ -849,6 +860,7 @@ def part_scale(args, mismatches: list[str], verdicts: list[str]):
 
 
 def main() -> int:
+    global BASELINE_COMMIT
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="a small subset: 5 networks, N = 10^3 only")
     ap.add_argument("--budget", type=float, default=2.0, help="seconds of repeats per measurement")
@@ -862,6 +874,11 @@ def main() -> int:
     ap.add_argument("--parts", type=str, default="1,2,3,4")
     ap.add_argument("--big", type=int, default=1_000_000, help="nodes of part 4's recursive-tree network")
     ap.add_argument("--timeout-big", type=float, default=1500.0, help="part 4's timeout for that network (s)")
+    ap.add_argument("--baseline", default=BASELINE_COMMIT,
+                    help=f"part 4's baseline commit (default {BASELINE_COMMIT}; issue 18's 10^6 target: 009dc2d)")
+    ap.add_argument("--rows", default=None,
+                    help="part 4: only the rows whose source starts with one of these (comma-separated: nepal, "
+                         "lcc, ring, torus, rrt)")
     ap.add_argument("--blas-threads", type=int, default=None,
                     help="OPENBLAS_NUM_THREADS / OMP_NUM_THREADS for the measuring processes (default: inherit)")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
@@ -876,6 +893,7 @@ def main() -> int:
     if args.end_to_end:
         print(json.dumps(end_to_end(args.end_to_end)))
         return 0
+    BASELINE_COMMIT = args.baseline
 
     if args.blas_threads is not None:  # read by OpenBLAS when each measuring process starts
         for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):

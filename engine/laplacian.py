@@ -14,7 +14,9 @@ So the vertices of low degree are eliminated exactly first, in minimum-degree or
 a vertex of degree d adds at most d(d-1)/2 links among its neighbours, none for leaves, one for a vertex
 of degree 2, so trees and chains vanish at no cost). What is left is the Schur complement of K on a core
 of better-connected vertices, itself a Laplacian, on which Jacobi-preconditioned CG converges in about 30
-iterations (at M = 73 553: core 17 496 vertices, 29 iterations, 13 ms a solve).
+iterations (at M = 73 553: core 17 496 vertices, 29 iterations, 13 ms a solve). The elimination and the
+two triangular sweeps of a solve are compiled (numba): at M = 883 054 (the 10^6-node network) the
+elimination in Python took 3.8 s and SuperLU's solves of the eliminated part 0.10 s per Laplacian solve.
 """
 from __future__ import annotations
 
@@ -72,10 +74,10 @@ class LaplacianSolver:
     Schur complement of a Laplacian is a Laplacian: its diagonal is the sum of its links) and
     ``L_uv = -w_uv / d_v``. A solve is one forward sweep over the eliminated vertices (which leaves the
     core's right-hand side of the Schur system), the core solve, and one backward sweep: O(nonzeros of L),
-    compiled, against two triangular solves of SuperLU's supernodal factor of ``K_EE`` per side before (at
-    10^6 nodes each of those four took ~50 ms, as long as the sweeps' whole solve; docs/benchmarks-analysis.md).
-    Vertices are renumbered by position (eliminated in order, then the core) so the sweeps run forward
-    through memory.
+    compiled. The factor of ``K_EE`` was SuperLU's before, solved twice per Laplacian solve: at 10^6 nodes
+    (quotient of 883 054 clusters, 818 608 eliminated) its two solves took 0.10 s against 0.025 s for the
+    two sweeps (docs/benchmarks-analysis.md). The sweeps work on positions (eliminated in order, then the
+    core), so they run forward, then backward, through memory.
     """
 
     eliminated: np.ndarray
