@@ -162,6 +162,8 @@ def test_a_network_of_thousands_of_clusters_fits_the_page(page, live_service):
     # the drawing: readable (circles inside the frame, with room), threshold labels few and apart
     gaps = page.evaluate(FRAME, "#graph")
     assert gaps and min(gaps) >= 2, min(gaps)
+    # drawn at its size, not squeezed by a wide cluster list (issue 18: a 75 px thumbnail)
+    assert page.evaluate("document.querySelector('#graph').getBoundingClientRect().width") >= 400
     assert len(threshold_labels(page)) <= 5, threshold_labels(page)[:10]
     assert page.evaluate(OVERLAPS, CHARTS) == []
     assert page.problems == {"console": [], "foreign": []}
