@@ -737,6 +737,10 @@ function drawSpectra(a) {
     colour: colour(b.clusters[0] || 0) }));
   rows.push({ label: "D (synchronous)", values: a.synchronous_eigenvalues, colour: "#000" });
   const shown = rows.slice(-12);
+  // what is left out is said, not dropped silently: the blocks beyond the last 11, values beyond 2000 a row
+  const cut = rows.length - shown.length, long = shown.filter((r) => r.values.length > 2000).length;
+  if (cut || long) text(svg, 4, 10, [cut ? `${cut} of ${rows.length - 1} B blocks not shown` : "",
+    long ? `${long} row(s) cut at 2000 values` : ""].filter(Boolean).join("; "), { "font-size": 10, fill: "#777", class: "clipped-note" });
   const all = shown.flatMap((r) => r.values);
   let x0 = Math.min(0, ...all), x1 = Math.max(0, ...all);
   if (x1 === x0) x1 = x0 + 1;

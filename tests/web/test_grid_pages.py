@@ -165,6 +165,9 @@ def test_a_network_of_thousands_of_clusters_fits_the_page(page, live_service):
     # drawn at its size, not squeezed by a wide cluster list (issue 18: a 75 px thumbnail)
     assert page.evaluate("document.querySelector('#graph').getBoundingClientRect().width") >= 400
     assert len(threshold_labels(page)) <= 5, threshold_labels(page)[:10]
+    # the spectra strip shows the last rows only, and says how many blocks it leaves out
+    blocks = len(analysis["transverse_blocks"])
+    assert page.text_content("#spectra .clipped-note").startswith(f"{blocks - 11} of {blocks} B blocks not shown")
     assert page.evaluate(OVERLAPS, CHARTS) == []
     assert page.problems == {"console": [], "foreign": []}
 
