@@ -758,7 +758,8 @@ function drawSpectra(a) {
   });
   if (a.lambda_min !== null && a.lambda_min !== undefined) {
     el("line", { x1: X(-a.lambda_min), x2: X(-a.lambda_min), y1: m.t, y2: H - m.b, stroke: "#d62728", "stroke-dasharray": "4 3" }, svg);
-    text(svg, X(-a.lambda_min) + 3, H - m.b - 4, `−λ_min`, { fill: "#d62728" });
+    const right = X(-a.lambda_min) + 50 > W;  // near the right edge: the label goes left of its line
+    text(svg, X(-a.lambda_min) + (right ? -3 : 3), H - m.b - 4, `−λ_min`, { fill: "#d62728", "text-anchor": right ? "end" : "start" });
   }
   niceTicks(x0, x1).forEach((t) => text(svg, X(t), H - m.b + 15, fmt(t), { "text-anchor": "middle" }));
   text(svg, (m.l + W) / 2, H - 5, "eigenvalue", { "text-anchor": "middle" });
