@@ -737,6 +737,10 @@ function drawSpectra(a) {
     colour: colour(b.clusters[0] || 0) }));
   rows.push({ label: "D (synchronous)", values: a.synchronous_eigenvalues, colour: "#000" });
   const shown = rows.slice(-12);
+  // what is left out is said, not dropped silently: the blocks beyond the last 11, values beyond 2000 a row
+  const cut = rows.length - shown.length, long = shown.filter((r) => r.values.length > 2000).length;
+  if (cut || long) text(svg, 4, 10, [cut ? `${cut} of ${rows.length - 1} B blocks not shown` : "",
+    long ? `${long} row(s) cut at 2000 values` : ""].filter(Boolean).join("; "), { "font-size": 10, fill: "#777", class: "clipped-note" });
   const all = shown.flatMap((r) => r.values);
   let x0 = Math.min(0, ...all), x1 = Math.max(0, ...all);
   if (x1 === x0) x1 = x0 + 1;
@@ -754,7 +758,8 @@ function drawSpectra(a) {
   });
   if (a.lambda_min !== null && a.lambda_min !== undefined) {
     el("line", { x1: X(-a.lambda_min), x2: X(-a.lambda_min), y1: m.t, y2: H - m.b, stroke: "#d62728", "stroke-dasharray": "4 3" }, svg);
-    text(svg, X(-a.lambda_min) + 3, H - m.b - 4, `−λ_min`, { fill: "#d62728" });
+    const right = X(-a.lambda_min) + 50 > W;  // near the right edge: the label goes left of its line
+    text(svg, X(-a.lambda_min) + (right ? -3 : 3), H - m.b - 4, `−λ_min`, { fill: "#d62728", "text-anchor": right ? "end" : "start" });
   }
   niceTicks(x0, x1).forEach((t) => text(svg, X(t), H - m.b + 15, fmt(t), { "text-anchor": "middle" }));
   text(svg, (m.l + W) / 2, H - 5, "eigenvalue", { "text-anchor": "middle" });
