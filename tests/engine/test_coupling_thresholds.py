@@ -67,6 +67,7 @@ def test_nonlinear_h_thresholds_predict_the_measured_locks(s1):
     assert control > 8.65 + 2
 
 
+@pytest.mark.timeout(1500)  # a G's node copies: ~13 min of both cores on the shared machine, ~4 min quiet
 def test_nonlinear_g_thresholds_predict_the_measured_locks(s1):
     """A nonlinear difference coupling G = [0, 4 tanh(x_d/4), 0] through the node-copy construction: the
     ``finite_time`` prediction within +-0.5 of the median over three seeds of the locks a sweep measures
