@@ -19,6 +19,10 @@ x 1000 time units for Lorenz (dimension 3, dt = 0.01, so 10^5 steps) at N = 10^4
 integration (eq. 10) costs about 10 ns per sigma lane and step for dimension 3 (``bench/bench_msf.py``: 81
 lanes x 1.1e5 steps in 0.088 s), SECONDS_PER_TANGENT_STEP per lane, step and state component.
 
+The trajectory thresholds of ``engine.trajectory`` (``POST /v1/thresholds``, and an eta sweep's
+``predicted.trajectory``) are priced run by run by :func:`trajectory_cost` (through
+``engine.trajectory.trajectory_price``, which passes that module's constants; docs/cost-model.md).
+
 The engine's own limits (refused as InvalidInput naming the field): MAX_STEPS RK4 steps of one run and
 MAX_SAMPLES recorded samples of one run (defaults: ``simulate``/``sweep`` take ``max_steps``/``max_samples``,
 which the service sets from its settings for its jobs and checks with the same functions at submission),
@@ -36,7 +40,7 @@ from engine.errors import InvalidInput
 
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
-           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step", "thresholds_cost",
+           "simulation_step", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step",
            "TrajectoryCost", "trajectory_cost"]
 
 MAX_STEPS = 20_000_000
@@ -185,22 +189,6 @@ def thresholds_step(network, model, gamma, *, epsilon: float, eta_max: float) ->
     below the work. No block decomposition is needed."""
     d = 2.0 * max_degree(network)
     return step_size(model, d, float(np.linalg.norm(np.asarray(gamma, dtype=float), 2)), epsilon, eta_max)
-
-
-def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
-                    t_measure: float, seeds: int, lanes: int, max_steps: int = MAX_STEPS) -> Cost:
-    """The cost of ``engine.trajectory.trajectory_thresholds``: 3N integrated rows (the controllers and the
-    quotient, M each, a perturbed copy of every transverse block along each of them, N - M modes each, and of
-    the quotient along the controllers, and the bursts' finite copies of the blocks, N - M) x steps of one
-    run (``thresholds_step``) x ``lanes`` eta values x ``seeds``. InvalidInput("t_measure") beyond
-    ``max_steps`` steps of one run, as ``run_steps``."""
-    dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
-    n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
-    units = 3 * network.num_nodes
-    runs = max(1, int(lanes)) * max(1, int(seeds))
-    node_steps = float(units) * (n_tr + n_me) * runs
-    return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
-                node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
 
 
 @dataclass(frozen=True)

@@ -89,7 +89,7 @@ def test_the_estimate_is_the_benchmarks_calibration():
 
 
 def test_thresholds_are_priced_at_their_eta_max_never_below_the_work(nepal):
-    """engine.cost.thresholds_cost (issue 18: /v1/thresholds priced by eta_max, seeds and blocks): its rows
+    """engine.trajectory.trajectory_price (issue 18: /v1/thresholds priced by eta_max, seeds and blocks): its rows
     are exactly the system engine.trajectory integrates, and its step never exceeds the one it takes."""
     from engine.trajectory import _system, trajectory_thresholds
 
@@ -101,12 +101,14 @@ def test_thresholds_are_priced_at_their_eta_max_never_below_the_work(nepal):
                                   seeds=(0,), rounds=0, run_transient=None)
         step = cost.thresholds_step(net, LORENZ, gamma, epsilon=0.3, eta_max=eta_max)
         assert step <= r.dt
-    c = cost.thresholds_cost(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1000.0, t_transient=0.5, t_measure=2.5,
-                             seeds=8, lanes=33)
-    assert c.units == 3 * 15 and c.runs == 33 * 8 and c.steps == round(3.0 / c.dt)
+    from engine.trajectory import GRID, trajectory_price
+
+    c = trajectory_price(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1000.0, t_transient=0.5, t_measure=2.5,
+                         seeds=8).part("grid")
+    assert c.units == 3 * 15 and c.runs == GRID * 8 and c.steps == pytest.approx(3.0 / c.dt, abs=2)
     # the step shrinks as eta_max grows: eta_max = 1e6 costs about 1000 times the steps of eta_max = 1e3
-    big = cost.thresholds_cost(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1e6, t_transient=0.5, t_measure=2.5,
-                               seeds=8, lanes=33)
+    big = trajectory_price(net, pat, LORENZ, gamma, epsilon=0.3, eta_max=1e6, t_transient=0.5, t_measure=2.5,
+                           seeds=8, max_steps=10 ** 9).part("grid")
     assert big.steps > 500 * c.steps
 
 
