@@ -104,7 +104,8 @@ def main() -> None:
         rows.append(("default prediction", f"{full['wall']:.1f}", full["end"], json.dumps(full["kinds"]),
                      f"{full['gap']:.1f}", f"{full['wall'] / points['wall']:.2f}"))
     else:
-        d = full["detail"][0]
+        detail = full["detail"]
+        d = detail[0] if isinstance(detail, list) and detail else {"loc": None, "msg": detail}
         rows.append((f"default prediction: {full['status']} at submission", f"{full['wall']:.2f}", "refused",
                      "-", "-", "-"))
     table(["run", "wall s", "end", "events", "longest wait s", "x points"], rows)
