@@ -140,3 +140,20 @@ def test_msf_command(live_service):
     line = next(l for l in out.stdout.splitlines() if l.startswith("sigma_c"))
     # Errata 10: a careful computation gives sigma_c of about 8.1-8.2 (the paper quotes 8.3); grid step 1.
     assert float(line.split()[2]) == pytest.approx(8.2, abs=0.5)
+
+
+def test_verify_draws_the_prediction_stage_and_can_skip_it(live_service, six_file):
+    """Issue 18: an eta sweep's trajectory prediction has a bar of its own after the points (its progress
+    events, stage "prediction"), and ``--no-predict-trajectory`` skips it."""
+    args = ("verify", six_file, "--pattern", "0|1,5|2,4|3", "--sigma-c", "8.3", "--epsilon", "1", "--sweep", "eta",
+            "--from", "2", "--to", "10", "--num", "3", "--t-transient", "5", "--t-measure", "20", "--json")
+    out = run(*args, url=live_service)
+    assert out.returncode == 0, out.stderr
+    bar = [l for l in out.stderr.splitlines() if l.startswith("verify ")]
+    assert any("prediction (after 3/3 points)" in l for l in bar) and "100%" in bar[-1], bar
+    assert json.loads(out.stdout)["result"]["predicted"]["trajectory"] is not None
+    out = run(*args, "--no-predict-trajectory", url=live_service)
+    assert out.returncode == 0, out.stderr
+    assert not [l for l in out.stderr.splitlines() if "prediction (after" in l]
+    predicted = json.loads(out.stdout)["result"]["predicted"]
+    assert predicted["trajectory"] is None and "predict_trajectory: false" in predicted["reasons"]["trajectory"]
