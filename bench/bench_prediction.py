@@ -66,7 +66,7 @@ def run(svc: Service, body: dict, timeout: float) -> dict:
                 if event == "point":
                     points_done = now - t0
                 if event == "progress" and data.get("stage") == "prediction":
-                    prediction.append(data["fraction"])
+                    prediction.append(data["stage_fraction"])
                     first_prediction = first_prediction or now - t0
                 if event == "end":
                     end = data["status"]

@@ -243,7 +243,8 @@ def _prediction_progress(emitter: EventWriter):
         if seq > state["seq"]:
             state["seq"] = seq
             frac = seq / PREDICTION_STEPS
-            emitter.add("q:0", seq, "progress", {"fraction": frac, "stage": "prediction"}, progress=frac)
+            emitter.add("q:0", seq, "progress", {"fraction": 1.0, "stage": "prediction", "stage_fraction": frac},
+                        progress=frac)
 
     return on_progress
 

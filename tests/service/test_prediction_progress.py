@@ -31,8 +31,11 @@ def test_the_prediction_streams_progress_of_its_own_stage(live_service):
     assert kinds[-2:] == ["result", "end"] and events[-1].data["status"] == "succeeded", kinds
     progress = [wire.ProgressEvent.model_validate(e.data) for e in events if e.event == "progress"]
     points = [p.fraction for p in progress if p.stage == "points"]
-    predicted = [p.fraction for p in progress if p.stage == "prediction"]
+    predicted = [p.stage_fraction for p in progress if p.stage == "prediction"]
     assert points and points[-1] == 1.0  # the points' progress, as before (no stage on the wire: "points")
+    # a client that reads fraction alone sees it never decrease (it stays 1 through the prediction)
+    assert [p.fraction for p in progress] == sorted(p.fraction for p in progress)
+    assert {p.fraction for p in progress if p.stage == "prediction"} == {1.0}
     # the prediction's own stage: after the last point, before the result, rising to 1
     last_point = max(i for i, k in enumerate(kinds) if k == "point")
     at = [i for i, e in enumerate(events) if e.event == "progress" and e.data.get("stage") == "prediction"]

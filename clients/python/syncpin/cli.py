@@ -482,7 +482,7 @@ def cmd_verify(api: Client, args: argparse.Namespace, out: TextIO, err: TextIO) 
                 points.append(ev.data)
                 bar.update(done=len(points), note=f"{args.sweep}={format_number(ev.data.value)}")
             elif ev.type == "progress" and ev.data.stage == "prediction":
-                bar.update(prediction=ev.data.fraction)
+                bar.update(prediction=ev.data.stage_fraction)
             elif ev.type == "progress":
                 bar.update(fraction=ev.data.fraction)
             elif ev.type == "result":

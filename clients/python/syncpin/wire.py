@@ -1008,13 +1008,16 @@ class PointEvent(_Response):
 
 
 class ProgressEvent(_Response):
-    """``progress``: the share of a stage done. ``points`` (the default, so that streams written before
-    stages existed read the same): the points streamed of all the job's points, or a single run's time;
-    ``prediction``: an eta sweep's trajectory prediction, after its points, as the share of its priced work
-    (docs/cost-model.md)."""
+    """``progress``: ``fraction`` is the share of the job's points streamed (or of a single run's time), and
+    never decreases. ``stage``: ``points`` (the default, so that streams written before stages existed read
+    the same), or ``prediction``: an eta sweep's trajectory prediction, after its points (``fraction`` is
+    then 1), whose own share of its priced work done is ``stage_fraction`` (docs/cost-model.md)."""
 
     fraction: float = Field(ge=0, le=1)
     stage: Literal["points", "prediction"] = "points"
+    stage_fraction: float | None = Field(default=None, ge=0, le=1,
+                                         description="the share of the stage done (null: the stage is points, "
+                                                     "whose share is fraction)")
 
 
 class ResultEvent(SimulationResult):
