@@ -23,6 +23,10 @@ x 1000 time units for Lorenz (dimension 3, dt = 0.01, so 10^5 steps) at N = 10^4
 integration (eq. 10) costs about 10 ns per sigma lane and step for dimension 3 (``bench/bench_msf.py``: 81
 lanes x 1.1e5 steps in 0.088 s), SECONDS_PER_TANGENT_STEP per lane, step and state component.
 
+The trajectory thresholds of ``engine.trajectory`` (``POST /v1/thresholds``, and an eta sweep's
+``predicted.trajectory``) are priced run by run by :func:`trajectory_cost` (through
+``engine.trajectory.trajectory_price``, which passes that module's constants; docs/cost-model.md).
+
 The engine's own limits (refused as InvalidInput naming the field): MAX_STEPS RK4 steps of one run and
 MAX_SAMPLES recorded samples of one run (defaults: ``simulate``/``sweep`` take ``max_steps``/``max_samples``,
 which the service sets from its settings for its jobs and checks with the same functions at submission),
@@ -41,8 +45,8 @@ from engine.errors import InvalidInput
 __all__ = ["Cost", "MAX_STEPS", "MAX_SAMPLES", "MAX_MSF_LANE_STEPS", "SECONDS_PER_COMPONENT_STEP",
            "SECONDS_PER_TANGENT_STEP", "max_degree", "step_size", "sweep_extremes", "run_steps", "sample_steps",
            "simulation_step", "link_units", "simulation_cost", "msf_cost", "msf_refine_lanes", "thresholds_step",
-           "thresholds_cost", "design_work", "MAX_DESIGN_WORK", "EXACT_GROUP_CLUSTERS", "BISECTION_SOLVES",
-           "SOLVE_FLOOR", "TrajectoryCost", "trajectory_cost"]
+           "design_work", "MAX_DESIGN_WORK", "EXACT_GROUP_CLUSTERS", "BISECTION_SOLVES", "SOLVE_FLOOR",
+           "TrajectoryCost", "trajectory_cost"]
 
 MAX_STEPS = 20_000_000
 MAX_SAMPLES = 200_000
@@ -227,21 +231,6 @@ def thresholds_step(network, model, gamma, *, epsilon: float, eta_max: float) ->
     return step_size(model, d, _coupling_norm(model, gamma), epsilon, eta_max)
 
 
-def thresholds_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: float, t_transient: float,
-                    t_measure: float, seeds: int, lanes: int, max_steps: int = MAX_STEPS) -> Cost:
-    """The cost of ``engine.trajectory.trajectory_thresholds``: 3N integrated rows (the controllers and the
-    quotient, M each, a perturbed copy of every transverse block along each of them, N - M modes each, and of
-    the quotient along the controllers, and the bursts' finite copies of the blocks, N - M) x steps of one
-    run (``thresholds_step``) x ``lanes`` eta values x ``seeds``. InvalidInput("t_measure") beyond
-    ``max_steps`` steps of one run, as ``run_steps``."""
-    dt = thresholds_step(network, model, gamma, epsilon=epsilon, eta_max=eta_max)
-    n_tr, n_me = run_steps(t_transient, t_measure, dt, max_steps)
-    # a difference coupling G: its node copies (up to 3N rows, engine.trajectory) evaluate G per link
-    units = 3 * network.num_nodes + 3 * link_units(network, None, model, gamma)
-    runs = max(1, int(lanes)) * max(1, int(seeds))
-    node_steps = float(units) * (n_tr + n_me) * runs
-    return Cost(dt=float(dt), steps=n_tr + n_me, units=int(units), dim=model.dim, runs=int(runs),
-                node_steps=node_steps, seconds=node_steps * model.dim * SECONDS_PER_COMPONENT_STEP)
 
 
 def design_work(groups) -> float:
@@ -329,18 +318,21 @@ def trajectory_cost(network, pattern, model, gamma, *, epsilon: float, eta_max: 
         return Cost(dt=float(dt), steps=int(steps), units=int(rows), dim=model.dim, runs=int(lane_count * seeds),
                     node_steps=node_steps, seconds=timed * model.dim * SECONDS_PER_COMPONENT_STEP)
 
-    parts = [("grid", part(3 * n, int(grid), n_tr + n_me))]
+    # a difference coupling G costs per link on top (link_units); its node copies stay within 3N rows
+    g_links = link_units(network, None, model, gamma)
+    rows = 3 * n + 3 * g_links
+    parts = [("grid", part(rows, int(grid), n_tr + n_me))]
     if lanes > grid:
-        parts.append(("refinement", part(3 * n, lanes - int(grid), n_tr + n_me, typical)))
+        parts.append(("refinement", part(rows, lanes - int(grid), n_tr + n_me, typical)))
     if lock_transient > t_transient:
         try:
             l_tr, l_me = run_steps(lock_transient, t_measure, dt, max_steps)
         except InvalidInput as exc:
             raise InvalidInput("lock_transient", exc.reason.replace("(t_transient", "(lock_transient")) from None
-        parts.append(("locks", part(n + m, lanes, l_tr + l_me, int(grid))))
-    parts.append(("uncontrolled", part(_uncontrolled_rows(network, pattern), 1, n_tr + n_me)))
-    parts.append(("simulation", part(n, 1, n_tr + n_me)))
+        parts.append(("locks", part(n + m + g_links, lanes, l_tr + l_me, int(grid))))
+    parts.append(("uncontrolled", part(_uncontrolled_rows(network, pattern) + g_links, 1, n_tr + n_me)))
+    parts.append(("simulation", part(n + g_links, 1, n_tr + n_me)))
     node_steps = sum(c.node_steps for _, c in parts)
-    total = Cost(dt=float(dt), steps=max(c.steps for _, c in parts), units=3 * n, dim=model.dim,
+    total = Cost(dt=float(dt), steps=max(c.steps for _, c in parts), units=rows, dim=model.dim,
                  runs=lanes * seeds, node_steps=node_steps, seconds=sum(c.seconds for _, c in parts))
     return TrajectoryCost(parts=tuple(parts), total=total)

@@ -305,6 +305,13 @@ def test_cost_and_code_size_cover_the_coupling():
     assert cost.simulation_cost(net, pat, LORENZ, {"h": {"y": "x"}}, **kw).node_steps == base.node_steps
     g = cost.simulation_cost(net, pat, LORENZ, {"g": {"y": "x_d"}}, **kw)
     assert g.node_steps > base.node_steps and g.dt == base.dt
+    # the trajectory prediction's price (one function for /v1/thresholds and a sweep's prediction) too
+    from engine.trajectory import trajectory_price
+
+    tkw = dict(epsilon=1.0, eta_max=10.0, t_transient=10.0, t_measure=10.0, seeds=2)
+    t_base = trajectory_price(net, pat, LORENZ, XY, **tkw).total
+    assert trajectory_price(net, pat, LORENZ, {"h": {"y": "x"}}, **tkw).total.node_steps == t_base.node_steps
+    assert trajectory_price(net, pat, LORENZ, {"g": {"y": "x_d"}}, **tkw).total.node_steps > t_base.node_steps
     c = parse_coupling(LORENZ, {"h": {"y": " + ".join(f"tanh(x/{k})" for k in range(1, 60))}})
     size = check_coupling_size(LORENZ, c)
     with pytest.raises(InvalidInput) as e:
