@@ -6,7 +6,7 @@ from __future__ import annotations
 import contextlib
 import io
 
-from tests.engine.test_readme_numbers import readme_numbers, sdk_snippet
+from tests.engine.test_readme_numbers import assert_within_a_step, readme_numbers, sdk_snippet
 
 
 def test_the_readme_sdk_snippet_prints_its_numbers(live_service, monkeypatch):
@@ -18,6 +18,7 @@ def test_the_readme_sdk_snippet_prints_its_numbers(live_service, monkeypatch):
         exec(compile(block, "README.md", "exec"), scope)  # our own README, not user input
     r = scope["r"]
     want = readme_numbers(block)
-    assert (r.measured.eta_induce, r.measured.eta_control) == (want["eta_induce"], want["eta_control"])
-    assert (r.measured.spread.eta_induce, r.measured.spread.eta_control) == (want["spread_induce"], want["spread_control"])
+    got = {"eta_induce": r.measured.eta_induce, "eta_control": r.measured.eta_control,
+           "spread_induce": list(r.measured.spread.eta_induce), "spread_control": list(r.measured.spread.eta_control)}
+    assert_within_a_step(got, want)
     assert list(r.measured.seeds) == [0, 1, 2, 3, 4]

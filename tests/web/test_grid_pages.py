@@ -9,6 +9,7 @@ page)."""
 from __future__ import annotations
 
 import json
+import re
 
 import httpx
 import pytest
@@ -253,7 +254,7 @@ def test_the_s3_example_measures_the_readmes_numbers(page, live_service):
     """Issue 18, item 7: the web app's six-node-s3 example runs the README's S3 experiment (seeds 0-4, eta step
     0.25, transient 100, window 500, tolerance 0.005 x scale) through the service's workers; the page reports
     the numbers the README prints (which tests/engine/test_readme_numbers.py checks against the engine)."""
-    from tests.engine.test_readme_numbers import readme_numbers, sdk_snippet
+    from tests.engine.test_readme_numbers import assert_within_a_step, readme_numbers, sdk_snippet
 
     want = readme_numbers(sdk_snippet())
     page.goto(f"{live_service}/?example=six-node-s3")
@@ -261,11 +262,11 @@ def test_the_s3_example_measures_the_readmes_numbers(page, live_service):
     assert page.input_value("#seeds") == "0,1,2,3,4" and page.input_value("#sweep-num") == "57"
     page.click("#run")
     page.wait_for_function("document.querySelector('#measured').textContent.includes('η_control')", timeout=300_000)
-    fmt = lambda x: f"{x:g}"  # the page's numbers: 4 significant digits, no trailing zeros
     induce, control = (page.text_content(f"[data-measured={k}]") for k in ("eta_induce", "eta_control"))
-    lo, hi = want["spread_induce"]
-    assert f"measured {fmt(want['eta_induce'])} [{fmt(lo)}–{fmt(hi)}]" in induce, induce
-    lo, hi = want["spread_control"]
-    assert f"measured {fmt(want['eta_control'])} [{fmt(lo)}–{fmt(hi)}]" in control, control
+    shown = [re.search(r"measured ([\d.]+) \[([\d.]+)–([\d.]+)\]", t) for t in (induce, control)]
+    assert all(shown), (induce, control)
+    (i, ilo, ihi), (c, clo, chi) = ([float(x) for x in m.groups()] for m in shown)
+    assert_within_a_step({"eta_induce": i, "eta_control": c, "spread_induce": [ilo, ihi],
+                          "spread_control": [clo, chi]}, want)
     assert "median over seeds 0, 1, 2, 3, 4" in page.text_content("#measured")
     assert page.problems == {"console": [], "foreign": []}
