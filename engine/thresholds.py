@@ -248,8 +248,13 @@ def set_thresholds(mode_sets: Sequence[np.ndarray], stability: Stability | None,
         return (), {name: "needs stability and epsilon"}
     if stability.sigma_c is not None:
         low = stability.sigma_c / epsilon
-        etas = tuple(max(low - float(np.min(np.abs(m))), 0.0) for m in mode_sets)
-        return etas, {}
+        # min |lambda| of every set by one reduceat (10^5 sets at 10^6 nodes: a numpy call each took ~1 s)
+        sizes = np.fromiter((np.size(m) for m in mode_sets), dtype=np.int64, count=len(mode_sets))
+        if not sizes.size or not sizes.all():  # nothing, or an empty set (np.min raises on it, as before)
+            return tuple(max(low - float(np.min(np.abs(m))), 0.0) for m in mode_sets), {}
+        smallest = np.minimum.reduceat(np.abs(np.concatenate([np.ravel(m) for m in mode_sets])),
+                                       np.cumsum(sizes) - sizes)
+        return tuple(np.maximum(low - smallest, 0.0).tolist()), {}
     cache: dict = {}
     etas = []
     reasons = {}
