@@ -119,3 +119,32 @@ def test_schaub_external_equitable_partition_is_accepted():
     a = analyze(net, p)
     assert a.coupling_residual < 1e-12  # the cluster-synchronous manifold is invariant (eq. 8: B and D decouple)
     np.testing.assert_allclose(a.control_matrix.toarray(), [[-1, 1], [3, -3]], atol=1e-12)  # eq. (2)
+
+
+def test_repeated_groups_are_decomposed_once_with_the_same_answer(monkeypatch):
+    # Issue 18: finest_blocks decomposes each distinct group (the same W on its nodes, cluster by cluster)
+    # once. Every group refined alone (no sharing possible) must give the same blocks, and on a network of
+    # repeated motifs the shared computation must be used (fewer decompositions than groups).
+    import sys
+    from pathlib import Path
+
+    import engine.blocks as blocks
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+    from synthetic import recursive_tree_network
+    net = recursive_tree_network(6000, 2, extra_fraction=0.05)
+    p = orbit_pattern(net)
+    groups = mode_spectra(net, p).transverse_blocks
+    calls = []
+    original = blocks.simultaneous_blocks
+    monkeypatch.setattr(blocks, "simultaneous_blocks", lambda b, c, **k: calls.append(1) or original(b, c, **k))
+    together = finest_blocks(net, p, groups)
+    shared = len(calls)
+    alone = [blk for g in groups for blk in finest_blocks(net, p, (g,))]
+    refined = len(calls) - shared
+    assert 0 < shared < refined
+    key = (lambda b: (b.clusters, tuple(b.eigenvalues.tolist())))
+    assert sorted(map(key, together)) == sorted(map(key, alone))  # bit for bit
+    ops = blocks.block_operators(net, p, groups)
+    assert [key(o.block) for o in ops] == [key(b) for b in together]
+    for o in ops:
+        assert o.cluster_of.size == o.coupling.shape[0] and set(o.cluster_of.tolist()) == set(o.block.clusters)

@@ -13,7 +13,7 @@ import pytest
 import engine.modes as modes
 from engine.analysis import analyze
 from engine.modes import mode_spectra, transverse_matrix
-from engine.network import network_from_edges
+from engine.network import DENSE_NETWORK_LIMIT, network_from_edges
 from engine.patterns import Pattern, given_pattern, orbit_pattern
 from engine.symmetry import _bliss_automorphisms, automorphisms, permutation_from_cycles, weight_classes
 from engine.thresholds import Stability
@@ -301,3 +301,35 @@ def test_a_ring_with_hanging_trees_uses_both_reductions():
     sym = automorphisms(net, prune=True)
     assert sym.group_order == 2 * (n // 4)
     _assert_same_group(net, sym, automorphisms(net, prune=False))
+
+
+@pytest.mark.parametrize("weighted", [False, True])
+def test_link_sums_match_the_products_with_the_cluster_basis(weighted):
+    # D, C and the coupling residual of sparse networks are summed link by link into cluster pairs
+    # (issue 18); they must equal S' W S, diag(1/n) U' A U (off the diagonal, Laplacian) and |W S - S D|.
+    from engine.control import control_matrix
+    from engine.modes import _coupling_residual, synchronous_basis, synchronous_matrix
+    net = recursive_tree_network(3000, 4, extra_fraction=0.05, weighted=weighted)
+    assert net.num_nodes > DENSE_NETWORK_LIMIT
+    pattern = orbit_pattern(net)
+    assert pattern.nontrivial.size > 10
+    s = synchronous_basis(pattern)
+    d = synchronous_matrix(net, pattern)
+    expected = (s.T @ net.laplacian @ s).toarray()
+    np.testing.assert_allclose(d.toarray(), (expected + expected.T) / 2, rtol=0, atol=1e-13)
+    assert (d != d.T).nnz == 0
+    u = pattern.cluster_indicator()
+    between = (u.T @ net.adjacency @ u).toarray()
+    np.fill_diagonal(between, 0.0)
+    c_expected = between / pattern.sizes[:, None]
+    np.fill_diagonal(c_expected, -c_expected.sum(axis=1))
+    np.testing.assert_allclose(control_matrix(net, pattern, sparse=True).toarray(), c_expected, rtol=0, atol=1e-13)
+    assert _coupling_residual(net, pattern, d) == pytest.approx(abs(net.laplacian @ s - s @ d).max(), abs=1e-14)
+    # a pattern that is not admissible has a residual of order one, found the same way
+    from engine.patterns import _pattern  # given_pattern refuses a pattern that is not admissible
+    rough = _pattern([list(range(0, 10))] + [[v] for v in range(10, net.num_nodes)], net.num_nodes, "test")
+    d_rough = synchronous_matrix(net, rough)
+    s_rough = synchronous_basis(rough)
+    assert _coupling_residual(net, rough, d_rough) == pytest.approx(
+        abs(net.laplacian @ s_rough - s_rough @ d_rough).max(), rel=1e-12)
+    assert _coupling_residual(net, rough, d_rough) > 0.1
