@@ -311,11 +311,15 @@ def transverse_blocks(network: Network, pattern: Pattern, *, dense_limit: int | 
         size = sum(shape)
         t = _helmert(shape)
         stack = np.zeros((len(members), size, size))
-        for k, b in enumerate(members):
-            lo, hi = estart[b], estart[b + 1]
-            stack[k, ei[lo:hi], ej[lo:hi]] = ew[lo:hi]
-            stack[k, ej[lo:hi], ei[lo:hi]] = ew[lo:hi]
-            stack[k, np.arange(size), np.arange(size)] = diag[order[offsets[b]:offsets[b + 1]]]
+        # every member's links and diagonal in one assignment each (at 10^6 nodes: 85 000 blocks, and three
+        # assignments per block cost ~1 s)
+        which = np.asarray(members, dtype=np.int64)
+        lo, links = estart[which], estart[which + 1] - estart[which]
+        sel = np.repeat(lo - np.cumsum(links) + links, links) + np.arange(int(links.sum()))
+        k = np.repeat(np.arange(which.size), links)
+        stack[k, ei[sel], ej[sel]] = ew[sel]
+        stack[k, ej[sel], ei[sel]] = ew[sel]
+        stack[:, np.arange(size), np.arange(size)] = diag[order[offsets[which][:, None] + np.arange(size)]]
         projected = t.T @ stack @ t  # one batched product per shape
         eig = np.linalg.eigvalsh(projected)
         for k, b in enumerate(members):
