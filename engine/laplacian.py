@@ -30,7 +30,7 @@ from scipy.sparse.csgraph import connected_components
 
 from engine.hanging_trees import leaf_rounds
 
-__all__ = ["LaplacianSolver", "laplacian_solver", "eigenvalues_nearest_zero"]
+__all__ = ["LaplacianSolver", "laplacian_solver", "eigenvalues_nearest_zero", "warm"]
 
 
 #: Cores up to this many vertices are factorised directly (sparse LU, one vertex per component grounded);
@@ -367,3 +367,13 @@ def eigenvalues_nearest_zero(adjacency: sp.spmatrix, mass: np.ndarray, count: in
     mu = spla.eigsh(op, k=nonzero, which="LA", tol=1e-10, v0=v0, ncv=min(m - 1, max(2 * nonzero + 1, 20)),
                     return_eigenvectors=False)
     return np.concatenate([np.zeros(components), np.sort(1.0 / mu)])
+
+
+def warm() -> None:
+    """Compile (or load from numba's disk cache) the elimination and the sweeps on a tiny network, so that
+    the first large analysis in a process does not pay their compile (10-13 s on a loaded 2-core machine;
+    ``service.pool`` calls this at start beside the kernels' warm-up)."""
+    src = np.array([0, 1, 2, 3, 4, 5, 0])  # a ring of 6 (eliminated by the compiled code) and a leaf (peeled)
+    dst = np.array([1, 2, 3, 4, 5, 0, 6])
+    a = sp.coo_matrix((np.ones(14), (np.r_[src, dst], np.r_[dst, src])), shape=(7, 7)).tocsr()
+    laplacian_solver(a).solve(np.array([1.0, -1.0, 0.0, 0.0, 1.0, -1.0, 0.0]))

@@ -123,6 +123,9 @@ def _warm(settings) -> None:
 
     try:
         bridge.warm_kernels(settings, parts=("msf",))
+        from engine import laplacian
+
+        laplacian.warm()  # the analysis's compiled Laplacian solver (large patterns)
     except Exception:  # noqa: BLE001 - warm-up is an optimisation; a request compiles what it needs
         traceback.print_exc()
 
