@@ -34,6 +34,7 @@ import numpy as np
 
 from engine import expressions as ex
 from engine.errors import InvalidInput
+from engine.models import coupling_matrix
 
 __all__ = ["Coupling", "KINDS", "parse_coupling", "as_coupling", "matrix_coupling", "coupling_norm", "global_only_reason"]
 
@@ -131,17 +132,9 @@ def _rename(kind: str, state) -> dict[str, str]:
 
 
 def matrix_coupling(gamma, dim: int, field: str = "coupling") -> Coupling:
-    """A matrix coupling from Gamma (validated: dim x dim, finite, not all zeros)."""
-    try:
-        g = np.asarray(gamma, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInput(field, "must be a square matrix of numbers, or {\"h\": {...}} or {\"g\": {...}}") from None
-    if g.shape != (dim, dim):
-        raise InvalidInput(field, f"must be {dim}x{dim} for a model with {dim} state variables, got shape {g.shape}")
-    if not np.all(np.isfinite(g)):
-        raise InvalidInput(field, "entries must be finite")
-    if not np.any(g):
-        raise InvalidInput(field, "is all zeros: the nodes would not be coupled")
+    """A matrix coupling from Gamma (validated by ``engine.models.coupling_matrix``: dim x dim, finite, not
+    all zeros)."""
+    g = coupling_matrix(gamma, dim, field)
     return Coupling(kind="matrix", dim=dim, matrix=tuple(tuple(float(v) for v in row) for row in g))
 
 

@@ -374,7 +374,7 @@ def coupling_matrix(coupling, dim: int, field: str = "coupling") -> np.ndarray:
     try:
         g = np.asarray(coupling, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InvalidInput(field, "must be a square matrix of numbers") from None
+        raise InvalidInput(field, "must be a square matrix of numbers, or {\"h\": {...}} or {\"g\": {...}}") from None
     if g.shape != (dim, dim):
         raise InvalidInput(field, f"must be {dim}x{dim} for a model with {dim} state variables, got shape {g.shape}")
     if not np.all(np.isfinite(g)):
