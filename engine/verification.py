@@ -362,12 +362,11 @@ def trajectory_cost(e: Experiment, *, max_steps: int | None = None):
     ``e``, or None when the report carries none (not an eta sweep over some eta > 0, not asked for, no
     non-trivial cluster, epsilon 0). The service refuses a sweep at submission with it; InvalidInput as
     ``engine.cost.trajectory_cost``."""
-    from engine.models import coupling_matrix
     from engine.trajectory import trajectory_price
 
     if e.parameter != "eta" or not max(e.values, default=0) > 0 or _no_trajectory(e) is not None:
         return None
-    return trajectory_price(e.network, e.pattern, e.model, coupling_matrix(e.coupling, e.model.dim),
+    return trajectory_price(e.network, e.pattern, e.model, e.coupling,
                             epsilon=e.epsilon, max_steps=max_steps, **_trajectory_run(e))
 
 

@@ -268,7 +268,7 @@ def control_design(body, settings=None) -> bytes:
     verification sweep of exactly those pins (a ``POST /v1/simulations`` body)."""
     from engine.errors import InvalidInput
     from engine.minimal_pinning import minimal_pinning
-    from engine.models import coupling_matrix as engine_coupling
+    from engine.coupling import parse_coupling
     from engine.modes import mode_spectra
 
     req = _parse(wire.ControlDesignRequest, body)
@@ -277,7 +277,7 @@ def control_design(body, settings=None) -> bytes:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
-    engine_coupling(coupling_matrix(req.coupling), model.dim)
+    coupling = parse_coupling(model, coupling_matrix(req.coupling, model=model))  # 422 on coupling
     modes = mode_spectra(network, pattern)
     if settings is not None:  # priced before the MSF
         limits.check_design_cost(modes.transverse_blocks, settings)
@@ -297,7 +297,7 @@ def control_design(body, settings=None) -> bytes:
         # Priced as POST /v1/simulations will price it: the answer says now when that would be a 422.
         try:
             limits.check_simulation_cost(wire.SimulationRequest.model_validate(data["verification"]), settings,
-                                         network, pattern, model, coupling_matrix(req.coupling))
+                                         network, pattern, model, coupling)
         except (limits.LimitExceeded, InvalidInput) as exc:
             why = exc.msg if isinstance(exc, limits.LimitExceeded) else f"{exc.field}: {exc.reason}"
             data["reasons"]["verification"] = (f"submitted as it is, the sweep would be refused: {why}; "
