@@ -104,16 +104,22 @@ def test_delete_stops_a_job_while_its_kernel_compiles(service_factory, worker_fa
     assert status(api.url, job)["status"] == "cancelled"
 
 
-# 26 cold compiles (13 kernels, two parts each) take 1-4 minutes on a 2-core machine, longer on a loaded
-# one: more than the suite's default per-test limit.
+# 34 cold compiles (16 MSF kernels, 18 network kernels) take 1-5 minutes on a 2-core machine, longer on a
+# loaded one: more than the suite's default per-test limit.
 @pytest.mark.timeout(600)
 def test_pool_and_workers_warm_the_builtin_kernels_at_start(service_factory, tmp_path):
     kdir = tmp_path / "kernels"
     svc = service_factory(workers=1, kernel_warm="diagonal", syncpin_kernel_dir=kdir)
-    # 4 three-variable built-ins x 3 diagonal couplings + the logistic map; MSF kernels for the pool,
-    # network kernels for the worker, compiled once (one process holds the directory's lock)
+    # 'diagonal': one Gamma per state component of each built-in (4 three-variable models, logistic,
+    # kuramoto, swing: 16), MSF kernels for the pool, network kernels for the worker, which also warms the
+    # phase models' default couplings (G = sin of the phase difference: 2 more); compiled once (one process
+    # holds the directory's lock)
+    from engine.models import builtin_models
+
+    msf = sum(len(m["state"]) for m in builtin_models())
+    net = msf + sum(m["default_coupling"] is not None for m in builtin_models())
     try:
-        wait_for(lambda: len(list(kdir.glob("*.msf.ready"))) == 13 and len(list(kdir.glob("*.net.ready"))) == 13,
+        wait_for(lambda: len(list(kdir.glob("*.msf.ready"))) == msf and len(list(kdir.glob("*.net.ready"))) == net,
                  timeout=420, interval=1.0)
     except TimeoutError:  # say what the service saw: its log holds the compiler's output if one failed
         log = b"".join(p.read_bytes() for p in svc.data_dir.glob("service-*.log")).decode(errors="replace")
@@ -122,4 +128,4 @@ def test_pool_and_workers_warm_the_builtin_kernels_at_start(service_factory, tmp
                                               "num_points": 5, "t_transient": 1, "t_measure": 5}, timeout=120)
     assert r.status_code == 200, r.text
     # nothing new was generated for a warmed model and coupling
-    assert len(list(kdir.glob("syncpin_k_*.py"))) == 13
+    assert len(list(kdir.glob("syncpin_k_*.py"))) == net
