@@ -126,7 +126,8 @@ def test_a_sweep_across_two_worker_hosts_survives_a_cut_link(lab, tmp_path, proc
     points = [e.data for e in events if e.event == "point"]
     assert sorted(p["index"] for p in points) == list(range(len(VALUES))), "a point is missing or duplicated"
     assert {p["index"]: _bits(p) for p in points} == reference, "two hosts computed other bits than one"
-    progress = [e.data["fraction"] for e in events if e.event == "progress"]
+    progress = [e.data["fraction"] for e in events  # the points' (the prediction's follow, stage "prediction")
+                if e.event == "progress" and e.data.get("stage", "points") == "points"]
     assert progress == sorted(progress) and len(progress) == len(VALUES) and progress[-1] == 1.0
     h = lab.call(client, r.hgetall, key)
     assert h[f"attempts:{cut_task}"] == "2", h  # started on host 1, reclaimed by host 2

@@ -156,7 +156,8 @@ def test_sweep_is_shared_by_workers_and_survives_a_kill(store_api, worker_factor
     assert result["measured"]["eta_control"] is not None and result["measured"]["eta_control"] <= 22
     h = job_hash(redis_url, prefix, job)
     assert len({h[f"task_worker:{k}"] for k in range(3)}) >= 2, "one worker ran the whole sweep"
-    fr = [e.data["fraction"] for e in events if e.event == "progress"]
+    # the points' progress (then the trajectory prediction's, stage "prediction": tests/service/test_prediction_progress.py)
+    fr = [e.data["fraction"] for e in events if e.event == "progress" and e.data.get("stage", "points") == "points"]
     assert fr == sorted(fr) and fr[-1] == 1.0 and len(fr) == 12
 
 
