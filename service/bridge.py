@@ -268,7 +268,6 @@ def control_design(body, settings=None) -> bytes:
     verification sweep of exactly those pins (a ``POST /v1/simulations`` body)."""
     from engine.errors import InvalidInput
     from engine.minimal_pinning import minimal_pinning
-    from engine.coupling import parse_coupling
     from engine.modes import mode_spectra
 
     req = _parse(wire.ControlDesignRequest, body)
@@ -277,7 +276,7 @@ def control_design(body, settings=None) -> bytes:
     network = build_network(req.network)
     pattern = build_pattern(network, req.pattern)
     model = build_model(req.model)
-    coupling = parse_coupling(model, coupling_matrix(req.coupling, model=model))  # 422 on coupling
+    coupling = build_coupling(model, req.coupling)  # 422 on coupling, as every other route
     modes = mode_spectra(network, pattern)
     if settings is not None:  # priced before the MSF
         limits.check_design_cost(modes.transverse_blocks, settings)
